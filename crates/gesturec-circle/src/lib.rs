@@ -1,0 +1,1 @@
+//! Circling selection of robot groups (issue 6). Work in progress.

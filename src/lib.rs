@@ -1,0 +1,1 @@
+//! gesturec: hand-gesture landmark streams to robot programs.
