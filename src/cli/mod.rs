@@ -1,0 +1,75 @@
+//! The command line: argument parsing, dispatch, exit codes.
+//!
+//! Takes: the process arguments.
+//! Gives: one subcommand run, its output on stdout (or `-o`), diagnostics on
+//! stderr, and the exit code: 0 ok, 1 the input was rejected, 2 usage or I/O error.
+//! Must never: hold pipeline logic (that lives in the library's stage modules)
+//! or panic on bad input.
+
+mod compile;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// gesturec: compile hand gestures (landmark streams or `.gest` scripts) into robot programs.
+#[derive(Parser, Debug)]
+#[command(name = "gesturec", version, about, long_about = None, propagate_version = true)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Compile a `.gest` script or a landmark session: print its tokens, AST, IR, BehaviorTree XML or listing.
+    Compile(compile::CompileArgs),
+}
+
+/// A failure of a subcommand, mapped to the exit code.
+#[derive(Debug)]
+pub enum Failure {
+    /// The input was read but rejected (diagnostics were already printed): exit 1.
+    Rejected,
+    /// Usage or I/O error, with its message: exit 2.
+    Usage(String),
+}
+
+impl Failure {
+    pub fn io(path: &std::path::Path, e: std::io::Error) -> Failure {
+        Failure::Usage(format!("cannot read or write {}: {e}", path.display()))
+    }
+}
+
+pub fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    let result = match cli.command {
+        Command::Compile(a) => compile::run(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Failure::Rejected) => ExitCode::from(1),
+        Err(Failure::Usage(msg)) => {
+            eprintln!("error: {msg}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// Writes `text` to `-o PATH` or stdout.
+pub fn write_output(output: Option<&std::path::Path>, text: &str) -> Result<(), Failure> {
+    use std::io::Write;
+    match output {
+        Some(p) => std::fs::write(p, text).map_err(|e| Failure::io(p, e)),
+        None => {
+            let mut out = std::io::stdout().lock();
+            out.write_all(text.as_bytes()).map_err(|e| Failure::Usage(format!("cannot write to stdout: {e}")))
+        }
+    }
+}
