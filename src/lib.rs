@@ -16,6 +16,7 @@ pub mod diagnostics;
 pub mod landmarks;
 pub mod lexer;
 pub mod parser;
+pub mod pose;
 pub mod scene;
 pub mod token;
 
