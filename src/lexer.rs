@@ -116,7 +116,7 @@ pub fn lex(src: &str) -> Result<Vec<Token>, Diagnostics> {
                         )
                         .with_help(suggest(r.text)),
                     );
-                    i += 1;
+                    i = skip_payload(&raws, i + 1);
                     continue;
                 };
                 i += 1;
@@ -124,12 +124,7 @@ pub fn lex(src: &str) -> Result<Vec<Token>, Diagnostics> {
                     Ok(v) => v,
                     Err(d) => {
                         errs.push(d);
-                        // Skip the rest of the malformed payload.
-                        let mut j = i;
-                        while j < raws.len() && !matches!(raws[j].kind, Ok(Lex::Word)) {
-                            j += 1;
-                        }
-                        i = j;
+                        i = skip_payload(&raws, i);
                         continue;
                     }
                 };
@@ -146,7 +141,7 @@ pub fn lex(src: &str) -> Result<Vec<Token>, Diagnostics> {
                     )
                     .with_help("payloads follow `point` (@ID, (x, y), or (x, y, z) -> (dx, dy, dz)), `palm` (@ID or (x, y)) and `pinch` (a width in metres)"),
                 );
-                i += 1;
+                i = skip_payload(&raws, i + 1);
             }
         }
     }
@@ -155,6 +150,15 @@ pub fn lex(src: &str) -> Result<Vec<Token>, Diagnostics> {
     } else {
         Err(errs)
     }
+}
+
+/// Skips the rest of a malformed or stray payload: up to the next word
+/// (so one mistake gives one diagnostic, not one per number).
+fn skip_payload(raws: &[Raw], mut i: usize) -> usize {
+    while i < raws.len() && !matches!(raws[i].kind, Ok(Lex::Word)) {
+        i += 1;
+    }
+    i
 }
 
 /// Parses the payload after keyword `term`, starting at raw index `i`.
@@ -211,7 +215,7 @@ fn lex_payload(term: Terminal, raws: &[Raw], i: usize, kw_end: usize) -> Result<
                     }
                     n => Err(Diagnostic::error(
                         "E0004",
-                        format!("`{}` takes a table point (x, y){}, found {n} numbers", term.keyword(), if term == Terminal::Point { " or a ray (x, y, z) -> (dx, dy, dz)" } else { "" }),
+                        format!("`{}` takes a table point (x, y){}, found {n} number{}", term.keyword(), if term == Terminal::Point { " or a ray (x, y, z) -> (dx, dy, dz)" } else { "" }, if n == 1 { "" } else { "s" }),
                         span(raws[i].start, end),
                         "malformed payload",
                     )

@@ -183,6 +183,9 @@ fn hint_for(found: &Token, prev: Option<&Token>, open: &[&Token], expected: &[St
     if found.terminal == Terminal::End && open.is_empty() {
         return "remove this `end`, or open a loop or branch before it".into();
     }
+    if exp == ["yes"] {
+        return "a count closes with thumb-up, e.g. `end three yes`; after the `end` of a repeat loop a `point` is read as the digit 1".into();
+    }
     if exp.contains(&"two") && exp.contains(&"yes") && !exp.contains(&"point") {
         return "a count is ten* then one digit then thumb-up, e.g. `ten three yes` for 23".into();
     }
