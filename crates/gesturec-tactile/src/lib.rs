@@ -1,1 +1,22 @@
-//! Tactile nudges (issue 5). Work in progress: see crates/gesturec-tactile.
+//! Tactile nudges (issue 5): a multi-agent interpretation of force impulses
+//! ("nudges") on a robot's end effector that reshape its running periodic
+//! trajectory, after Voyles & Khosla, "Tactile gestures for human/robot
+//! interaction". See docs/tactile.md.
+//!
+//! Stages: [`forces`] (input) → [`recognise`] + [`features`] (gesture
+//! recognisers) → [`agents`] (interpretation agents: [`fuzzy`] models feeding
+//! a [`neuron`]; [`contact`]; [`confusion`]) on a [`blackboard`] →
+//! [`trajectory`] changes; [`engine`] runs them, [`operator`] simulates a
+//! person nudging, [`eval`] measures, [`cli`] is the command line.
+
+pub mod agents;
+pub mod blackboard;
+pub mod confusion;
+pub mod contact;
+pub mod engine;
+pub mod features;
+pub mod forces;
+pub mod fuzzy;
+pub mod neuron;
+pub mod recognise;
+pub mod trajectory;
