@@ -63,14 +63,22 @@ impl Blackboard {
     /// An agent posts its confidence; if it fires and beats the leading
     /// contender of this round, it becomes the leading contender.
     pub fn post(&mut self, name: &str, group: &str, confidence: f64, fires: bool) {
-        self.postings.insert(
-            name.to_string(),
-            Posting {
-                group: group.to_string(),
-                confidence,
-                fires,
-            },
-        );
+        match self.postings.get_mut(name) {
+            Some(p) if p.group == group => {
+                p.confidence = confidence;
+                p.fires = fires;
+            }
+            _ => {
+                self.postings.insert(
+                    name.to_string(),
+                    Posting {
+                        group: group.to_string(),
+                        confidence,
+                        fires,
+                    },
+                );
+            }
+        }
         if fires {
             let beats = match &self.contender {
                 None => true,

@@ -20,3 +20,6 @@ pub mod fuzzy;
 pub mod neuron;
 pub mod recognise;
 pub mod trajectory;
+pub mod cli;
+pub mod eval;
+pub mod operator;
