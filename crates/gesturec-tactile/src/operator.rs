@@ -246,7 +246,10 @@ impl Operator {
                             })
                             .collect();
                         let i = self.pick(&idx)?;
-                        let dir = sub(c, vertex(i));
+                        // inward along the diagonal toward the opposite corner
+                        // (from bottom-right: toward top-left, along the hypotenuse)
+                        let r = sub(vertex(i), c);
+                        let dir = [-r[0].signum() * w, -r[1].signum() * h];
                         Some(Gesture { at: Some(at_vertex(i)), dir, hold: false })
                     }
                     Shape::Cross => {
@@ -290,27 +293,33 @@ impl Operator {
                         sides.push((i, [0.0, r[1].signum() * out]));
                     }
                 }
-                // one sample per side of the centre, alternating
-                let pos: Vec<(usize, V2)> = {
-                    let a = sides.iter().find(|(_, d)| d[0] + d[1] > 0.0).copied();
-                    let b = sides.iter().find(|(_, d)| d[0] + d[1] < 0.0).copied();
-                    a.into_iter().chain(b).collect()
-                };
-                let mut choice: Vec<(usize, V2)> = pos.clone();
-                if grow && choice.len() < 2 {
+                // one class per side of the centre, alternating between them
+                let mut classes: Vec<Vec<(usize, V2)>> = Vec::new();
+                let pos: Vec<(usize, V2)> = sides.iter().copied().filter(|(_, d)| d[0] + d[1] > 0.0).collect();
+                let neg: Vec<(usize, V2)> = sides.iter().copied().filter(|(_, d)| d[0] + d[1] < 0.0).collect();
+                for cl in [pos, neg] {
+                    if !cl.is_empty() {
+                        classes.push(cl);
+                    }
+                }
+                if grow && classes.len() < 2 {
                     // only one such side (the triangle): alternate with a push
                     // further along a side in the direction of motion (force A)
+                    let mut a_class = Vec::new();
                     for i in 0..n {
                         let (a, b) = path.segment(i);
                         let d = sub(b, a);
                         let along_axis = if horizontal { d[1].abs() < 1e-9 } else { d[0].abs() < 1e-9 };
                         if along_axis && norm(d) > 0.5 * w.min(h) {
-                            choice.push((i, seg_dir(i)));
-                            break;
+                            a_class.push((i, seg_dir(i)));
                         }
                     }
+                    if !a_class.is_empty() {
+                        classes.push(a_class);
+                    }
                 }
-                let (i, dir) = self.pick(&choice)?;
+                let class = self.pick(&classes.iter().map(|c| c.as_slice()).collect::<Vec<_>>())?.to_vec();
+                let (i, dir) = self.soonest(robot, &class, mid)?;
                 Some(Gesture { at: Some(on_segment(&path, i, mid)), dir, hold: false })
             }
             _ => {
@@ -324,6 +333,16 @@ impl Operator {
                 Some(Gesture { at: Some(on_segment(&path, i, mid)), dir, hold: false })
             }
         }
+    }
+
+    /// The candidate the robot reaches first (at fraction `u` of its segment).
+    fn soonest(&self, robot: &Robot, cands: &[(usize, V2)], u: f64) -> Option<(usize, V2)> {
+        let path = robot.path();
+        cands.iter().copied().min_by(|a, b| {
+            let da = path.wrap(on_segment(path, a.0, u) - robot.arc() - 0.1);
+            let db = path.wrap(on_segment(path, b.0, u) - robot.arc() - 0.1);
+            da.total_cmp(&db)
+        })
     }
 
     fn longest_segments(&self, path: &Path) -> Vec<usize> {
