@@ -143,6 +143,9 @@ impl AgentConfig {
 pub struct Config {
     #[serde(default = "default_hyst")]
     pub hysteresis: f64,
+    /// See [`Blackboard::token_memory`].
+    #[serde(default)]
+    pub token_memory: f64,
     #[serde(default)]
     pub recogniser: RecogniserConfig,
     pub agents: Vec<AgentConfig>,
@@ -166,6 +169,7 @@ impl Config {
         // rather than panic should it ever be broken.
         Config::from_json(DEFAULT_CONFIG).unwrap_or(Config {
             hysteresis: default_hyst(),
+            token_memory: 0.0,
             recogniser: RecogniserConfig::default(),
             agents: Vec::new(),
         })
@@ -173,6 +177,9 @@ impl Config {
     pub fn validate(&self) -> Result<(), String> {
         if !(self.hysteresis.is_finite() && self.hysteresis >= 0.0) {
             return Err("hysteresis must be >= 0".into());
+        }
+        if !(self.token_memory.is_finite() && self.token_memory >= 0.0) {
+            return Err("token_memory must be >= 0".into());
         }
         let mut names = Vec::new();
         for a in &self.agents {

@@ -39,6 +39,11 @@ pub struct Blackboard {
     filters: BTreeMap<String, Vec<ContactFilter>>,
     /// A challenger must beat the token holder's confidence by this margin.
     pub hysteresis: f64,
+    /// The holder defends with at least its winning confidence, decaying
+    /// with this time constant (s), even if its own confidence was consumed
+    /// by its action (0 = defend with the current posting only).
+    pub token_memory: f64,
+    won: Option<(f64, f64)>,
     /// The robot's state, posted by the engine.
     pub shape: Shape,
     pub params: Params,
@@ -54,6 +59,8 @@ impl Blackboard {
             sensors: BTreeMap::new(),
             filters: BTreeMap::new(),
             hysteresis,
+            token_memory: 0.0,
+            won: None,
             shape,
             params,
             time: 0.0,
@@ -109,15 +116,26 @@ impl Blackboard {
     pub fn arbitrate(&mut self) -> Option<Award> {
         let (name, conf) = self.contender.take()?;
         match self.token.clone() {
-            Some(holder) if holder == name => Some(Award {
+            Some(holder) if holder == name => {
+                self.won = Some((self.time, conf));
+                Some(Award {
                 winner: name,
                 confidence: conf,
                 previous: Some(holder),
-            }),
+            })
+            }
             holder => {
-                let held = holder.as_deref().map_or(0.0, |h| self.confidence_of(h));
+                let posted = holder.as_deref().map_or(0.0, |h| self.confidence_of(h));
+                let remembered = match self.won {
+                    Some((t, c)) if self.token_memory > 0.0 && self.time >= t => {
+                        c * (-(self.time - t) / self.token_memory).exp()
+                    }
+                    _ => 0.0,
+                };
+                let held = posted.max(remembered);
                 if conf > held + self.hysteresis {
                     self.token = Some(name.clone());
+                    self.won = Some((self.time, conf));
                     Some(Award {
                         winner: name,
                         confidence: conf,
@@ -164,6 +182,9 @@ impl Blackboard {
         self.postings.remove(name);
         self.sensors.remove(name);
         self.filters.remove(name);
+        if self.token.as_deref() == Some(name) {
+            self.won = None;
+        }
         if self.contender.as_ref().is_some_and(|(n, _)| n == name) {
             self.contender = None;
         }
@@ -190,6 +211,21 @@ mod tests {
         assert_eq!(w.winner, "b");
         assert_eq!(b.token_holder(), Some("b"));
         assert!(b.contender().is_none());
+    }
+
+    #[test]
+    fn holder_remembers_its_win() {
+        let mut b = board();
+        b.token_memory = 5.0;
+        b.post("w", "param", 0.7, true);
+        b.arbitrate();
+        // the winner's own confidence is consumed by its action
+        b.post("w", "param", 0.0, false);
+        b.post("r", "shape", 0.65, true);
+        assert!(b.arbitrate().is_none(), "defends with its remembered 0.7");
+        b.time = 10.0;
+        b.post("r", "shape", 0.65, true);
+        assert_eq!(b.arbitrate().unwrap().winner, "r");
     }
 
     #[test]

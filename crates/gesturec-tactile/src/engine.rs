@@ -121,7 +121,8 @@ pub struct Session {
 impl Session {
     pub fn new(shape: Shape, params: Params, config: &Config, options: RunOptions) -> Result<Session, String> {
         params.validate()?;
-        let board = Blackboard::new(shape, params, config.hysteresis);
+        let mut board = Blackboard::new(shape, params, config.hysteresis);
+        board.token_memory = config.token_memory;
         let network = Network::from_config(config, board)?;
         Ok(Session {
             robot: Robot::new(shape, params),

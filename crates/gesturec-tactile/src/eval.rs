@@ -58,6 +58,8 @@ pub struct TrialResult {
     pub nudges: usize,
     pub changes_needed: usize,
     pub changes_made: usize,
+    /// The changes as they happened, e.g. "12.3 shape triangle->rectangle".
+    pub log: Vec<String>,
     pub final_shape: Shape,
     pub final_width: f64,
     pub final_height: f64,
@@ -132,21 +134,30 @@ fn draw(rng: &mut ChaCha8Rng, op: &OperatorConfig) -> (Shape, Params, Goal, Stri
         let moving = [Shape::Rectangle, Shape::Triangle, Shape::Pickplace, Shape::Cross];
         let shape = moving[rng.random_range(0..4usize)];
         let (shape, name) = match which {
+            // goals stay reachable: dimensions >= 0.1 m, thickness >= 0.02 m
+            // and below the other dimensions
             0 | 1 => {
                 goal.width = params.width + sign * k as f64 * op.length_step;
                 (shape, "width")
             }
             2 | 3 => {
                 goal.height = params.height + sign * k as f64 * op.length_step;
+                if goal.height < 0.1 {
+                    goal.height = params.height + k as f64 * op.length_step;
+                }
                 (shape, "height")
             }
             _ => {
                 goal.thickness = params.thickness + sign * k as f64 * op.thickness_step;
+                if goal.thickness < 0.02 + 1e-9 {
+                    goal.thickness = params.thickness + k as f64 * op.thickness_step;
+                }
                 (Shape::Cross, "thickness")
             }
         };
         goal.shape = shape;
-        let cat = format!("{name}{} {shape}", if grow { "+" } else { "-" });
+        let grew = goal.width > params.width || goal.height > params.height || goal.thickness > params.thickness;
+        let cat = format!("{name}{} {shape}", if grew { "+" } else { "-" });
         (shape, params, goal, cat, k)
     }
 }
@@ -173,6 +184,7 @@ pub fn run_trial(
     let mut op = Operator::new(goal, opts.operator.clone(), seed);
     let mut events = Vec::new();
     let mut changes = 0;
+    let mut log = Vec::new();
     let mut done_at: Option<f64> = None;
     let mut i = 0usize;
     let t_max = 600.0;
@@ -182,6 +194,13 @@ pub fn run_trial(
         let f = op.force(t, session.robot());
         session.push_sample(&Sample { t, f }, &mut events);
         changes += count_changes(&events);
+        for e in &events {
+            match e {
+                Event::Shape { t, from, to, .. } => log.push(format!("{t:.2} shape {from}->{to}")),
+                Event::Param { t, name, from, to, .. } => log.push(format!("{t:.2} {name} {from:.3}->{to:.3}")),
+                _ => {}
+            }
+        }
         events.clear();
         let idle = !op.busy() && !session.in_impulse();
         if idle && done_at.is_none() && (op.satisfied(session.robot()) || op.nudges >= opts.max_nudges) {
@@ -218,6 +237,7 @@ pub fn run_trial(
         nudges: op.nudges,
         changes_needed,
         changes_made: changes,
+        log,
         final_shape: fs,
         final_width: fw,
         final_height: fh,

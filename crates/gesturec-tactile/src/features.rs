@@ -75,7 +75,7 @@ impl Default for FeatureConfig {
         FeatureConfig {
             strong: [4.0, 10.0],
             long: [1.3, 1.9],
-            perp_vert_deg: [15.0, 30.0],
+            perp_vert_deg: [12.0, 25.0],
             diag_deg: [20.0, 35.0],
             perp_vel_deg: [25.0, 50.0],
             along_vel_deg: [35.0, 60.0],

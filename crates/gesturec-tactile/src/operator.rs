@@ -196,8 +196,8 @@ impl Operator {
                 if cur == Shape::Null {
                     let sgn = if self.k % 2 == 0 { 1.0 } else { -1.0 };
                     let dir = match goal {
-                        Shape::Rectangle => [w * sgn, h * sgn],
-                        Shape::Triangle => [-w * sgn, h * sgn],
+                        Shape::Rectangle => [sgn, sgn],
+                        Shape::Triangle => [-sgn, sgn],
                         Shape::Cross => [sgn, 0.0],
                         Shape::Pickplace => [0.0, sgn],
                         Shape::Null => return None,
@@ -231,7 +231,8 @@ impl Operator {
                             let i = self.pick(&idx)?;
                             let v = vertex(i);
                             let r = sub(v, c);
-                            let dir = [r[0].signum() * w, r[1].signum() * h];
+                            // toward the corners of a very large square
+                            let dir = [r[0].signum(), r[1].signum()];
                             Some(Gesture { at: Some(at_vertex(i)), dir, hold: false })
                         }
                     }
