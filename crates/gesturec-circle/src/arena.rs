@@ -1,0 +1,434 @@
+//! Arena: the synthesizer of test arenas (a seeded simulation of the thesis's
+//! set-up, chapter 4).
+//!
+//! Takes: a seed, a robot layout, the block of robots to circle, the command
+//! and the tracker model (pixel noise, dropouts, outliers, frame jitter). Gives:
+//! an arena in the input format plus its ground truth. A user (eye height, arm
+//! length) stands at the origin facing +y (the user's right is +x); robots
+//! stand on the floor on a polar grid in front of the user, each with a pinhole
+//! camera low on its body looking up at the user. The hand is always on the
+//! eye-hand line of the point being aimed at: during the selection the aimed
+//! point runs once around a closed curve that contains the intended robots'
+//! cameras and no other camera (so the line sweeps a closed curve on the floor
+//! around them), then the hand points to a target on the user's left or right.
+//! Face and hand are projected into every robot's image. Never: reads the
+//! clock or OS randomness (same seed, same arena), or leaks the ground truth
+//! into the frames.
+
+use crate::command::Direction;
+use crate::input::{Arena, Face, Frame, RobotInput};
+use crate::rng::Rng;
+use serde::Serialize;
+use std::f64::consts::{PI, TAU};
+
+type V3 = [f64; 3];
+
+fn sub(a: V3, b: V3) -> V3 {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+fn add(a: V3, b: V3) -> V3 {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+fn mul(a: V3, k: f64) -> V3 {
+    [a[0] * k, a[1] * k, a[2] * k]
+}
+fn dot(a: V3, b: V3) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+fn cross3(a: V3, b: V3) -> V3 {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+fn norm(a: V3) -> f64 {
+    dot(a, a).sqrt()
+}
+fn unit(a: V3) -> V3 {
+    let n = norm(a);
+    if n > 0.0 {
+        mul(a, 1.0 / n)
+    } else {
+        a
+    }
+}
+fn lerp(a: V3, b: V3, s: f64) -> V3 {
+    add(a, mul(sub(b, a), s))
+}
+/// Minimum-jerk progress 0 -> 1.
+fn minjerk(s: f64) -> f64 {
+    let s = s.clamp(0.0, 1.0);
+    s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
+}
+
+/// Robots on a polar grid around the user: `rows` arcs at radii r0, r0+dr, ...,
+/// `cols` robots per arc at azimuths spaced `dphi` radians, centred on the
+/// user's forward direction. Column 0 is farthest to the user's left.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Layout {
+    pub rows: usize,
+    pub cols: usize,
+    pub r0: f64,
+    pub dr: f64,
+    pub dphi: f64,
+}
+
+impl Layout {
+    /// The thesis's four robots side by side, 2 m in front of the user, about
+    /// 0.6 m apart (Table 4.1; robot 1 is farthest to the user's left).
+    pub fn thesis() -> Self {
+        Layout { rows: 1, cols: 4, r0: 2.0, dr: 0.8, dphi: 0.3 }
+    }
+    /// 20 robots: two arcs of ten.
+    pub fn twenty() -> Self {
+        Layout { rows: 2, cols: 10, r0: 1.5, dr: 0.5, dphi: 0.19 }
+    }
+    /// 100 robots: five arcs of twenty.
+    pub fn hundred() -> Self {
+        Layout { rows: 5, cols: 20, r0: 1.3, dr: 0.35, dphi: 0.125 }
+    }
+    pub fn count(&self) -> usize {
+        self.rows * self.cols
+    }
+    pub fn id(&self, row: usize, col: usize) -> String {
+        format!("r{}", row * self.cols + col + 1)
+    }
+}
+
+/// The tracker and camera model.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Sensor {
+    pub width: f64,
+    pub height: f64,
+    pub focal_px: f64,
+    /// Camera height above the floor (m).
+    pub camera_height: f64,
+    /// Gaussian pixel noise (sigma, px) on hand and face positions.
+    pub noise_px: f64,
+    /// Relative noise on the face box size.
+    pub size_noise: f64,
+    pub hand_dropout: f64,
+    pub face_dropout: f64,
+    /// Probability that the hand tracker reports the face instead of the hand.
+    pub outlier_rate: f64,
+    /// Frame rate and timing jitter (s), probability a frame is dropped.
+    pub rate_hz: f64,
+    pub jitter_s: f64,
+    pub frame_drop: f64,
+    /// Robot position jitter on the floor (m, uniform +-).
+    pub position_jitter: f64,
+}
+
+impl Default for Sensor {
+    fn default() -> Self {
+        Sensor {
+            width: 640.0,
+            height: 480.0,
+            focal_px: 500.0,
+            camera_height: 0.3,
+            noise_px: 3.0,
+            size_noise: 0.04,
+            hand_dropout: 0.05,
+            face_dropout: 0.05,
+            outlier_rate: 0.005,
+            rate_hz: 30.0,
+            jitter_s: 0.004,
+            frame_drop: 0.02,
+            position_jitter: 0.03,
+        }
+    }
+}
+
+/// What to synthesize.
+#[derive(Debug, Clone, Serialize)]
+pub struct Scenario {
+    pub seed: u64,
+    pub layout: Layout,
+    pub sensor: Sensor,
+    /// Inclusive row and column ranges of the circled block.
+    pub rows: (usize, usize),
+    pub cols: (usize, usize),
+    pub command: Direction,
+    /// How long the user waits after circling before pointing (s); the
+    /// robots' selection interval should fit in it.
+    pub wait_after_circle: f64,
+}
+
+/// The ground truth of a synthesized arena.
+#[derive(Debug, Clone, Serialize)]
+pub struct Truth {
+    pub selected: Vec<String>,
+    pub command: Direction,
+    pub seed: u64,
+    pub eye_height: f64,
+    pub arm_length: f64,
+    /// Robot floor positions (x to the user's right, y forward), in id order.
+    pub positions: Vec<(String, [f64; 2])>,
+    /// When the circle was drawn and when the pointing ended.
+    pub circle: (f64, f64),
+    pub point: (f64, f64),
+}
+
+struct Camera {
+    c: V3,
+    r: V3,
+    d: V3,
+    f: V3,
+}
+
+impl Camera {
+    fn looking_at(c: V3, target: V3) -> Camera {
+        let f = unit(sub(target, c));
+        let r = unit(cross3(f, [0.0, 0.0, 1.0]));
+        let d = cross3(f, r);
+        Camera { c, r, d, f }
+    }
+    /// Pixel position and depth, if in front of the camera.
+    fn project(&self, p: V3, s: &Sensor) -> Option<(f64, f64, f64)> {
+        let q = sub(p, self.c);
+        let z = dot(q, self.f);
+        if z < 0.05 {
+            return None;
+        }
+        let u = s.width / 2.0 + s.focal_px * dot(q, self.r) / z;
+        let v = s.height / 2.0 + s.focal_px * dot(q, self.d) / z;
+        Some((u, v, z))
+    }
+}
+
+/// The superellipse exponent: as round as possible while the corner robots of
+/// the block stay well inside.
+fn exponent(kr: usize, kc: usize) -> f64 {
+    let x = (kr as f64 - 1.0) / kr as f64;
+    let y = (kc as f64 - 1.0) / kc as f64;
+    let mut p = 3.0;
+    while p < 24.0 && x.powf(p) + y.powf(p) > 0.55 {
+        p += 0.5;
+    }
+    p
+}
+
+/// Synthesize an arena and its ground truth.
+pub fn synthesize(sc: &Scenario) -> (Arena, Truth) {
+    let lay = sc.layout;
+    let sen = sc.sensor;
+    let mut rng = Rng::derive(sc.seed, 1);
+    let eye_h = rng.range(1.5, 1.75);
+    let arm = rng.range(0.6, 0.72);
+    let eye: V3 = [0.0, 0.0, eye_h];
+    let face_pt: V3 = [0.0, 0.02, eye_h - 0.02];
+    let ch = sen.camera_height;
+
+    // Robots.
+    let mut robots: Vec<(String, V3)> = Vec::new();
+    for row in 0..lay.rows {
+        for col in 0..lay.cols {
+            let r = lay.r0 + lay.dr * row as f64;
+            let phi = (col as f64 - (lay.cols as f64 - 1.0) / 2.0) * lay.dphi;
+            let j = sen.position_jitter;
+            let x = r * phi.sin() + rng.range(-j, j);
+            let y = r * phi.cos() + rng.range(-j, j);
+            robots.push((lay.id(row, col), [x, y, ch]));
+        }
+    }
+    let (ra, rb) = (sc.rows.0.min(lay.rows - 1), sc.rows.1.min(lay.rows - 1).max(sc.rows.0.min(lay.rows - 1)));
+    let (ca, cb) = (sc.cols.0.min(lay.cols - 1), sc.cols.1.min(lay.cols - 1).max(sc.cols.0.min(lay.cols - 1)));
+    let kr = rb - ra + 1;
+    let kc = cb - ca + 1;
+    let rc = lay.r0 + lay.dr * (ra + rb) as f64 / 2.0;
+    let hr = lay.dr * kr as f64 / 2.0;
+    let phic = ((ca + cb) as f64 / 2.0 - (lay.cols as f64 - 1.0) / 2.0) * lay.dphi;
+    let hphi = lay.dphi * kc as f64 / 2.0;
+    let p = exponent(kr, kc);
+    // Hand-drawn wobble: a low-frequency radial perturbation, small against
+    // the half spacing between robots.
+    let wob_a = [rng.range(-0.04, 0.04), rng.range(-0.04, 0.04)];
+    let wob_ph = [rng.range(0.0, TAU), rng.range(0.0, TAU)];
+    let curve = |tau: f64| -> V3 {
+        let (c, s) = (tau.cos(), tau.sin());
+        let g = |x: f64| x.signum() * x.abs().powf(2.0 / p);
+        let w = 1.0 + wob_a[0] * (2.0 * tau + wob_ph[0]).sin() + wob_a[1] * (3.0 * tau + wob_ph[1]).sin();
+        let r = rc + hr * g(c) * w;
+        let phi = phic + hphi * g(s) * w;
+        [r * phi.sin(), r * phi.cos(), ch]
+    };
+    // Aimed point -> hand on the eye-hand line, at (nearly) arm's length.
+    let reach_wobble = rng.range(0.0, TAU);
+    let hand_on_line = |q: V3, t: f64| -> V3 {
+        let s = arm * (0.93 + 0.04 * (1.3 * t + reach_wobble).sin());
+        add(eye, mul(unit(sub(q, eye)), s))
+    };
+
+    // Timeline.
+    let rest: V3 = [0.22, 0.06, eye_h - 0.78];
+    let t_raise = rng.range(1.2, 1.8);
+    let d_raise = rng.range(0.5, 0.75);
+    let aim_hold = rng.range(0.0, 0.4);
+    let tau0 = rng.range(0.0, TAU);
+    let dir = if rng.chance(0.5) { 1.0 } else { -1.0 };
+    let turns = 1.0 + rng.range(-0.06, 0.12);
+    // Loop length at the hand, to set a natural drawing speed.
+    let mut hand_len = 0.0;
+    let mut prev = hand_on_line(curve(tau0), 0.0);
+    for k in 1..=200 {
+        let h = hand_on_line(curve(tau0 + dir * TAU * k as f64 / 200.0), 0.0);
+        hand_len += norm(sub(h, prev));
+        prev = h;
+    }
+    let d_circle = (hand_len / rng.range(0.3, 0.5)).clamp(1.5, 3.5);
+    let t_c0 = t_raise + d_raise + aim_hold;
+    let t_c1 = t_c0 + d_circle;
+    let t_p0 = t_c1 + sc.wait_after_circle + rng.range(0.0, 0.4);
+    let d_point = rng.range(0.5, 0.8);
+    let t_p1 = t_p0 + d_point;
+    let t_l0 = t_p1 + rng.range(1.0, 1.5);
+    let t_l1 = t_l0 + rng.range(0.6, 0.8);
+    let t_end = t_l1 + 3.0;
+    let side = match sc.command {
+        Direction::Left => -1.0,
+        Direction::Right => 1.0,
+    };
+    let target: V3 = [side * rng.range(1.8, 2.6), rng.range(0.2, 1.0), 0.0];
+    let point_hand = add(eye, mul(unit(sub(target, eye)), arm * 0.95));
+    let circle_at = |s: f64, t: f64| -> V3 {
+        let pr = 0.8 * s + 0.2 * (s - (TAU * s).sin() / TAU);
+        hand_on_line(curve(tau0 + dir * TAU * turns * pr), t)
+    };
+    let start_hand = circle_at(0.0, t_c0);
+    let end_hand = circle_at(1.0, t_c1);
+    let hand_at = |t: f64| -> V3 {
+        if t < t_raise {
+            rest
+        } else if t < t_raise + d_raise {
+            lerp(rest, start_hand, minjerk((t - t_raise) / d_raise))
+        } else if t < t_c0 {
+            start_hand
+        } else if t < t_c1 {
+            circle_at((t - t_c0) / d_circle, t)
+        } else if t < t_p0 {
+            end_hand
+        } else if t < t_p1 {
+            lerp(end_hand, point_hand, minjerk((t - t_p0) / d_point))
+        } else if t < t_l0 {
+            point_hand
+        } else if t < t_l1 {
+            lerp(point_hand, rest, minjerk((t - t_l0) / (t_l1 - t_l0)))
+        } else {
+            rest
+        }
+    };
+
+    // Frames per robot.
+    let aim: V3 = [0.0, 0.0, eye_h - 0.25];
+    let mut inputs = Vec::new();
+    for (ri, (id, c)) in robots.iter().enumerate() {
+        let mut rr = Rng::derive(sc.seed, 1000 + ri as u64);
+        let cam = Camera::looking_at(*c, aim);
+        let face_latency = rr.range(0.2, 1.0);
+        let offset = rr.range(0.0, 1.0 / sen.rate_hz);
+        let mut frames: Vec<Frame> = Vec::new();
+        let n = (t_end * sen.rate_hz).ceil() as usize;
+        for k in 0..n {
+            if rr.chance(sen.frame_drop) {
+                continue;
+            }
+            let mut t = offset + k as f64 / sen.rate_hz + rr.gauss(sen.jitter_s);
+            if let Some(last) = frames.last() {
+                t = t.max(last.t + 1e-3);
+            }
+            t = t.max(0.0);
+            let fp = cam.project(face_pt, &sen);
+            let hp = cam.project(hand_at(t), &sen);
+            let in_img = |u: f64, v: f64| u >= 0.0 && v >= 0.0 && u < sen.width && v < sen.height;
+            let face = match fp {
+                Some((u, v, z)) if in_img(u, v) && t >= face_latency && !rr.chance(sen.face_dropout) => Some(Face {
+                    u: u + rr.gauss(sen.noise_px),
+                    v: v + rr.gauss(sen.noise_px),
+                    size: (sen.focal_px * 0.16 / z) * (1.0 + rr.gauss(sen.size_noise)),
+                }),
+                _ => None,
+            };
+            let hand = match hp {
+                Some((u, v, _)) if in_img(u, v) && !rr.chance(sen.hand_dropout) => {
+                    if let (true, Some((fu, fv, _))) = (rr.chance(sen.outlier_rate), fp) {
+                        Some([fu + rr.gauss(sen.noise_px), fv + rr.gauss(sen.noise_px)])
+                    } else {
+                        Some([u + rr.gauss(sen.noise_px), v + rr.gauss(sen.noise_px)])
+                    }
+                }
+                _ => None,
+            };
+            frames.push(Frame { t, face, hand });
+        }
+        inputs.push(RobotInput { id: id.clone(), frames, skipped: Vec::new() });
+    }
+    let mut selected = Vec::new();
+    for row in ra..=rb {
+        for col in ca..=cb {
+            selected.push(lay.id(row, col));
+        }
+    }
+    let truth = Truth {
+        selected,
+        command: sc.command,
+        seed: sc.seed,
+        eye_height: eye_h,
+        arm_length: arm,
+        positions: robots.iter().map(|(id, c)| (id.clone(), [c[0], c[1]])).collect(),
+        circle: (t_c0, t_c1),
+        point: (t_p0, t_p1),
+    };
+    let _ = PI;
+    (Arena { width: sen.width, height: sen.height, robots: inputs }, truth)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sc(seed: u64) -> Scenario {
+        Scenario {
+            seed,
+            layout: Layout::thesis(),
+            sensor: Sensor::default(),
+            rows: (0, 0),
+            cols: (1, 2),
+            command: Direction::Left,
+            wait_after_circle: 1.3,
+        }
+    }
+
+    #[test]
+    fn deterministic_for_a_seed() {
+        let (a, _) = synthesize(&sc(5));
+        let (b, _) = synthesize(&sc(5));
+        assert_eq!(a, b);
+        let (c, _) = synthesize(&sc(6));
+        assert_ne!(a, c);
+    }
+
+    #[test]
+    fn frames_are_in_time_order_and_faces_scale_with_distance() {
+        let (a, t) = synthesize(&sc(1));
+        assert_eq!(t.selected, vec!["r2".to_string(), "r3".to_string()]);
+        for r in &a.robots {
+            assert!(r.frames.windows(2).all(|w| w[0].t < w[1].t));
+            let faces: Vec<f64> = r.frames.iter().filter_map(|f| f.face.map(|x| x.size)).collect();
+            assert!(faces.len() > 100);
+            let mean = faces.iter().sum::<f64>() / faces.len() as f64;
+            // 0.16 m face, 500 px focal length, about 2.4 m away
+            assert!(mean > 25.0 && mean < 45.0, "{mean}");
+        }
+    }
+
+    #[test]
+    fn users_left_shows_on_image_right() {
+        let mut s = sc(2);
+        s.sensor.noise_px = 0.0;
+        s.sensor.hand_dropout = 0.0;
+        s.sensor.outlier_rate = 0.0;
+        let (a, t) = synthesize(&s);
+        // While pointing to the user's left, a robot in front sees the hand to
+        // the right of the face.
+        let r = &a.robots[1];
+        let f = r.frames.iter().find(|f| f.t > t.point.1 + 0.2 && f.face.is_some() && f.hand.is_some()).unwrap();
+        assert!(f.hand.unwrap()[0] > f.face.unwrap().u);
+    }
+}

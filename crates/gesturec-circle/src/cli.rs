@@ -1,0 +1,501 @@
+//! CLI: the `circle`, `circle-robot`, `circle-synth` and `circle-eval`
+//! subcommands, flattened into the `gesturec` binary.
+//!
+//! Takes: command-line arguments and the files they name. Gives: JSON reports
+//! on stdout or in a file, bad frames on stderr with their position, and exit
+//! codes 0 (ok), 1 (input rejected), 2 (usage or I/O error, e.g. the store is
+//! unreachable). Never: panics on outside input or talks to a store other than
+//! the one given.
+
+use crate::arena::{synthesize, Layout, Scenario, Sensor};
+use crate::command::Direction;
+use crate::config::Config;
+use crate::input::{self, Arena, InputError, RobotInput};
+use crate::robot::{run_live, run_robots, wall_ms, Pacing};
+use crate::store::{MemoryStore, RedisStore, Store};
+use clap::{Args, Subcommand, ValueEnum};
+use serde_json::{json, Value};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Decide which robots the user circled and the command they were given,
+    /// from every robot's face and hand tracks (arena JSON and/or one JSON-lines
+    /// file per robot). Prints JSON: `selected`, `command`, and per robot its
+    /// decision, readings, timestamped state transitions and skipped frames.
+    Circle(CircleArgs),
+    /// Run ONE robot as its own process against a shared Redis store, paced in
+    /// real time on the shared time base; prints that robot's JSON report.
+    CircleRobot(CircleRobotArgs),
+    /// Synthesize a seeded arena: a user circling some robots and pointing
+    /// left or right, seen by pinhole cameras low on every robot.
+    CircleSynth(CircleSynthArgs),
+    /// Measure the figures reported in docs/circle.md over seeded synthesized
+    /// trials (thesis protocol, 20 robots, 100 robots).
+    CircleEval(CircleEvalArgs),
+}
+
+/// Timer intervals of the agreement protocol (section 4.3.6).
+#[derive(Args, Debug, Clone)]
+pub struct TimerArgs {
+    /// Seconds from the first "selected" record during which other robots may
+    /// still declare themselves selected.
+    #[arg(long, default_value_t = 1.0)]
+    pub selection_interval: f64,
+    /// Seconds from the first command reading during which other readings are
+    /// still counted in the vote.
+    #[arg(long, default_value_t = 1.0)]
+    pub command_interval: f64,
+    /// Seconds in read-command without any reading before giving up (no command).
+    #[arg(long, default_value_t = 6.0)]
+    pub command_timeout: f64,
+    /// Seconds a selected robot works before returning to face finding.
+    #[arg(long, default_value_t = 3.0)]
+    pub work_time: f64,
+}
+
+impl TimerArgs {
+    pub fn config(&self) -> Result<Config, String> {
+        for (n, v) in [
+            ("--selection-interval", self.selection_interval),
+            ("--command-interval", self.command_interval),
+            ("--command-timeout", self.command_timeout),
+            ("--work-time", self.work_time),
+        ] {
+            if !(v.is_finite() && v >= 0.0 && v <= 3600.0) {
+                return Err(format!("{n} must be between 0 and 3600 seconds"));
+            }
+        }
+        Ok(Config {
+            selection_interval: self.selection_interval,
+            command_interval: self.command_interval,
+            command_timeout: self.command_timeout,
+            work_time: self.work_time,
+            ..Config::default()
+        })
+    }
+}
+
+#[derive(Args, Debug)]
+pub struct CircleArgs {
+    /// Arena JSON (format "gesturec-circle", version 1). Optional when every
+    /// robot is given with --robot.
+    pub arena: Option<PathBuf>,
+    /// A robot's JSON-lines stream, as ID=FILE (one frame object per line);
+    /// may be repeated; added to the robots of ARENA.
+    #[arg(long = "robot", value_name = "ID=FILE")]
+    pub robots: Vec<String>,
+    /// Where robots post and read their records: `memory` (in-process, the
+    /// default) or a Redis URL such as redis://127.0.0.1:6379.
+    #[arg(long, default_value = "memory")]
+    pub store: String,
+    /// Key namespace in a Redis store (default: a fresh name per run).
+    #[arg(long)]
+    pub round: Option<String>,
+    /// Write the JSON report here instead of stdout.
+    #[arg(short = 'o', long)]
+    pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub timers: TimerArgs,
+}
+
+#[derive(Args, Debug)]
+pub struct CircleRobotArgs {
+    /// This robot's id (letters, digits, '-', '_', '.').
+    #[arg(long)]
+    pub id: String,
+    /// Redis URL of the shared store, e.g. redis://127.0.0.1:6379 (or `memory`
+    /// to run the robot alone).
+    #[arg(long)]
+    pub store: String,
+    /// Name of the round: the key namespace shared by the robots of one run.
+    #[arg(long)]
+    pub round: String,
+    /// This robot's JSON-lines frames; `-` reads standard input.
+    #[arg(long)]
+    pub input: PathBuf,
+    /// Replay speed: frame time t is processed t/SPEED seconds after the
+    /// shared epoch (1 = real time; tests use more).
+    #[arg(long, default_value_t = 1.0)]
+    pub speed: f64,
+    /// Wall-clock milliseconds to wait past a timer before reading the store.
+    #[arg(long, default_value_t = 150)]
+    pub grace_ms: u64,
+    /// Seconds (time base) to keep listening after the input ends.
+    #[arg(long, default_value_t = 8.0)]
+    pub linger: f64,
+    /// Expiry of this round's keys in the store, in seconds.
+    #[arg(long, default_value_t = 600)]
+    pub ttl: u64,
+    /// Connection and command timeout in milliseconds.
+    #[arg(long, default_value_t = 2000)]
+    pub timeout_ms: u64,
+    /// Wall-clock epoch (Unix ms) of time 0; default: the first robot of the
+    /// round sets it to its start time and the others read it from the store.
+    #[arg(long)]
+    pub epoch_ms: Option<u64>,
+    /// Write the JSON report here instead of stdout.
+    #[arg(short = 'o', long)]
+    pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub timers: TimerArgs,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum CommandArg {
+    Left,
+    Right,
+}
+
+#[derive(Args, Debug)]
+pub struct CircleSynthArgs {
+    /// Seed of the simulation (same seed, same arena).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Robot layout: `thesis` (4 side by side), `20`, `100`, or
+    /// ROWSxCOLS:R0:DR:DPHI (metres, radians).
+    #[arg(long, default_value = "thesis")]
+    pub layout: String,
+    /// Circled rows, inclusive, 1-based: A-B or A.
+    #[arg(long, default_value = "1")]
+    pub rows: String,
+    /// Circled columns (robot 1 is farthest to the user's left), inclusive,
+    /// 1-based: A-B or A.
+    #[arg(long, default_value = "2-3")]
+    pub cols: String,
+    /// Which side the user points to, in the user's own left/right.
+    #[arg(long, value_enum, default_value = "left")]
+    pub command: CommandArg,
+    /// Tracker pixel noise (Gaussian sigma, px).
+    #[arg(long, default_value_t = 3.0)]
+    pub noise: f64,
+    /// Probability that the hand (and, separately, the face) is not found in a frame.
+    #[arg(long, default_value_t = 0.05)]
+    pub dropout: f64,
+    /// Probability that the hand tracker reports the face instead of the hand.
+    #[arg(long, default_value_t = 0.005)]
+    pub outliers: f64,
+    /// Seconds the user waits after circling before pointing.
+    #[arg(long, default_value_t = 1.3)]
+    pub wait: f64,
+    /// Write the arena JSON here (default stdout).
+    #[arg(short = 'o', long)]
+    pub out: Option<PathBuf>,
+    /// Also write one JSON-lines file per robot (ID.jsonl) into this directory.
+    #[arg(long)]
+    pub jsonl_dir: Option<PathBuf>,
+    /// Include the ground truth under a top-level "truth" key.
+    #[arg(long)]
+    pub truth: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct CircleEvalArgs {
+    /// Seed of the evaluation.
+    #[arg(long, default_value_t = 2012)]
+    pub seed: u64,
+    /// Tracker pixel noise (Gaussian sigma, px).
+    #[arg(long, default_value_t = 3.0)]
+    pub noise: f64,
+    /// Trials per selection of the thesis protocol (the thesis ran 5).
+    #[arg(long, default_value_t = 5)]
+    pub per_case: usize,
+    /// Trials with 20 robots (0 skips).
+    #[arg(long, default_value_t = 50)]
+    pub trials_20: usize,
+    /// Trials with 100 robots (0 skips).
+    #[arg(long, default_value_t = 50)]
+    pub trials_100: usize,
+    /// Also write the full report as JSON here.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+}
+
+fn fail(code: u8, msg: impl std::fmt::Display) -> ExitCode {
+    eprintln!("gesturec: {msg}");
+    ExitCode::from(code)
+}
+
+fn write_out(out: &Option<PathBuf>, v: &Value) -> Result<(), String> {
+    let text = serde_json::to_string_pretty(v).map_err(|e| e.to_string())? + "\n";
+    match out {
+        Some(p) => std::fs::write(p, text).map_err(|e| format!("cannot write {}: {e}", p.display())),
+        None => {
+            use std::io::Write;
+            std::io::stdout().write_all(text.as_bytes()).map_err(|e| e.to_string())
+        }
+    }
+}
+
+fn report_skipped(r: &RobotInput) {
+    for s in &r.skipped {
+        match s.line {
+            Some(l) => eprintln!("gesturec: robot {} frame {} (line {l}): skipped: {}", r.id, s.index, s.reason),
+            None => eprintln!("gesturec: robot {} frames[{}]: skipped: {}", r.id, s.index, s.reason),
+        }
+    }
+}
+
+enum Loaded {
+    Ok(Vec<RobotInput>),
+    Rejected(InputError),
+    Io(String),
+}
+
+fn read_text(p: &PathBuf) -> Result<String, String> {
+    if p.as_os_str() == "-" {
+        let mut s = String::new();
+        use std::io::Read;
+        std::io::stdin().read_to_string(&mut s).map_err(|e| format!("cannot read stdin: {e}"))?;
+        Ok(s)
+    } else {
+        std::fs::read_to_string(p).map_err(|e| format!("cannot read {}: {e}", p.display()))
+    }
+}
+
+fn load(args: &CircleArgs) -> Loaded {
+    let mut robots = Vec::new();
+    if let Some(p) = &args.arena {
+        let text = match read_text(p) {
+            Ok(t) => t,
+            Err(e) => return Loaded::Io(e),
+        };
+        match input::parse_arena(&text) {
+            Ok(Arena { robots: rs, .. }) => robots.extend(rs),
+            Err(e) => return Loaded::Rejected(e),
+        }
+    }
+    for spec in &args.robots {
+        let Some((id, file)) = spec.split_once('=') else {
+            return Loaded::Io(format!("--robot expects ID=FILE, got {spec:?}"));
+        };
+        if let Err(e) = input::validate_id(id) {
+            return Loaded::Rejected(InputError(e));
+        }
+        if robots.iter().any(|r: &RobotInput| r.id == id) {
+            return Loaded::Rejected(InputError(format!("duplicate robot id {id:?}")));
+        }
+        let text = match read_text(&PathBuf::from(file)) {
+            Ok(t) => t,
+            Err(e) => return Loaded::Io(e),
+        };
+        robots.push(input::parse_jsonl(id, &text));
+    }
+    if robots.is_empty() {
+        return Loaded::Io("no robots: give ARENA.json and/or --robot ID=FILE".into());
+    }
+    Loaded::Ok(robots)
+}
+
+fn open_store(spec: &str, round: &str, ttl: u64, timeout_ms: u64) -> Result<Box<dyn Store>, String> {
+    if spec == "memory" {
+        return Ok(Box::new(MemoryStore::new()));
+    }
+    if !(spec.starts_with("redis://") || spec.starts_with("rediss://") || spec.starts_with("redis+unix://")) {
+        return Err(format!("--store must be `memory` or a redis:// URL, got {spec:?}"));
+    }
+    RedisStore::connect(spec, round, ttl, Duration::from_millis(timeout_ms.max(1)))
+        .map(|s| Box::new(s) as Box<dyn Store>)
+        .map_err(|e| e.to_string())
+}
+
+fn circle(args: CircleArgs) -> ExitCode {
+    let cfg = match args.timers.config() {
+        Ok(c) => c,
+        Err(e) => return fail(2, e),
+    };
+    let robots = match load(&args) {
+        Loaded::Ok(r) => r,
+        Loaded::Rejected(e) => return fail(1, format!("input rejected: {e}")),
+        Loaded::Io(e) => return fail(2, e),
+    };
+    for r in &robots {
+        report_skipped(r);
+    }
+    let round = args.round.clone().unwrap_or_else(|| format!("circle-{}-{}", std::process::id(), wall_ms()));
+    let mut store = match open_store(&args.store, &round, 600, 2000) {
+        Ok(s) => s,
+        Err(e) => return fail(2, e),
+    };
+    let run = match run_robots(&robots, &cfg, store.as_mut()) {
+        Ok(r) => r,
+        Err(e) => return fail(2, e),
+    };
+    match write_out(&args.out, &run.report()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => fail(2, e),
+    }
+}
+
+fn circle_robot(args: CircleRobotArgs) -> ExitCode {
+    let cfg = match args.timers.config() {
+        Ok(c) => c,
+        Err(e) => return fail(2, e),
+    };
+    if let Err(e) = input::validate_id(&args.id) {
+        return fail(1, format!("input rejected: {e}"));
+    }
+    if !(args.speed.is_finite() && args.speed > 0.0 && args.speed <= 1000.0) {
+        return fail(2, "--speed must be in (0, 1000]");
+    }
+    if !(args.linger.is_finite() && (0.0..=3600.0).contains(&args.linger)) {
+        return fail(2, "--linger must be between 0 and 3600 seconds");
+    }
+    // Connect first: an unreachable store is an error before anything is read.
+    let mut store: Box<dyn Store> = match args.store.as_str() {
+        "memory" => Box::new(MemoryStore::new()),
+        spec => match open_store(spec, &args.round, args.ttl, args.timeout_ms) {
+            Ok(s) => s,
+            Err(e) => return fail(2, e),
+        },
+    };
+    let text = match read_text(&args.input) {
+        Ok(t) => t,
+        Err(e) => return fail(2, e),
+    };
+    let input = input::parse_jsonl(&args.id, &text);
+    report_skipped(&input);
+    let epoch_ms = match (args.epoch_ms, args.store.as_str()) {
+        (Some(e), _) => e,
+        (None, "memory") => wall_ms(),
+        (None, spec) => {
+            // The epoch lives in the store so every robot of the round shares it.
+            match RedisStore::connect(spec, &args.round, args.ttl, Duration::from_millis(args.timeout_ms.max(1)))
+                .and_then(|mut s| s.epoch(wall_ms()))
+            {
+                Ok(e) => e,
+                Err(e) => return fail(2, e),
+            }
+        }
+    };
+    let pacing = Pacing { epoch_ms, speed: args.speed, grace_ms: args.grace_ms, linger: args.linger };
+    let robot = match run_live(&input, &cfg, store.as_mut(), &pacing) {
+        Ok(r) => r,
+        Err(e) => return fail(2, e),
+    };
+    let mut rep = robot.report(&input.skipped);
+    if let Some(m) = rep.as_object_mut() {
+        m.insert("round_name".into(), json!(args.round));
+    }
+    match write_out(&args.out, &rep) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => fail(2, e),
+    }
+}
+
+fn parse_range(s: &str, n: usize, what: &str) -> Result<(usize, usize), String> {
+    let (a, b) = match s.split_once('-') {
+        Some((a, b)) => (a.trim().parse::<usize>(), b.trim().parse::<usize>()),
+        None => (s.trim().parse::<usize>(), s.trim().parse::<usize>()),
+    };
+    match (a, b) {
+        (Ok(a), Ok(b)) if a >= 1 && a <= b && b <= n => Ok((a - 1, b - 1)),
+        _ => Err(format!("--{what} {s:?}: expected A-B with 1 <= A <= B <= {n}")),
+    }
+}
+
+pub fn parse_layout(s: &str) -> Result<Layout, String> {
+    match s {
+        "thesis" | "4" => return Ok(Layout::thesis()),
+        "20" => return Ok(Layout::twenty()),
+        "100" => return Ok(Layout::hundred()),
+        _ => {}
+    }
+    let bad = || format!("--layout {s:?}: expected thesis, 20, 100 or ROWSxCOLS:R0:DR:DPHI");
+    let parts: Vec<&str> = s.split(':').collect();
+    if parts.len() != 4 {
+        return Err(bad());
+    }
+    let (r, c) = parts[0].split_once('x').ok_or_else(bad)?;
+    let rows: usize = r.parse().map_err(|_| bad())?;
+    let cols: usize = c.parse().map_err(|_| bad())?;
+    let nums: Vec<f64> = parts[1..].iter().map(|x| x.parse::<f64>()).collect::<Result<_, _>>().map_err(|_| bad())?;
+    if rows == 0 || cols == 0 || rows * cols > 10_000 || nums.iter().any(|x| !x.is_finite() || *x <= 0.0) {
+        return Err(bad());
+    }
+    Ok(Layout { rows, cols, r0: nums[0], dr: nums[1], dphi: nums[2] })
+}
+
+fn circle_synth(args: CircleSynthArgs) -> ExitCode {
+    let layout = match parse_layout(&args.layout) {
+        Ok(l) => l,
+        Err(e) => return fail(2, e),
+    };
+    let rows = match parse_range(&args.rows, layout.rows, "rows") {
+        Ok(r) => r,
+        Err(e) => return fail(2, e),
+    };
+    let cols = match parse_range(&args.cols, layout.cols, "cols") {
+        Ok(r) => r,
+        Err(e) => return fail(2, e),
+    };
+    for (n, v) in [("--dropout", args.dropout), ("--outliers", args.outliers)] {
+        if !(0.0..=1.0).contains(&v) {
+            return fail(2, format!("{n} must be a probability"));
+        }
+    }
+    if !(args.noise.is_finite() && args.noise >= 0.0) || !(args.wait.is_finite() && args.wait >= 0.0) {
+        return fail(2, "--noise and --wait must be non-negative");
+    }
+    let sensor = Sensor {
+        noise_px: args.noise,
+        hand_dropout: args.dropout,
+        face_dropout: args.dropout,
+        outlier_rate: args.outliers,
+        ..Sensor::default()
+    };
+    let command = match args.command {
+        CommandArg::Left => Direction::Left,
+        CommandArg::Right => Direction::Right,
+    };
+    let sc = Scenario { seed: args.seed, layout, sensor, rows, cols, command, wait_after_circle: args.wait };
+    let (arena, truth) = synthesize(&sc);
+    let extra = if args.truth {
+        Some(json!({"truth": truth, "scenario": sc}))
+    } else {
+        None
+    };
+    if let Some(dir) = &args.jsonl_dir {
+        if let Err(e) = std::fs::create_dir_all(dir) {
+            return fail(2, format!("cannot create {}: {e}", dir.display()));
+        }
+        for r in &arena.robots {
+            let p = dir.join(format!("{}.jsonl", r.id));
+            if let Err(e) = std::fs::write(&p, input::robot_to_jsonl(r)) {
+                return fail(2, format!("cannot write {}: {e}", p.display()));
+            }
+        }
+    }
+    match write_out(&args.out, &input::arena_to_json(&arena, extra)) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => fail(2, e),
+    }
+}
+
+fn circle_eval(args: CircleEvalArgs) -> ExitCode {
+    if !(args.noise.is_finite() && args.noise >= 0.0) {
+        return fail(2, "--noise must be non-negative");
+    }
+    let cfg = Config::default();
+    let rep = crate::eval::full(args.seed, args.noise, args.per_case, args.trials_20, args.trials_100, &cfg);
+    print!("{}", rep.text());
+    if let Some(p) = &args.json {
+        let v = serde_json::to_value(&rep).unwrap_or(Value::Null);
+        if let Err(e) = write_out(&Some(p.clone()), &v) {
+            return fail(2, e);
+        }
+    }
+    ExitCode::SUCCESS
+}
+
+/// Run one of the circle subcommands.
+pub fn run(cmd: Command) -> ExitCode {
+    match cmd {
+        Command::Circle(a) => circle(a),
+        Command::CircleRobot(a) => circle_robot(a),
+        Command::CircleSynth(a) => circle_synth(a),
+        Command::CircleEval(a) => circle_eval(a),
+    }
+}

@@ -1,0 +1,206 @@
+//! Eval: the measured figures of docs/circle.md, over seeded synthesized trials.
+//!
+//! Takes: a seed, the pixel noise, trial counts and the config. Gives: for the
+//! thesis protocol (four robots side by side, the ten selections of Table 4.1,
+//! five trials each) and for 20 and 100 robots, how many trials selected
+//! exactly the intended group, the fraction of robots decided correctly, how
+//! often the group's command was right, and whether all robots agreed. Never:
+//! hard-codes a result, or runs inside the unit tests at full size.
+
+use crate::arena::{synthesize, Layout, Scenario, Sensor};
+use crate::command::Direction;
+use crate::config::Config;
+use crate::rng::Rng;
+use crate::robot::run_arena;
+use crate::store::MemoryStore;
+use serde::Serialize;
+
+/// The ten selections of Table 4.1 (inclusive column ranges, robot 1 = col 0).
+pub const THESIS_CASES: [(usize, usize); 10] =
+    [(0, 0), (1, 1), (2, 2), (3, 3), (0, 1), (1, 2), (2, 3), (0, 2), (1, 3), (0, 3)];
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Trial {
+    pub seed: u64,
+    pub intended: Vec<String>,
+    pub got: Vec<String>,
+    pub exact: bool,
+    pub robots_correct: usize,
+    pub robots: usize,
+    pub command: Direction,
+    pub got_command: Option<Direction>,
+    pub agreed: bool,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Protocol {
+    pub name: String,
+    pub robots: usize,
+    pub trials: usize,
+    pub exact: usize,
+    pub robots_correct: usize,
+    pub robots_total: usize,
+    pub command_correct: usize,
+    pub agreed: usize,
+    /// Per Table 4.1 row (thesis protocol only): intended pattern, exact count, errors made.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub table: Vec<(String, usize, Vec<String>)>,
+    #[serde(skip)]
+    pub details: Vec<Trial>,
+}
+
+impl Protocol {
+    pub fn robot_rate(&self) -> f64 {
+        self.robots_correct as f64 / self.robots_total.max(1) as f64
+    }
+}
+
+pub fn run_trial(sc: &Scenario, cfg: &Config) -> Trial {
+    let (arena, truth) = synthesize(sc);
+    let mut store = MemoryStore::new();
+    let (got, cmd, agreed) = match run_arena(&arena, cfg, &mut store) {
+        Ok(run) => run.decision(),
+        // The memory store cannot fail; count it as a wrong trial if it did.
+        Err(_) => (Vec::new(), None, false),
+    };
+    let robots = arena.robots.len();
+    let robots_correct = arena
+        .robots
+        .iter()
+        .filter(|r| truth.selected.contains(&r.id) == got.contains(&r.id))
+        .count();
+    let mut intended = truth.selected.clone();
+    intended.sort();
+    let mut g = got.clone();
+    g.sort();
+    Trial {
+        seed: sc.seed,
+        exact: intended == g,
+        intended,
+        got: g,
+        robots_correct,
+        robots,
+        command: truth.command,
+        got_command: cmd,
+        agreed,
+    }
+}
+
+fn summarize(name: &str, robots: usize, trials: Vec<Trial>) -> Protocol {
+    Protocol {
+        name: name.into(),
+        robots,
+        trials: trials.len(),
+        exact: trials.iter().filter(|t| t.exact).count(),
+        robots_correct: trials.iter().map(|t| t.robots_correct).sum(),
+        robots_total: trials.iter().map(|t| t.robots).sum(),
+        command_correct: trials.iter().filter(|t| t.got_command == Some(t.command)).count(),
+        agreed: trials.iter().filter(|t| t.agreed).count(),
+        table: Vec::new(),
+        details: trials,
+    }
+}
+
+fn scenario(seed: u64, layout: Layout, sensor: Sensor, rows: (usize, usize), cols: (usize, usize), cmd: Direction, cfg: &Config) -> Scenario {
+    Scenario { seed, layout, sensor, rows, cols, command: cmd, wait_after_circle: cfg.selection_interval + 0.3 }
+}
+
+/// The thesis protocol: ten selections x `per_case` trials.
+pub fn thesis(seed: u64, sensor: Sensor, per_case: usize, cfg: &Config) -> Protocol {
+    let lay = Layout::thesis();
+    let mut rng = Rng::derive(seed, 77);
+    let mut trials = Vec::new();
+    let mut table = Vec::new();
+    for (ci, &(a, b)) in THESIS_CASES.iter().enumerate() {
+        let mut exact = 0;
+        let mut errors = Vec::new();
+        for k in 0..per_case {
+            let cmd = if rng.chance(0.5) { Direction::Left } else { Direction::Right };
+            let s = seed.wrapping_mul(1_000_003).wrapping_add((ci * 100 + k) as u64);
+            let tr = run_trial(&scenario(s, lay, sensor, (0, 0), (a, b), cmd, cfg), cfg);
+            if tr.exact {
+                exact += 1;
+            } else {
+                errors.push(
+                    (0..4).map(|c| if tr.got.contains(&lay.id(0, c)) { '1' } else { '0' }).collect::<String>(),
+                );
+            }
+            trials.push(tr);
+        }
+        let pattern: String = (0..4).map(|c| if c >= a && c <= b { '1' } else { '0' }).collect();
+        table.push((pattern, exact, errors));
+    }
+    let mut p = summarize("thesis (4 robots, Table 4.1 x5)", 4, trials);
+    p.table = table;
+    p
+}
+
+/// Random blocks of robots in a larger layout.
+pub fn many(name: &str, lay: Layout, seed: u64, sensor: Sensor, trials: usize, max_rows: usize, max_cols: usize, cfg: &Config) -> Protocol {
+    let mut rng = Rng::derive(seed, lay.count() as u64);
+    let mut out = Vec::new();
+    for k in 0..trials {
+        let kr = 1 + rng.below(max_rows.min(lay.rows));
+        let kc = 1 + rng.below(max_cols.min(lay.cols));
+        let r0 = rng.below(lay.rows - kr + 1);
+        let c0 = rng.below(lay.cols - kc + 1);
+        let cmd = if rng.chance(0.5) { Direction::Left } else { Direction::Right };
+        let s = seed.wrapping_mul(7_919).wrapping_add(10_000 * lay.count() as u64 + k as u64);
+        out.push(run_trial(&scenario(s, lay, sensor, (r0, r0 + kr - 1), (c0, c0 + kc - 1), cmd, cfg), cfg));
+    }
+    summarize(name, lay.count(), out)
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    pub seed: u64,
+    pub noise_px: f64,
+    pub protocols: Vec<Protocol>,
+}
+
+impl Report {
+    pub fn text(&self) -> String {
+        let mut s = format!("circle evaluation: seed {}, pixel noise {} px\n", self.seed, self.noise_px);
+        s.push_str("protocol                              robots trials exact-group robots-correct  command-correct agreed\n");
+        for p in &self.protocols {
+            s.push_str(&format!(
+                "{:<38}{:>6} {:>6} {:>5}/{:<5} {:>7.2}%       {:>5}/{:<5}    {}/{}\n",
+                p.name,
+                p.robots,
+                p.trials,
+                p.exact,
+                p.trials,
+                100.0 * p.robot_rate(),
+                p.command_correct,
+                p.trials,
+                p.agreed,
+                p.trials
+            ));
+            if !p.table.is_empty() {
+                s.push_str("  R1 R2 R3 R4  correct  errors made\n");
+                for (pat, ok, errs) in &p.table {
+                    let cells: Vec<String> = pat.chars().map(|c| c.to_string()).collect();
+                    s.push_str(&format!("  {}  {}/{}      {}\n", cells.join("  "), ok, self.per_case(p), errs.join(", ")));
+                }
+            }
+        }
+        s
+    }
+
+    fn per_case(&self, p: &Protocol) -> usize {
+        p.trials / p.table.len().max(1)
+    }
+}
+
+/// Everything the docs report.
+pub fn full(seed: u64, noise_px: f64, per_case: usize, trials20: usize, trials100: usize, cfg: &Config) -> Report {
+    let sensor = Sensor { noise_px, ..Sensor::default() };
+    let mut protocols = vec![thesis(seed, sensor, per_case, cfg)];
+    if trials20 > 0 {
+        protocols.push(many("20 robots (2 arcs x 10), random blocks", Layout::twenty(), seed, sensor, trials20, 2, 5, cfg));
+    }
+    if trials100 > 0 {
+        protocols.push(many("100 robots (5 arcs x 20), random blocks", Layout::hundred(), seed, sensor, trials100, 3, 6, cfg));
+    }
+    Report { seed, noise_px, protocols }
+}

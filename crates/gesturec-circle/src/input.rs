@@ -1,0 +1,403 @@
+//! Input: the arena JSON document and per-robot JSON-lines streams.
+//!
+//! Takes: text in the `gesturec-circle` version 1 format (pixels, u to the right,
+//! v down, image not mirrored; `face` = [u, v, size] or null, `hand` = [u, v] or
+//! null, `t` in seconds on a time base shared by all robots). Gives: validated
+//! frames per robot, in strictly increasing time, plus a list of every skipped
+//! frame with its position and reason. Bare `NaN`/`Infinity` tokens (as written
+//! by some JSON encoders) are accepted syntactically and make their frame bad.
+//! Never: panics on any input, reorders frames, silently drops a frame, or
+//! invents data for a missing field.
+
+use serde::Serialize;
+use serde_json::{json, Value};
+use std::fmt;
+
+/// One face detection: box centre and box size, all in pixels.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Face {
+    pub u: f64,
+    pub v: f64,
+    pub size: f64,
+}
+
+/// One tracker frame of one robot.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Frame {
+    pub t: f64,
+    pub face: Option<Face>,
+    pub hand: Option<[f64; 2]>,
+}
+
+/// A frame that was rejected, with where it was and why.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Skipped {
+    /// 0-based index of the frame in the robot's `frames` array (or of the
+    /// non-blank line in a JSON-lines file).
+    pub index: usize,
+    /// 1-based line number, for JSON-lines input.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub line: Option<usize>,
+    pub reason: String,
+}
+
+/// All accepted frames of one robot and the ones that were skipped.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotInput {
+    pub id: String,
+    pub frames: Vec<Frame>,
+    pub skipped: Vec<Skipped>,
+}
+
+/// A whole arena: image size and every robot's stream.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Arena {
+    pub width: f64,
+    pub height: f64,
+    pub robots: Vec<RobotInput>,
+}
+
+/// Why a whole input was rejected (exit code 1).
+#[derive(Debug, Clone, PartialEq)]
+pub struct InputError(pub String);
+
+impl fmt::Display for InputError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for InputError {}
+
+pub const FORMAT: &str = "gesturec-circle";
+pub const VERSION: u64 = 1;
+
+/// Replace bare `NaN`, `Infinity` and `-Infinity` tokens outside strings by
+/// `null`, so that one bad number spoils only its own frame.
+pub fn sanitize_non_finite(text: &str) -> String {
+    let b = text.as_bytes();
+    let mut out = String::with_capacity(text.len());
+    let mut i = 0;
+    let mut in_str = false;
+    let mut start = 0;
+    while i < b.len() {
+        let c = b[i];
+        if in_str {
+            if c == b'\\' {
+                i += 2;
+                continue;
+            }
+            if c == b'"' {
+                in_str = false;
+            }
+            i += 1;
+            continue;
+        }
+        if c == b'"' {
+            in_str = true;
+            i += 1;
+            continue;
+        }
+        let rest = &b[i..];
+        let tok: Option<usize> = if rest.starts_with(b"-Infinity") {
+            Some(9)
+        } else if rest.starts_with(b"Infinity") {
+            Some(8)
+        } else if rest.starts_with(b"NaN") {
+            Some(3)
+        } else {
+            None
+        };
+        if let Some(n) = tok {
+            // Only when the token is not part of an identifier.
+            let prev_ok = i == 0 || !(b[i - 1].is_ascii_alphanumeric() || b[i - 1] == b'_');
+            let next_ok = i + n >= b.len() || !(b[i + n].is_ascii_alphanumeric() || b[i + n] == b'_');
+            if prev_ok && next_ok {
+                out.push_str(&text[start..i]);
+                out.push_str("null");
+                i += n;
+                start = i;
+                continue;
+            }
+        }
+        i += 1;
+    }
+    out.push_str(&text[start..]);
+    out
+}
+
+fn finite(v: &Value, what: &str) -> Result<f64, String> {
+    match v.as_f64() {
+        Some(x) if x.is_finite() => Ok(x),
+        Some(_) => Err(format!("{what} is not finite")),
+        None if v.is_null() => Err(format!("{what} is null or NaN/Infinity")),
+        None => Err(format!("{what} is not a number")),
+    }
+}
+
+/// Parse one frame object, checking it against the previous accepted time.
+pub fn parse_frame(v: &Value, last_t: Option<f64>) -> Result<Frame, String> {
+    let obj = v.as_object().ok_or_else(|| "frame is not an object".to_string())?;
+    let t = finite(obj.get("t").ok_or_else(|| "missing field `t`".to_string())?, "`t`")?;
+    if let Some(lt) = last_t {
+        if t < lt {
+            return Err(format!("time goes backwards ({t} after {lt})"));
+        }
+        if t == lt {
+            return Err(format!("repeated time {t}"));
+        }
+    }
+    let face_v = obj.get("face").ok_or_else(|| "missing field `face`".to_string())?;
+    let face = if face_v.is_null() {
+        None
+    } else {
+        let a = face_v
+            .as_array()
+            .ok_or_else(|| "`face` is neither null nor an array".to_string())?;
+        if a.len() != 3 {
+            return Err(format!("`face` has {} elements, expected [u, v, size]", a.len()));
+        }
+        let u = finite(&a[0], "face u")?;
+        let vv = finite(&a[1], "face v")?;
+        let s = finite(&a[2], "face size")?;
+        if s <= 0.0 {
+            return Err(format!("face size {s} is not positive"));
+        }
+        Some(Face { u, v: vv, size: s })
+    };
+    let hand_v = obj.get("hand").ok_or_else(|| "missing field `hand`".to_string())?;
+    let hand = if hand_v.is_null() {
+        None
+    } else {
+        let a = hand_v
+            .as_array()
+            .ok_or_else(|| "`hand` is neither null nor an array".to_string())?;
+        if a.len() != 2 {
+            return Err(format!("`hand` has {} elements, expected [u, v]", a.len()));
+        }
+        Some([finite(&a[0], "hand u")?, finite(&a[1], "hand v")?])
+    };
+    Ok(Frame { t, face, hand })
+}
+
+/// Validate a sequence of frame values into a robot stream.
+pub fn frames_from_values<'a, I>(id: &str, values: I) -> RobotInput
+where
+    I: IntoIterator<Item = (usize, Option<usize>, Result<&'a Value, String>)>,
+{
+    let mut frames = Vec::new();
+    let mut skipped = Vec::new();
+    let mut last_t = None;
+    for (index, line, v) in values {
+        let r = v.and_then(|v| parse_frame(v, last_t));
+        match r {
+            Ok(f) => {
+                last_t = Some(f.t);
+                frames.push(f);
+            }
+            Err(reason) => skipped.push(Skipped { index, line, reason }),
+        }
+    }
+    RobotInput { id: id.to_string(), frames, skipped }
+}
+
+/// Parse a whole arena document.
+pub fn parse_arena(text: &str) -> Result<Arena, InputError> {
+    let clean = sanitize_non_finite(text);
+    let doc: Value =
+        serde_json::from_str(&clean).map_err(|e| InputError(format!("arena is not valid JSON: {e}")))?;
+    let obj = doc.as_object().ok_or_else(|| InputError("arena is not a JSON object".into()))?;
+    match obj.get("format").and_then(Value::as_str) {
+        Some(FORMAT) => {}
+        Some(other) => return Err(InputError(format!("unknown format {other:?}, expected {FORMAT:?}"))),
+        None => return Err(InputError(format!("missing `format` (expected {FORMAT:?})"))),
+    }
+    match obj.get("version").and_then(Value::as_u64) {
+        Some(VERSION) => {}
+        Some(v) => return Err(InputError(format!("unsupported version {v}, expected {VERSION}"))),
+        None => return Err(InputError("missing or non-integer `version`".into())),
+    }
+    let (width, height) = match obj.get("image") {
+        None => return Err(InputError("missing `image` {width, height}".into())),
+        Some(img) => {
+            let w = img.get("width").and_then(Value::as_f64);
+            let h = img.get("height").and_then(Value::as_f64);
+            match (w, h) {
+                (Some(w), Some(h)) if w > 0.0 && h > 0.0 && w.is_finite() && h.is_finite() => (w, h),
+                _ => return Err(InputError("`image` needs positive `width` and `height`".into())),
+            }
+        }
+    };
+    let robots_v = obj
+        .get("robots")
+        .and_then(Value::as_array)
+        .ok_or_else(|| InputError("missing `robots` array".into()))?;
+    let mut robots: Vec<RobotInput> = Vec::new();
+    for (ri, r) in robots_v.iter().enumerate() {
+        let id = r
+            .get("id")
+            .and_then(Value::as_str)
+            .ok_or_else(|| InputError(format!("robots[{ri}] has no string `id`")))?;
+        validate_id(id).map_err(|e| InputError(format!("robots[{ri}]: {e}")))?;
+        if robots.iter().any(|x| x.id == id) {
+            return Err(InputError(format!("robots[{ri}]: duplicate id {id:?}")));
+        }
+        let frames = r
+            .get("frames")
+            .and_then(Value::as_array)
+            .ok_or_else(|| InputError(format!("robot {id:?} has no `frames` array")))?;
+        robots.push(frames_from_values(id, frames.iter().enumerate().map(|(i, v)| (i, None, Ok(v)))));
+    }
+    Ok(Arena { width, height, robots })
+}
+
+/// Robot ids become part of store keys: keep them printable and short.
+pub fn validate_id(id: &str) -> Result<(), String> {
+    if id.is_empty() || id.len() > 64 {
+        return Err(format!("robot id {id:?} must be 1 to 64 characters"));
+    }
+    if !id.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.') {
+        return Err(format!("robot id {id:?} may only use letters, digits, '-', '_' and '.'"));
+    }
+    Ok(())
+}
+
+/// Parse one robot's JSON-lines stream (one frame object per line; blank lines
+/// are ignored; a line that is not JSON is a skipped frame).
+pub fn parse_jsonl(id: &str, text: &str) -> RobotInput {
+    let mut parsed: Vec<(usize, Option<usize>, Result<Value, String>)> = Vec::new();
+    let mut index = 0;
+    for (ln, line) in text.lines().enumerate() {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let v = serde_json::from_str::<Value>(&sanitize_non_finite(line))
+            .map_err(|e| format!("line is not valid JSON: {e}"));
+        parsed.push((index, Some(ln + 1), v));
+        index += 1;
+    }
+    frames_from_values(
+        id,
+        parsed.iter().map(|(i, l, v)| (*i, *l, v.as_ref().map_err(|e| e.clone()))),
+    )
+}
+
+fn r2(x: f64) -> f64 {
+    (x * 100.0).round() / 100.0
+}
+
+/// A frame as the JSON object of the input format (coordinates rounded to
+/// 0.01 px, time to 0.1 ms).
+pub fn frame_to_json(f: &Frame) -> Value {
+    json!({
+        "t": (f.t * 10000.0).round() / 10000.0,
+        "face": f.face.map(|x| json!([r2(x.u), r2(x.v), r2(x.size)])),
+        "hand": f.hand.map(|h| json!([r2(h[0]), r2(h[1])])),
+    })
+}
+
+/// Serialize an arena (plus optional extra top-level fields such as ground
+/// truth) in the input format.
+pub fn arena_to_json(a: &Arena, extra: Option<Value>) -> Value {
+    let robots: Vec<Value> = a
+        .robots
+        .iter()
+        .map(|r| json!({"id": r.id, "frames": r.frames.iter().map(frame_to_json).collect::<Vec<_>>()}))
+        .collect();
+    let mut doc = json!({
+        "format": FORMAT,
+        "version": VERSION,
+        "image": {"width": a.width, "height": a.height},
+        "robots": robots,
+    });
+    if let (Some(Value::Object(m)), Some(d)) = (extra, doc.as_object_mut()) {
+        for (k, v) in m {
+            d.insert(k, v);
+        }
+    }
+    doc
+}
+
+/// One robot's frames as JSON lines.
+pub fn robot_to_jsonl(r: &RobotInput) -> String {
+    let mut s = String::new();
+    for f in &r.frames {
+        s.push_str(&frame_to_json(f).to_string());
+        s.push('\n');
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_the_contract_example() {
+        let a = parse_arena(
+            r#"{"format": "gesturec-circle", "version": 1, "image": {"width": 640, "height": 480},
+               "robots": [{"id": "r1", "frames": [{"t": 0.000, "face": [321.0, 118.5, 42.0], "hand": [300.2, 190.0]},
+                                               {"t": 0.033, "face": null, "hand": null}]}]}"#,
+        )
+        .unwrap();
+        assert_eq!(a.robots.len(), 1);
+        assert_eq!(a.robots[0].frames.len(), 2);
+        assert_eq!(a.robots[0].frames[0].face, Some(Face { u: 321.0, v: 118.5, size: 42.0 }));
+        assert_eq!(a.robots[0].frames[1].hand, None);
+    }
+
+    #[test]
+    fn bad_frames_are_skipped_with_position() {
+        let a = parse_arena(
+            r#"{"format": "gesturec-circle", "version": 1, "image": {"width": 640, "height": 480},
+               "robots": [{"id": "r1", "frames": [
+                 {"t": 0.0, "face": [1, 2, 3], "hand": null},
+                 {"t": 0.1, "face": [NaN, 2, 3], "hand": null},
+                 {"t": -0.05, "face": null, "hand": null},
+                 {"t": 0.2, "hand": null},
+                 {"t": 0.3, "face": null, "hand": [1, -Infinity]},
+                 {"t": 0.4, "face": [1, 2, 0], "hand": null},
+                 {"t": 0.5, "face": [1, 2], "hand": null},
+                 "x",
+                 {"t": 0.6, "face": null, "hand": [5, 6]}]}]}"#,
+        )
+        .unwrap();
+        let r = &a.robots[0];
+        assert_eq!(r.frames.len(), 2);
+        let idx: Vec<usize> = r.skipped.iter().map(|s| s.index).collect();
+        assert_eq!(idx, vec![1, 2, 3, 4, 5, 6, 7]);
+        assert!(r.skipped[1].reason.contains("backwards"));
+        assert!(r.skipped[2].reason.contains("missing field `face`"));
+    }
+
+    #[test]
+    fn rejects_wrong_documents() {
+        assert!(parse_arena("not json").is_err());
+        assert!(parse_arena(r#"{"format": "x", "version": 1}"#).is_err());
+        assert!(parse_arena(r#"{"format": "gesturec-circle", "version": 2}"#).is_err());
+        let dup = r#"{"format": "gesturec-circle", "version": 1, "image": {"width": 1, "height": 1},
+                     "robots": [{"id": "a", "frames": []}, {"id": "a", "frames": []}]}"#;
+        assert!(parse_arena(dup).unwrap_err().0.contains("duplicate"));
+        let badid = r#"{"format": "gesturec-circle", "version": 1, "image": {"width": 1, "height": 1},
+                     "robots": [{"id": "a:b", "frames": []}]}"#;
+        assert!(parse_arena(badid).is_err());
+    }
+
+    #[test]
+    fn sanitize_keeps_strings() {
+        assert_eq!(sanitize_non_finite(r#"["NaN", NaN, -Infinity, NaNo]"#), r#"["NaN", null, null, NaNo]"#);
+    }
+
+    #[test]
+    fn jsonl_lines_and_roundtrip() {
+        let r = parse_jsonl(
+            "r1",
+            "{\"t\":0,\"face\":null,\"hand\":null}\n\nnope\n{\"t\":1,\"face\":[1,2,3],\"hand\":[4,5]}\n",
+        );
+        assert_eq!(r.frames.len(), 2);
+        assert_eq!(r.skipped.len(), 1);
+        assert_eq!(r.skipped[0].line, Some(3));
+        let back = parse_jsonl("r1", &robot_to_jsonl(&r));
+        assert_eq!(back.frames, r.frames);
+    }
+}

@@ -1,0 +1,621 @@
+//! Robot: one robot's full run, frame by frame, against a store; and the two
+//! drivers that run robots (all in one process in time order, or one robot
+//! paced in real time against a shared remote store).
+//!
+//! Takes: a robot's validated frames, the config, and a store. Gives: the
+//! robot's timestamped state transitions, its readings (selection loop, command)
+//! and its decision for each round, computed from the store's records exactly as
+//! every other robot computes it. Never: looks at another robot's frames, trusts
+//! records outside the timer intervals, or waits without a bound.
+//!
+//! Timers (section 4.3.6): the first `selected` record of a round, at time t_s,
+//! starts the selection interval; at t_s + `selection_interval` every ready
+//! robot moves to read command (selected or another-selected), and the group is
+//! every robot whose `selected` record has t <= t_s + `selection_interval`. The
+//! first command record, at t_c, starts the command interval; at t_c +
+//! `command_interval` every robot in read command takes the weighted vote over
+//! the command records with t <= that time. Records carry times of the shared
+//! time base, so the decision does not depend on when a robot happens to read.
+
+use crate::command::{read_command, vote, CommandReading, Direction};
+use crate::config::Config;
+use crate::input::{Arena, Face, Frame, RobotInput, Skipped};
+use crate::segment::{Gesture, Segmenter};
+use crate::selection::{median, read_selection, SelectionReading};
+use crate::state::{Machine, State, Transition};
+use crate::store::{CommandRecord, Decision, SelectionRecord, Store, StoreError};
+use serde::Serialize;
+use serde_json::{json, Value};
+use std::collections::VecDeque;
+
+/// What one robot concluded in one round.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Outcome {
+    pub round: u64,
+    /// This robot is in the group.
+    pub selected: bool,
+    pub group: Vec<String>,
+    pub command: Option<Direction>,
+    /// `work` (selected and commanded) or `idle`.
+    pub action: &'static str,
+    pub t: f64,
+    /// When the selection and command intervals started.
+    pub selection_started: Option<f64>,
+    pub command_started: Option<f64>,
+    /// The command readings that were counted.
+    pub votes: usize,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Event {
+    OtherSelected,
+    SelectionOver,
+    Decide,
+    WorkDone,
+}
+
+/// One robot's pipeline.
+#[derive(Debug, Clone)]
+pub struct Robot {
+    pub id: String,
+    cfg: Config,
+    m: Machine,
+    round: u64,
+    faces: VecDeque<(f64, Face)>,
+    last_face_t: Option<f64>,
+    seg: Segmenter,
+    now: f64,
+    started: bool,
+    // per round
+    my_selection: Option<SelectionReading>,
+    posted_selected: bool,
+    pending_cmd: Option<CommandReading>,
+    posted_cmd: Option<CommandReading>,
+    read_since: f64,
+    work_until: f64,
+    // results
+    outcomes: Vec<Outcome>,
+    selection_readings: Vec<(u64, SelectionReading)>,
+    command_readings: Vec<(u64, CommandReading)>,
+    gestures: usize,
+    frames: usize,
+}
+
+fn earliest_selected(sels: &[SelectionRecord]) -> Option<f64> {
+    sels.iter().filter(|s| s.selected).map(|s| s.t).min_by(|a, b| a.total_cmp(b))
+}
+
+impl Robot {
+    pub fn new(id: &str, cfg: Config) -> Self {
+        Robot {
+            id: id.to_string(),
+            cfg,
+            m: Machine::new(0.0),
+            round: 0,
+            faces: VecDeque::new(),
+            last_face_t: None,
+            seg: Segmenter::new(),
+            now: f64::NEG_INFINITY,
+            started: false,
+            my_selection: None,
+            posted_selected: false,
+            pending_cmd: None,
+            posted_cmd: None,
+            read_since: 0.0,
+            work_until: 0.0,
+            outcomes: Vec::new(),
+            selection_readings: Vec::new(),
+            command_readings: Vec::new(),
+            gestures: 0,
+            frames: 0,
+        }
+    }
+
+    pub fn state(&self) -> State {
+        self.m.state()
+    }
+
+    pub fn transitions(&self) -> &[Transition] {
+        self.m.transitions()
+    }
+
+    pub fn outcomes(&self) -> &[Outcome] {
+        &self.outcomes
+    }
+
+    pub fn now(&self) -> f64 {
+        self.now
+    }
+
+    /// Median face over recent detections: (u, v, size).
+    pub fn face_estimate(&self) -> Option<Face> {
+        if self.faces.is_empty() {
+            return None;
+        }
+        let mut us: Vec<f64> = self.faces.iter().map(|f| f.1.u).collect();
+        let mut vs: Vec<f64> = self.faces.iter().map(|f| f.1.v).collect();
+        let mut ss: Vec<f64> = self.faces.iter().map(|f| f.1.size).collect();
+        Some(Face { u: median(&mut us), v: median(&mut vs), size: median(&mut ss) })
+    }
+
+    fn face_confirmed(&self) -> bool {
+        let recent: Vec<&Face> =
+            self.faces.iter().filter(|(t, _)| *t > self.now - self.cfg.face_confirm_window).map(|(_, f)| f).collect();
+        if recent.len() < self.cfg.face_confirm_frames {
+            return false;
+        }
+        let mut us: Vec<f64> = recent.iter().map(|f| f.u).collect();
+        let mut vs: Vec<f64> = recent.iter().map(|f| f.v).collect();
+        let mut ss: Vec<f64> = recent.iter().map(|f| f.size).collect();
+        let (mu, mv, ms) = (median(&mut us), median(&mut vs), median(&mut ss));
+        let agree = recent
+            .iter()
+            .filter(|f| ((f.u - mu).powi(2) + (f.v - mv).powi(2)).sqrt() <= self.cfg.face_confirm_spread * ms)
+            .count();
+        agree >= self.cfg.face_confirm_frames
+    }
+
+    fn clear_round(&mut self) {
+        self.my_selection = None;
+        self.posted_selected = false;
+        self.pending_cmd = None;
+        self.posted_cmd = None;
+        self.seg.reset();
+    }
+
+    fn go(&mut self, to: State, t: f64, reason: String) {
+        let _ = self.m.go(to, t, reason);
+    }
+
+    fn enter_ready(&mut self, t: f64, store: &mut dyn Store) -> Result<(), StoreError> {
+        // Skip rounds the others already decided while this robot was away.
+        let mut guard = 0;
+        while guard < 10_000 && store.decision(self.round)?.is_some() {
+            self.round += 1;
+            guard += 1;
+        }
+        self.clear_round();
+        let n = self.faces.len();
+        self.go(State::Ready, t, format!("face found ({n} detections)"));
+        Ok(())
+    }
+
+    /// The next timer of this robot, given what the store holds now.
+    fn peek(&self, store: &mut dyn Store) -> Result<Option<(f64, Event)>, StoreError> {
+        Ok(match self.m.state() {
+            State::FaceFinding => None,
+            State::Ready => earliest_selected(&store.selections(self.round)?).map(|t| (t, Event::OtherSelected)),
+            State::Selected | State::AnotherSelected => earliest_selected(&store.selections(self.round)?)
+                .map(|t| (t + self.cfg.selection_interval, Event::SelectionOver)),
+            State::ReadCommand => {
+                let cmds = store.commands(self.round)?;
+                let tc = cmds.iter().map(|c| c.t).min_by(|a, b| a.total_cmp(b));
+                Some(match tc {
+                    Some(tc) => (tc + self.cfg.command_interval, Event::Decide),
+                    None => (self.read_since + self.cfg.command_timeout, Event::Decide),
+                })
+            }
+            State::Work => Some((self.work_until, Event::WorkDone)),
+        })
+    }
+
+    /// Time of this robot's next timer, if any.
+    pub fn next_deadline(&self, store: &mut dyn Store) -> Result<Option<f64>, StoreError> {
+        Ok(self.peek(store)?.map(|x| x.0))
+    }
+
+    /// Fire every timer due at or before `t`.
+    pub fn advance_to(&mut self, t: f64, store: &mut dyn Store) -> Result<(), StoreError> {
+        for _ in 0..64 {
+            match self.peek(store)? {
+                Some((d, ev)) if d <= t => self.fire(ev, d, store)?,
+                _ => break,
+            }
+        }
+        Ok(())
+    }
+
+    fn post_command(&mut self, mut c: CommandReading, t: f64, store: &mut dyn Store) -> Result<(), StoreError> {
+        c.t = t;
+        store.post_command(
+            self.round,
+            &CommandRecord { robot: self.id.clone(), lateral: c.lateral, weight: c.weight, direction: c.direction, t },
+        )?;
+        self.command_readings.push((self.round, c));
+        self.posted_cmd = Some(c);
+        Ok(())
+    }
+
+    fn fire(&mut self, ev: Event, d: f64, store: &mut dyn Store) -> Result<(), StoreError> {
+        let t = d.max(self.m.since());
+        match ev {
+            Event::OtherSelected => {
+                let who = store
+                    .selections(self.round)?
+                    .into_iter()
+                    .filter(|s| s.selected)
+                    .min_by(|a, b| a.t.total_cmp(&b.t))
+                    .map(|s| s.robot)
+                    .unwrap_or_default();
+                self.go(State::AnotherSelected, t.max(self.now), format!("{who} posted selected at {d:.3}"));
+            }
+            Event::SelectionOver => {
+                self.go(State::ReadCommand, t, "selection interval over".into());
+                self.read_since = t;
+                if let (Some(c), None) = (self.pending_cmd.take(), self.posted_cmd) {
+                    self.post_command(c, t, store)?;
+                }
+            }
+            Event::Decide => {
+                let sels = store.selections(self.round)?;
+                let ts = earliest_selected(&sels);
+                let mut group: Vec<String> = match ts {
+                    Some(ts) => sels
+                        .iter()
+                        .filter(|s| s.selected && s.t <= ts + self.cfg.selection_interval)
+                        .map(|s| s.robot.clone())
+                        .collect(),
+                    None => Vec::new(),
+                };
+                group.sort();
+                let cmds: Vec<CommandRecord> = store.commands(self.round)?.into_iter().filter(|c| c.t <= d).collect();
+                let tc = cmds.iter().map(|c| c.t).min_by(|a, b| a.total_cmp(b));
+                let readings: Vec<CommandReading> = cmds
+                    .iter()
+                    .filter(|c| c.weight.is_finite() && c.weight >= 0.0)
+                    .map(|c| CommandReading { lateral: c.lateral, weight: c.weight, direction: c.direction, t: c.t })
+                    .collect();
+                let command = vote(&readings);
+                let selected = group.iter().any(|g| g == &self.id);
+                store.post_decision(&Decision {
+                    round: self.round,
+                    selected: group.clone(),
+                    command,
+                    t,
+                    decided_by: self.id.clone(),
+                })?;
+                let action = if selected && command.is_some() { "work" } else { "idle" };
+                self.outcomes.push(Outcome {
+                    round: self.round,
+                    selected,
+                    group: group.clone(),
+                    command,
+                    action,
+                    t,
+                    selection_started: ts,
+                    command_started: tc,
+                    votes: readings.len(),
+                });
+                let cmd_s = command.map(|c| c.as_str()).unwrap_or("none");
+                if action == "work" {
+                    self.work_until = t + self.cfg.work_time;
+                    self.go(State::Work, t, format!("command {cmd_s} ({} votes), going to the user's {cmd_s}", readings.len()));
+                } else if selected {
+                    self.go(State::FaceFinding, t, "selected but no command was read".into());
+                } else {
+                    self.go(State::FaceFinding, t, format!("not in the group; command {cmd_s}"));
+                }
+                self.round += 1;
+                self.clear_round();
+                self.faces.clear();
+            }
+            Event::WorkDone => {
+                self.go(State::FaceFinding, t, "work done".into());
+                self.faces.clear();
+            }
+        }
+        Ok(())
+    }
+
+    fn on_gesture(&mut self, g: Gesture, store: &mut dyn Store) -> Result<(), StoreError> {
+        self.gestures += 1;
+        let Some(face) = self.face_estimate() else { return Ok(()) };
+        let t = self.now;
+        let state = self.m.state();
+        let sel = read_selection(&g, [face.u, face.v], &self.cfg);
+        match state {
+            State::Ready | State::AnotherSelected if sel.is_selection => {
+                self.selection_readings.push((self.round, sel.clone()));
+                self.my_selection = Some(sel.clone());
+                if sel.face_inside {
+                    store.post_selection(self.round, &SelectionRecord { robot: self.id.clone(), selected: true, t })?;
+                    self.posted_selected = true;
+                    self.go(
+                        State::Selected,
+                        t,
+                        format!(
+                            "face inside the hand loop (winding {}, margin {:.2} face sizes)",
+                            sel.winding,
+                            sel.margin.unwrap_or(0.0)
+                        ),
+                    );
+                } else if !self.posted_selected {
+                    store.post_selection(self.round, &SelectionRecord { robot: self.id.clone(), selected: false, t })?;
+                }
+            }
+            State::Ready | State::AnotherSelected | State::Selected => {
+                // Not a selection loop: a possible command, kept until read command.
+                if !sel.is_selection {
+                    if let Some(c) = read_command(&g, face.u, &self.cfg) {
+                        if state != State::Ready || earliest_selected(&store.selections(self.round)?).is_some() {
+                            self.pending_cmd = Some(c);
+                        }
+                    }
+                }
+            }
+            State::ReadCommand => {
+                if self.posted_cmd.is_none() && !sel.is_selection {
+                    if let Some(c) = read_command(&g, face.u, &self.cfg) {
+                        self.post_command(c, t, store)?;
+                    }
+                }
+            }
+            State::FaceFinding | State::Work => {}
+        }
+        Ok(())
+    }
+
+    /// Process one frame (frames must come in increasing time).
+    pub fn on_frame(&mut self, f: &Frame, store: &mut dyn Store) -> Result<(), StoreError> {
+        if !self.started {
+            self.started = true;
+            self.m = Machine::new(f.t);
+        }
+        self.advance_to(f.t, store)?;
+        self.now = f.t;
+        self.frames += 1;
+        if let Some(face) = f.face {
+            self.faces.push_back((f.t, face));
+            while self.faces.len() > self.cfg.face_median_frames.max(1) {
+                self.faces.pop_front();
+            }
+            self.last_face_t = Some(f.t);
+        }
+        match self.m.state() {
+            State::FaceFinding => {
+                if self.face_confirmed() {
+                    self.enter_ready(f.t, store)?;
+                }
+            }
+            State::Work => {}
+            state => {
+                let lost = self.last_face_t.is_none_or(|lt| f.t - lt > self.cfg.face_lost_after);
+                if state == State::Ready && lost && !self.seg.in_gesture() {
+                    self.go(State::FaceFinding, f.t, "face lost".into());
+                    self.seg.reset();
+                    self.faces.clear();
+                    return Ok(());
+                }
+                let scale = self.face_estimate().map(|x| x.size).unwrap_or(0.0);
+                if let Some(g) = self.seg.feed(f.t, f.hand, scale, &self.cfg) {
+                    self.on_gesture(g, store)?;
+                }
+                self.advance_to(f.t, store)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The input ended: a gesture in progress ends at the last frame.
+    pub fn end_of_input(&mut self, store: &mut dyn Store) -> Result<(), StoreError> {
+        let scale = self.face_estimate().map(|x| x.size).unwrap_or(0.0);
+        if let Some(g) = self.seg.flush(scale) {
+            self.on_gesture(g, store)?;
+        }
+        Ok(())
+    }
+
+    /// The robot's report as JSON.
+    pub fn report(&self, skipped: &[Skipped]) -> Value {
+        let first = self.outcomes.first();
+        json!({
+            "id": self.id,
+            "decision": first,
+            "reading": {
+                "selection": self.selection_readings.iter().find(|(r, _)| *r == 0).map(|x| &x.1),
+                "command": self.command_readings.iter().find(|(r, _)| *r == 0).map(|x| &x.1),
+            },
+            "transitions": self.m.transitions(),
+            "skipped_frames": skipped.len(),
+            "skipped": skipped,
+            "frames": self.frames,
+            "gestures": self.gestures,
+            "final_state": self.m.state(),
+            "rounds": self.outcomes,
+        })
+    }
+}
+
+/// Result of running a whole arena in one process.
+#[derive(Debug, Clone)]
+pub struct ArenaRun {
+    pub robots: Vec<Robot>,
+    pub skipped: Vec<Vec<Skipped>>,
+}
+
+impl ArenaRun {
+    /// Group and command of round 0 as decided by the robots; `agreed` is
+    /// false if two robots that decided disagree.
+    pub fn decision(&self) -> (Vec<String>, Option<Direction>, bool) {
+        let mut decided = self.robots.iter().filter_map(|r| r.outcomes.first());
+        match decided.next() {
+            None => (Vec::new(), None, true),
+            Some(o) => {
+                let agreed = decided.all(|x| x.group == o.group && x.command == o.command);
+                (o.group.clone(), o.command, agreed)
+            }
+        }
+    }
+
+    pub fn report(&self) -> Value {
+        let (selected, command, agreed) = self.decision();
+        let skipped: usize = self.skipped.iter().map(|s| s.len()).sum();
+        json!({
+            "selected": selected,
+            "command": command,
+            "agreed": agreed,
+            "skipped_frames": skipped,
+            "robots": self.robots.iter().zip(&self.skipped).map(|(r, s)| r.report(s)).collect::<Vec<_>>(),
+        })
+    }
+}
+
+/// Run every robot of an arena in one process, in the order of the shared
+/// time base (a discrete-event simulation: frames and timers are processed in
+/// time order across all robots).
+pub fn run_arena(arena: &Arena, cfg: &Config, store: &mut dyn Store) -> Result<ArenaRun, StoreError> {
+    run_robots(&arena.robots, cfg, store)
+}
+
+pub fn run_robots(inputs: &[RobotInput], cfg: &Config, store: &mut dyn Store) -> Result<ArenaRun, StoreError> {
+    let mut robots: Vec<Robot> = inputs.iter().map(|r| Robot::new(&r.id, cfg.clone())).collect();
+    // (time, robot, frame index or usize::MAX for end of input)
+    let mut events: Vec<(f64, usize, usize)> = Vec::new();
+    for (ri, r) in inputs.iter().enumerate() {
+        for (fi, f) in r.frames.iter().enumerate() {
+            events.push((f.t, ri, fi));
+        }
+        if let Some(last) = r.frames.last() {
+            events.push((last.t, ri, usize::MAX));
+        }
+    }
+    events.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+    let mut cache: Vec<Option<f64>> = Vec::with_capacity(robots.len());
+    for r in &robots {
+        cache.push(r.next_deadline(store)?);
+    }
+    let mut version = store.version();
+
+    fn refresh(
+        robots: &[Robot],
+        cache: &mut [Option<f64>],
+        i: usize,
+        store: &mut dyn Store,
+        version: &mut Option<u64>,
+    ) -> Result<(), StoreError> {
+        let v = store.version();
+        if v.is_none() || v != *version {
+            for (k, r) in robots.iter().enumerate() {
+                cache[k] = r.next_deadline(store)?;
+            }
+            *version = v;
+        } else {
+            cache[i] = robots[i].next_deadline(store)?;
+        }
+        Ok(())
+    }
+
+    fn earliest(cache: &[Option<f64>]) -> Option<(usize, f64)> {
+        cache
+            .iter()
+            .enumerate()
+            .filter_map(|(i, d)| d.map(|d| (i, d)))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+    }
+
+    let mut guard = 0usize;
+    let limit = events.len() * 4 + 100_000;
+    for &(t, ri, fi) in &events {
+        while let Some((i, d)) = earliest(&cache) {
+            if d > t || guard > limit {
+                break;
+            }
+            guard += 1;
+            robots[i].advance_to(d, store)?;
+            refresh(&robots, &mut cache, i, store, &mut version)?;
+        }
+        if fi == usize::MAX {
+            robots[ri].end_of_input(store)?;
+        } else {
+            robots[ri].on_frame(&inputs[ri].frames[fi], store)?;
+        }
+        refresh(&robots, &mut cache, ri, store, &mut version)?;
+    }
+    // After the last frame: let every pending timer run out.
+    while let Some((i, d)) = earliest(&cache) {
+        if guard > limit {
+            break;
+        }
+        guard += 1;
+        robots[i].advance_to(d, store)?;
+        refresh(&robots, &mut cache, i, store, &mut version)?;
+    }
+    Ok(ArenaRun { robots, skipped: inputs.iter().map(|r| r.skipped.clone()).collect() })
+}
+
+/// Real-time pacing of one robot process against a shared store.
+#[derive(Debug, Clone, Copy)]
+pub struct Pacing {
+    /// Wall-clock milliseconds (Unix) of time 0 of the shared time base.
+    pub epoch_ms: u64,
+    /// Replay speed: frame time t is processed at epoch + t / speed.
+    pub speed: f64,
+    /// Extra wall-clock wait before a timer reads the store, so records that
+    /// other robots posted just before the deadline have arrived.
+    pub grace_ms: u64,
+    /// After the input ends, keep listening this long (time-base seconds) for
+    /// a round that others may still be deciding.
+    pub linger: f64,
+}
+
+pub fn wall_ms() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_millis() as u64)
+        .unwrap_or(0)
+}
+
+fn sleep_until(ms: u64) {
+    let now = wall_ms();
+    if ms > now {
+        // Bounded: never more than an hour in one call.
+        std::thread::sleep(std::time::Duration::from_millis((ms - now).min(3_600_000)));
+    }
+}
+
+/// Run one robot in real time against a (shared) store: frames are processed
+/// at their time on the shared time base, timers fire at theirs (plus the
+/// grace), and after the input ends the robot keeps listening for at most
+/// `linger` so that a round in progress is still decided.
+pub fn run_live(input: &RobotInput, cfg: &Config, store: &mut dyn Store, p: &Pacing) -> Result<Robot, StoreError> {
+    let speed = if p.speed.is_finite() && p.speed > 0.0 { p.speed } else { 1.0 };
+    let wall_at = |t: f64| -> u64 { (p.epoch_ms as f64 + (t.max(0.0) * 1000.0 / speed)) as u64 };
+    let mut robot = Robot::new(&input.id, cfg.clone());
+    for f in &input.frames {
+        for _ in 0..64 {
+            match robot.next_deadline(store)? {
+                Some(d) if d <= f.t => {
+                    sleep_until(wall_at(d) + p.grace_ms);
+                    robot.advance_to(d, store)?;
+                }
+                _ => break,
+            }
+        }
+        sleep_until(wall_at(f.t));
+        robot.on_frame(f, store)?;
+    }
+    robot.end_of_input(store)?;
+    let end_t = input.frames.last().map(|f| f.t).unwrap_or(0.0);
+    let listen_until = wall_at(end_t + p.linger.max(0.0));
+    let hard_limit = wall_at(
+        end_t + p.linger.max(0.0) + cfg.selection_interval + cfg.command_timeout + cfg.command_interval + cfg.work_time,
+    );
+    for _ in 0..1_000_000 {
+        match robot.next_deadline(store)? {
+            Some(d) => {
+                if wall_at(d) > hard_limit {
+                    break;
+                }
+                sleep_until(wall_at(d) + p.grace_ms);
+                robot.advance_to(d, store)?;
+            }
+            None => {
+                if !robot.outcomes.is_empty() || wall_ms() > listen_until {
+                    break;
+                }
+                std::thread::sleep(std::time::Duration::from_millis(20));
+            }
+        }
+    }
+    Ok(robot)
+}

@@ -1,0 +1,383 @@
+//! Selection: was this robot circled? The cone argument of section 3.2.4 in
+//! the robot's own image.
+//!
+//! Takes: one gesture (timed hand samples in pixels, with its face size) and the
+//! face point. Gives: the three rules of section 4.3.3 (long enough, far enough,
+//! closes its shape), the closed loop extracted from the path, and whether the
+//! face lies inside it by the non-zero winding rule. Never: uses 3-D
+//! information, reads the store, or changes robot state.
+//!
+//! Rule for real paths: the loop is the stretch of the (despiked, smoothed)
+//! path between two samples i < j that are close together (gap at most
+//! `close_gap_ratio` of the stretch's bounding-box diagonal), long enough to go
+//! around (`min_arc_ratio` diagonals) and enclosing area; among the stretches
+//! closed to within `well_closed_ratio` the longest is used (else the
+//! best-closed one), and its ends are joined by a straight chord. So a lead-in (raising the hand) or a tail is cut off, a not-quite
+//! closed loop is closed by its chord, an overshoot or a second turn stays part
+//! of the loop, and in a self-intersecting path every lobe the hand went around
+//! counts (winding number non-zero, in either direction).
+
+use crate::config::Config;
+use crate::segment::{Gesture, Sample};
+use serde::Serialize;
+
+/// What the selection reader saw in one gesture.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SelectionReading {
+    /// All three rules hold.
+    pub is_selection: bool,
+    /// The first rule that failed, if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub failed_rule: Option<String>,
+    pub t_start: f64,
+    pub t_end: f64,
+    pub duration: f64,
+    pub samples: usize,
+    /// Hand path length in face sizes.
+    pub path: f64,
+    /// Loop bounding-box diagonal in face sizes (0 if no loop).
+    pub extent: f64,
+    /// Gap between the loop's ends as a fraction of its diagonal.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub closure_gap: Option<f64>,
+    /// Winding number of the loop around the face point.
+    pub winding: i32,
+    /// The face is inside the loop (only meaningful if `is_selection`).
+    pub face_inside: bool,
+    /// Signed distance from the face to the loop boundary in face sizes
+    /// (positive inside): the margin of the decision.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub margin: Option<f64>,
+}
+
+/// Drop isolated tracker outliers: samples far from the median of their
+/// neighbours (e.g. the tracker jumping to the face for one frame).
+pub fn despike(samples: &[Sample], limit_px: f64) -> Vec<Sample> {
+    let n = samples.len();
+    if n < 5 {
+        return samples.to_vec();
+    }
+    let mut out = Vec::with_capacity(n);
+    for i in 0..n {
+        let lo = i.saturating_sub(2);
+        let hi = (i + 3).min(n);
+        let mut us: Vec<f64> = (lo..hi).filter(|&k| k != i).map(|k| samples[k].u).collect();
+        let mut vs: Vec<f64> = (lo..hi).filter(|&k| k != i).map(|k| samples[k].v).collect();
+        let mu = median(&mut us);
+        let mv = median(&mut vs);
+        let d = ((samples[i].u - mu).powi(2) + (samples[i].v - mv).powi(2)).sqrt();
+        if d <= limit_px {
+            out.push(samples[i]);
+        }
+    }
+    out
+}
+
+/// Median of a slice (reorders it); 0 for an empty slice.
+pub fn median(xs: &mut [f64]) -> f64 {
+    if xs.is_empty() {
+        return 0.0;
+    }
+    xs.sort_by(|a, b| a.total_cmp(b));
+    let n = xs.len();
+    if n % 2 == 1 {
+        xs[n / 2]
+    } else {
+        0.5 * (xs[n / 2 - 1] + xs[n / 2])
+    }
+}
+
+/// Centred moving average over `w` samples (w odd; smaller at the ends).
+pub fn smooth(samples: &[Sample], w: usize) -> Vec<[f64; 2]> {
+    let n = samples.len();
+    let h = w / 2;
+    (0..n)
+        .map(|i| {
+            let lo = i.saturating_sub(h);
+            let hi = (i + h + 1).min(n);
+            let k = (hi - lo) as f64;
+            let (su, sv) = samples[lo..hi].iter().fold((0.0, 0.0), |(a, b), s| (a + s.u, b + s.v));
+            [su / k, sv / k]
+        })
+        .collect()
+}
+
+fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
+}
+
+fn cross(a: [f64; 2], b: [f64; 2]) -> f64 {
+    a[0] * b[1] - a[1] * b[0]
+}
+
+/// Winding number of the closed polygon `poly` (last vertex joined to the
+/// first) around `p`.
+pub fn winding_number(poly: &[[f64; 2]], p: [f64; 2]) -> i32 {
+    let n = poly.len();
+    if n < 3 {
+        return 0;
+    }
+    let mut wn = 0;
+    for i in 0..n {
+        let a = poly[i];
+        let b = poly[(i + 1) % n];
+        let is_left = (b[0] - a[0]) * (p[1] - a[1]) - (p[0] - a[0]) * (b[1] - a[1]);
+        if a[1] <= p[1] {
+            if b[1] > p[1] && is_left > 0.0 {
+                wn += 1;
+            }
+        } else if b[1] <= p[1] && is_left < 0.0 {
+            wn -= 1;
+        }
+    }
+    wn
+}
+
+/// Distance from `p` to the closed polygon's boundary.
+pub fn boundary_distance(poly: &[[f64; 2]], p: [f64; 2]) -> f64 {
+    let n = poly.len();
+    let mut best = f64::INFINITY;
+    for i in 0..n {
+        let a = poly[i];
+        let b = poly[(i + 1) % n];
+        let ab = [b[0] - a[0], b[1] - a[1]];
+        let l2 = ab[0] * ab[0] + ab[1] * ab[1];
+        let t = if l2 > 0.0 { (((p[0] - a[0]) * ab[0] + (p[1] - a[1]) * ab[1]) / l2).clamp(0.0, 1.0) } else { 0.0 };
+        let q = [a[0] + t * ab[0], a[1] + t * ab[1]];
+        best = best.min(dist(p, q));
+    }
+    best
+}
+
+/// The loop found in a path: index range (inclusive), gap ratio, diagonal (px).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoopFit {
+    pub i: usize,
+    pub j: usize,
+    pub gap_ratio: f64,
+    pub diag: f64,
+}
+
+/// Find the best-closed loop in a path (see the module comment).
+pub fn find_loop(pts: &[[f64; 2]], scale: f64, cfg: &Config) -> Option<LoopFit> {
+    let n = pts.len();
+    if n < 4 {
+        return None;
+    }
+    // Prefix sums of arc length and of the shoelace cross products.
+    let mut arc = vec![0.0; n];
+    let mut cr = vec![0.0; n];
+    for k in 1..n {
+        arc[k] = arc[k - 1] + dist(pts[k - 1], pts[k]);
+        cr[k] = cr[k - 1] + cross(pts[k - 1], pts[k]);
+    }
+    let min_diag = cfg.min_extent * scale;
+    let min_len = (cfg.min_samples / 2).max(4);
+    // Best by closure (smallest gap ratio) and, among the well-closed ones,
+    // the longest.
+    let mut best_gap: Option<(f64, f64, LoopFit)> = None;
+    let mut best_long: Option<(f64, LoopFit)> = None;
+    for i in 0..n {
+        let (mut minu, mut maxu, mut minv, mut maxv) = (pts[i][0], pts[i][0], pts[i][1], pts[i][1]);
+        for j in (i + 1)..n {
+            minu = minu.min(pts[j][0]);
+            maxu = maxu.max(pts[j][0]);
+            minv = minv.min(pts[j][1]);
+            maxv = maxv.max(pts[j][1]);
+            if j - i < min_len {
+                continue;
+            }
+            let diag = ((maxu - minu).powi(2) + (maxv - minv).powi(2)).sqrt();
+            if diag < min_diag || diag <= 0.0 {
+                continue;
+            }
+            let gap = dist(pts[i], pts[j]);
+            let ratio = gap / diag;
+            if ratio > cfg.close_gap_ratio {
+                continue;
+            }
+            let len = arc[j] - arc[i];
+            if len < cfg.min_arc_ratio * diag {
+                continue;
+            }
+            let area = 0.5 * (cr[j] - cr[i] + cross(pts[j], pts[i]));
+            if area.abs() < cfg.min_area_ratio * diag * diag {
+                continue;
+            }
+            let fit = LoopFit { i, j, gap_ratio: ratio, diag };
+            let better = match &best_gap {
+                None => true,
+                Some((br, bl, _)) => ratio < *br - 1e-9 || ((ratio - *br).abs() <= 1e-9 && len > *bl),
+            };
+            if better {
+                best_gap = Some((ratio, len, fit));
+            }
+            if ratio <= cfg.well_closed_ratio && best_long.as_ref().is_none_or(|(bl, _)| len > *bl) {
+                best_long = Some((len, fit));
+            }
+        }
+    }
+    best_long.map(|b| b.1).or(best_gap.map(|b| b.2))
+}
+
+/// Read one gesture as a possible selection.
+pub fn read_selection(g: &Gesture, face: [f64; 2], cfg: &Config) -> SelectionReading {
+    let scale = g.scale;
+    let clean = despike(&g.samples, cfg.spike_distance * scale);
+    let pts = smooth(&clean, cfg.smooth_window.max(1));
+    let path: f64 = pts.windows(2).map(|w| dist(w[0], w[1])).sum::<f64>() / scale;
+    let duration = g.t_end - g.t_start;
+    let mut r = SelectionReading {
+        is_selection: false,
+        failed_rule: None,
+        t_start: g.t_start,
+        t_end: g.t_end,
+        duration,
+        samples: clean.len(),
+        path,
+        extent: 0.0,
+        closure_gap: None,
+        winding: 0,
+        face_inside: false,
+        margin: None,
+    };
+    if duration < cfg.min_duration || clean.len() < cfg.min_samples {
+        r.failed_rule = Some(format!(
+            "1 long enough: {:.2} s and {} samples (need {:.2} s and {})",
+            duration,
+            clean.len(),
+            cfg.min_duration,
+            cfg.min_samples
+        ));
+        return r;
+    }
+    if path < cfg.min_path {
+        r.failed_rule =
+            Some(format!("2 far enough: path {:.2} face sizes (need {:.2})", path, cfg.min_path));
+        return r;
+    }
+    let Some(fit) = find_loop(&pts, scale, cfg) else {
+        r.failed_rule = Some("3 closes its shape: no closed loop in the hand path".into());
+        return r;
+    };
+    let poly = &pts[fit.i..=fit.j];
+    r.extent = fit.diag / scale;
+    r.closure_gap = Some(fit.gap_ratio);
+    r.is_selection = true;
+    r.winding = winding_number(poly, face);
+    r.face_inside = r.winding != 0;
+    let d = boundary_distance(poly, face) / scale;
+    r.margin = Some(if r.face_inside { d } else { -d });
+    r
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::segment::EndReason;
+
+    fn gesture(points: &[(f64, f64)], dt: f64) -> Gesture {
+        let samples: Vec<Sample> =
+            points.iter().enumerate().map(|(k, &(u, v))| Sample { t: k as f64 * dt, u, v }).collect();
+        Gesture {
+            t_start: 0.0,
+            t_end: (points.len() - 1) as f64 * dt,
+            samples,
+            scale: 30.0,
+            ended: EndReason::Slow,
+        }
+    }
+
+    fn circle(cx: f64, cy: f64, r: f64, turns: f64, n: usize) -> Vec<(f64, f64)> {
+        (0..n)
+            .map(|k| {
+                let a = std::f64::consts::TAU * turns * k as f64 / (n - 1) as f64;
+                (cx + r * a.cos(), cy + r * a.sin())
+            })
+            .collect()
+    }
+
+    #[test]
+    fn winding_of_square() {
+        let sq = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
+        assert_eq!(winding_number(&sq, [0.5, 0.5]).abs(), 1);
+        assert_eq!(winding_number(&sq, [1.5, 0.5]), 0);
+        let mut rev = sq;
+        rev.reverse();
+        assert_eq!(winding_number(&rev, [0.5, 0.5]), -winding_number(&sq, [0.5, 0.5]));
+    }
+
+    #[test]
+    fn closed_circle_selects_centre_not_outside() {
+        let g = gesture(&circle(300.0, 200.0, 60.0, 1.0, 60), 1.0 / 30.0);
+        let r = read_selection(&g, [300.0, 200.0], &Config::default());
+        assert!(r.is_selection && r.face_inside, "{r:?}");
+        let r = read_selection(&g, [400.0, 200.0], &Config::default());
+        assert!(r.is_selection && !r.face_inside, "{r:?}");
+    }
+
+    #[test]
+    fn not_quite_closed_and_overshoot() {
+        let cfg = Config::default();
+        for turns in [0.88, 0.93, 1.15, 1.3, 2.0] {
+            let g = gesture(&circle(300.0, 200.0, 60.0, turns, 70), 1.0 / 30.0);
+            let r = read_selection(&g, [300.0, 200.0], &cfg);
+            assert!(r.is_selection && r.face_inside, "turns {turns}: {r:?}");
+        }
+        // Half a circle is not a closed shape.
+        let g = gesture(&circle(300.0, 200.0, 60.0, 0.5, 40), 1.0 / 30.0);
+        assert!(!read_selection(&g, [300.0, 200.0], &cfg).is_selection);
+    }
+
+    #[test]
+    fn lead_in_and_tail_are_cut_off() {
+        // Raise from far below, circle, then a tail off to the right: the face
+        // at the tail's end area must not count, the centre must.
+        let mut pts: Vec<(f64, f64)> = (0..15).map(|k| (360.0, 400.0 - k as f64 * 10.0)).collect();
+        pts.extend(circle(300.0, 200.0, 60.0, 1.0, 60));
+        pts.extend((0..15).map(|k| (360.0 + k as f64 * 12.0, 200.0)));
+        let g = gesture(&pts, 1.0 / 30.0);
+        let r = read_selection(&g, [300.0, 200.0], &Config::default());
+        assert!(r.is_selection && r.face_inside, "{r:?}");
+        let r = read_selection(&g, [360.0, 330.0], &Config::default());
+        assert!(!r.face_inside, "{r:?}");
+    }
+
+    #[test]
+    fn figure_eight_both_lobes_count() {
+        let pts: Vec<(f64, f64)> = (0..80)
+            .map(|k| {
+                let a = std::f64::consts::TAU * k as f64 / 79.0;
+                (300.0 + 80.0 * a.sin(), 200.0 + 40.0 * (2.0 * a).sin())
+            })
+            .collect();
+        let g = gesture(&pts, 1.0 / 30.0);
+        let cfg = Config { min_area_ratio: 0.0, ..Config::default() };
+        for face in [[340.0, 200.0], [260.0, 200.0]] {
+            let r = read_selection(&g, face, &cfg);
+            assert!(r.is_selection && r.face_inside, "{face:?} {r:?}");
+        }
+    }
+
+    #[test]
+    fn rules_reject_short_small_and_straight() {
+        let cfg = Config::default();
+        let short = gesture(&circle(300.0, 200.0, 60.0, 1.0, 8), 1.0 / 30.0);
+        assert!(read_selection(&short, [300.0, 200.0], &cfg).failed_rule.unwrap().starts_with('1'));
+        let tiny = gesture(&circle(300.0, 200.0, 3.0, 1.0, 60), 1.0 / 30.0);
+        assert!(read_selection(&tiny, [300.0, 200.0], &cfg).failed_rule.unwrap().starts_with('2'));
+        let line: Vec<(f64, f64)> =
+            (0..60).map(|k| (200.0 + 5.0 * (k as f64 - 30.0).abs(), 200.0)).collect();
+        let r = read_selection(&gesture(&line, 1.0 / 30.0), [250.0, 200.0], &cfg);
+        assert!(r.failed_rule.unwrap().starts_with('3'));
+    }
+
+    #[test]
+    fn despike_removes_jump_to_face() {
+        let mut s: Vec<Sample> = (0..20).map(|k| Sample { t: k as f64, u: k as f64, v: 0.0 }).collect();
+        s[10].u = 500.0;
+        let d = despike(&s, 30.0);
+        assert_eq!(d.len(), 19);
+        assert!(d.iter().all(|x| x.u < 100.0));
+    }
+}
