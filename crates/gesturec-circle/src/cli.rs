@@ -46,7 +46,7 @@ pub struct TimerArgs {
     pub selection_interval: f64,
     /// Seconds from the first command reading during which other readings are
     /// still counted in the vote.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.5)]
     pub command_interval: f64,
     /// Seconds in read-command without any reading before giving up (no command).
     #[arg(long, default_value_t = 6.0)]

@@ -42,10 +42,11 @@ pub struct CommandReading {
     pub t: f64,
 }
 
-/// Read a gesture as a command: the hand's lateral offset from the face at the
-/// far end of the motion (10th/90th percentile, whichever is farther from the
-/// face, so one outlier cannot decide). None if it never got `min_lateral`
-/// face sizes to either side.
+/// Read a gesture as a command: the hand's lateral offset from the face where
+/// the motion ends (median of the last `command_end_samples` samples, i.e.
+/// the hold while pointing, or the last place the hand was seen before it
+/// left the image). None if that is less than `min_lateral` face sizes to
+/// either side.
 pub fn read_command(g: &Gesture, face_u: f64, cfg: &Config) -> Option<CommandReading> {
     let scale = g.scale;
     if !(scale > 0.0) {
@@ -55,13 +56,18 @@ pub fn read_command(g: &Gesture, face_u: f64, cfg: &Config) -> Option<CommandRea
     if clean.len() < 3 {
         return None;
     }
-    let mut offs: Vec<f64> = clean.iter().map(|s| (s.u - face_u) / scale).collect();
-    offs.sort_by(|a, b| a.total_cmp(b));
-    let n = offs.len();
-    let q = |p: f64| offs[((n - 1) as f64 * p).round() as usize];
-    let (lo, hi) = (q(0.1), q(0.9));
-    let lateral = if hi.abs() >= lo.abs() { hi } else { lo };
-    if lateral.abs() < cfg.min_lateral {
+    let k = cfg.command_end_samples.clamp(1, clean.len());
+    let mut offs: Vec<f64> = clean[clean.len() - k..].iter().map(|s| (s.u - face_u) / scale).collect();
+    let lateral = median(&mut offs);
+    if !(lateral.abs() >= cfg.min_lateral) {
+        return None;
+    }
+    // It must be a motion towards that side, not a hand that was already
+    // there (e.g. where the circle ended, seen by a robot off to the side).
+    let k0 = 3.min(clean.len());
+    let mut starts: Vec<f64> = clean[..k0].iter().map(|s| (s.u - face_u) / scale).collect();
+    let travel = lateral - median(&mut starts);
+    if !(travel * lateral.signum() >= cfg.min_lateral_travel) {
         return None;
     }
     let direction = if lateral > 0.0 { Direction::Left } else { Direction::Right };
@@ -112,8 +118,20 @@ mod tests {
     }
 
     #[test]
+    fn the_end_of_the_motion_counts_not_its_start() {
+        // Starts far to the image right (where the circle ended), ends to the
+        // image left: the user pointed to their right.
+        let us: Vec<f64> = (0..30).map(|k| 420.0 - 6.0 * k as f64).chain(std::iter::repeat(246.0).take(8)).collect();
+        let r = read_command(&g(&us), 300.0, &Config::default()).unwrap();
+        assert_eq!(r.direction, Direction::Right);
+    }
+
+    #[test]
     fn small_motion_is_no_command() {
         let us: Vec<f64> = (0..20).map(|k| 300.0 + 0.5 * k as f64).collect();
+        assert!(read_command(&g(&us), 300.0, &Config::default()).is_none());
+        // Far to the side but not moving there: no command either.
+        let us: Vec<f64> = (0..20).map(|k| 400.0 + 0.5 * k as f64).collect();
         assert!(read_command(&g(&us), 300.0, &Config::default()).is_none());
     }
 

@@ -64,6 +64,14 @@ pub struct Config {
     /// Lateral distance of the hand from the face (face sizes) that counts as
     /// pointing to one side.
     pub min_lateral: f64,
+    /// ... reached by a motion of at least this many face sizes towards that side.
+    pub min_lateral_travel: f64,
+    /// The command reading is the median over this many last samples of the
+    /// gesture (the hold at the pointing position).
+    pub command_end_samples: usize,
+    /// A command gesture must start after the selection interval began
+    /// (t_s) minus this slack; earlier motion is the circle itself.
+    pub command_start_slack: f64,
 
     // --- timers (section 4.3.6) ---
     /// From the first "selected" record: how long robots wait for others to
@@ -102,8 +110,11 @@ impl Default for Config {
             smooth_window: 5,
             spike_distance: 1.0,
             min_lateral: 1.0,
+            min_lateral_travel: 1.0,
+            command_end_samples: 6,
+            command_start_slack: 0.2,
             selection_interval: 1.0,
-            command_interval: 1.0,
+            command_interval: 1.5,
             command_timeout: 6.0,
             work_time: 3.0,
         }

@@ -45,8 +45,8 @@ pub struct Protocol {
     /// Per Table 4.1 row (thesis protocol only): intended pattern, exact count, errors made.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub table: Vec<(String, usize, Vec<String>)>,
-    #[serde(skip)]
-    pub details: Vec<Trial>,
+    /// Every trial that was not fully right (group and command).
+    pub failures: Vec<Trial>,
 }
 
 impl Protocol {
@@ -97,7 +97,7 @@ fn summarize(name: &str, robots: usize, trials: Vec<Trial>) -> Protocol {
         command_correct: trials.iter().filter(|t| t.got_command == Some(t.command)).count(),
         agreed: trials.iter().filter(|t| t.agreed).count(),
         table: Vec::new(),
-        details: trials,
+        failures: trials.into_iter().filter(|t| !t.exact || t.got_command != Some(t.command) || !t.agreed).collect(),
     }
 }
 

@@ -334,17 +334,21 @@ impl Robot {
                 }
             }
             State::Ready | State::AnotherSelected | State::Selected => {
-                // Not a selection loop: a possible command, kept until read command.
+                // Not a selection loop, and begun after the selection: a
+                // possible command, kept until read command.
                 if !sel.is_selection {
-                    if let Some(c) = read_command(&g, face.u, &self.cfg) {
-                        if state != State::Ready || earliest_selected(&store.selections(self.round)?).is_some() {
+                    let ts = earliest_selected(&store.selections(self.round)?);
+                    if ts.is_some_and(|ts| g.t_start >= ts - self.cfg.command_start_slack) {
+                        if let Some(c) = read_command(&g, face.u, &self.cfg) {
                             self.pending_cmd = Some(c);
                         }
                     }
                 }
             }
             State::ReadCommand => {
-                if self.posted_cmd.is_none() && !sel.is_selection {
+                let ts = earliest_selected(&store.selections(self.round)?);
+                let after = ts.is_none_or(|ts| g.t_start >= ts - self.cfg.command_start_slack);
+                if self.posted_cmd.is_none() && !sel.is_selection && after {
                     if let Some(c) = read_command(&g, face.u, &self.cfg) {
                         self.post_command(c, t, store)?;
                     }
