@@ -23,6 +23,10 @@ pub struct Cli {
 pub enum Command {
     /// Compile a `.gest` script or a landmark session: print its tokens, AST, IR, BehaviorTree XML or listing.
     Compile(compile::CompileArgs),
+    #[command(flatten)]
+    Tactile(gesturec_tactile::cli::Command),
+    #[command(flatten)]
+    Circle(gesturec_circle::cli::Command),
 }
 
 /// A failure of a subcommand, mapped to the exit code.
@@ -51,6 +55,9 @@ pub fn main() -> ExitCode {
     };
     let result = match cli.command {
         Command::Compile(a) => compile::run(a),
+        // The member crates map their own failures to exit codes.
+        Command::Tactile(c) => return gesturec_tactile::cli::run(c),
+        Command::Circle(c) => return gesturec_circle::cli::run(c),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
