@@ -13,14 +13,19 @@
 
 pub mod ast;
 pub mod diagnostics;
+pub mod emit;
+pub mod ir;
 pub mod landmarks;
 pub mod lexer;
 pub mod parser;
 pub mod pose;
 pub mod scene;
+pub mod semantics;
+pub mod simulate;
 pub mod token;
 
 pub use diagnostics::{Diagnostic, Diagnostics};
+pub use semantics::{compile, compile_with};
 
 /// Parses `.gest` script text into a program.
 ///

@@ -1,12 +1,13 @@
 //! `gesturec compile`: input (script or session) → tokens → AST → (scene) IR → emitters.
 //!
-//! Takes: a path to a `.gest` script or a landmark session, the emit choice.
+//! Takes: a path to a `.gest` script or a landmark session, the emit choice, a scene.
 //! Gives: the chosen form on stdout or `-o`, diagnostics on stderr.
 //! Must never: implement a stage itself; it only chains library calls.
 
 use super::{write_output, Failure};
 use clap::{Args, ValueEnum};
 use gesturec::diagnostics::{render_all, Diagnostics, Source};
+use gesturec::ast::Program;
 use gesturec::token::{tokens_to_gest, Token};
 use std::path::{Path, PathBuf};
 
@@ -15,12 +16,22 @@ pub struct CompileArgs {
     /// The input: a `.gest` script, or a landmark session (gesturec-session or MediaPipe JSONL),
     /// told apart by content.
     pub input: PathBuf,
-    /// What to print: `tokens` (re-parseable `.gest`), `ast` (the control-flow tree).
-    #[arg(long, value_enum, default_value_t = Emit::Ast)]
-    pub emit: Emit,
+    /// The scene (gesturec-scene JSON, see docs/scene.md) to resolve pointing and palm gestures
+    /// against. Needed for `--emit ir|bt|listing`.
+    #[arg(long)]
+    pub scene: Option<PathBuf>,
+    /// What to print: `tokens` (re-parseable `.gest`), `ast` (the control-flow tree), `ir` (the
+    /// checked robot program as gesturec-ir JSON, docs/ir.md), `bt` (BehaviorTree.CPP v4 XML,
+    /// docs/bt.md), `listing` (readable pseudo-code with the resolved objects and positions).
+    /// Default: `ir` when `--scene` is given, else `ast`.
+    #[arg(long, value_enum)]
+    pub emit: Option<Emit>,
     /// Output format for `ast`: `text` (stable pretty form) or `json`.
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub format: Format,
+    /// The while-loop iteration guard written into `bt` output.
+    #[arg(long, default_value_t = 100)]
+    pub max_iterations: u64,
     /// Write the output to this file instead of stdout.
     #[arg(short, long)]
     pub output: Option<PathBuf>,
@@ -32,6 +43,12 @@ pub enum Emit {
     Tokens,
     /// The control-flow AST.
     Ast,
+    /// The checked robot program, gesturec-ir JSON (needs --scene).
+    Ir,
+    /// BehaviorTree.CPP v4 XML (needs --scene).
+    Bt,
+    /// Readable pseudo-code with resolved objects and positions (needs --scene).
+    Listing,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -64,8 +81,19 @@ pub fn report(ds: &Diagnostics, source: Source<'_>) {
     }
 }
 
-pub fn run(args: CompileArgs) -> Result<(), Failure> {
-    let input = read_input(&args.input)?;
+/// Reads a scene file: exit 2 if it cannot be read, 1 (diagnostics printed) if it is invalid.
+pub fn read_scene(path: &Path) -> Result<gesturec::scene::Scene, Failure> {
+    let text = std::fs::read_to_string(path).map_err(|e| Failure::io(path, e))?;
+    gesturec::scene::Scene::from_json(&text).map_err(|ds| {
+        let name = path.display().to_string();
+        report(&ds, Source::Script { name: &name, text: &text });
+        Failure::Rejected
+    })
+}
+
+/// The program of an input (a `.gest` script for now; the session front end slots in here),
+/// with its diagnostics printed. Warnings are printed, errors reject the input.
+pub fn program_from_input(input: &Input) -> Result<Program, Failure> {
     let tokens: Vec<Token> = match gesturec::lexer::lex(&input.text) {
         Ok(t) => t,
         Err(ds) => {
@@ -73,15 +101,66 @@ pub fn run(args: CompileArgs) -> Result<(), Failure> {
             return Err(Failure::Rejected);
         }
     };
-    if args.emit == Emit::Tokens {
-        return write_output(args.output.as_deref(), &tokens_to_gest(&tokens, true));
-    }
     let parsed = gesturec::parser::parse(tokens);
     report(&parsed.diagnostics, input.source());
-    let Some(program) = parsed.program else { return Err(Failure::Rejected) };
-    let text = match args.format {
-        Format::Text => program.pretty(),
-        Format::Json => serde_json::to_string_pretty(&program).map_err(|e| Failure::Usage(e.to_string()))? + "\n",
+    match parsed.program {
+        Some(p) if !parsed.diagnostics.has_errors() => Ok(p),
+        _ => Err(Failure::Rejected),
+    }
+}
+
+/// Compiles against the scene, printing warnings; the IR has line numbers for scripts.
+pub fn compile_input(input: &Input, program: &Program, scene: &gesturec::scene::Scene) -> Result<gesturec::ir::Program, Failure> {
+    match gesturec::compile(program, scene) {
+        Ok((mut ir, warnings)) => {
+            report(&warnings, input.source());
+            ir.annotate_lines(&input.text);
+            Ok(ir)
+        }
+        Err(ds) => {
+            report(&ds, input.source());
+            Err(Failure::Rejected)
+        }
+    }
+}
+
+pub fn run(args: CompileArgs) -> Result<(), Failure> {
+    let emit = args.emit.unwrap_or(if args.scene.is_some() { Emit::Ir } else { Emit::Ast });
+    if matches!(emit, Emit::Ir | Emit::Bt | Emit::Listing) && args.scene.is_none() {
+        return Err(Failure::Usage(
+            "`--emit ir`, `bt` and `listing` need the scene the gestures point into: add `--scene SCENE.json`".into(),
+        ));
+    }
+    let input = read_input(&args.input)?;
+    if emit == Emit::Tokens {
+        let tokens: Vec<Token> = match gesturec::lexer::lex(&input.text) {
+            Ok(t) => t,
+            Err(ds) => {
+                report(&ds, input.source());
+                return Err(Failure::Rejected);
+            }
+        };
+        return write_output(args.output.as_deref(), &tokens_to_gest(&tokens, true));
+    }
+    let scene = match &args.scene {
+        Some(p) => Some(read_scene(p)?),
+        None => None,
+    };
+    let program = program_from_input(&input)?;
+    let text = match (emit, &scene) {
+        (Emit::Ast, _) | (Emit::Tokens, _) => match args.format {
+            Format::Text => program.pretty(),
+            Format::Json => serde_json::to_string_pretty(&program).map_err(|e| Failure::Usage(e.to_string()))? + "\n",
+        },
+        (_, None) => return Err(Failure::Usage("this output needs --scene".into())),
+        (e, Some(scene)) => {
+            let ir = compile_input(&input, &program, scene)?;
+            match e {
+                Emit::Bt => gesturec::emit::bt::emit(&ir, &gesturec::emit::bt::BtOptions { max_iterations: args.max_iterations, ..Default::default() }),
+                Emit::Listing => gesturec::emit::listing::emit(&ir),
+                _ => ir.to_json(),
+            }
+        }
     };
     write_output(args.output.as_deref(), &text)
 }

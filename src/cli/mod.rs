@@ -7,6 +7,7 @@
 //! or panic on bad input.
 
 mod compile;
+mod simulate;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -23,6 +24,8 @@ pub struct Cli {
 pub enum Command {
     /// Compile a `.gest` script or a landmark session: print its tokens, AST, IR, BehaviorTree XML or listing.
     Compile(compile::CompileArgs),
+    /// Run a program on a scene and write the final scene (gesturec-scene JSON).
+    Simulate(simulate::SimulateArgs),
 }
 
 /// A failure of a subcommand, mapped to the exit code.
@@ -51,6 +54,7 @@ pub fn main() -> ExitCode {
     };
     let result = match cli.command {
         Command::Compile(a) => compile::run(a),
+        Command::Simulate(a) => simulate::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
