@@ -7,6 +7,7 @@
 //! or panic on bad input.
 
 mod compile;
+mod simulate;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -23,6 +24,8 @@ pub struct Cli {
 pub enum Command {
     /// Compile a `.gest` script or a landmark session: print its tokens, AST, IR, BehaviorTree XML or listing.
     Compile(compile::CompileArgs),
+    /// Run a program on a scene and write the final scene (gesturec-scene JSON).
+    Simulate(simulate::SimulateArgs),
     #[command(flatten)]
     Tactile(gesturec_tactile::cli::Command),
     #[command(flatten)]
@@ -55,6 +58,7 @@ pub fn main() -> ExitCode {
     };
     let result = match cli.command {
         Command::Compile(a) => compile::run(a),
+        Command::Simulate(a) => simulate::run(a),
         // The member crates map their own failures to exit codes.
         Command::Tactile(c) => return gesturec_tactile::cli::run(c),
         Command::Circle(c) => return gesturec_circle::cli::run(c),
