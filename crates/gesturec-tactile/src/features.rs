@@ -64,8 +64,10 @@ pub struct FeatureConfig {
     pub perp_vel_deg: [f64; 2],
     /// `along_vel`: angle(force, velocity) full up to the first, none beyond the second.
     pub along_vel_deg: [f64; 2],
-    /// `points_out` / `outward`: ramp over the cosine with the radial / normal direction.
+    /// `points_out` / `points_in`: ramp over the cosine with the radial direction.
     pub out_cos: [f64; 2],
+    /// `outward` / `inward`: ramp over the cosine with the side's outward normal.
+    pub normal_cos: [f64; 2],
     /// `corner`: full within the first fraction of min(w,h) from a corner, none beyond the second.
     pub corner_frac: [f64; 2],
 }
@@ -80,6 +82,7 @@ impl Default for FeatureConfig {
             perp_vel_deg: [25.0, 50.0],
             along_vel_deg: [35.0, 60.0],
             out_cos: [0.3, 0.75],
+            normal_cos: [0.2, 0.6],
             corner_frac: [0.18, 0.4],
         }
     }
@@ -169,7 +172,13 @@ pub fn compute(imp: &Impulse, sit: &Situation, cfg: &FeatureConfig) -> BTreeMap<
 
     // outward / inward: radial from the centre, and the side's outward normal
     let normal = sit.path.outward_normal(sit.pose.segment);
-    let radial_ok = norm([rel[0] / hw.max(1e-9), rel[1] / hh.max(1e-9)]) > 0.25;
+    // the radial vector says nothing on a side whose line runs through the
+    // centre (the triangle's hypotenuse): there the side's normal stands in
+    let (sa0, sb0) = sit.path.segment(sit.pose.segment);
+    let seg = sub(sb0, sa0);
+    let through_centre = norm(seg) > 1e-9
+        && ((seg[0] * (c[1] - sa0[1]) - seg[1] * (c[0] - sa0[0])).abs() / norm(seg)) < 0.1 * size;
+    let radial_ok = norm([rel[0] / hw.max(1e-9), rel[1] / hh.max(1e-9)]) > 0.25 && !through_centre;
     let radial_dir = if radial_ok { unit(rel) } else { normal };
     let fu = unit(f);
     let cos_r = match (radial_dir, fu) {
@@ -189,8 +198,8 @@ pub fn compute(imp: &Impulse, sit: &Situation, cfg: &FeatureConfig) -> BTreeMap<
     } else {
         put("points_out", ramp(cos_r, cfg.out_cos[0], cfg.out_cos[1]));
         put("points_in", ramp(-cos_r, cfg.out_cos[0], cfg.out_cos[1]));
-        put("outward", ramp(cos_n, cfg.out_cos[0], cfg.out_cos[1]));
-        put("inward", ramp(-cos_n, cfg.out_cos[0], cfg.out_cos[1]));
+        put("outward", ramp(cos_n, cfg.normal_cos[0], cfg.normal_cos[1]));
+        put("inward", ramp(-cos_n, cfg.normal_cos[0], cfg.normal_cos[1]));
     }
 
     // closeness to a corner of the current shape
