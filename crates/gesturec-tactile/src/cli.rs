@@ -112,6 +112,9 @@ pub struct TactileEvalArgs {
     /// Agent configuration file; default: the bundled one.
     #[arg(long)]
     pub config: Option<PathBuf>,
+    /// Multiply the operator's timing, place, direction and sensor noise by this factor.
+    #[arg(long, default_value_t = 1.0)]
+    pub noise_scale: f64,
     /// Print the report as JSON instead of text.
     #[arg(long)]
     pub json: bool,
@@ -292,7 +295,16 @@ fn run_eval(a: TactileEvalArgs) -> ExitCode {
     if !(a.steady_seconds.is_finite() && a.steady_seconds >= 0.0) {
         return usage_error("--steady-seconds must be >= 0");
     }
+    if !(a.noise_scale.is_finite() && a.noise_scale >= 0.0) {
+        return usage_error("--noise-scale must be >= 0");
+    }
+    let mut operator = OperatorConfig::default();
+    operator.timing_sd *= a.noise_scale;
+    operator.place_sd *= a.noise_scale;
+    operator.direction_sd *= a.noise_scale;
+    operator.noise_sd *= a.noise_scale;
     let opts = EvalOptions {
+        operator,
         trials: a.trials,
         seed: a.seed,
         steady_runs: a.steady_runs,

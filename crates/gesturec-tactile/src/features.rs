@@ -56,8 +56,11 @@ pub struct FeatureConfig {
     pub strong: [f64; 2],
     /// `long`: ramp over the nudge duration (s).
     pub long: [f64; 2],
-    /// `perp_vert` is 1 when the force is within the first angle of horizontal, 0 beyond the second.
+    /// `perp_vert` is 1 when the force is within the first angle of horizontal, 0 beyond the second
+    /// (`vertical` likewise from the vertical).
     pub perp_vert_deg: [f64; 2],
+    /// `diagonal` is 0 within the first angle of horizontal or vertical, 1 beyond the second.
+    pub diagonal_deg: [f64; 2],
     /// Angle tolerance from a shape diagonal for `main_diag` / `anti_diag`.
     pub diag_deg: [f64; 2],
     /// `perp_vel`: |angle(force, velocity) - 90°| full up to the first, none beyond the second.
@@ -77,7 +80,8 @@ impl Default for FeatureConfig {
         FeatureConfig {
             strong: [4.0, 10.0],
             long: [1.3, 1.9],
-            perp_vert_deg: [12.0, 25.0],
+            perp_vert_deg: [18.0, 35.0],
+            diagonal_deg: [12.0, 25.0],
             diag_deg: [20.0, 35.0],
             perp_vel_deg: [25.0, 50.0],
             along_vel_deg: [35.0, 60.0],
@@ -152,8 +156,13 @@ pub fn compute(imp: &Impulse, sit: &Situation, cfg: &FeatureConfig) -> BTreeMap<
     let anti_diag = ramp_down(anti, cfg.diag_deg[0], cfg.diag_deg[1]);
     put("main_diag", main_diag);
     put("anti_diag", anti_diag);
-    // neither horizontal nor vertical: NOT perp_vert AND NOT vertical
-    put("diagonal", (1.0 - perp_vert).min(1.0 - vertical));
+    // neither horizontal nor vertical (the same idea as NOT perp_vert AND NOT
+    // vertical, with its own, tighter breakpoints)
+    put(
+        "diagonal",
+        ramp(from_horizontal, cfg.diagonal_deg[0], cfg.diagonal_deg[1])
+            .min(ramp(90.0 - from_horizontal, cfg.diagonal_deg[0], cfg.diagonal_deg[1])),
+    );
 
     // relation to the robot's velocity
     let (perp_vel, along, against) = if paused {
