@@ -29,8 +29,14 @@ pub struct RecogniserConfig {
     pub min_duration: f64,
     /// Impulses whose peak stays under this are ignored (N).
     pub min_peak: f64,
+    /// A push lasting longer than this (s) is no gesture but a steady load:
+    /// it is dropped and absorbed into the baseline.
+    pub max_duration: f64,
     /// Time constant of the first-order smoothing of the force (s).
     pub smoothing: f64,
+    /// Time constant (s) of the slow baseline removed from the force while no
+    /// impulse is under way (sensor offset and drift); 0 turns it off.
+    pub baseline_tau: f64,
     pub features: FeatureConfig,
 }
 
@@ -41,7 +47,9 @@ impl Default for RecogniserConfig {
             off_threshold: 1.5,
             min_duration: 0.08,
             min_peak: 4.0,
+            max_duration: 4.0,
             smoothing: 0.01,
+            baseline_tau: 3.0,
             features: FeatureConfig::default(),
         }
     }
@@ -88,6 +96,7 @@ struct Active {
 pub struct Recogniser {
     pub config: RecogniserConfig,
     smooth: V2,
+    baseline: V2,
     last_t: Option<f64>,
     active: Option<Active>,
 }
@@ -97,6 +106,7 @@ impl Recogniser {
         Recogniser {
             config,
             smooth: [0.0, 0.0],
+            baseline: [0.0, 0.0],
             last_t: None,
             active: None,
         }
@@ -128,9 +138,18 @@ impl Recogniser {
         };
         // first sample or simultaneous samples take the value as is
         let alpha = if dt <= 0.0 { 1.0 } else { alpha };
+        // the slow baseline follows the force only between impulses
+        if self.active.is_none() && self.config.baseline_tau > 0.0 && dt > 0.0 {
+            let b = 1.0 - (-dt / self.config.baseline_tau).exp();
+            self.baseline = [
+                self.baseline[0] + b * (s.f[0] - self.baseline[0]),
+                self.baseline[1] + b * (s.f[1] - self.baseline[1]),
+            ];
+        }
+        let f = [s.f[0] - self.baseline[0], s.f[1] - self.baseline[1]];
         self.smooth = [
-            self.smooth[0] + alpha * (s.f[0] - self.smooth[0]),
-            self.smooth[1] + alpha * (s.f[1] - self.smooth[1]),
+            self.smooth[0] + alpha * (f[0] - self.smooth[0]),
+            self.smooth[1] + alpha * (f[1] - self.smooth[1]),
         ];
         let m = norm(self.smooth);
         match &mut self.active {
@@ -149,6 +168,12 @@ impl Recogniser {
                 if m < self.config.off_threshold {
                     a.last_t = s.t;
                     self.finish(path, filters)
+                } else if self.config.max_duration > 0.0 && s.t - a.t0 > self.config.max_duration {
+                    // a steady load, not a nudge: make it the new baseline
+                    self.active = None;
+                    self.baseline = s.f;
+                    self.smooth = [0.0, 0.0];
+                    Some(Outcome::Ignored)
                 } else {
                     a.last_t = s.t;
                     a.peak = a.peak.max(m);
@@ -263,6 +288,45 @@ mod tests {
                 o => panic!("{o:?}"),
             }
         }
+    }
+
+    #[test]
+    fn a_constant_sensor_offset_is_removed() {
+        let path = Path::new(Shape::Rectangle, Params::default());
+        let mut r = Recogniser::new(RecogniserConfig::default());
+        let mut nudges = Vec::new();
+        for i in 0..3000 {
+            let t = i as f64 / 100.0;
+            // 2.5 N offset on x, one 12 N pull along z at 20 s
+            let mut f = [2.5, 0.0];
+            if (20.0..20.4).contains(&t) {
+                f[1] += 12.0 * (std::f64::consts::PI * (t - 20.0) / 0.4).sin();
+            }
+            if let Some(Outcome::Nudge(n)) = r.push(&Sample { t, f }, path.pose(0.1 * t), &path, &[]) {
+                nudges.push(n);
+            }
+        }
+        assert_eq!(nudges.len(), 1);
+        assert!(nudges[0].force[0].abs() < 0.5, "offset removed: {:?}", nudges[0].force);
+    }
+
+    #[test]
+    fn a_steady_load_from_the_start_is_absorbed() {
+        let path = Path::new(Shape::Rectangle, Params::default());
+        let mut r = Recogniser::new(RecogniserConfig::default());
+        let mut nudges = 0;
+        for i in 0..3000 {
+            let t = i as f64 / 100.0;
+            let mut f = [0.0, -8.0];
+            if (20.0..20.4).contains(&t) {
+                f[0] += 12.0 * (std::f64::consts::PI * (t - 20.0) / 0.4).sin();
+            }
+            if let Some(Outcome::Nudge(n)) = r.push(&Sample { t, f }, path.pose(0.1 * t), &path, &[]) {
+                assert!(n.force[1].abs() < 1.0 && n.force[0] > 5.0, "{:?}", n.force);
+                nudges += 1;
+            }
+        }
+        assert_eq!(nudges, 1);
     }
 
     #[test]

@@ -286,3 +286,31 @@ fn quick_sweep() {
 fn full_sweep() {
     sweep(true);
 }
+
+/// Steady runs with rough sensor noise (about 1 N per axis), an offset and a
+/// slow drift: no nudge, no change.
+#[test]
+fn noisy_steady_runs_change_nothing() {
+    for (shape, rate) in [(Shape::Triangle, 1000.0), (Shape::Rectangle, 50.0), (Shape::Cross, 200.0)] {
+        let p = Params::default();
+        let mut sim = Sim::new(shape, p, rate);
+        // a small deterministic generator (xorshift) for the noise
+        let mut x: u64 = 0x9E3779B97F4A7C15;
+        let mut uni = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        while sim.t < 60.0 {
+            let g = |u: &mut dyn FnMut() -> f64| (0..6).map(|_| u()).sum::<f64>() - 3.0; // ~N(0, 0.7)
+            let drift = 1.5 + 0.02 * sim.t;
+            let f = [1.4 * g(&mut uni) + drift, 1.4 * g(&mut uni) - 0.8];
+            sim.step(f);
+        }
+        let ev = sim.finish();
+        let n = ev.iter().filter(|e| matches!(e, Event::Nudge { .. })).count();
+        let ch = ev.iter().filter(|e| matches!(e, Event::Shape { .. } | Event::Param { .. })).count();
+        assert_eq!((n, ch), (0, 0), "{shape} at {rate} Hz");
+    }
+}
