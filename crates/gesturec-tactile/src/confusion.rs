@@ -71,7 +71,7 @@ impl ConfusionAgent {
                 self.rate += a * (raw - self.rate);
             }
         }
-        if self.prev.map_or(true, |(pt, _)| t >= pt) {
+        if self.prev.is_none_or(|(pt, _)| t >= pt) {
             self.prev = Some((t, r));
         }
         let v = self.config.value_gain * r + self.config.rate_gain * self.rate.max(0.0);

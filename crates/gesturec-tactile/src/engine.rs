@@ -94,16 +94,12 @@ impl Event {
 
 /// Options of a run.
 #[derive(Debug, Clone)]
+#[derive(Default)]
 pub struct RunOptions {
     /// Emit `trace` events (every agent's confidence) at nudges and at this interval (s).
     pub trace: Option<f64>,
 }
 
-impl Default for RunOptions {
-    fn default() -> Self {
-        RunOptions { trace: None }
-    }
-}
 
 pub struct Session {
     robot: Robot,
@@ -226,7 +222,7 @@ impl Session {
             }
         }
         if let Some(every) = self.options.trace {
-            let due = nudge.is_some() || self.last_trace.map_or(true, |l| t - l >= every);
+            let due = nudge.is_some() || self.last_trace.is_none_or(|l| t - l >= every);
             if due {
                 self.last_trace = Some(t);
                 out.push(Event::Trace {

@@ -170,6 +170,7 @@ fn count_changes(events: &[Event]) -> usize {
 }
 
 /// Runs one closed-loop trial.
+#[allow(clippy::too_many_arguments)]
 pub fn run_trial(
     start: Shape,
     params: Params,

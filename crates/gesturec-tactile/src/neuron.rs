@@ -50,7 +50,7 @@ impl Neuron {
             return;
         }
         self.acc *= self.decay_factor(t);
-        if self.t.map_or(true, |l| t > l) {
+        if self.t.is_none_or(|l| t > l) {
             self.t = Some(t);
         }
     }

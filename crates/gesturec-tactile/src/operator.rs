@@ -194,7 +194,7 @@ impl Operator {
             0 => {
                 let goal = self.goal.shape;
                 if cur == Shape::Null {
-                    let sgn = if self.k % 2 == 0 { 1.0 } else { -1.0 };
+                    let sgn = if self.k.is_multiple_of(2) { 1.0 } else { -1.0 };
                     let dir = match goal {
                         Shape::Rectangle => [sgn, sgn],
                         Shape::Triangle => [-sgn, sgn],
@@ -437,6 +437,7 @@ impl Operator {
 
 /// Writes a stand-alone stream: the operator nudging an open-loop copy of the
 /// robot (so the stream can be replayed by `gesturec tactile`).
+#[allow(clippy::too_many_arguments)]
 pub fn synthesize(
     robot_shape: Shape,
     params: crate::trajectory::Params,

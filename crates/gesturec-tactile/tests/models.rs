@@ -51,7 +51,7 @@ const HYP_MID: f64 = 0.3 + 0.1803;
 #[test]
 fn rectangle_model() {
     let pull = nudge(Shape::Triangle, HYP_MID, [10.0, 10.0], 0.4);
-    let one = after("rectangle", Shape::Triangle, &[pull.clone()]);
+    let one = after("rectangle", Shape::Triangle, std::slice::from_ref(&pull));
     assert!(one > 0.3 && one < 0.6, "one pull is not enough: {one}");
     assert!(after("rectangle", Shape::Triangle, &[pull.clone(), pull]) >= 0.6);
     // tug out at a corner (pick-and-place's top-right corner)
@@ -64,7 +64,7 @@ fn rectangle_model() {
 fn triangle_model() {
     let collapse = nudge(Shape::Rectangle, 0.5, [-9.0, -6.0], 0.4);
     let along_hyp = nudge(Shape::Rectangle, 0.3, [-9.0, 6.0], 0.4);
-    assert!(after("triangle", Shape::Rectangle, &[collapse.clone()]) > 0.3);
+    assert!(after("triangle", Shape::Rectangle, std::slice::from_ref(&collapse)) > 0.3);
     assert!(after("triangle", Shape::Rectangle, &[collapse, along_hyp]) >= 0.6);
     // the bottom-left corner is the cross's, not the triangle's
     assert_eq!(after("triangle", Shape::Rectangle, &[nudge(Shape::Rectangle, 0.0, [9.0, 6.0], 0.4)]), 0.0);
@@ -91,11 +91,11 @@ fn pickplace_model() {
 #[test]
 fn null_model() {
     let hold = nudge(Shape::Rectangle, 0.15, [-10.0, 0.0], 2.2);
-    assert!(after("null", Shape::Rectangle, &[hold.clone()]) >= 0.6);
+    assert!(after("null", Shape::Rectangle, std::slice::from_ref(&hold)) >= 0.6);
     let short = nudge(Shape::Rectangle, 0.15, [-10.0, 0.0], 0.5);
     assert_eq!(after("null", Shape::Rectangle, &[short]), 0.0);
     // a long hold is nothing else
-    assert_eq!(after("pickplace", Shape::Rectangle, &[hold.clone()]), 0.0);
+    assert_eq!(after("pickplace", Shape::Rectangle, std::slice::from_ref(&hold)), 0.0);
     assert_eq!(after("width", Shape::Rectangle, &[hold]), 0.0);
 }
 
@@ -103,7 +103,7 @@ fn null_model() {
 fn width_model_alternation() {
     let right = nudge(Shape::Rectangle, 0.4, [12.0, 0.0], 0.4);
     let left = nudge(Shape::Rectangle, 0.9, [-12.0, 0.0], 0.4);
-    let one = after("width", Shape::Rectangle, &[right.clone()]);
+    let one = after("width", Shape::Rectangle, std::slice::from_ref(&right));
     // the same side once a lap (10 s) vs the two sides half a lap apart
     let same = after_dt("width", Shape::Rectangle, &[right.clone(), right.clone()], 10.0);
     let alt = after_dt("width", Shape::Rectangle, &[right, left], 5.0);
