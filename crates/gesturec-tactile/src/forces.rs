@@ -72,7 +72,13 @@ impl Reader {
         if trimmed.is_empty() || trimmed.starts_with('#') {
             return Ok(None);
         }
-        let v: Value = serde_json::from_str(trimmed).map_err(|e| bad(format!("not JSON: {e}")))?;
+        let v: Value = serde_json::from_str(trimmed).map_err(|e| {
+            if trimmed.contains("NaN") || trimmed.contains("Infinity") {
+                bad("non-finite number (NaN or Infinity)".into())
+            } else {
+                bad(format!("not JSON: {e}"))
+            }
+        })?;
         let obj = v.as_object().ok_or_else(|| bad("not a JSON object".into()))?;
         let t = match obj.get("t") {
             Some(tv) => number(tv).ok_or_else(|| bad("\"t\" is not a number".into()))?,
@@ -166,6 +172,7 @@ mod tests {
         assert!(matches!(&items[2], Item::Command { command: Command::RemoveAgent(n), .. } if n == "confusion"));
         let lines: Vec<usize> = bad.iter().map(|b| b.line).collect();
         assert_eq!(lines, vec![4, 5, 6]);
+        assert!(bad[0].reason.contains("NaN"), "{}", bad[0].reason);
         assert!(bad[1].reason.contains("backwards"));
     }
 

@@ -180,12 +180,23 @@ fn seed_round_trip(v: &Variation) -> Result<(), String> {
         return Err(format!("triangle→rectangle failed: {:?} {log:?}", sim.shape()));
     }
     // inward push at the top-right corner, then pushes toward the top-left from the bottom-right corner
-    sim.nudge_when(|pos| near(pos, [a, b], 0.01), |pos| [-pos[0], -pos[1]], v.amp, v.dur)?;
+    let diagonal = matches!(v.aim, Aim::Diagonal);
+    sim.nudge_when(
+        |pos| near(pos, [a, b], 0.01),
+        move |pos| if diagonal { [-1.0, -1.0] } else { [-pos[0], -pos[1]] },
+        v.amp,
+        v.dur,
+    )?;
     for _ in 0..2 {
         if sim.shape() == Shape::Triangle {
             break;
         }
-        sim.nudge_when(|pos| near(pos, [a, -b], 0.01), move |pos| [-a - pos[0], b - pos[1]], v.amp, v.dur)?;
+        sim.nudge_when(
+            |pos| near(pos, [a, -b], 0.01),
+            move |pos| if diagonal { [-1.0, 1.0] } else { [-a - pos[0], b - pos[1]] },
+            v.amp,
+            v.dur,
+        )?;
     }
     sim.idle_until(sim.t + 3.0);
     let ev = sim.finish();
@@ -205,13 +216,15 @@ fn seed_round_trip(v: &Variation) -> Result<(), String> {
 
 fn widen(v: &Variation) -> Result<(), String> {
     let p = Params { width: v.w, height: v.h, ..Params::default() };
-    let (a, _) = (v.w / 2.0, v.h / 2.0);
+    let (a, b) = (v.w / 2.0, v.h / 2.0);
+    // pull at the middle of the side, or 40% of the way toward a corner
+    let z = (v.u - 0.5) * 2.0 * b;
     let mut sim = Sim::new(Shape::Rectangle, p, v.rate);
     sim.idle_until(1.0);
     for k in 0..2 {
         let side = if k % 2 == 0 { 1.0 } else { -1.0 };
         sim.nudge_when(
-            move |pos| (pos[0] - side * a).abs() < 0.005 && pos[1].abs() < 0.02,
+            move |pos| (pos[0] - side * a).abs() < 0.005 && (pos[1] - z).abs() < 0.01,
             move |_| [side, 0.0],
             v.amp,
             v.dur,
