@@ -22,6 +22,10 @@ pub enum Command {
     /// Interpret tactile nudges: read a force stream recorded while the robot
     /// runs the given trajectory, and write the recognised nudges, the shape
     /// and parameter changes they cause, and the final trajectory, as JSON lines.
+    #[command(after_help = "Events: nudge, filtered, shape, param, agent, trace (with --trace), final.
+        Bad lines are reported on stderr as FILE:LINE and skipped; the final event counts them (bad_samples).
+        Exit codes: 0 ok, 1 input rejected (no usable sample at all), 2 usage or I/O error.
+        See docs/tactile.md for the trajectory contract, the agents and the configuration file.")]
     Tactile(TactileArgs),
     /// Measure the agents with a simulated operator over many seeded trials:
     /// share of trials ending in the desired shape and parameters, mean

@@ -135,3 +135,17 @@ fn thickness_model() {
     // thickness means nothing on a rectangle
     assert_eq!(after("thickness", Shape::Rectangle, &[nudge(Shape::Rectangle, 0.15, [0.0, -10.0], 0.4)]), 0.0);
 }
+
+#[test]
+fn parameter_agents_defer_to_shape_confusion() {
+    let right = nudge(Shape::Rectangle, 0.4, [12.0, 0.0], 0.4);
+    let mut calm = agent("width");
+    let mut confused = agent("width");
+    let mut b0 = Blackboard::new(Shape::Rectangle, Params::default(), 0.05);
+    let mut b1 = Blackboard::new(Shape::Rectangle, Params::default(), 0.05);
+    b1.sensors.insert("confusion".into(), 1.0);
+    calm.step(1.0, Some(&right), &mut b0);
+    confused.step(1.0, Some(&right), &mut b1);
+    let (c0, c1) = (calm.confidence().unwrap(), confused.confidence().unwrap());
+    assert!(c1 < c0 - 0.2, "calm {c0} confused {c1}");
+}
