@@ -48,7 +48,8 @@ pub struct TrajectoryArgs {
     /// Height h in metres (z extent).
     #[arg(long)]
     pub height: f64,
-    /// Arm thickness t of the cross in metres (must be smaller than width and height).
+    /// Arm thickness t of the cross in metres (for the cross it must be smaller than width and
+    /// height; on a switch to the cross a thickness that does not fit becomes half the smaller one).
     #[arg(long, default_value_t = 0.06)]
     pub thickness: f64,
     /// Centre of the trajectory as "x,z" in metres.
@@ -211,7 +212,7 @@ fn run_tactile(a: TactileArgs) -> ExitCode {
         Err(e) => return usage_error(&e),
     };
     let params = a.trajectory.params();
-    if let Err(e) = params.validate() {
+    if let Err(e) = params.validate_for(a.trajectory.shape) {
         return usage_error(&e);
     }
     if !(a.trace_every.is_finite() && a.trace_every >= 0.0) {
@@ -346,7 +347,7 @@ fn run_eval(a: TactileEvalArgs) -> ExitCode {
 
 fn run_synth(a: TactileSynthArgs) -> ExitCode {
     let params = a.trajectory.params();
-    if let Err(e) = params.validate() {
+    if let Err(e) = params.validate_for(a.trajectory.shape) {
         return usage_error(&e);
     }
     if !(a.rate.is_finite() && a.rate > 0.0 && a.rate <= 10_000.0) {

@@ -116,7 +116,7 @@ pub struct Session {
 
 impl Session {
     pub fn new(shape: Shape, params: Params, config: &Config, options: RunOptions) -> Result<Session, String> {
-        params.validate()?;
+        params.validate_for(shape)?;
         let mut board = Blackboard::new(shape, params, config.hysteresis);
         board.token_memory = config.token_memory;
         let network = Network::from_config(config, board)?;
@@ -247,6 +247,19 @@ impl Session {
         match action {
             Action::SetShape(to) => {
                 if to != shape {
+                    // a cross needs its arms to fit: shrink the thickness if they would not
+                    let mut params = params;
+                    let fit = params.fitting_thickness();
+                    if to == Shape::Cross && fit != params.thickness {
+                        out.push(Event::Param {
+                            t: r4(t),
+                            name: "thickness".into(),
+                            from: r4(params.thickness),
+                            to: r4(fit),
+                            agent: agent.to_string(),
+                        });
+                        params.thickness = fit;
+                    }
                     let j = self.robot.change(to, params);
                     self.changes += 1;
                     out.push(Event::Shape {
@@ -267,7 +280,7 @@ impl Session {
                     crate::agents::ParamName::Thickness => std::mem::replace(&mut p.thickness, value),
                 };
                 // keep the cross drawable: thickness stays below width and height
-                if p.validate().is_err() || (value - from).abs() < 1e-12 {
+                if p.validate_for(shape).is_err() || (value - from).abs() < 1e-12 {
                     return;
                 }
                 self.robot.change(shape, p);

@@ -119,8 +119,32 @@ impl Default for Params {
 }
 
 impl Params {
-    /// Checks the parameters make a drawable path.
+    /// Checks the parameters make a drawable path of `shape` (the thickness
+    /// must fit inside width and height only for the cross).
+    pub fn validate_for(&self, shape: Shape) -> Result<(), String> {
+        self.validate_common()?;
+        if shape == Shape::Cross && self.thickness >= self.width.min(self.height) {
+            return Err("the cross's thickness must be smaller than both width and height".into());
+        }
+        Ok(())
+    }
+
+    /// A thickness that fits this width and height (kept as is when it does).
+    pub fn fitting_thickness(&self) -> f64 {
+        let m = self.width.min(self.height);
+        if self.thickness < m {
+            self.thickness
+        } else {
+            0.5 * m
+        }
+    }
+
+    /// Checks the parameters make a drawable path of every family.
     pub fn validate(&self) -> Result<(), String> {
+        self.validate_for(Shape::Cross)
+    }
+
+    fn validate_common(&self) -> Result<(), String> {
         let finite = self.center[0].is_finite()
             && self.center[1].is_finite()
             && self.width.is_finite()
@@ -133,8 +157,8 @@ impl Params {
         if self.width <= 0.0 || self.height <= 0.0 {
             return Err("width and height must be > 0".into());
         }
-        if self.thickness <= 0.0 || self.thickness >= self.width.min(self.height) {
-            return Err("thickness must be > 0 and smaller than both width and height".into());
+        if self.thickness <= 0.0 {
+            return Err("thickness must be > 0".into());
         }
         if self.speed <= 0.0 {
             return Err("speed must be > 0".into());
@@ -510,5 +534,9 @@ mod tests {
         assert!(Params { width: -1.0, ..p() }.validate().is_err());
         assert!(Params { thickness: 0.5, ..p() }.validate().is_err());
         assert!(Params { speed: f64::NAN, ..p() }.validate().is_err());
+        let flat = Params { height: 0.05, ..p() };
+        assert!(flat.validate_for(Shape::Rectangle).is_ok());
+        assert!(flat.validate_for(Shape::Cross).is_err());
+        assert_eq!(flat.fitting_thickness(), 0.025);
     }
 }
