@@ -147,6 +147,9 @@ pub struct TactileSynthArgs {
     /// Desired cross thickness (default: the starting one); steps of 0.02 m.
     #[arg(long)]
     pub to_thickness: Option<f64>,
+    /// Then go on to this family (repeatable; each 3 s after the previous goal is reached).
+    #[arg(long = "then-shape", value_name = "SHAPE")]
+    pub then_shape: Vec<Shape>,
     /// Seed of the operator's noise.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -362,11 +365,15 @@ fn run_synth(a: TactileSynthArgs) -> ExitCode {
         height: a.to_height.unwrap_or(params.height),
         thickness: a.to_thickness.unwrap_or(params.thickness),
     };
+    let mut goals = vec![goal];
+    for s in &a.then_shape {
+        goals.push(Goal { shape: *s, ..goal });
+    }
     let config = Config::default_config();
     let samples = match synthesize(
         a.trajectory.shape,
         params,
-        goal,
+        &goals,
         &config,
         OperatorConfig::default(),
         a.seed,

@@ -438,23 +438,38 @@ impl Operator {
 /// Writes a stand-alone stream: the operator nudging an open-loop copy of the
 /// robot (so the stream can be replayed by `gesturec tactile`).
 #[allow(clippy::too_many_arguments)]
+/// With several goals the operator moves on to the next one 3 s after the
+/// robot runs the current one.
 pub fn synthesize(
     robot_shape: Shape,
     params: crate::trajectory::Params,
-    goal: Goal,
+    goals: &[Goal],
     config: &crate::agents::Config,
     op: OperatorConfig,
     seed: u64,
     rate: f64,
     duration: f64,
 ) -> Result<Vec<Sample>, String> {
+    let first = *goals.first().ok_or("no goal given")?;
     let mut session = crate::engine::Session::new(robot_shape, params, config, crate::engine::RunOptions::default())?;
-    let mut operator = Operator::new(goal, op, seed);
+    let mut operator = Operator::new(first, op, seed);
+    let mut next_goal = 1;
+    let mut reached_at: Option<f64> = None;
     let mut out = Vec::new();
     let mut events = Vec::new();
     let n = (duration * rate).ceil() as usize;
     for i in 0..=n {
         let t = i as f64 / rate;
+        if next_goal < goals.len() && !operator.busy() && operator.satisfied(session.robot()) {
+            let since = *reached_at.get_or_insert(t);
+            if t - since >= 3.0 {
+                operator.goal = goals[next_goal];
+                next_goal += 1;
+                reached_at = None;
+            }
+        } else {
+            reached_at = None;
+        }
         let f = operator.force(t, session.robot());
         let s = Sample { t, f };
         session.push_sample(&s, &mut events);
