@@ -238,6 +238,9 @@ impl InterpretationAgent {
         if !(n.tau.is_finite() && n.tau > 0.0 && n.threshold.is_finite() && (0.0..=1.0).contains(&n.threshold)) {
             return Err(format!("agent '{}': neuron needs tau > 0 and threshold in [0,1]", c.name));
         }
+        if !(n.max_stimulus.is_finite() && n.max_stimulus > 0.0) {
+            return Err(format!("agent '{}': neuron max_stimulus must be > 0", c.name));
+        }
         if let ActionConfig::Param { step, min, max, .. } = c.action {
             if !(step.is_finite() && step > 0.0 && min.is_finite() && max.is_finite() && min < max) {
                 return Err(format!("agent '{}': param action needs step > 0 and min < max", c.name));

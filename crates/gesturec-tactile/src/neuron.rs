@@ -17,11 +17,18 @@ pub struct NeuronConfig {
     pub tau: f64,
     /// Firing threshold in [0, 1].
     pub threshold: f64,
+    /// Largest stimulus one nudge may give (a shape needs corroborating
+    /// gestures: with this below the threshold no single nudge fires).
+    pub max_stimulus: f64,
 }
 
 impl Default for NeuronConfig {
     fn default() -> Self {
-        NeuronConfig { tau: 8.0, threshold: 0.6 }
+        NeuronConfig {
+            tau: 8.0,
+            threshold: 0.6,
+            max_stimulus: 1.0,
+        }
     }
 }
 
@@ -57,6 +64,7 @@ impl Neuron {
     /// Adds a (signed) stimulus.
     pub fn stimulate(&mut self, x: f64) {
         if x.is_finite() {
+            let x = x.min(self.config.max_stimulus);
             self.acc = (self.acc + x).clamp(0.0, 1.0);
         }
     }
@@ -77,7 +85,7 @@ mod tests {
 
     #[test]
     fn accumulates_decays_and_fires() {
-        let mut n = Neuron::new(NeuronConfig { tau: 2.0, threshold: 0.6 });
+        let mut n = Neuron::new(NeuronConfig { tau: 2.0, threshold: 0.6, max_stimulus: 1.0 });
         n.decay_to(0.0);
         n.stimulate(0.4);
         assert!(!n.fires());
@@ -91,6 +99,18 @@ mod tests {
         assert_eq!(n.confidence(), 0.0);
         n.stimulate(f64::NAN);
         assert_eq!(n.confidence(), 0.0);
+    }
+
+    #[test]
+    fn one_nudge_is_capped() {
+        let mut n = Neuron::new(NeuronConfig { tau: 20.0, threshold: 0.6, max_stimulus: 0.55 });
+        n.decay_to(0.0);
+        n.stimulate(1.0);
+        assert_eq!(n.confidence(), 0.55);
+        assert!(!n.fires());
+        n.decay_to(1.0);
+        n.stimulate(1.0);
+        assert!(n.fires());
     }
 
     #[test]
