@@ -284,7 +284,8 @@ impl InterpretationAgent {
         })
     }
 
-    /// The stimulus a nudge gives this agent (for tests and docs).
+    /// The stimulus a nudge gives this agent (Σ weight · membership) and the
+    /// signed direction evidence of its positive terms.
     fn evidence(&mut self, t: f64, n: &Nudge, board: &Blackboard) -> (f64, f64) {
         let lookup = |name: &str| -> Option<f64> {
             if name == "confusion" {

@@ -8,6 +8,10 @@
 //! a [`neuron`]; [`contact`]; [`confusion`]) on a [`blackboard`] →
 //! [`trajectory`] changes; [`engine`] runs them, [`operator`] simulates a
 //! person nudging, [`eval`] measures, [`cli`] is the command line.
+//!
+//! Takes: a running trajectory and a force stream. Gives: events (nudges,
+//! shape and parameter changes, the final trajectory). Must never: panic on
+//! outside input, or need anything outside this crate to build, run or test.
 
 pub mod agents;
 pub mod blackboard;

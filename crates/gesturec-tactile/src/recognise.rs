@@ -131,13 +131,12 @@ impl Recogniser {
             None => 0.0,
         };
         self.last_t = Some(s.t);
-        let alpha = if self.config.smoothing <= 0.0 || self.last_t.is_none() || dt <= 0.0 {
+        // the first sample, or one at the same time as the last, is taken as is
+        let alpha = if self.config.smoothing <= 0.0 || dt <= 0.0 {
             1.0
         } else {
             1.0 - (-dt / self.config.smoothing).exp()
         };
-        // first sample or simultaneous samples take the value as is
-        let alpha = if dt <= 0.0 { 1.0 } else { alpha };
         // the slow baseline follows the force only between impulses
         if self.active.is_none() && self.config.baseline_tau > 0.0 && dt > 0.0 {
             let b = 1.0 - (-dt / self.config.baseline_tau).exp();
