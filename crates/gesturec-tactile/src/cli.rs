@@ -250,11 +250,13 @@ fn run_tactile(a: TactileArgs) -> ExitCode {
     let mut events: Vec<Event> = Vec::new();
     let mut good = 0usize;
     let mut bad = 0usize;
-    let mut write_err = None;
-    let mut flush = |events: &mut Vec<Event>, out: &mut Box<dyn Write>| {
+    let mut write_err: Option<String> = None;
+    let flush = |events: &mut Vec<Event>, out: &mut Box<dyn Write>, write_err: &mut Option<String>| {
         for e in events.drain(..) {
-            if let Err(err) = writeln!(out, "{}", e.to_json()) {
-                write_err.get_or_insert(err.to_string());
+            if write_err.is_none() {
+                if let Err(err) = writeln!(out, "{}", e.to_json()) {
+                    *write_err = Some(err.to_string());
+                }
             }
         }
     };
@@ -278,10 +280,13 @@ fn run_tactile(a: TactileArgs) -> ExitCode {
                 eprintln!("{label}:{}: skipped: {}", idx + 1, b.reason);
             }
         }
-        flush(&mut events, &mut out);
+        flush(&mut events, &mut out, &mut write_err);
+        if write_err.is_some() {
+            break;
+        }
     }
     session.finish(&mut events);
-    flush(&mut events, &mut out);
+    flush(&mut events, &mut out, &mut write_err);
     if let Err(e) = out.flush() {
         return usage_error(&format!("writing output: {e}"));
     }
@@ -335,10 +340,14 @@ fn run_eval(a: TactileEvalArgs) -> ExitCode {
             return usage_error(&format!("cannot write {}: {e}", p.display()));
         }
     }
-    if a.json {
-        println!("{}", serde_json::to_string_pretty(&report).unwrap_or_default());
+    let text = if a.json {
+        format!("{}\n", serde_json::to_string_pretty(&report).unwrap_or_default())
     } else {
-        print!("{}", summary(&report));
+        summary(&report)
+    };
+    let mut stdout = std::io::stdout();
+    if let Err(e) = stdout.write_all(text.as_bytes()).and_then(|_| stdout.flush()) {
+        return usage_error(&format!("writing output: {e}"));
     }
     let met = report.correct_share >= 0.95 && report.nudges_per_change <= 3.0 && report.steady.false_changes == 0;
     if a.check && !met {
