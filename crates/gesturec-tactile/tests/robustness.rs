@@ -41,6 +41,8 @@ struct Variation {
     /// Fraction along the hypotenuse for the triangle pulls.
     u: f64,
     per_lap: bool,
+    /// 0 half sine, 1 trapezoid (10% ramps), 2 square pulse.
+    profile: u8,
 }
 
 struct Sim {
@@ -48,6 +50,7 @@ struct Sim {
     shadow: Robot,
     t: f64,
     rate: f64,
+    profile: u8,
     events: Vec<Event>,
     all: Vec<Event>,
 }
@@ -59,6 +62,7 @@ impl Sim {
             shadow: Robot::new(shape, p),
             t: 0.0,
             rate,
+            profile: 0,
             events: Vec::new(),
             all: Vec::new(),
         }
@@ -118,7 +122,13 @@ impl Sim {
         let k = (d[0] * d[0] + d[1] * d[1]).sqrt();
         let t0 = self.t;
         while self.t < t0 + dur {
-            let a = amp * (std::f64::consts::PI * (self.t - t0) / dur).sin();
+            let u = (self.t - t0) / dur;
+            let a = amp
+                * match self.profile {
+                    0 => (std::f64::consts::PI * u).sin(),
+                    1 => (u / 0.1).min(1.0).min((1.0 - u) / 0.1),
+                    _ => 1.0,
+                };
             self.step([a * d[0] / k + 0.2, a * d[1] / k]);
         }
         self.idle_until(self.t + 0.5);
@@ -142,6 +152,7 @@ fn seed_round_trip(v: &Variation) -> Result<(), String> {
     let p = Params { width: v.w, height: v.h, ..Params::default() };
     let (a, b) = (v.w / 2.0, v.h / 2.0);
     let mut sim = Sim::new(Shape::Triangle, p, v.rate);
+    sim.profile = v.profile;
     sim.idle_until(1.0);
     let hyp_point = [a - v.u * v.w, -b + v.u * v.h];
     let aim = v.aim;
@@ -220,6 +231,7 @@ fn widen(v: &Variation) -> Result<(), String> {
     // pull at the middle of the side, or 40% of the way toward a corner
     let z = (v.u - 0.5) * 2.0 * b;
     let mut sim = Sim::new(Shape::Rectangle, p, v.rate);
+    sim.profile = v.profile;
     sim.idle_until(1.0);
     for k in 0..2 {
         let side = if k % 2 == 0 { 1.0 } else { -1.0 };
@@ -258,7 +270,7 @@ fn variations(full: bool) -> Vec<Variation> {
                     for &aim in aims {
                         for &u in us {
                             i += 1;
-                            out.push(Variation { rate, amp, dur, w, h, aim, u, per_lap: i % 2 == 0 });
+                            out.push(Variation { rate, amp, dur, w, h, aim, u, per_lap: i % 2 == 0, profile: (i / 2 % 3) as u8 });
                         }
                     }
                 }
@@ -276,8 +288,8 @@ fn sweep(full: bool) {
         for (name, r) in [("round trip", seed_round_trip(v)), ("widen", widen(v))] {
             if let Err(e) = r {
                 fails.push(format!(
-                    "{name}: rate {} amp {} dur {} size {}x{} u {} per_lap {}: {e}",
-                    v.rate, v.amp, v.dur, v.w, v.h, v.u, v.per_lap
+                    "{name}: rate {} amp {} dur {} size {}x{} u {} per_lap {} profile {}: {e}",
+                    v.rate, v.amp, v.dur, v.w, v.h, v.u, v.per_lap, v.profile
                 ));
             }
         }
