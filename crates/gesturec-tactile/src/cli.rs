@@ -22,6 +22,10 @@ pub enum Command {
     /// Interpret tactile nudges: read a force stream recorded while the robot
     /// runs the given trajectory, and write the recognised nudges, the shape
     /// and parameter changes they cause, and the final trajectory, as JSON lines.
+    #[command(after_help = "Events: nudge, filtered, shape, param, agent, trace (with --trace), final.
+        Bad lines are reported on stderr as FILE:LINE and skipped; the final event counts them (bad_samples).
+        Exit codes: 0 ok, 1 input rejected (no usable sample at all), 2 usage or I/O error.
+        See docs/tactile.md for the trajectory contract, the agents and the configuration file.")]
     Tactile(TactileArgs),
     /// Measure the agents with a simulated operator over many seeded trials:
     /// share of trials ending in the desired shape and parameters, mean
@@ -44,7 +48,8 @@ pub struct TrajectoryArgs {
     /// Height h in metres (z extent).
     #[arg(long)]
     pub height: f64,
-    /// Arm thickness t of the cross in metres (must be smaller than width and height).
+    /// Arm thickness t of the cross in metres (for the cross it must be smaller than width and
+    /// height; on a switch to the cross a thickness that does not fit becomes half the smaller one).
     #[arg(long, default_value_t = 0.06)]
     pub thickness: f64,
     /// Centre of the trajectory as "x,z" in metres.
@@ -112,6 +117,9 @@ pub struct TactileEvalArgs {
     /// Agent configuration file; default: the bundled one.
     #[arg(long)]
     pub config: Option<PathBuf>,
+    /// Multiply the operator's timing, place, direction and sensor noise by this factor.
+    #[arg(long, default_value_t = 1.0)]
+    pub noise_scale: f64,
     /// Print the report as JSON instead of text.
     #[arg(long)]
     pub json: bool,
@@ -139,6 +147,9 @@ pub struct TactileSynthArgs {
     /// Desired cross thickness (default: the starting one); steps of 0.02 m.
     #[arg(long)]
     pub to_thickness: Option<f64>,
+    /// Then go on to this family (repeatable; each 3 s after the previous goal is reached).
+    #[arg(long = "then-shape", value_name = "SHAPE")]
+    pub then_shape: Vec<Shape>,
     /// Seed of the operator's noise.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -204,7 +215,7 @@ fn run_tactile(a: TactileArgs) -> ExitCode {
         Err(e) => return usage_error(&e),
     };
     let params = a.trajectory.params();
-    if let Err(e) = params.validate() {
+    if let Err(e) = params.validate_for(a.trajectory.shape) {
         return usage_error(&e);
     }
     if !(a.trace_every.is_finite() && a.trace_every >= 0.0) {
@@ -239,11 +250,13 @@ fn run_tactile(a: TactileArgs) -> ExitCode {
     let mut events: Vec<Event> = Vec::new();
     let mut good = 0usize;
     let mut bad = 0usize;
-    let mut write_err = None;
-    let mut flush = |events: &mut Vec<Event>, out: &mut Box<dyn Write>| {
+    let mut write_err: Option<String> = None;
+    let flush = |events: &mut Vec<Event>, out: &mut Box<dyn Write>, write_err: &mut Option<String>| {
         for e in events.drain(..) {
-            if let Err(err) = writeln!(out, "{}", e.to_json()) {
-                write_err.get_or_insert(err.to_string());
+            if write_err.is_none() {
+                if let Err(err) = writeln!(out, "{}", e.to_json()) {
+                    *write_err = Some(err.to_string());
+                }
             }
         }
     };
@@ -267,10 +280,13 @@ fn run_tactile(a: TactileArgs) -> ExitCode {
                 eprintln!("{label}:{}: skipped: {}", idx + 1, b.reason);
             }
         }
-        flush(&mut events, &mut out);
+        flush(&mut events, &mut out, &mut write_err);
+        if write_err.is_some() {
+            break;
+        }
     }
     session.finish(&mut events);
-    flush(&mut events, &mut out);
+    flush(&mut events, &mut out, &mut write_err);
     if let Err(e) = out.flush() {
         return usage_error(&format!("writing output: {e}"));
     }
@@ -292,7 +308,16 @@ fn run_eval(a: TactileEvalArgs) -> ExitCode {
     if !(a.steady_seconds.is_finite() && a.steady_seconds >= 0.0) {
         return usage_error("--steady-seconds must be >= 0");
     }
+    if !(a.noise_scale.is_finite() && a.noise_scale >= 0.0) {
+        return usage_error("--noise-scale must be >= 0");
+    }
+    let mut operator = OperatorConfig::default();
+    operator.timing_sd *= a.noise_scale;
+    operator.place_sd *= a.noise_scale;
+    operator.direction_sd *= a.noise_scale;
+    operator.noise_sd *= a.noise_scale;
     let opts = EvalOptions {
+        operator,
         trials: a.trials,
         seed: a.seed,
         steady_runs: a.steady_runs,
@@ -315,10 +340,14 @@ fn run_eval(a: TactileEvalArgs) -> ExitCode {
             return usage_error(&format!("cannot write {}: {e}", p.display()));
         }
     }
-    if a.json {
-        println!("{}", serde_json::to_string_pretty(&report).unwrap_or_default());
+    let text = if a.json {
+        format!("{}\n", serde_json::to_string_pretty(&report).unwrap_or_default())
     } else {
-        print!("{}", summary(&report));
+        summary(&report)
+    };
+    let mut stdout = std::io::stdout();
+    if let Err(e) = stdout.write_all(text.as_bytes()).and_then(|_| stdout.flush()) {
+        return usage_error(&format!("writing output: {e}"));
     }
     let met = report.correct_share >= 0.95 && report.nudges_per_change <= 3.0 && report.steady.false_changes == 0;
     if a.check && !met {
@@ -330,7 +359,7 @@ fn run_eval(a: TactileEvalArgs) -> ExitCode {
 
 fn run_synth(a: TactileSynthArgs) -> ExitCode {
     let params = a.trajectory.params();
-    if let Err(e) = params.validate() {
+    if let Err(e) = params.validate_for(a.trajectory.shape) {
         return usage_error(&e);
     }
     if !(a.rate.is_finite() && a.rate > 0.0 && a.rate <= 10_000.0) {
@@ -345,11 +374,15 @@ fn run_synth(a: TactileSynthArgs) -> ExitCode {
         height: a.to_height.unwrap_or(params.height),
         thickness: a.to_thickness.unwrap_or(params.thickness),
     };
+    let mut goals = vec![goal];
+    for s in &a.then_shape {
+        goals.push(Goal { shape: *s, ..goal });
+    }
     let config = Config::default_config();
     let samples = match synthesize(
         a.trajectory.shape,
         params,
-        goal,
+        &goals,
         &config,
         OperatorConfig::default(),
         a.seed,

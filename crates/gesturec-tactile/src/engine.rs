@@ -94,16 +94,12 @@ impl Event {
 
 /// Options of a run.
 #[derive(Debug, Clone)]
+#[derive(Default)]
 pub struct RunOptions {
     /// Emit `trace` events (every agent's confidence) at nudges and at this interval (s).
     pub trace: Option<f64>,
 }
 
-impl Default for RunOptions {
-    fn default() -> Self {
-        RunOptions { trace: None }
-    }
-}
 
 pub struct Session {
     robot: Robot,
@@ -120,7 +116,7 @@ pub struct Session {
 
 impl Session {
     pub fn new(shape: Shape, params: Params, config: &Config, options: RunOptions) -> Result<Session, String> {
-        params.validate()?;
+        params.validate_for(shape)?;
         let mut board = Blackboard::new(shape, params, config.hysteresis);
         board.token_memory = config.token_memory;
         let network = Network::from_config(config, board)?;
@@ -226,7 +222,7 @@ impl Session {
             }
         }
         if let Some(every) = self.options.trace {
-            let due = nudge.is_some() || self.last_trace.map_or(true, |l| t - l >= every);
+            let due = nudge.is_some() || self.last_trace.is_none_or(|l| t - l >= every);
             if due {
                 self.last_trace = Some(t);
                 out.push(Event::Trace {
@@ -251,6 +247,19 @@ impl Session {
         match action {
             Action::SetShape(to) => {
                 if to != shape {
+                    // a cross needs its arms to fit: shrink the thickness if they would not
+                    let mut params = params;
+                    let fit = params.fitting_thickness();
+                    if to == Shape::Cross && fit != params.thickness {
+                        out.push(Event::Param {
+                            t: r4(t),
+                            name: "thickness".into(),
+                            from: r4(params.thickness),
+                            to: r4(fit),
+                            agent: agent.to_string(),
+                        });
+                        params.thickness = fit;
+                    }
                     let j = self.robot.change(to, params);
                     self.changes += 1;
                     out.push(Event::Shape {
@@ -271,7 +280,7 @@ impl Session {
                     crate::agents::ParamName::Thickness => std::mem::replace(&mut p.thickness, value),
                 };
                 // keep the cross drawable: thickness stays below width and height
-                if p.validate().is_err() || (value - from).abs() < 1e-12 {
+                if p.validate_for(shape).is_err() || (value - from).abs() < 1e-12 {
                     return;
                 }
                 self.robot.change(shape, p);

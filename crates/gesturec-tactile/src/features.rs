@@ -56,16 +56,21 @@ pub struct FeatureConfig {
     pub strong: [f64; 2],
     /// `long`: ramp over the nudge duration (s).
     pub long: [f64; 2],
-    /// `perp_vert` is 1 when the force is within the first angle of horizontal, 0 beyond the second.
+    /// `perp_vert` is 1 when the force is within the first angle of horizontal, 0 beyond the second
+    /// (`vertical` likewise from the vertical).
     pub perp_vert_deg: [f64; 2],
+    /// `diagonal` is 0 within the first angle of horizontal or vertical, 1 beyond the second.
+    pub diagonal_deg: [f64; 2],
     /// Angle tolerance from a shape diagonal for `main_diag` / `anti_diag`.
     pub diag_deg: [f64; 2],
     /// `perp_vel`: |angle(force, velocity) - 90°| full up to the first, none beyond the second.
     pub perp_vel_deg: [f64; 2],
     /// `along_vel`: angle(force, velocity) full up to the first, none beyond the second.
     pub along_vel_deg: [f64; 2],
-    /// `points_out` / `outward`: ramp over the cosine with the radial / normal direction.
+    /// `points_out` / `points_in`: ramp over the cosine with the radial direction.
     pub out_cos: [f64; 2],
+    /// `outward` / `inward`: ramp over the cosine with the side's outward normal.
+    pub normal_cos: [f64; 2],
     /// `corner`: full within the first fraction of min(w,h) from a corner, none beyond the second.
     pub corner_frac: [f64; 2],
 }
@@ -75,11 +80,13 @@ impl Default for FeatureConfig {
         FeatureConfig {
             strong: [4.0, 10.0],
             long: [1.3, 1.9],
-            perp_vert_deg: [12.0, 25.0],
+            perp_vert_deg: [18.0, 35.0],
+            diagonal_deg: [12.0, 25.0],
             diag_deg: [20.0, 35.0],
             perp_vel_deg: [25.0, 50.0],
             along_vel_deg: [35.0, 60.0],
             out_cos: [0.3, 0.75],
+            normal_cos: [0.2, 0.6],
             corner_frac: [0.18, 0.4],
         }
     }
@@ -149,8 +156,13 @@ pub fn compute(imp: &Impulse, sit: &Situation, cfg: &FeatureConfig) -> BTreeMap<
     let anti_diag = ramp_down(anti, cfg.diag_deg[0], cfg.diag_deg[1]);
     put("main_diag", main_diag);
     put("anti_diag", anti_diag);
-    // neither horizontal nor vertical: NOT perp_vert AND NOT vertical
-    put("diagonal", (1.0 - perp_vert).min(1.0 - vertical));
+    // neither horizontal nor vertical (the same idea as NOT perp_vert AND NOT
+    // vertical, with its own, tighter breakpoints)
+    put(
+        "diagonal",
+        ramp(from_horizontal, cfg.diagonal_deg[0], cfg.diagonal_deg[1])
+            .min(ramp(90.0 - from_horizontal, cfg.diagonal_deg[0], cfg.diagonal_deg[1])),
+    );
 
     // relation to the robot's velocity
     let (perp_vel, along, against) = if paused {
@@ -169,7 +181,13 @@ pub fn compute(imp: &Impulse, sit: &Situation, cfg: &FeatureConfig) -> BTreeMap<
 
     // outward / inward: radial from the centre, and the side's outward normal
     let normal = sit.path.outward_normal(sit.pose.segment);
-    let radial_ok = norm([rel[0] / hw.max(1e-9), rel[1] / hh.max(1e-9)]) > 0.25;
+    // the radial vector says nothing on a side whose line runs through the
+    // centre (the triangle's hypotenuse): there the side's normal stands in
+    let (sa0, sb0) = sit.path.segment(sit.pose.segment);
+    let seg = sub(sb0, sa0);
+    let through_centre = norm(seg) > 1e-9
+        && ((seg[0] * (c[1] - sa0[1]) - seg[1] * (c[0] - sa0[0])).abs() / norm(seg)) < 0.1 * size;
+    let radial_ok = norm([rel[0] / hw.max(1e-9), rel[1] / hh.max(1e-9)]) > 0.25 && !through_centre;
     let radial_dir = if radial_ok { unit(rel) } else { normal };
     let fu = unit(f);
     let cos_r = match (radial_dir, fu) {
@@ -189,8 +207,8 @@ pub fn compute(imp: &Impulse, sit: &Situation, cfg: &FeatureConfig) -> BTreeMap<
     } else {
         put("points_out", ramp(cos_r, cfg.out_cos[0], cfg.out_cos[1]));
         put("points_in", ramp(-cos_r, cfg.out_cos[0], cfg.out_cos[1]));
-        put("outward", ramp(cos_n, cfg.out_cos[0], cfg.out_cos[1]));
-        put("inward", ramp(-cos_n, cfg.out_cos[0], cfg.out_cos[1]));
+        put("outward", ramp(cos_n, cfg.normal_cos[0], cfg.normal_cos[1]));
+        put("inward", ramp(-cos_n, cfg.normal_cos[0], cfg.normal_cos[1]));
     }
 
     // closeness to a corner of the current shape
