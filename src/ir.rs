@@ -232,7 +232,7 @@ pub struct Arm {
 impl Program {
     /// Pretty JSON.
     pub fn to_json(&self) -> String {
-        serde_json::to_string_pretty(self).unwrap_or_default() + "\n"
+        serde_json::to_value(self).map(|v| crate::scene::pretty_json(&v)).unwrap_or_default() + "\n"
     }
 
     /// Reads IR JSON, checking the format and version.

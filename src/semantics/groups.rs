@@ -125,7 +125,10 @@ fn kmeans(points: &[[f64; 2]], k: usize) -> Option<Clustering> {
 /// from the data (see the module documentation).
 pub fn cluster(points: &[[f64; 2]]) -> Clustering {
     let n = points.len();
-    if n <= 1 {
+    if n == 0 {
+        return Clustering { groups: vec![], centres: vec![], silhouette: None };
+    }
+    if n == 1 {
         return one_group(points);
     }
     let all: Vec<usize> = (0..n).collect();
