@@ -30,17 +30,17 @@ fn subject(s: &Subject) -> String {
     }
 }
 
-fn cond(c: &Cond, s: &str) -> String {
+fn cond(c: &Cond) -> String {
     match c {
-        Cond::Present { .. } => format!("{s} is there"),
-        Cond::Absent { .. } => format!("{s} is not there"),
-        Cond::WidthWithin { pinch, min, max, .. } => format!("{s} is {}-{} m wide (pinch {pinch})", m(*min), m(*max)),
+        Cond::Present { .. } => "is there".into(),
+        Cond::Absent { .. } => "is not there".into(),
+        Cond::WidthWithin { pinch, min, max, .. } => format!("is {}-{} m wide (pinch {pinch})", m(*min), m(*max)),
     }
 }
 
 fn conds(cs: &[Cond], s: Option<&Subject>) -> String {
     let s = s.map(subject).unwrap_or_else(|| "it".into());
-    cs.iter().map(|c| cond(c, &s)).collect::<Vec<_>>().join(" and ")
+    format!("{s} {}", cs.iter().map(cond).collect::<Vec<_>>().join(" and "))
 }
 
 struct L {
@@ -67,7 +67,7 @@ impl L {
                     Pick::Element { var, .. } => format!("pick {var}"),
                 };
                 let to = match &place.on {
-                    Some(o) => format!("place it on top of {o}, wherever it is then (now at {})", p2(place.position)),
+                    Some(o) => format!("place it on top of {o} (now at {})", p2(place.position)),
                     None if place.surface_z > self.table_z + 1e-9 => {
                         format!("place it at {} (on what is there, top z = {})", p2(place.position), m(place.surface_z))
                     }

@@ -1,0 +1,156 @@
+//! Emitters and the IR schema: golden BT XML and listings for every example
+//! (tests/golden/emit/, bless with UPDATE_GOLDEN=1), well-formed XML whose
+//! custom nodes are all declared in TreeNodesModel, and every emitted IR
+//! valid against docs/ir.schema.json.
+
+use gesturec::emit::{bt, listing};
+use gesturec::scene::Scene;
+use std::path::{Path, PathBuf};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn study() -> Scene {
+    Scene::from_json(&std::fs::read_to_string(root().join("examples/scenes/study.json")).unwrap()).unwrap()
+}
+
+/// Programs covering every construct (compiled on the study scene).
+fn programs() -> Vec<(String, String)> {
+    let mut v: Vec<(String, String)> = ["task1", "task2", "task3", "task4", "unstack"]
+        .iter()
+        .map(|t| (t.to_string(), std::fs::read_to_string(root().join(format!("examples/tasks/{t}.gest"))).unwrap()))
+        .collect();
+    v.push((
+        "chain".into(),
+        "# if / else-if / else, nested in a repeat, a while with two conditions\n\
+         loop\n  branch pinch 0.07\n    point @block_large point @tray\n  end\n  branch yes\n    point (0.55, -0.15) point (0.6, 0.2)\n  end\n  branch\n    point @red point @box\n  end\nend two yes\n\
+         loop yes pinch 0.04\n  point @cube_small point (0.1, 0.4)\nend\n"
+            .into(),
+    ));
+    v.push(("empty".into(), "# nothing\n".into()));
+    v
+}
+
+fn compile(src: &str) -> gesturec::ir::Program {
+    let (mut ir, _) = gesturec::compile(&gesturec::parse_script(src).unwrap(), &study()).unwrap();
+    ir.annotate_lines(src);
+    ir
+}
+
+fn golden(path: &Path, text: &str) {
+    if std::env::var_os("UPDATE_GOLDEN").is_some() {
+        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+        std::fs::write(path, text).unwrap();
+    }
+    let want = std::fs::read_to_string(path).unwrap_or_else(|_| panic!("missing {}: run with UPDATE_GOLDEN=1", path.display()));
+    assert_eq!(text, want, "differs from {}", path.display());
+}
+
+#[test]
+fn bt_and_listing_golden() {
+    for (name, src) in programs() {
+        let ir = compile(&src);
+        golden(&root().join(format!("tests/golden/emit/{name}.bt.xml")), &bt::emit(&ir, &bt::BtOptions::default()));
+        golden(&root().join(format!("tests/golden/emit/{name}.listing.txt")), &listing::emit(&ir));
+    }
+}
+
+const BUILTIN: &[&str] = &[
+    "Sequence", "Fallback", "Repeat", "IfThenElse", "KeepRunningUntilFailure", "Inverter", "Script", "ScriptCondition",
+    "LoopString", "AlwaysSuccess",
+];
+
+#[test]
+fn bt_xml_is_well_formed_and_declares_every_custom_node() {
+    for (name, src) in programs() {
+        let xml = bt::emit(&compile(&src), &bt::BtOptions::default());
+        let doc = roxmltree::Document::parse(&xml).unwrap_or_else(|e| panic!("{name}: {e}\n{xml}"));
+        let root = doc.root_element();
+        assert_eq!(root.tag_name().name(), "root");
+        assert_eq!(root.attribute("BTCPP_format"), Some("4"));
+        let main = root.attribute("main_tree_to_execute").unwrap();
+        let trees: Vec<_> = root.children().filter(|n| n.has_tag_name("BehaviorTree")).collect();
+        assert_eq!(trees.len(), 1, "{name}");
+        assert_eq!(trees[0].attribute("ID"), Some(main));
+        let model = root.children().find(|n| n.has_tag_name("TreeNodesModel")).expect("TreeNodesModel");
+        let declared: std::collections::HashMap<&str, Vec<&str>> = model
+            .children()
+            .filter(|n| n.is_element())
+            .map(|n| (n.attribute("ID").unwrap(), n.children().filter(|p| p.is_element()).filter_map(|p| p.attribute("name")).collect()))
+            .collect();
+        for node in trees[0].descendants().filter(|n| n.is_element() && *n != trees[0]) {
+            let tag = node.tag_name().name();
+            if BUILTIN.contains(&tag) {
+                continue;
+            }
+            let ports = declared.get(tag).unwrap_or_else(|| panic!("{name}: <{tag}> is not declared in TreeNodesModel"));
+            for a in node.attributes() {
+                assert!(a.name() == "name" || ports.contains(&a.name()), "{name}: <{tag}> has undeclared port {}", a.name());
+            }
+        }
+        // every control node has children (BehaviorTree.CPP refuses empty ones)
+        for node in trees[0].descendants().filter(|n| n.is_element()) {
+            if ["Sequence", "Fallback", "Repeat", "IfThenElse", "KeepRunningUntilFailure", "Inverter", "LoopString"].contains(&node.tag_name().name()) {
+                assert!(node.children().any(|c| c.is_element()), "{name}: empty <{}>", node.tag_name().name());
+            }
+        }
+    }
+}
+
+#[test]
+fn if_chain_maps_to_nested_if_then_else() {
+    let xml = bt::emit(&compile(&programs()[5].1), &bt::BtOptions::default());
+    let doc = roxmltree::Document::parse(&xml).unwrap();
+    let outer = doc.descendants().find(|n| n.has_tag_name("IfThenElse")).unwrap();
+    let kids: Vec<_> = outer.children().filter(|n| n.is_element()).collect();
+    assert_eq!(kids.len(), 3);
+    assert_eq!(kids[0].tag_name().name(), "WidthWithin");
+    assert_eq!(kids[2].tag_name().name(), "IfThenElse", "else-if nests in the else slot");
+    let inner: Vec<_> = kids[2].children().filter(|n| n.is_element()).collect();
+    assert_eq!(inner[0].tag_name().name(), "ObjectPresent");
+    assert_eq!(inner[2].tag_name().name(), "Sequence", "the final else is the last arm's body");
+    let repeat = doc.descendants().find(|n| n.has_tag_name("Repeat")).unwrap();
+    assert_eq!(repeat.attribute("num_cycles"), Some("2"));
+}
+
+#[test]
+fn every_emitted_ir_is_valid_against_the_schema() {
+    let schema: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(root().join("docs/ir.schema.json")).unwrap()).unwrap();
+    let validator = jsonschema::validator_for(&schema).expect("the schema itself is valid");
+    for (name, src) in programs() {
+        for annotate in [false, true] {
+            let (mut ir, _) = gesturec::compile(&gesturec::parse_script(&src).unwrap(), &study()).unwrap();
+            if annotate {
+                ir.annotate_lines(&src);
+            }
+            let v: serde_json::Value = serde_json::from_str(&ir.to_json()).unwrap();
+            let errors: Vec<String> = validator.iter_errors(&v).map(|e| format!("{} at {}", e, e.instance_path())).collect();
+            assert!(errors.is_empty(), "{name}: {errors:#?}");
+        }
+    }
+    // and the schema rejects what it should
+    let mut bad: serde_json::Value = serde_json::from_str(&compile(&programs()[0].1).to_json()).unwrap();
+    bad["version"] = serde_json::json!(2);
+    assert!(!validator.is_valid(&bad));
+    let mut bad: serde_json::Value = serde_json::from_str(&compile(&programs()[1].1).to_json()).unwrap();
+    bad["program"][0]["count"] = serde_json::json!(0);
+    assert!(!validator.is_valid(&bad));
+}
+
+#[test]
+fn session_spans_validate_too() {
+    use gesturec::token::{Deixis, Payload, Span, Terminal, Token};
+    let ses = |f| Span::Session { frame_start: f, frame_end: f + 20, t_start: f as f64 / 30.0, t_end: (f + 20) as f64 / 30.0 };
+    let toks = vec![
+        Token::with_payload(Terminal::Point, Payload::Deixis { deixis: Deixis::Ray { origin: [0.2, 0.3, 0.4], direction: [0.0, 0.0, -1.0] } }, ses(0)),
+        Token::with_payload(Terminal::Point, Payload::Deixis { deixis: Deixis::Table { x: 0.6, y: 0.2 } }, ses(40)),
+    ];
+    let (ir, _) = gesturec::compile(&gesturec::parse_tokens(toks).unwrap(), &study()).unwrap();
+    let schema: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(root().join("docs/ir.schema.json")).unwrap()).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&ir.to_json()).unwrap();
+    assert!(jsonschema::is_valid(&schema, &v));
+    assert_eq!(v["program"][0]["span"]["kind"], "session");
+    let xml = bt::emit(&ir, &bt::BtOptions::default());
+    assert!(xml.contains("name=\"move f0-60\""), "{xml}");
+}
