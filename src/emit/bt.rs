@@ -232,7 +232,7 @@ const MODEL: &str = r#"  <TreeNodesModel>
 /// let (ir, _) = gesturec::compile(&gesturec::parse_script("point @a point (0.5, 0.2)").unwrap(), &scene).unwrap();
 /// let xml = bt::emit(&ir, &bt::BtOptions::default());
 /// assert!(xml.contains(r#"<root BTCPP_format="4" main_tree_to_execute="GestureProgram">"#));
-/// assert!(xml.contains(r#"<Pick name="pick b0-7" x="0.400" y="0.100" expected="a"/>"#));
+/// assert!(xml.contains(r#"<Pick name="pick b0-8" x="0.400" y="0.100" expected="a"/>"#));
 /// ```
 pub fn emit(program: &ir::Program, opts: &BtOptions) -> String {
     let mut w = W { out: String::new(), opts: opts.clone(), whiles: 0 };

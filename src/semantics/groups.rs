@@ -26,6 +26,8 @@ use rand_xoshiro::Xoshiro256Plus;
 pub const ONE_GROUP_SPREAD: f64 = 0.10;
 /// The smallest mean silhouette accepted for a split into several groups.
 pub const MIN_SILHOUETTE: f64 = 0.5;
+/// Two groups' centres must be at least this far apart (metres).
+pub const MIN_SEPARATION: f64 = 0.10;
 /// The largest number of groups tried.
 pub const MAX_GROUPS: usize = 8;
 /// The K-means seed (fixed: the same scene always gives the same groups).
@@ -146,6 +148,10 @@ pub fn cluster(points: &[[f64; 2]]) -> Clustering {
     let mut best: Option<Clustering> = None;
     for k in 2..=MAX_GROUPS.min(n - 1) {
         let Some(mut c) = kmeans(points, k) else { continue };
+        let close = c.centres.iter().enumerate().any(|(i, a)| c.centres[i + 1..].iter().any(|b| dist(*a, *b) < MIN_SEPARATION));
+        if close {
+            continue;
+        }
         let s = silhouette(points, &c.groups);
         c.silhouette = Some(s);
         if best.as_ref().and_then(|b| b.silhouette).is_none_or(|bs| s > bs + 1e-12) {
