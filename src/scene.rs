@@ -149,7 +149,7 @@ impl Scene {
         if !finite(&[self.table.z]) || !finite(&self.robot.base) || !finite(&[self.robot.reach]) {
             ds.push((At::Top("robot"), bad("the table or robot has a number that is not finite".into(), "use plain numbers in metres")));
         }
-        if !(self.robot.reach > 0.0) {
+        if self.robot.reach.is_nan() || self.robot.reach <= 0.0 {
             ds.push((At::Top("robot"), bad(format!("robot.reach is {}, it must be positive", self.robot.reach), "give the robot's reach in metres, e.g. 0.85")));
         }
         let mut seen = HashSet::new();
@@ -259,10 +259,14 @@ fn offset_of(text: &str, line: usize, column: usize) -> usize {
 }
 
 /// Byte ranges of the scene's top-level keys and of each object (and its keys).
+/// A key and the byte range of its line.
+type KeySpan = (String, usize, usize);
+
 #[derive(Default, Debug)]
 struct SourceMap {
-    top: Vec<(String, usize, usize)>,
-    objects: Vec<(usize, usize, Vec<(String, usize, usize)>)>,
+    top: Vec<KeySpan>,
+    /// Each object's byte range and its keys.
+    objects: Vec<(usize, usize, Vec<KeySpan>)>,
 }
 
 impl SourceMap {

@@ -25,7 +25,7 @@ fn golden(name: &str, src: &str, ds: &Diagnostics) {
     assert_eq!(text, want, "{name}: rendered diagnostic differs from {}", path.display());
 }
 
-fn covered<'a>(src: &'a str, span: Option<Span>) -> &'a str {
+fn covered(src: &str, span: Option<Span>) -> &str {
     match span {
         Some(Span::Script { start, end }) => &src[start..end],
         other => panic!("not a script span: {other:?}"),

@@ -161,11 +161,11 @@ impl W {
                 self.line(depth + 1, "</Fallback>");
                 self.line(depth, "</Sequence>");
             }
-            Node::If { arms, .. } => self.arms(arms, depth, &at),
+            Node::If { arms, .. } => self.arms(arms, depth),
         }
     }
 
-    fn arms(&mut self, arms: &[ir::Arm], depth: usize, at: &str) {
+    fn arms(&mut self, arms: &[ir::Arm], depth: usize) {
         let Some((first, rest)) = arms.split_first() else {
             self.line(depth, "<AlwaysSuccess/>");
             return;
@@ -178,7 +178,7 @@ impl W {
                 if rest.is_empty() {
                     self.line(depth + 1, "<AlwaysSuccess name=\"no branch holds\"/>");
                 } else {
-                    self.arms(rest, depth + 1, at);
+                    self.arms(rest, depth + 1);
                 }
                 self.line(depth, "</IfThenElse>");
             }

@@ -266,7 +266,7 @@ impl Ctx<'_> {
         members.sort_by(|&a, &b| geometry::top(&objs[b]).total_cmp(&geometry::top(&objs[a])).then(a.cmp(&b)));
         let group = ir::Group {
             palm,
-            centre: self.clustering.centres[gi],
+            centre: self.clustering.centres[gi].map(|v| (v * 1e6).round() / 1e6),
             members: members.iter().map(|&i| ir::Member { id: objs[i].id.clone(), position: self.points[i] }).collect(),
             via,
             span: IrSpan::from(f.group.span),

@@ -217,7 +217,7 @@ pub fn table_point(scene: &Scene, origin: [f64; 3], dir: [f64; 3]) -> Option<[f6
         return None;
     }
     let lambda = (scene.table.z - origin[2]) / dir[2];
-    if !(lambda >= 0.0) || !lambda.is_finite() {
+    if lambda.is_nan() || lambda < 0.0 || !lambda.is_finite() {
         return None;
     }
     Some([origin[0] + lambda * dir[0], origin[1] + lambda * dir[1]])
