@@ -37,11 +37,14 @@ pub struct SimOptions {
     pub max_iterations: u64,
     /// The most moves a whole run may make (default 100 000).
     pub max_moves: u64,
+    /// The most nodes a whole run may execute, moves or not (default 10 000 000):
+    /// a hand-written IR can repeat a branch that never holds 10^18 times.
+    pub max_nodes: u64,
 }
 
 impl Default for SimOptions {
     fn default() -> Self {
-        SimOptions { max_iterations: 100, max_moves: 100_000 }
+        SimOptions { max_iterations: 100, max_moves: 100_000, max_nodes: 10_000_000 }
     }
 }
 
@@ -95,7 +98,7 @@ pub struct SimOutcome {
 /// assert_eq!(out.final_scene.objects[0].center, [0.5, -0.2, 0.02]);
 /// ```
 pub fn run(program: &ir::Program, scene: &Scene, opts: &SimOptions) -> Result<SimOutcome, Diagnostics> {
-    let mut m = Machine { scene: scene.clone(), opts, trace: Vec::new(), vars: HashMap::new() };
+    let mut m = Machine { scene: scene.clone(), opts, trace: Vec::new(), vars: HashMap::new(), nodes: 0 };
     m.block(&program.program).map_err(Diagnostics::one)?;
     Ok(SimOutcome { final_scene: m.scene, trace: m.trace })
 }
@@ -106,6 +109,8 @@ struct Machine<'a> {
     trace: Vec<TraceEvent>,
     /// for-each variable -> (object index, where it stood when its iteration began)
     vars: HashMap<String, (usize, [f64; 2])>,
+    /// Nodes executed so far.
+    nodes: u64,
 }
 
 fn round6(v: f64) -> f64 {
@@ -132,6 +137,11 @@ impl Machine<'_> {
     }
 
     fn node(&mut self, n: &Node) -> Result<(), Diagnostic> {
+        self.nodes += 1;
+        if self.nodes > self.opts.max_nodes {
+            return Err(Diagnostic::error("E0507", format!("the run exceeds {} executed steps", self.opts.max_nodes), n.span().span, "stopped here")
+                .with_help("the program is too long to simulate; check its repeat counts"));
+        }
         match n {
             Node::Move { pick, place, span } => self.mv(pick, place, span),
             Node::Repeat { count, body, .. } => {

@@ -185,3 +185,17 @@ fn trace_describes_each_move() {
     let out = sim(&s, "point @a point @b");
     assert_eq!(out.trace[0].describe(), "step 1 (bytes 0..17): a (0.200, 0.300, 0.030) -> (0.400, 0.300, 0.070) on b");
 }
+
+#[test]
+fn a_hand_written_ir_cannot_run_forever() {
+    let s = discs();
+    let (ir, _) = gesturec::compile(&gesturec::parse_script("loop branch no point @a point (0.6, 0.0) end end two yes").unwrap(), &s).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&ir.to_json()).unwrap();
+    v["program"][0]["count"] = serde_json::json!(1_000_000_000_000u64);
+    let ir = gesturec::ir::Program::from_json(&v.to_string()).unwrap();
+    let err = simulate::run(&ir, &s, &SimOptions { max_nodes: 10_000, ..SimOptions::default() }).unwrap_err();
+    assert_eq!(err.0[0].code, "E0507");
+    // and an IR of another version is refused
+    v["version"] = serde_json::json!(2);
+    assert_eq!(gesturec::ir::Program::from_json(&v.to_string()).unwrap_err().0[0].code, "E0506");
+}
