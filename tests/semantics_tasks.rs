@@ -101,3 +101,35 @@ fn every_task_emits_well_formed_bt_and_valid_ir() {
         assert_eq!(back, ir, "{task}: the IR does not read back the same");
     }
 }
+
+#[test]
+fn the_study_scene_has_the_documented_groups() {
+    // What the session synthesiser and docs rely on: four groups (the highest
+    // silhouette puts the two containers, 0.32 m apart, together).
+    let s = study();
+    let points: Vec<[f64; 2]> = s.objects.iter().map(|o| [o.center[0], o.center[1]]).collect();
+    let c = gesturec::semantics::groups::cluster(&points);
+    let mut groups: Vec<Vec<&str>> = c.groups.iter().map(|g| {
+        let mut ids: Vec<&str> = g.iter().map(|&i| s.objects[i].id.as_str()).collect();
+        ids.sort();
+        ids
+    }).collect();
+    groups.sort();
+    assert_eq!(
+        groups,
+        vec![
+            vec!["block_large", "cube_mid", "cube_small"],
+            vec!["blue", "green", "red"],
+            vec!["box", "tray"],
+            vec!["plate_1", "plate_2", "plate_3"],
+        ]
+    );
+    // palm @ID selects the same group as the palm point of task 4
+    let by_point = gesturec::parse_script("loop palm (0.42, 0.10) point @cube_small point @box end").unwrap();
+    let by_id = gesturec::parse_script("loop palm @cube_mid point @cube_small point @box end").unwrap();
+    let group = |p| match gesturec::compile(&p, &s).unwrap().0.program.remove(0) {
+        gesturec::ir::Node::ForEach { group, .. } => group.members,
+        other => panic!("{other:?}"),
+    };
+    assert_eq!(group(by_point), group(by_id));
+}
