@@ -161,11 +161,11 @@ impl W {
                 self.line(depth + 1, "</Fallback>");
                 self.line(depth, "</Sequence>");
             }
-            Node::If { arms, .. } => self.arms(arms, depth, &at),
+            Node::If { arms, .. } => self.arms(arms, depth),
         }
     }
 
-    fn arms(&mut self, arms: &[ir::Arm], depth: usize, at: &str) {
+    fn arms(&mut self, arms: &[ir::Arm], depth: usize) {
         let Some((first, rest)) = arms.split_first() else {
             self.line(depth, "<AlwaysSuccess/>");
             return;
@@ -178,7 +178,7 @@ impl W {
                 if rest.is_empty() {
                     self.line(depth + 1, "<AlwaysSuccess name=\"no branch holds\"/>");
                 } else {
-                    self.arms(rest, depth + 1, at);
+                    self.arms(rest, depth + 1);
                 }
                 self.line(depth, "</IfThenElse>");
             }
@@ -232,7 +232,7 @@ const MODEL: &str = r#"  <TreeNodesModel>
 /// let (ir, _) = gesturec::compile(&gesturec::parse_script("point @a point (0.5, 0.2)").unwrap(), &scene).unwrap();
 /// let xml = bt::emit(&ir, &bt::BtOptions::default());
 /// assert!(xml.contains(r#"<root BTCPP_format="4" main_tree_to_execute="GestureProgram">"#));
-/// assert!(xml.contains(r#"<Pick name="pick b0-7" x="0.400" y="0.100" expected="a"/>"#));
+/// assert!(xml.contains(r#"<Pick name="pick b0-8" x="0.400" y="0.100" expected="a"/>"#));
 /// ```
 pub fn emit(program: &ir::Program, opts: &BtOptions) -> String {
     let mut w = W { out: String::new(), opts: opts.clone(), whiles: 0 };

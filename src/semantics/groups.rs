@@ -26,6 +26,8 @@ use rand_xoshiro::Xoshiro256Plus;
 pub const ONE_GROUP_SPREAD: f64 = 0.10;
 /// The smallest mean silhouette accepted for a split into several groups.
 pub const MIN_SILHOUETTE: f64 = 0.5;
+/// Two groups' centres must be at least this far apart (metres).
+pub const MIN_SEPARATION: f64 = 0.10;
 /// The largest number of groups tried.
 pub const MAX_GROUPS: usize = 8;
 /// The K-means seed (fixed: the same scene always gives the same groups).
@@ -125,7 +127,10 @@ fn kmeans(points: &[[f64; 2]], k: usize) -> Option<Clustering> {
 /// from the data (see the module documentation).
 pub fn cluster(points: &[[f64; 2]]) -> Clustering {
     let n = points.len();
-    if n <= 1 {
+    if n == 0 {
+        return Clustering { groups: vec![], centres: vec![], silhouette: None };
+    }
+    if n == 1 {
         return one_group(points);
     }
     let all: Vec<usize> = (0..n).collect();
@@ -143,6 +148,10 @@ pub fn cluster(points: &[[f64; 2]]) -> Clustering {
     let mut best: Option<Clustering> = None;
     for k in 2..=MAX_GROUPS.min(n - 1) {
         let Some(mut c) = kmeans(points, k) else { continue };
+        let close = c.centres.iter().enumerate().any(|(i, a)| c.centres[i + 1..].iter().any(|b| dist(*a, *b) < MIN_SEPARATION));
+        if close {
+            continue;
+        }
         let s = silhouette(points, &c.groups);
         c.silhouette = Some(s);
         if best.as_ref().and_then(|b| b.silhouette).is_none_or(|bs| s > bs + 1e-12) {
