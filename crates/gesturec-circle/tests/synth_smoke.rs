@@ -1,0 +1,87 @@
+//! Small, fast runs of the synthesizer through the whole pipeline: a smoke
+//! version of `gesturec circle-eval` with loose bounds (the real figures are
+//! measured by the committed command, not here).
+
+use gesturec_circle::arena::{synthesize, Layout, Scenario, Sensor};
+use gesturec_circle::command::Direction;
+use gesturec_circle::config::Config;
+use gesturec_circle::eval;
+use gesturec_circle::input::{arena_to_json, parse_arena};
+use gesturec_circle::robot::run_arena;
+use gesturec_circle::store::MemoryStore;
+
+fn scenario(seed: u64, cols: (usize, usize), command: Direction) -> Scenario {
+    Scenario {
+        seed,
+        layout: Layout::thesis(),
+        sensor: Sensor::default(),
+        rows: (0, 0),
+        cols,
+        command,
+        wait_after_circle: 1.3,
+    }
+}
+
+#[test]
+fn thesis_protocol_smoke() {
+    let cfg = Config::default();
+    let p = eval::thesis(99, Sensor::default(), 1, &cfg);
+    assert_eq!(p.trials, 10);
+    assert!(p.exact >= 8, "exact {} of 10", p.exact);
+    assert!(p.command_correct >= 8, "command {} of 10", p.command_correct);
+    assert_eq!(p.agreed, 10);
+}
+
+#[test]
+fn twenty_robots_smoke() {
+    let cfg = Config::default();
+    let p = eval::many("20", Layout::twenty(), 5, Sensor::default(), 2, 2, 4, &cfg);
+    assert!(p.robot_rate() >= 0.9, "{}", p.robot_rate());
+}
+
+#[test]
+fn synthesized_arena_survives_the_file_format() {
+    let (arena, truth) = synthesize(&scenario(4, (0, 1), Direction::Right));
+    let text = arena_to_json(&arena, None).to_string();
+    let back = parse_arena(&text).unwrap();
+    assert!(back.robots.iter().all(|r| r.skipped.is_empty()));
+    let run = run_arena(&back, &Config::default(), &mut MemoryStore::new()).unwrap();
+    let (group, cmd, agreed) = run.decision();
+    assert_eq!(group, truth.selected);
+    assert_eq!(cmd, Some(Direction::Right));
+    assert!(agreed);
+}
+
+#[test]
+fn a_robot_that_never_reports_is_not_in_the_group() {
+    // r2 is circled but its tracker never finds the face: it never posts, the
+    // group is the other circled robot and the rest still decide.
+    let (mut arena, _) = synthesize(&scenario(8, (1, 2), Direction::Left));
+    for f in arena.robots[1].frames.iter_mut() {
+        f.face = None;
+    }
+    let run = run_arena(&arena, &Config::default(), &mut MemoryStore::new()).unwrap();
+    let (group, cmd, agreed) = run.decision();
+    assert_eq!(group, vec!["r3".to_string()]);
+    assert_eq!(cmd, Some(Direction::Left));
+    assert!(agreed);
+    assert!(run.robots[1].outcomes().is_empty());
+    assert_eq!(run.robots[1].transitions().len(), 0);
+}
+
+#[test]
+fn short_timers_are_honoured() {
+    let cfg = Config { selection_interval: 0.3, command_interval: 0.4, work_time: 0.2, ..Config::default() };
+    let (arena, _) = synthesize(&scenario(12, (2, 3), Direction::Left));
+    let run = run_arena(&arena, &cfg, &mut MemoryStore::new()).unwrap();
+    let o = run.robots[2].outcomes()[0].clone();
+    let ts = o.selection_started.unwrap();
+    let tc = o.command_started.unwrap();
+    assert!((o.t - (tc + 0.4)).abs() < 1e-9, "decided at the end of the command interval");
+    let tr = run.robots[2].transitions();
+    let rc = tr.iter().find(|t| t.to.as_str() == "read_command").unwrap();
+    assert!((rc.t - (ts + 0.3)).abs() < 1e-9);
+    let work = tr.iter().find(|t| t.to.as_str() == "work").unwrap();
+    let back = tr.iter().rev().find(|t| t.from.as_str() == "work").unwrap();
+    assert!((back.t - work.t - 0.2).abs() < 1e-9);
+}
