@@ -285,7 +285,7 @@ pub fn synthesize(sc: &Scenario) -> (Arena, Truth) {
         Direction::Left => -1.0,
         Direction::Right => 1.0,
     };
-    let target: V3 = [side * rng.range(1.8, 2.6), rng.range(0.2, 1.0), 0.0];
+    let target: V3 = [side * rng.range(1.8, 2.6), rng.range(-0.2, 0.4), 0.0];
     let point_hand = add(eye, mul(unit(sub(target, eye)), arm * 0.95));
     let circle_at = |s: f64, t: f64| -> V3 {
         let pr = 0.8 * s + 0.2 * (s - (TAU * s).sin() / TAU);

@@ -62,12 +62,15 @@ pub fn read_command(g: &Gesture, face_u: f64, cfg: &Config) -> Option<CommandRea
     if !(lateral.abs() >= cfg.min_lateral) {
         return None;
     }
-    // It must be a motion towards that side, not a hand that was already
-    // there (e.g. where the circle ended, seen by a robot off to the side).
+    // It must be a real motion that ends there (not tracker noise while the
+    // hand holds still, e.g. where the circle ended, seen from the side).
     let k0 = 3.min(clean.len());
-    let mut starts: Vec<f64> = clean[..k0].iter().map(|s| (s.u - face_u) / scale).collect();
-    let travel = lateral - median(&mut starts);
-    if !(travel * lateral.signum() >= cfg.min_lateral_travel) {
+    let mut su: Vec<f64> = clean[..k0].iter().map(|s| s.u).collect();
+    let mut sv: Vec<f64> = clean[..k0].iter().map(|s| s.v).collect();
+    let mut eu: Vec<f64> = clean[clean.len() - k..].iter().map(|s| s.u).collect();
+    let mut ev: Vec<f64> = clean[clean.len() - k..].iter().map(|s| s.v).collect();
+    let moved = ((median(&mut eu) - median(&mut su)).powi(2) + (median(&mut ev) - median(&mut sv)).powi(2)).sqrt() / scale;
+    if !(moved >= cfg.min_command_motion) {
         return None;
     }
     let direction = if lateral > 0.0 { Direction::Left } else { Direction::Right };
@@ -130,8 +133,8 @@ mod tests {
     fn small_motion_is_no_command() {
         let us: Vec<f64> = (0..20).map(|k| 300.0 + 0.5 * k as f64).collect();
         assert!(read_command(&g(&us), 300.0, &Config::default()).is_none());
-        // Far to the side but not moving there: no command either.
-        let us: Vec<f64> = (0..20).map(|k| 400.0 + 0.5 * k as f64).collect();
+        // Far to the side but not really moving: no command either.
+        let us: Vec<f64> = (0..20).map(|k| 400.0 + 0.2 * (k % 3) as f64).collect();
         assert!(read_command(&g(&us), 300.0, &Config::default()).is_none());
     }
 

@@ -64,8 +64,8 @@ pub struct Config {
     /// Lateral distance of the hand from the face (face sizes) that counts as
     /// pointing to one side.
     pub min_lateral: f64,
-    /// ... reached by a motion of at least this many face sizes towards that side.
-    pub min_lateral_travel: f64,
+    /// ... at the end of a motion of at least this many face sizes (start to end).
+    pub min_command_motion: f64,
     /// The command reading is the median over this many last samples of the
     /// gesture (the hold at the pointing position).
     pub command_end_samples: usize,
@@ -110,7 +110,7 @@ impl Default for Config {
             smooth_window: 5,
             spike_distance: 1.0,
             min_lateral: 1.0,
-            min_lateral_travel: 1.0,
+            min_command_motion: 1.0,
             command_end_samples: 6,
             command_start_slack: 0.2,
             selection_interval: 1.0,

@@ -12,6 +12,7 @@ use crate::command::Direction;
 use crate::config::Config;
 use crate::rng::Rng;
 use crate::robot::run_arena;
+use crate::selection::SelectionReading;
 use crate::store::MemoryStore;
 use serde::Serialize;
 
@@ -30,6 +31,15 @@ pub struct Trial {
     pub command: Direction,
     pub got_command: Option<Direction>,
     pub agreed: bool,
+    /// The robots decided wrongly, with what each saw.
+    pub wrong: Vec<WrongRobot>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct WrongRobot {
+    pub id: String,
+    pub intended: bool,
+    pub reading: Option<SelectionReading>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -58,10 +68,23 @@ impl Protocol {
 pub fn run_trial(sc: &Scenario, cfg: &Config) -> Trial {
     let (arena, truth) = synthesize(sc);
     let mut store = MemoryStore::new();
-    let (got, cmd, agreed) = match run_arena(&arena, cfg, &mut store) {
-        Ok(run) => run.decision(),
+    let (got, cmd, agreed, wrong) = match run_arena(&arena, cfg, &mut store) {
+        Ok(run) => {
+            let (g, c, a) = run.decision();
+            let wrong = run
+                .robots
+                .iter()
+                .filter(|r| truth.selected.contains(&r.id) != g.contains(&r.id))
+                .map(|r| WrongRobot {
+                    id: r.id.clone(),
+                    intended: truth.selected.contains(&r.id),
+                    reading: r.selection_reading(0).cloned(),
+                })
+                .collect();
+            (g, c, a, wrong)
+        }
         // The memory store cannot fail; count it as a wrong trial if it did.
-        Err(_) => (Vec::new(), None, false),
+        Err(_) => (Vec::new(), None, false, Vec::new()),
     };
     let robots = arena.robots.len();
     let robots_correct = arena
@@ -83,6 +106,7 @@ pub fn run_trial(sc: &Scenario, cfg: &Config) -> Trial {
         command: truth.command,
         got_command: cmd,
         agreed,
+        wrong,
     }
 }
 

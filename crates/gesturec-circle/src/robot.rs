@@ -123,6 +123,16 @@ impl Robot {
         &self.outcomes
     }
 
+    /// The selection loop this robot read in a round, if it saw one.
+    pub fn selection_reading(&self, round: u64) -> Option<&SelectionReading> {
+        self.selection_readings.iter().find(|(r, _)| *r == round).map(|x| &x.1)
+    }
+
+    /// The command reading this robot posted in a round, if any.
+    pub fn command_reading(&self, round: u64) -> Option<&CommandReading> {
+        self.command_readings.iter().find(|(r, _)| *r == round).map(|x| &x.1)
+    }
+
     pub fn now(&self) -> f64 {
         self.now
     }
