@@ -117,6 +117,29 @@ fn circle_memory_end_to_end_and_exit_codes() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("robot r2") && err.contains("line") && err.contains("backwards"), "{err}");
 
+    // One robot alone, frames streamed on standard input (live use).
+    let mut child = Command::new(BIN)
+        .args(["circle-robot", "--id", "r2", "--store", "memory", "--round", "solo", "--speed", "20", "--input", "-"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    {
+        use std::io::Write;
+        let mut stdin = child.stdin.take().unwrap();
+        let text = std::fs::read_to_string(dir.join("r2.jsonl")).unwrap();
+        for line in text.lines() {
+            writeln!(stdin, "{line}").unwrap();
+        }
+    }
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v = json_of(&out.stdout);
+    assert_eq!(v["decision"]["selected"], true, "{v}");
+    assert_eq!(v["decision"]["command"], "right");
+    assert_eq!(v["skipped_frames"], 3);
+
     // Rejected input: exit 1. Missing file or bad usage: exit 2.
     let bad = dir.join("bad.json");
     std::fs::write(&bad, r#"{"format": "something-else", "version": 1}"#).unwrap();

@@ -11,7 +11,8 @@ use crate::arena::{synthesize, Layout, Scenario, Sensor};
 use crate::command::Direction;
 use crate::config::Config;
 use crate::input::{self, Arena, InputError, RobotInput};
-use crate::robot::{run_live, run_robots, wall_ms, Pacing};
+use crate::input::{Frame, Skipped};
+use crate::robot::{run_live, run_live_stream, run_robots, wall_ms, Pacing};
 use crate::store::{MemoryStore, RedisStore, Store};
 use clap::{Args, Subcommand, ValueEnum};
 use serde_json::{json, Value};
@@ -351,12 +352,6 @@ fn circle_robot(args: CircleRobotArgs) -> ExitCode {
             Err(e) => return fail(2, e),
         },
     };
-    let text = match read_text(&args.input) {
-        Ok(t) => t,
-        Err(e) => return fail(2, e),
-    };
-    let input = input::parse_jsonl(&args.id, &text);
-    report_skipped(&input);
     let epoch_ms = match (args.epoch_ms, args.store.as_str()) {
         (Some(e), _) => e,
         (None, "memory") => wall_ms(),
@@ -371,17 +366,74 @@ fn circle_robot(args: CircleRobotArgs) -> ExitCode {
         }
     };
     let pacing = Pacing { epoch_ms, speed: args.speed, grace_ms: args.grace_ms, linger: args.linger };
-    let robot = match run_live(&input, &cfg, store.as_mut(), &pacing) {
+    let (robot, skipped) = if args.input.as_os_str() == "-" {
+        // Live: frames are processed as they arrive on standard input.
+        let mut stream = StdinFrames { id: args.id.clone(), line: 0, index: 0, last_t: None, skipped: Vec::new() };
+        let r = run_live_stream(&args.id, &mut stream, &cfg, store.as_mut(), &pacing);
+        (r, stream.skipped)
+    } else {
+        let text = match read_text(&args.input) {
+            Ok(t) => t,
+            Err(e) => return fail(2, e),
+        };
+        let input = input::parse_jsonl(&args.id, &text);
+        report_skipped(&input);
+        (run_live(&input, &cfg, store.as_mut(), &pacing), input.skipped)
+    };
+    let robot = match robot {
         Ok(r) => r,
         Err(e) => return fail(2, e),
     };
-    let mut rep = robot.report(&input.skipped);
+    let mut rep = robot.report(&skipped);
     if let Some(m) = rep.as_object_mut() {
         m.insert("round_name".into(), json!(args.round));
     }
     match write_out(&args.out, &rep) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => fail(2, e),
+    }
+}
+
+/// JSON-lines frames read from standard input one line at a time; bad lines
+/// are reported on stderr as they come and kept for the report.
+struct StdinFrames {
+    id: String,
+    line: usize,
+    index: usize,
+    last_t: Option<f64>,
+    skipped: Vec<Skipped>,
+}
+
+impl Iterator for StdinFrames {
+    type Item = Frame;
+    fn next(&mut self) -> Option<Frame> {
+        // Bounded: stops at end of input or on a read error.
+        loop {
+            let mut buf = String::new();
+            match std::io::stdin().read_line(&mut buf) {
+                Ok(0) | Err(_) => return None,
+                Ok(_) => {}
+            }
+            self.line += 1;
+            if buf.trim().is_empty() {
+                continue;
+            }
+            let index = self.index;
+            self.index += 1;
+            let parsed = serde_json::from_str::<Value>(&input::sanitize_non_finite(&buf))
+                .map_err(|e| format!("line is not valid JSON: {e}"))
+                .and_then(|v| input::parse_frame(&v, self.last_t));
+            match parsed {
+                Ok(f) => {
+                    self.last_t = Some(f.t);
+                    return Some(f);
+                }
+                Err(reason) => {
+                    eprintln!("gesturec: robot {} frame {} (line {}): skipped: {}", self.id, index, self.line, reason);
+                    self.skipped.push(Skipped { index, line: Some(self.line), reason });
+                }
+            }
+        }
     }
 }
 

@@ -592,10 +592,26 @@ fn sleep_until(ms: u64) {
 /// grace), and after the input ends the robot keeps listening for at most
 /// `linger` so that a round in progress is still decided.
 pub fn run_live(input: &RobotInput, cfg: &Config, store: &mut dyn Store, p: &Pacing) -> Result<Robot, StoreError> {
+    run_live_stream(&input.id, &mut input.frames.iter().copied(), cfg, store, p)
+}
+
+/// As `run_live`, for frames that arrive one by one (e.g. a tracker writing
+/// JSON lines to standard input): each frame is processed as soon as it is
+/// read and due. Timers that fall due while no frame arrives fire with the
+/// next frame, or after the stream ends.
+pub fn run_live_stream(
+    id: &str,
+    frames: &mut dyn Iterator<Item = Frame>,
+    cfg: &Config,
+    store: &mut dyn Store,
+    p: &Pacing,
+) -> Result<Robot, StoreError> {
     let speed = if p.speed.is_finite() && p.speed > 0.0 { p.speed } else { 1.0 };
     let wall_at = |t: f64| -> u64 { (p.epoch_ms as f64 + (t.max(0.0) * 1000.0 / speed)) as u64 };
-    let mut robot = Robot::new(&input.id, cfg.clone());
-    for f in &input.frames {
+    let mut robot = Robot::new(id, cfg.clone());
+    let mut end_t: f64 = 0.0;
+    for f in frames {
+        end_t = f.t;
         for _ in 0..64 {
             match robot.next_deadline(store)? {
                 Some(d) if d <= f.t => {
@@ -606,10 +622,9 @@ pub fn run_live(input: &RobotInput, cfg: &Config, store: &mut dyn Store, p: &Pac
             }
         }
         sleep_until(wall_at(f.t));
-        robot.on_frame(f, store)?;
+        robot.on_frame(&f, store)?;
     }
     robot.end_of_input(store)?;
-    let end_t = input.frames.last().map(|f| f.t).unwrap_or(0.0);
     let listen_until = wall_at(end_t + p.linger.max(0.0));
     let hard_limit = wall_at(
         end_t + p.linger.max(0.0) + cfg.selection_interval + cfg.command_timeout + cfg.command_interval + cfg.work_time,
