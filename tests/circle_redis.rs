@@ -21,7 +21,13 @@ fn tmpdir(name: &str) -> PathBuf {
 
 fn synth(dir: &Path, extra: &[&str]) -> PathBuf {
     let arena = dir.join("arena.json");
-    let mut args = vec!["circle-synth", "-o", arena.to_str().unwrap(), "--jsonl-dir", dir.to_str().unwrap()];
+    let mut args = vec![
+        "circle-synth",
+        "-o",
+        arena.to_str().unwrap(),
+        "--jsonl-dir",
+        dir.to_str().unwrap(),
+    ];
     args.extend_from_slice(extra);
     let st = Command::new(BIN).args(&args).status().unwrap();
     assert!(st.success());
@@ -47,16 +53,32 @@ fn redis() -> Option<Redis> {
         eprintln!("GESTUREC_SKIP_REDIS=1: skipping the Redis test");
         return None;
     }
-    let found = Command::new("redis-server").arg("--version").stdout(Stdio::null()).status();
+    let found = Command::new("redis-server")
+        .arg("--version")
+        .stdout(Stdio::null())
+        .status();
     if !matches!(found, Ok(s) if s.success()) {
         panic!(
             "redis-server is not on PATH: install it (apt-get install -y redis-server) \
              or set GESTUREC_SKIP_REDIS=1 to skip the Redis tests"
         );
     }
-    let port = TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+    let port = TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
     let child = Command::new("redis-server")
-        .args(["--port", &port.to_string(), "--bind", "127.0.0.1", "--save", "", "--appendonly", "no"])
+        .args([
+            "--port",
+            &port.to_string(),
+            "--bind",
+            "127.0.0.1",
+            "--save",
+            "",
+            "--appendonly",
+            "no",
+        ])
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
@@ -67,18 +89,27 @@ fn redis() -> Option<Redis> {
         if std::net::TcpStream::connect(("127.0.0.1", port)).is_ok() {
             break;
         }
-        assert!(Instant::now() < deadline, "redis-server did not start on port {port}");
+        assert!(
+            Instant::now() < deadline,
+            "redis-server did not start on port {port}"
+        );
         std::thread::sleep(Duration::from_millis(50));
     }
     Some(r)
 }
 
 fn json_of(out: &[u8]) -> Value {
-    serde_json::from_slice(out).unwrap_or_else(|e| panic!("bad JSON ({e}): {}", String::from_utf8_lossy(out)))
+    serde_json::from_slice(out)
+        .unwrap_or_else(|e| panic!("bad JSON ({e}): {}", String::from_utf8_lossy(out)))
 }
 
 fn ids(v: &Value) -> Vec<String> {
-    let mut x: Vec<String> = v.as_array().unwrap().iter().map(|s| s.as_str().unwrap().to_string()).collect();
+    let mut x: Vec<String> = v
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s.as_str().unwrap().to_string())
+        .collect();
     x.sort();
     x
 }
@@ -86,9 +117,19 @@ fn ids(v: &Value) -> Vec<String> {
 #[test]
 fn circle_memory_end_to_end_and_exit_codes() {
     let dir = tmpdir("mem");
-    let arena = synth(&dir, &["--seed", "11", "--cols", "2-3", "--command", "right"]);
-    let out = Command::new(BIN).args(["circle", arena.to_str().unwrap()]).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let arena = synth(
+        &dir,
+        &["--seed", "11", "--cols", "2-3", "--command", "right"],
+    );
+    let out = Command::new(BIN)
+        .args(["circle", arena.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v = json_of(&out.stdout);
     assert_eq!(ids(&v["selected"]), vec!["r2", "r3"]);
     assert_eq!(v["command"], "right");
@@ -115,11 +156,26 @@ fn circle_memory_end_to_end_and_exit_codes() {
     assert_eq!(ids(&v["selected"]), vec!["r2", "r3"]);
     assert_eq!(v["skipped_frames"], 3);
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("robot r2") && err.contains("line") && err.contains("backwards"), "{err}");
+    assert!(
+        err.contains("robot r2") && err.contains("line") && err.contains("backwards"),
+        "{err}"
+    );
 
     // One robot alone, frames streamed on standard input (live use).
     let mut child = Command::new(BIN)
-        .args(["circle-robot", "--id", "r2", "--store", "memory", "--round", "solo", "--speed", "20", "--input", "-"])
+        .args([
+            "circle-robot",
+            "--id",
+            "r2",
+            "--store",
+            "memory",
+            "--round",
+            "solo",
+            "--speed",
+            "20",
+            "--input",
+            "-",
+        ])
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -134,7 +190,11 @@ fn circle_memory_end_to_end_and_exit_codes() {
         }
     }
     let out = child.wait_with_output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v = json_of(&out.stdout);
     assert_eq!(v["decision"]["selected"], true, "{v}");
     assert_eq!(v["decision"]["command"], "right");
@@ -143,17 +203,30 @@ fn circle_memory_end_to_end_and_exit_codes() {
     // Rejected input: exit 1. Missing file or bad usage: exit 2.
     let bad = dir.join("bad.json");
     std::fs::write(&bad, r#"{"format": "something-else", "version": 1}"#).unwrap();
-    let st = Command::new(BIN).args(["circle", bad.to_str().unwrap()]).output().unwrap();
+    let st = Command::new(BIN)
+        .args(["circle", bad.to_str().unwrap()])
+        .output()
+        .unwrap();
     assert_eq!(st.status.code(), Some(1));
-    let st = Command::new(BIN).args(["circle", dir.join("missing.json").to_str().unwrap()]).output().unwrap();
+    let st = Command::new(BIN)
+        .args(["circle", dir.join("missing.json").to_str().unwrap()])
+        .output()
+        .unwrap();
     assert_eq!(st.status.code(), Some(2));
-    let st = Command::new(BIN).args(["circle", "--bogus"]).output().unwrap();
+    let st = Command::new(BIN)
+        .args(["circle", "--bogus"])
+        .output()
+        .unwrap();
     assert_eq!(st.status.code(), Some(2));
 }
 
 #[test]
 fn unreachable_redis_is_exit_2() {
-    let port = TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+    let port = TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
     let dir = tmpdir("unreach");
     let arena = synth(&dir, &["--seed", "3"]);
     let url = format!("redis://127.0.0.1:{port}");
@@ -161,9 +234,23 @@ fn unreachable_redis_is_exit_2() {
         .args(["circle", arena.to_str().unwrap(), "--store", &url])
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let out = Command::new(BIN)
-        .args(["circle-robot", "--id", "r1", "--store", &url, "--round", "x", "--input"])
+        .args([
+            "circle-robot",
+            "--id",
+            "r1",
+            "--store",
+            &url,
+            "--round",
+            "x",
+            "--input",
+        ])
         .arg(dir.join("r1.jsonl"))
         .output()
         .unwrap();
@@ -176,7 +263,21 @@ fn redis_one_process_per_robot_with_one_killed() {
     let url = format!("redis://127.0.0.1:{}", redis.port);
     let dir = tmpdir("procs");
     // 20 robots; circle robots 3..=5 of the first arc, point to the user's left.
-    synth(&dir, &["--seed", "21", "--layout", "20", "--rows", "1", "--cols", "3-5", "--command", "left"]);
+    synth(
+        &dir,
+        &[
+            "--seed",
+            "21",
+            "--layout",
+            "20",
+            "--rows",
+            "1",
+            "--cols",
+            "3-5",
+            "--command",
+            "left",
+        ],
+    );
     let round = format!("test-{}", std::process::id());
     let robots: Vec<String> = (1..=8).map(|k| format!("r{k}")).collect();
     let mut children: Vec<(String, Child)> = Vec::new();
@@ -214,7 +315,10 @@ fn redis_one_process_per_robot_with_one_killed() {
     let mut reports = Vec::new();
     for (id, child) in children.iter_mut() {
         if id == killed {
-            assert!(child.try_wait().unwrap().is_none(), "r4 ended before it could be killed");
+            assert!(
+                child.try_wait().unwrap().is_none(),
+                "r4 ended before it could be killed"
+            );
             child.kill().unwrap();
             let _ = child.wait();
         }
@@ -235,7 +339,11 @@ fn redis_one_process_per_robot_with_one_killed() {
             std::thread::sleep(Duration::from_millis(50));
         }
         let out = child.wait_with_output().unwrap();
-        assert!(out.status.success(), "{id}: {}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "{id}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         reports.push((id, json_of(&out.stdout)));
     }
     assert_eq!(reports.len(), robots.len() - 1);
@@ -246,7 +354,12 @@ fn redis_one_process_per_robot_with_one_killed() {
         assert_eq!(d["command"], "left", "{id}");
         let sel = d["selected"].as_bool().unwrap();
         assert_eq!(sel, id == "r3" || id == "r5", "{id}");
-        let states: Vec<&str> = r["transitions"].as_array().unwrap().iter().map(|t| t["to"].as_str().unwrap()).collect();
+        let states: Vec<&str> = r["transitions"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|t| t["to"].as_str().unwrap())
+            .collect();
         assert!(states.contains(&"read_command"), "{id}: {states:?}");
         if sel {
             assert!(states.contains(&"work"), "{id}: {states:?}");
@@ -265,7 +378,10 @@ fn redis_one_process_per_robot_with_one_killed() {
     let keys = cli(&["--scan", "--pattern", &format!("gesturec:circle:{round}:*")]);
     let keys: Vec<&str> = keys.lines().filter(|l| !l.is_empty()).collect();
     for k in ["epoch", "r0:selected", "r0:command", "r0:decision"] {
-        assert!(keys.contains(&format!("gesturec:circle:{round}:{k}").as_str()), "{k} missing from {keys:?}");
+        assert!(
+            keys.contains(&format!("gesturec:circle:{round}:{k}").as_str()),
+            "{k} missing from {keys:?}"
+        );
     }
     for k in &keys {
         let ttl: i64 = cli(&["TTL", k]).trim().parse().unwrap();
@@ -277,10 +393,21 @@ fn redis_one_process_per_robot_with_one_killed() {
     // The same arena decided in one process against the Redis store.
     let arena = dir.join("arena.json");
     let out = Command::new(BIN)
-        .args(["circle", arena.to_str().unwrap(), "--store", &url, "--round", &format!("{round}-batch")])
+        .args([
+            "circle",
+            arena.to_str().unwrap(),
+            "--store",
+            &url,
+            "--round",
+            &format!("{round}-batch"),
+        ])
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v = json_of(&out.stdout);
     assert_eq!(ids(&v["selected"]), vec!["r3", "r4", "r5"]);
     assert_eq!(v["command"], "left");

@@ -36,7 +36,11 @@ fn dot(a: V3, b: V3) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 fn cross3(a: V3, b: V3) -> V3 {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 fn norm(a: V3) -> f64 {
     dot(a, a).sqrt()
@@ -74,15 +78,33 @@ impl Layout {
     /// The thesis's four robots side by side, 2 m in front of the user, about
     /// 0.6 m apart (Table 4.1; robot 1 is farthest to the user's left).
     pub fn thesis() -> Self {
-        Layout { rows: 1, cols: 4, r0: 2.0, dr: 0.8, dphi: 0.3 }
+        Layout {
+            rows: 1,
+            cols: 4,
+            r0: 2.0,
+            dr: 0.8,
+            dphi: 0.3,
+        }
     }
     /// 20 robots: two arcs of ten.
     pub fn twenty() -> Self {
-        Layout { rows: 2, cols: 10, r0: 1.5, dr: 0.5, dphi: 0.19 }
+        Layout {
+            rows: 2,
+            cols: 10,
+            r0: 1.5,
+            dr: 0.5,
+            dphi: 0.19,
+        }
     }
     /// 100 robots: five arcs of twenty.
     pub fn hundred() -> Self {
-        Layout { rows: 5, cols: 20, r0: 1.3, dr: 0.35, dphi: 0.125 }
+        Layout {
+            rows: 5,
+            cols: 20,
+            r0: 1.3,
+            dr: 0.35,
+            dphi: 0.125,
+        }
     }
     pub fn count(&self) -> usize {
         self.rows * self.cols
@@ -228,8 +250,14 @@ pub fn synthesize(sc: &Scenario) -> (Arena, Truth) {
             robots.push((lay.id(row, col), [x, y, ch]));
         }
     }
-    let (ra, rb) = (sc.rows.0.min(lay.rows - 1), sc.rows.1.min(lay.rows - 1).max(sc.rows.0.min(lay.rows - 1)));
-    let (ca, cb) = (sc.cols.0.min(lay.cols - 1), sc.cols.1.min(lay.cols - 1).max(sc.cols.0.min(lay.cols - 1)));
+    let (ra, rb) = (
+        sc.rows.0.min(lay.rows - 1),
+        sc.rows.1.min(lay.rows - 1).max(sc.rows.0.min(lay.rows - 1)),
+    );
+    let (ca, cb) = (
+        sc.cols.0.min(lay.cols - 1),
+        sc.cols.1.min(lay.cols - 1).max(sc.cols.0.min(lay.cols - 1)),
+    );
     let kr = rb - ra + 1;
     let kc = cb - ca + 1;
     let rc = lay.r0 + lay.dr * (ra + rb) as f64 / 2.0;
@@ -244,7 +272,9 @@ pub fn synthesize(sc: &Scenario) -> (Arena, Truth) {
     let curve = |tau: f64| -> V3 {
         let (c, s) = (tau.cos(), tau.sin());
         let g = |x: f64| x.signum() * x.abs().powf(2.0 / p);
-        let w = 1.0 + wob_a[0] * (2.0 * tau + wob_ph[0]).sin() + wob_a[1] * (3.0 * tau + wob_ph[1]).sin();
+        let w = 1.0
+            + wob_a[0] * (2.0 * tau + wob_ph[0]).sin()
+            + wob_a[1] * (3.0 * tau + wob_ph[1]).sin();
         let r = rc + hr * g(c) * w;
         let phi = phic + hphi * g(s) * w;
         [r * phi.sin(), r * phi.cos(), ch]
@@ -338,11 +368,15 @@ pub fn synthesize(sc: &Scenario) -> (Arena, Truth) {
             let hp = cam.project(hand_at(t), &sen);
             let in_img = |u: f64, v: f64| u >= 0.0 && v >= 0.0 && u < sen.width && v < sen.height;
             let face = match fp {
-                Some((u, v, z)) if in_img(u, v) && t >= face_latency && !rr.chance(sen.face_dropout) => Some(Face {
-                    u: u + rr.gauss(sen.noise_px),
-                    v: v + rr.gauss(sen.noise_px),
-                    size: (sen.focal_px * 0.16 / z) * (1.0 + rr.gauss(sen.size_noise)),
-                }),
+                Some((u, v, z))
+                    if in_img(u, v) && t >= face_latency && !rr.chance(sen.face_dropout) =>
+                {
+                    Some(Face {
+                        u: u + rr.gauss(sen.noise_px),
+                        v: v + rr.gauss(sen.noise_px),
+                        size: (sen.focal_px * 0.16 / z) * (1.0 + rr.gauss(sen.size_noise)),
+                    })
+                }
                 _ => None,
             };
             let hand = match hp {
@@ -357,7 +391,11 @@ pub fn synthesize(sc: &Scenario) -> (Arena, Truth) {
             };
             frames.push(Frame { t, face, hand });
         }
-        inputs.push(RobotInput { id: id.clone(), frames, skipped: Vec::new() });
+        inputs.push(RobotInput {
+            id: id.clone(),
+            frames,
+            skipped: Vec::new(),
+        });
     }
     let mut selected = Vec::new();
     for row in ra..=rb {
@@ -371,12 +409,22 @@ pub fn synthesize(sc: &Scenario) -> (Arena, Truth) {
         seed: sc.seed,
         eye_height: eye_h,
         arm_length: arm,
-        positions: robots.iter().map(|(id, c)| (id.clone(), [c[0], c[1]])).collect(),
+        positions: robots
+            .iter()
+            .map(|(id, c)| (id.clone(), [c[0], c[1]]))
+            .collect(),
         circle: (t_c0, t_c1),
         point: (t_p0, t_p1),
     };
     let _ = PI;
-    (Arena { width: sen.width, height: sen.height, robots: inputs }, truth)
+    (
+        Arena {
+            width: sen.width,
+            height: sen.height,
+            robots: inputs,
+        },
+        truth,
+    )
 }
 
 #[cfg(test)]
@@ -410,7 +458,11 @@ mod tests {
         assert_eq!(t.selected, vec!["r2".to_string(), "r3".to_string()]);
         for r in &a.robots {
             assert!(r.frames.windows(2).all(|w| w[0].t < w[1].t));
-            let faces: Vec<f64> = r.frames.iter().filter_map(|f| f.face.map(|x| x.size)).collect();
+            let faces: Vec<f64> = r
+                .frames
+                .iter()
+                .filter_map(|f| f.face.map(|x| x.size))
+                .collect();
             assert!(faces.len() > 100);
             let mean = faces.iter().sum::<f64>() / faces.len() as f64;
             // 0.16 m face, 500 px focal length, about 2.4 m away
@@ -428,7 +480,11 @@ mod tests {
         // While pointing to the user's left, a robot in front sees the hand to
         // the right of the face.
         let r = &a.robots[1];
-        let f = r.frames.iter().find(|f| f.t > t.point.1 + 0.2 && f.face.is_some() && f.hand.is_some()).unwrap();
+        let f = r
+            .frames
+            .iter()
+            .find(|f| f.t > t.point.1 + 0.2 && f.face.is_some() && f.hand.is_some())
+            .unwrap();
         assert!(f.hand.unwrap()[0] > f.face.unwrap().u);
     }
 }

@@ -65,7 +65,7 @@ impl TimerArgs {
             ("--command-timeout", self.command_timeout),
             ("--work-time", self.work_time),
         ] {
-            if !(v.is_finite() && v >= 0.0 && v <= 3600.0) {
+            if !(v.is_finite() && (0.0..=3600.0).contains(&v)) {
                 return Err(format!("{n} must be between 0 and 3600 seconds"));
             }
         }
@@ -222,10 +222,14 @@ fn fail(code: u8, msg: impl std::fmt::Display) -> ExitCode {
 fn write_out(out: &Option<PathBuf>, v: &Value) -> Result<(), String> {
     let text = serde_json::to_string_pretty(v).map_err(|e| e.to_string())? + "\n";
     match out {
-        Some(p) => std::fs::write(p, text).map_err(|e| format!("cannot write {}: {e}", p.display())),
+        Some(p) => {
+            std::fs::write(p, text).map_err(|e| format!("cannot write {}: {e}", p.display()))
+        }
         None => {
             use std::io::Write;
-            std::io::stdout().write_all(text.as_bytes()).map_err(|e| e.to_string())
+            std::io::stdout()
+                .write_all(text.as_bytes())
+                .map_err(|e| e.to_string())
         }
     }
 }
@@ -233,8 +237,14 @@ fn write_out(out: &Option<PathBuf>, v: &Value) -> Result<(), String> {
 fn report_skipped(r: &RobotInput) {
     for s in &r.skipped {
         match s.line {
-            Some(l) => eprintln!("gesturec: robot {} frame {} (line {l}): skipped: {}", r.id, s.index, s.reason),
-            None => eprintln!("gesturec: robot {} frames[{}]: skipped: {}", r.id, s.index, s.reason),
+            Some(l) => eprintln!(
+                "gesturec: robot {} frame {} (line {l}): skipped: {}",
+                r.id, s.index, s.reason
+            ),
+            None => eprintln!(
+                "gesturec: robot {} frames[{}]: skipped: {}",
+                r.id, s.index, s.reason
+            ),
         }
     }
 }
@@ -249,7 +259,9 @@ fn read_text(p: &PathBuf) -> Result<String, String> {
     if p.as_os_str() == "-" {
         let mut s = String::new();
         use std::io::Read;
-        std::io::stdin().read_to_string(&mut s).map_err(|e| format!("cannot read stdin: {e}"))?;
+        std::io::stdin()
+            .read_to_string(&mut s)
+            .map_err(|e| format!("cannot read stdin: {e}"))?;
         Ok(s)
     } else {
         std::fs::read_to_string(p).map_err(|e| format!("cannot read {}: {e}", p.display()))
@@ -290,12 +302,22 @@ fn load(args: &CircleArgs) -> Loaded {
     Loaded::Ok(robots)
 }
 
-fn open_store(spec: &str, round: &str, ttl: u64, timeout_ms: u64) -> Result<Box<dyn Store>, String> {
+fn open_store(
+    spec: &str,
+    round: &str,
+    ttl: u64,
+    timeout_ms: u64,
+) -> Result<Box<dyn Store>, String> {
     if spec == "memory" {
         return Ok(Box::new(MemoryStore::new()));
     }
-    if !(spec.starts_with("redis://") || spec.starts_with("rediss://") || spec.starts_with("redis+unix://")) {
-        return Err(format!("--store must be `memory` or a redis:// URL, got {spec:?}"));
+    if !(spec.starts_with("redis://")
+        || spec.starts_with("rediss://")
+        || spec.starts_with("redis+unix://"))
+    {
+        return Err(format!(
+            "--store must be `memory` or a redis:// URL, got {spec:?}"
+        ));
     }
     RedisStore::connect(spec, round, ttl, Duration::from_millis(timeout_ms.max(1)))
         .map(|s| Box::new(s) as Box<dyn Store>)
@@ -315,7 +337,10 @@ fn circle(args: CircleArgs) -> ExitCode {
     for r in &robots {
         report_skipped(r);
     }
-    let round = args.round.clone().unwrap_or_else(|| format!("circle-{}-{}", std::process::id(), wall_ms()));
+    let round = args
+        .round
+        .clone()
+        .unwrap_or_else(|| format!("circle-{}-{}", std::process::id(), wall_ms()));
     let mut store = match open_store(&args.store, &round, 600, 2000) {
         Ok(s) => s,
         Err(e) => return fail(2, e),
@@ -357,18 +382,34 @@ fn circle_robot(args: CircleRobotArgs) -> ExitCode {
         (None, "memory") => wall_ms(),
         (None, spec) => {
             // The epoch lives in the store so every robot of the round shares it.
-            match RedisStore::connect(spec, &args.round, args.ttl, Duration::from_millis(args.timeout_ms.max(1)))
-                .and_then(|mut s| s.epoch(wall_ms()))
+            match RedisStore::connect(
+                spec,
+                &args.round,
+                args.ttl,
+                Duration::from_millis(args.timeout_ms.max(1)),
+            )
+            .and_then(|mut s| s.epoch(wall_ms()))
             {
                 Ok(e) => e,
                 Err(e) => return fail(2, e),
             }
         }
     };
-    let pacing = Pacing { epoch_ms, speed: args.speed, grace_ms: args.grace_ms, linger: args.linger };
+    let pacing = Pacing {
+        epoch_ms,
+        speed: args.speed,
+        grace_ms: args.grace_ms,
+        linger: args.linger,
+    };
     let (robot, skipped) = if args.input.as_os_str() == "-" {
         // Live: frames are processed as they arrive on standard input.
-        let mut stream = StdinFrames { id: args.id.clone(), line: 0, index: 0, last_t: None, skipped: Vec::new() };
+        let mut stream = StdinFrames {
+            id: args.id.clone(),
+            line: 0,
+            index: 0,
+            last_t: None,
+            skipped: Vec::new(),
+        };
         let r = run_live_stream(&args.id, &mut stream, &cfg, store.as_mut(), &pacing);
         (r, stream.skipped)
     } else {
@@ -378,7 +419,10 @@ fn circle_robot(args: CircleRobotArgs) -> ExitCode {
         };
         let input = input::parse_jsonl(&args.id, &text);
         report_skipped(&input);
-        (run_live(&input, &cfg, store.as_mut(), &pacing), input.skipped)
+        (
+            run_live(&input, &cfg, store.as_mut(), &pacing),
+            input.skipped,
+        )
     };
     let robot = match robot {
         Ok(r) => r,
@@ -429,8 +473,15 @@ impl Iterator for StdinFrames {
                     return Some(f);
                 }
                 Err(reason) => {
-                    eprintln!("gesturec: robot {} frame {} (line {}): skipped: {}", self.id, index, self.line, reason);
-                    self.skipped.push(Skipped { index, line: Some(self.line), reason });
+                    eprintln!(
+                        "gesturec: robot {} frame {} (line {}): skipped: {}",
+                        self.id, index, self.line, reason
+                    );
+                    self.skipped.push(Skipped {
+                        index,
+                        line: Some(self.line),
+                        reason,
+                    });
                 }
             }
         }
@@ -444,7 +495,9 @@ fn parse_range(s: &str, n: usize, what: &str) -> Result<(usize, usize), String> 
     };
     match (a, b) {
         (Ok(a), Ok(b)) if a >= 1 && a <= b && b <= n => Ok((a - 1, b - 1)),
-        _ => Err(format!("--{what} {s:?}: expected A-B with 1 <= A <= B <= {n}")),
+        _ => Err(format!(
+            "--{what} {s:?}: expected A-B with 1 <= A <= B <= {n}"
+        )),
     }
 }
 
@@ -463,11 +516,25 @@ pub fn parse_layout(s: &str) -> Result<Layout, String> {
     let (r, c) = parts[0].split_once('x').ok_or_else(bad)?;
     let rows: usize = r.parse().map_err(|_| bad())?;
     let cols: usize = c.parse().map_err(|_| bad())?;
-    let nums: Vec<f64> = parts[1..].iter().map(|x| x.parse::<f64>()).collect::<Result<_, _>>().map_err(|_| bad())?;
-    if rows == 0 || cols == 0 || rows * cols > 10_000 || nums.iter().any(|x| !x.is_finite() || *x <= 0.0) {
+    let nums: Vec<f64> = parts[1..]
+        .iter()
+        .map(|x| x.parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| bad())?;
+    if rows == 0
+        || cols == 0
+        || rows * cols > 10_000
+        || nums.iter().any(|x| !x.is_finite() || *x <= 0.0)
+    {
         return Err(bad());
     }
-    Ok(Layout { rows, cols, r0: nums[0], dr: nums[1], dphi: nums[2] })
+    Ok(Layout {
+        rows,
+        cols,
+        r0: nums[0],
+        dr: nums[1],
+        dphi: nums[2],
+    })
 }
 
 fn circle_synth(args: CircleSynthArgs) -> ExitCode {
@@ -488,7 +555,7 @@ fn circle_synth(args: CircleSynthArgs) -> ExitCode {
             return fail(2, format!("{n} must be a probability"));
         }
     }
-    if !(args.noise.is_finite() && args.noise >= 0.0) || !(args.wait.is_finite() && args.wait >= 0.0) {
+    if !(args.noise.is_finite() && args.noise >= 0.0 && args.wait.is_finite() && args.wait >= 0.0) {
         return fail(2, "--noise and --wait must be non-negative");
     }
     let sensor = Sensor {
@@ -502,7 +569,15 @@ fn circle_synth(args: CircleSynthArgs) -> ExitCode {
         CommandArg::Left => Direction::Left,
         CommandArg::Right => Direction::Right,
     };
-    let sc = Scenario { seed: args.seed, layout, sensor, rows, cols, command, wait_after_circle: args.wait };
+    let sc = Scenario {
+        seed: args.seed,
+        layout,
+        sensor,
+        rows,
+        cols,
+        command,
+        wait_after_circle: args.wait,
+    };
     let (arena, truth) = synthesize(&sc);
     let extra = if args.truth {
         Some(json!({"truth": truth, "scenario": sc}))
@@ -531,7 +606,14 @@ fn circle_eval(args: CircleEvalArgs) -> ExitCode {
         return fail(2, "--noise must be non-negative");
     }
     let cfg = Config::default();
-    let rep = crate::eval::full(args.seed, args.noise, args.per_case, args.trials_20, args.trials_100, &cfg);
+    let rep = crate::eval::full(
+        args.seed,
+        args.noise,
+        args.per_case,
+        args.trials_20,
+        args.trials_100,
+        &cfg,
+    );
     print!("{}", rep.text());
     if let Some(p) = &args.json {
         let v = serde_json::to_value(&rep).unwrap_or(Value::Null);

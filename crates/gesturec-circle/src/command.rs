@@ -49,7 +49,7 @@ pub struct CommandReading {
 /// either side.
 pub fn read_command(g: &Gesture, face_u: f64, cfg: &Config) -> Option<CommandReading> {
     let scale = g.scale;
-    if !(scale > 0.0) {
+    if scale.is_nan() || scale <= 0.0 {
         return None;
     }
     let clean = despike(&g.samples, cfg.spike_distance * scale);
@@ -57,9 +57,12 @@ pub fn read_command(g: &Gesture, face_u: f64, cfg: &Config) -> Option<CommandRea
         return None;
     }
     let k = cfg.command_end_samples.clamp(1, clean.len());
-    let mut offs: Vec<f64> = clean[clean.len() - k..].iter().map(|s| (s.u - face_u) / scale).collect();
+    let mut offs: Vec<f64> = clean[clean.len() - k..]
+        .iter()
+        .map(|s| (s.u - face_u) / scale)
+        .collect();
     let lateral = median(&mut offs);
-    if !(lateral.abs() >= cfg.min_lateral) {
+    if lateral.is_nan() || lateral.abs() < cfg.min_lateral {
         return None;
     }
     // It must be a real motion that ends there (not tracker noise while the
@@ -69,12 +72,24 @@ pub fn read_command(g: &Gesture, face_u: f64, cfg: &Config) -> Option<CommandRea
     let mut sv: Vec<f64> = clean[..k0].iter().map(|s| s.v).collect();
     let mut eu: Vec<f64> = clean[clean.len() - k..].iter().map(|s| s.u).collect();
     let mut ev: Vec<f64> = clean[clean.len() - k..].iter().map(|s| s.v).collect();
-    let moved = ((median(&mut eu) - median(&mut su)).powi(2) + (median(&mut ev) - median(&mut sv)).powi(2)).sqrt() / scale;
-    if !(moved >= cfg.min_command_motion) {
+    let moved = ((median(&mut eu) - median(&mut su)).powi(2)
+        + (median(&mut ev) - median(&mut sv)).powi(2))
+    .sqrt()
+        / scale;
+    if moved.is_nan() || moved < cfg.min_command_motion {
         return None;
     }
-    let direction = if lateral > 0.0 { Direction::Left } else { Direction::Right };
-    Some(CommandReading { lateral, weight: lateral.abs(), direction, t: g.t_end })
+    let direction = if lateral > 0.0 {
+        Direction::Left
+    } else {
+        Direction::Right
+    };
+    Some(CommandReading {
+        lateral,
+        weight: lateral.abs(),
+        direction,
+        t: g.t_end,
+    })
 }
 
 /// The weighted vote: sum of weight times sign; None on a tie or no readings.
@@ -106,8 +121,22 @@ mod tests {
     use crate::segment::{EndReason, Sample};
 
     fn g(us: &[f64]) -> Gesture {
-        let samples = us.iter().enumerate().map(|(k, &u)| Sample { t: k as f64 / 30.0, u, v: 200.0 }).collect();
-        Gesture { t_start: 0.0, t_end: (us.len() - 1) as f64 / 30.0, samples, scale: 20.0, ended: EndReason::Slow }
+        let samples = us
+            .iter()
+            .enumerate()
+            .map(|(k, &u)| Sample {
+                t: k as f64 / 30.0,
+                u,
+                v: 200.0,
+            })
+            .collect();
+        Gesture {
+            t_start: 0.0,
+            t_end: (us.len() - 1) as f64 / 30.0,
+            samples,
+            scale: 20.0,
+            ended: EndReason::Slow,
+        }
     }
 
     #[test]
@@ -117,14 +146,22 @@ mod tests {
         assert_eq!(r.direction, Direction::Left);
         assert!(r.lateral > 3.0);
         let us: Vec<f64> = (0..20).map(|k| 300.0 - 5.0 * k as f64).collect();
-        assert_eq!(read_command(&g(&us), 300.0, &Config::default()).unwrap().direction, Direction::Right);
+        assert_eq!(
+            read_command(&g(&us), 300.0, &Config::default())
+                .unwrap()
+                .direction,
+            Direction::Right
+        );
     }
 
     #[test]
     fn the_end_of_the_motion_counts_not_its_start() {
         // Starts far to the image right (where the circle ended), ends to the
         // image left: the user pointed to their right.
-        let us: Vec<f64> = (0..30).map(|k| 420.0 - 6.0 * k as f64).chain(std::iter::repeat(246.0).take(8)).collect();
+        let us: Vec<f64> = (0..30)
+            .map(|k| 420.0 - 6.0 * k as f64)
+            .chain(std::iter::repeat_n(246.0, 8))
+            .collect();
         let r = read_command(&g(&us), 300.0, &Config::default()).unwrap();
         assert_eq!(r.direction, Direction::Right);
     }
@@ -143,7 +180,11 @@ mod tests {
         let mk = |lateral: f64| CommandReading {
             lateral,
             weight: lateral.abs(),
-            direction: if lateral > 0.0 { Direction::Left } else { Direction::Right },
+            direction: if lateral > 0.0 {
+                Direction::Left
+            } else {
+                Direction::Right
+            },
             t: 0.0,
         };
         let rs = [mk(1.2), mk(1.1), mk(-4.0)];

@@ -17,8 +17,18 @@ use crate::store::MemoryStore;
 use serde::Serialize;
 
 /// The ten selections of Table 4.1 (inclusive column ranges, robot 1 = col 0).
-pub const THESIS_CASES: [(usize, usize); 10] =
-    [(0, 0), (1, 1), (2, 2), (3, 3), (0, 1), (1, 2), (2, 3), (0, 2), (1, 3), (0, 3)];
+pub const THESIS_CASES: [(usize, usize); 10] = [
+    (0, 0),
+    (1, 1),
+    (2, 2),
+    (3, 3),
+    (0, 1),
+    (1, 2),
+    (2, 3),
+    (0, 2),
+    (1, 3),
+    (0, 3),
+];
 
 #[derive(Debug, Clone, Serialize)]
 pub struct Trial {
@@ -118,15 +128,37 @@ fn summarize(name: &str, robots: usize, trials: Vec<Trial>) -> Protocol {
         exact: trials.iter().filter(|t| t.exact).count(),
         robots_correct: trials.iter().map(|t| t.robots_correct).sum(),
         robots_total: trials.iter().map(|t| t.robots).sum(),
-        command_correct: trials.iter().filter(|t| t.got_command == Some(t.command)).count(),
+        command_correct: trials
+            .iter()
+            .filter(|t| t.got_command == Some(t.command))
+            .count(),
         agreed: trials.iter().filter(|t| t.agreed).count(),
         table: Vec::new(),
-        failures: trials.into_iter().filter(|t| !t.exact || t.got_command != Some(t.command) || !t.agreed).collect(),
+        failures: trials
+            .into_iter()
+            .filter(|t| !t.exact || t.got_command != Some(t.command) || !t.agreed)
+            .collect(),
     }
 }
 
-fn scenario(seed: u64, layout: Layout, sensor: Sensor, rows: (usize, usize), cols: (usize, usize), cmd: Direction, cfg: &Config) -> Scenario {
-    Scenario { seed, layout, sensor, rows, cols, command: cmd, wait_after_circle: cfg.selection_interval + 0.3 }
+fn scenario(
+    seed: u64,
+    layout: Layout,
+    sensor: Sensor,
+    rows: (usize, usize),
+    cols: (usize, usize),
+    cmd: Direction,
+    cfg: &Config,
+) -> Scenario {
+    Scenario {
+        seed,
+        layout,
+        sensor,
+        rows,
+        cols,
+        command: cmd,
+        wait_after_circle: cfg.selection_interval + 0.3,
+    }
 }
 
 /// The thesis protocol: ten selections x `per_case` trials.
@@ -139,19 +171,35 @@ pub fn thesis(seed: u64, sensor: Sensor, per_case: usize, cfg: &Config) -> Proto
         let mut exact = 0;
         let mut errors = Vec::new();
         for k in 0..per_case {
-            let cmd = if rng.chance(0.5) { Direction::Left } else { Direction::Right };
-            let s = seed.wrapping_mul(1_000_003).wrapping_add((ci * 100 + k) as u64);
+            let cmd = if rng.chance(0.5) {
+                Direction::Left
+            } else {
+                Direction::Right
+            };
+            let s = seed
+                .wrapping_mul(1_000_003)
+                .wrapping_add((ci * 100 + k) as u64);
             let tr = run_trial(&scenario(s, lay, sensor, (0, 0), (a, b), cmd, cfg), cfg);
             if tr.exact {
                 exact += 1;
             } else {
                 errors.push(
-                    (0..4).map(|c| if tr.got.contains(&lay.id(0, c)) { '1' } else { '0' }).collect::<String>(),
+                    (0..4)
+                        .map(|c| {
+                            if tr.got.contains(&lay.id(0, c)) {
+                                '1'
+                            } else {
+                                '0'
+                            }
+                        })
+                        .collect::<String>(),
                 );
             }
             trials.push(tr);
         }
-        let pattern: String = (0..4).map(|c| if c >= a && c <= b { '1' } else { '0' }).collect();
+        let pattern: String = (0..4)
+            .map(|c| if c >= a && c <= b { '1' } else { '0' })
+            .collect();
         table.push((pattern, exact, errors));
     }
     let mut p = summarize("thesis (4 robots, Table 4.1 x5)", 4, trials);
@@ -160,7 +208,17 @@ pub fn thesis(seed: u64, sensor: Sensor, per_case: usize, cfg: &Config) -> Proto
 }
 
 /// Random blocks of robots in a larger layout.
-pub fn many(name: &str, lay: Layout, seed: u64, sensor: Sensor, trials: usize, max_rows: usize, max_cols: usize, cfg: &Config) -> Protocol {
+#[allow(clippy::too_many_arguments)]
+pub fn many(
+    name: &str,
+    lay: Layout,
+    seed: u64,
+    sensor: Sensor,
+    trials: usize,
+    max_rows: usize,
+    max_cols: usize,
+    cfg: &Config,
+) -> Protocol {
     let mut rng = Rng::derive(seed, lay.count() as u64);
     let mut out = Vec::new();
     for k in 0..trials {
@@ -168,9 +226,26 @@ pub fn many(name: &str, lay: Layout, seed: u64, sensor: Sensor, trials: usize, m
         let kc = 1 + rng.below(max_cols.min(lay.cols));
         let r0 = rng.below(lay.rows - kr + 1);
         let c0 = rng.below(lay.cols - kc + 1);
-        let cmd = if rng.chance(0.5) { Direction::Left } else { Direction::Right };
-        let s = seed.wrapping_mul(7_919).wrapping_add(10_000 * lay.count() as u64 + k as u64);
-        out.push(run_trial(&scenario(s, lay, sensor, (r0, r0 + kr - 1), (c0, c0 + kc - 1), cmd, cfg), cfg));
+        let cmd = if rng.chance(0.5) {
+            Direction::Left
+        } else {
+            Direction::Right
+        };
+        let s = seed
+            .wrapping_mul(7_919)
+            .wrapping_add(10_000 * lay.count() as u64 + k as u64);
+        out.push(run_trial(
+            &scenario(
+                s,
+                lay,
+                sensor,
+                (r0, r0 + kr - 1),
+                (c0, c0 + kc - 1),
+                cmd,
+                cfg,
+            ),
+            cfg,
+        ));
     }
     summarize(name, lay.count(), out)
 }
@@ -184,7 +259,10 @@ pub struct Report {
 
 impl Report {
     pub fn text(&self) -> String {
-        let mut s = format!("circle evaluation: seed {}, pixel noise {} px\n", self.seed, self.noise_px);
+        let mut s = format!(
+            "circle evaluation: seed {}, pixel noise {} px\n",
+            self.seed, self.noise_px
+        );
         s.push_str("protocol                              robots trials exact-group robots-correct  command-correct agreed\n");
         for p in &self.protocols {
             s.push_str(&format!(
@@ -204,7 +282,13 @@ impl Report {
                 s.push_str("  R1 R2 R3 R4  correct  errors made\n");
                 for (pat, ok, errs) in &p.table {
                     let cells: Vec<String> = pat.chars().map(|c| c.to_string()).collect();
-                    s.push_str(&format!("  {}  {}/{}      {}\n", cells.join("  "), ok, self.per_case(p), errs.join(", ")));
+                    s.push_str(&format!(
+                        "  {}  {}/{}      {}\n",
+                        cells.join("  "),
+                        ok,
+                        self.per_case(p),
+                        errs.join(", ")
+                    ));
                 }
             }
         }
@@ -217,14 +301,46 @@ impl Report {
 }
 
 /// Everything the docs report.
-pub fn full(seed: u64, noise_px: f64, per_case: usize, trials20: usize, trials100: usize, cfg: &Config) -> Report {
-    let sensor = Sensor { noise_px, ..Sensor::default() };
+pub fn full(
+    seed: u64,
+    noise_px: f64,
+    per_case: usize,
+    trials20: usize,
+    trials100: usize,
+    cfg: &Config,
+) -> Report {
+    let sensor = Sensor {
+        noise_px,
+        ..Sensor::default()
+    };
     let mut protocols = vec![thesis(seed, sensor, per_case, cfg)];
     if trials20 > 0 {
-        protocols.push(many("20 robots (2 arcs x 10), random blocks", Layout::twenty(), seed, sensor, trials20, 2, 5, cfg));
+        protocols.push(many(
+            "20 robots (2 arcs x 10), random blocks",
+            Layout::twenty(),
+            seed,
+            sensor,
+            trials20,
+            2,
+            5,
+            cfg,
+        ));
     }
     if trials100 > 0 {
-        protocols.push(many("100 robots (5 arcs x 20), random blocks", Layout::hundred(), seed, sensor, trials100, 3, 6, cfg));
+        protocols.push(many(
+            "100 robots (5 arcs x 20), random blocks",
+            Layout::hundred(),
+            seed,
+            sensor,
+            trials100,
+            3,
+            6,
+            cfg,
+        ));
     }
-    Report { seed, noise_px, protocols }
+    Report {
+        seed,
+        noise_px,
+        protocols,
+    }
 }

@@ -111,7 +111,8 @@ pub fn sanitize_non_finite(text: &str) -> String {
         if let Some(n) = tok {
             // Only when the token is not part of an identifier.
             let prev_ok = i == 0 || !(b[i - 1].is_ascii_alphanumeric() || b[i - 1] == b'_');
-            let next_ok = i + n >= b.len() || !(b[i + n].is_ascii_alphanumeric() || b[i + n] == b'_');
+            let next_ok =
+                i + n >= b.len() || !(b[i + n].is_ascii_alphanumeric() || b[i + n] == b'_');
             if prev_ok && next_ok {
                 out.push_str(&text[start..i]);
                 out.push_str("null");
@@ -137,8 +138,14 @@ fn finite(v: &Value, what: &str) -> Result<f64, String> {
 
 /// Parse one frame object, checking it against the previous accepted time.
 pub fn parse_frame(v: &Value, last_t: Option<f64>) -> Result<Frame, String> {
-    let obj = v.as_object().ok_or_else(|| "frame is not an object".to_string())?;
-    let t = finite(obj.get("t").ok_or_else(|| "missing field `t`".to_string())?, "`t`")?;
+    let obj = v
+        .as_object()
+        .ok_or_else(|| "frame is not an object".to_string())?;
+    let t = finite(
+        obj.get("t")
+            .ok_or_else(|| "missing field `t`".to_string())?,
+        "`t`",
+    )?;
     if let Some(lt) = last_t {
         if t < lt {
             return Err(format!("time goes backwards ({t} after {lt})"));
@@ -147,7 +154,9 @@ pub fn parse_frame(v: &Value, last_t: Option<f64>) -> Result<Frame, String> {
             return Err(format!("repeated time {t}"));
         }
     }
-    let face_v = obj.get("face").ok_or_else(|| "missing field `face`".to_string())?;
+    let face_v = obj
+        .get("face")
+        .ok_or_else(|| "missing field `face`".to_string())?;
     let face = if face_v.is_null() {
         None
     } else {
@@ -155,7 +164,10 @@ pub fn parse_frame(v: &Value, last_t: Option<f64>) -> Result<Frame, String> {
             .as_array()
             .ok_or_else(|| "`face` is neither null nor an array".to_string())?;
         if a.len() != 3 {
-            return Err(format!("`face` has {} elements, expected [u, v, size]", a.len()));
+            return Err(format!(
+                "`face` has {} elements, expected [u, v, size]",
+                a.len()
+            ));
         }
         let u = finite(&a[0], "face u")?;
         let vv = finite(&a[1], "face v")?;
@@ -165,7 +177,9 @@ pub fn parse_frame(v: &Value, last_t: Option<f64>) -> Result<Frame, String> {
         }
         Some(Face { u, v: vv, size: s })
     };
-    let hand_v = obj.get("hand").ok_or_else(|| "missing field `hand`".to_string())?;
+    let hand_v = obj
+        .get("hand")
+        .ok_or_else(|| "missing field `hand`".to_string())?;
     let hand = if hand_v.is_null() {
         None
     } else {
@@ -195,26 +209,48 @@ where
                 last_t = Some(f.t);
                 frames.push(f);
             }
-            Err(reason) => skipped.push(Skipped { index, line, reason }),
+            Err(reason) => skipped.push(Skipped {
+                index,
+                line,
+                reason,
+            }),
         }
     }
-    RobotInput { id: id.to_string(), frames, skipped }
+    RobotInput {
+        id: id.to_string(),
+        frames,
+        skipped,
+    }
 }
 
 /// Parse a whole arena document.
 pub fn parse_arena(text: &str) -> Result<Arena, InputError> {
     let clean = sanitize_non_finite(text);
-    let doc: Value =
-        serde_json::from_str(&clean).map_err(|e| InputError(format!("arena is not valid JSON: {e}")))?;
-    let obj = doc.as_object().ok_or_else(|| InputError("arena is not a JSON object".into()))?;
+    let doc: Value = serde_json::from_str(&clean)
+        .map_err(|e| InputError(format!("arena is not valid JSON: {e}")))?;
+    let obj = doc
+        .as_object()
+        .ok_or_else(|| InputError("arena is not a JSON object".into()))?;
     match obj.get("format").and_then(Value::as_str) {
         Some(FORMAT) => {}
-        Some(other) => return Err(InputError(format!("unknown format {other:?}, expected {FORMAT:?}"))),
-        None => return Err(InputError(format!("missing `format` (expected {FORMAT:?})"))),
+        Some(other) => {
+            return Err(InputError(format!(
+                "unknown format {other:?}, expected {FORMAT:?}"
+            )))
+        }
+        None => {
+            return Err(InputError(format!(
+                "missing `format` (expected {FORMAT:?})"
+            )))
+        }
     }
     match obj.get("version").and_then(Value::as_u64) {
         Some(VERSION) => {}
-        Some(v) => return Err(InputError(format!("unsupported version {v}, expected {VERSION}"))),
+        Some(v) => {
+            return Err(InputError(format!(
+                "unsupported version {v}, expected {VERSION}"
+            )))
+        }
         None => return Err(InputError("missing or non-integer `version`".into())),
     }
     let (width, height) = match obj.get("image") {
@@ -223,8 +259,14 @@ pub fn parse_arena(text: &str) -> Result<Arena, InputError> {
             let w = img.get("width").and_then(Value::as_f64);
             let h = img.get("height").and_then(Value::as_f64);
             match (w, h) {
-                (Some(w), Some(h)) if w > 0.0 && h > 0.0 && w.is_finite() && h.is_finite() => (w, h),
-                _ => return Err(InputError("`image` needs positive `width` and `height`".into())),
+                (Some(w), Some(h)) if w > 0.0 && h > 0.0 && w.is_finite() && h.is_finite() => {
+                    (w, h)
+                }
+                _ => {
+                    return Err(InputError(
+                        "`image` needs positive `width` and `height`".into(),
+                    ))
+                }
             }
         }
     };
@@ -246,9 +288,16 @@ pub fn parse_arena(text: &str) -> Result<Arena, InputError> {
             .get("frames")
             .and_then(Value::as_array)
             .ok_or_else(|| InputError(format!("robot {id:?} has no `frames` array")))?;
-        robots.push(frames_from_values(id, frames.iter().enumerate().map(|(i, v)| (i, None, Ok(v)))));
+        robots.push(frames_from_values(
+            id,
+            frames.iter().enumerate().map(|(i, v)| (i, None, Ok(v))),
+        ));
     }
-    Ok(Arena { width, height, robots })
+    Ok(Arena {
+        width,
+        height,
+        robots,
+    })
 }
 
 /// Robot ids become part of store keys: keep them printable and short.
@@ -256,8 +305,13 @@ pub fn validate_id(id: &str) -> Result<(), String> {
     if id.is_empty() || id.len() > 64 {
         return Err(format!("robot id {id:?} must be 1 to 64 characters"));
     }
-    if !id.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.') {
-        return Err(format!("robot id {id:?} may only use letters, digits, '-', '_' and '.'"));
+    if !id
+        .chars()
+        .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.')
+    {
+        return Err(format!(
+            "robot id {id:?} may only use letters, digits, '-', '_' and '.'"
+        ));
     }
     Ok(())
 }
@@ -278,7 +332,9 @@ pub fn parse_jsonl(id: &str, text: &str) -> RobotInput {
     }
     frames_from_values(
         id,
-        parsed.iter().map(|(i, l, v)| (*i, *l, v.as_ref().map_err(|e| e.clone()))),
+        parsed
+            .iter()
+            .map(|(i, l, v)| (*i, *l, v.as_ref().map_err(|e| e.clone()))),
     )
 }
 
@@ -342,7 +398,14 @@ mod tests {
         .unwrap();
         assert_eq!(a.robots.len(), 1);
         assert_eq!(a.robots[0].frames.len(), 2);
-        assert_eq!(a.robots[0].frames[0].face, Some(Face { u: 321.0, v: 118.5, size: 42.0 }));
+        assert_eq!(
+            a.robots[0].frames[0].face,
+            Some(Face {
+                u: 321.0,
+                v: 118.5,
+                size: 42.0
+            })
+        );
         assert_eq!(a.robots[0].frames[1].hand, None);
     }
 
@@ -385,7 +448,10 @@ mod tests {
 
     #[test]
     fn sanitize_keeps_strings() {
-        assert_eq!(sanitize_non_finite(r#"["NaN", NaN, -Infinity, NaNo]"#), r#"["NaN", null, null, NaNo]"#);
+        assert_eq!(
+            sanitize_non_finite(r#"["NaN", NaN, -Infinity, NaNo]"#),
+            r#"["NaN", null, null, NaNo]"#
+        );
     }
 
     #[test]

@@ -82,7 +82,10 @@ pub struct Robot {
 }
 
 fn earliest_selected(sels: &[SelectionRecord]) -> Option<f64> {
-    sels.iter().filter(|s| s.selected).map(|s| s.t).min_by(|a, b| a.total_cmp(b))
+    sels.iter()
+        .filter(|s| s.selected)
+        .map(|s| s.t)
+        .min_by(|a, b| a.total_cmp(b))
 }
 
 impl Robot {
@@ -125,12 +128,18 @@ impl Robot {
 
     /// The selection loop this robot read in a round, if it saw one.
     pub fn selection_reading(&self, round: u64) -> Option<&SelectionReading> {
-        self.selection_readings.iter().find(|(r, _)| *r == round).map(|x| &x.1)
+        self.selection_readings
+            .iter()
+            .find(|(r, _)| *r == round)
+            .map(|x| &x.1)
     }
 
     /// The command reading this robot posted in a round, if any.
     pub fn command_reading(&self, round: u64) -> Option<&CommandReading> {
-        self.command_readings.iter().find(|(r, _)| *r == round).map(|x| &x.1)
+        self.command_readings
+            .iter()
+            .find(|(r, _)| *r == round)
+            .map(|x| &x.1)
     }
 
     pub fn now(&self) -> f64 {
@@ -145,12 +154,20 @@ impl Robot {
         let mut us: Vec<f64> = self.faces.iter().map(|f| f.1.u).collect();
         let mut vs: Vec<f64> = self.faces.iter().map(|f| f.1.v).collect();
         let mut ss: Vec<f64> = self.faces.iter().map(|f| f.1.size).collect();
-        Some(Face { u: median(&mut us), v: median(&mut vs), size: median(&mut ss) })
+        Some(Face {
+            u: median(&mut us),
+            v: median(&mut vs),
+            size: median(&mut ss),
+        })
     }
 
     fn face_confirmed(&self) -> bool {
-        let recent: Vec<&Face> =
-            self.faces.iter().filter(|(t, _)| *t > self.now - self.cfg.face_confirm_window).map(|(_, f)| f).collect();
+        let recent: Vec<&Face> = self
+            .faces
+            .iter()
+            .filter(|(t, _)| *t > self.now - self.cfg.face_confirm_window)
+            .map(|(_, f)| f)
+            .collect();
         if recent.len() < self.cfg.face_confirm_frames {
             return false;
         }
@@ -160,7 +177,10 @@ impl Robot {
         let (mu, mv, ms) = (median(&mut us), median(&mut vs), median(&mut ss));
         let agree = recent
             .iter()
-            .filter(|f| ((f.u - mu).powi(2) + (f.v - mv).powi(2)).sqrt() <= self.cfg.face_confirm_spread * ms)
+            .filter(|f| {
+                ((f.u - mu).powi(2) + (f.v - mv).powi(2)).sqrt()
+                    <= self.cfg.face_confirm_spread * ms
+            })
             .count();
         agree >= self.cfg.face_confirm_frames
     }
@@ -194,9 +214,13 @@ impl Robot {
     fn peek(&self, store: &mut dyn Store) -> Result<Option<(f64, Event)>, StoreError> {
         Ok(match self.m.state() {
             State::FaceFinding => None,
-            State::Ready => earliest_selected(&store.selections(self.round)?).map(|t| (t, Event::OtherSelected)),
-            State::Selected | State::AnotherSelected => earliest_selected(&store.selections(self.round)?)
-                .map(|t| (t + self.cfg.selection_interval, Event::SelectionOver)),
+            State::Ready => {
+                earliest_selected(&store.selections(self.round)?).map(|t| (t, Event::OtherSelected))
+            }
+            State::Selected | State::AnotherSelected => {
+                earliest_selected(&store.selections(self.round)?)
+                    .map(|t| (t + self.cfg.selection_interval, Event::SelectionOver))
+            }
             State::ReadCommand => {
                 let cmds = store.commands(self.round)?;
                 let tc = cmds.iter().map(|c| c.t).min_by(|a, b| a.total_cmp(b));
@@ -225,11 +249,22 @@ impl Robot {
         Ok(())
     }
 
-    fn post_command(&mut self, mut c: CommandReading, t: f64, store: &mut dyn Store) -> Result<(), StoreError> {
+    fn post_command(
+        &mut self,
+        mut c: CommandReading,
+        t: f64,
+        store: &mut dyn Store,
+    ) -> Result<(), StoreError> {
         c.t = t;
         store.post_command(
             self.round,
-            &CommandRecord { robot: self.id.clone(), lateral: c.lateral, weight: c.weight, direction: c.direction, t },
+            &CommandRecord {
+                robot: self.id.clone(),
+                lateral: c.lateral,
+                weight: c.weight,
+                direction: c.direction,
+                t,
+            },
         )?;
         self.command_readings.push((self.round, c));
         self.posted_cmd = Some(c);
@@ -247,7 +282,11 @@ impl Robot {
                     .min_by(|a, b| a.t.total_cmp(&b.t))
                     .map(|s| s.robot)
                     .unwrap_or_default();
-                self.go(State::AnotherSelected, t.max(self.now), format!("{who} posted selected at {d:.3}"));
+                self.go(
+                    State::AnotherSelected,
+                    t.max(self.now),
+                    format!("{who} posted selected at {d:.3}"),
+                );
             }
             Event::SelectionOver => {
                 self.go(State::ReadCommand, t, "selection interval over".into());
@@ -268,12 +307,21 @@ impl Robot {
                     None => Vec::new(),
                 };
                 group.sort();
-                let cmds: Vec<CommandRecord> = store.commands(self.round)?.into_iter().filter(|c| c.t <= d).collect();
+                let cmds: Vec<CommandRecord> = store
+                    .commands(self.round)?
+                    .into_iter()
+                    .filter(|c| c.t <= d)
+                    .collect();
                 let tc = cmds.iter().map(|c| c.t).min_by(|a, b| a.total_cmp(b));
                 let readings: Vec<CommandReading> = cmds
                     .iter()
                     .filter(|c| c.weight.is_finite() && c.weight >= 0.0)
-                    .map(|c| CommandReading { lateral: c.lateral, weight: c.weight, direction: c.direction, t: c.t })
+                    .map(|c| CommandReading {
+                        lateral: c.lateral,
+                        weight: c.weight,
+                        direction: c.direction,
+                        t: c.t,
+                    })
                     .collect();
                 let command = vote(&readings);
                 let selected = group.iter().any(|g| g == &self.id);
@@ -284,7 +332,11 @@ impl Robot {
                     t,
                     decided_by: self.id.clone(),
                 })?;
-                let action = if selected && command.is_some() { "work" } else { "idle" };
+                let action = if selected && command.is_some() {
+                    "work"
+                } else {
+                    "idle"
+                };
                 self.outcomes.push(Outcome {
                     round: self.round,
                     selected,
@@ -299,11 +351,26 @@ impl Robot {
                 let cmd_s = command.map(|c| c.as_str()).unwrap_or("none");
                 if action == "work" {
                     self.work_until = t + self.cfg.work_time;
-                    self.go(State::Work, t, format!("command {cmd_s} ({} votes), going to the user's {cmd_s}", readings.len()));
+                    self.go(
+                        State::Work,
+                        t,
+                        format!(
+                            "command {cmd_s} ({} votes), going to the user's {cmd_s}",
+                            readings.len()
+                        ),
+                    );
                 } else if selected {
-                    self.go(State::FaceFinding, t, "selected but no command was read".into());
+                    self.go(
+                        State::FaceFinding,
+                        t,
+                        "selected but no command was read".into(),
+                    );
                 } else {
-                    self.go(State::FaceFinding, t, format!("not in the group; command {cmd_s}"));
+                    self.go(
+                        State::FaceFinding,
+                        t,
+                        format!("not in the group; command {cmd_s}"),
+                    );
                 }
                 self.round += 1;
                 self.clear_round();
@@ -319,7 +386,9 @@ impl Robot {
 
     fn on_gesture(&mut self, g: Gesture, store: &mut dyn Store) -> Result<(), StoreError> {
         self.gestures += 1;
-        let Some(face) = self.face_estimate() else { return Ok(()) };
+        let Some(face) = self.face_estimate() else {
+            return Ok(());
+        };
         let t = self.now;
         let state = self.m.state();
         let sel = read_selection(&g, [face.u, face.v], &self.cfg);
@@ -328,7 +397,14 @@ impl Robot {
                 self.selection_readings.push((self.round, sel.clone()));
                 self.my_selection = Some(sel.clone());
                 if sel.face_inside {
-                    store.post_selection(self.round, &SelectionRecord { robot: self.id.clone(), selected: true, t })?;
+                    store.post_selection(
+                        self.round,
+                        &SelectionRecord {
+                            robot: self.id.clone(),
+                            selected: true,
+                            t,
+                        },
+                    )?;
                     self.posted_selected = true;
                     self.go(
                         State::Selected,
@@ -340,7 +416,14 @@ impl Robot {
                         ),
                     );
                 } else if !self.posted_selected {
-                    store.post_selection(self.round, &SelectionRecord { robot: self.id.clone(), selected: false, t })?;
+                    store.post_selection(
+                        self.round,
+                        &SelectionRecord {
+                            robot: self.id.clone(),
+                            selected: false,
+                            t,
+                        },
+                    )?;
                 }
             }
             State::Ready | State::AnotherSelected | State::Selected => {
@@ -393,7 +476,9 @@ impl Robot {
             }
             State::Work => {}
             state => {
-                let lost = self.last_face_t.is_none_or(|lt| f.t - lt > self.cfg.face_lost_after);
+                let lost = self
+                    .last_face_t
+                    .is_none_or(|lt| f.t - lt > self.cfg.face_lost_after);
                 if state == State::Ready && lost && !self.seg.in_gesture() {
                     self.go(State::FaceFinding, f.t, "face lost".into());
                     self.seg.reset();
@@ -477,12 +562,23 @@ impl ArenaRun {
 /// Run every robot of an arena in one process, in the order of the shared
 /// time base (a discrete-event simulation: frames and timers are processed in
 /// time order across all robots).
-pub fn run_arena(arena: &Arena, cfg: &Config, store: &mut dyn Store) -> Result<ArenaRun, StoreError> {
+pub fn run_arena(
+    arena: &Arena,
+    cfg: &Config,
+    store: &mut dyn Store,
+) -> Result<ArenaRun, StoreError> {
     run_robots(&arena.robots, cfg, store)
 }
 
-pub fn run_robots(inputs: &[RobotInput], cfg: &Config, store: &mut dyn Store) -> Result<ArenaRun, StoreError> {
-    let mut robots: Vec<Robot> = inputs.iter().map(|r| Robot::new(&r.id, cfg.clone())).collect();
+pub fn run_robots(
+    inputs: &[RobotInput],
+    cfg: &Config,
+    store: &mut dyn Store,
+) -> Result<ArenaRun, StoreError> {
+    let mut robots: Vec<Robot> = inputs
+        .iter()
+        .map(|r| Robot::new(&r.id, cfg.clone()))
+        .collect();
     // (time, robot, frame index or usize::MAX for end of input)
     let mut events: Vec<(f64, usize, usize)> = Vec::new();
     for (ri, r) in inputs.iter().enumerate() {
@@ -554,7 +650,10 @@ pub fn run_robots(inputs: &[RobotInput], cfg: &Config, store: &mut dyn Store) ->
         robots[i].advance_to(d, store)?;
         refresh(&robots, &mut cache, i, store, &mut version)?;
     }
-    Ok(ArenaRun { robots, skipped: inputs.iter().map(|r| r.skipped.clone()).collect() })
+    Ok(ArenaRun {
+        robots,
+        skipped: inputs.iter().map(|r| r.skipped.clone()).collect(),
+    })
 }
 
 /// Real-time pacing of one robot process against a shared store.
@@ -591,7 +690,12 @@ fn sleep_until(ms: u64) {
 /// at their time on the shared time base, timers fire at theirs (plus the
 /// grace), and after the input ends the robot keeps listening for at most
 /// `linger` so that a round in progress is still decided.
-pub fn run_live(input: &RobotInput, cfg: &Config, store: &mut dyn Store, p: &Pacing) -> Result<Robot, StoreError> {
+pub fn run_live(
+    input: &RobotInput,
+    cfg: &Config,
+    store: &mut dyn Store,
+    p: &Pacing,
+) -> Result<Robot, StoreError> {
     run_live_stream(&input.id, &mut input.frames.iter().copied(), cfg, store, p)
 }
 
@@ -606,7 +710,11 @@ pub fn run_live_stream(
     store: &mut dyn Store,
     p: &Pacing,
 ) -> Result<Robot, StoreError> {
-    let speed = if p.speed.is_finite() && p.speed > 0.0 { p.speed } else { 1.0 };
+    let speed = if p.speed.is_finite() && p.speed > 0.0 {
+        p.speed
+    } else {
+        1.0
+    };
     let wall_at = |t: f64| -> u64 { (p.epoch_ms as f64 + (t.max(0.0) * 1000.0 / speed)) as u64 };
     let mut robot = Robot::new(id, cfg.clone());
     let mut end_t: f64 = 0.0;
@@ -627,7 +735,12 @@ pub fn run_live_stream(
     robot.end_of_input(store)?;
     let listen_until = wall_at(end_t + p.linger.max(0.0));
     let hard_limit = wall_at(
-        end_t + p.linger.max(0.0) + cfg.selection_interval + cfg.command_timeout + cfg.command_interval + cfg.work_time,
+        end_t
+            + p.linger.max(0.0)
+            + cfg.selection_interval
+            + cfg.command_timeout
+            + cfg.command_interval
+            + cfg.work_time,
     );
     for _ in 0..1_000_000 {
         match robot.next_deadline(store)? {

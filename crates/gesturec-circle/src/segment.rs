@@ -89,7 +89,13 @@ pub fn fit_speed(samples: &VecDeque<Sample>, window: f64) -> Option<f64> {
 
 impl Segmenter {
     pub fn new() -> Self {
-        Segmenter { window: VecDeque::new(), current: None, slow: 0, last_hand_t: None, last_speed: None }
+        Segmenter {
+            window: VecDeque::new(),
+            current: None,
+            slow: 0,
+            last_hand_t: None,
+            last_speed: None,
+        }
     }
 
     /// Forget everything (used when the robot returns to face finding).
@@ -111,12 +117,28 @@ impl Segmenter {
         self.slow = 0;
         let t_start = samples.first()?.t;
         let t_end = samples.last()?.t;
-        Some(Gesture { t_start, t_end, samples, scale, ended })
+        Some(Gesture {
+            t_start,
+            t_end,
+            samples,
+            scale,
+            ended,
+        })
     }
 
     /// Feed one frame. `scale` is the current face size in pixels (must be > 0).
-    pub fn feed(&mut self, t: f64, hand: Option<[f64; 2]>, scale: f64, cfg: &Config) -> Option<Gesture> {
-        let scale = if scale.is_finite() && scale > 0.0 { scale } else { return None };
+    pub fn feed(
+        &mut self,
+        t: f64,
+        hand: Option<[f64; 2]>,
+        scale: f64,
+        cfg: &Config,
+    ) -> Option<Gesture> {
+        let scale = if scale.is_finite() && scale > 0.0 {
+            scale
+        } else {
+            return None;
+        };
         let Some([u, v]) = hand else {
             // A missing hand does not end a gesture unless it stays missing.
             if let (true, Some(lt)) = (self.current.is_some(), self.last_hand_t) {
@@ -205,7 +227,9 @@ mod tests {
 
     #[test]
     fn still_hand_makes_no_gesture() {
-        let track: Vec<_> = (0..90).map(|i| (i as f64 / 30.0, Some([100.0, 100.0]))).collect();
+        let track: Vec<_> = (0..90)
+            .map(|i| (i as f64 / 30.0, Some([100.0, 100.0])))
+            .collect();
         assert!(run(&track).is_empty());
     }
 
@@ -215,13 +239,27 @@ mod tests {
         for i in 0..150 {
             let t = i as f64 / 30.0;
             // still until 1 s, move 150 px/s (5 face sizes/s) for 1 s, then still
-            let x = if t < 1.0 { 0.0 } else if t < 2.0 { (t - 1.0) * 150.0 } else { 150.0 };
-            let hand = if i % 17 == 5 { None } else { Some([100.0 + x, 100.0]) };
+            let x = if t < 1.0 {
+                0.0
+            } else if t < 2.0 {
+                (t - 1.0) * 150.0
+            } else {
+                150.0
+            };
+            let hand = if i % 17 == 5 {
+                None
+            } else {
+                Some([100.0 + x, 100.0])
+            };
             track.push((t, hand));
         }
         let g = run(&track);
         assert_eq!(g.len(), 1, "{g:?}");
-        assert!(g[0].t_start < 1.2 && g[0].t_end > 2.0 && g[0].t_end < 2.8, "{:?}", (g[0].t_start, g[0].t_end));
+        assert!(
+            g[0].t_start < 1.2 && g[0].t_end > 2.0 && g[0].t_end < 2.8,
+            "{:?}",
+            (g[0].t_start, g[0].t_end)
+        );
         assert_eq!(g[0].ended, EndReason::Slow);
     }
 
@@ -250,7 +288,13 @@ mod tests {
             let mut n = 0;
             for i in 0..150 {
                 let t = i as f64 / 30.0;
-                let x = if t < 1.0 { 0.0 } else if t < 2.0 { (t - 1.0) * 100.0 } else { 100.0 };
+                let x = if t < 1.0 {
+                    0.0
+                } else if t < 2.0 {
+                    (t - 1.0) * 100.0
+                } else {
+                    100.0
+                };
                 if s.feed(t, Some([k * x, 0.0]), k * 30.0, &cfg).is_some() {
                     n += 1;
                 }

@@ -96,7 +96,9 @@ pub fn smooth(samples: &[Sample], w: usize) -> Vec<[f64; 2]> {
             let lo = i.saturating_sub(h);
             let hi = (i + h + 1).min(n);
             let k = (hi - lo) as f64;
-            let (su, sv) = samples[lo..hi].iter().fold((0.0, 0.0), |(a, b), s| (a + s.u, b + s.v));
+            let (su, sv) = samples[lo..hi]
+                .iter()
+                .fold((0.0, 0.0), |(a, b), s| (a + s.u, b + s.v));
             [su / k, sv / k]
         })
         .collect()
@@ -142,7 +144,11 @@ pub fn boundary_distance(poly: &[[f64; 2]], p: [f64; 2]) -> f64 {
         let b = poly[(i + 1) % n];
         let ab = [b[0] - a[0], b[1] - a[1]];
         let l2 = ab[0] * ab[0] + ab[1] * ab[1];
-        let t = if l2 > 0.0 { (((p[0] - a[0]) * ab[0] + (p[1] - a[1]) * ab[1]) / l2).clamp(0.0, 1.0) } else { 0.0 };
+        let t = if l2 > 0.0 {
+            (((p[0] - a[0]) * ab[0] + (p[1] - a[1]) * ab[1]) / l2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
         let q = [a[0] + t * ab[0], a[1] + t * ab[1]];
         best = best.min(dist(p, q));
     }
@@ -204,15 +210,23 @@ pub fn find_loop(pts: &[[f64; 2]], scale: f64, cfg: &Config) -> Option<LoopFit> 
             if area.abs() < cfg.min_area_ratio * diag * diag {
                 continue;
             }
-            let fit = LoopFit { i, j, gap_ratio: ratio, diag };
+            let fit = LoopFit {
+                i,
+                j,
+                gap_ratio: ratio,
+                diag,
+            };
             let better = match &best_gap {
                 None => true,
-                Some((br, bl, _)) => ratio < *br - 1e-9 || ((ratio - *br).abs() <= 1e-9 && len > *bl),
+                Some((br, bl, _)) => {
+                    ratio < *br - 1e-9 || ((ratio - *br).abs() <= 1e-9 && len > *bl)
+                }
             };
             if better {
                 best_gap = Some((ratio, len, fit));
             }
-            if ratio <= cfg.well_closed_ratio && best_long.as_ref().is_none_or(|(bl, _)| len > *bl) {
+            if ratio <= cfg.well_closed_ratio && best_long.as_ref().is_none_or(|(bl, _)| len > *bl)
+            {
                 best_long = Some((len, fit));
             }
         }
@@ -252,8 +266,10 @@ pub fn read_selection(g: &Gesture, face: [f64; 2], cfg: &Config) -> SelectionRea
         return r;
     }
     if path < cfg.min_path {
-        r.failed_rule =
-            Some(format!("2 far enough: path {:.2} face sizes (need {:.2})", path, cfg.min_path));
+        r.failed_rule = Some(format!(
+            "2 far enough: path {:.2} face sizes (need {:.2})",
+            path, cfg.min_path
+        ));
         return r;
     }
     let Some(fit) = find_loop(&pts, scale, cfg) else {
@@ -277,8 +293,15 @@ mod tests {
     use crate::segment::EndReason;
 
     fn gesture(points: &[(f64, f64)], dt: f64) -> Gesture {
-        let samples: Vec<Sample> =
-            points.iter().enumerate().map(|(k, &(u, v))| Sample { t: k as f64 * dt, u, v }).collect();
+        let samples: Vec<Sample> = points
+            .iter()
+            .enumerate()
+            .map(|(k, &(u, v))| Sample {
+                t: k as f64 * dt,
+                u,
+                v,
+            })
+            .collect();
         Gesture {
             t_start: 0.0,
             t_end: (points.len() - 1) as f64 * dt,
@@ -304,7 +327,10 @@ mod tests {
         assert_eq!(winding_number(&sq, [1.5, 0.5]), 0);
         let mut rev = sq;
         rev.reverse();
-        assert_eq!(winding_number(&rev, [0.5, 0.5]), -winding_number(&sq, [0.5, 0.5]));
+        assert_eq!(
+            winding_number(&rev, [0.5, 0.5]),
+            -winding_number(&sq, [0.5, 0.5])
+        );
     }
 
     #[test]
@@ -352,7 +378,10 @@ mod tests {
             })
             .collect();
         let g = gesture(&pts, 1.0 / 30.0);
-        let cfg = Config { min_area_ratio: 0.0, ..Config::default() };
+        let cfg = Config {
+            min_area_ratio: 0.0,
+            ..Config::default()
+        };
         for face in [[340.0, 200.0], [260.0, 200.0]] {
             let r = read_selection(&g, face, &cfg);
             assert!(r.is_selection && r.face_inside, "{face:?} {r:?}");
@@ -363,18 +392,31 @@ mod tests {
     fn rules_reject_short_small_and_straight() {
         let cfg = Config::default();
         let short = gesture(&circle(300.0, 200.0, 60.0, 1.0, 8), 1.0 / 30.0);
-        assert!(read_selection(&short, [300.0, 200.0], &cfg).failed_rule.unwrap().starts_with('1'));
+        assert!(read_selection(&short, [300.0, 200.0], &cfg)
+            .failed_rule
+            .unwrap()
+            .starts_with('1'));
         let tiny = gesture(&circle(300.0, 200.0, 3.0, 1.0, 60), 1.0 / 30.0);
-        assert!(read_selection(&tiny, [300.0, 200.0], &cfg).failed_rule.unwrap().starts_with('2'));
-        let line: Vec<(f64, f64)> =
-            (0..60).map(|k| (200.0 + 5.0 * (k as f64 - 30.0).abs(), 200.0)).collect();
+        assert!(read_selection(&tiny, [300.0, 200.0], &cfg)
+            .failed_rule
+            .unwrap()
+            .starts_with('2'));
+        let line: Vec<(f64, f64)> = (0..60)
+            .map(|k| (200.0 + 5.0 * (k as f64 - 30.0).abs(), 200.0))
+            .collect();
         let r = read_selection(&gesture(&line, 1.0 / 30.0), [250.0, 200.0], &cfg);
         assert!(r.failed_rule.unwrap().starts_with('3'));
     }
 
     #[test]
     fn despike_removes_jump_to_face() {
-        let mut s: Vec<Sample> = (0..20).map(|k| Sample { t: k as f64, u: k as f64, v: 0.0 }).collect();
+        let mut s: Vec<Sample> = (0..20)
+            .map(|k| Sample {
+                t: k as f64,
+                u: k as f64,
+                v: 0.0,
+            })
+            .collect();
         s[10].u = 500.0;
         let d = despike(&s, 30.0);
         assert_eq!(d.len(), 19);

@@ -72,7 +72,11 @@ pub struct Machine {
 
 impl Machine {
     pub fn new(t0: f64) -> Self {
-        Machine { state: State::FaceFinding, since: t0, transitions: Vec::new() }
+        Machine {
+            state: State::FaceFinding,
+            since: t0,
+            transitions: Vec::new(),
+        }
     }
 
     pub fn state(&self) -> State {
@@ -95,7 +99,12 @@ impl Machine {
             return false;
         }
         let t = t.max(self.since);
-        self.transitions.push(Transition { t, from: self.state, to, reason: reason.into() });
+        self.transitions.push(Transition {
+            t,
+            from: self.state,
+            to,
+            reason: reason.into(),
+        });
         self.state = to;
         self.since = t;
         true

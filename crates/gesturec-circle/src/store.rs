@@ -95,20 +95,36 @@ impl MemoryStore {
 
 impl Store for MemoryStore {
     fn post_selection(&mut self, round: u64, rec: &SelectionRecord) -> Result<(), StoreError> {
-        self.rounds.entry(round).or_default().selections.insert(rec.robot.clone(), rec.clone());
+        self.rounds
+            .entry(round)
+            .or_default()
+            .selections
+            .insert(rec.robot.clone(), rec.clone());
         self.version += 1;
         Ok(())
     }
     fn selections(&mut self, round: u64) -> Result<Vec<SelectionRecord>, StoreError> {
-        Ok(self.rounds.get(&round).map(|r| r.selections.values().cloned().collect()).unwrap_or_default())
+        Ok(self
+            .rounds
+            .get(&round)
+            .map(|r| r.selections.values().cloned().collect())
+            .unwrap_or_default())
     }
     fn post_command(&mut self, round: u64, rec: &CommandRecord) -> Result<(), StoreError> {
-        self.rounds.entry(round).or_default().commands.insert(rec.robot.clone(), rec.clone());
+        self.rounds
+            .entry(round)
+            .or_default()
+            .commands
+            .insert(rec.robot.clone(), rec.clone());
         self.version += 1;
         Ok(())
     }
     fn commands(&mut self, round: u64) -> Result<Vec<CommandRecord>, StoreError> {
-        Ok(self.rounds.get(&round).map(|r| r.commands.values().cloned().collect()).unwrap_or_default())
+        Ok(self
+            .rounds
+            .get(&round)
+            .map(|r| r.commands.values().cloned().collect())
+            .unwrap_or_default())
     }
     fn post_decision(&mut self, d: &Decision) -> Result<(), StoreError> {
         let r = self.rounds.entry(d.round).or_default();
@@ -151,10 +167,17 @@ fn rerr(e: redis::RedisError) -> StoreError {
 impl RedisStore {
     /// Connect with a timeout. `namespace` is the round name given on the
     /// command line; it must be a plain word (letters, digits, `-_.`).
-    pub fn connect(url: &str, namespace: &str, ttl: u64, timeout: Duration) -> Result<Self, StoreError> {
+    pub fn connect(
+        url: &str,
+        namespace: &str,
+        ttl: u64,
+        timeout: Duration,
+    ) -> Result<Self, StoreError> {
         if namespace.is_empty()
             || namespace.len() > 64
-            || !namespace.chars().all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c))
+            || !namespace
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c))
         {
             return Err(StoreError(format!(
                 "round name {namespace:?} must be 1 to 64 letters, digits, '-', '_' or '.'"
@@ -164,8 +187,14 @@ impl RedisStore {
         let conn = client.get_connection_with_timeout(timeout).map_err(rerr)?;
         conn.set_read_timeout(Some(timeout)).map_err(rerr)?;
         conn.set_write_timeout(Some(timeout)).map_err(rerr)?;
-        let mut s = RedisStore { conn, prefix: format!("gesturec:circle:{namespace}:"), ttl: ttl.max(1) };
-        redis::cmd("PING").query::<String>(&mut s.conn).map_err(rerr)?;
+        let mut s = RedisStore {
+            conn,
+            prefix: format!("gesturec:circle:{namespace}:"),
+            ttl: ttl.max(1),
+        };
+        redis::cmd("PING")
+            .query::<String>(&mut s.conn)
+            .map_err(rerr)?;
         Ok(s)
     }
 
@@ -184,8 +213,12 @@ impl RedisStore {
             .arg(self.ttl)
             .query(&mut self.conn)
             .map_err(rerr)?;
-        let v: Option<String> = redis::cmd("GET").arg(&key).query(&mut self.conn).map_err(rerr)?;
-        v.and_then(|s| s.parse().ok()).ok_or_else(|| StoreError("epoch key vanished".into()))
+        let v: Option<String> = redis::cmd("GET")
+            .arg(&key)
+            .query(&mut self.conn)
+            .map_err(rerr)?;
+        v.and_then(|s| s.parse().ok())
+            .ok_or_else(|| StoreError("epoch key vanished".into()))
     }
 
     fn hset(&mut self, key: String, field: &str, json: String) -> Result<(), StoreError> {
@@ -205,10 +238,16 @@ impl RedisStore {
     }
 
     fn hvals<T: for<'de> Deserialize<'de>>(&mut self, key: String) -> Result<Vec<T>, StoreError> {
-        let vals: Vec<String> = redis::cmd("HVALS").arg(&key).query(&mut self.conn).map_err(rerr)?;
+        let vals: Vec<String> = redis::cmd("HVALS")
+            .arg(&key)
+            .query(&mut self.conn)
+            .map_err(rerr)?;
         // A record that does not parse was not written by a robot of this
         // protocol: it is ignored (it cannot vote) rather than trusted.
-        Ok(vals.iter().filter_map(|v| serde_json::from_str(v).ok()).collect())
+        Ok(vals
+            .iter()
+            .filter_map(|v| serde_json::from_str(v).ok())
+            .collect())
     }
 }
 
@@ -254,7 +293,10 @@ impl Store for RedisStore {
     }
     fn decision(&mut self, round: u64) -> Result<Option<Decision>, StoreError> {
         let k = self.key(round, "decision");
-        let v: Option<String> = redis::cmd("GET").arg(&k).query(&mut self.conn).map_err(rerr)?;
+        let v: Option<String> = redis::cmd("GET")
+            .arg(&k)
+            .query(&mut self.conn)
+            .map_err(rerr)?;
         Ok(v.and_then(|s| serde_json::from_str(&s).ok()))
     }
 }
@@ -266,13 +308,43 @@ mod tests {
     #[test]
     fn memory_store_keeps_rounds_apart_and_first_decision() {
         let mut s = MemoryStore::new();
-        s.post_selection(0, &SelectionRecord { robot: "a".into(), selected: true, t: 1.0 }).unwrap();
-        s.post_selection(0, &SelectionRecord { robot: "a".into(), selected: false, t: 2.0 }).unwrap();
-        s.post_selection(1, &SelectionRecord { robot: "b".into(), selected: true, t: 3.0 }).unwrap();
+        s.post_selection(
+            0,
+            &SelectionRecord {
+                robot: "a".into(),
+                selected: true,
+                t: 1.0,
+            },
+        )
+        .unwrap();
+        s.post_selection(
+            0,
+            &SelectionRecord {
+                robot: "a".into(),
+                selected: false,
+                t: 2.0,
+            },
+        )
+        .unwrap();
+        s.post_selection(
+            1,
+            &SelectionRecord {
+                robot: "b".into(),
+                selected: true,
+                t: 3.0,
+            },
+        )
+        .unwrap();
         assert_eq!(s.selections(0).unwrap().len(), 1);
         assert!(!s.selections(0).unwrap()[0].selected);
         assert_eq!(s.selections(1).unwrap()[0].robot, "b");
-        let d = |by: &str| Decision { round: 0, selected: vec![], command: None, t: 0.0, decided_by: by.into() };
+        let d = |by: &str| Decision {
+            round: 0,
+            selected: vec![],
+            command: None,
+            t: 0.0,
+            decided_by: by.into(),
+        };
         s.post_decision(&d("x")).unwrap();
         s.post_decision(&d("y")).unwrap();
         assert_eq!(s.decision(0).unwrap().unwrap().decided_by, "x");

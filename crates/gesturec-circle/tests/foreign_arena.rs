@@ -34,6 +34,7 @@ fn smooth(a: (f64, f64), b: (f64, f64), s: f64) -> (f64, f64) {
 /// One robot: face at (fu, fv) with box size `s`; the loop's centre is at
 /// `loop_off` face sizes from the face; `turns` of the loop; the pointing hold
 /// is `point_u` face sizes to the image's right (the user's left) of the face.
+#[allow(clippy::too_many_arguments)]
 fn robot_frames(
     seed: u64,
     fu: f64,
@@ -65,7 +66,11 @@ fn robot_frames(
             (c.0 + rx * a.sin(), c.1 + ry * a.cos())
         } else if t < 6.2 {
             let a = std::f64::consts::TAU * turns;
-            smooth((c.0 + rx * a.sin(), c.1 + ry * a.cos()), point, (t - 5.6) / 0.6)
+            smooth(
+                (c.0 + rx * a.sin(), c.1 + ry * a.cos()),
+                point,
+                (t - 5.6) / 0.6,
+            )
         } else if t < 7.4 {
             point
         } else if t < 8.0 {
@@ -81,15 +86,32 @@ fn robot_frames(
         let face = if t < 0.4 || n.u() < 0.04 {
             "null".to_string()
         } else {
-            format!("[{:.2}, {:.2}, {:.2}]", fu + n.g(2.0), fv + n.g(2.0), s * (1.0 + n.g(0.03)))
+            format!(
+                "[{:.2}, {:.2}, {:.2}]",
+                fu + n.g(2.0),
+                fv + n.g(2.0),
+                s * (1.0 + n.g(0.03))
+            )
         };
         let (hu, hv) = hand(t);
-        let hand_s =
-            if n.u() < 0.05 { "null".to_string() } else { format!("[{:.2}, {:.2}]", hu + n.g(2.0), hv + n.g(2.0)) };
-        lines.push(format!("{{\"t\": {:.4}, \"face\": {face}, \"hand\": {hand_s}}}", t0 + t));
+        let hand_s = if n.u() < 0.05 {
+            "null".to_string()
+        } else {
+            format!("[{:.2}, {:.2}]", hu + n.g(2.0), hv + n.g(2.0))
+        };
+        lines.push(format!(
+            "{{\"t\": {:.4}, \"face\": {face}, \"hand\": {hand_s}}}",
+            t0 + t
+        ));
         if inject && k == 40 {
-            lines.push(format!("{{\"t\": {:.4}, \"face\": [NaN, 1, 2], \"hand\": null}}", t0 + t + 0.01));
-            lines.push(format!("{{\"t\": {:.4}, \"face\": null, \"hand\": null}}", t0 + t - 1.0));
+            lines.push(format!(
+                "{{\"t\": {:.4}, \"face\": [NaN, 1, 2], \"hand\": null}}",
+                t0 + t + 0.01
+            ));
+            lines.push(format!(
+                "{{\"t\": {:.4}, \"face\": null, \"hand\": null}}",
+                t0 + t - 1.0
+            ));
             lines.push(format!("{{\"t\": {:.4}, \"face\": null}}", t0 + t + 0.011));
         }
     }
@@ -97,8 +119,10 @@ fn robot_frames(
 }
 
 fn arena(robots: &[(String, String)]) -> String {
-    let rs: Vec<String> =
-        robots.iter().map(|(id, frames)| format!("{{\"id\": \"{id}\", \"frames\": [\n{frames}\n]}}")).collect();
+    let rs: Vec<String> = robots
+        .iter()
+        .map(|(id, frames)| format!("{{\"id\": \"{id}\", \"frames\": [\n{frames}\n]}}"))
+        .collect();
     format!(
         "{{\"format\": \"gesturec-circle\", \"version\": 1, \"image\": {{\"width\": 1280, \"height\": 720}}, \
          \"robots\": [{}]}}",
@@ -109,11 +133,18 @@ fn arena(robots: &[(String, String)]) -> String {
 fn run(text: &str) -> Value {
     let a = parse_arena(text).expect("arena parses");
     let mut store = MemoryStore::new();
-    run_arena(&a, &Config::default(), &mut store).expect("memory store").report()
+    run_arena(&a, &Config::default(), &mut store)
+        .expect("memory store")
+        .report()
 }
 
 fn ids(v: &Value) -> Vec<String> {
-    let mut x: Vec<String> = v.as_array().unwrap().iter().map(|s| s.as_str().unwrap().to_string()).collect();
+    let mut x: Vec<String> = v
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s.as_str().unwrap().to_string())
+        .collect();
     x.sort();
     x
 }
@@ -134,31 +165,57 @@ fn foreign_arena_group_and_command() {
         .iter()
         .enumerate()
         .map(|(i, &(id, fu, fv, s, off, turns, pu))| {
-            (id.to_string(), robot_frames(i as u64 + 1, fu, fv, s, off, turns, pu, i % 2 == 0))
+            (
+                id.to_string(),
+                robot_frames(i as u64 + 1, fu, fv, s, off, turns, pu, i % 2 == 0),
+            )
         })
         .collect();
     let v = run(&arena(&robots));
-    assert_eq!(ids(&v["selected"]), vec!["bravo", "charlie"], "{}", v["robots"]);
+    assert_eq!(
+        ids(&v["selected"]),
+        vec!["bravo", "charlie"],
+        "{}",
+        v["robots"]
+    );
     assert_eq!(v["command"], "left");
     assert_eq!(v["agreed"], true);
     assert_eq!(v["skipped_frames"], 9);
     for r in v["robots"].as_array().unwrap() {
-        let t: Vec<f64> = r["transitions"].as_array().unwrap().iter().map(|x| x["t"].as_f64().unwrap()).collect();
+        let t: Vec<f64> = r["transitions"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x["t"].as_f64().unwrap())
+            .collect();
         assert!(t.windows(2).all(|w| w[0] <= w[1]));
         assert!(t[0] >= 1000.0, "times stay on the input's time base");
         let sel = r["decision"]["selected"].as_bool().unwrap();
-        let to: Vec<&str> = r["transitions"].as_array().unwrap().iter().map(|x| x["to"].as_str().unwrap()).collect();
+        let to: Vec<&str> = r["transitions"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x["to"].as_str().unwrap())
+            .collect();
         assert_eq!(to.contains(&"work"), sel, "{to:?}");
     }
 }
 
 #[test]
 fn pointing_to_the_users_right_is_image_left() {
-    let specs = [("a", 600.0, 200.0, 40.0, (0.2, 0.5)), ("b", 640.0, 200.0, 40.0, (3.5, 0.5))];
+    let specs = [
+        ("a", 600.0, 200.0, 40.0, (0.2, 0.5)),
+        ("b", 640.0, 200.0, 40.0, (3.5, 0.5)),
+    ];
     let robots: Vec<(String, String)> = specs
         .iter()
         .enumerate()
-        .map(|(i, &(id, fu, fv, s, off))| (id.to_string(), robot_frames(10 + i as u64, fu, fv, s, off, 1.0, -3.5, false)))
+        .map(|(i, &(id, fu, fv, s, off))| {
+            (
+                id.to_string(),
+                robot_frames(10 + i as u64, fu, fv, s, off, 1.0, -3.5, false),
+            )
+        })
         .collect();
     let v = run(&arena(&robots));
     assert_eq!(ids(&v["selected"]), vec!["a"]);
@@ -168,13 +225,26 @@ fn pointing_to_the_users_right_is_image_left() {
 #[test]
 fn an_open_arc_selects_nobody() {
     let robots: Vec<(String, String)> = (0..3)
-        .map(|i| (format!("r{i}"), robot_frames(20 + i, 600.0, 200.0, 40.0, (0.0, 0.5), 0.55, 3.0, false)))
+        .map(|i| {
+            (
+                format!("r{i}"),
+                robot_frames(20 + i, 600.0, 200.0, 40.0, (0.0, 0.5), 0.55, 3.0, false),
+            )
+        })
         .collect();
     let v = run(&arena(&robots));
     assert_eq!(ids(&v["selected"]), Vec::<String>::new());
     assert_eq!(v["command"], Value::Null);
     for r in v["robots"].as_array().unwrap() {
-        let to: Vec<&str> = r["transitions"].as_array().unwrap().iter().map(|x| x["to"].as_str().unwrap()).collect();
-        assert!(!to.contains(&"selected") && !to.contains(&"read_command"), "{to:?}");
+        let to: Vec<&str> = r["transitions"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x["to"].as_str().unwrap())
+            .collect();
+        assert!(
+            !to.contains(&"selected") && !to.contains(&"read_command"),
+            "{to:?}"
+        );
     }
 }

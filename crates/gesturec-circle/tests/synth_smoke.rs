@@ -28,7 +28,11 @@ fn thesis_protocol_smoke() {
     let p = eval::thesis(99, Sensor::default(), 1, &cfg);
     assert_eq!(p.trials, 10);
     assert!(p.exact >= 8, "exact {} of 10", p.exact);
-    assert!(p.command_correct >= 8, "command {} of 10", p.command_correct);
+    assert!(
+        p.command_correct >= 8,
+        "command {} of 10",
+        p.command_correct
+    );
     assert_eq!(p.agreed, 10);
 }
 
@@ -71,13 +75,21 @@ fn a_robot_that_never_reports_is_not_in_the_group() {
 
 #[test]
 fn short_timers_are_honoured() {
-    let cfg = Config { selection_interval: 0.3, command_interval: 0.4, work_time: 0.2, ..Config::default() };
+    let cfg = Config {
+        selection_interval: 0.3,
+        command_interval: 0.4,
+        work_time: 0.2,
+        ..Config::default()
+    };
     let (arena, _) = synthesize(&scenario(12, (2, 3), Direction::Left));
     let run = run_arena(&arena, &cfg, &mut MemoryStore::new()).unwrap();
     let o = run.robots[2].outcomes()[0].clone();
     let ts = o.selection_started.unwrap();
     let tc = o.command_started.unwrap();
-    assert!((o.t - (tc + 0.4)).abs() < 1e-9, "decided at the end of the command interval");
+    assert!(
+        (o.t - (tc + 0.4)).abs() < 1e-9,
+        "decided at the end of the command interval"
+    );
     let tr = run.robots[2].transitions();
     let rc = tr.iter().find(|t| t.to.as_str() == "read_command").unwrap();
     assert!((rc.t - (ts + 0.3)).abs() < 1e-9);
