@@ -97,3 +97,33 @@ fn short_timers_are_honoured() {
     let back = tr.iter().rev().find(|t| t.from.as_str() == "work").unwrap();
     assert!((back.t - work.t - 0.2).abs() < 1e-9);
 }
+
+#[test]
+fn two_rounds_in_one_stream() {
+    // The user circles r1+r2 and points left, then (15 s later) circles r3+r4
+    // and points right: two rounds, each decided by everybody, keys apart.
+    let (a, _) = synthesize(&scenario(31, (0, 1), Direction::Left));
+    let (mut b, _) = synthesize(&scenario(32, (2, 3), Direction::Right));
+    let mut arena = a.clone();
+    for (ra, rb) in arena.robots.iter_mut().zip(b.robots.iter_mut()) {
+        let last = ra.frames.last().map(|f| f.t).unwrap_or(0.0);
+        ra.frames.extend(rb.frames.iter().map(|f| {
+            let mut f = *f;
+            f.t += last + 2.0;
+            f
+        }));
+    }
+    let mut store = MemoryStore::new();
+    let run = run_arena(&arena, &Config::default(), &mut store).unwrap();
+    let v = run.report();
+    let rounds = v["rounds"].as_array().unwrap();
+    assert_eq!(rounds.len(), 2, "{}", v["rounds"]);
+    assert_eq!(rounds[0]["selected"], serde_json::json!(["r1", "r2"]));
+    assert_eq!(rounds[0]["command"], "left");
+    assert_eq!(rounds[1]["selected"], serde_json::json!(["r3", "r4"]));
+    assert_eq!(rounds[1]["command"], "right");
+    assert!(rounds.iter().all(|r| r["agreed"] == true));
+    for r in &run.robots {
+        assert_eq!(r.outcomes().len(), 2, "{}", r.id);
+    }
+}
