@@ -552,12 +552,19 @@ impl ArenaRun {
         // Every round any robot decided, in order (round 0 is the top level).
         let mut rounds: Vec<Value> = Vec::new();
         for k in 0..10_000u64 {
-            let decided: Vec<&Outcome> =
-                self.robots.iter().filter_map(|r| r.outcomes.iter().find(|o| o.round == k)).collect();
+            let decided: Vec<&Outcome> = self
+                .robots
+                .iter()
+                .filter_map(|r| r.outcomes.iter().find(|o| o.round == k))
+                .collect();
             let Some(first) = decided.first() else { break };
-            let agreed = decided.iter().all(|o| o.group == first.group && o.command == first.command);
-            rounds.push(json!({"round": k, "selected": first.group, "command": first.command,
-                               "t": first.t, "agreed": agreed}));
+            let agreed = decided
+                .iter()
+                .all(|o| o.group == first.group && o.command == first.command);
+            rounds.push(
+                json!({"round": k, "selected": first.group, "command": first.command,
+                               "t": first.t, "agreed": agreed}),
+            );
         }
         json!({
             "selected": selected,

@@ -65,9 +65,9 @@ pub trait Store {
     /// Record a decision unless one is already there.
     fn post_decision(&mut self, d: &Decision) -> Result<(), StoreError>;
     fn decision(&mut self, round: u64) -> Result<Option<Decision>, StoreError>;
-    /// A counter that changes whenever anything is written (memory store; the
-    /// batch driver uses it to know when robots must look again). Remote
-    /// stores return None.
+    /// A counter that changes whenever anything is written through this
+    /// handle (the in-process driver uses it to know when robots must look
+    /// again). None means "unknown: look again every time".
     fn version(&self) -> Option<u64> {
         None
     }
@@ -158,6 +158,7 @@ pub struct RedisStore {
     conn: redis::Connection,
     prefix: String,
     ttl: u64,
+    writes: u64,
 }
 
 fn rerr(e: redis::RedisError) -> StoreError {
@@ -191,6 +192,7 @@ impl RedisStore {
             conn,
             prefix: format!("gesturec:circle:{namespace}:"),
             ttl: ttl.max(1),
+            writes: 0,
         };
         redis::cmd("PING")
             .query::<String>(&mut s.conn)
@@ -222,6 +224,7 @@ impl RedisStore {
     }
 
     fn hset(&mut self, key: String, field: &str, json: String) -> Result<(), StoreError> {
+        self.writes += 1;
         redis::pipe()
             .atomic()
             .cmd("HSET")
@@ -279,6 +282,7 @@ impl Store for RedisStore {
         Ok(v)
     }
     fn post_decision(&mut self, d: &Decision) -> Result<(), StoreError> {
+        self.writes += 1;
         let k = self.key(d.round, "decision");
         let j = to_json(d)?;
         let _: Option<String> = redis::cmd("SET")
@@ -298,6 +302,12 @@ impl Store for RedisStore {
             .query(&mut self.conn)
             .map_err(rerr)?;
         Ok(v.and_then(|s| serde_json::from_str(&s).ok()))
+    }
+    /// Writes made through this handle. Right for the in-process driver,
+    /// which owns its (fresh) namespace; robots in other processes do not
+    /// use it.
+    fn version(&self) -> Option<u64> {
+        Some(self.writes)
     }
 }
 
