@@ -292,7 +292,20 @@ impl Report {
                 }
             }
         }
+        let (c, n) = self.command_overall();
+        s.push_str(&format!(
+            "command correct over all trials: {c}/{n} ({:.1}%)\n",
+            100.0 * c as f64 / n.max(1) as f64
+        ));
         s
+    }
+
+    /// Trials with the right command over all protocols.
+    pub fn command_overall(&self) -> (usize, usize) {
+        (
+            self.protocols.iter().map(|p| p.command_correct).sum(),
+            self.protocols.iter().map(|p| p.trials).sum(),
+        )
     }
 
     fn per_case(&self, p: &Protocol) -> usize {
