@@ -208,6 +208,17 @@ fn circle_memory_end_to_end_and_exit_codes() {
         .output()
         .unwrap();
     assert_eq!(st.status.code(), Some(1));
+    let empty = dir.join("empty.json");
+    std::fs::write(
+        &empty,
+        r#"{"format": "gesturec-circle", "version": 1, "image": {"width": 640, "height": 480}, "robots": []}"#,
+    )
+    .unwrap();
+    let st = Command::new(BIN)
+        .args(["circle", empty.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(st.status.code(), Some(1));
     let st = Command::new(BIN)
         .args(["circle", dir.join("missing.json").to_str().unwrap()])
         .output()

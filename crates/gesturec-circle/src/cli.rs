@@ -297,6 +297,9 @@ fn load(args: &CircleArgs) -> Loaded {
         robots.push(input::parse_jsonl(id, &text));
     }
     if robots.is_empty() {
+        if args.arena.is_some() {
+            return Loaded::Rejected(InputError("the arena has no robots".into()));
+        }
         return Loaded::Io("no robots: give ARENA.json and/or --robot ID=FILE".into());
     }
     Loaded::Ok(robots)

@@ -45,8 +45,22 @@ fn robot_frames(
     point_u: f64,
     inject: bool,
 ) -> String {
+    robot_frames_at(25.0, seed, fu, fv, s, loop_off, turns, point_u, inject)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn robot_frames_at(
+    rate: f64,
+    seed: u64,
+    fu: f64,
+    fv: f64,
+    s: f64,
+    loop_off: (f64, f64),
+    turns: f64,
+    point_u: f64,
+    inject: bool,
+) -> String {
     let mut n = Noise(seed * 2654435761 + 1);
-    let rate = 25.0;
     let t0 = 1000.0;
     let rest = (fu - 1.5 * s, fv + 5.0 * s);
     let c = (fu + loop_off.0 * s, fv + loop_off.1 * s);
@@ -246,5 +260,28 @@ fn an_open_arc_selects_nobody() {
             !to.contains(&"selected") && !to.contains(&"read_command"),
             "{to:?}"
         );
+    }
+}
+
+#[test]
+fn other_frame_rates() {
+    for rate in [15.0, 60.0] {
+        let specs = [
+            ("a", 600.0, 200.0, 40.0, (0.2, 0.5)),
+            ("b", 640.0, 220.0, 30.0, (-3.5, 0.5)),
+        ];
+        let robots: Vec<(String, String)> = specs
+            .iter()
+            .enumerate()
+            .map(|(i, &(id, fu, fv, s, off))| {
+                (
+                    id.to_string(),
+                    robot_frames_at(rate, 40 + i as u64, fu, fv, s, off, 1.0, 3.5, false),
+                )
+            })
+            .collect();
+        let v = run(&arena(&robots));
+        assert_eq!(ids(&v["selected"]), vec!["a"], "{rate} Hz");
+        assert_eq!(v["command"], "left", "{rate} Hz");
     }
 }
