@@ -155,6 +155,29 @@ pub fn boundary_distance(poly: &[[f64; 2]], p: [f64; 2]) -> f64 {
     best
 }
 
+/// Area swept by the closed polygon around its centroid: the sum of the
+/// absolute triangle areas. Equals the area of a loop that is star-shaped
+/// around its centroid, counts both lobes of a figure eight, and is zero for
+/// a path that goes out and back along a line.
+pub fn swept_area(poly: &[[f64; 2]]) -> f64 {
+    let n = poly.len();
+    if n < 3 {
+        return 0.0;
+    }
+    let (su, sv) = poly
+        .iter()
+        .fold((0.0, 0.0), |(a, b), p| (a + p[0], b + p[1]));
+    let c = [su / n as f64, sv / n as f64];
+    (0..n)
+        .map(|k| {
+            let a = poly[k];
+            let b = poly[(k + 1) % n];
+            cross([a[0] - c[0], a[1] - c[1]], [b[0] - c[0], b[1] - c[1]]).abs()
+        })
+        .sum::<f64>()
+        * 0.5
+}
+
 /// The loop found in a path: index range (inclusive), gap ratio, diagonal (px).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LoopFit {
@@ -206,27 +229,35 @@ pub fn find_loop(pts: &[[f64; 2]], scale: f64, cfg: &Config) -> Option<LoopFit> 
             if len < cfg.min_arc_ratio * diag {
                 continue;
             }
-            let area = 0.5 * (cr[j] - cr[i] + cross(pts[j], pts[i]));
-            if area.abs() < cfg.min_area_ratio * diag * diag {
-                continue;
-            }
             let fit = LoopFit {
                 i,
                 j,
                 gap_ratio: ratio,
                 diag,
             };
-            let better = match &best_gap {
+            let better_gap = match &best_gap {
                 None => true,
                 Some((br, bl, _)) => {
                     ratio < *br - 1e-9 || ((ratio - *br).abs() <= 1e-9 && len > *bl)
                 }
             };
-            if better {
+            let better_long = ratio <= cfg.well_closed_ratio
+                && best_long.as_ref().is_none_or(|(bl, _)| len > *bl);
+            if !(better_gap || better_long) {
+                continue;
+            }
+            // Encloses area: the signed (shoelace) area, or, when lobes of
+            // opposite turning cancel it (a figure eight), the area swept
+            // around the stretch's centroid.
+            let need = cfg.min_area_ratio * diag * diag;
+            let area = 0.5 * (cr[j] - cr[i] + cross(pts[j], pts[i]));
+            if area.abs() < need && swept_area(&pts[i..=j]) < need {
+                continue;
+            }
+            if better_gap {
                 best_gap = Some((ratio, len, fit));
             }
-            if ratio <= cfg.well_closed_ratio && best_long.as_ref().is_none_or(|(bl, _)| len > *bl)
-            {
+            if better_long {
                 best_long = Some((len, fit));
             }
         }
@@ -378,10 +409,7 @@ mod tests {
             })
             .collect();
         let g = gesture(&pts, 1.0 / 30.0);
-        let cfg = Config {
-            min_area_ratio: 0.0,
-            ..Config::default()
-        };
+        let cfg = Config::default();
         for face in [[340.0, 200.0], [260.0, 200.0]] {
             let r = read_selection(&g, face, &cfg);
             assert!(r.is_selection && r.face_inside, "{face:?} {r:?}");
