@@ -15,6 +15,7 @@ pub mod ast;
 pub mod diagnostics;
 pub mod landmarks;
 pub mod lexer;
+pub mod normalise;
 pub mod parser;
 pub mod pose;
 pub mod scene;
