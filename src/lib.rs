@@ -13,12 +13,14 @@
 
 pub mod ast;
 pub mod diagnostics;
+pub mod handmodel;
 pub mod landmarks;
 pub mod lexer;
 pub mod normalise;
 pub mod parser;
 pub mod pose;
 pub mod scene;
+pub mod synth;
 pub mod token;
 
 pub use diagnostics::{Diagnostic, Diagnostics};

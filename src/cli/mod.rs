@@ -7,6 +7,7 @@
 //! or panic on bad input.
 
 mod compile;
+mod synth;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -23,6 +24,12 @@ pub struct Cli {
 pub enum Command {
     /// Compile a `.gest` script or a landmark session: print its tokens, AST, IR, BehaviorTree XML or listing.
     Compile(compile::CompileArgs),
+    /// Write a labelled synthetic training set of hand poses (features, optionally landmarks).
+    SynthPoses(synth::SynthPosesArgs),
+    /// Turn a `.gest` script into a realistic synthetic landmark session (gesturec-session JSONL).
+    Synth(synth::SynthArgs),
+    /// Write a synthetic session of idle and thinking motion with no intended gesture.
+    SynthIdle(synth::SynthIdleArgs),
 }
 
 /// A failure of a subcommand, mapped to the exit code.
@@ -51,6 +58,9 @@ pub fn main() -> ExitCode {
     };
     let result = match cli.command {
         Command::Compile(a) => compile::run(a),
+        Command::SynthPoses(a) => synth::run_poses(a),
+        Command::Synth(a) => synth::run_session(a),
+        Command::SynthIdle(a) => synth::run_idle(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
