@@ -716,8 +716,8 @@ pub fn aim(rng: &mut Rng, local: V3, world: V3, roll: f64) -> M3 {
 
 /// Samples a natural workspace orientation for a pose (the world is z up).
 ///
-/// Thumb-up: the thumb within 35° of up; thumb-down: within 35° of down; a
-/// sideways thumb: 60°–120° from up; point: the index anywhere from 80° below
+/// Thumb-up: the thumb within 30° of up; thumb-down: within 30° of down; a
+/// sideways thumb: 65°–115° from up; point: the index anywhere from 80° below
 /// the horizon to straight up (a digit 1); palm: facing down or towards the camera;
 /// the rest: fingers anywhere in the upper half-space, any roll.
 pub fn sample_orientation(rng: &mut Rng, an: &Anatomy, art: &Articulation, label: PoseLabel, sideways: bool, left: bool) -> M3 {
@@ -726,15 +726,15 @@ pub fn sample_orientation(rng: &mut Rng, an: &Anatomy, art: &Articulation, label
     let tdir = mirror(thumb_direction(an, art));
     let r = match label {
         PoseLabel::ThumbUp if !sideways => {
-            let w = cone(rng, up, 0.0, 35f64.to_radians());
+            let w = cone(rng, up, 0.0, 30f64.to_radians());
             aim(rng, tdir, w, PI)
         }
         PoseLabel::ThumbDown => {
-            let w = cone(rng, [0.0, 0.0, -1.0], 0.0, 35f64.to_radians());
+            let w = cone(rng, [0.0, 0.0, -1.0], 0.0, 30f64.to_radians());
             aim(rng, tdir, w, PI)
         }
         PoseLabel::None if sideways => {
-            let w = cone(rng, up, 62f64.to_radians(), 118f64.to_radians());
+            let w = cone(rng, up, 65f64.to_radians(), 115f64.to_radians());
             aim(rng, tdir, w, PI)
         }
         PoseLabel::Point => {
@@ -817,17 +817,17 @@ pub struct Camera {
 }
 
 impl Camera {
-    /// A webcam in front of the hand looking at it (optical axis within 35° of horizontal),
-    /// rolled by up to ±12°, with random z scale, aspect handling and mirror.
+    /// A webcam in front of the hand looking at it (optical axis from 20° below to 10°
+    /// above the horizontal), rolled by up to ±8°, with random z scale, aspect handling and mirror.
     pub fn sample(rng: &mut Rng, target: V3) -> Camera {
         let az = rng.range(0.0, 2.0 * PI);
-        let el = rng.deg(-35.0, 20.0);
+        let el = rng.deg(-20.0, 10.0);
         let fwd = normalize([el.cos() * az.cos(), el.cos() * az.sin(), el.sin()]);
         let dist = rng.range(0.35, 1.1);
         let position = sub(target, scale(fwd, dist));
         let down0 = normalize(reject([0.0, 0.0, -1.0], fwd));
         let right0 = cross(down0, fwd);
-        let roll = axis_angle(fwd, rng.deg(-12.0, 12.0));
+        let roll = axis_angle(fwd, rng.deg(-8.0, 8.0));
         let (right, down) = (mat_vec(&roll, right0), mat_vec(&roll, down0));
         let aspect = [1.0, 0.75, 0.5625][rng.below(3)];
         Camera {

@@ -12,6 +12,7 @@
 //! ```
 
 pub mod ast;
+pub mod classify;
 pub mod diagnostics;
 pub mod handmodel;
 pub mod landmarks;

@@ -7,6 +7,7 @@
 //! or panic on bad input.
 
 mod compile;
+mod eval_classifier;
 mod synth;
 
 use clap::{Parser, Subcommand};
@@ -30,6 +31,8 @@ pub enum Command {
     Synth(synth::SynthArgs),
     /// Write a synthetic session of idle and thinking motion with no intended gesture.
     SynthIdle(synth::SynthIdleArgs),
+    /// Measure the pose classifier on held-out synthetic hands: accuracy, latency, throughput.
+    EvalClassifier(eval_classifier::EvalClassifierArgs),
 }
 
 /// A failure of a subcommand, mapped to the exit code.
@@ -61,6 +64,7 @@ pub fn main() -> ExitCode {
         Command::SynthPoses(a) => synth::run_poses(a),
         Command::Synth(a) => synth::run_session(a),
         Command::SynthIdle(a) => synth::run_idle(a),
+        Command::EvalClassifier(a) => eval_classifier::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

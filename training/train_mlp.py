@@ -1,0 +1,169 @@
+#!/usr/bin/env python3
+"""Train the gesturec pose MLP on synthetic hands and export it as ONNX.
+
+Data: `gesturec synth-poses` (the Rust kinematic hand model, features from
+`gesturec::normalise`). Model: scikit-learn MLPClassifier (ReLU). Export: a
+Gemm/Relu/.../Softmax graph written with the `onnx` package, the StandardScaler
+folded into the first Gemm, float32 only, batch dimension named "batch",
+input "features", output "probabilities" (columns in PoseLabel order).
+
+Everything is seeded: the data seeds, the training seed, the held-out seeds.
+See training/README.md for the exact command.
+"""
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+import onnx
+from onnx import TensorProto, helper, numpy_helper
+import sklearn
+from sklearn.neural_network import MLPClassifier
+from sklearn.preprocessing import StandardScaler
+
+# PoseLabel order (src/pose.rs): the model's output columns.
+LABELS = ["none", "point", "two", "three", "four", "palm", "thumb_up", "thumb_down", "pinch", "ok", "ily", "fist"]
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def synth(gesturec, n, seed, sizes, path):
+    cmd = [gesturec, "synth-poses", "--n", str(n), "--seed", str(seed), "--sizes", sizes, "--format", "csv", "-o", path]
+    print("+", " ".join(cmd), flush=True)
+    subprocess.run(cmd, check=True)
+    return cmd[1:]
+
+
+def load(path):
+    raw = np.genfromtxt(path, delimiter=",", dtype=str, skip_header=1)
+    header = open(path).readline().strip().split(",")
+    nfeat = sum(1 for h in header if h.startswith("f"))
+    labels = raw[:, 0]
+    variants = raw[:, 1]
+    x = raw[:, 3 : 3 + nfeat].astype(np.float32)
+    y = np.array([LABELS.index(l) for l in labels])
+    return x, y, variants
+
+
+def export_onnx(weights, biases, nfeat, path, feature_version):
+    nodes, inits = [], []
+    cur = "features"
+    for i, (w, b) in enumerate(zip(weights, biases)):
+        wn, bn, out = f"W{i}", f"B{i}", f"h{i}"
+        inits.append(numpy_helper.from_array(w.astype(np.float32), wn))
+        inits.append(numpy_helper.from_array(b.astype(np.float32), bn))
+        nodes.append(helper.make_node("Gemm", [cur, wn, bn], [out], name=f"gemm{i}"))
+        cur = out
+        if i < len(weights) - 1:
+            nodes.append(helper.make_node("Relu", [cur], [f"r{i}"], name=f"relu{i}"))
+            cur = f"r{i}"
+    nodes.append(helper.make_node("Softmax", [cur], ["probabilities"], axis=1, name="softmax"))
+    graph = helper.make_graph(
+        nodes,
+        "gesture_mlp",
+        [helper.make_tensor_value_info("features", TensorProto.FLOAT, ["batch", nfeat])],
+        [helper.make_tensor_value_info("probabilities", TensorProto.FLOAT, ["batch", len(LABELS)])],
+        inits,
+    )
+    model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", 13)], producer_name="gesturec-training")
+    model.ir_version = 8
+    for k, v in {"feature_version": str(feature_version), "labels": ",".join(LABELS)}.items():
+        p = model.metadata_props.add()
+        p.key, p.value = k, v
+    onnx.checker.check_model(model)
+    onnx.save(model, path)
+
+
+def forward(weights, biases, x):
+    h = x.astype(np.float32)
+    for i, (w, b) in enumerate(zip(weights, biases)):
+        h = h @ w + b
+        if i < len(weights) - 1:
+            h = np.maximum(h, 0)
+    h = h - h.max(axis=1, keepdims=True)
+    e = np.exp(h)
+    return e / e.sum(axis=1, keepdims=True)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--gesturec", default=os.path.join(ROOT, "target", "release", "gesturec"), help="the built gesturec binary")
+    ap.add_argument("--n", type=int, default=52000, help="training hands")
+    ap.add_argument("--data-seed", type=int, default=1)
+    ap.add_argument("--train-seed", type=int, default=0)
+    ap.add_argument("--eval-n", type=int, default=13000)
+    ap.add_argument("--eval-seed", type=int, default=1001, help="held-out data seed (hand sizes outside the training range)")
+    ap.add_argument("--hidden", default="128,64")
+    ap.add_argument("--max-iter", type=int, default=200)
+    ap.add_argument("--feature-version", type=int, default=1)
+    ap.add_argument("--out", default=os.path.join(ROOT, "models"))
+    a = ap.parse_args()
+    if not os.path.exists(a.gesturec):
+        sys.exit(f"{a.gesturec} not found: build it first (cargo build --release) or pass --gesturec")
+    hidden = tuple(int(h) for h in a.hidden.split(","))
+    tmp = tempfile.mkdtemp(prefix="gesturec-train-")
+    train_csv, eval_csv = os.path.join(tmp, "train.csv"), os.path.join(tmp, "eval.csv")
+    train_cmd = synth(a.gesturec, a.n, a.data_seed, "train", train_csv)
+    eval_cmd = synth(a.gesturec, a.eval_n, a.eval_seed, "held-out", eval_csv)
+    x, y, _ = load(train_csv)
+    xe, ye, ve = load(eval_csv)
+    nfeat = x.shape[1]
+    scaler = StandardScaler().fit(x)
+    clf = MLPClassifier(hidden_layer_sizes=hidden, activation="relu", solver="adam", alpha=1e-4, batch_size=256,
+                        learning_rate_init=1e-3, max_iter=a.max_iter, random_state=a.train_seed, tol=1e-5,
+                        n_iter_no_change=15)
+    t0 = time.time()
+    clf.fit(scaler.transform(x), y)
+    train_s = time.time() - t0
+    print(f"trained in {train_s:.0f} s, {clf.n_iter_} epochs, loss {clf.loss_:.4f}", flush=True)
+    # Fold the scaler into layer 0 and order the output columns as LABELS.
+    weights = [w.astype(np.float64) for w in clf.coefs_]
+    biases = [b.astype(np.float64) for b in clf.intercepts_]
+    mu, sd = scaler.mean_, scaler.scale_
+    weights[0] = weights[0] / sd[:, None]
+    biases[0] = biases[0] - (mu / sd) @ clf.coefs_[0]
+    order = [list(clf.classes_).index(k) for k in range(len(LABELS))]
+    weights[-1] = weights[-1][:, order]
+    biases[-1] = biases[-1][order]
+    # The exported graph must agree with scikit-learn.
+    p_sk = clf.predict_proba(scaler.transform(xe))[:, order]
+    p_ex = forward(weights, biases, xe)
+    assert np.abs(p_sk - p_ex).max() < 1e-3, np.abs(p_sk - p_ex).max()
+    pred = p_ex.argmax(axis=1)
+    acc = float((pred == ye).mean())
+    per_variant = {v: float((pred[ve == v] == ye[ve == v]).mean()) for v in sorted(set(ve))}
+    per_label = {LABELS[k]: float((pred[ye == k] == k).mean()) for k in range(len(LABELS))}
+    train_acc = float((forward(weights, biases, x).argmax(axis=1) == y).mean())
+    print(f"held-out accuracy {acc:.4f}", per_variant, flush=True)
+    os.makedirs(a.out, exist_ok=True)
+    onnx_path = os.path.join(a.out, "gesture_mlp.onnx")
+    export_onnx(weights, biases, nfeat, onnx_path, a.feature_version)
+    meta = {
+        "model": "gesture_mlp.onnx",
+        "labels": LABELS,
+        "feature_version": a.feature_version,
+        "feature_len": nfeat,
+        "input": "features",
+        "output": "probabilities",
+        "architecture": {"hidden": list(hidden), "activation": "relu", "output": "softmax", "scaler": "folded into the first Gemm"},
+        "data": {
+            "generator": "gesturec synth-poses (src/handmodel.rs, src/synth.rs)",
+            "train": {"command": " ".join(["gesturec"] + train_cmd[:-2]), "n": a.n, "seed": a.data_seed, "sizes": "train (palm 80-105 mm)"},
+            "held_out": {"command": " ".join(["gesturec"] + eval_cmd[:-2]), "n": a.eval_n, "seed": a.eval_seed, "sizes": "held-out (palm 62-80 and 105-122 mm)"},
+            "variants": "50% workspace metres (half left hands), 25% image-frame webcam, 25% selfie-mirrored image-frame; random z scale 0.25-1.5, aspect 1, 3/4, 9/16 rectified or not",
+        },
+        "training": {"library": f"scikit-learn {sklearn.__version__}", "train_seed": a.train_seed, "epochs": int(clf.n_iter_),
+                     "max_iter": a.max_iter, "batch_size": 256, "alpha": 1e-4, "seconds": round(train_s, 1)},
+        "accuracy": {"train": train_acc, "held_out": acc, "held_out_per_variant": per_variant, "held_out_per_label": per_label},
+    }
+    with open(os.path.join(a.out, "gesture_mlp.json"), "w") as f:
+        json.dump(meta, f, indent=2)
+        f.write("\n")
+    print(f"wrote {onnx_path} and gesture_mlp.json", flush=True)
+
+
+if __name__ == "__main__":
+    main()
