@@ -12,16 +12,20 @@
 //! ```
 
 pub mod ast;
+pub mod classify;
 pub mod diagnostics;
 pub mod emit;
 pub mod ir;
+pub mod handmodel;
 pub mod landmarks;
 pub mod lexer;
+pub mod normalise;
 pub mod parser;
 pub mod pose;
 pub mod scene;
 pub mod semantics;
 pub mod simulate;
+pub mod synth;
 pub mod token;
 
 pub use diagnostics::{Diagnostic, Diagnostics};

@@ -8,6 +8,8 @@
 
 mod compile;
 mod simulate;
+mod eval_classifier;
+mod synth;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -30,6 +32,14 @@ pub enum Command {
     Tactile(gesturec_tactile::cli::Command),
     #[command(flatten)]
     Circle(gesturec_circle::cli::Command),
+    /// Write a labelled synthetic training set of hand poses (features, optionally landmarks).
+    SynthPoses(synth::SynthPosesArgs),
+    /// Turn a `.gest` script into a realistic synthetic landmark session (gesturec-session JSONL).
+    Synth(synth::SynthArgs),
+    /// Write a synthetic session of idle and thinking motion with no intended gesture.
+    SynthIdle(synth::SynthIdleArgs),
+    /// Measure the pose classifier on held-out synthetic hands: accuracy, latency, throughput.
+    EvalClassifier(eval_classifier::EvalClassifierArgs),
 }
 
 /// A failure of a subcommand, mapped to the exit code.
@@ -62,6 +72,10 @@ pub fn main() -> ExitCode {
         // The member crates map their own failures to exit codes.
         Command::Tactile(c) => return gesturec_tactile::cli::run(c),
         Command::Circle(c) => return gesturec_circle::cli::run(c),
+        Command::SynthPoses(a) => synth::run_poses(a),
+        Command::Synth(a) => synth::run_session(a),
+        Command::SynthIdle(a) => synth::run_idle(a),
+        Command::EvalClassifier(a) => eval_classifier::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
