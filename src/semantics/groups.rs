@@ -11,7 +11,7 @@
 //! - one group if there is one object, or if every object lies within
 //!   [`ONE_GROUP_SPREAD`] of the objects' mean position (a palm covers them all);
 //! - two groups if there are two objects (farther apart than that);
-//! - otherwise, for k = 2 ..= min(n − 1, 8), K-means (linfa, seeded, 10 runs)
+//! - otherwise, for k = 2 ..= min(n − 1, 8), K-means (linfa, seeded, 3 runs of k-means++)
 //!   and the mean silhouette of the partition; the k with the highest
 //!   silhouette wins if it reaches [`MIN_SILHOUETTE`], else one group.
 
@@ -114,7 +114,7 @@ fn kmeans(points: &[[f64; 2]], k: usize) -> Option<Clustering> {
     let data = Array2::from_shape_vec((points.len(), 2), flat).ok()?;
     let rng = Xoshiro256Plus::seed_from_u64(SEED);
     let model = KMeans::params_with_rng(k, rng)
-        .n_runs(10)
+        .n_runs(3)
         .tolerance(1e-6)
         .max_n_iterations(300)
         .fit(&DatasetBase::from(data.clone()))
