@@ -52,10 +52,11 @@ fn rot_matrix(o: &Object) -> [[f64; 3]; 3] {
     ]
 }
 
-/// Whether the object is only rotated about z (its top face is horizontal).
+/// Whether the object's top and bottom faces are horizontal (one of its own
+/// axes is vertical: rotated about z only, or turned on a side).
 pub fn upright(o: &Object) -> bool {
-    let [_, x, y, _] = o.quaternion();
-    x.abs() < 1e-9 && y.abs() < 1e-9
+    let r = rot_matrix(o);
+    (0..3).any(|i| r[2][i].abs() > 1.0 - 1e-9)
 }
 
 /// Half the object's vertical extent (from its centre to its lowest point).
@@ -150,7 +151,7 @@ pub fn landing(objects: &[Object], moving: &Object, x: f64, y: f64, table_z: f64
         }
         let hit = query::cast_shapes(&start, down, &shrunk, &pose(o), Vector::ZERO, &cuboid(o), ShapeCastOptions::default());
         if let Ok(Some(hit)) = hit {
-            // Upright boxes (rotated about z only) have flat tops: use the
+            // Boxes with horizontal faces rest flat on each other: use the
             // exact height rather than parry's f32 time of impact.
             let z = if upright(o) && upright(moving) { top(o) + hz } else { high - f64::from(hit.time_of_impact) };
             if z > rest + 1e-9 {
@@ -238,6 +239,35 @@ mod tests {
         // overlapping the box's edge by a centimetre: on the box
         let (z, _) = landing(&objs, &objs[1], 0.41, 0.0, 0.0, Some(1));
         assert!((z - 0.12).abs() < 1e-4, "{z}");
+    }
+
+    #[test]
+    fn a_box_turned_on_its_side() {
+        // 0.10 x 0.02 x 0.04 turned 90 degrees about x: extents x 0.10, y 0.04, z 0.02
+        let h = std::f64::consts::FRAC_PI_4;
+        let mut side = obj("side", [0.3, 0.0, 0.01], [0.10, 0.02, 0.04], 0.0);
+        side.rotation = Some([h.cos(), h.sin(), 0.0, 0.0]);
+        assert!(upright(&side));
+        assert!((top(&side) - 0.02).abs() < 1e-12);
+        assert!((width(&side) - 0.04).abs() < 1e-12);
+        assert!(footprint_contains(&side, 0.3, 0.019) && !footprint_contains(&side, 0.3, 0.021));
+        let cube = obj("c", [0.6, 0.0, 0.02], [0.04, 0.04, 0.04], 0.0);
+        let objs = vec![side, cube.clone()];
+        let (z, on) = landing(&objs, &cube, 0.32, 0.0, 0.0, Some(1));
+        assert_eq!(on, Some(0));
+        assert!((z - 0.04).abs() < 1e-12, "{z}");
+        // tilted 30 degrees about y: no flat top, parry's cast gives the height
+        let t = 30f64.to_radians() / 2.0; // half the angle, for the quaternion
+        let mut tilt = obj("tilt", [0.3, 0.0, 0.05], [0.10, 0.10, 0.02], 0.0);
+        tilt.rotation = Some([t.cos(), 0.0, t.sin(), 0.0]);
+        assert!(!upright(&tilt));
+        let objs = vec![tilt.clone(), cube.clone()];
+        let (z, on) = landing(&objs, &cube, 0.3, 0.0, 0.0, Some(1));
+        assert_eq!(on, Some(0));
+        // the tilted plate's surface above (0.3, 0) is at its centre height plus
+        // half its thickness / cos(30°); a 0.04 cube resting on a slope touches it
+        // with a bottom corner, so it rests a little higher than the surface point.
+        assert!(z > 0.05 + 0.01 / (30f64.to_radians().cos()) && z < top(&tilt) + 0.02 + 1e-6, "{z}");
     }
 
     #[test]

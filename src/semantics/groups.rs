@@ -253,6 +253,16 @@ mod tests {
     }
 
     #[test]
+    fn piles_and_duplicates_do_not_break_k_means() {
+        // a pile of 4 at one spot and 2 objects at another: two groups
+        let pts = vec![[0.3, 0.3]; 4].into_iter().chain(vec![[0.6, -0.2]; 2]).collect::<Vec<_>>();
+        let c = cluster(&pts);
+        assert_eq!(sizes(&c), vec![2, 4]);
+        // everything at one spot: one group
+        assert_eq!(cluster(&vec![[0.3, 0.3]; 5]).groups.len(), 1);
+    }
+
+    #[test]
     fn same_result_every_run() {
         let mut pts = blob(0.4, 0.1, 4);
         pts.extend(blob(0.1, 0.4, 4));
