@@ -163,7 +163,8 @@ pub fn landing(objects: &[Object], moving: &Object, x: f64, y: f64, table_z: f64
     (rest, on)
 }
 
-/// Indices of the objects that rest on object `i` (touch it from above).
+/// Indices of the objects that rest on object `i`: above it (their bottom at
+/// least its top, within 0.1 mm) and touching it (within [`TOUCH`]).
 pub fn resting_on(objects: &[Object], i: usize) -> Vec<usize> {
     let Some(a) = objects.get(i) else { return vec![] };
     let a_top = top(a);
@@ -173,7 +174,8 @@ pub fn resting_on(objects: &[Object], i: usize) -> Vec<usize> {
         .enumerate()
         .filter(|(j, b)| {
             *j != i
-                && bottom(b) >= a_top - TOUCH
+                && b.center[2] > a.center[2]
+                && bottom(b) >= a_top - 1e-4
                 && query::distance(&pa, &ca, &pose(b), &cuboid(b)).map(|d| f64::from(d.distance) <= TOUCH).unwrap_or(false)
         })
         .map(|(j, _)| j)
@@ -281,5 +283,12 @@ mod tests {
         assert_eq!(topmost_at(&objs, 0.7, 0.2, None), None);
         assert_eq!(resting_on(&objs, 0), vec![1]);
         assert!(resting_on(&objs, 1).is_empty());
+        // thin discs: the one below does not rest on the one above
+        let discs = vec![
+            obj("low", [0.5, 0.2, 0.0005], [0.05, 0.05, 0.001], 0.0),
+            obj("high", [0.5, 0.2, 0.0015], [0.05, 0.05, 0.001], 0.0),
+        ];
+        assert_eq!(resting_on(&discs, 0), vec![1]);
+        assert!(resting_on(&discs, 1).is_empty());
     }
 }
