@@ -259,7 +259,7 @@ mod tests {
         let c = cluster(&pts);
         assert_eq!(sizes(&c), vec![2, 4]);
         // everything at one spot: one group
-        assert_eq!(cluster(&vec![[0.3, 0.3]; 5]).groups.len(), 1);
+        assert_eq!(cluster(&[[0.3, 0.3]; 5]).groups.len(), 1);
     }
 
     #[test]
