@@ -11,7 +11,7 @@
 //! - one group if there is one object, or if every object lies within
 //!   [`ONE_GROUP_SPREAD`] of the objects' mean position (a palm covers them all);
 //! - two groups if there are two objects (farther apart than that);
-//! - otherwise, for k = 2 ..= min(n − 1, 8), K-means (linfa, seeded, 10 runs)
+//! - otherwise, for k = 2 ..= min(n − 1, 8), K-means (linfa, seeded, 3 runs of k-means++)
 //!   and the mean silhouette of the partition; the k with the highest
 //!   silhouette wins if it reaches [`MIN_SILHOUETTE`], else one group.
 
@@ -114,7 +114,7 @@ fn kmeans(points: &[[f64; 2]], k: usize) -> Option<Clustering> {
     let data = Array2::from_shape_vec((points.len(), 2), flat).ok()?;
     let rng = Xoshiro256Plus::seed_from_u64(SEED);
     let model = KMeans::params_with_rng(k, rng)
-        .n_runs(10)
+        .n_runs(3)
         .tolerance(1e-6)
         .max_n_iterations(300)
         .fit(&DatasetBase::from(data.clone()))
@@ -250,6 +250,16 @@ mod tests {
             other => panic!("{other:?}"),
         }
         assert_eq!(select(&cluster(&[]), &[], [0.0, 0.0], 0.15), Selection::Empty);
+    }
+
+    #[test]
+    fn piles_and_duplicates_do_not_break_k_means() {
+        // a pile of 4 at one spot and 2 objects at another: two groups
+        let pts = vec![[0.3, 0.3]; 4].into_iter().chain(vec![[0.6, -0.2]; 2]).collect::<Vec<_>>();
+        let c = cluster(&pts);
+        assert_eq!(sizes(&c), vec![2, 4]);
+        // everything at one spot: one group
+        assert_eq!(cluster(&[[0.3, 0.3]; 5]).groups.len(), 1);
     }
 
     #[test]
