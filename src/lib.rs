@@ -13,12 +13,15 @@
 
 pub mod ast;
 pub mod diagnostics;
+pub mod dwell;
 pub mod landmarks;
 pub mod lexer;
 pub mod parser;
 pub mod pose;
 pub mod scene;
+pub mod session;
 pub mod token;
+pub mod track;
 
 pub use diagnostics::{Diagnostic, Diagnostics};
 
