@@ -14,12 +14,15 @@
 pub mod ast;
 pub mod diagnostics;
 pub mod dwell;
+pub mod handmodel;
 pub mod landmarks;
 pub mod lexer;
+pub mod normalise;
 pub mod parser;
 pub mod pose;
 pub mod scene;
 pub mod session;
+pub mod synth;
 pub mod token;
 pub mod track;
 
