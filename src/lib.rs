@@ -19,6 +19,7 @@ pub mod landmarks;
 pub mod lexer;
 pub mod normalise;
 pub mod parser;
+pub mod pipeline;
 pub mod pose;
 pub mod scene;
 pub mod session;

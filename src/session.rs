@@ -269,6 +269,7 @@ const HEADER_KEYS: &[&str] = &[
     "camera_to_workspace",
     "fps",
     "source",
+    "generator",
     "meta",
 ];
 /// Keys of a MediaPipe line (JS and Python names).
@@ -772,7 +773,7 @@ impl<R: BufRead> SessionReader<R> {
                 Value::Null => return Err(skip(SkipReason::EmptyHand, format!("hand {i} has no landmarks"))),
                 other => return Err(skip(SkipReason::BadField, format!("hand {i} is {}, expected a list of 21 landmarks", type_name(other)))),
             };
-            let landmarks = landmark_list(lms, i, true).map_err(|s| s)?;
+            let landmarks = landmark_list(lms, i, true)?;
             for p in lms {
                 if let Value::Object(o) = p {
                     for k in o.keys() {
