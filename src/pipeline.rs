@@ -24,6 +24,8 @@ use std::io::BufRead;
 
 pub use crate::session::looks_like_session;
 
+pub mod eval;
+
 /// Options of the whole pipeline.
 #[derive(Clone, Debug)]
 pub struct PipelineOptions {

@@ -1,0 +1,405 @@
+//! Evaluation of the landmark pipeline on synthesized sessions (the figures of
+//! `docs/session.md`): token accuracy, false tokens on idle motion, latency,
+//! throughput.
+//!
+//! Takes: a seed, counts, a [`PoseClassifier`] and [`PipelineOptions`].
+//! Gives: random scripts from the grammar (every construct, UNDO included),
+//! a built-in evaluation scene, comparison of a token stream with the scripted
+//! one (terminals exactly, payloads within tolerances), and the reports.
+//! Must never: be used by compilation (evaluation only) or hide a failure
+//! (every mismatching session is listed).
+
+use super::{tokens_from_reader, PipelineError, PipelineOptions};
+use crate::handmodel::Rng;
+use crate::pose::PoseClassifier;
+use crate::scene::Scene;
+use crate::synth::{first_hit, synth_idle, synth_session_from_script, HeldToken, SessionConfig, SynthError};
+use crate::token::{Deixis, Payload, Terminal, Token};
+
+/// The evaluation scene: a table with six objects in front of the user.
+pub const EVAL_SCENE: &str = r#"{"format":"gesturec-scene","version":1,"table":{"z":0.0},
+ "robot":{"base":[0.45,0.45,0.0],"reach":0.9},
+ "objects":[
+  {"id":"cube_small","label":"cube","center":[0.32,0.05,0.02],"size":[0.04,0.04,0.04]},
+  {"id":"cube_large","label":"cube","center":[0.55,0.08,0.035],"size":[0.07,0.07,0.07]},
+  {"id":"box","label":"box","center":[0.45,0.25,0.05],"size":[0.2,0.14,0.1]},
+  {"id":"cyl","label":"cylinder","center":[0.62,-0.08,0.04],"size":[0.06,0.06,0.08]},
+  {"id":"plate","label":"plate","center":[0.25,-0.1,0.01],"size":[0.12,0.12,0.02]},
+  {"id":"ball","label":"ball","center":[0.42,-0.15,0.03],"size":[0.06,0.06,0.06]}
+ ]}"#;
+
+/// The evaluation scene, parsed.
+pub fn eval_scene() -> Scene {
+    // EVAL_SCENE is a constant checked by a unit test.
+    Scene::from_json(EVAL_SCENE).unwrap_or_else(|_| Scene {
+        format: crate::scene::FORMAT.into(),
+        version: crate::scene::VERSION,
+        table: Default::default(),
+        robot: crate::scene::Robot { base: [0.0; 3], reach: 1.0 },
+        objects: vec![],
+    })
+}
+
+const OBJECTS: [&str; 6] = ["cube_small", "cube_large", "box", "cyl", "plate", "ball"];
+
+struct Gen<'r> {
+    rng: &'r mut Rng,
+    out: Vec<String>,
+}
+
+impl Gen<'_> {
+    fn tok(&mut self, s: impl Into<String>) {
+        self.out.push(s.into());
+    }
+    fn table_point(&mut self) -> String {
+        format!("({:.2}, {:.2})", self.rng.range(0.25, 0.65), self.rng.range(-0.15, 0.2))
+    }
+    fn target(&mut self) -> String {
+        if self.rng.chance(0.7) {
+            format!("point @{}", OBJECTS[self.rng.below(OBJECTS.len())])
+        } else {
+            let p = self.table_point();
+            format!("point {p}")
+        }
+    }
+    fn cond(&mut self) {
+        match self.rng.below(3) {
+            0 => self.tok("yes"),
+            1 => self.tok("no"),
+            _ => {
+                let w = self.rng.range(0.02, 0.09);
+                self.tok(format!("pinch {w:.3}"))
+            }
+        }
+    }
+    fn count(&mut self) {
+        let tens = if self.rng.chance(0.3) { 1 + self.rng.below(2) } else { 0 };
+        for _ in 0..tens {
+            self.tok("ten");
+        }
+        if tens == 0 || self.rng.chance(0.5) {
+            let d = ["point", "two", "three", "four", "palm"][self.rng.below(5)];
+            self.tok(d);
+        }
+        self.tok("yes");
+    }
+    fn block(&mut self, depth: usize) {
+        let n = 1 + self.rng.below(2);
+        for _ in 0..n {
+            let kind = if depth >= 2 { 0 } else { self.rng.below(6) };
+            self.stmt(kind, depth);
+        }
+    }
+    /// 0 move, 1 for-each, 2 while, 3 repeat, 4 branch chain, 5 move with an undo.
+    fn stmt(&mut self, kind: usize, depth: usize) {
+        match kind {
+            1 => {
+                self.tok("loop");
+                let p = self.table_point();
+                self.tok(format!("palm {p}"));
+                self.block(depth + 1);
+                self.tok("end");
+            }
+            2 => {
+                self.tok("loop");
+                for _ in 0..1 + self.rng.below(2) {
+                    self.cond();
+                }
+                self.block(depth + 1);
+                self.tok("end");
+            }
+            3 => {
+                self.tok("loop");
+                self.block(depth + 1);
+                self.tok("end");
+                self.count();
+            }
+            4 => {
+                let arms = 1 + self.rng.below(2);
+                for _ in 0..arms {
+                    self.tok("branch");
+                    for _ in 0..1 + self.rng.below(2) {
+                        self.cond();
+                    }
+                    self.block(depth + 1);
+                    self.tok("end");
+                }
+                if self.rng.chance(0.3) {
+                    self.tok("branch");
+                    self.block(depth + 1);
+                    self.tok("end");
+                }
+            }
+            5 => {
+                let a = self.target();
+                self.tok(a);
+                // A wrong gesture taken back with undo (both fists).
+                let wrong = ["two", "three", "yes", "no", "branch", "loop"][self.rng.below(6)];
+                self.tok(wrong);
+                self.tok("undo");
+                let b = self.target();
+                self.tok(b);
+            }
+            _ => {
+                let a = self.target();
+                self.tok(a);
+                let b = self.target();
+                self.tok(b);
+            }
+        }
+    }
+}
+
+/// A random valid `.gest` script whose first statement is of kind `i % 6`
+/// (move, for-each, while, repeat, branch, move with undo), so that every
+/// construct appears in every 6 consecutive scripts.
+pub fn random_script(seed: u64, i: u64) -> String {
+    let mut rng = Rng::derive(seed, 0xE7A1_0000 + i);
+    for _ in 0..100 {
+        let mut g = Gen { rng: &mut rng, out: Vec::new() };
+        g.stmt((i % 6) as usize, 0);
+        if g.rng.chance(0.5) {
+            let k = g.rng.below(6);
+            g.stmt(k, 1);
+        }
+        let text = g.out.join("\n") + "\n";
+        if crate::parse_script(&text).is_ok() {
+            return text;
+        }
+    }
+    "point @box\npoint @plate\n".to_string()
+}
+
+/// Tolerances for payload comparison, metres and degrees.
+#[derive(Clone, Debug)]
+pub struct Tolerance {
+    /// Table points (palm centre, ray hit on the table).
+    pub table: f64,
+    /// Pinch width.
+    pub width: f64,
+    /// Miss distance of a ray from an object's box.
+    pub object: f64,
+}
+
+impl Default for Tolerance {
+    fn default() -> Self {
+        Tolerance { table: 0.04, width: 0.012, object: 0.02 }
+    }
+}
+
+fn ray_table(origin: &[f64; 3], dir: &[f64; 3], z: f64) -> Option<[f64; 2]> {
+    if dir[2].abs() < 1e-9 {
+        return None;
+    }
+    let t = (z - origin[2]) / dir[2];
+    (t > 0.0).then(|| [origin[0] + t * dir[0], origin[1] + t * dir[1]])
+}
+
+/// Distance from a ray to an object's axis-aligned box (yaw ignored; the
+/// evaluation scene has none), sampled along the ray.
+fn ray_box_miss(origin: &[f64; 3], dir: &[f64; 3], o: &crate::scene::Object) -> f64 {
+    let mut best = f64::INFINITY;
+    for k in 0..400 {
+        let t = k as f64 * 0.005;
+        let p = [origin[0] + t * dir[0], origin[1] + t * dir[1], origin[2] + t * dir[2]];
+        let mut d2 = 0.0;
+        for a in 0..3 {
+            let e = ((p[a] - o.center[a]).abs() - o.size[a] / 2.0).max(0.0);
+            d2 += e * e;
+        }
+        best = best.min(d2.sqrt());
+    }
+    best
+}
+
+/// Whether a measured payload matches a scripted one (None when it does, else why not).
+pub fn payload_mismatch(expected: &Token, got: &Token, scene: &Scene, tol: &Tolerance) -> Option<String> {
+    let z = scene.table.z;
+    match (&expected.payload, &got.payload) {
+        (Payload::None, _) => None,
+        (Payload::Width { metres: a }, Payload::Width { metres: b }) => {
+            ((a - b).abs() > tol.width).then(|| format!("width {b:.3} m, scripted {a:.3} m"))
+        }
+        (Payload::Deixis { deixis: e }, Payload::Deixis { deixis: g }) => match (expected.terminal, e, g) {
+            (_, Deixis::Object { id }, Deixis::Ray { origin, direction }) => {
+                let hit = first_hit(scene, *origin, *direction).map(|(h, _)| h.to_string());
+                if hit.as_deref() == Some(id.as_str()) {
+                    return None;
+                }
+                let miss = scene.object(id).map(|o| ray_box_miss(origin, direction, o)).unwrap_or(f64::INFINITY);
+                (miss > tol.object).then(|| format!("ray hits {hit:?}, misses @{id} by {miss:.3} m"))
+            }
+            (_, Deixis::Table { x, y }, Deixis::Ray { origin, direction }) => match ray_table(origin, direction, z) {
+                Some(p) => {
+                    let d = ((p[0] - x).powi(2) + (p[1] - y).powi(2)).sqrt();
+                    (d > tol.table).then(|| format!("ray meets the table {d:.3} m from ({x}, {y})"))
+                }
+                None => Some("the ray never meets the table".into()),
+            },
+            (_, Deixis::Table { x, y }, Deixis::Table { x: gx, y: gy }) => {
+                let d = ((gx - x).powi(2) + (gy - y).powi(2)).sqrt();
+                (d > tol.table).then(|| format!("palm at ({gx:.3}, {gy:.3}), {d:.3} m from ({x}, {y})"))
+            }
+            (_, Deixis::Object { id }, Deixis::Table { x: gx, y: gy }) => {
+                let o = scene.object(id)?;
+                let inside = (gx - o.center[0]).abs() <= o.size[0] / 2.0 + tol.table && (gy - o.center[1]).abs() <= o.size[1] / 2.0 + tol.table;
+                (!inside).then(|| format!("palm at ({gx:.3}, {gy:.3}) is not over @{id}"))
+            }
+            (_, Deixis::Ray { direction: ed, .. }, Deixis::Ray { direction: gd, .. }) => {
+                let c = (ed[0] * gd[0] + ed[1] * gd[1] + ed[2] * gd[2]) / (norm3(ed) * norm3(gd)).max(1e-12);
+                (c < 5f64.to_radians().cos()).then(|| format!("ray direction off by {:.1} deg", c.clamp(-1.0, 1.0).acos().to_degrees()))
+            }
+            (_, e, g) => Some(format!("payload {g}, scripted {e}")),
+        },
+        (e, g) => Some(format!("payload {g:?}, scripted {e:?}")),
+    }
+}
+
+fn norm3(a: &[f64; 3]) -> f64 {
+    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
+}
+
+/// The outcome of one session.
+#[derive(Clone, Debug)]
+pub struct SessionOutcome {
+    pub index: u64,
+    pub script: String,
+    pub expected: Vec<Terminal>,
+    pub got: Vec<Terminal>,
+    /// Why the session is not exact (empty when it is).
+    pub problems: Vec<String>,
+    /// Latency of each token (decision time − scripted hold start), when the terminals matched.
+    pub latencies: Vec<f64>,
+    pub frames: u64,
+}
+
+impl SessionOutcome {
+    pub fn exact(&self) -> bool {
+        self.problems.is_empty()
+    }
+}
+
+/// Compares a session's tokens with the scripted ones.
+pub fn compare(
+    index: u64,
+    script: &str,
+    expected: &[Token],
+    held: &[HeldToken],
+    got: &[Token],
+    emitted_at: &[f64],
+    scene: &Scene,
+    tol: &Tolerance,
+) -> SessionOutcome {
+    let exp_t: Vec<Terminal> = expected.iter().map(|t| t.terminal).collect();
+    let got_t: Vec<Terminal> = got.iter().map(|t| t.terminal).collect();
+    let mut problems = Vec::new();
+    let mut latencies = Vec::new();
+    if exp_t != got_t {
+        problems.push(format!(
+            "terminals differ: scripted [{}], got [{}]",
+            exp_t.iter().map(|t| t.keyword()).collect::<Vec<_>>().join(" "),
+            got_t.iter().map(|t| t.keyword()).collect::<Vec<_>>().join(" ")
+        ));
+    } else {
+        for (k, (e, g)) in expected.iter().zip(got).enumerate() {
+            if let Some(p) = payload_mismatch(e, g, scene, tol) {
+                problems.push(format!("token {k} `{}`: {p}", e.to_gest()));
+            }
+            if let (Some(h), Some(at)) = (held.get(k), emitted_at.get(k)) {
+                latencies.push(at - h.t_start);
+            }
+        }
+    }
+    SessionOutcome { index, script: script.to_string(), expected: exp_t, got: got_t, problems, latencies, frames: 0 }
+}
+
+/// Errors of an evaluation run.
+#[derive(Debug)]
+pub enum EvalError {
+    Synth(SynthError),
+    Pipeline(PipelineError),
+}
+
+/// Synthesizes session `i` of the token-accuracy evaluation and runs the pipeline on it.
+pub fn eval_session(
+    seed: u64,
+    i: u64,
+    clf: &mut dyn PoseClassifier,
+    opts: &PipelineOptions,
+    scene: &Scene,
+    tol: &Tolerance,
+) -> Result<SessionOutcome, EvalError> {
+    let script = random_script(seed, i);
+    let expected = crate::lexer::lex(&script).map_err(|d| EvalError::Synth(SynthError::Rejected(d)))?;
+    let mut buf: Vec<u8> = Vec::new();
+    let cfg = SessionConfig::new(seed.wrapping_mul(1_000_003).wrapping_add(i));
+    let rep = synth_session_from_script(&script, Some(scene), &cfg, &mut buf).map_err(EvalError::Synth)?;
+    let out = tokens_from_reader(&buf[..], &format!("session {i}"), clf, opts).map_err(EvalError::Pipeline)?;
+    let mut o = compare(i, &script, &expected, &rep.tokens, &out.tokens, &out.emitted_at, scene, tol);
+    o.frames = out.report.frames_read;
+    Ok(o)
+}
+
+/// Tokens emitted on `seconds` of synthetic idle and thinking motion (each is a false token).
+pub fn eval_idle(seed: u64, seconds: f64, clf: &mut dyn PoseClassifier, opts: &PipelineOptions) -> Result<(Vec<Token>, u64), EvalError> {
+    let mut buf: Vec<u8> = Vec::new();
+    let cfg = SessionConfig::new(seed);
+    synth_idle(seconds, &cfg, &mut buf).map_err(EvalError::Synth)?;
+    let out = tokens_from_reader(&buf[..], "idle", clf, opts).map_err(EvalError::Pipeline)?;
+    Ok((out.tokens, out.report.frames_read))
+}
+
+/// The median of a list (0 when empty).
+pub fn median(v: &[f64]) -> f64 {
+    let mut v = v.to_vec();
+    if v.is_empty() {
+        return 0.0;
+    }
+    v.sort_by(|a, b| a.total_cmp(b));
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn eval_scene_parses() {
+        assert!(Scene::from_json(EVAL_SCENE).is_ok());
+        assert_eq!(eval_scene().objects.len(), 6);
+    }
+
+    #[test]
+    fn random_scripts_parse_and_cover_every_construct() {
+        let mut all = String::new();
+        for i in 0..30 {
+            let s = random_script(7, i);
+            assert!(crate::parse_script(&s).is_ok(), "{s}");
+            all.push_str(&s);
+        }
+        for kw in ["loop", "palm", "branch", "pinch", "yes", "no", "undo", "end", "point @", "point ("] {
+            assert!(all.contains(kw), "{kw} missing");
+        }
+    }
+
+    #[test]
+    fn payload_comparison() {
+        let scene = eval_scene();
+        let tol = Tolerance::default();
+        let tok = |t, p| Token::with_payload(t, p, Default::default());
+        let e = tok(Terminal::Pinch, Payload::Width { metres: 0.04 });
+        assert!(payload_mismatch(&e, &tok(Terminal::Pinch, Payload::Width { metres: 0.045 }), &scene, &tol).is_none());
+        assert!(payload_mismatch(&e, &tok(Terminal::Pinch, Payload::Width { metres: 0.07 }), &scene, &tol).is_some());
+        let e = tok(Terminal::Point, Payload::Deixis { deixis: Deixis::Object { id: "box".into() } });
+        // From above the box, straight down: a hit.
+        let down = Payload::Deixis { deixis: Deixis::Ray { origin: [0.45, 0.25, 0.4], direction: [0.0, 0.0, -1.0] } };
+        assert!(payload_mismatch(&e, &tok(Terminal::Point, down), &scene, &tol).is_none());
+        let away = Payload::Deixis { deixis: Deixis::Ray { origin: [0.45, 0.25, 0.4], direction: [0.0, 0.0, 1.0] } };
+        assert!(payload_mismatch(&e, &tok(Terminal::Point, away), &scene, &tol).is_some());
+    }
+}
