@@ -1,0 +1,26 @@
+//! Fuzz target: arbitrary bytes after a valid header (and as a whole file)
+//! must never panic the session reader, and every frame line must be either
+//! read or counted as skipped.
+#![no_main]
+
+use gesturec::session::{SessionOptions, SessionReader};
+use libfuzzer_sys::fuzz_target;
+
+fn drain(bytes: &[u8]) {
+    if let Ok(mut r) = SessionReader::open(bytes, "fuzz", &SessionOptions::default()) {
+        let mut n = 0u64;
+        while r.next_frame().is_some() {
+            n += 1;
+        }
+        let read = r.report().frames_read;
+        assert_eq!(n, read);
+        let _ = r.finish();
+    }
+}
+
+fuzz_target!(|data: &[u8]| {
+    drain(data);
+    let mut with_header = b"{\"format\":\"gesturec-session\",\"version\":1,\"frame\":\"workspace\"}\n".to_vec();
+    with_header.extend_from_slice(data);
+    drain(&with_header);
+});
