@@ -26,6 +26,9 @@ use std::collections::VecDeque;
 /// many frames uses its first `MAX_SAMPLES` frames for the payload).
 pub const MAX_SAMPLES: usize = 2048;
 
+/// A hand unseen for longer than this (seconds) cannot be the second hand of TEN / UNDO.
+pub const PARTNER_GAP: f64 = 0.2;
+
 /// Options of the dwell filter (all have CLI flags; defaults in `docs/session.md`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct DwellConfig {
@@ -123,7 +126,8 @@ struct HandState {
     means: [f64; PoseLabel::COUNT],
     state: State,
     samples: Vec<Sample>,
-    seen_this_frame: bool,
+    /// Time of the last frame this hand was seen in.
+    last_seen: f64,
 }
 
 impl HandState {
@@ -135,7 +139,7 @@ impl HandState {
             means: [0.0; PoseLabel::COUNT],
             state: State::Armed,
             samples: Vec::new(),
-            seen_this_frame: false,
+            last_seen: f64::NEG_INFINITY,
         }
     }
 
@@ -296,13 +300,14 @@ impl DwellFilter {
                 }
             }
         }
-        for h in &mut self.hands {
-            h.seen_this_frame = false;
-        }
+        let mut slots = Vec::with_capacity(hands.len());
         for hi in hands {
             let i = self.slot(hi.uid);
             self.hands[i].push_probs(t, self.cfg.window, hi.probs);
-            self.hands[i].seen_this_frame = true;
+            self.hands[i].last_seen = t;
+            slots.push(i);
+        }
+        for (hi, i) in hands.iter().zip(slots) {
             self.step(i, frame, t, hi.landmarks);
         }
         self.resolve_pairs(t);
@@ -368,9 +373,7 @@ impl DwellFilter {
         let token = Token::with_payload(terminal, payload, span);
         h.samples.clear();
         let uid = h.uid;
-        let wait = cfg.two_hand
-            && pair_terminal(best).is_some()
-            && self.hands.iter().any(|o| o.uid != uid && !matches!(o.state, State::Fired { label } if label == best));
+        let wait = cfg.two_hand && pair_terminal(best).is_some() && self.partner(uid, best, t);
         let h = &mut self.hands[i];
         if wait {
             h.state = State::Pending { label: best, token, deadline: t + cfg.pair_wait, at_t: t, at_frame: frame };
@@ -378,6 +381,14 @@ impl DwellFilter {
             h.state = State::Fired { label: best };
             self.held.push(Emitted { token, at_t: t, at_frame: frame });
         }
+    }
+
+    /// Whether another hand, seen within [`PARTNER_GAP`] seconds and not done
+    /// with `label`, could still join hand `uid` in a two-hand pose.
+    fn partner(&self, uid: u64, label: PoseLabel, t: f64) -> bool {
+        self.hands.iter().any(|o| {
+            o.uid != uid && t - o.last_seen <= PARTNER_GAP && !matches!(o.state, State::Fired { label: l } if l == label)
+        })
     }
 
     fn resolve_pairs(&mut self, t: f64) {
@@ -419,11 +430,7 @@ impl DwellFilter {
         for a in 0..n {
             let State::Pending { label, deadline, .. } = self.hands[a].state else { continue };
             let uid = self.hands[a].uid;
-            let partner = self
-                .hands
-                .iter()
-                .any(|o| o.uid != uid && !matches!(o.state, State::Fired { label: l } if l == label));
-            if t >= deadline - 1e-9 || !partner {
+            if t >= deadline - 1e-9 || !self.partner(uid, label, t) {
                 if let State::Pending { token, at_t, at_frame, .. } =
                     std::mem::replace(&mut self.hands[a].state, State::Fired { label })
                 {
@@ -590,6 +597,43 @@ mod tests {
         assert_eq!(terms(&two_hands(L::Palm, L::Palm, 4, 20)), vec![Terminal::Ten], "slightly offset hands");
         assert_eq!(terms(&two_hands(L::Fist, L::Fist, 2, 20)), vec![Terminal::Undo]);
         assert_eq!(terms(&two_hands(L::Palm, L::Fist, 0, 20)), vec![Terminal::Palm, Terminal::End]);
+    }
+
+    #[test]
+    fn ten_survives_a_short_loss_of_both_hands() {
+        let mut f = DwellFilter::new(DwellConfig::default(), FrameKind::Workspace);
+        let mut out = vec![];
+        let l = lm();
+        let palm = onehot(L::Palm, 0.9);
+        for i in 0..30u64 {
+            let t = i as f64 * DT;
+            let hs = [HandInput { uid: 1, landmarks: &l, probs: &palm }, HandInput { uid: 2, landmarks: &l, probs: &palm }];
+            // Hand 2 arrives 3 frames late and both are lost in frames 9-10.
+            let seen: &[HandInput<'_>] = if (9..11).contains(&i) { &[] } else if i < 3 { &hs[..1] } else { &hs };
+            f.push_frame(i, t, &[], seen, &mut out);
+        }
+        f.finish(&mut out);
+        assert_eq!(terms(&out), vec![Terminal::Ten]);
+    }
+
+    #[test]
+    fn a_hand_that_left_does_not_delay_a_palm() {
+        let mut f = DwellFilter::new(DwellConfig::default(), FrameKind::Workspace);
+        let mut out = vec![];
+        let l = lm();
+        let none = onehot(L::None, 0.9);
+        let palm = onehot(L::Palm, 0.9);
+        for i in 0..40u64 {
+            let t = i as f64 * DT;
+            let a = HandInput { uid: 1, landmarks: &l, probs: if i >= 10 { &palm } else { &none } };
+            let b = HandInput { uid: 2, landmarks: &l, probs: &none };
+            // Hand 2 was seen until frame 3 (its track has not timed out yet).
+            let hs = [a, b];
+            f.push_frame(i, t, &[], if i < 4 { &hs } else { &hs[..1] }, &mut out);
+        }
+        f.finish(&mut out);
+        assert_eq!(terms(&out), vec![Terminal::Palm]);
+        assert!(out[0].at_t - 10.0 * DT < 0.3, "no pair wait: latency {}", out[0].at_t - 10.0 * DT);
     }
 
     #[test]
