@@ -53,6 +53,85 @@ pub struct SessionOptions {
     /// x (and MediaPipe's x-scaled z) are multiplied by width/height so that
     /// shapes are not squashed. Overrides a header's `image_width`/`image_height`.
     pub image_size: Option<(f64, f64)>,
+    /// Camera calibration for MediaPipe input: with it, hands are placed in the
+    /// workspace from `landmarks` + `worldLandmarks` (see [`Calibration`]).
+    pub calibration: Option<Calibration>,
+}
+
+/// A calibrated camera for MediaPipe input (`--calibration FILE`):
+/// `{"camera_to_workspace": 4x4, "fx":…, "fy":…, "cx":…, "cy":…, "image_width":…, "image_height":…}`
+/// (intrinsics in pixels). Each hand's metric shape comes from `worldLandmarks`
+/// (metres, hand-centred, camera-aligned axes); its distance from the camera is
+/// estimated by weak perspective (metric spread of the world landmarks over the
+/// spread of the image landmarks in normalised camera coordinates), which places
+/// the hand in the camera frame; the extrinsic then moves it into the workspace.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Calibration {
+    pub camera_to_workspace: nalgebra::Matrix4<f64>,
+    pub fx: f64,
+    pub fy: f64,
+    pub cx: f64,
+    pub cy: f64,
+    pub width: f64,
+    pub height: f64,
+}
+
+impl Calibration {
+    /// Reads a calibration file's JSON text; the error is E0211.
+    pub fn from_json(text: &str) -> Result<Calibration, Diagnostic> {
+        let bad = |m: String| {
+            Diagnostic::unlocated("E0211", Severity::Error, format!("invalid camera calibration: {m}")).with_help(
+                "a calibration file is {\"camera_to_workspace\":[[..4]..4],\"fx\":…,\"fy\":…,\"cx\":…,\"cy\":…,\"image_width\":…,\"image_height\":…} (pixels)",
+            )
+        };
+        let v: Value = serde_json::from_str(text).map_err(|e| bad(format!("not JSON ({e})")))?;
+        let m = parse_matrix(v.get("camera_to_workspace").unwrap_or(&Value::Null)).map_err(bad)?;
+        let num = |k: &str| -> Result<f64, Diagnostic> {
+            match v.get(k).and_then(Value::as_f64) {
+                Some(x) if x.is_finite() && (x > 0.0 || k == "cx" || k == "cy") => Ok(x),
+                _ => Err(bad(format!("`{k}` is missing or not a positive number"))),
+            }
+        };
+        Ok(Calibration {
+            camera_to_workspace: m,
+            fx: num("fx")?,
+            fy: num("fy")?,
+            cx: num("cx")?,
+            cy: num("cy")?,
+            width: num("image_width")?,
+            height: num("image_height")?,
+        })
+    }
+
+    /// Camera-frame landmarks (metres) of one hand from its image-normalised
+    /// and its world landmarks; None when the hand has no extent.
+    pub fn place(&self, image: &Landmarks, world: &Landmarks) -> Option<Landmarks> {
+        let q: Vec<[f64; 2]> =
+            image.iter().map(|p| [(p[0] * self.width - self.cx) / self.fx, (p[1] * self.height - self.cy) / self.fy]).collect();
+        let mean2 = |v: &[[f64; 2]]| {
+            let n = v.len() as f64;
+            v.iter().fold([0.0, 0.0], |a, p| [a[0] + p[0] / n, a[1] + p[1] / n])
+        };
+        let qm = mean2(&q);
+        let wxy: Vec<[f64; 2]> = world.iter().map(|p| [p[0], p[1]]).collect();
+        let wm = mean2(&wxy);
+        let spread = |v: &[[f64; 2]], m: [f64; 2]| v.iter().map(|p| ((p[0] - m[0]).powi(2) + (p[1] - m[1]).powi(2)).sqrt()).sum::<f64>();
+        let (sq, sw) = (spread(&q, qm), spread(&wxy, wm));
+        if !(sq > 1e-12 && sw > 1e-12) {
+            return None;
+        }
+        let d = sw / sq;
+        let mut wz = 0.0;
+        for p in world {
+            wz += p[2] / 21.0;
+        }
+        let centre = [qm[0] * d, qm[1] * d, d];
+        let mut out = [[0.0; 3]; 21];
+        for (o, p) in out.iter_mut().zip(world) {
+            *o = [centre[0] + p[0] - wm[0], centre[1] + p[1] - wm[1], centre[2] + p[2] - wz];
+        }
+        out.iter().flatten().all(|x| x.is_finite()).then_some(out)
+    }
 }
 
 /// Why a frame was skipped.
@@ -318,6 +397,7 @@ pub struct SessionReader<R: BufRead> {
     io_error: Option<String>,
     eof: bool,
     fast: fast::FastFrame,
+    calibration: Option<Calibration>,
 }
 
 /// Why a session could not be read at all.
@@ -357,6 +437,7 @@ impl<R: BufRead> SessionReader<R> {
             io_error: None,
             eof: false,
             fast: fast::FastFrame::default(),
+            calibration: None,
         };
         // First non-blank line.
         let newline = loop {
@@ -395,6 +476,12 @@ impl<R: BufRead> SessionReader<R> {
             r.header.format = InputFormat::MediaPipe;
             r.header.frame = HeaderFrame::Image;
             r.header.image_size = opts.image_size;
+            if let Some(c) = &opts.calibration {
+                r.header.frame = HeaderFrame::Camera;
+                r.header.camera_to_workspace = Some(c.camera_to_workspace);
+                r.header.image_size = None;
+                r.calibration = Some(c.clone());
+            }
             r.pending_line = Some((first, newline));
         } else {
             return Err(r.reject_first(format!(
@@ -762,6 +849,10 @@ impl<R: BufRead> SessionReader<R> {
             Some(Value::Array(a)) => a.as_slice(),
             _ => &[],
         };
+        let worlds = match obj.get("worldLandmarks").or_else(|| obj.get("hand_world_landmarks")) {
+            Some(Value::Array(a)) => a.as_slice(),
+            _ => &[],
+        };
         let mut hands = Vec::with_capacity(hands_v.len());
         for (i, h) in hands_v.iter().enumerate() {
             let lms = match h {
@@ -773,7 +864,21 @@ impl<R: BufRead> SessionReader<R> {
                 Value::Null => return Err(skip(SkipReason::EmptyHand, format!("hand {i} has no landmarks"))),
                 other => return Err(skip(SkipReason::BadField, format!("hand {i} is {}, expected a list of 21 landmarks", type_name(other)))),
             };
-            let landmarks = landmark_list(lms, i, true)?;
+            let mut landmarks = landmark_list(lms, i, true)?;
+            if let Some(cal) = &self.calibration {
+                let world = match worlds.get(i) {
+                    Some(Value::Array(w)) => landmark_list(w, i, true)?,
+                    _ => {
+                        return Err(skip(
+                            SkipReason::BadField,
+                            format!("hand {i} has no `worldLandmarks`, which a calibrated MediaPipe session needs"),
+                        ))
+                    }
+                };
+                landmarks = cal
+                    .place(&landmarks, &world)
+                    .ok_or_else(|| skip(SkipReason::NonFinite, format!("hand {i} cannot be placed (no extent)")))?;
+            }
             for p in lms {
                 if let Value::Object(o) = p {
                     for k in o.keys() {

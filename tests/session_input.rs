@@ -180,7 +180,7 @@ fn image_aspect_ratio_scales_x() {
     let p = frames[0].hands[0].landmarks[2];
     assert!((p[0] - 0.02 * 1280.0 / 720.0).abs() < 1e-12 && (p[1] - 0.04).abs() < 1e-12);
     // The option overrides the header.
-    let opts = SessionOptions { image_size: Some((100.0, 100.0)) };
+    let opts = SessionOptions { image_size: Some((100.0, 100.0)), ..Default::default() };
     let (frames, _, _) = read_opts(&format!("{h}\n{}\n", frame_line(0.0, 0.0)), &opts).unwrap();
     assert!((frames[0].hands[0].landmarks[2][0] - 0.02).abs() < 1e-12);
 }
@@ -303,4 +303,39 @@ proptest! {
             let _ = r.finish();
         }
     }
+}
+
+#[test]
+fn mediapipe_with_calibration_gives_workspace_frames() {
+    use gesturec::session::Calibration;
+    // A hand in camera coordinates (metres), 0.5 m in front of the camera.
+    let world: Vec<[f64; 3]> = (0..21).map(|i| [0.004 * i as f64 - 0.04, 0.003 * (i % 5) as f64 - 0.006, 0.001 * (i % 3) as f64]).collect();
+    let centre = [0.05, -0.02, 0.5];
+    let (fx, fy, cx, cy, w, h) = (600.0, 600.0, 320.0, 240.0, 640.0, 480.0);
+    let wm = world.iter().fold([0.0; 3], |a, p| [a[0] + p[0] / 21.0, a[1] + p[1] / 21.0, a[2] + p[2] / 21.0]);
+    let cam: Vec<[f64; 3]> = world.iter().map(|p| [centre[0] + p[0] - wm[0], centre[1] + p[1] - wm[1], centre[2] + p[2] - wm[2]]).collect();
+    // Weak-perspective image of the hand (all points at the centre's depth).
+    let img: Vec<[f64; 2]> = cam.iter().map(|p| [(fx * p[0] / centre[2] + cx) / w, (fy * p[1] / centre[2] + cy) / h]).collect();
+    let obj = |v: &[[f64; 3]]| v.iter().map(|p| format!(r#"{{"x":{},"y":{},"z":{}}}"#, p[0], p[1], p[2])).collect::<Vec<_>>().join(",");
+    let img3: Vec<[f64; 3]> = img.iter().map(|p| [p[0], p[1], 0.0]).collect();
+    let line = format!(r#"{{"timestampMs":0,"landmarks":[[{}]],"worldLandmarks":[[{}]]}}"#, obj(&img3), obj(&world));
+    let cal = Calibration::from_json(
+        r#"{"camera_to_workspace":[[1,0,0,0.4],[0,-1,0,0],[0,0,-1,0.8],[0,0,0,1]],"fx":600,"fy":600,"cx":320,"cy":240,"image_width":640,"image_height":480}"#,
+    )
+    .unwrap();
+    let opts = SessionOptions { calibration: Some(cal), ..Default::default() };
+    let (frames, _, d) = read_opts(&format!("{line}\n"), &opts).unwrap();
+    assert!(d.is_empty(), "{d:?}");
+    assert_eq!(frames[0].kind, FrameKind::Workspace);
+    for (got, c) in frames[0].hands[0].landmarks.iter().zip(&cam) {
+        let want = [c[0] + 0.4, -c[1], 0.8 - c[2]];
+        for k in 0..3 {
+            assert!((got[k] - want[k]).abs() < 1e-6, "{got:?} vs {want:?}");
+        }
+    }
+    // Without worldLandmarks a calibrated session skips the frame (E0207).
+    let bare = format!(r#"{{"timestampMs":0,"landmarks":[[{}]]}}"#, obj(&img3));
+    let opts2 = SessionOptions { calibration: opts.calibration.clone(), ..Default::default() };
+    assert!(matches!(read_opts(&format!("{bare}\n"), &opts2), Err(SessionError::Rejected(d)) if d.iter().any(|d| d.code == "E0207")));
+    assert_eq!(Calibration::from_json("{}").unwrap_err().code, "E0211");
 }

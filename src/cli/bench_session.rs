@@ -99,7 +99,7 @@ pub fn run(a: BenchSessionArgs) -> Result<(), Failure> {
     }
     let size = std::fs::metadata(&path).map_err(|e| Failure::io(&path, e))?.len();
     let mut clf = load_classifier(a.model.model.as_deref())?;
-    let opts = a.dwell.options(&a.model);
+    let opts = a.dwell.options(&a.model)?;
     let f = std::fs::File::open(&path).map_err(|e| Failure::io(&path, e))?;
     let probe = Probe { inner: f, bytes: 0, next: 0, every: (size / 10).max(1), samples: Vec::new() };
     let mut reader = std::io::BufReader::with_capacity(1 << 16, probe);

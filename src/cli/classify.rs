@@ -55,7 +55,7 @@ pub fn run(a: ClassifyArgs) -> Result<(), Failure> {
     let mut clf = load_classifier(a.model.model.as_deref())?;
     let reader = open_session(&a.session)?;
     let opts = PipelineOptions {
-        session: gesturec::session::SessionOptions { image_size: a.model.image_size },
+        session: a.model.session_options()?,
         track: gesturec::track::TrackConfig { gate: a.track_gate, timeout: a.track_timeout },
         batch: a.model.batch,
         ..PipelineOptions::default()

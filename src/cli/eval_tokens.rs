@@ -42,7 +42,7 @@ fn fail(e: EvalError) -> Failure {
 
 pub fn run(a: EvalTokensArgs) -> Result<(), Failure> {
     let mut clf = load_classifier(a.model.model.as_deref())?;
-    let opts = a.dwell.options(&a.model);
+    let opts = a.dwell.options(&a.model)?;
     let scene = eval_scene();
     let tol = Tolerance::default();
     let mut exact = 0u64;

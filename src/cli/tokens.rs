@@ -28,9 +28,34 @@ pub struct ModelArgs {
     /// overrides the header's image_width/image_height).
     #[arg(long, value_name = "WxH", value_parser = parse_size)]
     pub image_size: Option<(f64, f64)>,
+    /// Camera calibration for MediaPipe input (JSON: camera_to_workspace, fx, fy, cx, cy,
+    /// image_width, image_height): places hands in the workspace from landmarks + worldLandmarks,
+    /// so tokens get metric payloads (docs/session.md).
+    #[arg(long, value_name = "FILE")]
+    pub calibration: Option<PathBuf>,
     /// Hand rows per classifier call.
     #[arg(long, default_value_t = 256)]
     pub batch: usize,
+}
+
+impl ModelArgs {
+    /// The session reader's options (reads the calibration file).
+    pub fn session_options(&self) -> Result<SessionOptions, Failure> {
+        let calibration = match &self.calibration {
+            Some(p) => {
+                let text = std::fs::read_to_string(p).map_err(|e| Failure::io(p, e))?;
+                match gesturec::session::Calibration::from_json(&text) {
+                    Ok(c) => Some(c),
+                    Err(d) => {
+                        report(&Diagnostics::one(d), &p.display().to_string());
+                        return Err(Failure::Rejected);
+                    }
+                }
+            }
+            None => None,
+        };
+        Ok(SessionOptions { image_size: self.image_size, calibration })
+    }
 }
 
 /// The dwell filter's and the tracker's options (defaults in docs/session.md).
@@ -66,9 +91,9 @@ pub struct DwellArgs {
 }
 
 impl DwellArgs {
-    pub fn options(&self, m: &ModelArgs) -> PipelineOptions {
-        PipelineOptions {
-            session: SessionOptions { image_size: m.image_size },
+    pub fn options(&self, m: &ModelArgs) -> Result<PipelineOptions, Failure> {
+        Ok(PipelineOptions {
+            session: m.session_options()?,
             track: TrackConfig { gate: self.track_gate, timeout: self.track_timeout },
             dwell: DwellConfig {
                 window: self.window,
@@ -80,7 +105,7 @@ impl DwellArgs {
                 pair_wait: self.pair_wait,
             },
             batch: m.batch,
-        }
+        })
     }
 }
 
@@ -143,7 +168,7 @@ pub fn session_tokens(path: &Path, model: &ModelArgs, dwell: &DwellArgs, quiet: 
     let name = path.display().to_string();
     let mut clf = load_classifier(model.model.as_deref())?;
     let reader = open_session(path)?;
-    match gesturec::pipeline::tokens_from_reader(reader, &name, clf.as_mut(), &dwell.options(model)) {
+    match gesturec::pipeline::tokens_from_reader(reader, &name, clf.as_mut(), &dwell.options(model)?) {
         Ok(out) => {
             report(&out.warnings, &name);
             if !quiet {
@@ -177,7 +202,7 @@ pub fn is_session_file(path: &Path) -> Result<bool, Failure> {
 /// For `gesturec compile`: a session's tokens with the built-in model and the
 /// default dwell settings (warnings and the summary go to stderr).
 pub fn session_tokens_default(path: &Path) -> Result<Vec<gesturec::token::Token>, Failure> {
-    let model = ModelArgs { model: None, image_size: None, batch: 256 };
+    let model = ModelArgs { model: None, image_size: None, calibration: None, batch: 256 };
     let d = DwellConfig::default();
     let t = TrackConfig::default();
     let dwell = DwellArgs {
