@@ -6,8 +6,13 @@
 //! Must never: hold pipeline logic (that lives in the library's stage modules)
 //! or panic on bad input.
 
+mod bench_session;
+mod classify;
 mod compile;
+mod eval_classifier;
+mod eval_tokens;
 mod synth;
+mod tokens;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -30,6 +35,16 @@ pub enum Command {
     Synth(synth::SynthArgs),
     /// Write a synthetic session of idle and thinking motion with no intended gesture.
     SynthIdle(synth::SynthIdleArgs),
+    /// Measure the pose classifier on held-out synthetic hands: accuracy, latency, throughput.
+    EvalClassifier(eval_classifier::EvalClassifierArgs),
+    /// Print a landmark session's gesture tokens as `.gest` text (times in comments).
+    Tokens(tokens::TokensArgs),
+    /// Write per-frame, per-hand pose probabilities of a landmark session as JSON lines.
+    Classify(classify::ClassifyArgs),
+    /// Measure token accuracy, latency and false tokens on synthesized sessions.
+    EvalTokens(eval_tokens::EvalTokensArgs),
+    /// Measure the landmark pipeline's throughput and memory on a long synthesized session.
+    BenchSession(bench_session::BenchSessionArgs),
 }
 
 /// A failure of a subcommand, mapped to the exit code.
@@ -61,6 +76,11 @@ pub fn main() -> ExitCode {
         Command::SynthPoses(a) => synth::run_poses(a),
         Command::Synth(a) => synth::run_session(a),
         Command::SynthIdle(a) => synth::run_idle(a),
+        Command::EvalClassifier(a) => eval_classifier::run(a),
+        Command::Tokens(a) => tokens::run(a),
+        Command::Classify(a) => classify::run(a),
+        Command::EvalTokens(a) => eval_tokens::run(a),
+        Command::BenchSession(a) => bench_session::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
