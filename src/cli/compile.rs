@@ -9,6 +9,7 @@ use clap::{Args, ValueEnum};
 use gesturec::diagnostics::{render_all, Diagnostics, Source};
 use gesturec::ast::Program;
 use gesturec::token::{tokens_to_gest, Token};
+use super::tokens::{is_session_file, session_tokens, DwellArgs, ModelArgs};
 use std::path::{Path, PathBuf};
 
 #[derive(Args, Debug)]
@@ -35,6 +36,8 @@ pub struct CompileArgs {
     /// Write the output to this file instead of stdout.
     #[arg(short, long)]
     pub output: Option<PathBuf>,
+    #[command(flatten)]
+    pub session: SessionArgs,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -57,21 +60,67 @@ pub enum Format {
     Json,
 }
 
-/// The input's text and how to render diagnostics about it.
+/// A program's input: a `.gest` script (its text), or a landmark session
+/// (already turned into tokens by the streaming pipeline).
 pub struct Input {
     pub name: String,
-    pub text: String,
+    pub kind: InputKind,
+}
+
+pub enum InputKind {
+    Script { text: String },
+    Session { tokens: Vec<Token> },
 }
 
 impl Input {
+    /// How to render diagnostics about this input (line and column, or frames and times).
     pub fn source(&self) -> Source<'_> {
-        Source::Script { name: &self.name, text: &self.text }
+        match &self.kind {
+            InputKind::Script { text } => Source::Script { name: &self.name, text },
+            InputKind::Session { .. } => Source::Session { name: &self.name },
+        }
+    }
+
+    /// The script text (empty for a session).
+    pub fn text(&self) -> &str {
+        match &self.kind {
+            InputKind::Script { text } => text,
+            InputKind::Session { .. } => "",
+        }
+    }
+
+    /// The input's tokens; lexer errors of a script are printed and reject it.
+    pub fn tokens(&self) -> Result<Vec<Token>, Failure> {
+        match &self.kind {
+            InputKind::Script { text } => gesturec::lexer::lex(text).map_err(|ds| {
+                report(&ds, self.source());
+                Failure::Rejected
+            }),
+            InputKind::Session { tokens } => Ok(tokens.clone()),
+        }
     }
 }
 
-pub fn read_input(path: &Path) -> Result<Input, Failure> {
+/// Options for landmark-session inputs (the model and the dwell filter).
+#[derive(Args, Debug, Clone)]
+#[command(next_help_heading = "Landmark sessions")]
+pub struct SessionArgs {
+    #[command(flatten)]
+    pub model: ModelArgs,
+    #[command(flatten)]
+    pub dwell: DwellArgs,
+}
+
+/// Reads an input: a landmark session (told by content) is streamed through
+/// the pipeline into tokens; anything else is read as a `.gest` script.
+pub fn read_input(path: &Path, session: &SessionArgs) -> Result<Input, Failure> {
+    let name = path.display().to_string();
+    if is_session_file(path)? {
+        let out = session_tokens(path, &session.model, &session.dwell, false)?;
+        return Ok(Input { name, kind: InputKind::Session { tokens: out.tokens } });
+    }
     let text = std::fs::read_to_string(path).map_err(|e| Failure::io(path, e))?;
-    Ok(Input { name: path.display().to_string(), text })
+    Ok(Input { name, kind: InputKind::Script { text } })
 }
 
 /// Prints diagnostics to stderr.
@@ -91,17 +140,10 @@ pub fn read_scene(path: &Path) -> Result<gesturec::scene::Scene, Failure> {
     })
 }
 
-/// The program of an input (a `.gest` script for now; the session front end slots in here),
-/// with its diagnostics printed. Warnings are printed, errors reject the input.
+/// The program of an input (script or session), with its diagnostics printed.
+/// Warnings are printed, errors reject the input.
 pub fn program_from_input(input: &Input) -> Result<Program, Failure> {
-    let tokens: Vec<Token> = match gesturec::lexer::lex(&input.text) {
-        Ok(t) => t,
-        Err(ds) => {
-            report(&ds, input.source());
-            return Err(Failure::Rejected);
-        }
-    };
-    let parsed = gesturec::parser::parse(tokens);
+    let parsed = gesturec::parser::parse(input.tokens()?);
     report(&parsed.diagnostics, input.source());
     match parsed.program {
         Some(p) if !parsed.diagnostics.has_errors() => Ok(p),
@@ -114,7 +156,7 @@ pub fn compile_input(input: &Input, program: &Program, scene: &gesturec::scene::
     match gesturec::compile(program, scene) {
         Ok((mut ir, warnings)) => {
             report(&warnings, input.source());
-            ir.annotate_lines(&input.text);
+            ir.annotate_lines(input.text());
             Ok(ir)
         }
         Err(ds) => {
@@ -131,16 +173,9 @@ pub fn run(args: CompileArgs) -> Result<(), Failure> {
             "`--emit ir`, `bt` and `listing` need the scene the gestures point into: add `--scene SCENE.json`".into(),
         ));
     }
-    let input = read_input(&args.input)?;
+    let input = read_input(&args.input, &args.session)?;
     if emit == Emit::Tokens {
-        let tokens: Vec<Token> = match gesturec::lexer::lex(&input.text) {
-            Ok(t) => t,
-            Err(ds) => {
-                report(&ds, input.source());
-                return Err(Failure::Rejected);
-            }
-        };
-        return write_output(args.output.as_deref(), &tokens_to_gest(&tokens, true));
+        return write_output(args.output.as_deref(), &tokens_to_gest(&input.tokens()?, true));
     }
     let scene = match &args.scene {
         Some(p) => Some(read_scene(p)?),

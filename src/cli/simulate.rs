@@ -7,7 +7,8 @@
 //! Exit 1 on a compile or runtime error.
 //! Must never: implement a stage itself; it only chains library calls.
 
-use super::compile::{compile_input, program_from_input, read_input, read_scene, report};
+use super::compile::{compile_input, program_from_input, read_input, read_scene, report, Input, SessionArgs};
+use gesturec::diagnostics::Source;
 use super::{write_output, Failure};
 use clap::Args;
 use gesturec::simulate::{self, SimOptions};
@@ -29,20 +30,39 @@ pub struct SimulateArgs {
     /// Stop a while loop with a runtime error (E0502) after this many iterations.
     #[arg(long, default_value_t = 100)]
     pub max_iterations: u64,
+    #[command(flatten)]
+    pub session: SessionArgs,
+}
+
+/// The text of `path` when it is a gesturec-ir file (run as it is), else None.
+fn read_ir_file(path: &std::path::Path) -> Result<Option<String>, Failure> {
+    use std::io::Read;
+    let mut f = std::fs::File::open(path).map_err(|e| Failure::io(path, e))?;
+    let mut head = [0u8; 256];
+    let n = f.read(&mut head).map_err(|e| Failure::io(path, e))?;
+    let head = String::from_utf8_lossy(&head[..n]);
+    if !(head.trim_start().starts_with('{') && head.contains("gesturec-ir")) {
+        return Ok(None);
+    }
+    std::fs::read_to_string(path).map(Some).map_err(|e| Failure::io(path, e))
 }
 
 pub fn run(args: SimulateArgs) -> Result<(), Failure> {
-    let input = read_input(&args.input)?;
     let scene = read_scene(&args.scene)?;
-    let is_ir = input.text.trim_start().starts_with('{') && input.text.contains("gesturec-ir");
-    let ir = if is_ir {
-        gesturec::ir::Program::from_json(&input.text).map_err(|ds| {
-            report(&ds, input.source());
-            Failure::Rejected
-        })?
-    } else {
-        let program = program_from_input(&input)?;
-        compile_input(&input, &program, &scene)?
+    let name = args.input.display().to_string();
+    let (ir, input) = match read_ir_file(&args.input)? {
+        Some(text) => {
+            let ir = gesturec::ir::Program::from_json(&text).map_err(|ds| {
+                report(&ds, Source::Script { name: &name, text: &text });
+                Failure::Rejected
+            })?;
+            (ir, None)
+        }
+        None => {
+            let input = read_input(&args.input, &args.session)?;
+            let program = program_from_input(&input)?;
+            (compile_input(&input, &program, &scene)?, Some(input))
+        }
     };
     let opts = SimOptions { max_iterations: args.max_iterations, ..SimOptions::default() };
     match simulate::run(&ir, &scene, &opts) {
@@ -55,7 +75,9 @@ pub fn run(args: SimulateArgs) -> Result<(), Failure> {
             write_output(args.output.as_deref(), &(out.final_scene.to_json() + "\n"))
         }
         Err(ds) => {
-            report(&ds, input.source());
+            // Spans of an IR file point into the script it was compiled from, which is not here.
+            let source = input.as_ref().map_or(Source::Session { name: &name }, Input::source);
+            report(&ds, source);
             Err(Failure::Rejected)
         }
     }
