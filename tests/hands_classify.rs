@@ -1,0 +1,68 @@
+//! The ONNX pose classifier (src/classify.rs) on synthetic hands.
+use gesturec::classify::{argmax, OnnxClassifier, EMBEDDED_MODEL};
+use gesturec::normalise::{features_into, FEATURE_LEN};
+use gesturec::pose::{PoseClassifier, PoseLabel};
+use gesturec::synth::{sample_pose, PoseSetConfig, Sizes, Variant};
+
+fn accuracy_per_label(clf: &mut OnnxClassifier, only: Option<Variant>, seed: u64) -> Vec<(PoseLabel, usize, usize)> {
+    let cfg = PoseSetConfig { seed, sizes: Sizes::HeldOut, image_fraction: 0.5, only };
+    let n = 13 * 20;
+    let mut f = vec![0.0f32; n * FEATURE_LEN];
+    let mut labels = Vec::new();
+    for i in 0..n {
+        let s = sample_pose(&cfg, i as u64);
+        assert!(features_into(&s.landmarks, s.up, &mut f[i * FEATURE_LEN..(i + 1) * FEATURE_LEN]));
+        labels.push(s.label);
+    }
+    let p = clf.classify_batch(&f, n).unwrap();
+    let mut out: Vec<(PoseLabel, usize, usize)> = PoseLabel::ALL.iter().map(|l| (*l, 0, 0)).collect();
+    for (i, l) in labels.iter().enumerate() {
+        let row = &p[i * PoseLabel::COUNT..(i + 1) * PoseLabel::COUNT];
+        let s: f32 = row.iter().sum();
+        assert!((s - 1.0).abs() < 1e-3, "probabilities sum to {s}");
+        out[l.index()].2 += 1;
+        if argmax(row) == *l {
+            out[l.index()].1 += 1;
+        }
+    }
+    out
+}
+
+#[test]
+fn embedded_model_classifies_every_label() {
+    let mut clf = OnnxClassifier::embedded().unwrap();
+    assert_eq!(clf.feature_len(), FEATURE_LEN);
+    for (l, ok, n) in accuracy_per_label(&mut clf, None, 777) {
+        assert!(ok * 10 >= n * 9, "{l:?}: {ok}/{n}");
+    }
+}
+
+#[test]
+fn image_frame_and_mirrored_hands_classify_too() {
+    let mut clf = OnnxClassifier::embedded().unwrap();
+    for v in [Variant::Image, Variant::ImageMirrored] {
+        let r = accuracy_per_label(&mut clf, Some(v), 778);
+        let ok: usize = r.iter().map(|x| x.1).sum();
+        let n: usize = r.iter().map(|x| x.2).sum();
+        assert!(ok * 100 >= n * 95, "{v:?}: {ok}/{n}");
+    }
+}
+
+#[test]
+fn model_file_loads_and_shapes_are_checked() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/models/gesture_mlp.onnx");
+    let mut clf = OnnxClassifier::load(path).unwrap();
+    assert!(clf.classify_batch(&[0.0; 5], 1).is_err());
+    assert_eq!(clf.classify_batch(&[], 0).unwrap().len(), 0);
+    assert!(OnnxClassifier::load("/nonexistent/model.onnx").is_err());
+}
+
+#[test]
+fn a_model_for_another_feature_version_is_refused() {
+    let needle = b"feature_version\x12\x011";
+    let pos = EMBEDDED_MODEL.windows(needle.len()).position(|w| w == needle).expect("metadata entry present");
+    let mut bytes = EMBEDDED_MODEL.to_vec();
+    bytes[pos + needle.len() - 1] = b'9';
+    let err = OnnxClassifier::from_bytes(&bytes, "patched").unwrap_err().to_string();
+    assert!(err.contains("E0603"), "{err}");
+}
