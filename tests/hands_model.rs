@@ -31,7 +31,8 @@ fn every_label_gives_finite_hands_within_joint_limits() {
                 let c = f.clamp();
                 assert_eq!(*f, c, "{label:?}: a finger outside its joint limits");
             }
-            let rot = sample_orientation(&mut rng, &an, &art, label, side, rng.chance(0.5));
+            let left = rng.chance(0.5);
+            let rot = sample_orientation(&mut rng, &an, &art, label, side, left);
             let h = Hand { anatomy: an.clone(), art, wrist: [0.4, 0.0, 0.2], rot, left: false };
             let lm = h.landmarks();
             assert!(lm.iter().flatten().all(|v| v.is_finite()));

@@ -95,7 +95,7 @@ fn header_frames_and_times() {
     assert!(frames.windows(2).all(|w| w[1].0 > w[0].0), "time must increase");
     let last = frames.last().unwrap().0;
     assert!((last * 30.0 - (rep.frames - 1) as f64).abs() < 1.5 || rep.dropped > 0);
-    assert_eq!(rep.tokens.len(), 13);
+    assert_eq!(rep.tokens.len(), 14);
     for t in &rep.tokens {
         let held = (t.frame_end - t.frame_start + 1) as f64 / 30.0;
         assert!((0.38..=1.55).contains(&held), "{} held {held} s", t.token);
