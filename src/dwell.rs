@@ -52,7 +52,7 @@ pub struct DwellConfig {
 
 impl Default for DwellConfig {
     fn default() -> Self {
-        DwellConfig { window: 0.1, threshold: 0.6, dwell: 0.2, release: 0.3, min_frames: 3, two_hand: true, pair_wait: 0.3 }
+        DwellConfig { window: 0.1, threshold: 0.75, dwell: 0.3, release: 0.3, min_frames: 3, two_hand: true, pair_wait: 0.3 }
     }
 }
 
@@ -531,22 +531,22 @@ mod tests {
 
     #[test]
     fn stable_pose_gives_one_token_and_longer_hold_still_one() {
-        assert_eq!(terms(&run(&[(L::None, 5), (L::Two, 15), (L::None, 5)])), vec![Terminal::Two]);
+        assert_eq!(terms(&run(&[(L::None, 5), (L::Two, 20), (L::None, 5)])), vec![Terminal::Two]);
         assert_eq!(terms(&run(&[(L::None, 5), (L::Two, 200), (L::None, 5)])), vec![Terminal::Two]);
     }
 
     #[test]
     fn leave_and_come_back_gives_a_second_token() {
-        let e = run(&[(L::Ily, 15), (L::None, 8), (L::Ily, 15)]);
+        let e = run(&[(L::Ily, 20), (L::None, 8), (L::Ily, 20)]);
         assert_eq!(terms(&e), vec![Terminal::Loop, Terminal::Loop]);
         // A one-frame dropout of the probability does not re-arm.
-        let e = run(&[(L::Ily, 15), (L::None, 1), (L::Ily, 15)]);
+        let e = run(&[(L::Ily, 20), (L::None, 1), (L::Ily, 20)]);
         assert_eq!(terms(&e), vec![Terminal::Loop]);
     }
 
     #[test]
     fn direct_change_of_pose_gives_both() {
-        assert_eq!(terms(&run(&[(L::ThumbUp, 15), (L::ThumbDown, 15)])), vec![Terminal::Yes, Terminal::No]);
+        assert_eq!(terms(&run(&[(L::ThumbUp, 20), (L::ThumbDown, 20)])), vec![Terminal::Yes, Terminal::No]);
     }
 
     #[test]
@@ -573,8 +573,9 @@ mod tests {
         let Span::Session { frame_start, frame_end, t_start, t_end } = e[0].token.span else { panic!("session span") };
         assert!(frame_start >= 10 && frame_end > frame_start);
         assert!(t_end - t_start >= DwellConfig::default().dwell - 1e-9);
-        // Latency from onset (frame 10) stays well under 300 ms.
-        assert!(e[0].at_t - 10.0 * DT < 0.3, "latency {}", e[0].at_t - 10.0 * DT);
+        // Latency from onset (frame 10): the dwell time plus the few frames the window needs.
+        let cfg = DwellConfig::default();
+        assert!(e[0].at_t - 10.0 * DT < cfg.dwell + cfg.window + 2.0 * DT, "latency {}", e[0].at_t - 10.0 * DT);
     }
 
     fn two_hands(la: PoseLabel, lb: PoseLabel, offset: usize, n: usize) -> Vec<Emitted> {
@@ -633,7 +634,8 @@ mod tests {
         }
         f.finish(&mut out);
         assert_eq!(terms(&out), vec![Terminal::Palm]);
-        assert!(out[0].at_t - 10.0 * DT < 0.3, "no pair wait: latency {}", out[0].at_t - 10.0 * DT);
+        let cfg = DwellConfig::default();
+        assert!(out[0].at_t - 10.0 * DT < cfg.dwell + cfg.window + 2.0 * DT, "no pair wait: latency {}", out[0].at_t - 10.0 * DT);
     }
 
     #[test]

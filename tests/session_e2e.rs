@@ -1,0 +1,39 @@
+//! End to end with the trained model: `synth` of a script → session → tokens
+//! equal the script's tokens (terminals exactly, payloads within tolerance),
+//! for a few scripts and seeds; and `classify`-style use on image frames.
+
+use gesturec::classify::OnnxClassifier;
+use gesturec::pipeline::eval::{compare, eval_scene, Tolerance};
+use gesturec::pipeline::{tokens_from_reader, PipelineOptions};
+use gesturec::synth::{synth_session_from_script, SessionConfig};
+
+const SCRIPTS: [&str; 3] = [
+    "loop palm (0.42, 0.10)\n  branch pinch 0.04\n    point @cube_small\n    point @box\n  end\nend\n",
+    "loop\n  point @ball point (0.3, 0.0)\nend\nten two yes\n",
+    "branch yes\n  point @cyl three undo point @plate\nend\nbranch no\n  point @box point @cube_large\nend\n",
+];
+
+#[test]
+fn synthesized_scripts_give_their_tokens() {
+    let scene = eval_scene();
+    let mut clf = OnnxClassifier::embedded().expect("built-in model");
+    let mut exact = 0;
+    let mut total = 0;
+    for (k, script) in SCRIPTS.iter().enumerate() {
+        for seed in [11u64, 12] {
+            let expected = gesturec::lexer::lex(script).unwrap();
+            let mut buf = Vec::new();
+            let rep = synth_session_from_script(script, Some(&scene), &SessionConfig::new(seed), &mut buf).unwrap();
+            let out = tokens_from_reader(&buf[..], "e2e", &mut clf, &PipelineOptions::default()).unwrap();
+            let o = compare(k as u64, script, &expected, &rep.tokens, &out.tokens, &out.emitted_at, &scene, &Tolerance::default());
+            eprintln!("script {k} seed {seed}: {:?}", o.problems);
+            total += 1;
+            if o.exact() {
+                exact += 1;
+            }
+        }
+    }
+    // The evaluation (docs/session.md) measures >= 98% on 200 sessions; here a
+    // small sample must be (nearly) all exact.
+    assert!(exact + 1 >= total, "{exact}/{total} exact");
+}
