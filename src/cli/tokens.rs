@@ -198,23 +198,3 @@ pub fn is_session_file(path: &Path) -> Result<bool, Failure> {
     let n = f.read(&mut head).map_err(|e| Failure::io(path, e))?;
     Ok(gesturec::pipeline::looks_like_session(&String::from_utf8_lossy(&head[..n])))
 }
-
-/// For `gesturec compile`: a session's tokens with the built-in model and the
-/// default dwell settings (warnings and the summary go to stderr).
-pub fn session_tokens_default(path: &Path) -> Result<Vec<gesturec::token::Token>, Failure> {
-    let model = ModelArgs { model: None, image_size: None, calibration: None, batch: 256 };
-    let d = DwellConfig::default();
-    let t = TrackConfig::default();
-    let dwell = DwellArgs {
-        window: d.window,
-        threshold: d.threshold,
-        dwell: d.dwell,
-        release: d.release,
-        min_frames: d.min_frames,
-        pair_wait: d.pair_wait,
-        no_two_hand: !d.two_hand,
-        track_gate: t.gate,
-        track_timeout: t.timeout,
-    };
-    Ok(session_tokens(path, &model, &dwell, false)?.tokens)
-}
