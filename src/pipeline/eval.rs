@@ -351,17 +351,7 @@ pub fn eval_idle(seed: u64, seconds: f64, clf: &mut dyn PoseClassifier, opts: &P
 
 /// The median of a list (0 when empty).
 pub fn median(v: &[f64]) -> f64 {
-    let mut v = v.to_vec();
-    if v.is_empty() {
-        return 0.0;
-    }
-    v.sort_by(|a, b| a.total_cmp(b));
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
+    crate::dwell::median(&mut v.to_vec())
 }
 
 #[cfg(test)]
