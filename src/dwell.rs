@@ -9,7 +9,8 @@
 //! probability below [`DwellConfig::release`], another label stable, or the
 //! track ended). Brief poses and in-between shapes emit nothing. Two hands in
 //! `palm` at once give TEN, two `fist` UNDO (never also the one-hand tokens).
-//! Payloads are measured over the stable window with medians: the pointing ray
+//! Payloads are measured over the stable window with trimmed means (the middle
+//! half of the values, robust to outlier landmarks): the pointing ray
 //! (origin landmark 5, direction 7 − 5), the palm centre on the table (x, y),
 //! the pinch width (landmarks 4 to 8) — in workspace frames only.
 //! Must never: use handedness labels, assume a metric scale for image frames
@@ -207,6 +208,18 @@ pub(crate) fn median(v: &mut [f64]) -> f64 {
     }
 }
 
+/// The mean of the middle half of `v` (sorted in place; the median for fewer than 4
+/// values): robust to outlier landmarks like a median, less noisy on jitter.
+pub(crate) fn trimmed_mean(v: &mut [f64]) -> f64 {
+    if v.len() < 4 {
+        return median(v);
+    }
+    v.sort_by(f64::total_cmp);
+    let k = v.len() / 4;
+    let mid = &v[k..v.len() - k];
+    mid.iter().sum::<f64>() / mid.len() as f64
+}
+
 fn round(x: f64, digits: i32) -> f64 {
     let f = 10f64.powi(digits);
     let r = (x * f).round() / f;
@@ -233,11 +246,11 @@ fn sample(lm: &Landmarks) -> Sample {
     Sample { origin: o, dir, centre: c, width }
 }
 
-/// The payload of `label` measured over `samples` (component-wise medians).
+/// The payload of `label` measured over `samples` (component-wise trimmed means).
 fn payload(label: PoseLabel, samples: &[Sample]) -> Payload {
     let col = |f: &dyn Fn(&Sample) -> f64| {
         let mut v: Vec<f64> = samples.iter().map(f).collect();
-        median(&mut v)
+        trimmed_mean(&mut v)
     };
     match label {
         PoseLabel::Point => {
@@ -645,12 +658,12 @@ mod tests {
     }
 
     #[test]
-    fn payloads_are_medians_over_the_window() {
+    fn payloads_are_robust_means_over_the_window() {
         let mut f = DwellFilter::new(DwellConfig::default(), FrameKind::Workspace);
         let mut out = vec![];
         for i in 0..20u64 {
             let mut l = lm();
-            // An outlier landmark in one frame must not move the median.
+            // An outlier landmark in one frame must not move the payload.
             if i == 3 {
                 l[INDEX_MCP] = [5.0, 5.0, 5.0];
                 l[INDEX_TIP] = [3.0, 0.0, 0.0];

@@ -593,9 +593,21 @@ pub fn sample_articulation(rng: &mut Rng, an: &Anatomy, label: PoseLabel) -> (Ar
 }
 
 fn sample_none(rng: &mut Rng, an: &Anatomy) -> (Articulation, bool) {
+    let kind = rng.below(6);
+    sample_none_kind(rng, an, kind)
+}
+
+/// A relaxed `none` shape: a flexion cascade, every finger half flexed, or a loose open
+/// hand (never a mix or an in-between shape that could be near a pose).
+pub fn sample_relaxed(rng: &mut Rng, an: &Anatomy) -> Articulation {
+    let kind = [0, 1, 5][rng.below(3)];
+    sample_none_kind(rng, an, kind).0
+}
+
+fn sample_none_kind(rng: &mut Rng, an: &Anatomy, kind: usize) -> (Articulation, bool) {
     use FingerState::{Curled as C, Extended as E, Half as H};
     let spread = rng.range(0.2, 1.0);
-    match rng.below(6) {
+    match kind {
         // Relaxed hand: a flexion cascade from index to pinky.
         0 => {
             let base = rng.range(15.0, 40.0);

@@ -103,10 +103,12 @@ pub struct PoseSample {
     pub up: [f64; 3],
 }
 
-/// The label of sample `index` (balanced; `none` gets two shares of thirteen).
+/// The label of sample `index` (balanced; `none` gets four shares of fifteen: relaxed,
+/// in-between and near-miss shapes in any orientation, and the resting and thinking hands
+/// of the session synthesizer).
 pub fn label_of(index: u64) -> PoseLabel {
-    let k = (index % 13) as usize;
-    if k == 12 {
+    let k = (index % 15) as usize;
+    if k >= 12 {
         PoseLabel::None
     } else {
         PoseLabel::ALL[k]
@@ -130,9 +132,17 @@ pub fn sample_pose(cfg: &PoseSetConfig, index: u64) -> PoseSample {
     });
     let palm = cfg.sizes.sample(&mut rng);
     let anatomy = Anatomy::sample(&mut rng, palm);
-    let (art, sideways) = sample_articulation(&mut rng, &anatomy, label);
     let left = rng.chance(0.5);
-    let rot = sample_orientation(&mut rng, &anatomy, &art, label, sideways, left);
+    let (art, rot) = match (label, rng.below(20)) {
+        // A resting hand (fingers forward, palm down) or a thinking one (at the chin).
+        (PoseLabel::None, 0..=6) => (rest_shape(&mut rng, &anatomy), rest_orientation(&mut rng)),
+        (PoseLabel::None, 7..=11) => (rest_shape(&mut rng, &anatomy), thinking_orientation(&mut rng)),
+        _ => {
+            let (art, sideways) = sample_articulation(&mut rng, &anatomy, label);
+            let rot = sample_orientation(&mut rng, &anatomy, &art, label, sideways, left);
+            (art, rot)
+        }
+    };
     let wrist = [rng.range(0.1, 0.7), rng.range(-0.4, 0.4), rng.range(0.05, 0.5)];
     let hand = Hand { anatomy, art, wrist, rot, left };
     let mut lm = hand.landmarks();
@@ -238,6 +248,33 @@ fn write_landmarks(line: &mut String, lm: &Landmarks) {
 // Geometry against the scene.
 
 /// Where a ray first enters an object's box (the distance along the unit direction), if it does.
+/// Distance from `p` to the box of `o` (0 inside).
+pub fn point_box_distance(p: V3, o: &Object) -> f64 {
+    let r = crate::handmodel::quat_to_mat(o.quaternion());
+    let l = mat_vec(&crate::handmodel::transpose(&r), sub(p, o.center));
+    let e: V3 = [0, 1, 2].map(|k| (l[k].abs() - o.size[k] / 2.0).max(0.0));
+    norm(e)
+}
+
+/// How closely the ray `origin + t·dir`, `t` in `[0, t_max]`, passes the boxes of the
+/// scene's objects other than `except` (metres, sampled every 5 mm; infinity without
+/// other objects).
+pub fn ray_clearance(scene: &Scene, origin: V3, dir: V3, t_max: f64, except: Option<&str>) -> f64 {
+    let steps = (t_max.max(0.0) / 0.005).ceil() as usize;
+    let mut best = f64::INFINITY;
+    for o in scene.objects.iter().filter(|o| Some(o.id.as_str()) != except) {
+        for k in 0..=steps {
+            let t = (k as f64 * 0.005).min(t_max);
+            best = best.min(point_box_distance(add(origin, scale(dir, t)), o));
+        }
+    }
+    best
+}
+
+/// A deliberate pointing ray passes other objects with at least this clearance (metres),
+/// as a person points so that the target is unambiguous.
+pub const POINT_CLEARANCE: f64 = 0.025;
+
 pub fn ray_box(origin: V3, dir: V3, o: &Object) -> Option<f64> {
     let q = o.quaternion();
     let r = crate::handmodel::quat_to_mat(q);
@@ -334,6 +371,39 @@ pub struct SynthReport {
     pub empty: u64,
     pub duration: f64,
     pub tokens: Vec<HeldToken>,
+    /// What the synthesized person was doing, frame range by frame range (in order,
+    /// consecutive ranges of one phase merged): the ground truth behind the frames.
+    pub phases: Vec<PhaseSpan>,
+}
+
+/// What the synthesized hand is doing during a range of frames.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(tag = "kind", content = "label", rename_all = "snake_case")]
+pub enum Phase {
+    /// Moving between shapes (into or out of a pose): no label is intended.
+    Transition,
+    /// Holding the pose of a scripted token.
+    Hold(PoseLabel),
+    /// Resting, the shape drifting among relaxed shapes.
+    Rest,
+    /// A hand at the chin, thinking.
+    Thinking,
+    /// A brief accidental pose that must not become a token.
+    Accidental(PoseLabel),
+    /// No hand in view.
+    Away,
+}
+
+/// Frames `frame_start..=frame_end` were written in `phase`.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct PhaseSpan {
+    pub phase: Phase,
+    /// Frame slots (dropped frames included, so not line numbers of the session).
+    pub frame_start: u64,
+    pub frame_end: u64,
+    /// Time stamps of the first and last frame, seconds.
+    pub t_start: f64,
+    pub t_end: f64,
 }
 
 /// Errors of the session synthesizer.
@@ -384,11 +454,26 @@ struct Writer<'w, W: Write> {
     right_anatomy: Anatomy,
     left_anatomy: Anatomy,
     labels_flipped: bool,
+    /// The phase of the frames the next `segment` writes.
+    phase: Phase,
 }
 
 impl<'w, W: Write> Writer<'w, W> {
     fn t(&self) -> f64 {
         self.frame as f64 / self.cfg.fps
+    }
+
+    /// Records that frames `first..=last` were written in the current phase.
+    fn record_phase(&mut self, first: u64, last: u64) {
+        let phase = self.phase;
+        let (t0, t1) = (first as f64 / self.cfg.fps, last as f64 / self.cfg.fps);
+        match self.report.phases.last_mut() {
+            Some(p) if p.phase == phase && p.frame_end + 1 == first => {
+                p.frame_end = last;
+                p.t_end = t1;
+            }
+            _ => self.report.phases.push(PhaseSpan { phase, frame_start: first, frame_end: last, t_start: t0, t_end: t1 }),
+        }
     }
 
     /// Writes frames for `dur` seconds; `right`/`left` give each hand's state at a phase in [0, 1].
@@ -418,6 +503,7 @@ impl<'w, W: Write> Writer<'w, W> {
             }
             self.emit(&hands)?;
         }
+        self.record_phase(first, self.frame - 1);
         Ok((first, self.frame - 1))
     }
 
@@ -506,12 +592,9 @@ impl<'w, W: Write> Synth<'w, W> {
 
     fn rest_state(&mut self) -> HandState {
         let an = self.w.right_anatomy.clone();
-        let (art, _) = sample_articulation(self.rng(), &an, PoseLabel::None);
-        let art = if self.rng().chance(0.5) { relaxed(self.rng()) } else { art };
+        let art = rest_shape(self.rng(), &an);
         let wrist = add(self.lay.user, [self.rng().range(0.12, 0.3), self.rng().range(0.15, 0.35), self.rng().range(0.08, 0.2)]);
-        let d = normalize([self.rng().range(-0.3, 0.3), 1.0, self.rng().range(-0.3, 0.2)]);
-        let p = cone(self.rng(), [0.0, 0.0, -1.0], 0.0, 0.6);
-        let rot = orient([0.0, 1.0, 0.0], d, [0.0, 0.0, 1.0], p);
+        let rot = rest_orientation(self.rng());
         HandState { art, wrist, rot }
     }
 
@@ -563,8 +646,10 @@ impl<'w, W: Write> Synth<'w, W> {
             // A bare point (a digit): the index up.
             return self.generic(PoseLabel::Point, false);
         };
-        let mut best: Option<HandState> = None;
-        for attempt in 0..40 {
+        // The first placement whose ray hits the target with a clear line of sight, else
+        // the one with the best clearance.
+        let mut best: Option<(f64, HandState)> = None;
+        for attempt in 0..60 {
             let s = add(self.lay.shoulder_r, [self.rng().range(-0.15, 0.15), self.rng().range(-0.1, 0.15), self.rng().range(-0.1, 0.15)]);
             let mut g = normalize(sub(tp, s));
             if attempt >= 20 {
@@ -581,22 +666,26 @@ impl<'w, W: Write> Synth<'w, W> {
                 continue;
             }
             let dir = normalize(sub(lm[7], lm[5]));
-            let ok = match (&self.scene, &want) {
-                (Some(sc), Some(id)) => first_hit(sc, lm[5], dir).map_or(false, |(h, _)| h == id),
+            let clearance = match (&self.scene, &want) {
+                (Some(sc), Some(id)) => match first_hit(sc, lm[5], dir) {
+                    Some((h, t)) if h == id => Some(ray_clearance(sc, lm[5], dir, t, Some(id))),
+                    _ => None,
+                },
                 (Some(sc), None) => {
                     let t_table = (self.lay.table_z - lm[5][2]) / dir[2];
-                    t_table > 0.0 && first_hit(sc, lm[5], dir).map_or(true, |(_, t)| t > t_table)
+                    let free = t_table > 0.0 && first_hit(sc, lm[5], dir).map_or(true, |(_, t)| t > t_table);
+                    free.then(|| ray_clearance(sc, lm[5], dir, t_table, None))
                 }
-                (None, _) => true,
+                (None, _) => Some(f64::INFINITY),
             };
-            if ok {
-                return st;
-            }
-            if best.is_none() {
-                best = Some(st);
+            match clearance {
+                Some(c) if c >= POINT_CLEARANCE => return st,
+                Some(c) if best.as_ref().map_or(true, |(b, _)| c > *b) => best = Some((c, st)),
+                None if best.is_none() => best = Some((f64::NEG_INFINITY, st)),
+                _ => {}
             }
         }
-        best.unwrap_or_else(|| self.generic(PoseLabel::Point, false))
+        best.map(|(_, st)| st).unwrap_or_else(|| self.generic(PoseLabel::Point, false))
     }
 
     /// A palm facing down whose landmark mean projects onto `(x, y)`.
@@ -691,8 +780,10 @@ impl<'w, W: Write> Synth<'w, W> {
         let rest = self.rest_state();
         let from = self.right.clone();
         let dur = self.rng().range(0.2, 0.6);
+        self.w.phase = Phase::Transition;
         self.w.segment(dur, &|u| Some(interp(&from, &rest, u)), &|_| None, false)?;
         self.right = rest.clone();
+        self.w.phase = Phase::Rest;
         let r = self.rng().f64();
         if r < 0.35 * nat {
             // Resting, with the shape drifting among relaxed shapes.
@@ -714,14 +805,16 @@ impl<'w, W: Write> Synth<'w, W> {
     /// A hand to the chin and back: relaxed shapes, sometimes a fleeting index extension.
     fn thinking(&mut self) -> std::io::Result<()> {
         let chin = add(self.lay.user, [0.02, 0.08, 0.55]);
-        let mut st = self.rest_state();
-        st.wrist = add(chin, [self.rng().range(-0.03, 0.03), self.rng().range(-0.02, 0.04), self.rng().range(-0.12, -0.06)]);
-        let d = cone(self.rng(), [0.0, 0.2, 1.0], 0.0, 0.5);
-        st.rot = orient([0.0, 1.0, 0.0], normalize(d), [0.0, 0.0, 1.0], [-1.0, 0.3, 0.0]);
+        let an = self.w.right_anatomy.clone();
+        let art = rest_shape(self.rng(), &an);
+        let wrist = add(chin, [self.rng().range(-0.03, 0.03), self.rng().range(-0.02, 0.04), self.rng().range(-0.12, -0.06)]);
+        let st = HandState { art, wrist, rot: thinking_orientation(self.rng()) };
         let from = self.right.clone();
         let dur = self.rng().range(0.3, 0.7);
+        self.w.phase = Phase::Transition;
         self.w.segment(dur, &|u| Some(interp(&from, &st, u)), &|_| None, false)?;
         let hold = self.rng().range(0.5, 2.0);
+        self.w.phase = Phase::Thinking;
         self.w.segment(hold, &|_| Some(st.clone()), &|_| None, true)?;
         self.right = st;
         if self.rng().chance(0.4) {
@@ -740,9 +833,12 @@ impl<'w, W: Write> Synth<'w, W> {
         let mut pose = base.clone();
         pose.art = art;
         let (a, h, b) = (self.rng().range(0.1, 0.2), self.rng().range(0.03, 0.12), self.rng().range(0.1, 0.2));
+        let back = self.w.phase;
+        self.w.phase = Phase::Accidental(label);
         self.w.segment(a, &|u| Some(interp(&base, &pose, u)), &|_| None, false)?;
         self.w.segment(h, &|_| Some(pose.clone()), &|_| None, true)?;
         self.w.segment(b, &|u| Some(interp(&pose, &base, u)), &|_| None, false)?;
+        self.w.phase = back;
         Ok(())
     }
 
@@ -751,6 +847,7 @@ impl<'w, W: Write> Synth<'w, W> {
         let from = self.right.clone();
         let dur = self.rng().range(0.2, 0.6);
         let hold = self.rng().range(0.4, 1.5);
+        self.w.phase = Phase::Transition;
         match &left {
             None => {
                 let tgt = target.clone();
@@ -759,7 +856,7 @@ impl<'w, W: Write> Synth<'w, W> {
             Some(l) => {
                 // The left hand comes into view relaxed, then both hands form the pose together.
                 let an = self.w.left_anatomy.clone();
-                let (relax, _) = sample_articulation(self.rng(), &an, PoseLabel::None);
+                let relax = rest_shape(self.rng(), &an);
                 let l_from = HandState { art: relax, wrist: add(l.wrist, [-0.1, -0.1, -0.1]), rot: l.rot };
                 let pre = self.rng().range(0.2, 0.5);
                 let (f2, lf) = (from.clone(), l_from.clone());
@@ -769,7 +866,9 @@ impl<'w, W: Write> Synth<'w, W> {
             }
         }
         let (tgt, lt) = (target.clone(), left.clone());
+        self.w.phase = Phase::Hold(pose_of(tok.terminal));
         let (f0, f1) = self.w.segment(hold, &|_| Some(tgt.clone()), &|_| lt.clone(), true)?;
+        self.w.phase = Phase::Transition;
         self.w.report.tokens.push(HeldToken {
             token: tok.to_gest(),
             terminal: tok.terminal,
@@ -781,7 +880,7 @@ impl<'w, W: Write> Synth<'w, W> {
         if let Some(l) = left {
             // The left hand relaxes and leaves.
             let an = self.w.left_anatomy.clone();
-            let (relax, _) = sample_articulation(self.rng(), &an, PoseLabel::None);
+            let relax = rest_shape(self.rng(), &an);
             let away = HandState { art: relax, wrist: add(l.wrist, [-0.15, -0.1, -0.12]), rot: l.rot };
             let rest = self.rest_state();
             let dur = self.rng().range(0.25, 0.5);
@@ -793,6 +892,41 @@ impl<'w, W: Write> Synth<'w, W> {
         }
         Ok(())
     }
+}
+
+/// The hand pose that shows `terminal` (both hands for TEN and UNDO).
+pub fn pose_of(terminal: Terminal) -> PoseLabel {
+    match terminal {
+        Terminal::Ten => PoseLabel::Palm,
+        Terminal::Undo => PoseLabel::Fist,
+        t => PoseLabel::ALL.iter().copied().find(|l| l.terminal() == Some(t)).unwrap_or(PoseLabel::None),
+    }
+}
+
+/// The shape of a resting or thinking hand: a relaxed shape (a flexion cascade, half
+/// flexed fingers, a loose open hand). Never a mix or an in-between shape, which can be
+/// near a pose (an index out and the rest half curled is a lazy point): those occur in
+/// transitions and in the `none` training shapes, not as a hand at rest.
+pub fn rest_shape(rng: &mut Rng, an: &Anatomy) -> Articulation {
+    if rng.chance(0.5) {
+        relaxed(rng)
+    } else {
+        crate::handmodel::sample_relaxed(rng, an)
+    }
+}
+
+/// A resting hand's orientation: fingers forward (±17° in pitch), palm facing the table
+/// within 34°.
+pub fn rest_orientation(rng: &mut Rng) -> M3 {
+    let d = normalize([rng.range(-0.3, 0.3), 1.0, rng.range(-0.3, 0.2)]);
+    let p = cone(rng, [0.0, 0.0, -1.0], 0.0, 0.6);
+    orient([0.0, 1.0, 0.0], d, [0.0, 0.0, 1.0], p)
+}
+
+/// A thinking hand's orientation at the chin: fingers up within 29°, palm facing inwards.
+pub fn thinking_orientation(rng: &mut Rng) -> M3 {
+    let d = cone(rng, [0.0, 0.2, 1.0], 0.0, 0.5);
+    orient([0.0, 1.0, 0.0], normalize(d), [0.0, 0.0, 1.0], [-1.0, 0.3, 0.0])
 }
 
 fn relaxed(rng: &mut Rng) -> Articulation {
@@ -811,7 +945,7 @@ fn new_writer<'w, W: Write>(out: &'w mut W, cfg: &SessionConfig) -> Writer<'w, W
     let lpalm = palm * rng.range(0.97, 1.03);
     let left_anatomy = Anatomy::sample(&mut rng, lpalm);
     let labels_flipped = rng.chance(0.2);
-    Writer { out, cfg: cfg.clone(), rng, frame: 0, report: SynthReport::default(), lost_left: 0, line: String::with_capacity(4096), right_anatomy, left_anatomy, labels_flipped }
+    Writer { out, cfg: cfg.clone(), rng, frame: 0, report: SynthReport::default(), lost_left: 0, line: String::with_capacity(4096), right_anatomy, left_anatomy, labels_flipped, phase: Phase::Rest }
 }
 
 fn header<W: Write>(out: &mut W, cfg: &SessionConfig, what: &str) -> std::io::Result<()> {
@@ -887,6 +1021,7 @@ pub fn synth_idle<W: Write>(seconds: f64, cfg: &SessionConfig, out: &mut W) -> R
         if r < 0.1 {
             // The hand leaves the view for a while.
             let d = s.rng().range(0.5, 3.0);
+            s.w.phase = Phase::Away;
             s.w.segment(d, &|_| None, &|_| None, false)?;
         } else {
             s.natural()?;
@@ -910,10 +1045,10 @@ mod tests {
     #[test]
     fn labels_are_balanced() {
         let mut counts = [0; PoseLabel::COUNT];
-        for i in 0..1300 {
+        for i in 0..1500 {
             counts[label_of(i).index()] += 1;
         }
-        assert_eq!(counts[0], 200);
+        assert_eq!(counts[0], 400);
         assert!(counts[1..].iter().all(|&c| c == 100));
     }
 

@@ -91,10 +91,10 @@ def forward(weights, biases, x):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--gesturec", default=os.path.join(ROOT, "target", "release", "gesturec"), help="the built gesturec binary")
-    ap.add_argument("--n", type=int, default=104000, help="training hands")
+    ap.add_argument("--n", type=int, default=120000, help="training hands")
     ap.add_argument("--data-seed", type=int, default=1)
     ap.add_argument("--train-seed", type=int, default=0)
-    ap.add_argument("--eval-n", type=int, default=13000)
+    ap.add_argument("--eval-n", type=int, default=15000)
     ap.add_argument("--eval-seed", type=int, default=1001, help="held-out data seed (hand sizes outside the training range)")
     ap.add_argument("--hidden", default="192,96")
     ap.add_argument("--max-iter", type=int, default=200)

@@ -9,7 +9,7 @@
 use super::tokens::{load_classifier, DwellArgs, ModelArgs};
 use super::Failure;
 use clap::Args;
-use gesturec::pipeline::eval::{eval_idle, eval_scene, eval_session, median, EvalError, Tolerance};
+use gesturec::pipeline::eval::{describe_phase, eval_idle, PayloadKind, eval_scene, eval_session, median, EvalError, Tolerance};
 use gesturec::pipeline::PipelineError;
 
 #[derive(Args, Debug)]
@@ -50,6 +50,7 @@ pub fn run(a: EvalTokensArgs) -> Result<(), Failure> {
     let mut tokens = 0usize;
     let mut frames = 0u64;
     let mut lat: Vec<f64> = Vec::new();
+    let mut devs: std::collections::BTreeMap<PayloadKind, Vec<f64>> = Default::default();
     let mut failures = Vec::new();
     let started = std::time::Instant::now();
     for i in 0..a.sessions {
@@ -57,6 +58,9 @@ pub fn run(a: EvalTokensArgs) -> Result<(), Failure> {
         tokens += o.expected.len();
         frames += o.frames;
         lat.extend(&o.latencies);
+        for (k, d) in &o.deviations {
+            devs.entry(*k).or_insert_with(Vec::new).push(*d);
+        }
         if o.expected == o.got {
             terminals_ok += 1;
         }
@@ -86,6 +90,11 @@ pub fn run(a: EvalTokensArgs) -> Result<(), Failure> {
         1000.0 * pct(1.0),
         lat.len()
     );
+    for (k, v) in &mut devs {
+        v.sort_by(f64::total_cmp);
+        let q = |p: f64| v[((v.len() - 1) as f64 * p).round() as usize] * 1000.0;
+        println!("payload deviation, {} ({} tokens): median {:.1} mm, p90 {:.1} mm, p99 {:.1} mm, max {:.1} mm", k.name(), v.len(), q(0.5), q(0.9), q(0.99), q(1.0));
+    }
     if a.idle_minutes > 0.0 {
         let (toks, f) = eval_idle(a.seed, a.idle_minutes * 60.0, clf.as_mut(), &opts).map_err(fail)?;
         println!(
@@ -94,7 +103,7 @@ pub fn run(a: EvalTokensArgs) -> Result<(), Failure> {
             f,
             toks.len(),
             toks.len() as f64 / a.idle_minutes,
-            if toks.is_empty() { String::new() } else { format!(": {}", toks.iter().map(|t| format!("{} at {}", t.terminal, t.span.describe())).collect::<Vec<_>>().join(", ")) }
+            if toks.is_empty() { String::new() } else { format!(": {}", toks.iter().map(|(t, ph)| format!("{} at {}{}", t.terminal, t.span.describe(), ph.map(|p| format!(" ({})", describe_phase(p))).unwrap_or_default())).collect::<Vec<_>>().join(", ")) }
         );
     }
     println!("evaluation time: {:.1} s", started.elapsed().as_secs_f64());

@@ -67,7 +67,8 @@ impl L {
                     Pick::Element { var, .. } => format!("pick {var}"),
                 };
                 let to = match &place.on {
-                    Some(o) => format!("place it on top of {o} (now at {})", p2(place.position)),
+                    Some(o) if place.via == Via::NearMiss => format!("place it on top of {o} (near miss), wherever it is then (in the scene at {})", p2(place.position)),
+                    Some(o) => format!("place it on top of {o}, wherever it is then (in the scene at {})", p2(place.position)),
                     None if place.surface_z > self.table_z + 1e-9 => {
                         format!("place it at {} (on what is there, top z = {})", p2(place.position), m(place.surface_z))
                     }

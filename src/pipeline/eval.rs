@@ -13,7 +13,8 @@ use super::{tokens_from_reader, PipelineError, PipelineOptions};
 use crate::handmodel::Rng;
 use crate::pose::PoseClassifier;
 use crate::scene::Scene;
-use crate::synth::{first_hit, synth_idle, synth_session_from_script, HeldToken, SessionConfig, SynthError};
+use crate::synth::{first_hit, pose_of, synth_idle, synth_session_from_script, HeldToken, Phase, PhaseSpan, SessionConfig, SynthError};
+use crate::token::Span;
 use crate::token::{Deixis, Payload, Terminal, Token};
 
 /// The evaluation scene: a table with six objects in front of the user.
@@ -255,8 +256,113 @@ pub fn payload_mismatch(expected: &Token, got: &Token, scene: &Scene, tol: &Tole
     }
 }
 
+/// Which payload a deviation is about.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum PayloadKind {
+    /// A table point (palm centre or pointing ray on the table), metres.
+    Table,
+    /// A pointing ray at an object: how far it passes from the box, metres (0 = a hit).
+    Object,
+    /// A pinch width, metres.
+    Width,
+}
+
+impl PayloadKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            PayloadKind::Table => "table point",
+            PayloadKind::Object => "object ray miss",
+            PayloadKind::Width => "pinch width",
+        }
+    }
+}
+
+/// How far a measured payload is from the scripted one, in metres (`None` when the
+/// token carries no comparable payload).
+pub fn payload_deviation(expected: &Token, got: &Token, scene: &Scene) -> Option<(PayloadKind, f64)> {
+    let z = scene.table.z;
+    match (&expected.payload, &got.payload) {
+        (Payload::Width { metres: a }, Payload::Width { metres: b }) => Some((PayloadKind::Width, (a - b).abs())),
+        (Payload::Deixis { deixis: Deixis::Object { id } }, Payload::Deixis { deixis: Deixis::Ray { origin, direction } }) => {
+            let o = scene.object(id)?;
+            Some((PayloadKind::Object, ray_box_miss(origin, direction, o)))
+        }
+        (Payload::Deixis { deixis: Deixis::Table { x, y } }, Payload::Deixis { deixis: Deixis::Ray { origin, direction } }) => {
+            let p = ray_table(origin, direction, z)?;
+            Some((PayloadKind::Table, ((p[0] - x).powi(2) + (p[1] - y).powi(2)).sqrt()))
+        }
+        (Payload::Deixis { deixis: Deixis::Table { x, y } }, Payload::Deixis { deixis: Deixis::Table { x: gx, y: gy } }) => {
+            Some((PayloadKind::Table, ((gx - x).powi(2) + (gy - y).powi(2)).sqrt()))
+        }
+        _ => None,
+    }
+}
+
 fn norm3(a: &[f64; 3]) -> f64 {
     (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
+}
+
+/// What the synthesized person was doing during most of a token's stable window
+/// (`None` for a token without a session span).
+pub fn phase_of(span: &Span, phases: &[PhaseSpan]) -> Option<Phase> {
+    let Span::Session { t_start, t_end, .. } = *span else { return None };
+    let first = phases.partition_point(|p| p.t_end < t_start);
+    phases[first..]
+        .iter()
+        .take_while(|p| p.t_start <= t_end)
+        .map(|p| (p.t_end.min(t_end) - p.t_start.max(t_start), p.phase))
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+        .map(|(_, ph)| ph)
+}
+
+/// Describes what the person was doing around a token: the phase it came from and,
+/// for a transition, the phases before and after it.
+pub fn describe_context(span: &Span, phases: &[PhaseSpan]) -> String {
+    let Some(ph) = phase_of(span, phases) else { return "no recorded phase".into() };
+    let mut text = describe_phase(ph);
+    if ph == Phase::Transition {
+        let Span::Session { t_start, t_end, .. } = *span else { return text };
+        let mid = (t_start + t_end) / 2.0;
+        let before = phases.iter().rev().find(|p| p.t_end < mid && p.phase != Phase::Transition);
+        let after = phases.iter().find(|p| p.t_start > mid && p.phase != Phase::Transition);
+        if let (Some(b), Some(a)) = (before, after) {
+            text = format!("{text} from {} to {}", describe_phase(b.phase), describe_phase(a.phase));
+        }
+    }
+    text
+}
+
+/// Describes a phase for a person reading an evaluation report.
+pub fn describe_phase(p: Phase) -> String {
+    match p {
+        Phase::Transition => "a transition".into(),
+        Phase::Hold(l) => format!("a held {} pose", l.name()),
+        Phase::Rest => "a resting hand".into(),
+        Phase::Thinking => "a thinking hand".into(),
+        Phase::Accidental(l) => format!("a brief accidental {} pose", l.name()),
+        Phase::Away => "no hand".into(),
+    }
+}
+
+/// Seconds after a token's decision within which its scripted hold may still begin.
+const SPURIOUS_SLACK: f64 = 0.35;
+
+/// Tokens whose stable window was not (mostly) a held pose of their own terminal:
+/// `(token index, what the person was doing)`.
+pub fn spurious(got: &[Token], phases: &[PhaseSpan]) -> Vec<(usize, Phase)> {
+    got.iter()
+        .enumerate()
+        .filter_map(|(k, t)| {
+            let Span::Session { t_start, t_end, .. } = t.span else { return None };
+            // A token is decided a dwell time into its stable window, which may begin
+            // while the hand is still moving into the pose: it is genuine when a hold of
+            // its pose overlaps the window or follows it closely.
+            let want = Phase::Hold(pose_of(t.terminal));
+            let near = t_end + SPURIOUS_SLACK;
+            let genuine = phases.iter().any(|p| p.phase == want && p.t_start <= near && p.t_end >= t_start);
+            (!genuine).then(|| (k, phase_of(&t.span, phases).unwrap_or(Phase::Away)))
+        })
+        .collect()
 }
 
 /// The outcome of one session.
@@ -270,6 +376,8 @@ pub struct SessionOutcome {
     pub problems: Vec<String>,
     /// Latency of each token (decision time − scripted hold start), when the terminals matched.
     pub latencies: Vec<f64>,
+    /// Payload deviations of the tokens, when the terminals matched.
+    pub deviations: Vec<(PayloadKind, f64)>,
     pub frames: u64,
 }
 
@@ -294,6 +402,7 @@ pub fn compare(
     let got_t: Vec<Terminal> = got.iter().map(|t| t.terminal).collect();
     let mut problems = Vec::new();
     let mut latencies = Vec::new();
+    let mut deviations = Vec::new();
     if exp_t != got_t {
         problems.push(format!(
             "terminals differ: scripted [{}], got [{}]",
@@ -305,12 +414,13 @@ pub fn compare(
             if let Some(p) = payload_mismatch(e, g, scene, tol) {
                 problems.push(format!("token {k} `{}`: {p}", e.to_gest()));
             }
+            deviations.extend(payload_deviation(e, g, scene));
             if let (Some(h), Some(at)) = (held.get(k), emitted_at.get(k)) {
                 latencies.push(at - h.t_start);
             }
         }
     }
-    SessionOutcome { index, script: script.to_string(), expected: exp_t, got: got_t, problems, latencies, frames: 0 }
+    SessionOutcome { index, script: script.to_string(), expected: exp_t, got: got_t, problems, latencies, deviations, frames: 0 }
 }
 
 /// Errors of an evaluation run.
@@ -336,17 +446,28 @@ pub fn eval_session(
     let rep = synth_session_from_script(&script, Some(scene), &cfg, &mut buf).map_err(EvalError::Synth)?;
     let out = tokens_from_reader(&buf[..], &format!("session {i}"), clf, opts).map_err(EvalError::Pipeline)?;
     let mut o = compare(i, &script, &expected, &rep.tokens, &out.tokens, &out.emitted_at, scene, tol);
+    if !o.exact() {
+        for (k, _) in spurious(&out.tokens, &rep.phases) {
+            let t = &out.tokens[k];
+            o.problems.push(format!("token {k} `{}` at {} came from {}", t.terminal.keyword(), t.span.describe(), describe_context(&t.span, &rep.phases)));
+        }
+    }
     o.frames = out.report.frames_read;
     Ok(o)
 }
 
 /// Tokens emitted on `seconds` of synthetic idle and thinking motion (each is a false token).
-pub fn eval_idle(seed: u64, seconds: f64, clf: &mut dyn PoseClassifier, opts: &PipelineOptions) -> Result<(Vec<Token>, u64), EvalError> {
+/// Each token comes with what the synthesized person was doing at the time.
+pub fn eval_idle(seed: u64, seconds: f64, clf: &mut dyn PoseClassifier, opts: &PipelineOptions) -> Result<(Vec<(Token, Option<Phase>)>, u64), EvalError> {
     let mut buf: Vec<u8> = Vec::new();
     let cfg = SessionConfig::new(seed);
-    synth_idle(seconds, &cfg, &mut buf).map_err(EvalError::Synth)?;
+    let rep = synth_idle(seconds, &cfg, &mut buf).map_err(EvalError::Synth)?;
     let out = tokens_from_reader(&buf[..], "idle", clf, opts).map_err(EvalError::Pipeline)?;
-    Ok((out.tokens, out.report.frames_read))
+    let toks = out.tokens.into_iter().map(|t| {
+        let ph = phase_of(&t.span, &rep.phases);
+        (t, ph)
+    });
+    Ok((toks.collect(), out.report.frames_read))
 }
 
 /// The median of a list (0 when empty).

@@ -199,7 +199,10 @@ impl Ctx<'_> {
                 None
             }
         };
-        let place = match pointing::resolve_place(self.scene, &m.place, pick.as_ref().map(|p| p.object)) {
+        let mut warnings = Vec::new();
+        let place = pointing::resolve_place(self.scene, &m.place, pick.as_ref().map(|p| p.object), self.opts, &mut warnings);
+        self.warnings.extend(warnings);
+        let place = match place {
             Ok(p) => Some(p),
             Err(d) => {
                 self.err(d);

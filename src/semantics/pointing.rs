@@ -181,8 +181,11 @@ pub fn resolve_pick(scene: &Scene, d: &Deictic, opts: &Options, warnings: &mut V
 
 /// Resolves the second `point` of a move: where to place. `moving` is the
 /// picked object (a target ray passes through it: it will have been lifted),
-/// if known at compile time.
-pub fn resolve_place(scene: &Scene, d: &Deictic, moving: Option<usize>) -> Result<PlaceRes, Diagnostic> {
+/// if known at compile time. A target ray that hits no object but passes within
+/// the near-miss tolerance of one before it meets the table places on top of that
+/// object, with warning W0405: set down where the ray meets the table, the held
+/// object would land against it.
+pub fn resolve_place(scene: &Scene, d: &Deictic, moving: Option<usize>, opts: &Options, warnings: &mut Vec<Diagnostic>) -> Result<PlaceRes, Diagnostic> {
     match &d.deixis {
         None => Err(bare(d, "where to place")),
         Some(Deixis::Object { id }) => {
@@ -206,6 +209,30 @@ pub fn resolve_place(scene: &Scene, d: &Deictic, moving: Option<usize>) -> Resul
                 Diagnostic::error("E0405", "the target ray hits no object and never reaches the table", d.span, "points away from the table")
                     .with_help(format!("the table is the plane z = {}; point down at it, or at an object to stack on", scene.table.z))
             })?;
+            let to_table = ((x - origin[0]).powi(2) + (y - origin[1]).powi(2) + (scene.table.z - origin[2]).powi(2)).sqrt();
+            let closest = scene
+                .objects
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| Some(*i) != moving)
+                .map(|(i, o)| (i, geometry::ray_distance(o, *origin, dir, to_table)))
+                .min_by(|a, b| a.1.total_cmp(&b.1));
+            if let Some((i, dist)) = closest.filter(|(_, dist)| *dist <= opts.near_miss) {
+                let id = &scene.objects[i].id;
+                warnings.push(
+                    Diagnostic::warning(
+                        "W0405",
+                        format!("the target ray misses every object; placing on `{id}`, which it passes {:.1} cm from before it meets the table", dist * 100.0),
+                        d.span,
+                        format!("near miss: on `{id}`"),
+                    )
+                    .with_help(format!(
+                        "target rays that pass within {:.1} cm of an object place on it; to set down on the table, point further from `{id}` or give the point as `({x:.2}, {y:.2})`",
+                        opts.near_miss * 100.0
+                    )),
+                );
+                return Ok(PlaceRes { position: centre2(scene, i), on: Some(i), via: Via::NearMiss });
+            }
             Ok(PlaceRes { position: [x, y], on: None, via: Via::Ray })
         }
     }
@@ -292,13 +319,37 @@ mod tests {
     #[test]
     fn a_target_ray_meets_the_table_or_an_object() {
         let s = scene();
-        let p = resolve_place(&s, &ray([0.6, 0.0, 0.5], [0.0, 0.2, -0.5]), None).unwrap();
+        let (o, mut w) = (Options::default(), vec![]);
+        let p = resolve_place(&s, &ray([0.6, 0.0, 0.5], [0.0, 0.2, -0.5]), None, &o, &mut w).unwrap();
         assert!((p.position[0] - 0.6).abs() < 1e-12 && (p.position[1] - 0.2).abs() < 1e-12);
         assert_eq!(p.on, None);
-        let p = resolve_place(&s, &ray([0.3, -0.35, 0.5], [0.0, 0.0, -1.0]), None).unwrap();
+        let p = resolve_place(&s, &ray([0.3, -0.35, 0.5], [0.0, 0.0, -1.0]), None, &o, &mut w).unwrap();
         assert_eq!(p.on, Some(1));
-        let e = resolve_place(&s, &ray([0.6, 0.0, 0.5], [0.0, 0.0, 1.0]), None).unwrap_err();
+        let e = resolve_place(&s, &ray([0.6, 0.0, 0.5], [0.0, 0.0, 1.0]), None, &o, &mut w).unwrap_err();
         assert_eq!(e.code, "E0405");
+        assert!(w.is_empty(), "{w:?}");
+    }
+
+    #[test]
+    fn a_target_ray_that_nearly_hits_an_object_places_on_it() {
+        let s = scene();
+        let (o, mut w) = (Options::default(), vec![]);
+        // Straight down 1 cm beside the cube (x 0.38..0.42): on the cube, with a warning.
+        let p = resolve_place(&s, &ray([0.43, 0.1, 0.5], [0.0, 0.0, -1.0]), None, &o, &mut w).unwrap();
+        assert_eq!((p.on, p.via), (Some(0), Via::NearMiss));
+        assert_eq!(w.len(), 1);
+        assert_eq!(w[0].code, "W0405");
+        assert!(w[0].message.contains("cube_small"), "{}", w[0].message);
+        // 5 cm beside it: the table.
+        let p = resolve_place(&s, &ray([0.47, 0.1, 0.5], [0.0, 0.0, -1.0]), None, &o, &mut w).unwrap();
+        assert_eq!(p.on, None);
+        // Passing the cube only beyond the table (the ray would have to go through the table): the table.
+        let p = resolve_place(&s, &ray([0.6, 0.1, 0.5], [-0.1, 0.0, -1.0]), None, &o, &mut w).unwrap();
+        assert_eq!(p.on, None);
+        // The picked object itself is ignored.
+        let p = resolve_place(&s, &ray([0.43, 0.1, 0.5], [0.0, 0.0, -1.0]), Some(0), &o, &mut w).unwrap();
+        assert_eq!(p.on, None);
+        assert_eq!(w.len(), 1);
     }
 
     #[test]
