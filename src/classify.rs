@@ -107,14 +107,53 @@ fn environment() -> Result<&'static (Environment, &'static str), ClassifyError> 
     ENV.get_or_init(|| {
         #[cfg(feature = "onnxruntime")]
         if let Some(p) = std::env::var_os("ORT_DYLIB_PATH") {
-            let b = ort::init_from(&p).map_err(|e| format!("cannot load ONNX Runtime from ORT_DYLIB_PATH={}: {e}", Path::new(&p).display()))?;
-            return b.with_name("gesturec").build().map(|e| (e, "onnxruntime")).map_err(|e| e.to_string());
+            native::load(Path::new(&p)).map_err(|e| format!("cannot load ONNX Runtime from ORT_DYLIB_PATH={}: {e}", Path::new(&p).display()))?;
+            return ort::init().with_name("gesturec").build().map(|e| (e, "onnxruntime")).map_err(|e| e.to_string());
         }
         ort::set_api(ort_tract::api());
         ort::init().with_name("gesturec").build().map(|e| (e, "tract")).map_err(|e| e.to_string())
     })
     .as_ref()
     .map_err(|e| ClassifyError::Load { path: "<runtime>".into(), reason: e.clone() })
+}
+
+/// Native ONNX Runtime (cargo feature `onnxruntime`). `ort` is built with its
+/// `alternative-backend` feature for tract, so its API table must be set by hand:
+/// the library is opened here and its `OrtApi` handed to [`ort::set_api`].
+#[cfg(feature = "onnxruntime")]
+mod native {
+    use std::path::Path;
+    use std::sync::OnceLock;
+
+    /// The opened library, kept for the life of the process (the API points into it).
+    static LIB: OnceLock<libloading::Library> = OnceLock::new();
+
+    pub fn load(path: &Path) -> Result<(), String> {
+        // SAFETY: loading a shared library runs its initialisers; the user named it as
+        // ONNX Runtime through ORT_DYLIB_PATH.
+        let lib = unsafe { libloading::Library::new(path) }.map_err(|e| e.to_string())?;
+        // SAFETY: OrtGetApiBase has this signature in every ONNX Runtime release.
+        let base = unsafe {
+            let get: libloading::Symbol<unsafe extern "system" fn() -> *const ort::sys::OrtApiBase> =
+                lib.get(b"OrtGetApiBase").map_err(|_| "no `OrtGetApiBase` symbol: not an ONNX Runtime library".to_string())?;
+            get()
+        };
+        if base.is_null() {
+            return Err("OrtGetApiBase returned null".into());
+        }
+        // SAFETY: base is the library's static OrtApiBase.
+        let api = unsafe { ((*base).GetApi)(ort::sys::ORT_API_VERSION) };
+        if api.is_null() {
+            // SAFETY: GetVersionString returns a static NUL-terminated string.
+            let v = unsafe { std::ffi::CStr::from_ptr(((*base).GetVersionString)()) }.to_string_lossy().into_owned();
+            return Err(format!("ONNX Runtime {v} does not offer C API version {} (ort 2.0.0-rc.14 needs ONNX Runtime 1.{} or newer)", ort::sys::ORT_API_VERSION, ort::sys::ORT_API_VERSION));
+        }
+        // SAFETY: api points to the library's static OrtApi table, valid while LIB is loaded.
+        let table = unsafe { (*api).clone() };
+        let _ = LIB.set(lib);
+        ort::set_api(table);
+        Ok(())
+    }
 }
 
 /// The pose MLP, run through `ort`.

@@ -66,3 +66,41 @@ fn a_model_for_another_feature_version_is_refused() {
     let err = OnnxClassifier::from_bytes(&bytes, "patched").unwrap_err().to_string();
     assert!(err.contains("E0603"), "{err}");
 }
+
+/// With the `onnxruntime` feature and `ORT_DYLIB_PATH` naming a native ONNX Runtime
+/// (e.g. the PyPI wheel's `onnxruntime/capi/libonnxruntime.so.*`), native inference gives
+/// the same probabilities as tract. Run: `ORT_DYLIB_PATH=... cargo test --features
+/// onnxruntime --test hands_classify`. The backend is chosen once per process, so each
+/// backend runs in its own `gesturec classify` process.
+#[cfg(feature = "onnxruntime")]
+#[test]
+fn native_onnx_runtime_agrees_with_tract() {
+    let Some(lib) = std::env::var_os("ORT_DYLIB_PATH") else {
+        eprintln!("ORT_DYLIB_PATH is not set: native ONNX Runtime not compared");
+        return;
+    };
+    let run = |native: bool| {
+        let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_gesturec"));
+        c.current_dir(env!("CARGO_MANIFEST_DIR")).args(["classify", "examples/sessions/task4.jsonl"]);
+        if native {
+            c.env("ORT_DYLIB_PATH", &lib);
+        } else {
+            c.env_remove("ORT_DYLIB_PATH");
+        }
+        let out = c.output().expect("run gesturec");
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let (tract, native) = (run(false), run(true));
+    let rows = |s: &str| s.lines().map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap()).collect::<Vec<_>>();
+    let (a, b) = (rows(&tract), rows(&native));
+    assert_eq!(a.len(), b.len());
+    assert!(a.len() > 100);
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!(x["label"], y["label"], "{x} / {y}");
+        for (k, p) in x["p"].as_object().unwrap() {
+            let q = y["p"][k].as_f64().unwrap();
+            assert!((p.as_f64().unwrap() - q).abs() < 1e-3, "{k}: {p} vs {q}");
+        }
+    }
+}

@@ -154,6 +154,7 @@ def main():
             "train": {"command": " ".join(["gesturec"] + train_cmd[:-2]), "n": a.n, "seed": a.data_seed, "sizes": "train (palm 80-105 mm)"},
             "held_out": {"command": " ".join(["gesturec"] + eval_cmd[:-2]), "n": a.eval_n, "seed": a.eval_seed, "sizes": "held-out (palm 62-80 and 105-122 mm)"},
             "variants": "50% workspace metres (half left hands), 25% image-frame webcam, 25% selfie-mirrored image-frame; random z scale 0.25-1.5, aspect 1, 3/4, 9/16 rectified or not",
+            "labels_share": "none 4/15 (of those: 8/20 none shape recipes in any orientation, 7/20 resting hands, 5/20 thinking hands, as gesturec synth shows between gestures), every other label 1/15",
         },
         "training": {"library": f"scikit-learn {sklearn.__version__}", "train_seed": a.train_seed, "epochs": int(clf.n_iter_),
                      "max_iter": a.max_iter, "batch_size": 256, "alpha": 1e-4, "seconds": round(train_s, 1)},
