@@ -190,3 +190,33 @@ fn unknown_objects_are_reported_with_their_script_span() {
     }
     assert!(out.is_empty(), "nothing written for a rejected script");
 }
+
+#[test]
+fn phases_cover_every_frame_and_holds_are_the_scripted_tokens() {
+    use gesturec::synth::{pose_of, Phase};
+    let (_, rep) = run(&SessionConfig::new(5));
+    // Contiguous, in order, from frame 0 to the last slot, consecutive phases differ.
+    assert_eq!(rep.phases.first().unwrap().frame_start, 0);
+    assert_eq!(rep.phases.last().unwrap().frame_end + 1, rep.frames);
+    for w in rep.phases.windows(2) {
+        assert_eq!(w[0].frame_end + 1, w[1].frame_start, "{w:?}");
+        assert_ne!(w[0].phase, w[1].phase, "{w:?}");
+        assert!((w[1].t_start - w[1].frame_start as f64 / 30.0).abs() < 1e-9);
+    }
+    // Every hold phase is one scripted token's hold, with that token's pose, and back.
+    let holds: Vec<_> = rep.phases.iter().filter(|p| matches!(p.phase, Phase::Hold(_))).collect();
+    assert_eq!(holds.len(), rep.tokens.len());
+    for (h, t) in holds.iter().zip(&rep.tokens) {
+        assert_eq!((h.frame_start, h.frame_end), (t.frame_start, t.frame_end));
+        assert_eq!(h.phase, Phase::Hold(pose_of(t.terminal)));
+    }
+    // Between tokens the person also rests (or thinks, or pauses).
+    assert!(rep.phases.iter().any(|p| matches!(p.phase, Phase::Rest | Phase::Thinking)));
+    // An idle session has no holds at all, but rests, thinks and leaves the view.
+    let rep = synth_idle(120.0, &SessionConfig::new(3), &mut Vec::new()).unwrap();
+    assert!(rep.phases.iter().all(|p| !matches!(p.phase, Phase::Hold(_))));
+    for want in [Phase::Rest, Phase::Thinking, Phase::Away, Phase::Transition] {
+        assert!(rep.phases.iter().any(|p| p.phase == want), "no {want:?} in 2 idle minutes");
+    }
+    assert!(rep.phases.iter().any(|p| matches!(p.phase, Phase::Accidental(_))));
+}

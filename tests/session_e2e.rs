@@ -33,7 +33,7 @@ fn synthesized_scripts_give_their_tokens() {
             }
         }
     }
-    // The evaluation (docs/session.md) measures >= 98% on 200 sessions; here a
-    // small sample must be (nearly) all exact.
-    assert!(exact + 1 >= total, "{exact}/{total} exact");
+    // The evaluation (docs/session.md) measures 98.5-99.5 % exact on 200 sessions
+    // (100 % same terminals); this small sample must be all exact.
+    assert_eq!(exact, total, "{exact}/{total} exact");
 }

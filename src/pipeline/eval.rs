@@ -480,6 +480,34 @@ mod tests {
     use super::*;
 
     #[test]
+    fn spurious_tokens_are_traced_to_what_the_person_did() {
+        use crate::pose::PoseLabel;
+        let span = |a: f64, b: f64| Span::Session { frame_start: (a * 30.0) as u64, frame_end: (b * 30.0) as u64, t_start: a, t_end: b };
+        let ph = |phase, a: f64, b: f64| PhaseSpan { phase, frame_start: (a * 30.0) as u64, frame_end: (b * 30.0) as u64, t_start: a, t_end: b };
+        let phases = vec![
+            ph(Phase::Rest, 0.0, 1.0),
+            ph(Phase::Transition, 1.03, 1.4),
+            ph(Phase::Hold(PoseLabel::Point), 1.43, 2.5),
+            ph(Phase::Transition, 2.53, 3.0),
+            ph(Phase::Thinking, 3.03, 5.0),
+        ];
+        let tok = |t, a, b| Token::with_payload(t, Payload::None, span(a, b));
+        let got = vec![
+            // Decided while the hand was still moving into the held point: genuine.
+            tok(Terminal::Point, 1.2, 1.5),
+            // A yes while thinking: spurious.
+            tok(Terminal::Yes, 3.5, 3.8),
+            // A no in the transition after the point.
+            tok(Terminal::No, 2.6, 2.9),
+        ];
+        let s = spurious(&got, &phases);
+        assert_eq!(s, vec![(1, Phase::Thinking), (2, Phase::Transition)]);
+        assert_eq!(describe_context(&got[2].span, &phases), "a transition from a held point pose to a thinking hand");
+        assert_eq!(phase_of(&span(0.2, 0.5), &phases), Some(Phase::Rest));
+        assert_eq!(phase_of(&Span::Script { start: 0, end: 1 }, &phases), None);
+    }
+
+    #[test]
     fn eval_scene_parses() {
         assert!(Scene::from_json(EVAL_SCENE).is_ok());
         assert_eq!(eval_scene().objects.len(), 6);
