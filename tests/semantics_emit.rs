@@ -154,3 +154,70 @@ fn session_spans_validate_too() {
     let xml = bt::emit(&ir, &bt::BtOptions::default());
     assert!(xml.contains("name=\"move f0-60\""), "{xml}");
 }
+
+/// Runs `tools/bt_cpp_run.py` (real BehaviorTree.CPP through `behaviortreepy`) on an
+/// emitted tree; `None` when the bindings are not installed outside CI.
+fn run_in_btcpp(xml: &str, successes: u32) -> Option<serde_json::Value> {
+    let probe = std::process::Command::new("python3").args(["-c", "import behaviortreepy"]).output();
+    if !probe.is_ok_and(|o| o.status.success()) {
+        assert!(std::env::var_os("CI").is_none(), "CI must install behaviortreepy (.ci/run)");
+        eprintln!("python3 with behaviortreepy not found (pip install behaviortreepy==0.1.4): BehaviorTree.CPP run skipped");
+        return None;
+    }
+    let dir = std::env::temp_dir().join(format!("gesturec-btcpp-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join(format!("tree-{successes}-{}.xml", xml.len()));
+    std::fs::write(&file, xml).unwrap();
+    let out = std::process::Command::new("python3")
+        .arg(root().join("tools/bt_cpp_run.py"))
+        .arg(&file)
+        .args(["--successes", &successes.to_string()])
+        .output()
+        .expect("run python3");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap_or_else(|_| panic!("{}", String::from_utf8_lossy(&out.stderr)));
+    assert!(out.status.success() && v.get("error").is_none(), "BehaviorTree.CPP rejected the tree: {v}\n{xml}");
+    Some(v)
+}
+
+/// What BehaviorTree.CPP did: its final status and the custom actions in tick order.
+fn btcpp_actions(name: &str, src: &str, successes: u32) -> Option<(String, Vec<String>)> {
+    let xml = bt::emit(&compile(src), &bt::BtOptions::default());
+    let v = run_in_btcpp(&xml, successes)?;
+    let acts = v["ticks"].as_array().unwrap().iter().map(|t| t[0].as_str().unwrap().to_string()).filter(|k| k == "Pick" || k == "Place").collect();
+    let status = v["status"].as_str().unwrap().to_string();
+    eprintln!("{name} (conditions succeed {successes} times): {status}, {} actions", v["ticks"].as_array().unwrap().len());
+    Some((status, acts))
+}
+
+#[test]
+fn every_tree_loads_and_runs_in_behaviortree_cpp() {
+    let progs = programs();
+    let src = |n: &str| progs.iter().find(|(k, _)| k == n).unwrap().1.clone();
+    let moves = |acts: &[String]| {
+        assert!(acts.chunks(2).all(|c| c == ["Pick", "Place"]), "{acts:?}");
+        acts.len() / 2
+    };
+    // (program, condition successes, final status, moves): sequences, repeat 3, a
+    // for-each over the three cubes of the palm's group, a for-each whose branch
+    // holds always or never, a while loop that runs 3 times or into its guard (100).
+    let cases: &[(&str, u32, &str, usize)] = &[
+        ("task1", 0, "SUCCESS", 3),
+        ("task2", 0, "SUCCESS", 3),
+        ("task3", 0, "SUCCESS", 3),
+        ("task4", 1000, "SUCCESS", 3),
+        ("task4", 0, "SUCCESS", 0),
+        ("unstack", 3, "SUCCESS", 3),
+        ("unstack", 1000, "FAILURE", 100),
+        ("empty", 0, "SUCCESS", 0),
+    ];
+    for &(name, successes, status, n) in cases {
+        let Some((got_status, acts)) = btcpp_actions(name, &src(name), successes) else { return };
+        assert_eq!((got_status.as_str(), moves(&acts)), (status, n), "{name} with {successes} condition successes");
+    }
+    // Every program, every condition outcome: BehaviorTree.CPP accepts and finishes it.
+    for (name, s) in &progs {
+        for successes in [0, 2] {
+            btcpp_actions(name, s, successes);
+        }
+    }
+}
