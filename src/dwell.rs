@@ -53,7 +53,7 @@ pub struct DwellConfig {
 
 impl Default for DwellConfig {
     fn default() -> Self {
-        DwellConfig { window: 0.1, threshold: 0.75, dwell: 0.3, release: 0.3, min_frames: 3, two_hand: true, pair_wait: 0.3 }
+        DwellConfig { window: 0.2, threshold: 0.65, dwell: 0.3, release: 0.3, min_frames: 3, two_hand: true, pair_wait: 0.3 }
     }
 }
 
@@ -267,9 +267,17 @@ fn payload(label: PoseLabel, samples: &[Sample]) -> Payload {
                 },
             }
         }
-        PoseLabel::Palm => Payload::Deixis {
-            deixis: Deixis::Table { x: round(col(&|s| s.centre[0]), 4), y: round(col(&|s| s.centre[1]), 4) },
-        },
+        PoseLabel::Palm => {
+            // A position, not a direction: the mean of 21 landmarks has little jitter, but
+            // the hand may still be moving in when the label becomes stable, so the
+            // settled later half of the window is used.
+            let settled = &samples[samples.len() / 2..];
+            let col = |f: &dyn Fn(&Sample) -> f64| {
+                let mut v: Vec<f64> = settled.iter().map(f).collect();
+                trimmed_mean(&mut v)
+            };
+            Payload::Deixis { deixis: Deixis::Table { x: round(col(&|s| s.centre[0]), 4), y: round(col(&|s| s.centre[1]), 4) } }
+        }
         PoseLabel::Pinch => Payload::Width { metres: round(col(&|s| s.width), 4) },
         _ => Payload::None,
     }

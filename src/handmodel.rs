@@ -833,7 +833,7 @@ impl Camera {
     /// above the horizontal), rolled by up to ±8°, with random z scale, aspect handling and mirror.
     pub fn sample(rng: &mut Rng, target: V3) -> Camera {
         let az = rng.range(0.0, 2.0 * PI);
-        let el = rng.deg(-20.0, 10.0);
+        let el = rng.deg(-45.0, 15.0);
         let fwd = normalize([el.cos() * az.cos(), el.cos() * az.sin(), el.sin()]);
         let dist = rng.range(0.35, 1.1);
         let position = sub(target, scale(fwd, dist));

@@ -335,11 +335,31 @@ pub struct SessionConfig {
     pub natural: f64,
     /// Palm length of the session's person (`None`: drawn from the seed).
     pub palm: Option<f64>,
+    /// Write what a webcam sees (image frame) instead of workspace metres.
+    pub webcam: Option<Webcam>,
+}
+
+/// A webcam across the table facing the person, as MediaPipe on a laptop or a monitor
+/// camera sees the hands: image-normalised x, y in [0, 1] (y by the image height),
+/// relative z, header `image_width`/`image_height`; hands outside the image are not
+/// reported. No metric payloads can be measured from it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Webcam {
+    /// Selfie preview: the image mirrored left to right.
+    pub mirror: bool,
+    pub width: u32,
+    pub height: u32,
+}
+
+impl Default for Webcam {
+    fn default() -> Self {
+        Webcam { mirror: false, width: 1280, height: 720 }
+    }
 }
 
 impl SessionConfig {
     pub fn new(seed: u64) -> SessionConfig {
-        SessionConfig { seed, fps: 30.0, noise: Noise::TYPICAL, tremor: 0.0015, drop_p: 0.01, lost_p: 0.003, natural: 1.0, palm: None }
+        SessionConfig { seed, fps: 30.0, noise: Noise::TYPICAL, tremor: 0.0015, drop_p: 0.01, lost_p: 0.003, natural: 1.0, palm: None, webcam: None }
     }
     /// No noise, no drops, no tremor: exact geometry (for tests of the placement).
     pub fn clean(seed: u64) -> SessionConfig {
@@ -456,6 +476,8 @@ struct Writer<'w, W: Write> {
     labels_flipped: bool,
     /// The phase of the frames the next `segment` writes.
     phase: Phase,
+    /// The webcam the landmarks are projected into (image-frame sessions).
+    camera: Option<Camera>,
 }
 
 impl<'w, W: Write> Writer<'w, W> {
@@ -528,6 +550,18 @@ impl<'w, W: Write> Writer<'w, W> {
         let mut any = false;
         if !lost {
             for (lm, is_left) in hands.iter().flatten() {
+                let projected;
+                let lm = match &self.camera {
+                    None => lm,
+                    Some(cam) => match cam.project(lm, &mut self.rng, 0.004) {
+                        // A hand (partly) outside the image is not reported.
+                        Some(p) if p.iter().all(|q| (0.0..=1.0).contains(&q[0]) && (0.0..=1.0).contains(&q[1])) => {
+                            projected = p;
+                            &projected
+                        }
+                        _ => continue,
+                    },
+                };
                 if any {
                     self.line.push(',');
                 }
@@ -945,17 +979,38 @@ fn new_writer<'w, W: Write>(out: &'w mut W, cfg: &SessionConfig) -> Writer<'w, W
     let lpalm = palm * rng.range(0.97, 1.03);
     let left_anatomy = Anatomy::sample(&mut rng, lpalm);
     let labels_flipped = rng.chance(0.2);
-    Writer { out, cfg: cfg.clone(), rng, frame: 0, report: SynthReport::default(), lost_left: 0, line: String::with_capacity(4096), right_anatomy, left_anatomy, labels_flipped, phase: Phase::Rest }
+    Writer { out, cfg: cfg.clone(), rng, frame: 0, report: SynthReport::default(), lost_left: 0, line: String::with_capacity(4096), right_anatomy, left_anatomy, labels_flipped, phase: Phase::Rest, camera: None }
 }
 
 fn header<W: Write>(out: &mut W, cfg: &SessionConfig, what: &str) -> std::io::Result<()> {
+    let (frame, cam) = match cfg.webcam {
+        None => ("\"frame\":\"workspace\"".to_string(), String::new()),
+        Some(w) => (
+            format!("\"frame\":\"image\",\"image_width\":{},\"image_height\":{}", w.width, w.height),
+            format!(",\"webcam\":{{\"mirror\":{}}}", w.mirror),
+        ),
+    };
     writeln!(
         out,
-        "{{\"format\":\"gesturec-session\",\"version\":1,\"frame\":\"workspace\",\"fps\":{},\"generator\":{{\"tool\":\"gesturec synth\",\"kind\":{},\"seed\":{}}}}}",
+        "{{\"format\":\"gesturec-session\",\"version\":1,{frame},\"fps\":{},\"generator\":{{\"tool\":\"gesturec synth\",\"kind\":{},\"seed\":{}{cam}}}}}",
         cfg.fps,
         serde_json::Value::String(what.to_string()),
         cfg.seed
     )
+}
+
+/// The webcam of an image-frame session: across the table on the robot's side, 1.8 m in
+/// front of the person at 1.1 m height, looking down (35°) at the space where the hands
+/// gesture, from resting in front of the body to a palm over the far objects; a 70°
+/// horizontal field of view, like a common USB webcam.
+fn webcam_camera(lay: &Layout, w: Webcam) -> Camera {
+    use crate::handmodel::{cross, from_columns};
+    let position = add(lay.user, [0.15, 1.8, 1.1]);
+    let fwd = normalize(sub(add(lay.user, [0.15, 0.6, 0.25]), position));
+    let down = normalize(reject([0.0, 0.0, -1.0], fwd));
+    let right = cross(down, fwd);
+    // fx = 0.5 / tan(35°) image widths.
+    Camera { rot: from_columns(right, down, fwd), position, fx: 0.714, aspect: w.height as f64 / w.width as f64, raw_aspect: true, z_scale: 0.6, mirror: w.mirror }
 }
 
 /// Synthesizes a session performing `tokens` in `scene` (needed for `@ID` payloads),
@@ -980,6 +1035,7 @@ pub fn synth_session<W: Write>(tokens: &[Token], scene: Option<&Scene>, cfg: &Se
     let w = new_writer(out, cfg);
     let lay = Layout::of(scene);
     let mut s = Synth { w, lay, scene: scene.cloned(), right: HandState { art: relaxed(&mut Rng::new(cfg.seed)), wrist: [0.0; 3], rot: axis_angle([0.0, 0.0, 1.0], 0.0) } };
+    s.w.camera = cfg.webcam.map(|v| webcam_camera(&s.lay, v));
     s.right = s.rest_state();
     let start = s.right.clone();
     let d0 = s.rng().range(0.3, 1.0);
@@ -1014,6 +1070,7 @@ pub fn synth_idle<W: Write>(seconds: f64, cfg: &SessionConfig, out: &mut W) -> R
     header(out, cfg, "idle")?;
     let w = new_writer(out, cfg);
     let mut s = Synth { w, lay: Layout::of(None), scene: None, right: HandState { art: relaxed(&mut Rng::new(cfg.seed)), wrist: [0.0; 3], rot: axis_angle([0.0, 0.0, 1.0], 0.0) } };
+    s.w.camera = cfg.webcam.map(|v| webcam_camera(&s.lay, v));
     s.right = s.rest_state();
     let frames = (seconds * cfg.fps).round() as u64;
     while s.w.frame < frames {

@@ -62,7 +62,7 @@ fn synthesized_sessions_through_the_whole_pipeline() {
     let mut terminals_ok = 0;
     let (mut expected, mut got) = (0, 0);
     for i in 0..4 {
-        let o = eval_session(5, i, &mut clf, &opts, &scene, &Tolerance::default()).expect("pipeline runs");
+        let o = eval_session(5, i, &mut clf, &opts, &scene, &Tolerance::default(), None).expect("pipeline runs");
         eprintln!("session {i}: expected {:?}\n got {:?}\n problems {:?}", o.expected, o.got, o.problems);
         assert!(o.frames > 100);
         expected += o.expected.len();

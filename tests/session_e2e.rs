@@ -37,3 +37,39 @@ fn synthesized_scripts_give_their_tokens() {
     // (100 % same terminals); this small sample must be all exact.
     assert_eq!(exact, total, "{exact}/{total} exact");
 }
+
+/// What a webcam sees gives the scripted terminals, and a selfie-mirrored view gives
+/// exactly the same probabilities as the plain one (chirality comes from the geometry,
+/// never from handedness labels or the image's left and right).
+#[test]
+fn webcam_sessions_give_the_terminals_and_mirroring_changes_nothing() {
+    use gesturec::pipeline::classify_reader;
+    use gesturec::synth::Webcam;
+    let scene = eval_scene();
+    let mut clf = OnnxClassifier::embedded().expect("built-in model");
+    let script = SCRIPTS[0];
+    let mut probs: Vec<Vec<f32>> = Vec::new();
+    for mirror in [false, true] {
+        let mut cfg = SessionConfig::new(21);
+        cfg.webcam = Some(Webcam { mirror, ..Webcam::default() });
+        let mut buf = Vec::new();
+        synth_session_from_script(script, Some(&scene), &cfg, &mut buf).unwrap();
+        let out = tokens_from_reader(&buf[..], "webcam", &mut clf, &PipelineOptions::default()).unwrap();
+        let got: Vec<_> = out.tokens.iter().map(|t| t.terminal).collect();
+        let want: Vec<_> = gesturec::lexer::lex(script).unwrap().iter().map(|t| t.terminal).collect();
+        assert_eq!(got, want, "mirror {mirror}");
+        assert!(out.tokens.iter().all(|t| t.payload == gesturec::token::Payload::None), "image frames carry no payloads");
+        let mut p = Vec::new();
+        classify_reader(&buf[..], "webcam", &mut clf, &PipelineOptions::default(), |c| {
+            for row in c.probs {
+                p.extend_from_slice(row);
+            }
+        })
+        .unwrap();
+        probs.push(p);
+    }
+    assert_eq!(probs[0].len(), probs[1].len());
+    assert!(!probs[0].is_empty());
+    let worst = probs[0].iter().zip(&probs[1]).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+    assert!(worst < 1e-4, "mirrored view changes a probability by {worst}");
+}

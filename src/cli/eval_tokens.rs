@@ -26,6 +26,10 @@ pub struct EvalTokensArgs {
     /// Print every failing session (script, scripted and measured terminals, problems).
     #[arg(long)]
     pub show_failures: bool,
+    /// Evaluate on what a webcam across the table sees (MediaPipe image frame; only the
+    /// terminals are compared, image frames carry no payloads): `plain` or `mirrored`.
+    #[arg(long, value_name = "plain|mirrored")]
+    pub webcam: Option<super::synth::WebcamView>,
     #[command(flatten)]
     pub model: ModelArgs,
     #[command(flatten)]
@@ -54,7 +58,7 @@ pub fn run(a: EvalTokensArgs) -> Result<(), Failure> {
     let mut failures = Vec::new();
     let started = std::time::Instant::now();
     for i in 0..a.sessions {
-        let o = eval_session(a.seed, i, clf.as_mut(), &opts, &scene, &tol).map_err(fail)?;
+        let o = eval_session(a.seed, i, clf.as_mut(), &opts, &scene, &tol, a.webcam.map(|w| w.webcam())).map_err(fail)?;
         tokens += o.expected.len();
         frames += o.frames;
         lat.extend(&o.latencies);
@@ -71,7 +75,17 @@ pub fn run(a: EvalTokensArgs) -> Result<(), Failure> {
         }
     }
     let n = a.sessions.max(1) as f64;
-    println!("gesturec eval-tokens --sessions {} --seed {} --idle-minutes {}", a.sessions, a.seed, a.idle_minutes);
+    println!(
+        "gesturec eval-tokens --sessions {} --seed {} --idle-minutes {}{}",
+        a.sessions,
+        a.seed,
+        a.idle_minutes,
+        match a.webcam {
+            Some(super::synth::WebcamView::Plain) => " --webcam plain",
+            Some(super::synth::WebcamView::Mirrored) => " --webcam mirrored",
+            None => "",
+        }
+    );
     println!(
         "dwell: window {} s, threshold {}, dwell {} s, release {}, min frames {}, pair wait {} s, two-hand {}",
         opts.dwell.window, opts.dwell.threshold, opts.dwell.dwell, opts.dwell.release, opts.dwell.min_frames, opts.dwell.pair_wait, opts.dwell.two_hand
@@ -92,11 +106,20 @@ pub fn run(a: EvalTokensArgs) -> Result<(), Failure> {
     );
     for (k, v) in &mut devs {
         v.sort_by(f64::total_cmp);
-        let q = |p: f64| v[((v.len() - 1) as f64 * p).round() as usize] * 1000.0;
-        println!("payload deviation, {} ({} tokens): median {:.1} mm, p90 {:.1} mm, p99 {:.1} mm, max {:.1} mm", k.name(), v.len(), q(0.5), q(0.9), q(0.99), q(1.0));
+        let (unit, f) = k.unit();
+        let q = |p: f64| v[((v.len() - 1) as f64 * p).round() as usize] * f;
+        println!(
+            "payload deviation, {} ({} tokens): median {:.1} {unit}, p90 {:.1} {unit}, p99 {:.1} {unit}, max {:.1} {unit}",
+            k.name(),
+            v.len(),
+            q(0.5),
+            q(0.9),
+            q(0.99),
+            q(1.0)
+        );
     }
     if a.idle_minutes > 0.0 {
-        let (toks, f) = eval_idle(a.seed, a.idle_minutes * 60.0, clf.as_mut(), &opts).map_err(fail)?;
+        let (toks, f) = eval_idle(a.seed, a.idle_minutes * 60.0, clf.as_mut(), &opts, a.webcam.map(|w| w.webcam())).map_err(fail)?;
         println!(
             "false tokens on {:.1} min of idle/thinking motion ({} frames): {} ({:.2} per minute){}",
             a.idle_minutes,

@@ -69,6 +69,23 @@ pub struct SynthArgs {
     /// Also write the hold windows of the scripted tokens as JSON to this file.
     #[arg(long)]
     pub report: Option<PathBuf>,
+    /// Write what a webcam across the table sees (MediaPipe image frame, 1280x720)
+    /// instead of workspace metres: `plain` or `mirrored` (a selfie preview).
+    #[arg(long, value_name = "plain|mirrored")]
+    pub webcam: Option<WebcamView>,
+}
+
+/// How the synthesized webcam image is presented.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum WebcamView {
+    Plain,
+    Mirrored,
+}
+
+impl WebcamView {
+    pub fn webcam(self) -> synth::Webcam {
+        synth::Webcam { mirror: self == WebcamView::Mirrored, ..Default::default() }
+    }
 }
 
 #[derive(Args, Debug)]
@@ -80,6 +97,9 @@ pub struct SynthIdleArgs {
     pub seed: u64,
     #[arg(short, long)]
     pub output: Option<PathBuf>,
+    /// Write what a webcam sees (see `synth --webcam`).
+    #[arg(long, value_name = "plain|mirrored")]
+    pub webcam: Option<WebcamView>,
 }
 
 fn open_out(output: Option<&Path>) -> Result<Box<dyn Write>, Failure> {
@@ -148,14 +168,16 @@ pub fn run_session(a: SynthArgs) -> Result<(), Failure> {
         }
         None => None,
     };
-    let cfg = if a.clean { SessionConfig::clean(a.seed) } else { SessionConfig::new(a.seed) };
+    let mut cfg = if a.clean { SessionConfig::clean(a.seed) } else { SessionConfig::new(a.seed) };
+    cfg.webcam = a.webcam.map(WebcamView::webcam);
     let mut out = open_out(a.output.as_deref())?;
     let r = synth::synth_session_from_script(&text, scene.as_ref(), &cfg, &mut out);
     finish(r, &a.script.display().to_string(), &text, a.report.as_deref())
 }
 
 pub fn run_idle(a: SynthIdleArgs) -> Result<(), Failure> {
-    let cfg = SessionConfig::new(a.seed);
+    let mut cfg = SessionConfig::new(a.seed);
+    cfg.webcam = a.webcam.map(WebcamView::webcam);
     let mut out = open_out(a.output.as_deref())?;
     let r = synth::synth_idle(a.seconds, &cfg, &mut out);
     finish(r, "idle", "", None)

@@ -13,7 +13,7 @@ use super::{tokens_from_reader, PipelineError, PipelineOptions};
 use crate::handmodel::Rng;
 use crate::pose::PoseClassifier;
 use crate::scene::Scene;
-use crate::synth::{first_hit, pose_of, synth_idle, synth_session_from_script, HeldToken, Phase, PhaseSpan, SessionConfig, SynthError};
+use crate::synth::{first_hit, pose_of, synth_idle, synth_session_from_script, HeldToken, Phase, PhaseSpan, SessionConfig, SynthError, Webcam};
 use crate::token::Span;
 use crate::token::{Deixis, Payload, Terminal, Token};
 
@@ -265,6 +265,9 @@ pub enum PayloadKind {
     Object,
     /// A pinch width, metres.
     Width,
+    /// The angle between a ray meant for a table point and the line from its origin to
+    /// that point, degrees.
+    RayAngle,
 }
 
 impl PayloadKind {
@@ -273,6 +276,15 @@ impl PayloadKind {
             PayloadKind::Table => "table point",
             PayloadKind::Object => "object ray miss",
             PayloadKind::Width => "pinch width",
+            PayloadKind::RayAngle => "table-point ray angle",
+        }
+    }
+
+    /// Unit of the deviation and the factor from the stored value to it.
+    pub fn unit(self) -> (&'static str, f64) {
+        match self {
+            PayloadKind::RayAngle => ("deg", 1.0),
+            _ => ("mm", 1000.0),
         }
     }
 }
@@ -280,6 +292,22 @@ impl PayloadKind {
 /// How far a measured payload is from the scripted one, in metres (`None` when the
 /// token carries no comparable payload).
 pub fn payload_deviation(expected: &Token, got: &Token, scene: &Scene) -> Option<(PayloadKind, f64)> {
+    payload_deviations(expected, got, scene).into_iter().next()
+}
+
+/// Every deviation of a measured payload from the scripted one: the first as
+/// [`payload_deviation`], then for a ray meant for a table point its angular error.
+pub fn payload_deviations(expected: &Token, got: &Token, scene: &Scene) -> Vec<(PayloadKind, f64)> {
+    let mut v: Vec<(PayloadKind, f64)> = payload_deviation_metres(expected, got, scene).into_iter().collect();
+    if let (Payload::Deixis { deixis: Deixis::Table { x, y } }, Payload::Deixis { deixis: Deixis::Ray { origin, direction } }) = (&expected.payload, &got.payload) {
+        let want = [x - origin[0], y - origin[1], scene.table.z - origin[2]];
+        let c = (want[0] * direction[0] + want[1] * direction[1] + want[2] * direction[2]) / (norm3(&want) * norm3(direction)).max(1e-12);
+        v.push((PayloadKind::RayAngle, c.clamp(-1.0, 1.0).acos().to_degrees()));
+    }
+    v
+}
+
+fn payload_deviation_metres(expected: &Token, got: &Token, scene: &Scene) -> Option<(PayloadKind, f64)> {
     let z = scene.table.z;
     match (&expected.payload, &got.payload) {
         (Payload::Width { metres: a }, Payload::Width { metres: b }) => Some((PayloadKind::Width, (a - b).abs())),
@@ -414,7 +442,7 @@ pub fn compare(
             if let Some(p) = payload_mismatch(e, g, scene, tol) {
                 problems.push(format!("token {k} `{}`: {p}", e.to_gest()));
             }
-            deviations.extend(payload_deviation(e, g, scene));
+            deviations.extend(payload_deviations(e, g, scene));
             if let (Some(h), Some(at)) = (held.get(k), emitted_at.get(k)) {
                 latencies.push(at - h.t_start);
             }
@@ -431,6 +459,8 @@ pub enum EvalError {
 }
 
 /// Synthesizes session `i` of the token-accuracy evaluation and runs the pipeline on it.
+/// With a `webcam`, the session is what that webcam sees (image frame): such tokens carry
+/// no payloads, so only the terminals are compared.
 pub fn eval_session(
     seed: u64,
     i: u64,
@@ -438,11 +468,18 @@ pub fn eval_session(
     opts: &PipelineOptions,
     scene: &Scene,
     tol: &Tolerance,
+    webcam: Option<Webcam>,
 ) -> Result<SessionOutcome, EvalError> {
     let script = random_script(seed, i);
-    let expected = crate::lexer::lex(&script).map_err(|d| EvalError::Synth(SynthError::Rejected(d)))?;
+    let mut expected = crate::lexer::lex(&script).map_err(|d| EvalError::Synth(SynthError::Rejected(d)))?;
+    if webcam.is_some() {
+        for t in &mut expected {
+            t.payload = Payload::None;
+        }
+    }
     let mut buf: Vec<u8> = Vec::new();
-    let cfg = SessionConfig::new(seed.wrapping_mul(1_000_003).wrapping_add(i));
+    let mut cfg = SessionConfig::new(seed.wrapping_mul(1_000_003).wrapping_add(i));
+    cfg.webcam = webcam;
     let rep = synth_session_from_script(&script, Some(scene), &cfg, &mut buf).map_err(EvalError::Synth)?;
     let out = tokens_from_reader(&buf[..], &format!("session {i}"), clf, opts).map_err(EvalError::Pipeline)?;
     let mut o = compare(i, &script, &expected, &rep.tokens, &out.tokens, &out.emitted_at, scene, tol);
@@ -458,9 +495,16 @@ pub fn eval_session(
 
 /// Tokens emitted on `seconds` of synthetic idle and thinking motion (each is a false token).
 /// Each token comes with what the synthesized person was doing at the time.
-pub fn eval_idle(seed: u64, seconds: f64, clf: &mut dyn PoseClassifier, opts: &PipelineOptions) -> Result<(Vec<(Token, Option<Phase>)>, u64), EvalError> {
+pub fn eval_idle(
+    seed: u64,
+    seconds: f64,
+    clf: &mut dyn PoseClassifier,
+    opts: &PipelineOptions,
+    webcam: Option<Webcam>,
+) -> Result<(Vec<(Token, Option<Phase>)>, u64), EvalError> {
     let mut buf: Vec<u8> = Vec::new();
-    let cfg = SessionConfig::new(seed);
+    let mut cfg = SessionConfig::new(seed);
+    cfg.webcam = webcam;
     let rep = synth_idle(seconds, &cfg, &mut buf).map_err(EvalError::Synth)?;
     let out = tokens_from_reader(&buf[..], "idle", clf, opts).map_err(EvalError::Pipeline)?;
     let toks = out.tokens.into_iter().map(|t| {
