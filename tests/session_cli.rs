@@ -57,3 +57,28 @@ fn classify_runs_on_image_frames_without_calibration() {
     assert_eq!(String::from_utf8_lossy(&out.stdout).lines().count(), 2);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The landmark issue's "done when": the session synthesized from task 4 gives the
+/// script's program (`check-session` exit 0); checked against another script it does
+/// not (exit 1, naming the first differing token and its time).
+#[test]
+fn check_session_confirms_the_scripted_program() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let dir = std::env::temp_dir().join(format!("gesturec-check-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let s = dir.join("task4.jsonl");
+    let st = bin().current_dir(root).args(["synth", "examples/tasks/task4.gest", "--scene", "examples/scenes/study.json", "-o"]).arg(&s).status().unwrap();
+    assert!(st.success());
+    let out = bin().current_dir(root).arg("check-session").arg(&s).args(["examples/tasks/task4.gest", "--scene", "examples/scenes/study.json"]).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{text}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(text.contains("SAME PROGRAM: 8 tokens"), "{text}");
+    assert!(text.contains("point @cube_small") && text.contains("object ray miss"), "{text}");
+    let out = bin().current_dir(root).arg("check-session").arg(&s).args(["examples/tasks/task3.gest", "--scene", "examples/scenes/study.json"]).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "{text}");
+    assert!(text.contains("DIFFERENT: token 2: the script has `point`, the session gives `branch` at t "), "{text}");
+    // A missing script file is an I/O error: exit 2.
+    let out = bin().current_dir(root).arg("check-session").arg(&s).arg(dir.join("nope.gest")).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+}

@@ -7,6 +7,7 @@
 //! or panic on bad input.
 
 mod bench_session;
+mod check_session;
 mod classify;
 mod compile;
 mod simulate;
@@ -52,6 +53,8 @@ pub enum Command {
     EvalTokens(eval_tokens::EvalTokensArgs),
     /// Measure the landmark pipeline's throughput and memory on a long synthesized session.
     BenchSession(bench_session::BenchSessionArgs),
+    /// Check that a landmark session performs a known `.gest` script (same program: exit 0).
+    CheckSession(check_session::CheckSessionArgs),
 }
 
 /// A failure of a subcommand, mapped to the exit code.
@@ -92,6 +95,7 @@ pub fn main() -> ExitCode {
         Command::Classify(a) => classify::run(a),
         Command::EvalTokens(a) => eval_tokens::run(a),
         Command::BenchSession(a) => bench_session::run(a),
+        Command::CheckSession(a) => check_session::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
