@@ -277,7 +277,7 @@ impl Machine<'_> {
                 Some(j) if j == i => {
                     return Err(Diagnostic::error("E0508", format!("step {step}: `{id}` cannot be placed on itself"), place.span.span, "the target is the held object")
                         .with_label(span.span, "in this move")
-                        .with_help("inside a for-each, point the target at an object outside the group"));
+                        .with_help("a pick takes the topmost object at its place, here the target itself (or, inside a for-each, the current element); point the target at another object or at a free table point"));
                 }
                 Some(j) => [objs[j].center[0], objs[j].center[1]],
                 None => {
