@@ -337,6 +337,11 @@ pub struct SessionConfig {
     pub palm: Option<f64>,
     /// Write what a webcam sees (image frame) instead of workspace metres.
     pub webcam: Option<Webcam>,
+    /// With a webcam: write MediaPipe HandLandmarker results (Tasks API JSON, one object
+    /// per line, no header: `timestampMs`, normalised `landmarks`, metric
+    /// `worldLandmarks` about the hand's centre in camera axes, `handedness`) instead of
+    /// a gesturec-session.
+    pub mediapipe: bool,
 }
 
 /// A webcam across the table facing the person, as MediaPipe on a laptop or a monitor
@@ -359,7 +364,7 @@ impl Default for Webcam {
 
 impl SessionConfig {
     pub fn new(seed: u64) -> SessionConfig {
-        SessionConfig { seed, fps: 30.0, noise: Noise::TYPICAL, tremor: 0.0015, drop_p: 0.01, lost_p: 0.003, natural: 1.0, palm: None, webcam: None }
+        SessionConfig { seed, fps: 30.0, noise: Noise::TYPICAL, tremor: 0.0015, drop_p: 0.01, lost_p: 0.003, natural: 1.0, palm: None, webcam: None, mediapipe: false }
     }
     /// No noise, no drops, no tremor: exact geometry (for tests of the placement).
     pub fn clean(seed: u64) -> SessionConfig {
@@ -529,6 +534,36 @@ impl<'w, W: Write> Writer<'w, W> {
         Ok((first, self.frame - 1))
     }
 
+    /// One MediaPipe Tasks API result line for frame `idx` into `self.line`; returns how
+    /// many hands are in it.
+    fn emit_mediapipe(&mut self, idx: u64, hands: &[Option<(Landmarks, bool)>; 2], cam: &Camera) -> usize {
+        use std::fmt::Write as _;
+        let rt = crate::handmodel::transpose(&cam.rot);
+        let (mut img, mut world, mut cats) = (Vec::new(), Vec::new(), Vec::new());
+        for (lm, is_left) in hands.iter().flatten() {
+            let Some(p) = cam.project(lm, &mut self.rng, 0.004) else { continue };
+            if !p.iter().all(|q| (0.0..=1.0).contains(&q[0]) && (0.0..=1.0).contains(&q[1])) {
+                continue;
+            }
+            let centre = scale(lm.iter().fold([0.0; 3], |a, q| add(a, *q)), 1.0 / 21.0);
+            let w: Vec<V3> = lm.iter().map(|q| mat_vec(&rt, sub(*q, centre))).collect();
+            let pts = |v: &[V3], digits: usize| {
+                let items: Vec<String> = v.iter().map(|q| format!("{{\"x\":{:.*},\"y\":{:.*},\"z\":{:.*}}}", digits, q[0], digits, q[1], digits, q[2])).collect();
+                format!("[{}]", items.join(","))
+            };
+            img.push(pts(&p, 6));
+            world.push(pts(&w, 5));
+            // A selfie view mirrors the image, and MediaPipe's label with it.
+            let left = (*is_left != self.labels_flipped) != cam.mirror;
+            let (name, index) = if left { ("Left", 0) } else { ("Right", 1) };
+            let score = self.rng.range(0.85, 0.99);
+            cats.push(format!("[{{\"score\":{score:.3},\"index\":{index},\"categoryName\":\"{name}\",\"displayName\":\"{name}\"}}]"));
+        }
+        let ms = (idx as f64 / self.cfg.fps * 1000.0).round() as u64;
+        let _ = writeln!(self.line, "{{\"timestampMs\":{ms},\"landmarks\":[{}],\"worldLandmarks\":[{}],\"handedness\":[{}]}}", img.join(","), world.join(","), cats.join(","));
+        img.len()
+    }
+
     fn emit(&mut self, hands: &[Option<(Landmarks, bool)>; 2]) -> std::io::Result<()> {
         let idx = self.frame;
         self.frame += 1;
@@ -546,6 +581,17 @@ impl<'w, W: Write> Writer<'w, W> {
         }
         use std::fmt::Write as _;
         self.line.clear();
+        if self.cfg.mediapipe {
+            if let Some(cam) = self.camera.clone() {
+                let none: [Option<(Landmarks, bool)>; 2] = [None, None];
+                let seen = self.emit_mediapipe(idx, if lost { &none } else { hands }, &cam);
+                if seen == 0 {
+                    self.report.empty += 1;
+                }
+                self.report.written += 1;
+                return self.out.write_all(self.line.as_bytes());
+            }
+        }
         let _ = write!(self.line, "{{\"t\":{:.4},\"hands\":[", idx as f64 / self.cfg.fps);
         let mut any = false;
         if !lost {
@@ -983,6 +1029,10 @@ fn new_writer<'w, W: Write>(out: &'w mut W, cfg: &SessionConfig) -> Writer<'w, W
 }
 
 fn header<W: Write>(out: &mut W, cfg: &SessionConfig, what: &str) -> std::io::Result<()> {
+    if cfg.mediapipe && cfg.webcam.is_some() {
+        // MediaPipe result files have no header.
+        return Ok(());
+    }
     let (frame, cam) = match cfg.webcam {
         None => ("\"frame\":\"workspace\"".to_string(), String::new()),
         Some(w) => (

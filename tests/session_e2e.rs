@@ -73,3 +73,29 @@ fn webcam_sessions_give_the_terminals_and_mirroring_changes_nothing() {
     let worst = probs[0].iter().zip(&probs[1]).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
     assert!(worst < 1e-4, "mirrored view changes a probability by {worst}");
 }
+
+/// The same webcam view written as MediaPipe HandLandmarker results (Tasks API JSON
+/// lines, no header) reads without complaint and gives the scripted terminals.
+#[test]
+fn mediapipe_format_sessions_give_the_terminals() {
+    use gesturec::synth::Webcam;
+    let scene = eval_scene();
+    let mut clf = OnnxClassifier::embedded().expect("built-in model");
+    for (k, script) in SCRIPTS.iter().enumerate() {
+        let mut cfg = SessionConfig::new(31 + k as u64);
+        cfg.webcam = Some(Webcam { mirror: k % 2 == 1, ..Webcam::default() });
+        cfg.mediapipe = true;
+        let mut buf = Vec::new();
+        let rep = synth_session_from_script(script, Some(&scene), &cfg, &mut buf).unwrap();
+        let text = String::from_utf8(buf.clone()).unwrap();
+        assert!(text.starts_with("{\"timestampMs\":"), "{}", &text[..80]);
+        assert_eq!(text.lines().count() as u64, rep.written);
+        let out = tokens_from_reader(&buf[..], "mediapipe", &mut clf, &PipelineOptions::default()).unwrap();
+        assert_eq!(out.report.frames_read, rep.written);
+        assert_eq!(out.report.frames_skipped(), 0);
+        assert_eq!(out.report.lines_with_unknown_fields, 0);
+        let got: Vec<_> = out.tokens.iter().map(|t| t.terminal).collect();
+        let want: Vec<_> = gesturec::lexer::lex(script).unwrap().iter().map(|t| t.terminal).collect();
+        assert_eq!(got, want, "script {k}");
+    }
+}

@@ -73,6 +73,10 @@ pub struct SynthArgs {
     /// instead of workspace metres: `plain` or `mirrored` (a selfie preview).
     #[arg(long, value_name = "plain|mirrored")]
     pub webcam: Option<WebcamView>,
+    /// With --webcam: write MediaPipe HandLandmarker results (Tasks API JSON lines with
+    /// timestampMs, landmarks, worldLandmarks, handedness) instead of a gesturec-session.
+    #[arg(long, requires = "webcam")]
+    pub mediapipe: bool,
 }
 
 /// How the synthesized webcam image is presented.
@@ -170,6 +174,7 @@ pub fn run_session(a: SynthArgs) -> Result<(), Failure> {
     };
     let mut cfg = if a.clean { SessionConfig::clean(a.seed) } else { SessionConfig::new(a.seed) };
     cfg.webcam = a.webcam.map(WebcamView::webcam);
+    cfg.mediapipe = a.mediapipe;
     let mut out = open_out(a.output.as_deref())?;
     let r = synth::synth_session_from_script(&text, scene.as_ref(), &cfg, &mut out);
     finish(r, &a.script.display().to_string(), &text, a.report.as_deref())
