@@ -105,6 +105,18 @@ fn first_hit(scene: &Scene, origin: [f64; 3], dir: [f64; 3], skip: Option<usize>
         .min_by(|a, b| a.1.total_cmp(&b.1))
 }
 
+/// The object (excluding `skip`) whose box the ray segment of length `reach` passes
+/// closest, and how close.
+fn closest_to_ray(scene: &Scene, origin: [f64; 3], dir: [f64; 3], reach: f64, skip: Option<usize>) -> Option<(usize, f64)> {
+    scene
+        .objects
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| Some(*i) != skip)
+        .map(|(i, o)| (i, geometry::ray_distance(o, origin, dir, reach)))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+}
+
 /// The centre of an object on the table.
 fn centre2(scene: &Scene, i: usize) -> [f64; 2] {
     let c = scene.objects[i].center;
@@ -142,13 +154,7 @@ pub fn resolve_pick(scene: &Scene, d: &Deictic, opts: &Options, warnings: &mut V
             if let Some((i, _)) = first_hit(scene, *origin, dir, None) {
                 return Ok(PickRes { object: i, position: centre2(scene, i), via: Via::Ray });
             }
-            let closest = scene
-                .objects
-                .iter()
-                .enumerate()
-                .map(|(i, o)| (i, geometry::ray_distance(o, *origin, dir, RAY_LENGTH)))
-                .min_by(|a, b| a.1.total_cmp(&b.1));
-            match closest {
+            match closest_to_ray(scene, *origin, dir, RAY_LENGTH, None) {
                 Some((i, dist)) if dist <= opts.near_miss => {
                     let id = &scene.objects[i].id;
                     warnings.push(
@@ -210,14 +216,7 @@ pub fn resolve_place(scene: &Scene, d: &Deictic, moving: Option<usize>, opts: &O
                     .with_help(format!("the table is the plane z = {}; point down at it, or at an object to stack on", scene.table.z))
             })?;
             let to_table = ((x - origin[0]).powi(2) + (y - origin[1]).powi(2) + (scene.table.z - origin[2]).powi(2)).sqrt();
-            let closest = scene
-                .objects
-                .iter()
-                .enumerate()
-                .filter(|(i, _)| Some(*i) != moving)
-                .map(|(i, o)| (i, geometry::ray_distance(o, *origin, dir, to_table)))
-                .min_by(|a, b| a.1.total_cmp(&b.1));
-            if let Some((i, dist)) = closest.filter(|(_, dist)| *dist <= opts.near_miss) {
+            if let Some((i, dist)) = closest_to_ray(scene, *origin, dir, to_table, moving).filter(|(_, dist)| *dist <= opts.near_miss) {
                 let id = &scene.objects[i].id;
                 warnings.push(
                     Diagnostic::warning(
