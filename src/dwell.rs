@@ -246,12 +246,15 @@ fn sample(lm: &Landmarks) -> Sample {
     Sample { origin: o, dir, centre: c, width }
 }
 
+/// The trimmed mean of one measured quantity over `samples`.
+fn column(samples: &[Sample], f: impl Fn(&Sample) -> f64) -> f64 {
+    let mut v: Vec<f64> = samples.iter().map(f).collect();
+    trimmed_mean(&mut v)
+}
+
 /// The payload of `label` measured over `samples` (component-wise trimmed means).
 fn payload(label: PoseLabel, samples: &[Sample]) -> Payload {
-    let col = |f: &dyn Fn(&Sample) -> f64| {
-        let mut v: Vec<f64> = samples.iter().map(f).collect();
-        trimmed_mean(&mut v)
-    };
+    let col = |f: &dyn Fn(&Sample) -> f64| column(samples, f);
     match label {
         PoseLabel::Point => {
             let origin = [col(&|s| s.origin[0]), col(&|s| s.origin[1]), col(&|s| s.origin[2])];
@@ -272,11 +275,8 @@ fn payload(label: PoseLabel, samples: &[Sample]) -> Payload {
             // the hand may still be moving in when the label becomes stable, so the
             // settled later half of the window is used.
             let settled = &samples[samples.len() / 2..];
-            let col = |f: &dyn Fn(&Sample) -> f64| {
-                let mut v: Vec<f64> = settled.iter().map(f).collect();
-                trimmed_mean(&mut v)
-            };
-            Payload::Deixis { deixis: Deixis::Table { x: round(col(&|s| s.centre[0]), 4), y: round(col(&|s| s.centre[1]), 4) } }
+            let (x, y) = (column(settled, |s| s.centre[0]), column(settled, |s| s.centre[1]));
+            Payload::Deixis { deixis: Deixis::Table { x: round(x, 4), y: round(y, 4) } }
         }
         PoseLabel::Pinch => Payload::Width { metres: round(col(&|s| s.width), 4) },
         _ => Payload::None,

@@ -88,6 +88,12 @@ enum At {
 }
 
 impl Scene {
+    /// A bare table at z = 0 with no objects (robot at the origin, reach 1 m): for
+    /// measurements that need only the table plane.
+    pub fn empty_table() -> Scene {
+        Scene { format: FORMAT.into(), version: VERSION, table: Table::default(), robot: Robot { base: [0.0; 3], reach: 1.0 }, objects: vec![] }
+    }
+
     /// Parses and validates scene JSON.
     ///
     /// ```

@@ -534,6 +534,12 @@ impl<'w, W: Write> Writer<'w, W> {
         Ok((first, self.frame - 1))
     }
 
+    /// The landmarks as the webcam reports them; `None` when the hand is (partly)
+    /// outside the image, which a tracker does not report.
+    fn in_image(&mut self, cam: &Camera, lm: &Landmarks) -> Option<Landmarks> {
+        cam.project(lm, &mut self.rng, 0.004).filter(|p| p.iter().all(|q| (0.0..=1.0).contains(&q[0]) && (0.0..=1.0).contains(&q[1])))
+    }
+
     /// One MediaPipe Tasks API result line for frame `idx` into `self.line`; returns how
     /// many hands are in it.
     fn emit_mediapipe(&mut self, idx: u64, hands: &[Option<(Landmarks, bool)>; 2], cam: &Camera) -> usize {
@@ -541,10 +547,7 @@ impl<'w, W: Write> Writer<'w, W> {
         let rt = crate::handmodel::transpose(&cam.rot);
         let (mut img, mut world, mut cats) = (Vec::new(), Vec::new(), Vec::new());
         for (lm, is_left) in hands.iter().flatten() {
-            let Some(p) = cam.project(lm, &mut self.rng, 0.004) else { continue };
-            if !p.iter().all(|q| (0.0..=1.0).contains(&q[0]) && (0.0..=1.0).contains(&q[1])) {
-                continue;
-            }
+            let Some(p) = self.in_image(cam, lm) else { continue };
             let centre = scale(lm.iter().fold([0.0; 3], |a, q| add(a, *q)), 1.0 / 21.0);
             let w: Vec<V3> = lm.iter().map(|q| mat_vec(&rt, sub(*q, centre))).collect();
             let pts = |v: &[V3], digits: usize| {
@@ -597,15 +600,14 @@ impl<'w, W: Write> Writer<'w, W> {
         if !lost {
             for (lm, is_left) in hands.iter().flatten() {
                 let projected;
-                let lm = match &self.camera {
+                let lm = match self.camera.clone() {
                     None => lm,
-                    Some(cam) => match cam.project(lm, &mut self.rng, 0.004) {
-                        // A hand (partly) outside the image is not reported.
-                        Some(p) if p.iter().all(|q| (0.0..=1.0).contains(&q[0]) && (0.0..=1.0).contains(&q[1])) => {
+                    Some(cam) => match self.in_image(&cam, lm) {
+                        Some(p) => {
                             projected = p;
                             &projected
                         }
-                        _ => continue,
+                        None => continue,
                     },
                 };
                 if any {

@@ -43,16 +43,6 @@ fn describe_time(t: &Token) -> String {
     }
 }
 
-fn bare_table() -> gesturec::scene::Scene {
-    gesturec::scene::Scene {
-        format: gesturec::scene::FORMAT.into(),
-        version: gesturec::scene::VERSION,
-        table: Default::default(),
-        robot: gesturec::scene::Robot { base: [0.0; 3], reach: 1.0 },
-        objects: vec![],
-    }
-}
-
 pub fn run(a: CheckSessionArgs) -> Result<(), Failure> {
     let text = std::fs::read_to_string(&a.script).map_err(|e| Failure::io(&a.script, e))?;
     let name = a.script.display().to_string();
@@ -95,7 +85,7 @@ pub fn run(a: CheckSessionArgs) -> Result<(), Failure> {
             }
             (_, sc) => {
                 // Without a scene, table points and widths are still checked (table z = 0).
-                let sc = sc.clone().unwrap_or_else(bare_table);
+                let sc = sc.clone().unwrap_or_else(gesturec::scene::Scene::empty_table);
                 let dev = payload_deviation(e, g, &sc).map(|(kind, d)| format!(", {} {:.1} mm", kind.name(), d * 1000.0)).unwrap_or_default();
                 match payload_mismatch(e, g, &sc, &tol) {
                     None => format!("ok{dev}"),

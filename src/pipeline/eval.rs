@@ -32,13 +32,7 @@ pub const EVAL_SCENE: &str = r#"{"format":"gesturec-scene","version":1,"table":{
 /// The evaluation scene, parsed.
 pub fn eval_scene() -> Scene {
     // EVAL_SCENE is a constant checked by a unit test.
-    Scene::from_json(EVAL_SCENE).unwrap_or_else(|_| Scene {
-        format: crate::scene::FORMAT.into(),
-        version: crate::scene::VERSION,
-        table: Default::default(),
-        robot: crate::scene::Robot { base: [0.0; 3], reach: 1.0 },
-        objects: vec![],
-    })
+    Scene::from_json(EVAL_SCENE).unwrap_or_else(|_| Scene::empty_table())
 }
 
 const OBJECTS: [&str; 6] = ["cube_small", "cube_large", "box", "cyl", "plate", "ball"];
