@@ -6,7 +6,7 @@
 //! column; sessions: frame range and time) via miette, and a JSON form.
 //! Must never: decide whether input is accepted (stages do), or print by itself.
 
-use crate::token::Span;
+use crate::language::token::Span;
 use serde::Serialize;
 use std::fmt;
 
@@ -125,6 +125,63 @@ impl fmt::Display for Diagnostics {
 }
 
 impl std::error::Error for Diagnostics {}
+
+/// The error of every stage that reads outside input: the input was rejected
+/// (exit 1), or it could not be read or written (exit 2). Both are coded
+/// diagnostics; codes live only in [`Diagnostic`], never in message strings.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Error {
+    /// The input was read and rejected: located, coded diagnostics (exit 1).
+    Rejected(Diagnostics),
+    /// A file or stream could not be read or written (exit 2), e.g. E0901.
+    Io(Diagnostic),
+}
+
+impl Error {
+    /// An I/O failure on `what` (a file name or "stdin").
+    pub fn io(what: &str, e: &std::io::Error) -> Error {
+        Error::Io(Diagnostic::unlocated("E0901", Severity::Error, format!("cannot read or write {what}: {e}")))
+    }
+
+    /// The diagnostics of the error.
+    pub fn diagnostics(&self) -> Vec<Diagnostic> {
+        match self {
+            Error::Rejected(ds) => ds.0.clone(),
+            Error::Io(d) => vec![d.clone()],
+        }
+    }
+
+    /// The exit code a command ends with: 1 rejected, 2 I/O.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            Error::Rejected(_) => 1,
+            Error::Io(_) => 2,
+        }
+    }
+}
+
+impl From<std::io::Error> for Error {
+    fn from(e: std::io::Error) -> Self {
+        Error::Io(Diagnostic::unlocated("E0901", Severity::Error, format!("input/output error: {e}")))
+    }
+}
+
+impl From<Diagnostics> for Error {
+    fn from(ds: Diagnostics) -> Self {
+        Error::Rejected(ds)
+    }
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Error::Rejected(ds) => write!(f, "{ds}"),
+            Error::Io(d) => write!(f, "{d}"),
+        }
+    }
+}
+
+impl std::error::Error for Error {}
 
 /// What the spans of a diagnostic point into, for rendering.
 #[derive(Clone, Copy, Debug)]

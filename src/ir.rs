@@ -14,7 +14,7 @@
 //! footprint there). Every node keeps the span of the gestures it came from.
 
 use crate::diagnostics::{line_col, Diagnostic, Diagnostics, Severity};
-use crate::token::Span;
+use crate::language::token::Span;
 use serde::{Deserialize, Serialize};
 
 pub const FORMAT: &str = "gesturec-ir";
@@ -232,7 +232,7 @@ pub struct Arm {
 impl Program {
     /// Pretty JSON.
     pub fn to_json(&self) -> String {
-        serde_json::to_value(self).map(|v| crate::scene::pretty_json(&v)).unwrap_or_default() + "\n"
+        serde_json::to_value(self).map(|v| crate::world::scene::pretty_json(&v)).unwrap_or_default() + "\n"
     }
 
     /// Reads IR JSON, checking the format and version.

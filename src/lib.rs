@@ -1,38 +1,36 @@
 //! gesturec: a compiler from hand gestures to checked, executable robot programs.
 //!
-//! The pipeline, one module per stage (see `docs/architecture.md`):
-//! `.gest` text → [`lexer`] → [`token`]s → [`parser`] (LALRPOP grammar,
-//! UNDO applied) → [`ast`] → semantics → IR → emitters / simulator.
-//! Landmark sessions enter through the session, normalise, classify and dwell
-//! stages, which produce the same [`token::Token`]s.
+//! The stages, one folder each (the code map is `docs/architecture.md`):
+//!
+//! ```text
+//! landmark session ─ hands/ ─┐  session → normalise → classify → track → dwell → tokens
+//! .gest script ──────────────┤  language/: lexer → tokens → parser (LALRPOP, UNDO applied) → ast
+//!                            ├─ semantics/ (over world/: scene + geometry) → ir
+//!                            └─ emit/ (BehaviorTree.CPP XML, listing), simulate
+//! ```
+//!
+//! Every stage reports problems as [`Diagnostic`]s (codes live only there), rendered
+//! in one place ([`diagnostics`]). The embedding API: [`parse_script`], [`parse_tokens`],
+//! [`session_tokens`], [`compile`] / [`compile_with`], [`simulate::run`].
 //!
 //! ```
 //! let program = gesturec::parse_script("loop palm (0.42, 0.10)\n  point @a point @box\nend").unwrap();
 //! assert_eq!(program.body.len(), 1);
 //! ```
 
-pub mod ast;
-pub mod classify;
 pub mod diagnostics;
 pub mod emit;
+pub mod hands;
 pub mod ir;
-pub mod dwell;
-pub mod handmodel;
-pub mod landmarks;
-pub mod lexer;
-pub mod normalise;
-pub mod parser;
-pub mod pipeline;
-pub mod pose;
-pub mod scene;
+pub mod language;
+#[cfg(feature = "clap")]
+pub mod options;
 pub mod semantics;
 pub mod simulate;
-pub mod session;
-pub mod synth;
-pub mod token;
-pub mod track;
+pub mod util;
+pub mod world;
 
-pub use diagnostics::{Diagnostic, Diagnostics};
+pub use diagnostics::{Diagnostic, Diagnostics, Error};
 pub use semantics::{compile, compile_with};
 
 /// Parses `.gest` script text into a program.
@@ -44,20 +42,36 @@ pub use semantics::{compile, compile_with};
 /// let err = gesturec::parse_script("loop end").unwrap_err();
 /// assert_eq!(err.0[0].code, "E0101");
 /// ```
-pub fn parse_script(src: &str) -> Result<ast::Program, Diagnostics> {
-    let tokens = lexer::lex(src)?;
-    parser::parse_tokens(tokens)
+pub fn parse_script(src: &str) -> Result<language::ast::Program, Diagnostics> {
+    let tokens = language::lexer::lex(src)?;
+    language::parser::parse_tokens(tokens)
 }
 
 /// Parses a token stream from any front end (UNDO is applied first).
 ///
 /// ```
-/// use gesturec::token::{Token, Terminal, Span};
+/// use gesturec::language::token::{Token, Terminal, Span};
 /// let t = |x| Token::new(x, Span::default());
 /// let p = gesturec::parse_tokens(vec![t(Terminal::Loop), t(Terminal::Point), t(Terminal::Point),
 ///     t(Terminal::End), t(Terminal::Two), t(Terminal::Yes)]).unwrap();
 /// assert_eq!(p.pretty(), "program\n  repeat 2 times\n    move pick <bare> place <bare>\n");
 /// ```
-pub fn parse_tokens(tokens: impl IntoIterator<Item = token::Token>) -> Result<ast::Program, Diagnostics> {
-    parser::parse_tokens(tokens)
+pub fn parse_tokens(tokens: impl IntoIterator<Item = language::token::Token>) -> Result<language::ast::Program, Diagnostics> {
+    language::parser::parse_tokens(tokens)
+}
+
+/// Reads a landmark session (gesturec-session or MediaPipe lines) and returns its
+/// gesture tokens, with the built-in pose model and the default dwell settings.
+/// `name` names the input in diagnostics. For other settings use
+/// [`hands::pipeline::tokens_from_reader`].
+///
+/// ```
+/// let session = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/sessions/task1.jsonl")).unwrap();
+/// let out = gesturec::session_tokens(session.as_bytes(), "task1.jsonl").unwrap();
+/// let program = gesturec::parse_tokens(out.tokens).unwrap();
+/// assert!(!program.body.is_empty());
+/// ```
+pub fn session_tokens(reader: impl std::io::BufRead, name: &str) -> Result<hands::pipeline::SessionTokens, Error> {
+    let mut clf = hands::classify::OnnxClassifier::embedded()?;
+    hands::pipeline::tokens_from_reader(reader, name, &mut clf, &hands::pipeline::PipelineOptions::default())
 }

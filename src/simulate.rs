@@ -25,8 +25,8 @@
 
 use crate::diagnostics::{Diagnostic, Diagnostics};
 use crate::ir::{self, IrSpan, Node};
-use crate::scene::Scene;
-use crate::semantics::geometry::{self, dist3};
+use crate::world::scene::Scene;
+use crate::world::geometry::{self, dist3};
 use serde::Serialize;
 use std::collections::HashMap;
 
@@ -87,7 +87,7 @@ pub struct SimOutcome {
 /// Runs the program on the scene.
 ///
 /// ```
-/// use gesturec::{scene::Scene, simulate};
+/// use gesturec::{world::scene::Scene, simulate};
 /// let scene = Scene::from_json(r#"{"format":"gesturec-scene","version":1,"robot":{"base":[0,0,0],"reach":0.85},
 ///   "objects":[{"id":"a","center":[0.4,0.1,0.02],"size":[0.04,0.04,0.04]}]}"#).unwrap();
 /// // while something is at a's place, move it: one iteration, then a is gone

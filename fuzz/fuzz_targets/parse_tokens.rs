@@ -1,7 +1,7 @@
 //! Fuzz the parser with arbitrary token sequences (any front end's output).
 //! Run: `cargo +nightly fuzz run parse_tokens`.
 #![no_main]
-use gesturec::token::{Span, Terminal, Token};
+use gesturec::language::token::{Span, Terminal, Token};
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {

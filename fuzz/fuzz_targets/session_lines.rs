@@ -3,7 +3,7 @@
 //! read or counted as skipped.
 #![no_main]
 
-use gesturec::session::{SessionOptions, SessionReader};
+use gesturec::hands::session::{SessionOptions, SessionReader};
 use libfuzzer_sys::fuzz_target;
 
 fn drain(bytes: &[u8]) {

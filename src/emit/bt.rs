@@ -226,7 +226,7 @@ const MODEL: &str = r#"  <TreeNodesModel>
 /// The program as BehaviorTree.CPP v4 XML.
 ///
 /// ```
-/// use gesturec::{scene::Scene, emit::bt};
+/// use gesturec::{world::scene::Scene, emit::bt};
 /// let scene = Scene::from_json(r#"{"format":"gesturec-scene","version":1,"robot":{"base":[0,0,0],"reach":0.85},
 ///   "objects":[{"id":"a","center":[0.4,0.1,0.02],"size":[0.04,0.04,0.04]}]}"#).unwrap();
 /// let (ir, _) = gesturec::compile(&gesturec::parse_script("point @a point (0.5, 0.2)").unwrap(), &scene).unwrap();

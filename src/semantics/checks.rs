@@ -7,13 +7,13 @@
 //! change its condition), W0404 (conditions that can never all hold).
 //! Must never: resolve deixis (that is `pointing`) or reject a program for a warning.
 
-use super::geometry::{self, dist2, dist3};
+use crate::world::geometry::{self, dist2, dist3};
 use super::Options;
-use crate::ast::{Cond, CondKind};
+use crate::language::ast::{Cond, CondKind};
 use crate::diagnostics::Diagnostic;
 use crate::ir::{self, Node};
-use crate::scene::Scene;
-use crate::token::Span;
+use crate::world::scene::Scene;
+use crate::language::token::Span;
 
 /// The IR form of the conditions, or None if one is invalid (errors pushed).
 pub fn conds(cs: &[Cond], opts: &Options, errors: &mut Vec<Diagnostic>) -> Option<Vec<ir::Cond>> {

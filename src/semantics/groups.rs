@@ -1,4 +1,4 @@
-//! Flat-palm group selection (seed eq. 3): K-means over the objects' table positions.
+//! Flat-palm group selection (Mikula, Sucker & Henrich, "Gesture-based Robot Programming Enabling Non-Sequential Control Flow", eq. 3): K-means over the objects' table positions.
 //!
 //! Takes: the table positions of the scene's objects and a palm point.
 //! Gives: the clustering ([`Clustering`]: the number of groups chosen from the

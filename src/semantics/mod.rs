@@ -10,14 +10,14 @@
 //! accept a deixis it could not resolve.
 
 pub mod checks;
-pub mod geometry;
 pub mod groups;
 pub mod pointing;
 
-use crate::ast::{self, Stmt};
+use crate::world::geometry;
+use crate::language::ast::{self, Stmt};
 use crate::diagnostics::{Diagnostic, Diagnostics};
 use crate::ir::{self, IrSpan, Node};
-use crate::scene::Scene;
+use crate::world::scene::Scene;
 use pointing::PalmRes;
 
 /// Tolerances and defaults of the analysis (all in metres).
@@ -45,7 +45,7 @@ impl Default for Options {
 /// its warnings, or the errors (warnings included).
 ///
 /// ```
-/// let scene = gesturec::scene::Scene::from_json(r#"{"format":"gesturec-scene","version":1,
+/// let scene = gesturec::world::scene::Scene::from_json(r#"{"format":"gesturec-scene","version":1,
 ///   "robot":{"base":[0,0,0],"reach":0.85},
 ///   "objects":[{"id":"a","center":[0.4,0.1,0.02],"size":[0.04,0.04,0.04]}]}"#).unwrap();
 /// let program = gesturec::parse_script("point @a point (0.5, -0.2)").unwrap();
@@ -70,8 +70,8 @@ pub fn compile_with(program: &ast::Program, scene: &Scene, opts: &Options) -> Re
         return Err(all);
     }
     ds.0.sort_by_key(|d| match d.span() {
-        Some(crate::token::Span::Script { start, .. }) => start as u64,
-        Some(crate::token::Span::Session { frame_start, .. }) => frame_start,
+        Some(crate::language::token::Span::Script { start, .. }) => start as u64,
+        Some(crate::language::token::Span::Session { frame_start, .. }) => frame_start,
         None => 0,
     });
     Ok((ir::Program { format: ir::FORMAT.into(), version: ir::VERSION, scene: summary(scene), program: body }, ds))

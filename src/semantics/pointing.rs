@@ -1,4 +1,4 @@
-//! Pointing (seed eqs. 1 and 2): what a pick or a target deixis designates.
+//! Pointing (Mikula, Sucker & Henrich, "Gesture-based Robot Programming Enabling Non-Sequential Control Flow", eqs. 1 and 2): what a pick or a target deixis designates.
 //!
 //! Takes: one deixis (`@ID`, a table point, a raw ray, or nothing) with its
 //! span, and the scene.
@@ -9,13 +9,13 @@
 //! passed; an unknown id with a did-you-mean; a ray that never reaches the table).
 //! Must never: guess an object for a ray that passes far from everything.
 
-use super::geometry::{self, dist2};
+use crate::world::geometry::{self, dist2};
 use super::Options;
-use crate::ast::Deictic;
+use crate::language::ast::Deictic;
 use crate::diagnostics::Diagnostic;
 use crate::ir::Via;
-use crate::scene::Scene;
-use crate::token::{Deixis, Span};
+use crate::world::scene::Scene;
+use crate::language::token::{Deixis, Span};
 
 /// How far a ray is followed when measuring near misses, metres.
 const RAY_LENGTH: f64 = 20.0;
@@ -41,21 +41,6 @@ fn bare(d: &Deictic, role: &str) -> Diagnostic {
         .with_help("a bare point is only the digit 1 in a count; point at an object (`point @ID`), a table point (`point (x, y)`) or give a ray")
 }
 
-/// Edit distance, for did-you-mean.
-fn levenshtein(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut prev: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut cur = vec![i + 1];
-        for (j, cb) in b.iter().enumerate() {
-            let cost = usize::from(ca != *cb);
-            cur.push((prev[j] + cost).min(prev[j + 1] + 1).min(cur[j] + 1));
-        }
-        prev = cur;
-    }
-    prev[b.len()]
-}
-
 /// The object with this id, or E0402 with a did-you-mean.
 pub fn lookup(scene: &Scene, id: &str, span: Span) -> Result<usize, Diagnostic> {
     if let Some(i) = scene.objects.iter().position(|o| o.id == id) {
@@ -64,7 +49,7 @@ pub fn lookup(scene: &Scene, id: &str, span: Span) -> Result<usize, Diagnostic> 
     let best = scene
         .objects
         .iter()
-        .map(|o| (levenshtein(&o.id.to_lowercase(), &id.to_lowercase()), o.id.as_str()))
+        .map(|o| (crate::util::edit_distance(&o.id.to_lowercase(), &id.to_lowercase()), o.id.as_str()))
         .min();
     let mut d = Diagnostic::error("E0402", format!("there is no object `{id}` in the scene"), span, "unknown object id");
     let ids: Vec<&str> = scene.objects.iter().map(|o| o.id.as_str()).collect();
@@ -92,29 +77,6 @@ fn check_point(x: f64, y: f64, span: Span) -> Result<(), Diagnostic> {
     } else {
         Err(Diagnostic::error("E0412", "this table point is not a finite number", span, "not finite").with_help("give (x, y) in metres"))
     }
-}
-
-/// The nearest box the ray hits, excluding `skip`.
-fn first_hit(scene: &Scene, origin: [f64; 3], dir: [f64; 3], skip: Option<usize>) -> Option<(usize, f64)> {
-    scene
-        .objects
-        .iter()
-        .enumerate()
-        .filter(|(i, _)| Some(*i) != skip)
-        .filter_map(|(i, o)| geometry::ray_hit(o, origin, dir).map(|t| (i, t)))
-        .min_by(|a, b| a.1.total_cmp(&b.1))
-}
-
-/// The object (excluding `skip`) whose box the ray segment of length `reach` passes
-/// closest, and how close.
-fn closest_to_ray(scene: &Scene, origin: [f64; 3], dir: [f64; 3], reach: f64, skip: Option<usize>) -> Option<(usize, f64)> {
-    scene
-        .objects
-        .iter()
-        .enumerate()
-        .filter(|(i, _)| Some(*i) != skip)
-        .map(|(i, o)| (i, geometry::ray_distance(o, origin, dir, reach)))
-        .min_by(|a, b| a.1.total_cmp(&b.1))
 }
 
 /// The centre of an object on the table.
@@ -151,10 +113,10 @@ pub fn resolve_pick(scene: &Scene, d: &Deictic, opts: &Options, warnings: &mut V
         }
         Some(Deixis::Ray { origin, direction }) => {
             let dir = check_ray(*origin, *direction, d.span)?;
-            if let Some((i, _)) = first_hit(scene, *origin, dir, None) {
+            if let Some((i, _)) = geometry::first_hit(&scene.objects, *origin, dir, None) {
                 return Ok(PickRes { object: i, position: centre2(scene, i), via: Via::Ray });
             }
-            match closest_to_ray(scene, *origin, dir, RAY_LENGTH, None) {
+            match geometry::closest_to_ray(&scene.objects, *origin, dir, RAY_LENGTH, None) {
                 Some((i, dist)) if dist <= opts.near_miss => {
                     let id = &scene.objects[i].id;
                     warnings.push(
@@ -208,7 +170,7 @@ pub fn resolve_place(scene: &Scene, d: &Deictic, moving: Option<usize>, opts: &O
         }
         Some(Deixis::Ray { origin, direction }) => {
             let dir = check_ray(*origin, *direction, d.span)?;
-            if let Some((i, _)) = first_hit(scene, *origin, dir, moving) {
+            if let Some((i, _)) = geometry::first_hit(&scene.objects, *origin, dir, moving) {
                 return Ok(PlaceRes { position: centre2(scene, i), on: Some(i), via: Via::Ray });
             }
             let [x, y] = table_point(scene, *origin, dir).ok_or_else(|| {
@@ -216,7 +178,7 @@ pub fn resolve_place(scene: &Scene, d: &Deictic, moving: Option<usize>, opts: &O
                     .with_help(format!("the table is the plane z = {}; point down at it, or at an object to stack on", scene.table.z))
             })?;
             let to_table = ((x - origin[0]).powi(2) + (y - origin[1]).powi(2) + (scene.table.z - origin[2]).powi(2)).sqrt();
-            if let Some((i, dist)) = closest_to_ray(scene, *origin, dir, to_table, moving).filter(|(_, dist)| *dist <= opts.near_miss) {
+            if let Some((i, dist)) = geometry::closest_to_ray(&scene.objects, *origin, dir, to_table, moving).filter(|(_, dist)| *dist <= opts.near_miss) {
                 let id = &scene.objects[i].id;
                 warnings.push(
                     Diagnostic::warning(
@@ -237,16 +199,9 @@ pub fn resolve_place(scene: &Scene, d: &Deictic, moving: Option<usize>, opts: &O
     }
 }
 
-/// Where the ray meets the table plane (seed eq. 2), if it does going forward.
+/// Where the ray meets the table plane (eq. 2 of Mikula et al.), if it does going forward.
 pub fn table_point(scene: &Scene, origin: [f64; 3], dir: [f64; 3]) -> Option<[f64; 2]> {
-    if dir[2].abs() < 1e-9 {
-        return None;
-    }
-    let lambda = (scene.table.z - origin[2]) / dir[2];
-    if lambda.is_nan() || lambda < 0.0 || !lambda.is_finite() {
-        return None;
-    }
-    Some([origin[0] + lambda * dir[0], origin[1] + lambda * dir[1]])
+    geometry::table_point(scene.table.z, origin, dir)
 }
 
 /// The palm point on the table for a group selection.
@@ -279,7 +234,7 @@ pub fn resolve_palm(scene: &Scene, d: &Deictic) -> Result<PalmRes, Diagnostic> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::Scene;
+    use crate::world::scene::Scene;
 
     fn scene() -> Scene {
         Scene::from_json(r#"{"format":"gesturec-scene","version":1,"robot":{"base":[0,0,0],"reach":0.85},

@@ -1,0 +1,202 @@
+//! `gesturec compile`: input (script or session) → tokens → AST → (scene) IR → emitters.
+//!
+//! Takes: a path to a `.gest` script or a landmark session, the emit choice, a scene.
+//! Gives: the chosen form on stdout or `-o`, diagnostics on stderr.
+//! Must never: implement a stage itself; it only chains library calls.
+
+use gesturec::options::{write_output, Failure};
+use clap::{Args, ValueEnum};
+use gesturec::diagnostics::{render_all, Diagnostics, Source};
+use gesturec::language::ast::Program;
+use gesturec::language::token::{tokens_to_gest, Token};
+use super::tokens::{is_session_file, session_tokens};
+use gesturec::options::{DwellArgs, ModelArgs};
+use std::path::{Path, PathBuf};
+
+#[derive(Args, Debug)]
+pub struct CompileArgs {
+    /// The input: a `.gest` script, or a landmark session (gesturec-session or MediaPipe JSONL),
+    /// told apart by content.
+    pub input: PathBuf,
+    /// The scene (gesturec-scene JSON, see docs/scene.md) to resolve pointing and palm gestures
+    /// against. Needed for `--emit ir|bt|listing`.
+    #[arg(long)]
+    pub scene: Option<PathBuf>,
+    /// What to print: `tokens` (re-parseable `.gest`), `ast` (the control-flow tree), `ir` (the
+    /// checked robot program as gesturec-ir JSON, docs/ir.md), `bt` (BehaviorTree.CPP v4 XML,
+    /// docs/bt.md), `listing` (readable pseudo-code with the resolved objects and positions).
+    /// Default: `ir` when `--scene` is given, else `ast`.
+    #[arg(long, value_enum)]
+    pub emit: Option<Emit>,
+    /// Output format for `ast`: `text` (stable pretty form) or `json`.
+    #[arg(long, value_enum, default_value_t = Format::Text)]
+    pub format: Format,
+    /// The while-loop iteration guard written into `bt` output.
+    #[arg(long, default_value_t = 100)]
+    pub max_iterations: u64,
+    /// Write the output to this file instead of stdout.
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    #[command(flatten)]
+    pub session: SessionArgs,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Emit {
+    /// The token stream, as `.gest` text that parses back to the same tokens.
+    Tokens,
+    /// The control-flow AST.
+    Ast,
+    /// The checked robot program, gesturec-ir JSON (needs --scene).
+    Ir,
+    /// BehaviorTree.CPP v4 XML (needs --scene).
+    Bt,
+    /// Readable pseudo-code with resolved objects and positions (needs --scene).
+    Listing,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Format {
+    Text,
+    Json,
+}
+
+/// A program's input: a `.gest` script (its text), or a landmark session
+/// (already turned into tokens by the streaming pipeline).
+pub struct Input {
+    pub name: String,
+    pub kind: InputKind,
+}
+
+pub enum InputKind {
+    Script { text: String },
+    Session { tokens: Vec<Token> },
+}
+
+impl Input {
+    /// How to render diagnostics about this input (line and column, or frames and times).
+    pub fn source(&self) -> Source<'_> {
+        match &self.kind {
+            InputKind::Script { text } => Source::Script { name: &self.name, text },
+            InputKind::Session { .. } => Source::Session { name: &self.name },
+        }
+    }
+
+    /// The script text (empty for a session).
+    pub fn text(&self) -> &str {
+        match &self.kind {
+            InputKind::Script { text } => text,
+            InputKind::Session { .. } => "",
+        }
+    }
+
+    /// The input's tokens; lexer errors of a script are printed and reject it.
+    pub fn tokens(&self) -> Result<Vec<Token>, Failure> {
+        match &self.kind {
+            InputKind::Script { text } => gesturec::language::lexer::lex(text).map_err(|ds| {
+                report(&ds, self.source());
+                Failure::Rejected
+            }),
+            InputKind::Session { tokens } => Ok(tokens.clone()),
+        }
+    }
+}
+
+/// Options for landmark-session inputs (the model and the dwell filter).
+#[derive(Args, Debug, Clone)]
+#[command(next_help_heading = "Landmark sessions")]
+pub struct SessionArgs {
+    #[command(flatten)]
+    pub model: ModelArgs,
+    #[command(flatten)]
+    pub dwell: DwellArgs,
+}
+
+/// Reads an input: a landmark session (told by content) is streamed through
+/// the pipeline into tokens; anything else is read as a `.gest` script.
+pub fn read_input(path: &Path, session: &SessionArgs) -> Result<Input, Failure> {
+    let name = path.display().to_string();
+    if is_session_file(path)? {
+        let out = session_tokens(path, &session.model, &session.dwell, false)?;
+        return Ok(Input { name, kind: InputKind::Session { tokens: out.tokens } });
+    }
+    let text = std::fs::read_to_string(path).map_err(|e| Failure::io(path, e))?;
+    Ok(Input { name, kind: InputKind::Script { text } })
+}
+
+/// Prints diagnostics to stderr.
+pub fn report(ds: &Diagnostics, source: Source<'_>) {
+    if !ds.is_empty() {
+        eprint!("{}", render_all(ds, source));
+    }
+}
+
+/// Reads a scene file: exit 2 if it cannot be read, 1 (diagnostics printed) if it is invalid.
+pub fn read_scene(path: &Path) -> Result<gesturec::world::scene::Scene, Failure> {
+    let text = std::fs::read_to_string(path).map_err(|e| Failure::io(path, e))?;
+    gesturec::world::scene::Scene::from_json(&text).map_err(|ds| {
+        let name = path.display().to_string();
+        report(&ds, Source::Script { name: &name, text: &text });
+        Failure::Rejected
+    })
+}
+
+/// The program of an input (script or session), with its diagnostics printed.
+/// Warnings are printed, errors reject the input.
+pub fn program_from_input(input: &Input) -> Result<Program, Failure> {
+    let parsed = gesturec::language::parser::parse(input.tokens()?);
+    report(&parsed.diagnostics, input.source());
+    match parsed.program {
+        Some(p) if !parsed.diagnostics.has_errors() => Ok(p),
+        _ => Err(Failure::Rejected),
+    }
+}
+
+/// Compiles against the scene, printing warnings; the IR has line numbers for scripts.
+pub fn compile_input(input: &Input, program: &Program, scene: &gesturec::world::scene::Scene) -> Result<gesturec::ir::Program, Failure> {
+    match gesturec::compile(program, scene) {
+        Ok((mut ir, warnings)) => {
+            report(&warnings, input.source());
+            ir.annotate_lines(input.text());
+            Ok(ir)
+        }
+        Err(ds) => {
+            report(&ds, input.source());
+            Err(Failure::Rejected)
+        }
+    }
+}
+
+pub fn run(args: CompileArgs) -> Result<(), Failure> {
+    let emit = args.emit.unwrap_or(if args.scene.is_some() { Emit::Ir } else { Emit::Ast });
+    if matches!(emit, Emit::Ir | Emit::Bt | Emit::Listing) && args.scene.is_none() {
+        return Err(Failure::usage(
+            "`--emit ir`, `bt` and `listing` need the scene the gestures point into: add `--scene SCENE.json`",
+        ));
+    }
+    let input = read_input(&args.input, &args.session)?;
+    if emit == Emit::Tokens {
+        return write_output(args.output.as_deref(), &tokens_to_gest(&input.tokens()?, true));
+    }
+    let scene = match &args.scene {
+        Some(p) => Some(read_scene(p)?),
+        None => None,
+    };
+    let program = program_from_input(&input)?;
+    let text = match (emit, &scene) {
+        (Emit::Ast, _) | (Emit::Tokens, _) => match args.format {
+            Format::Text => program.pretty(),
+            Format::Json => serde_json::to_string_pretty(&program).map_err(|e| Failure::usage(e.to_string()))? + "\n",
+        },
+        (_, None) => return Err(Failure::usage("this output needs --scene")),
+        (e, Some(scene)) => {
+            let ir = compile_input(&input, &program, scene)?;
+            match e {
+                Emit::Bt => gesturec::emit::bt::emit(&ir, &gesturec::emit::bt::BtOptions { max_iterations: args.max_iterations, ..Default::default() }),
+                Emit::Listing => gesturec::emit::listing::emit(&ir),
+                _ => ir.to_json(),
+            }
+        }
+    };
+    write_output(args.output.as_deref(), &text)
+}

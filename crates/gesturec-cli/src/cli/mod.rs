@@ -1,0 +1,74 @@
+//! The command line: argument parsing, dispatch, exit codes.
+//!
+//! Takes: the process arguments.
+//! Gives: one subcommand run, its output on stdout (or `-o`), diagnostics on
+//! stderr, and the exit code: 0 ok, 1 the input was rejected, 2 usage or I/O error.
+//! Must never: hold pipeline logic (that lives in the library's stage folders)
+//! or panic on bad input.
+
+mod check_session;
+mod classify;
+mod compile;
+mod simulate;
+mod tokens;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// gesturec: compile hand gestures (landmark streams or `.gest` scripts) into robot programs.
+#[derive(Parser, Debug)]
+#[command(name = "gesturec", version, about, long_about = None, propagate_version = true)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Compile a `.gest` script or a landmark session: print its tokens, AST, IR, BehaviorTree XML or listing.
+    Compile(compile::CompileArgs),
+    /// Run a program on a scene and write the final scene (gesturec-scene JSON).
+    Simulate(simulate::SimulateArgs),
+    #[command(flatten)]
+    Tactile(gesturec_tactile::cli::Command),
+    #[command(flatten)]
+    Circle(gesturec_circle::cli::Command),
+    #[command(flatten)]
+    Lab(gesturec_lab::cli::Command),
+    /// Print a landmark session's gesture tokens as `.gest` text (times in comments).
+    Tokens(tokens::TokensArgs),
+    /// Write per-frame, per-hand pose probabilities of a landmark session as JSON lines.
+    Classify(classify::ClassifyArgs),
+    /// Check that a landmark session performs a known `.gest` script (same program: exit 0).
+    CheckSession(check_session::CheckSessionArgs),
+}
+
+pub fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    let result = match cli.command {
+        Command::Compile(a) => compile::run(a),
+        Command::Simulate(a) => simulate::run(a),
+        // The member crates map their own failures to exit codes.
+        Command::Tactile(c) => return gesturec_tactile::cli::run(c),
+        Command::Circle(c) => return gesturec_circle::cli::run(c),
+        Command::Lab(c) => gesturec_lab::cli::run(c),
+        Command::Tokens(a) => tokens::run(a),
+        Command::Classify(a) => classify::run(a),
+        Command::CheckSession(a) => check_session::run(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(f) => {
+            f.print();
+            ExitCode::from(f.exit_code())
+        }
+    }
+}
+

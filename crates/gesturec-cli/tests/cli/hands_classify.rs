@@ -1,0 +1,133 @@
+//! The ONNX pose classifier (src/classify.rs) on synthetic hands.
+use gesturec::hands::classify::{argmax, OnnxClassifier, EMBEDDED_MODEL};
+use gesturec::hands::normalise::{features_into, FEATURE_LEN};
+use gesturec::hands::pose::{PoseClassifier, PoseLabel};
+use gesturec_lab::synth::{sample_pose, PoseSetConfig, Sizes, Variant};
+
+fn accuracy_per_label(clf: &mut OnnxClassifier, only: Option<Variant>, seed: u64) -> Vec<(PoseLabel, usize, usize)> {
+    let cfg = PoseSetConfig { seed, sizes: Sizes::HeldOut, image_fraction: 0.5, only };
+    let n = 13 * 20;
+    let mut f = vec![0.0f32; n * FEATURE_LEN];
+    let mut labels = Vec::new();
+    for i in 0..n {
+        let s = sample_pose(&cfg, i as u64);
+        assert!(features_into(&s.landmarks, s.up, &mut f[i * FEATURE_LEN..(i + 1) * FEATURE_LEN]));
+        labels.push(s.label);
+    }
+    let p = clf.classify_batch(&f, n).unwrap();
+    let mut out: Vec<(PoseLabel, usize, usize)> = PoseLabel::ALL.iter().map(|l| (*l, 0, 0)).collect();
+    for (i, l) in labels.iter().enumerate() {
+        let row = &p[i * PoseLabel::COUNT..(i + 1) * PoseLabel::COUNT];
+        let s: f32 = row.iter().sum();
+        assert!((s - 1.0).abs() < 1e-3, "probabilities sum to {s}");
+        out[l.index()].2 += 1;
+        if argmax(row) == *l {
+            out[l.index()].1 += 1;
+        }
+    }
+    out
+}
+
+#[test]
+fn embedded_model_classifies_every_label() {
+    let mut clf = OnnxClassifier::embedded().unwrap();
+    assert_eq!(clf.feature_len(), FEATURE_LEN);
+    for (l, ok, n) in accuracy_per_label(&mut clf, None, 777) {
+        assert!(ok * 10 >= n * 9, "{l:?}: {ok}/{n}");
+    }
+}
+
+#[test]
+fn image_frame_and_mirrored_hands_classify_too() {
+    let mut clf = OnnxClassifier::embedded().unwrap();
+    for v in [Variant::Image, Variant::ImageMirrored] {
+        let r = accuracy_per_label(&mut clf, Some(v), 778);
+        let ok: usize = r.iter().map(|x| x.1).sum();
+        let n: usize = r.iter().map(|x| x.2).sum();
+        assert!(ok * 100 >= n * 95, "{v:?}: {ok}/{n}");
+    }
+}
+
+#[test]
+fn model_file_loads_and_shapes_are_checked() {
+    let path = concat!(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."), "/models/gesture_mlp.onnx");
+    let mut clf = OnnxClassifier::load(path).unwrap();
+    assert!(clf.classify_batch(&[0.0; 5], 1).is_err());
+    assert_eq!(clf.classify_batch(&[], 0).unwrap().len(), 0);
+    assert!(OnnxClassifier::load("/nonexistent/model.onnx").is_err());
+}
+
+#[test]
+fn a_model_for_another_feature_version_is_refused() {
+    let needle = b"feature_version\x12\x011";
+    let pos = EMBEDDED_MODEL.windows(needle.len()).position(|w| w == needle).expect("metadata entry present");
+    let mut bytes = EMBEDDED_MODEL.to_vec();
+    bytes[pos + needle.len() - 1] = b'9';
+    let err = OnnxClassifier::from_bytes(&bytes, "patched").unwrap_err();
+    assert_eq!(err.code(), "E0603", "{err}");
+    assert!(!err.to_string().contains("[E0"), "codes live in the diagnostic, not the message: {err}");
+    assert_eq!(gesturec::Error::from(err).exit_code(), 1, "a bad model file is rejected input");
+}
+
+#[test]
+fn a_bad_model_file_is_rejected_input_and_a_missing_one_an_io_error() {
+    let dir = std::env::temp_dir().join(format!("gesturec-model-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.onnx");
+    std::fs::write(&bad, b"this is not an onnx model").unwrap();
+    let run = |model: &std::path::Path| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_gesturec"))
+            .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+            .args(["tokens", "examples/sessions/task1.jsonl", "--model"])
+            .arg(model)
+            .output()
+            .unwrap()
+    };
+    let out = run(&bad);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("E0605") && !err.contains("E0600"), "one code, not nested: {err}");
+    let out = run(&dir.join("missing.onnx"));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("E0600"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// With the `onnxruntime` feature and `ORT_DYLIB_PATH` naming a native ONNX Runtime
+/// (e.g. the PyPI wheel's `onnxruntime/capi/libonnxruntime.so.*`), native inference gives
+/// the same probabilities as tract. Run: `ORT_DYLIB_PATH=... cargo test --features
+/// onnxruntime --test hands_classify`. The backend is chosen once per process, so each
+/// backend runs in its own `gesturec classify` process.
+#[cfg(feature = "onnxruntime")]
+#[test]
+fn native_onnx_runtime_agrees_with_tract() {
+    let Some(lib) = std::env::var_os("ORT_DYLIB_PATH") else {
+        eprintln!("ORT_DYLIB_PATH is not set: native ONNX Runtime not compared");
+        return;
+    };
+    let run = |native: bool| {
+        let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_gesturec"));
+        c.current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../..")).args(["classify", "examples/sessions/task4.jsonl"]);
+        if native {
+            c.env("ORT_DYLIB_PATH", &lib);
+        } else {
+            c.env_remove("ORT_DYLIB_PATH");
+        }
+        let out = c.output().expect("run gesturec");
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let (tract, native) = (run(false), run(true));
+    let rows = |s: &str| s.lines().map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap()).collect::<Vec<_>>();
+    let (a, b) = (rows(&tract), rows(&native));
+    assert_eq!(a.len(), b.len());
+    assert!(a.len() > 100);
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!(x["label"], y["label"], "{x} / {y}");
+        for (k, p) in x["p"].as_object().unwrap() {
+            let q = y["p"][k].as_f64().unwrap();
+            assert!((p.as_f64().unwrap() - q).abs() < 1e-3, "{k}: {p} vs {q}");
+        }
+    }
+}

@@ -1,0 +1,190 @@
+//! `gesturec synth-poses`, `gesturec synth`, `gesturec synth-idle`: synthetic training sets and sessions.
+//!
+//! Takes: a seed and a count (pose sets), a `.gest` script and a scene (sessions), seconds (idle).
+//! Gives: a labelled CSV / JSON-lines pose set, or a `gesturec-session` JSONL, on `-o` or stdout;
+//! a one-line summary on stderr (frames written, dropped, empty).
+//! Must never: hold pipeline logic (that is `crate::synth`), or panic on bad input.
+
+use gesturec::options::Failure;
+use clap::{Args, ValueEnum};
+use gesturec::diagnostics::{render_all, Source};
+use gesturec::world::scene::Scene;
+use crate::synth::{self, PoseSetConfig, SessionConfig, SetFormat, Sizes, SynthReport};
+use gesturec::diagnostics::Error;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+#[derive(Args, Debug)]
+pub struct SynthPosesArgs {
+    /// Number of labelled hands to write (balanced over the labels; `none` gets a double share).
+    #[arg(long, default_value_t = 26000)]
+    pub n: u64,
+    /// Seed of the set (every seed gives different hands).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Hand sizes: `train` (palm 80–105 mm) or `held-out` (62–80 and 105–122 mm).
+    #[arg(long, value_enum, default_value_t = SizesArg::Train)]
+    pub sizes: SizesArg,
+    /// Fraction of image-frame (webcam) hands, half of them selfie-mirrored.
+    #[arg(long, default_value_t = 0.5)]
+    pub image_fraction: f64,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = FormatArg::Csv)]
+    pub format: FormatArg,
+    /// Also write the 21 landmarks of every hand.
+    #[arg(long)]
+    pub landmarks: bool,
+    /// Write to this file instead of stdout.
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum SizesArg {
+    Train,
+    HeldOut,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum FormatArg {
+    Csv,
+    Jsonl,
+}
+
+#[derive(Args, Debug)]
+pub struct SynthArgs {
+    /// The `.gest` script to perform.
+    pub script: PathBuf,
+    /// The scene (gesturec-scene JSON) the script's `@ID`s refer to.
+    #[arg(long)]
+    pub scene: Option<PathBuf>,
+    /// Seed: the person (hand size, proportions), timing and noise.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// No noise, drops, lost hands or tremor (exact geometry).
+    #[arg(long)]
+    pub clean: bool,
+    /// Write the session here (default stdout).
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    /// Also write the hold windows of the scripted tokens as JSON to this file.
+    #[arg(long)]
+    pub report: Option<PathBuf>,
+    /// Write what a webcam across the table sees (MediaPipe image frame, 1280x720)
+    /// instead of workspace metres: `plain` or `mirrored` (a selfie preview).
+    #[arg(long, value_name = "plain|mirrored")]
+    pub webcam: Option<WebcamView>,
+    /// With --webcam: write MediaPipe HandLandmarker results (Tasks API JSON lines with
+    /// timestampMs, landmarks, worldLandmarks, handedness) instead of a gesturec-session.
+    #[arg(long, requires = "webcam")]
+    pub mediapipe: bool,
+}
+
+/// How the synthesized webcam image is presented.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum WebcamView {
+    Plain,
+    Mirrored,
+}
+
+impl WebcamView {
+    pub fn webcam(self) -> synth::Webcam {
+        synth::Webcam { mirror: self == WebcamView::Mirrored, ..Default::default() }
+    }
+}
+
+#[derive(Args, Debug)]
+pub struct SynthIdleArgs {
+    /// Length of the idle session, seconds.
+    #[arg(long, default_value_t = 600.0)]
+    pub seconds: f64,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    /// Write what a webcam sees (see `synth --webcam`).
+    #[arg(long, value_name = "plain|mirrored")]
+    pub webcam: Option<WebcamView>,
+}
+
+fn open_out(output: Option<&Path>) -> Result<Box<dyn Write>, Failure> {
+    Ok(match output {
+        Some(p) => Box::new(BufWriter::new(std::fs::File::create(p).map_err(|e| Failure::io(p, e))?)),
+        None => Box::new(BufWriter::new(std::io::stdout())),
+    })
+}
+
+pub fn run_poses(a: SynthPosesArgs) -> Result<(), Failure> {
+    if !(0.0..=1.0).contains(&a.image_fraction) {
+        return Err(Failure::usage(format!("--image-fraction {} is not within 0..1", a.image_fraction)));
+    }
+    let cfg = PoseSetConfig {
+        seed: a.seed,
+        sizes: match a.sizes {
+            SizesArg::Train => Sizes::Train,
+            SizesArg::HeldOut => Sizes::HeldOut,
+        },
+        image_fraction: a.image_fraction,
+        only: None,
+    };
+    let fmt = match a.format {
+        FormatArg::Csv => SetFormat::Csv,
+        FormatArg::Jsonl => SetFormat::Jsonl,
+    };
+    let out = open_out(a.output.as_deref())?;
+    let (w, skipped) = synth::write_pose_set(&cfg, a.n, fmt, a.landmarks, out).map_err(|e| Failure::usage(format!("cannot write the pose set: {e}")))?;
+    eprintln!("synth-poses: {w} hands written, {skipped} degenerate hands skipped (seed {})", a.seed);
+    Ok(())
+}
+
+fn finish(r: Result<SynthReport, Error>, name: &str, text: &str, report: Option<&Path>) -> Result<(), Failure> {
+    match r {
+        Ok(rep) => {
+            eprintln!(
+                "synth: {} frame slots ({:.1} s), {} written, {} dropped, {} without hands, {} scripted tokens",
+                rep.frames, rep.duration, rep.written, rep.dropped, rep.empty, rep.tokens.len()
+            );
+            if let Some(p) = report {
+                let json = serde_json::to_string_pretty(&rep).map_err(|e| Failure::usage(e.to_string()))?;
+                std::fs::write(p, json).map_err(|e| Failure::io(p, e))?;
+            }
+            Ok(())
+        }
+        Err(Error::Rejected(ds)) => {
+            eprint!("{}", render_all(&ds, Source::Script { name, text }));
+            Err(Failure::Rejected)
+        }
+        Err(Error::Io(d)) => Err(Failure::Io(d)),
+    }
+}
+
+pub fn run_session(a: SynthArgs) -> Result<(), Failure> {
+    let text = std::fs::read_to_string(&a.script).map_err(|e| Failure::io(&a.script, e))?;
+    let scene = match &a.scene {
+        Some(p) => {
+            let st = std::fs::read_to_string(p).map_err(|e| Failure::io(p, e))?;
+            match Scene::from_json(&st) {
+                Ok(s) => Some(s),
+                Err(ds) => {
+                    eprint!("{}", render_all(&ds, Source::Script { name: &p.display().to_string(), text: &st }));
+                    return Err(Failure::Rejected);
+                }
+            }
+        }
+        None => None,
+    };
+    let mut cfg = if a.clean { SessionConfig::clean(a.seed) } else { SessionConfig::new(a.seed) };
+    cfg.webcam = a.webcam.map(WebcamView::webcam);
+    cfg.mediapipe = a.mediapipe;
+    let mut out = open_out(a.output.as_deref())?;
+    let r = synth::synth_session_from_script(&text, scene.as_ref(), &cfg, &mut out);
+    finish(r, &a.script.display().to_string(), &text, a.report.as_deref())
+}
+
+pub fn run_idle(a: SynthIdleArgs) -> Result<(), Failure> {
+    let mut cfg = SessionConfig::new(a.seed);
+    cfg.webcam = a.webcam.map(WebcamView::webcam);
+    let mut out = open_out(a.output.as_deref())?;
+    let r = synth::synth_idle(a.seconds, &cfg, &mut out);
+    finish(r, "idle", "", None)
+}

@@ -1,0 +1,102 @@
+//! End to end with the trained model: `synth` of a script → session → tokens
+//! equal the script's tokens (terminals exactly, payloads within tolerance),
+//! for a few scripts and seeds; and `classify`-style use on image frames.
+
+use gesturec::hands::classify::OnnxClassifier;
+use gesturec::hands::check::Tolerance;
+use gesturec_lab::eval::{compare, eval_scene};
+use gesturec::hands::pipeline::{tokens_from_reader, PipelineOptions};
+use gesturec_lab::synth::{synth_session_from_script, SessionConfig};
+
+const SCRIPTS: [&str; 3] = [
+    "loop palm (0.42, 0.10)\n  branch pinch 0.04\n    point @cube_small\n    point @box\n  end\nend\n",
+    "loop\n  point @ball point (0.3, 0.0)\nend\nten two yes\n",
+    "branch yes\n  point @cyl three undo point @plate\nend\nbranch no\n  point @box point @cube_large\nend\n",
+];
+
+#[test]
+fn synthesized_scripts_give_their_tokens() {
+    let scene = eval_scene();
+    let mut clf = OnnxClassifier::embedded().expect("built-in model");
+    let mut exact = 0;
+    let mut total = 0;
+    for (k, script) in SCRIPTS.iter().enumerate() {
+        for seed in [11u64, 12] {
+            let expected = gesturec::language::lexer::lex(script).unwrap();
+            let mut buf = Vec::new();
+            let rep = synth_session_from_script(script, Some(&scene), &SessionConfig::new(seed), &mut buf).unwrap();
+            let out = tokens_from_reader(&buf[..], "e2e", &mut clf, &PipelineOptions::default()).unwrap();
+            let o = compare(k as u64, script, &expected, &rep.tokens, &out.tokens, &out.emitted_at, &scene, &Tolerance::default());
+            eprintln!("script {k} seed {seed}: {:?}", o.problems);
+            total += 1;
+            if o.exact() {
+                exact += 1;
+            }
+        }
+    }
+    // The evaluation (docs/session.md) measures 98.5-99.5 % exact on 200 sessions
+    // (100 % same terminals); this small sample must be all exact.
+    assert_eq!(exact, total, "{exact}/{total} exact");
+}
+
+/// What a webcam sees gives the scripted terminals, and a selfie-mirrored view gives
+/// exactly the same probabilities as the plain one (chirality comes from the geometry,
+/// never from handedness labels or the image's left and right).
+#[test]
+fn webcam_sessions_give_the_terminals_and_mirroring_changes_nothing() {
+    use gesturec::hands::pipeline::classify_reader;
+    use gesturec_lab::synth::Webcam;
+    let scene = eval_scene();
+    let mut clf = OnnxClassifier::embedded().expect("built-in model");
+    let script = SCRIPTS[0];
+    let mut probs: Vec<Vec<f32>> = Vec::new();
+    for mirror in [false, true] {
+        let mut cfg = SessionConfig::new(21);
+        cfg.webcam = Some(Webcam { mirror, ..Webcam::default() });
+        let mut buf = Vec::new();
+        synth_session_from_script(script, Some(&scene), &cfg, &mut buf).unwrap();
+        let out = tokens_from_reader(&buf[..], "webcam", &mut clf, &PipelineOptions::default()).unwrap();
+        let got: Vec<_> = out.tokens.iter().map(|t| t.terminal).collect();
+        let want: Vec<_> = gesturec::language::lexer::lex(script).unwrap().iter().map(|t| t.terminal).collect();
+        assert_eq!(got, want, "mirror {mirror}");
+        assert!(out.tokens.iter().all(|t| t.payload == gesturec::language::token::Payload::None), "image frames carry no payloads");
+        let mut p = Vec::new();
+        classify_reader(&buf[..], "webcam", &mut clf, &PipelineOptions::default(), |c| {
+            for row in c.probs {
+                p.extend_from_slice(row);
+            }
+        })
+        .unwrap();
+        probs.push(p);
+    }
+    assert_eq!(probs[0].len(), probs[1].len());
+    assert!(!probs[0].is_empty());
+    let worst = probs[0].iter().zip(&probs[1]).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+    assert!(worst < 1e-4, "mirrored view changes a probability by {worst}");
+}
+
+/// The same webcam view written as MediaPipe HandLandmarker results (Tasks API JSON
+/// lines, no header) reads without complaint and gives the scripted terminals.
+#[test]
+fn mediapipe_format_sessions_give_the_terminals() {
+    use gesturec_lab::synth::Webcam;
+    let scene = eval_scene();
+    let mut clf = OnnxClassifier::embedded().expect("built-in model");
+    for (k, script) in SCRIPTS.iter().enumerate() {
+        let mut cfg = SessionConfig::new(31 + k as u64);
+        cfg.webcam = Some(Webcam { mirror: k % 2 == 1, ..Webcam::default() });
+        cfg.mediapipe = true;
+        let mut buf = Vec::new();
+        let rep = synth_session_from_script(script, Some(&scene), &cfg, &mut buf).unwrap();
+        let text = String::from_utf8(buf.clone()).unwrap();
+        assert!(text.starts_with("{\"timestampMs\":"), "{}", &text[..80]);
+        assert_eq!(text.lines().count() as u64, rep.written);
+        let out = tokens_from_reader(&buf[..], "mediapipe", &mut clf, &PipelineOptions::default()).unwrap();
+        assert_eq!(out.report.frames_read, rep.written);
+        assert_eq!(out.report.frames_skipped(), 0);
+        assert_eq!(out.report.lines_with_unknown_fields, 0);
+        let got: Vec<_> = out.tokens.iter().map(|t| t.terminal).collect();
+        let want: Vec<_> = gesturec::language::lexer::lex(script).unwrap().iter().map(|t| t.terminal).collect();
+        assert_eq!(got, want, "script {k}");
+    }
+}

@@ -1,0 +1,293 @@
+//! Pose classification: feature rows → label probabilities with the ONNX MLP.
+//!
+//! Takes: feature rows from [`crate::hands::normalise`] (layout [`FEATURE_VERSION`]), many rows per
+//! call; a model file (`--model PATH`) or the model embedded in the binary at build time
+//! (`models/gesture_mlp.onnx`, so the compiler works from any directory).
+//! Gives: [`OnnxClassifier`], a [`PoseClassifier`] running the model through `ort` with the
+//! pure-Rust tract backend (default), or native ONNX Runtime loaded at run time from
+//! `ORT_DYLIB_PATH` when built with the cargo feature `onnxruntime`.
+//! Must never: run Python, accept a model whose feature layout version differs from
+//! [`FEATURE_VERSION`] (E0603) or whose output columns are not the [`PoseLabel`] order
+//! (E0604), or panic on a bad model file.
+
+use crate::hands::normalise::{FEATURE_LEN, FEATURE_VERSION};
+use crate::hands::pose::{ClassifyError, PoseClassifier, PoseLabel};
+use ort::environment::Environment;
+use ort::session::builder::GraphOptimizationLevel;
+use ort::session::Session;
+use ort::value::TensorRef;
+use std::path::Path;
+use std::sync::OnceLock;
+
+/// The model shipped with the crate (`models/gesture_mlp.onnx`), embedded at build time.
+pub const EMBEDDED_MODEL: &[u8] = include_bytes!("../../models/gesture_mlp.onnx");
+/// Its metadata (`models/gesture_mlp.json`).
+pub const EMBEDDED_METADATA: &str = include_str!("../../models/gesture_mlp.json");
+
+/// The metadata a model carries in its ONNX `metadata_props`.
+#[derive(Clone, Debug, PartialEq, Eq, Default)]
+pub struct ModelMeta {
+    pub feature_version: Option<u32>,
+    pub labels: Option<Vec<String>>,
+}
+
+/// Reads `metadata_props` (field 14 of ONNX's ModelProto) straight from the protobuf bytes,
+/// so the check does not depend on what a backend exposes.
+pub fn read_onnx_metadata(bytes: &[u8]) -> Result<ModelMeta, String> {
+    fn varint(b: &[u8], i: &mut usize) -> Result<u64, String> {
+        let mut v = 0u64;
+        for shift in (0..64).step_by(7) {
+            let byte = *b.get(*i).ok_or("truncated varint")?;
+            *i += 1;
+            v |= ((byte & 0x7f) as u64) << shift;
+            if byte & 0x80 == 0 {
+                return Ok(v);
+            }
+        }
+        Err("overlong varint".into())
+    }
+    fn fields(b: &[u8], mut f: impl FnMut(u64, &[u8]) -> Result<(), String>) -> Result<(), String> {
+        let mut i = 0;
+        while i < b.len() {
+            let key = varint(b, &mut i)?;
+            let (field, wire) = (key >> 3, key & 7);
+            match wire {
+                0 => {
+                    varint(b, &mut i)?;
+                }
+                1 => i += 8,
+                5 => i += 4,
+                2 => {
+                    let len = varint(b, &mut i)? as usize;
+                    let end = i.checked_add(len).filter(|&e| e <= b.len()).ok_or("field runs past the end")?;
+                    f(field, &b[i..end])?;
+                    i = end;
+                }
+                w => return Err(format!("unsupported protobuf wire type {w}")),
+            }
+            if i > b.len() {
+                return Err("truncated field".into());
+            }
+        }
+        Ok(())
+    }
+    let mut meta = ModelMeta::default();
+    let mut saw_graph = false;
+    fields(bytes, |field, body| {
+        if field == 7 {
+            saw_graph = true;
+        }
+        if field == 14 {
+            let (mut k, mut v) = (String::new(), String::new());
+            fields(body, |f, s| {
+                match f {
+                    1 => k = String::from_utf8_lossy(s).into_owned(),
+                    2 => v = String::from_utf8_lossy(s).into_owned(),
+                    _ => {}
+                }
+                Ok(())
+            })?;
+            match k.as_str() {
+                "feature_version" => meta.feature_version = v.trim().parse().ok(),
+                "labels" => meta.labels = Some(v.split(',').map(|s| s.trim().to_string()).collect()),
+                _ => {}
+            }
+        }
+        Ok(())
+    })?;
+    if !saw_graph {
+        return Err("no graph in the file: not an ONNX model".into());
+    }
+    Ok(meta)
+}
+
+/// Which runtime executes the model.
+fn environment() -> Result<&'static (Environment, &'static str), ClassifyError> {
+    static ENV: OnceLock<Result<(Environment, &'static str), String>> = OnceLock::new();
+    ENV.get_or_init(|| {
+        #[cfg(feature = "onnxruntime")]
+        if let Some(p) = std::env::var_os("ORT_DYLIB_PATH") {
+            native::load(Path::new(&p)).map_err(|e| format!("cannot load ONNX Runtime from ORT_DYLIB_PATH={}: {e}", Path::new(&p).display()))?;
+            return ort::init().with_name("gesturec").build().map(|e| (e, "onnxruntime")).map_err(|e| e.to_string());
+        }
+        ort::set_api(ort_tract::api());
+        ort::init().with_name("gesturec").build().map(|e| (e, "tract")).map_err(|e| e.to_string())
+    })
+    .as_ref()
+    .map_err(|e| ClassifyError::Read { path: "<runtime>".into(), reason: e.clone() })
+}
+
+/// Native ONNX Runtime (cargo feature `onnxruntime`). `ort` is built with its
+/// `alternative-backend` feature for tract, so its API table must be set by hand:
+/// the library is opened here and its `OrtApi` handed to [`ort::set_api`].
+#[cfg(feature = "onnxruntime")]
+mod native {
+    use std::path::Path;
+    use std::sync::OnceLock;
+
+    /// The opened library, kept for the life of the process (the API points into it).
+    static LIB: OnceLock<libloading::Library> = OnceLock::new();
+
+    pub fn load(path: &Path) -> Result<(), String> {
+        // SAFETY: loading a shared library runs its initialisers; the user named it as
+        // ONNX Runtime through ORT_DYLIB_PATH.
+        let lib = unsafe { libloading::Library::new(path) }.map_err(|e| e.to_string())?;
+        // SAFETY: OrtGetApiBase has this signature in every ONNX Runtime release.
+        let base = unsafe {
+            let get: libloading::Symbol<unsafe extern "system" fn() -> *const ort::sys::OrtApiBase> =
+                lib.get(b"OrtGetApiBase").map_err(|_| "no `OrtGetApiBase` symbol: not an ONNX Runtime library".to_string())?;
+            get()
+        };
+        if base.is_null() {
+            return Err("OrtGetApiBase returned null".into());
+        }
+        // SAFETY: base is the library's static OrtApiBase.
+        let api = unsafe { ((*base).GetApi)(ort::sys::ORT_API_VERSION) };
+        if api.is_null() {
+            // SAFETY: GetVersionString returns a static NUL-terminated string.
+            let v = unsafe { std::ffi::CStr::from_ptr(((*base).GetVersionString)()) }.to_string_lossy().into_owned();
+            return Err(format!("ONNX Runtime {v} does not offer C API version {} (ort 2.0.0-rc.14 needs ONNX Runtime 1.{} or newer)", ort::sys::ORT_API_VERSION, ort::sys::ORT_API_VERSION));
+        }
+        // SAFETY: api points to the library's static OrtApi table, valid while LIB is loaded.
+        let table = unsafe { (*api).clone() };
+        let _ = LIB.set(lib);
+        ort::set_api(table);
+        Ok(())
+    }
+}
+
+/// The pose MLP, run through `ort`.
+pub struct OnnxClassifier {
+    session: Session,
+    feature_len: usize,
+    backend: &'static str,
+    source: String,
+}
+
+impl std::fmt::Debug for OnnxClassifier {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("OnnxClassifier").field("source", &self.source).field("backend", &self.backend).finish()
+    }
+}
+
+impl OnnxClassifier {
+    /// Loads a model file; its metadata must match this build's feature layout and labels.
+    pub fn load(path: impl AsRef<Path>) -> Result<OnnxClassifier, ClassifyError> {
+        let path = path.as_ref();
+        let bytes = std::fs::read(path).map_err(|e| ClassifyError::Read { path: path.display().to_string(), reason: e.to_string() })?;
+        OnnxClassifier::from_bytes(&bytes, &path.display().to_string())
+    }
+
+    /// The model embedded in the binary (`models/gesture_mlp.onnx` at build time).
+    pub fn embedded() -> Result<OnnxClassifier, ClassifyError> {
+        OnnxClassifier::from_bytes(EMBEDDED_MODEL, "<embedded models/gesture_mlp.onnx>")
+    }
+
+    /// A model from its bytes; `name` is used in messages.
+    pub fn from_bytes(bytes: &[u8], name: &str) -> Result<OnnxClassifier, ClassifyError> {
+        let fail = |code: &'static str, reason: String| ClassifyError::Model { code, path: name.to_string(), reason };
+        let meta = read_onnx_metadata(bytes).map_err(|e| fail("E0605", format!("not a readable ONNX model: {e}")))?;
+        match meta.feature_version {
+            Some(v) if v == FEATURE_VERSION => {}
+            Some(v) => {
+                return Err(fail("E0603", format!("the model was trained on feature layout version {v}, this gesturec computes version {FEATURE_VERSION}; retrain it (training/README.md) or use a matching gesturec"
+                )))
+            }
+            None => return Err(fail("E0603", "the model has no `feature_version` metadata; export it with training/train_mlp.py".into())),
+        }
+        if let Some(labels) = &meta.labels {
+            let want: Vec<&str> = PoseLabel::ALL.iter().map(|l| l.name()).collect();
+            if labels.iter().map(|s| s.as_str()).ne(want.iter().copied()) {
+                return Err(fail("E0604", format!("the model's output labels {labels:?} are not gesturec's {want:?} in this order")));
+            }
+        }
+        let (env, backend) = environment()?;
+        let session = Session::builder(env)
+            .and_then(|b| b.with_optimization_level(GraphOptimizationLevel::Level3).map_err(ort::Error::from))
+            .and_then(|mut b| b.commit_from_memory(bytes))
+            .map_err(|e| fail("E0605", format!("the runtime rejected the model: {e}")))?;
+        let ins = session.inputs();
+        let outs = session.outputs();
+        if ins.len() != 1 || outs.len() != 1 {
+            return Err(fail("E0604", format!("the model must have one input and one output, it has {} and {}", ins.len(), outs.len())));
+        }
+        Ok(OnnxClassifier { session, feature_len: FEATURE_LEN, backend, source: name.to_string() })
+    }
+
+    /// `tract` or `onnxruntime`.
+    pub fn backend(&self) -> &'static str {
+        self.backend
+    }
+
+    /// Where the model came from.
+    pub fn source(&self) -> &str {
+        &self.source
+    }
+
+    /// Classifies `n` rows and writes the probabilities into `out` (`n * PoseLabel::COUNT`).
+    pub fn classify_into(&mut self, features: &[f32], n: usize, out: &mut Vec<f32>) -> Result<(), ClassifyError> {
+        if features.len() != n * self.feature_len {
+            return Err(ClassifyError::Shape { got: if n == 0 { features.len() } else { features.len() / n }, expected: self.feature_len });
+        }
+        out.clear();
+        if n == 0 {
+            return Ok(());
+        }
+        let input = TensorRef::from_array_view(([n, self.feature_len], features)).map_err(|e| ClassifyError::Inference(e.to_string()))?;
+        let outputs = self.session.run(ort::inputs![input]).map_err(|e| ClassifyError::Inference(e.to_string()))?;
+        let (shape, probs) = outputs[0].try_extract_tensor::<f32>().map_err(|e| ClassifyError::Inference(e.to_string()))?;
+        if probs.len() != n * PoseLabel::COUNT {
+            return Err(ClassifyError::Inference(format!("the model returned shape {shape:?}, expected [{n}, {}]", PoseLabel::COUNT)));
+        }
+        out.extend_from_slice(probs);
+        Ok(())
+    }
+}
+
+impl PoseClassifier for OnnxClassifier {
+    fn feature_len(&self) -> usize {
+        self.feature_len
+    }
+
+    fn classify_batch(&mut self, features: &[f32], n: usize) -> Result<Vec<f32>, ClassifyError> {
+        let mut out = Vec::with_capacity(n * PoseLabel::COUNT);
+        self.classify_into(features, n, &mut out)?;
+        Ok(out)
+    }
+}
+
+/// The most probable label of a probability row.
+pub fn argmax(row: &[f32]) -> PoseLabel {
+    let mut best = 0;
+    for (i, p) in row.iter().enumerate().take(PoseLabel::COUNT) {
+        if *p > row[best] {
+            best = i;
+        }
+    }
+    PoseLabel::ALL[best]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn embedded_metadata_matches_the_build() {
+        let m = read_onnx_metadata(EMBEDDED_MODEL).unwrap();
+        assert_eq!(m.feature_version, Some(FEATURE_VERSION));
+        let want: Vec<String> = PoseLabel::ALL.iter().map(|l| l.name().to_string()).collect();
+        assert_eq!(m.labels, Some(want.clone()));
+        let json: serde_json::Value = serde_json::from_str(EMBEDDED_METADATA).unwrap();
+        let labels: Vec<String> = json["labels"].as_array().unwrap().iter().map(|v| v.as_str().unwrap().to_string()).collect();
+        assert_eq!(labels, want);
+        assert_eq!(json["feature_version"].as_u64(), Some(FEATURE_VERSION as u64));
+        assert_eq!(json["feature_len"].as_u64(), Some(FEATURE_LEN as u64));
+    }
+
+    #[test]
+    fn garbage_is_not_a_model() {
+        assert!(read_onnx_metadata(b"\xff\xff\xff").is_err());
+        assert!(read_onnx_metadata(b"").is_err());
+        assert!(OnnxClassifier::from_bytes(b"hello world", "x").is_err());
+    }
+}

@@ -1,0 +1,695 @@
+//! The dwell filter: per-hand label probabilities to gesture tokens.
+//!
+//! Takes: per frame, for every tracked hand (see `track`), its landmarks and
+//! the classifier's probability row ([`PoseLabel::COUNT`] values).
+//! Gives: [`Emitted`] tokens. A token is emitted when one label's windowed
+//! probability (the mean over the last [`DwellConfig::window`] seconds) stays
+//! at or above [`DwellConfig::threshold`] for [`DwellConfig::dwell`] seconds;
+//! the hand re-arms for that label only after it left the pose (windowed
+//! probability below [`DwellConfig::release`], another label stable, or the
+//! track ended). Brief poses and in-between shapes emit nothing. Two hands in
+//! `palm` at once give TEN, two `fist` UNDO (never also the one-hand tokens).
+//! Payloads are measured over the stable window with trimmed means (the middle
+//! half of the values, robust to outlier landmarks): the pointing ray
+//! (origin landmark 5, direction 7 − 5), the palm centre on the table (x, y),
+//! the pinch width (landmarks 4 to 8) — in workspace frames only.
+//! Must never: use handedness labels, assume a metric scale for image frames
+//! (their tokens carry no payload, warned once, W0701), or grow its memory with
+//! the session's length (windows are bounded by time and by [`MAX_SAMPLES`]).
+
+use crate::util::trimmed_mean;
+use crate::diagnostics::{Diagnostic, Diagnostics};
+use crate::hands::landmarks::{FrameKind, Landmarks, INDEX_DIP, INDEX_MCP, INDEX_TIP, THUMB_TIP};
+use crate::hands::pose::PoseLabel;
+use crate::language::token::{Deixis, Payload, Span, Terminal, Token};
+use std::collections::VecDeque;
+
+/// Most payload samples kept per stable window (a window longer than this
+/// many frames uses its first `MAX_SAMPLES` frames for the payload).
+pub const MAX_SAMPLES: usize = 2048;
+
+/// A hand unseen for longer than this (seconds) cannot be the second hand of TEN / UNDO.
+pub const PARTNER_GAP: f64 = 0.2;
+
+/// Options of the dwell filter (all have CLI flags; defaults in `docs/session.md`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct DwellConfig {
+    /// Smoothing window, seconds: the windowed probability is the mean over it.
+    pub window: f64,
+    /// A label is stable while its windowed probability is at least this.
+    pub threshold: f64,
+    /// How long a label must stay stable before its token is emitted, seconds.
+    pub dwell: f64,
+    /// After a token, the hand re-arms for that label when its windowed
+    /// probability falls below this (or another label becomes stable).
+    pub release: f64,
+    /// Fewest frames in a stable window.
+    pub min_frames: usize,
+    /// Detect TEN (two palms) and UNDO (two fists).
+    pub two_hand: bool,
+    /// How long a hand's stable palm or fist waits for another visible hand to
+    /// make the same pose (then TEN or UNDO instead of PALM or END), seconds.
+    pub pair_wait: f64,
+}
+
+impl Default for DwellConfig {
+    fn default() -> Self {
+        DwellConfig { window: 0.2, threshold: 0.65, dwell: 0.3, release: 0.3, min_frames: 3, two_hand: true, pair_wait: 0.3 }
+    }
+}
+
+impl DwellConfig {
+    /// Checks the options; the error says which one is wrong (E0700).
+    pub fn validate(&self) -> Result<(), Diagnostic> {
+        let bad = |what: String| {
+            Err(Diagnostic::unlocated("E0700", crate::diagnostics::Severity::Error, format!("invalid dwell option: {what}"))
+                .with_help("see `gesturec tokens --help` and docs/session.md for the ranges"))
+        };
+        if !(self.window.is_finite() && self.window >= 0.0) {
+            return bad(format!("window {} s (must be >= 0)", self.window));
+        }
+        if !(self.threshold > 0.5 && self.threshold <= 1.0) {
+            return bad(format!("threshold {} (must be in (0.5, 1], so that one label at most is stable)", self.threshold));
+        }
+        if !(self.dwell.is_finite() && self.dwell >= 0.0) {
+            return bad(format!("dwell {} s (must be >= 0)", self.dwell));
+        }
+        if !(self.release >= 0.0 && self.release <= self.threshold) {
+            return bad(format!("release {} (must be in [0, threshold])", self.release));
+        }
+        if !(self.pair_wait.is_finite() && self.pair_wait >= 0.0) {
+            return bad(format!("pair wait {} s (must be >= 0)", self.pair_wait));
+        }
+        Ok(())
+    }
+}
+
+/// One hand in one frame, as the dwell filter sees it.
+#[derive(Clone, Copy, Debug)]
+pub struct HandInput<'a> {
+    /// Track uid (never reused; from `track`).
+    pub uid: u64,
+    pub landmarks: &'a Landmarks,
+    /// [`PoseLabel::COUNT`] probabilities in label order.
+    pub probs: &'a [f32],
+}
+
+/// A token and when (frame time and index) the filter emitted it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Emitted {
+    pub token: Token,
+    /// Time of the frame at which the token was decided.
+    pub at_t: f64,
+    pub at_frame: u64,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Sample {
+    origin: [f64; 3],
+    dir: [f64; 3],
+    centre: [f64; 2],
+    width: f64,
+}
+
+#[derive(Clone, Debug)]
+enum State {
+    Armed,
+    Holding { label: PoseLabel, since_t: f64, since_frame: u64 },
+    /// Stable palm/fist waiting for a second hand.
+    Pending { label: PoseLabel, token: Token, deadline: f64, at_t: f64, at_frame: u64 },
+    Fired { label: PoseLabel },
+}
+
+#[derive(Clone, Debug)]
+struct HandState {
+    uid: u64,
+    window: VecDeque<(f64, [f32; PoseLabel::COUNT])>,
+    sums: [f64; PoseLabel::COUNT],
+    means: [f64; PoseLabel::COUNT],
+    state: State,
+    samples: Vec<Sample>,
+    /// Time of the last frame this hand was seen in.
+    last_seen: f64,
+}
+
+impl HandState {
+    fn new(uid: u64) -> HandState {
+        HandState {
+            uid,
+            window: VecDeque::new(),
+            sums: [0.0; PoseLabel::COUNT],
+            means: [0.0; PoseLabel::COUNT],
+            state: State::Armed,
+            samples: Vec::new(),
+            last_seen: f64::NEG_INFINITY,
+        }
+    }
+
+    fn push_probs(&mut self, t: f64, window: f64, probs: &[f32]) {
+        let mut row = [0.0f32; PoseLabel::COUNT];
+        for (r, p) in row.iter_mut().zip(probs) {
+            *r = if p.is_finite() { *p } else { 0.0 };
+        }
+        for (s, p) in self.sums.iter_mut().zip(row.iter()) {
+            *s += f64::from(*p);
+        }
+        self.window.push_back((t, row));
+        while let Some((t0, old)) = self.window.front() {
+            if t - *t0 > window + 1e-9 && self.window.len() > 1 {
+                for (s, p) in self.sums.iter_mut().zip(old.iter()) {
+                    *s -= f64::from(*p);
+                }
+                self.window.pop_front();
+            } else {
+                break;
+            }
+        }
+        let n = self.window.len().max(1) as f64;
+        for (m, s) in self.means.iter_mut().zip(self.sums.iter()) {
+            *m = *s / n;
+        }
+    }
+
+    /// The non-`none` label with the highest windowed probability.
+    fn best(&self) -> (PoseLabel, f64) {
+        let mut best = (PoseLabel::Point, f64::MIN);
+        for l in PoseLabel::ALL.iter().skip(1) {
+            let m = self.means[l.index()];
+            if m > best.1 {
+                best = (*l, m);
+            }
+        }
+        best
+    }
+}
+
+/// The dwell filter over all hands of a session.
+#[derive(Debug)]
+pub struct DwellFilter {
+    cfg: DwellConfig,
+    kind: FrameKind,
+    hands: Vec<HandState>,
+    /// Tokens decided but held back while an earlier pending palm/fist waits.
+    held: Vec<Emitted>,
+    warnings: Diagnostics,
+    warned_image: bool,
+}
+
+fn round(x: f64, digits: i32) -> f64 {
+    let f = 10f64.powi(digits);
+    let r = (x * f).round() / f;
+    if r == 0.0 {
+        0.0
+    } else {
+        r
+    }
+}
+
+fn sample(lm: &Landmarks) -> Sample {
+    let o = lm[INDEX_MCP];
+    let d = [lm[INDEX_DIP][0] - o[0], lm[INDEX_DIP][1] - o[1], lm[INDEX_DIP][2] - o[2]];
+    let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+    let dir = if n > 0.0 { [d[0] / n, d[1] / n, d[2] / n] } else { [0.0; 3] };
+    let mut c = [0.0; 2];
+    for p in lm {
+        c[0] += p[0] / 21.0;
+        c[1] += p[1] / 21.0;
+    }
+    let w = lm[THUMB_TIP];
+    let i = lm[INDEX_TIP];
+    let width = ((w[0] - i[0]).powi(2) + (w[1] - i[1]).powi(2) + (w[2] - i[2]).powi(2)).sqrt();
+    Sample { origin: o, dir, centre: c, width }
+}
+
+/// The trimmed mean of one measured quantity over `samples`.
+fn column(samples: &[Sample], f: impl Fn(&Sample) -> f64) -> f64 {
+    let mut v: Vec<f64> = samples.iter().map(f).collect();
+    trimmed_mean(&mut v)
+}
+
+/// The payload of `label` measured over `samples` (component-wise trimmed means).
+fn payload(label: PoseLabel, samples: &[Sample]) -> Payload {
+    let col = |f: &dyn Fn(&Sample) -> f64| column(samples, f);
+    match label {
+        PoseLabel::Point => {
+            let origin = [col(&|s| s.origin[0]), col(&|s| s.origin[1]), col(&|s| s.origin[2])];
+            let d = [col(&|s| s.dir[0]), col(&|s| s.dir[1]), col(&|s| s.dir[2])];
+            let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            if n <= 1e-12 {
+                return Payload::None;
+            }
+            Payload::Deixis {
+                deixis: Deixis::Ray {
+                    origin: origin.map(|x| round(x, 4)),
+                    direction: [round(d[0] / n, 4), round(d[1] / n, 4), round(d[2] / n, 4)],
+                },
+            }
+        }
+        PoseLabel::Palm => {
+            // A position, not a direction: the mean of 21 landmarks has little jitter, but
+            // the hand may still be moving in when the label becomes stable, so the
+            // settled later half of the window is used.
+            let settled = &samples[samples.len() / 2..];
+            let (x, y) = (column(settled, |s| s.centre[0]), column(settled, |s| s.centre[1]));
+            Payload::Deixis { deixis: Deixis::Table { x: round(x, 4), y: round(y, 4) } }
+        }
+        PoseLabel::Pinch => Payload::Width { metres: round(col(&|s| s.width), 4) },
+        _ => Payload::None,
+    }
+}
+
+fn pair_terminal(label: PoseLabel) -> Option<Terminal> {
+    match label {
+        PoseLabel::Palm => Some(Terminal::Ten),
+        PoseLabel::Fist => Some(Terminal::Undo),
+        _ => None,
+    }
+}
+
+impl DwellFilter {
+    /// A filter for a session whose frames are of `kind` (image frames: no payloads).
+    pub fn new(cfg: DwellConfig, kind: FrameKind) -> DwellFilter {
+        DwellFilter { cfg, kind, hands: Vec::new(), held: Vec::new(), warnings: Diagnostics::default(), warned_image: false }
+    }
+
+    pub fn config(&self) -> &DwellConfig {
+        &self.cfg
+    }
+
+    fn slot(&mut self, uid: u64) -> usize {
+        if let Some(i) = self.hands.iter().position(|h| h.uid == uid) {
+            return i;
+        }
+        self.hands.push(HandState::new(uid));
+        self.hands.len() - 1
+    }
+
+    /// Feeds one frame: `ended` are track uids that ended before this frame,
+    /// `hands` the hands seen in it. Appends decided tokens to `out`, in the
+    /// order in which their poses became stable.
+    pub fn push_frame(&mut self, frame: u64, t: f64, ended: &[u64], hands: &[HandInput<'_>], out: &mut Vec<Emitted>) {
+        // Ended tracks: a pending palm/fist is emitted alone; other state is dropped.
+        for uid in ended {
+            if let Some(i) = self.hands.iter().position(|h| h.uid == *uid) {
+                let h = self.hands.remove(i);
+                if let State::Pending { token, at_t, at_frame, .. } = h.state {
+                    self.held.push(Emitted { token, at_t, at_frame });
+                }
+            }
+        }
+        let mut slots = Vec::with_capacity(hands.len());
+        for hi in hands {
+            let i = self.slot(hi.uid);
+            self.hands[i].push_probs(t, self.cfg.window, hi.probs);
+            self.hands[i].last_seen = t;
+            slots.push(i);
+        }
+        for (hi, i) in hands.iter().zip(slots) {
+            self.step(i, frame, t, hi.landmarks);
+        }
+        self.resolve_pairs(t);
+        self.release(out);
+    }
+
+    fn step(&mut self, i: usize, frame: u64, t: f64, lm: &Landmarks) {
+        let cfg = self.cfg.clone();
+        let (best, pbest) = self.hands[i].best();
+        let stable = pbest >= cfg.threshold;
+        let h = &mut self.hands[i];
+        if let State::Fired { label } = h.state {
+            let left = h.means[label.index()] < cfg.release || (stable && best != label);
+            if left {
+                h.state = State::Armed;
+            } else {
+                return;
+            }
+        }
+        if matches!(h.state, State::Pending { .. }) {
+            return;
+        }
+        if !stable {
+            h.state = State::Armed;
+            h.samples.clear();
+            return;
+        }
+        let (since_t, since_frame) = match h.state {
+            State::Holding { label, since_t, since_frame } if label == best => (since_t, since_frame),
+            _ => {
+                h.samples.clear();
+                h.state = State::Holding { label: best, since_t: t, since_frame: frame };
+                (t, frame)
+            }
+        };
+        if h.samples.len() < MAX_SAMPLES {
+            h.samples.push(sample(lm));
+        }
+        if t - since_t + 1e-9 < cfg.dwell || h.samples.len() < cfg.min_frames.max(1) {
+            return;
+        }
+        // Stable for the dwell time: decide.
+        let Some(terminal) = best.terminal() else { return };
+        let payload = if self.kind == FrameKind::Workspace {
+            payload(best, &h.samples)
+        } else {
+            if !self.warned_image && matches!(best, PoseLabel::Point | PoseLabel::Palm | PoseLabel::Pinch) {
+                self.warned_image = true;
+                self.warnings.push(
+                    Diagnostic::warning(
+                        "W0701",
+                        "image-frame session: point, palm and pinch tokens carry no payload (no metric rays, table points or widths)",
+                        Span::Session { frame_start: since_frame, frame_end: frame, t_start: since_t, t_end: t },
+                        "first such token",
+                    )
+                    .with_help("for metric payloads give a gesturec-session in the workspace or camera frame (docs/session.md)"),
+                );
+            }
+            Payload::None
+        };
+        let h = &mut self.hands[i];
+        let span = Span::Session { frame_start: since_frame, frame_end: frame, t_start: since_t, t_end: t };
+        let token = Token::with_payload(terminal, payload, span);
+        h.samples.clear();
+        let uid = h.uid;
+        let wait = cfg.two_hand && pair_terminal(best).is_some() && self.partner(uid, best, t);
+        let h = &mut self.hands[i];
+        if wait {
+            h.state = State::Pending { label: best, token, deadline: t + cfg.pair_wait, at_t: t, at_frame: frame };
+        } else {
+            h.state = State::Fired { label: best };
+            self.held.push(Emitted { token, at_t: t, at_frame: frame });
+        }
+    }
+
+    /// Whether another hand, seen within [`PARTNER_GAP`] seconds and not done
+    /// with `label`, could still join hand `uid` in a two-hand pose.
+    fn partner(&self, uid: u64, label: PoseLabel, t: f64) -> bool {
+        self.hands.iter().any(|o| {
+            o.uid != uid && t - o.last_seen <= PARTNER_GAP && !matches!(o.state, State::Fired { label: l } if l == label)
+        })
+    }
+
+    fn resolve_pairs(&mut self, t: f64) {
+        // Two hands pending the same pose: one two-hand token.
+        loop {
+            let mut found = None;
+            'outer: for a in 0..self.hands.len() {
+                if let State::Pending { label: la, .. } = self.hands[a].state {
+                    for b in a + 1..self.hands.len() {
+                        if let State::Pending { label: lb, .. } = self.hands[b].state {
+                            if la == lb {
+                                found = Some((a, b, la));
+                                break 'outer;
+                            }
+                        }
+                    }
+                }
+            }
+            let Some((a, b, label)) = found else { break };
+            let (ta, at_a) = match std::mem::replace(&mut self.hands[a].state, State::Fired { label }) {
+                State::Pending { token, at_t, .. } => (token, at_t),
+                _ => break,
+            };
+            let (tb, at_b) = match std::mem::replace(&mut self.hands[b].state, State::Fired { label }) {
+                State::Pending { token, at_t, .. } => (token, at_t),
+                _ => break,
+            };
+            let (at_t, at_frame) = match (ta.span, tb.span) {
+                (_, Span::Session { frame_end, .. }) if at_b >= at_a => (at_b, frame_end),
+                (Span::Session { frame_end, .. }, _) => (at_a, frame_end),
+                _ => (at_a.max(at_b), 0),
+            };
+            if let Some(term) = pair_terminal(label) {
+                self.held.push(Emitted { token: Token::new(term, ta.span.to(tb.span)), at_t, at_frame });
+            }
+        }
+        // Pending ones that waited long enough, or have no partner left: alone.
+        let n = self.hands.len();
+        for a in 0..n {
+            let State::Pending { label, deadline, .. } = self.hands[a].state else { continue };
+            let uid = self.hands[a].uid;
+            if t >= deadline - 1e-9 || !self.partner(uid, label, t) {
+                if let State::Pending { token, at_t, at_frame, .. } =
+                    std::mem::replace(&mut self.hands[a].state, State::Fired { label })
+                {
+                    self.held.push(Emitted { token, at_t, at_frame });
+                }
+            }
+        }
+    }
+
+    /// Releases held tokens, in the order their poses became stable, as far as
+    /// no pending token that became stable earlier still waits.
+    fn release(&mut self, out: &mut Vec<Emitted>) {
+        if self.held.is_empty() {
+            return;
+        }
+        let first_pending = self
+            .hands
+            .iter()
+            .filter_map(|h| match &h.state {
+                State::Pending { token, .. } => Some(span_end(&token.span)),
+                _ => None,
+            })
+            .fold(f64::INFINITY, f64::min);
+        self.held.sort_by(|a, b| span_end(&a.token.span).total_cmp(&span_end(&b.token.span)));
+        let k = self.held.iter().take_while(|e| span_end(&e.token.span) <= first_pending).count();
+        out.extend(self.held.drain(..k));
+    }
+
+    /// Ends the session: every pending token is emitted; returns the warnings.
+    pub fn finish(&mut self, out: &mut Vec<Emitted>) -> Diagnostics {
+        for h in &mut self.hands {
+            if let State::Pending { label, .. } = h.state {
+                if let State::Pending { token, at_t, at_frame, .. } = std::mem::replace(&mut h.state, State::Fired { label }) {
+                    self.held.push(Emitted { token, at_t, at_frame });
+                }
+            }
+        }
+        self.release(out);
+        std::mem::take(&mut self.warnings)
+    }
+}
+
+fn span_end(s: &Span) -> f64 {
+    match s {
+        Span::Session { t_end, .. } => *t_end,
+        Span::Script { end, .. } => *end as f64,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const DT: f64 = 1.0 / 30.0;
+
+    fn onehot(l: PoseLabel, p: f32) -> Vec<f32> {
+        let mut v = vec![(1.0 - p) / 11.0; PoseLabel::COUNT];
+        v[l.index()] = p;
+        v
+    }
+
+    fn lm() -> Landmarks {
+        let mut lm = [[0.0; 3]; 21];
+        lm[INDEX_MCP] = [0.1, 0.2, 0.3];
+        lm[INDEX_DIP] = [0.1, 0.2 + 0.04, 0.3 - 0.03];
+        lm[THUMB_TIP] = [0.0, 0.0, 0.0];
+        lm[INDEX_TIP] = [0.05, 0.0, 0.0];
+        lm
+    }
+
+    /// Runs one hand (uid 0) through `labels` (one per frame) and returns the terminals.
+    fn run(labels: &[(PoseLabel, usize)]) -> Vec<Emitted> {
+        let mut f = DwellFilter::new(DwellConfig::default(), FrameKind::Workspace);
+        let mut out = vec![];
+        let l = lm();
+        let mut frame = 0u64;
+        for (label, n) in labels {
+            for _ in 0..*n {
+                let p = onehot(*label, 0.95);
+                f.push_frame(frame, frame as f64 * DT, &[], &[HandInput { uid: 0, landmarks: &l, probs: &p }], &mut out);
+                frame += 1;
+            }
+        }
+        f.finish(&mut out);
+        out
+    }
+
+    fn terms(e: &[Emitted]) -> Vec<Terminal> {
+        e.iter().map(|e| e.token.terminal).collect()
+    }
+
+    use PoseLabel as L;
+
+    #[test]
+    fn brief_pose_gives_nothing() {
+        assert!(run(&[(L::None, 10), (L::Point, 5), (L::None, 10)]).is_empty());
+    }
+
+    #[test]
+    fn stable_pose_gives_one_token_and_longer_hold_still_one() {
+        assert_eq!(terms(&run(&[(L::None, 5), (L::Two, 20), (L::None, 5)])), vec![Terminal::Two]);
+        assert_eq!(terms(&run(&[(L::None, 5), (L::Two, 200), (L::None, 5)])), vec![Terminal::Two]);
+    }
+
+    #[test]
+    fn leave_and_come_back_gives_a_second_token() {
+        let e = run(&[(L::Ily, 20), (L::None, 8), (L::Ily, 20)]);
+        assert_eq!(terms(&e), vec![Terminal::Loop, Terminal::Loop]);
+        // A one-frame dropout of the probability does not re-arm.
+        let e = run(&[(L::Ily, 20), (L::None, 1), (L::Ily, 20)]);
+        assert_eq!(terms(&e), vec![Terminal::Loop]);
+    }
+
+    #[test]
+    fn direct_change_of_pose_gives_both() {
+        assert_eq!(terms(&run(&[(L::ThumbUp, 20), (L::ThumbDown, 20)])), vec![Terminal::Yes, Terminal::No]);
+    }
+
+    #[test]
+    fn in_between_shapes_emit_nothing() {
+        // Probability spread over two labels: neither reaches the threshold.
+        let mut f = DwellFilter::new(DwellConfig::default(), FrameKind::Workspace);
+        let mut out = vec![];
+        let l = lm();
+        for i in 0..60u64 {
+            let mut p = vec![0.0f32; 12];
+            p[L::Three.index()] = 0.45;
+            p[L::Four.index()] = 0.45;
+            p[L::None.index()] = 0.1;
+            f.push_frame(i, i as f64 * DT, &[], &[HandInput { uid: 0, landmarks: &l, probs: &p }], &mut out);
+        }
+        f.finish(&mut out);
+        assert!(out.is_empty());
+    }
+
+    #[test]
+    fn span_and_latency_of_a_token() {
+        let e = run(&[(L::None, 10), (L::Four, 30)]);
+        assert_eq!(e.len(), 1);
+        let Span::Session { frame_start, frame_end, t_start, t_end } = e[0].token.span else { panic!("session span") };
+        assert!(frame_start >= 10 && frame_end > frame_start);
+        assert!(t_end - t_start >= DwellConfig::default().dwell - 1e-9);
+        // Latency from onset (frame 10): the dwell time plus the few frames the window needs.
+        let cfg = DwellConfig::default();
+        assert!(e[0].at_t - 10.0 * DT < cfg.dwell + cfg.window + 2.0 * DT, "latency {}", e[0].at_t - 10.0 * DT);
+    }
+
+    fn two_hands(la: PoseLabel, lb: PoseLabel, offset: usize, n: usize) -> Vec<Emitted> {
+        let mut f = DwellFilter::new(DwellConfig::default(), FrameKind::Workspace);
+        let mut out = vec![];
+        let l = lm();
+        for i in 0..(n + offset + 10) {
+            let pa = if i < n { onehot(la, 0.9) } else { onehot(L::None, 0.9) };
+            let pb = if i >= offset && i < offset + n { onehot(lb, 0.9) } else { onehot(L::None, 0.9) };
+            let hs = [HandInput { uid: 3, landmarks: &l, probs: &pa }, HandInput { uid: 7, landmarks: &l, probs: &pb }];
+            f.push_frame(i as u64, i as f64 * DT, &[], &hs, &mut out);
+        }
+        f.finish(&mut out);
+        out
+    }
+
+    #[test]
+    fn two_palms_give_ten_and_two_fists_undo() {
+        assert_eq!(terms(&two_hands(L::Palm, L::Palm, 0, 20)), vec![Terminal::Ten]);
+        assert_eq!(terms(&two_hands(L::Palm, L::Palm, 4, 20)), vec![Terminal::Ten], "slightly offset hands");
+        assert_eq!(terms(&two_hands(L::Fist, L::Fist, 2, 20)), vec![Terminal::Undo]);
+        assert_eq!(terms(&two_hands(L::Palm, L::Fist, 0, 20)), vec![Terminal::Palm, Terminal::End]);
+    }
+
+    #[test]
+    fn ten_survives_a_short_loss_of_both_hands() {
+        let mut f = DwellFilter::new(DwellConfig::default(), FrameKind::Workspace);
+        let mut out = vec![];
+        let l = lm();
+        let palm = onehot(L::Palm, 0.9);
+        for i in 0..30u64 {
+            let t = i as f64 * DT;
+            let hs = [HandInput { uid: 1, landmarks: &l, probs: &palm }, HandInput { uid: 2, landmarks: &l, probs: &palm }];
+            // Hand 2 arrives 3 frames late and both are lost in frames 9-10.
+            let seen: &[HandInput<'_>] = if (9..11).contains(&i) { &[] } else if i < 3 { &hs[..1] } else { &hs };
+            f.push_frame(i, t, &[], seen, &mut out);
+        }
+        f.finish(&mut out);
+        assert_eq!(terms(&out), vec![Terminal::Ten]);
+    }
+
+    #[test]
+    fn a_hand_that_left_does_not_delay_a_palm() {
+        let mut f = DwellFilter::new(DwellConfig::default(), FrameKind::Workspace);
+        let mut out = vec![];
+        let l = lm();
+        let none = onehot(L::None, 0.9);
+        let palm = onehot(L::Palm, 0.9);
+        for i in 0..40u64 {
+            let t = i as f64 * DT;
+            let a = HandInput { uid: 1, landmarks: &l, probs: if i >= 10 { &palm } else { &none } };
+            let b = HandInput { uid: 2, landmarks: &l, probs: &none };
+            // Hand 2 was seen until frame 3 (its track has not timed out yet).
+            let hs = [a, b];
+            f.push_frame(i, t, &[], if i < 4 { &hs } else { &hs[..1] }, &mut out);
+        }
+        f.finish(&mut out);
+        assert_eq!(terms(&out), vec![Terminal::Palm]);
+        let cfg = DwellConfig::default();
+        assert!(out[0].at_t - 10.0 * DT < cfg.dwell + cfg.window + 2.0 * DT, "no pair wait: latency {}", out[0].at_t - 10.0 * DT);
+    }
+
+    #[test]
+    fn one_palm_with_another_hand_visible_is_palm() {
+        assert_eq!(terms(&two_hands(L::Palm, L::None, 0, 30)), vec![Terminal::Palm]);
+    }
+
+    #[test]
+    fn payloads_are_robust_means_over_the_window() {
+        let mut f = DwellFilter::new(DwellConfig::default(), FrameKind::Workspace);
+        let mut out = vec![];
+        for i in 0..20u64 {
+            let mut l = lm();
+            // An outlier landmark in one frame must not move the payload.
+            if i == 3 {
+                l[INDEX_MCP] = [5.0, 5.0, 5.0];
+                l[INDEX_TIP] = [3.0, 0.0, 0.0];
+            }
+            let p = onehot(L::Point, 0.95);
+            f.push_frame(i, i as f64 * DT, &[], &[HandInput { uid: 0, landmarks: &l, probs: &p }], &mut out);
+        }
+        f.finish(&mut out);
+        assert_eq!(out.len(), 1);
+        match out[0].token.payload.deixis() {
+            Some(Deixis::Ray { origin, direction }) => {
+                assert_eq!(*origin, [0.1, 0.2, 0.3]);
+                assert!((direction[1] - 0.8).abs() < 1e-3 && (direction[2] + 0.6).abs() < 1e-3, "{direction:?}");
+            }
+            other => panic!("expected a ray, got {other:?}"),
+        }
+        let e = run(&[(L::Pinch, 20)]);
+        assert_eq!(e[0].token.payload, Payload::Width { metres: 0.05 });
+        let e = run(&[(L::Palm, 20)]);
+        assert!(matches!(e[0].token.payload.deixis(), Some(Deixis::Table { .. })));
+    }
+
+    #[test]
+    fn image_frames_have_no_payload_and_warn_once() {
+        let mut f = DwellFilter::new(DwellConfig::default(), FrameKind::Image);
+        let mut out = vec![];
+        let l = lm();
+        for i in 0..60u64 {
+            let label = if i < 20 { L::Point } else if i < 30 { L::None } else { L::Pinch };
+            let p = onehot(label, 0.95);
+            f.push_frame(i, i as f64 * DT, &[], &[HandInput { uid: 0, landmarks: &l, probs: &p }], &mut out);
+        }
+        let w = f.finish(&mut out);
+        assert_eq!(terms(&out), vec![Terminal::Point, Terminal::Pinch]);
+        assert!(out.iter().all(|e| e.token.payload == Payload::None));
+        assert_eq!(w.0.len(), 1);
+        assert_eq!(w.0[0].code, "W0701");
+    }
+
+    #[test]
+    fn config_is_validated() {
+        assert!(DwellConfig::default().validate().is_ok());
+        assert!(DwellConfig { threshold: 0.4, ..Default::default() }.validate().is_err());
+        assert!(DwellConfig { release: 0.9, ..Default::default() }.validate().is_err());
+    }
+}

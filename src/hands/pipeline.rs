@@ -1,0 +1,247 @@
+//! The landmark pipeline: session input → features → classifier → dwell → tokens.
+//!
+//! Takes: a session on any [`BufRead`] (see `session`), a [`PoseClassifier`]
+//! and [`PipelineOptions`].
+//! Gives: [`tokens_from_reader`] (the token stream with session spans, the
+//! emission times, the reading report and every warning) and
+//! [`classify_reader`] (per frame and hand: track index and probabilities, for
+//! `gesturec classify`). Frames stream through in batches of
+//! [`PipelineOptions::batch`] hand rows, so memory stays flat however long the
+//! session is.
+//! Must never: read the whole input, use handedness labels, or panic on input
+//! (bad frames are skipped and counted by `session`; degenerate hands are
+//! classified as `none` and counted here).
+
+use crate::diagnostics::{Diagnostic, Diagnostics, Error, Severity};
+use crate::hands::dwell::{DwellConfig, DwellFilter, Emitted, HandInput};
+use crate::hands::landmarks::{Frame, FrameKind};
+use crate::hands::normalise::{features_into, FEATURE_LEN};
+use crate::hands::pose::{PoseClassifier, PoseLabel};
+use crate::hands::session::{SessionOptions, SessionReader, SessionReport};
+use crate::language::token::Token;
+use crate::hands::track::{Assigned, TrackConfig, Tracker};
+use std::io::BufRead;
+
+pub use crate::hands::session::looks_like_session;
+
+
+/// Options of the whole pipeline.
+#[derive(Clone, Debug)]
+pub struct PipelineOptions {
+    pub session: SessionOptions,
+    pub track: TrackConfig,
+    pub dwell: DwellConfig,
+    /// Hand rows per classifier call (at least 1).
+    pub batch: usize,
+}
+
+impl Default for PipelineOptions {
+    fn default() -> Self {
+        PipelineOptions { session: SessionOptions::default(), track: TrackConfig::default(), dwell: DwellConfig::default(), batch: 256 }
+    }
+}
+
+/// The tokens of a session and what happened on the way.
+#[derive(Clone, Debug)]
+pub struct SessionTokens {
+    pub tokens: Vec<Token>,
+    /// For each token, the time of the frame at which it was decided (its latency reference).
+    pub emitted_at: Vec<f64>,
+    pub report: SessionReport,
+    /// Hands whose geometry was degenerate (no features): classified as `none`.
+    pub degenerate_hands: u64,
+    pub kind: FrameKind,
+    /// Warnings and skipped-frame errors (the session was still accepted).
+    pub warnings: Diagnostics,
+}
+
+/// One frame after classification.
+pub struct Classified<'a> {
+    pub frame: &'a Frame,
+    /// The track of each hand, same order as `frame.hands`.
+    pub tracks: &'a [Assigned],
+    /// Tracks that ended before this frame.
+    pub ended: &'a [u64],
+    /// [`PoseLabel::COUNT`] probabilities per hand, same order.
+    pub probs: &'a [[f32; PoseLabel::COUNT]],
+}
+
+struct Pending {
+    frame: Frame,
+    tracks: Vec<Assigned>,
+    ended: Vec<u64>,
+    /// Row of each hand in the batch, or None for a degenerate hand.
+    rows: Vec<Option<usize>>,
+}
+
+/// Drives reading, tracking, features and batched classification.
+struct Driver<'c> {
+    clf: &'c mut dyn PoseClassifier,
+    tracker: Tracker,
+    batch: usize,
+    pending: Vec<Pending>,
+    features: Vec<f32>,
+    rows: usize,
+    degenerate: u64,
+    probs_buf: Vec<[f32; PoseLabel::COUNT]>,
+}
+
+fn model_error(e: crate::hands::pose::ClassifyError) -> Error {
+    Error::Rejected(Diagnostics::one(
+        Diagnostic::unlocated("E0701", Severity::Error, format!("the pose classifier failed: {e}"))
+            .with_help("check the model with `gesturec classify`; pass another with --model PATH"),
+    ))
+}
+
+impl<'c> Driver<'c> {
+    fn new(clf: &'c mut dyn PoseClassifier, opts: &PipelineOptions) -> Result<Driver<'c>, Error> {
+        if clf.feature_len() != FEATURE_LEN {
+            return Err(Error::Rejected(Diagnostics::one(
+                Diagnostic::unlocated(
+                    "E0702",
+                    Severity::Error,
+                    format!("the pose model takes {} features, this gesturec computes {FEATURE_LEN}", clf.feature_len()),
+                )
+                .with_help("use a model trained for this feature layout (models/gesture_mlp.json names its version)"),
+            )));
+        }
+        let batch = opts.batch.max(1);
+        Ok(Driver {
+            clf,
+            tracker: Tracker::new(opts.track.clone()),
+            batch,
+            pending: Vec::new(),
+            features: Vec::with_capacity(batch * FEATURE_LEN),
+            rows: 0,
+            degenerate: 0,
+            probs_buf: Vec::new(),
+        })
+    }
+
+    fn push(&mut self, frame: Frame, f: &mut dyn FnMut(Classified<'_>)) -> Result<(), Error> {
+        let mut ended = Vec::new();
+        let tracks = self.tracker.assign(frame.t, frame.kind, &frame.hands, &mut ended);
+        let up = frame.kind.up();
+        let mut rows = Vec::with_capacity(frame.hands.len());
+        for h in &frame.hands {
+            let start = self.features.len();
+            self.features.resize(start + FEATURE_LEN, 0.0);
+            if features_into(&h.landmarks, up, &mut self.features[start..]) {
+                rows.push(Some(self.rows));
+                self.rows += 1;
+            } else {
+                self.features.truncate(start);
+                self.degenerate += 1;
+                rows.push(None);
+            }
+        }
+        self.pending.push(Pending { frame, tracks, ended, rows });
+        if self.rows >= self.batch {
+            self.flush(f)?;
+        }
+        Ok(())
+    }
+
+    fn flush(&mut self, f: &mut dyn FnMut(Classified<'_>)) -> Result<(), Error> {
+        let probs = if self.rows > 0 {
+            let p = self.clf.classify_batch(&self.features, self.rows).map_err(model_error)?;
+            if p.len() != self.rows * PoseLabel::COUNT {
+                return Err(model_error(crate::hands::pose::ClassifyError::Shape { got: p.len(), expected: self.rows * PoseLabel::COUNT }));
+            }
+            p
+        } else {
+            Vec::new()
+        };
+        let mut none_row = [0.0f32; PoseLabel::COUNT];
+        none_row[PoseLabel::None.index()] = 1.0;
+        for p in self.pending.drain(..) {
+            self.probs_buf.clear();
+            for r in &p.rows {
+                let row = match r {
+                    Some(r) => {
+                        let mut a = [0.0f32; PoseLabel::COUNT];
+                        a.copy_from_slice(&probs[r * PoseLabel::COUNT..(r + 1) * PoseLabel::COUNT]);
+                        a
+                    }
+                    None => none_row,
+                };
+                self.probs_buf.push(row);
+            }
+            f(Classified { frame: &p.frame, tracks: &p.tracks, ended: &p.ended, probs: &self.probs_buf });
+        }
+        self.features.clear();
+        self.rows = 0;
+        Ok(())
+    }
+}
+
+/// Reads a session and calls `f` for every valid frame with its tracks and
+/// probabilities, in order. Returns the reading report, the number of
+/// degenerate hands, the frame kind and the session's diagnostics.
+pub fn classify_reader<R: BufRead>(
+    r: R,
+    name: &str,
+    clf: &mut dyn PoseClassifier,
+    opts: &PipelineOptions,
+    mut f: impl FnMut(Classified<'_>),
+) -> Result<(SessionReport, u64, FrameKind, Diagnostics), Error> {
+    let mut reader = SessionReader::open(r, name, &opts.session)?;
+    let kind = reader.kind();
+    let mut d = Driver::new(clf, opts)?;
+    while let Some(frame) = reader.next_frame() {
+        d.push(frame, &mut f)?;
+    }
+    d.flush(&mut f)?;
+    let degenerate = d.degenerate;
+    let (report, diags) = reader.finish()?;
+    Ok((report, degenerate, kind, diags))
+}
+
+/// Reads a session and returns its gesture tokens (see the module docs).
+///
+/// ```no_run
+/// # fn demo(clf: &mut dyn gesturec::hands::pose::PoseClassifier) {
+/// let file = std::io::BufReader::new(std::fs::File::open("s.jsonl").unwrap());
+/// let out = gesturec::hands::pipeline::tokens_from_reader(file, "s.jsonl", clf, &Default::default());
+/// # }
+/// ```
+pub fn tokens_from_reader<R: BufRead>(
+    r: R,
+    name: &str,
+    clf: &mut dyn PoseClassifier,
+    opts: &PipelineOptions,
+) -> Result<SessionTokens, Error> {
+    opts.dwell.validate().map_err(|d| Error::Rejected(Diagnostics::one(d)))?;
+    let mut dwell: Option<DwellFilter> = None;
+    let mut emitted: Vec<Emitted> = Vec::new();
+    let cfg = opts.dwell.clone();
+    let (report, degenerate, kind, mut diags) = classify_reader(r, name, clf, opts, |c| {
+        let filter = dwell.get_or_insert_with(|| DwellFilter::new(cfg.clone(), c.frame.kind));
+        let inputs: Vec<HandInput<'_>> = c
+            .frame
+            .hands
+            .iter()
+            .zip(c.tracks)
+            .zip(c.probs)
+            .map(|((h, a), p)| HandInput { uid: a.uid, landmarks: &h.landmarks, probs: p })
+            .collect();
+        filter.push_frame(c.frame.index, c.frame.t, c.ended, &inputs, &mut emitted);
+    })?;
+    if let Some(mut filter) = dwell {
+        // Tracks still open at the end: let pending palm/fist resolve.
+        diags.extend(filter.finish(&mut emitted));
+    }
+    if degenerate > 0 {
+        diags.push(
+            Diagnostic::unlocated(
+                "W0702",
+                Severity::Warning,
+                format!("{degenerate} hands had degenerate geometry (zero palm length or collinear landmarks) and were taken as no pose"),
+            )
+            .with_help("check the landmark source; such hands cannot be normalised"),
+        );
+    }
+    let emitted_at = emitted.iter().map(|e| e.at_t).collect();
+    let tokens = emitted.into_iter().map(|e| e.token).collect();
+    Ok(SessionTokens { tokens, emitted_at, report, degenerate_hands: degenerate, kind, warnings: diags })
+}

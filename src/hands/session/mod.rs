@@ -1,0 +1,934 @@
+//! Session input: landmark streams (gesturec-session JSONL or MediaPipe
+//! HandLandmarker JSONL) read line by line into [`Frame`]s.
+//!
+//! Takes: any [`BufRead`] (a file, stdin) holding one of the two formats of
+//! `docs/session.md`, told apart by content, and [`SessionOptions`].
+//! Gives: a streaming [`SessionReader`] yielding valid frames in order (camera
+//! frames already moved into the workspace with the header's extrinsic, image
+//! frames corrected for the aspect ratio), located diagnostics (E02xx/W02xx with
+//! line number, frame and time) and a [`SessionReport`] counting every frame
+//! read and every frame skipped, by reason.
+//! Must never: hold the whole input in memory (one line at a time, lines are
+//! capped at [`MAX_LINE`]; stored diagnostics are capped too), panic on any
+//! input, drop a frame without counting it, or look at handedness labels for
+//! anything but passing them on.
+
+pub mod calibration;
+pub mod fast;
+
+pub use calibration::Calibration;
+use calibration::parse_matrix;
+
+use crate::diagnostics::{Diagnostic, Diagnostics, Error, Severity};
+use crate::hands::landmarks::{Frame, FrameKind, HandObs, Landmarks};
+use crate::language::token::Span;
+use serde_json::{Map, Value};
+use std::collections::BTreeSet;
+use std::io::{self, BufRead, Read};
+
+/// The `format` value of a gesturec-session header.
+pub const FORMAT: &str = "gesturec-session";
+/// The supported gesturec-session version.
+pub const VERSION: u64 = 1;
+/// Longest accepted line, bytes (a frame with two hands is about 3 KB).
+pub const MAX_LINE: usize = 1 << 20;
+/// Located diagnostics kept per code; later ones are only counted.
+pub const MAX_DIAGNOSTICS_PER_CODE: usize = 10;
+
+/// Which of the two accepted formats a session is in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InputFormat {
+    /// gesturec-session JSONL (header line, then frames).
+    Gesturec,
+    /// MediaPipe HandLandmarker results, one JSON object per line (JS or Python field names).
+    MediaPipe,
+}
+
+/// The coordinate frame a gesturec-session header declares.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum HeaderFrame {
+    Workspace,
+    Image,
+    Camera,
+}
+
+/// Options of the session reader.
+#[derive(Clone, Debug, Default)]
+pub struct SessionOptions {
+    /// Image size in pixels (width, height) for image-normalised landmarks:
+    /// x (and MediaPipe's x-scaled z) are multiplied by width/height so that
+    /// shapes are not squashed. Overrides a header's `image_width`/`image_height`.
+    pub image_size: Option<(f64, f64)>,
+    /// Camera calibration for MediaPipe input: with it, hands are placed in the
+    /// workspace from `landmarks` + `worldLandmarks` (see [`Calibration`]).
+    pub calibration: Option<Calibration>,
+}
+
+/// Why a frame was skipped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum SkipReason {
+    /// E0201: the line is not valid JSON (or not UTF-8).
+    BadJson,
+    /// E0202: a NaN, infinite or out-of-range number.
+    NonFinite,
+    /// E0203: a hand with other than 21 landmarks.
+    LandmarkCount,
+    /// E0204: the time is earlier than the previous frame's.
+    TimeBackwards,
+    /// E0205: the line ends before its JSON object does (a truncated write).
+    Truncated,
+    /// E0206: a hand with no landmarks.
+    EmptyHand,
+    /// E0207: a required field is missing or has the wrong type.
+    BadField,
+    /// E0208: a line longer than [`MAX_LINE`].
+    LineTooLong,
+    /// E0209: a second header in the middle of a session.
+    ExtraHeader,
+}
+
+impl SkipReason {
+    pub const ALL: [SkipReason; 9] = [
+        SkipReason::BadJson,
+        SkipReason::NonFinite,
+        SkipReason::LandmarkCount,
+        SkipReason::TimeBackwards,
+        SkipReason::Truncated,
+        SkipReason::EmptyHand,
+        SkipReason::BadField,
+        SkipReason::LineTooLong,
+        SkipReason::ExtraHeader,
+    ];
+
+    /// The stable diagnostic code of this reason.
+    pub fn code(self) -> &'static str {
+        match self {
+            SkipReason::BadJson => "E0201",
+            SkipReason::NonFinite => "E0202",
+            SkipReason::LandmarkCount => "E0203",
+            SkipReason::TimeBackwards => "E0204",
+            SkipReason::Truncated => "E0205",
+            SkipReason::EmptyHand => "E0206",
+            SkipReason::BadField => "E0207",
+            SkipReason::LineTooLong => "E0208",
+            SkipReason::ExtraHeader => "E0209",
+        }
+    }
+
+    /// A short description for the summary.
+    pub fn describe(self) -> &'static str {
+        match self {
+            SkipReason::BadJson => "invalid JSON",
+            SkipReason::NonFinite => "NaN or infinite value",
+            SkipReason::LandmarkCount => "wrong landmark count",
+            SkipReason::TimeBackwards => "time going backwards",
+            SkipReason::Truncated => "truncated line",
+            SkipReason::EmptyHand => "hand without landmarks",
+            SkipReason::BadField => "missing or mistyped field",
+            SkipReason::LineTooLong => "line too long",
+            SkipReason::ExtraHeader => "second header",
+        }
+    }
+
+    fn help(self) -> &'static str {
+        match self {
+            SkipReason::BadJson => "each line after the header must be one JSON object (see docs/session.md)",
+            SkipReason::NonFinite => "write finite numbers; a tracker that loses a hand should leave the hand out of the frame",
+            SkipReason::LandmarkCount => "every hand needs exactly 21 landmarks in MediaPipe order (WRIST 0 .. PINKY_TIP 20)",
+            SkipReason::TimeBackwards => "frames must be written in time order; the skipped frame is earlier than the one before",
+            SkipReason::Truncated => "the writer probably stopped mid-line; the rest of the session is used",
+            SkipReason::EmptyHand => "leave a hand out of `hands` when it is not seen instead of writing it without landmarks",
+            SkipReason::BadField => "see docs/session.md for the fields of a frame",
+            SkipReason::LineTooLong => "a frame line is a few KB; this line is not a frame",
+            SkipReason::ExtraHeader => "a session has one header, on its first line; split concatenated sessions",
+        }
+    }
+
+    fn slot(self) -> usize {
+        self as usize
+    }
+}
+
+/// What was read: frames kept and skipped (by reason), and fields ignored.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SessionReport {
+    /// Lines read, header and blank lines included.
+    pub lines: u64,
+    /// Valid frames given to the pipeline.
+    pub frames_read: u64,
+    /// Hands in valid frames.
+    pub hands_read: u64,
+    /// Frames skipped, per [`SkipReason`] (index = `reason as usize`).
+    pub skipped: [u64; 9],
+    /// Lines on which unknown fields were ignored (W0201).
+    pub lines_with_unknown_fields: u64,
+}
+
+impl SessionReport {
+    /// All skipped frames.
+    pub fn frames_skipped(&self) -> u64 {
+        self.skipped.iter().sum()
+    }
+
+    /// Skipped frames of one reason.
+    pub fn skipped_for(&self, r: SkipReason) -> u64 {
+        self.skipped[r.slot()]
+    }
+
+    /// One-paragraph summary, e.g. for stderr.
+    pub fn summary(&self, name: &str) -> String {
+        let total = self.frames_read + self.frames_skipped();
+        let mut s = format!(
+            "{name}: {} frames read ({} hands), {} of {total} skipped",
+            self.frames_read,
+            self.hands_read,
+            self.frames_skipped()
+        );
+        let parts: Vec<String> = SkipReason::ALL
+            .iter()
+            .filter(|r| self.skipped_for(**r) > 0)
+            .map(|r| format!("{} {} ({})", self.skipped_for(*r), r.code(), r.describe()))
+            .collect();
+        if !parts.is_empty() {
+            s.push_str(": ");
+            s.push_str(&parts.join(", "));
+        }
+        if self.lines_with_unknown_fields > 0 {
+            s.push_str(&format!("; unknown fields ignored on {} lines", self.lines_with_unknown_fields));
+        }
+        s
+    }
+}
+
+/// A diagnostics list with a cap per code, so that memory stays flat on bad files.
+#[derive(Debug, Default)]
+pub struct DiagSink {
+    diags: Diagnostics,
+    counts: std::collections::BTreeMap<&'static str, u64>,
+}
+
+impl DiagSink {
+    pub fn push(&mut self, d: Diagnostic) {
+        let n = self.counts.entry(d.code).or_insert(0);
+        *n += 1;
+        if *n as usize <= MAX_DIAGNOSTICS_PER_CODE {
+            self.diags.push(d);
+        }
+    }
+
+    /// The kept diagnostics plus, per code over the cap, a note of how many were not shown.
+    pub fn finish(mut self) -> Diagnostics {
+        for (code, n) in &self.counts {
+            if *n as usize > MAX_DIAGNOSTICS_PER_CODE {
+                let more = *n as usize - MAX_DIAGNOSTICS_PER_CODE;
+                self.diags.push(
+                    Diagnostic::unlocated(
+                        "W0209",
+                        Severity::Warning,
+                        format!("{more} more {code} diagnostics not shown ({n} in all)"),
+                    )
+                    .with_help("the first ones are shown above; the summary counts all skipped frames"),
+                );
+            }
+        }
+        self.diags
+    }
+}
+
+/// A session's header, as read (gesturec-session) or implied (MediaPipe).
+#[derive(Clone, Debug)]
+pub struct Header {
+    pub format: InputFormat,
+    pub frame: HeaderFrame,
+    /// Row-major 4x4 camera-to-workspace transform (camera frame only).
+    pub camera_to_workspace: Option<nalgebra::Matrix4<f64>>,
+    pub image_size: Option<(f64, f64)>,
+}
+
+impl Header {
+    /// The frame kind of the frames the reader yields.
+    pub fn kind(&self) -> FrameKind {
+        match self.frame {
+            HeaderFrame::Workspace | HeaderFrame::Camera => FrameKind::Workspace,
+            HeaderFrame::Image => FrameKind::Image,
+        }
+    }
+}
+
+/// True when the first bytes of an input look like a landmark session rather
+/// than a `.gest` script: a `.gest` script can never start with `{`, every
+/// session line is a JSON object.
+///
+/// ```
+/// assert!(gesturec::hands::session::looks_like_session("{\"format\":\"gesturec-session\",\"version\":1}"));
+/// assert!(!gesturec::hands::session::looks_like_session("# a script\nloop palm end"));
+/// ```
+pub fn looks_like_session(first_bytes: &str) -> bool {
+    let s = first_bytes.trim_start_matches('\u{feff}').trim_start();
+    s.starts_with('{')
+}
+
+/// Keys of a gesturec-session header that are known (others give W0201).
+const HEADER_KEYS: &[&str] = &[
+    "format",
+    "version",
+    "frame",
+    "image_width",
+    "image_height",
+    "camera_to_workspace",
+    "fps",
+    "source",
+    "generator",
+    "meta",
+];
+/// Keys of a MediaPipe line (JS and Python names).
+const MP_KEYS: &[&str] = &[
+    "timestampMs",
+    "timestamp_ms",
+    "landmarks",
+    "hand_landmarks",
+    "worldLandmarks",
+    "hand_world_landmarks",
+    "handedness",
+    "handednesses",
+];
+const MP_LANDMARK_KEYS: &[&str] = &["x", "y", "z", "visibility", "presence", "name"];
+const MP_CATEGORY_KEYS: &[&str] = &["score", "index", "categoryName", "displayName", "category_name", "display_name"];
+const FRAME_KEYS: &[&str] = &["t", "hands", "meta"];
+const HAND_KEYS: &[&str] = &["handedness", "score", "landmarks"];
+
+/// A located problem in one line: the frame is skipped.
+struct Skip {
+    reason: SkipReason,
+    message: String,
+}
+
+fn skip(reason: SkipReason, message: impl Into<String>) -> Skip {
+    Skip { reason, message: message.into() }
+}
+
+/// Reads a session line by line. Create with [`SessionReader::open`], pull
+/// frames with [`SessionReader::next_frame`], then call [`SessionReader::finish`].
+pub struct SessionReader<R: BufRead> {
+    reader: R,
+    name: String,
+    header: Header,
+    aspect: f64,
+    buf: Vec<u8>,
+    /// A first line that is already a frame (MediaPipe has no header).
+    pending_line: Option<(Vec<u8>, bool)>,
+    line_no: u64,
+    frame_index: u64,
+    last_t: Option<f64>,
+    t0_ms: Option<f64>,
+    report: SessionReport,
+    diags: DiagSink,
+    unknown_seen: BTreeSet<String>,
+    io_error: Option<String>,
+    eof: bool,
+    fast: fast::FastFrame,
+    calibration: Option<Calibration>,
+}
+
+enum LineRead {
+    Eof,
+    Line { newline: bool },
+    TooLong,
+}
+
+impl<R: BufRead> SessionReader<R> {
+    /// Reads the header (gesturec-session) or the first line (MediaPipe) and
+    /// decides the format. A file with no valid header or first frame line is
+    /// rejected (E0200), as is an invalid header (E0210).
+    pub fn open(reader: R, name: &str, opts: &SessionOptions) -> Result<Self, Error> {
+        let mut r = SessionReader {
+            reader,
+            name: name.to_string(),
+            header: Header { format: InputFormat::Gesturec, frame: HeaderFrame::Workspace, camera_to_workspace: None, image_size: None },
+            aspect: 1.0,
+            buf: Vec::with_capacity(4096),
+            pending_line: None,
+            line_no: 0,
+            frame_index: 0,
+            last_t: None,
+            t0_ms: None,
+            report: SessionReport::default(),
+            diags: DiagSink::default(),
+            unknown_seen: BTreeSet::new(),
+            io_error: None,
+            eof: false,
+            fast: fast::FastFrame::default(),
+            calibration: None,
+        };
+        // First non-blank line.
+        let newline = loop {
+            match r.read_line() {
+                Err(e) => return Err(Error::io(name, &e)),
+                Ok(LineRead::Eof) => {
+                    return Err(Error::Rejected(Diagnostics::one(
+                        Diagnostic::unlocated("E0200", Severity::Error, format!("{name} is empty: no session header or frames"))
+                            .with_help("a session starts with a gesturec-session header line or a MediaPipe result line (docs/session.md)"),
+                    )))
+                }
+                Ok(LineRead::TooLong) => {
+                    return Err(r.reject_first(format!("line {} is longer than {MAX_LINE} bytes", r.line_no)))
+                }
+                Ok(LineRead::Line { newline }) => {
+                    if !r.buf.iter().all(|b| b.is_ascii_whitespace()) {
+                        break newline;
+                    }
+                }
+            }
+        };
+        let first = std::mem::take(&mut r.buf);
+        let text = strip_bom(&first);
+        let value: Value = match serde_json::from_slice(text) {
+            Ok(v) => v,
+            Err(e) => {
+                return Err(r.reject_first(format!("line {} is not a JSON object ({e})", r.line_no)));
+            }
+        };
+        let Value::Object(obj) = value else {
+            return Err(r.reject_first(format!("line {} is JSON but not an object", r.line_no)));
+        };
+        if obj.contains_key("format") {
+            r.read_header(&obj, opts)?;
+        } else if MP_KEYS.iter().any(|k| obj.contains_key(*k)) {
+            r.header.format = InputFormat::MediaPipe;
+            r.header.frame = HeaderFrame::Image;
+            r.header.image_size = opts.image_size;
+            if let Some(c) = &opts.calibration {
+                r.header.frame = HeaderFrame::Camera;
+                r.header.camera_to_workspace = Some(c.camera_to_workspace);
+                r.header.image_size = None;
+                r.calibration = Some(c.clone());
+            }
+            r.pending_line = Some((first, newline));
+        } else {
+            return Err(r.reject_first(format!(
+                "line {} has neither a gesturec-session header (`format`) nor MediaPipe fields (`landmarks`, `hand_landmarks`, `timestampMs`)",
+                r.line_no
+            )));
+        }
+        if let Some((w, h)) = r.header.image_size {
+            r.aspect = w / h;
+        }
+        Ok(r)
+    }
+
+    fn reject_first(&self, msg: String) -> Error {
+        Error::Rejected(Diagnostics::one(
+            Diagnostic::unlocated("E0200", Severity::Error, format!("{} is not a landmark session: {msg}", self.name)).with_help(
+                "line 1 must be a gesturec-session header {\"format\":\"gesturec-session\",\"version\":1,\"frame\":\"workspace\"} \
+                 or a MediaPipe HandLandmarker result object (docs/session.md)",
+            ),
+        ))
+    }
+
+    fn header_error(&self, msg: String, help: &str) -> Error {
+        Error::Rejected(Diagnostics::one(
+            Diagnostic::unlocated("E0210", Severity::Error, format!("{} line {}: invalid session header: {msg}", self.name, self.line_no))
+                .with_help(help.to_string()),
+        ))
+    }
+
+    fn read_header(&mut self, obj: &Map<String, Value>, opts: &SessionOptions) -> Result<(), Error> {
+        match obj.get("format").and_then(Value::as_str) {
+            Some(FORMAT) => {}
+            other => {
+                return Err(self.header_error(
+                    format!("`format` is {other:?}, expected \"{FORMAT}\""),
+                    "the first line of a gesturec session is {\"format\":\"gesturec-session\",\"version\":1,...}",
+                ))
+            }
+        }
+        match obj.get("version").and_then(Value::as_u64) {
+            Some(VERSION) => {}
+            _ => {
+                return Err(self.header_error(
+                    format!("`version` is {}, expected {VERSION}", obj.get("version").map(|v| v.to_string()).unwrap_or("missing".into())),
+                    "this gesturec reads gesturec-session version 1",
+                ))
+            }
+        }
+        self.header.frame = match obj.get("frame").and_then(Value::as_str) {
+            Some("workspace") => HeaderFrame::Workspace,
+            Some("image") => HeaderFrame::Image,
+            Some("camera") => HeaderFrame::Camera,
+            _ => {
+                return Err(self.header_error(
+                    format!("`frame` is {}", obj.get("frame").map(|v| v.to_string()).unwrap_or("missing".into())),
+                    "`frame` is one of \"workspace\" (metres, z up, table z = 0), \"image\" (MediaPipe-normalised) or \"camera\" (metres, with `camera_to_workspace`)",
+                ))
+            }
+        };
+        let w = obj.get("image_width").and_then(Value::as_f64);
+        let h = obj.get("image_height").and_then(Value::as_f64);
+        if let (Some(w), Some(h)) = (w, h) {
+            if !(w.is_finite() && h.is_finite() && w > 0.0 && h > 0.0) {
+                return Err(self.header_error(format!("image size {w} x {h}"), "image_width and image_height are positive pixel counts"));
+            }
+            self.header.image_size = Some((w, h));
+        } else if w.is_some() != h.is_some() {
+            return Err(self.header_error("only one of image_width / image_height".into(), "give both image_width and image_height, or neither"));
+        }
+        if opts.image_size.is_some() {
+            self.header.image_size = opts.image_size;
+        }
+        if self.header.frame == HeaderFrame::Camera {
+            let m = match obj.get("camera_to_workspace") {
+                Some(v) => parse_matrix(v).map_err(|m| {
+                    self.header_error(m, "camera_to_workspace is a rigid 4x4 transform, row-major: [[r00,r01,r02,tx],[r10,r11,r12,ty],[r20,r21,r22,tz],[0,0,0,1]]")
+                })?,
+                None => {
+                    return Err(self.header_error(
+                        "frame \"camera\" needs `camera_to_workspace`".into(),
+                        "add the 4x4 camera-to-workspace extrinsic of the calibrated camera to the header",
+                    ))
+                }
+            };
+            self.header.camera_to_workspace = Some(m);
+        }
+        let unknown: Vec<String> = obj.keys().filter(|k| !HEADER_KEYS.contains(&k.as_str())).cloned().collect();
+        for k in unknown {
+            self.unknown_field(&k, None);
+        }
+        Ok(())
+    }
+
+    /// The header (or, for MediaPipe, the implied one).
+    pub fn header(&self) -> &Header {
+        &self.header
+    }
+
+    /// The frame kind of the frames this reader yields.
+    pub fn kind(&self) -> FrameKind {
+        self.header.kind()
+    }
+
+    /// The input's name, for messages.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The report so far.
+    pub fn report(&self) -> &SessionReport {
+        &self.report
+    }
+
+    fn read_line(&mut self) -> io::Result<LineRead> {
+        self.buf.clear();
+        let n = (&mut self.reader).take(MAX_LINE as u64).read_until(b'\n', &mut self.buf)?;
+        if n == 0 {
+            return Ok(LineRead::Eof);
+        }
+        self.line_no += 1;
+        self.report.lines += 1;
+        if self.buf.last() == Some(&b'\n') {
+            self.buf.pop();
+            if self.buf.last() == Some(&b'\r') {
+                self.buf.pop();
+            }
+            return Ok(LineRead::Line { newline: true });
+        }
+        if self.buf.len() >= MAX_LINE {
+            // Discard the rest of the line in bounded pieces.
+            loop {
+                self.buf.clear();
+                let n = (&mut self.reader).take(MAX_LINE as u64).read_until(b'\n', &mut self.buf)?;
+                if n == 0 || self.buf.last() == Some(&b'\n') {
+                    break;
+                }
+            }
+            self.buf.clear();
+            return Ok(LineRead::TooLong);
+        }
+        Ok(LineRead::Line { newline: false })
+    }
+
+    /// The next valid frame, or `None` at the end of the input (or on an I/O
+    /// error, which [`SessionReader::finish`] reports). Skipped frames are
+    /// diagnosed and counted on the way.
+    pub fn next_frame(&mut self) -> Option<Frame> {
+        loop {
+            let newline = if let Some((line, nl)) = self.pending_line.take() {
+                self.buf = line;
+                nl
+            } else {
+                if self.eof {
+                    return None;
+                }
+                match self.read_line() {
+                    Err(e) => {
+                        self.io_error = Some(format!("cannot read {} after line {}: {e}", self.name, self.line_no));
+                        self.eof = true;
+                        return None;
+                    }
+                    Ok(LineRead::Eof) => {
+                        self.eof = true;
+                        return None;
+                    }
+                    Ok(LineRead::TooLong) => {
+                        let s = skip(SkipReason::LineTooLong, format!("line longer than {MAX_LINE} bytes"));
+                        self.skip_frame(s);
+                        continue;
+                    }
+                    Ok(LineRead::Line { newline }) => newline,
+                }
+            };
+            if self.buf.iter().all(|b| b.is_ascii_whitespace()) {
+                continue;
+            }
+            let buf = std::mem::take(&mut self.buf);
+            let result = self.parse_line(&buf, newline);
+            self.buf = buf;
+            match result {
+                Ok(frame) => return Some(frame),
+                Err(s) => self.skip_frame(s),
+            }
+        }
+    }
+
+    fn span(&self) -> Span {
+        let t = self.last_t.unwrap_or(0.0);
+        Span::Session { frame_start: self.frame_index, frame_end: self.frame_index, t_start: t, t_end: t }
+    }
+
+    fn skip_frame(&mut self, s: Skip) {
+        self.report.skipped[s.reason.slot()] += 1;
+        let at = match self.last_t {
+            Some(t) => format!("after t {t:.3} s"),
+            None => "before the first frame".to_string(),
+        };
+        let d = Diagnostic::error(
+            s.reason.code(),
+            format!("line {}: {}; frame {} skipped", self.line_no, s.message, self.frame_index),
+            self.span(),
+            format!("line {} ({at})", self.line_no),
+        )
+        .with_help(s.reason.help());
+        self.diags.push(d);
+        self.frame_index += 1;
+    }
+
+    fn unknown_field(&mut self, path: &str, t: Option<f64>) {
+        if self.unknown_seen.contains(path) || self.unknown_seen.len() >= 64 {
+            return;
+        }
+        self.unknown_seen.insert(path.to_string());
+        let t = t.or(self.last_t).unwrap_or(0.0);
+        let span = Span::Session { frame_start: self.frame_index, frame_end: self.frame_index, t_start: t, t_end: t };
+        self.diags.push(
+            Diagnostic::warning(
+                "W0201",
+                format!("line {}: unknown field `{path}` ignored (reported once per field)", self.line_no),
+                span,
+                format!("line {}", self.line_no),
+            )
+            .with_help("check the spelling against docs/session.md; unknown fields never change the result"),
+        );
+    }
+
+    fn parse_line(&mut self, line: &[u8], newline: bool) -> Result<Frame, Skip> {
+        let line = strip_bom(line);
+        if self.header.format == InputFormat::Gesturec && fast::parse_frame(line, &mut self.fast) {
+            let hands = std::mem::take(&mut self.fast.hands);
+            let t = self.fast.t;
+            return self.accept(t, hands, false);
+        }
+        let value: Value = match serde_json::from_slice(line) {
+            Ok(v) => v,
+            Err(e) => return Err(json_error(line, &e, newline)),
+        };
+        let Value::Object(obj) = value else {
+            return Err(skip(SkipReason::BadJson, "the line is JSON but not an object"));
+        };
+        let (t, hands, unknown) = match self.header.format {
+            InputFormat::Gesturec => self.gesturec_frame(&obj)?,
+            InputFormat::MediaPipe => self.mediapipe_frame(&obj)?,
+        };
+        let had_unknown = !unknown.is_empty();
+        for k in unknown {
+            self.unknown_field(&k, Some(t));
+        }
+        self.accept(t, hands, had_unknown)
+    }
+
+    fn accept(&mut self, t: f64, mut hands: Vec<HandObs>, had_unknown: bool) -> Result<Frame, Skip> {
+        if let Some(last) = self.last_t {
+            if t < last {
+                return Err(skip(SkipReason::TimeBackwards, format!("time {t:.3} s is before the previous frame's {last:.3} s")));
+            }
+        }
+        match self.header.frame {
+            HeaderFrame::Workspace => {}
+            HeaderFrame::Image => {
+                if self.aspect != 1.0 {
+                    for h in &mut hands {
+                        for p in h.landmarks.iter_mut() {
+                            p[0] *= self.aspect;
+                            p[2] *= self.aspect;
+                        }
+                    }
+                }
+            }
+            HeaderFrame::Camera => {
+                if let Some(m) = &self.header.camera_to_workspace {
+                    for h in &mut hands {
+                        for p in h.landmarks.iter_mut() {
+                            let v = m * nalgebra::Vector4::new(p[0], p[1], p[2], 1.0);
+                            *p = [v[0], v[1], v[2]];
+                        }
+                    }
+                }
+            }
+        }
+        if had_unknown {
+            self.report.lines_with_unknown_fields += 1;
+        }
+        self.last_t = Some(t);
+        self.report.frames_read += 1;
+        self.report.hands_read += hands.len() as u64;
+        let frame = Frame { index: self.frame_index, t, kind: self.header.kind(), hands };
+        self.frame_index += 1;
+        Ok(frame)
+    }
+
+    fn gesturec_frame(&self, obj: &Map<String, Value>) -> Result<(f64, Vec<HandObs>, Vec<String>), Skip> {
+        if obj.contains_key("format") {
+            return Err(skip(SkipReason::ExtraHeader, "a session header in the middle of the session"));
+        }
+        let mut unknown = Vec::new();
+        for k in obj.keys() {
+            if !FRAME_KEYS.contains(&k.as_str()) {
+                unknown.push(k.clone());
+            }
+        }
+        let t = match obj.get("t") {
+            Some(Value::Number(n)) => finite(n.as_f64(), "t")?,
+            Some(Value::Null) => return Err(skip(SkipReason::NonFinite, "`t` is null (NaN?)")),
+            Some(other) => return Err(skip(SkipReason::BadField, format!("`t` is {}, expected seconds", type_name(other)))),
+            None => return Err(skip(SkipReason::BadField, "missing `t` (seconds)")),
+        };
+        let hands_v = match obj.get("hands") {
+            Some(Value::Array(a)) => a,
+            Some(other) => return Err(skip(SkipReason::BadField, format!("`hands` is {}, expected a list", type_name(other)))),
+            None => return Err(skip(SkipReason::BadField, "missing `hands` (write [] when no hand is seen)")),
+        };
+        let mut hands = Vec::with_capacity(hands_v.len());
+        for (i, h) in hands_v.iter().enumerate() {
+            let Value::Object(h) = h else {
+                return Err(skip(SkipReason::BadField, format!("hand {i} is {}, expected an object", type_name(h))));
+            };
+            for k in h.keys() {
+                if !HAND_KEYS.contains(&k.as_str()) {
+                    unknown.push(format!("hands[].{k}"));
+                }
+            }
+            let handedness = h.get("handedness").and_then(Value::as_str).map(str::to_string);
+            let score = match h.get("score") {
+                Some(Value::Number(n)) => Some(finite(n.as_f64(), "score")?),
+                _ => None,
+            };
+            let lms = match h.get("landmarks") {
+                Some(Value::Array(a)) => a,
+                Some(Value::Null) | None => return Err(skip(SkipReason::EmptyHand, format!("hand {i} has no `landmarks`"))),
+                Some(other) => {
+                    return Err(skip(SkipReason::BadField, format!("hand {i}: `landmarks` is {}, expected a list", type_name(other))))
+                }
+            };
+            let landmarks = landmark_list(lms, i, false)?;
+            hands.push(HandObs { handedness, score, landmarks });
+        }
+        Ok((t, hands, unknown))
+    }
+
+    fn mediapipe_frame(&mut self, obj: &Map<String, Value>) -> Result<(f64, Vec<HandObs>, Vec<String>), Skip> {
+        let mut unknown = Vec::new();
+        for k in obj.keys() {
+            if !MP_KEYS.contains(&k.as_str()) {
+                unknown.push(k.clone());
+            }
+        }
+        let ms = match obj.get("timestampMs").or_else(|| obj.get("timestamp_ms")) {
+            Some(Value::Number(n)) => finite(n.as_f64(), "timestampMs")?,
+            Some(Value::Null) => return Err(skip(SkipReason::NonFinite, "`timestampMs` is null")),
+            Some(other) => return Err(skip(SkipReason::BadField, format!("`timestampMs` is {}, expected milliseconds", type_name(other)))),
+            None => {
+                return Err(skip(
+                    SkipReason::BadField,
+                    "missing `timestampMs` (or `timestamp_ms`): write the timestamp passed to detectForVideo with each result",
+                ))
+            }
+        };
+        let hands_v = match obj.get("landmarks").or_else(|| obj.get("hand_landmarks")) {
+            Some(Value::Array(a)) => a.as_slice(),
+            Some(Value::Null) | None => &[],
+            Some(other) => return Err(skip(SkipReason::BadField, format!("`landmarks` is {}, expected a list of hands", type_name(other)))),
+        };
+        let cats = match obj.get("handedness").or_else(|| obj.get("handednesses")) {
+            Some(Value::Array(a)) => a.as_slice(),
+            _ => &[],
+        };
+        let worlds = match obj.get("worldLandmarks").or_else(|| obj.get("hand_world_landmarks")) {
+            Some(Value::Array(a)) => a.as_slice(),
+            _ => &[],
+        };
+        let mut hands = Vec::with_capacity(hands_v.len());
+        for (i, h) in hands_v.iter().enumerate() {
+            let lms = match h {
+                Value::Array(a) => a,
+                Value::Object(o) if o.contains_key("landmark") => match o.get("landmark") {
+                    Some(Value::Array(a)) => a,
+                    _ => return Err(skip(SkipReason::EmptyHand, format!("hand {i} has no landmarks"))),
+                },
+                Value::Null => return Err(skip(SkipReason::EmptyHand, format!("hand {i} has no landmarks"))),
+                other => return Err(skip(SkipReason::BadField, format!("hand {i} is {}, expected a list of 21 landmarks", type_name(other)))),
+            };
+            let mut landmarks = landmark_list(lms, i, true)?;
+            if let Some(cal) = &self.calibration {
+                let world = match worlds.get(i) {
+                    Some(Value::Array(w)) => landmark_list(w, i, true)?,
+                    _ => {
+                        return Err(skip(
+                            SkipReason::BadField,
+                            format!("hand {i} has no `worldLandmarks`, which a calibrated MediaPipe session needs"),
+                        ))
+                    }
+                };
+                landmarks = cal
+                    .place(&landmarks, &world)
+                    .ok_or_else(|| skip(SkipReason::NonFinite, format!("hand {i} cannot be placed (no extent)")))?;
+            }
+            for p in lms {
+                if let Value::Object(o) = p {
+                    for k in o.keys() {
+                        if !MP_LANDMARK_KEYS.contains(&k.as_str()) {
+                            unknown.push(format!("landmarks[][].{k}"));
+                        }
+                    }
+                }
+            }
+            let (handedness, score) = match cats.get(i) {
+                Some(Value::Array(list)) => match list.first() {
+                    Some(Value::Object(c)) => {
+                        for k in c.keys() {
+                            if !MP_CATEGORY_KEYS.contains(&k.as_str()) {
+                                unknown.push(format!("handedness[][].{k}"));
+                            }
+                        }
+                        let name = c
+                            .get("categoryName")
+                            .or_else(|| c.get("category_name"))
+                            .or_else(|| c.get("displayName"))
+                            .or_else(|| c.get("display_name"))
+                            .and_then(Value::as_str)
+                            .map(str::to_string);
+                        let score = c.get("score").and_then(Value::as_f64).filter(|s| s.is_finite());
+                        (name, score)
+                    }
+                    _ => (None, None),
+                },
+                _ => (None, None),
+            };
+            hands.push(HandObs { handedness, score, landmarks });
+        }
+        let t0 = *self.t0_ms.get_or_insert(ms);
+        Ok(((ms - t0) / 1000.0, hands, unknown))
+    }
+
+    /// Ends reading: the report and all diagnostics (warnings and skipped
+    /// frames). A session whose every frame line was skipped is rejected
+    /// (E0200); an I/O error gives [`Error::Io`].
+    pub fn finish(self) -> Result<(SessionReport, Diagnostics), Error> {
+        if let Some(e) = self.io_error {
+            return Err(Error::Io(Diagnostic::unlocated("E0901", Severity::Error, e)));
+        }
+        let report = self.report;
+        let mut diags = self.diags.finish();
+        if report.frames_read == 0 && report.frames_skipped() > 0 {
+            diags.push(
+                Diagnostic::unlocated(
+                    "E0200",
+                    Severity::Error,
+                    format!("{}: no valid frame: all {} frame lines were skipped", self.name, report.frames_skipped()),
+                )
+                .with_help("see the diagnostics above; docs/session.md describes the frame lines"),
+            );
+            return Err(Error::Rejected(diags));
+        }
+        Ok((report, diags))
+    }
+}
+
+fn strip_bom(s: &[u8]) -> &[u8] {
+    s.strip_prefix(&[0xef, 0xbb, 0xbf][..]).unwrap_or(s)
+}
+
+fn type_name(v: &Value) -> &'static str {
+    match v {
+        Value::Null => "null",
+        Value::Bool(_) => "a boolean",
+        Value::Number(_) => "a number",
+        Value::String(_) => "a string",
+        Value::Array(_) => "a list",
+        Value::Object(_) => "an object",
+    }
+}
+
+fn finite(x: Option<f64>, what: &str) -> Result<f64, Skip> {
+    match x {
+        Some(v) if v.is_finite() => Ok(v),
+        _ => Err(skip(SkipReason::NonFinite, format!("`{what}` is not a finite number"))),
+    }
+}
+
+fn json_error(line: &[u8], e: &serde_json::Error, newline: bool) -> Skip {
+    use serde_json::error::Category;
+    let text = String::from_utf8_lossy(line);
+    if matches!(e.classify(), Category::Eof) {
+        let where_ = if newline { "" } else { " (the last line, without a newline)" };
+        return skip(SkipReason::Truncated, format!("the line ends before its JSON object does{where_}"));
+    }
+    if text.contains("NaN") || text.contains("Infinity") || e.to_string().contains("out of range") {
+        return skip(SkipReason::NonFinite, format!("a NaN, infinite or out-of-range number ({e})"));
+    }
+    skip(SkipReason::BadJson, format!("invalid JSON: {e}"))
+}
+
+/// 21 landmarks from a list of `[x,y,z]` (or, with `objects`, also `{x,y,z}`).
+fn landmark_list(lms: &[Value], hand: usize, objects: bool) -> Result<Landmarks, Skip> {
+    if lms.is_empty() {
+        return Err(skip(SkipReason::EmptyHand, format!("hand {hand} has an empty landmark list")));
+    }
+    if lms.len() != 21 {
+        return Err(skip(SkipReason::LandmarkCount, format!("hand {hand} has {} landmarks, expected 21", lms.len())));
+    }
+    let mut out: Landmarks = [[0.0; 3]; 21];
+    for (j, p) in lms.iter().enumerate() {
+        let xyz: [Option<&Value>; 3] = match p {
+            Value::Array(a) if a.len() == 3 => [a.first(), a.get(1), a.get(2)],
+            Value::Object(o) if objects => [o.get("x"), o.get("y"), o.get("z")],
+            other => {
+                let want = if objects { "{x, y, z} or [x, y, z]" } else { "[x, y, z]" };
+                return Err(skip(SkipReason::BadField, format!("hand {hand} landmark {j} is {}, expected {want}", type_name(other))));
+            }
+        };
+        for (c, v) in xyz.iter().enumerate() {
+            out[j][c] = match v {
+                Some(Value::Number(n)) => match n.as_f64() {
+                    Some(x) if x.is_finite() => x,
+                    _ => return Err(skip(SkipReason::NonFinite, format!("hand {hand} landmark {j} has a non-finite coordinate"))),
+                },
+                Some(Value::Null) => {
+                    return Err(skip(SkipReason::NonFinite, format!("hand {hand} landmark {j} has a null (NaN) coordinate")))
+                }
+                Some(other) => {
+                    return Err(skip(SkipReason::BadField, format!("hand {hand} landmark {j} coordinate {c} is {}", type_name(other))))
+                }
+                None => return Err(skip(SkipReason::BadField, format!("hand {hand} landmark {j} lacks coordinate {}", ["x", "y", "z"][c]))),
+            };
+        }
+    }
+    Ok(out)
+}

@@ -1,0 +1,197 @@
+//! Command-line flag groups and exit handling shared by the `gesturec` binary and
+//! the lab's subcommands (feature `clap`).
+//!
+//! Takes: parsed flags (`--model`, `--image-size`, `--calibration`, dwell and tracking
+//! settings) and subcommand results.
+//! Gives: [`ModelArgs`], [`DwellArgs`] → [`PipelineOptions`], [`load_classifier`],
+//! [`Failure`] (what a subcommand ends with: exit 1 rejected input, exit 2 usage or
+//! I/O, with a coded diagnostic), [`write_output`], [`report`].
+//! Must never: hold a stage's logic (the stages are the library's folders).
+
+use crate::diagnostics::{render_all, Diagnostic, Diagnostics, Severity, Source};
+use crate::hands::dwell::DwellConfig;
+use crate::hands::pipeline::PipelineOptions;
+use crate::hands::pose::PoseClassifier;
+use crate::hands::session::SessionOptions;
+use crate::hands::track::TrackConfig;
+use clap::Args;
+use std::path::{Path, PathBuf};
+
+/// How a subcommand failed, mapped to its exit code.
+#[derive(Debug)]
+pub enum Failure {
+    /// The input was read but rejected (its diagnostics were already printed): exit 1.
+    Rejected,
+    /// Usage or I/O error, as a coded diagnostic (printed by the binary): exit 2.
+    Io(Diagnostic),
+}
+
+impl Failure {
+    /// A file could not be read or written (E0901).
+    pub fn io(path: &Path, e: std::io::Error) -> Failure {
+        Failure::Io(Diagnostic::unlocated("E0901", Severity::Error, format!("cannot read or write {}: {e}", path.display())))
+    }
+
+    /// The command was used wrongly, or output could not be produced (E0900).
+    pub fn usage(msg: impl Into<String>) -> Failure {
+        Failure::Io(Diagnostic::unlocated("E0900", Severity::Error, msg))
+    }
+
+    /// Maps a stage's error: rejected input is printed here against `source`.
+    pub fn from_error(e: crate::Error, source: Source<'_>) -> Failure {
+        match e {
+            crate::Error::Rejected(ds) => {
+                eprint!("{}", render_all(&ds, source));
+                Failure::Rejected
+            }
+            crate::Error::Io(d) => Failure::Io(d),
+        }
+    }
+
+    /// The process exit code: 1 rejected, 2 usage or I/O.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            Failure::Rejected => 1,
+            Failure::Io(_) => 2,
+        }
+    }
+
+    /// Prints an I/O failure's diagnostic on stderr (rejections were printed already).
+    pub fn print(&self) {
+        if let Failure::Io(d) = self {
+            eprint!("{}", crate::diagnostics::render(d, Source::Session { name: "gesturec" }));
+        }
+    }
+}
+
+/// Model and input options shared by `tokens`, `classify` and the evaluations.
+#[derive(Args, Debug, Clone)]
+pub struct ModelArgs {
+    /// The pose model (ONNX); default: the model built into gesturec (models/gesture_mlp.onnx).
+    #[arg(long, value_name = "PATH")]
+    pub model: Option<PathBuf>,
+    /// Image size WIDTHxHEIGHT in pixels for image-normalised landmarks (aspect-ratio correction;
+    /// overrides the header's image_width/image_height).
+    #[arg(long, value_name = "WxH", value_parser = parse_size)]
+    pub image_size: Option<(f64, f64)>,
+    /// Camera calibration for MediaPipe input (JSON: camera_to_workspace, fx, fy, cx, cy,
+    /// image_width, image_height): places hands in the workspace from landmarks + worldLandmarks,
+    /// so tokens get metric payloads (docs/session.md).
+    #[arg(long, value_name = "FILE")]
+    pub calibration: Option<PathBuf>,
+    /// Hand rows per classifier call.
+    #[arg(long, default_value_t = 256)]
+    pub batch: usize,
+}
+
+impl ModelArgs {
+    /// The session reader's options (reads the calibration file).
+    pub fn session_options(&self) -> Result<SessionOptions, Failure> {
+        let calibration = match &self.calibration {
+            Some(p) => {
+                let text = std::fs::read_to_string(p).map_err(|e| Failure::io(p, e))?;
+                match crate::hands::session::Calibration::from_json(&text) {
+                    Ok(c) => Some(c),
+                    Err(d) => {
+                        report(&Diagnostics::one(d), &p.display().to_string());
+                        return Err(Failure::Rejected);
+                    }
+                }
+            }
+            None => None,
+        };
+        Ok(SessionOptions { image_size: self.image_size, calibration })
+    }
+}
+
+/// The dwell filter's and the tracker's options (defaults in docs/session.md).
+#[derive(Args, Debug, Clone)]
+pub struct DwellArgs {
+    /// Smoothing window, seconds (windowed probability = mean over it).
+    #[arg(long, default_value_t = DwellConfig::default().window)]
+    pub window: f64,
+    /// Windowed probability at which a pose counts as stable (0.5 < threshold <= 1).
+    #[arg(long, default_value_t = DwellConfig::default().threshold)]
+    pub threshold: f64,
+    /// Seconds a pose must stay stable before its token is emitted.
+    #[arg(long, default_value_t = DwellConfig::default().dwell)]
+    pub dwell: f64,
+    /// Re-arm a hand for the same pose when its windowed probability falls below this.
+    #[arg(long, default_value_t = DwellConfig::default().release)]
+    pub release: f64,
+    /// Fewest frames in a stable window.
+    #[arg(long, default_value_t = DwellConfig::default().min_frames)]
+    pub min_frames: usize,
+    /// Seconds a stable palm or fist waits for a second hand (TEN / UNDO).
+    #[arg(long, default_value_t = DwellConfig::default().pair_wait)]
+    pub pair_wait: f64,
+    /// Do not combine two hands into TEN / UNDO.
+    #[arg(long)]
+    pub no_two_hand: bool,
+    /// Tracking gate, palm lengths between frames.
+    #[arg(long, default_value_t = TrackConfig::default().gate)]
+    pub track_gate: f64,
+    /// Seconds after which an unseen hand's track ends.
+    #[arg(long, default_value_t = TrackConfig::default().timeout)]
+    pub track_timeout: f64,
+}
+
+impl DwellArgs {
+    pub fn options(&self, m: &ModelArgs) -> Result<PipelineOptions, Failure> {
+        Ok(PipelineOptions {
+            session: m.session_options()?,
+            track: TrackConfig { gate: self.track_gate, timeout: self.track_timeout },
+            dwell: DwellConfig {
+                window: self.window,
+                threshold: self.threshold,
+                dwell: self.dwell,
+                release: self.release,
+                min_frames: self.min_frames,
+                two_hand: !self.no_two_hand,
+                pair_wait: self.pair_wait,
+            },
+            batch: m.batch,
+        })
+    }
+}
+
+pub fn parse_size(s: &str) -> Result<(f64, f64), String> {
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(|| format!("`{s}` is not WIDTHxHEIGHT, e.g. 1280x720"))?;
+    let w: f64 = w.trim().parse().map_err(|_| format!("bad width in `{s}`"))?;
+    let h: f64 = h.trim().parse().map_err(|_| format!("bad height in `{s}`"))?;
+    if !(w.is_finite() && h.is_finite() && w > 0.0 && h > 0.0) {
+        return Err(format!("`{s}`: width and height must be positive"));
+    }
+    Ok((w, h))
+}
+
+/// Loads the pose model: `--model PATH` or the built-in one.
+pub fn load_classifier(model: Option<&Path>) -> Result<Box<dyn PoseClassifier>, Failure> {
+    let r = match model {
+        Some(p) => crate::hands::classify::OnnxClassifier::load(p),
+        None => crate::hands::classify::OnnxClassifier::embedded(),
+    };
+    match r {
+        Ok(c) => Ok(Box::new(c)),
+        Err(e) => Err(Failure::from_error(e.into(), Source::Session { name: "the pose model" })),
+    }
+}
+
+/// Prints diagnostics about a session to stderr.
+pub fn report(ds: &Diagnostics, name: &str) {
+    if !ds.is_empty() {
+        eprint!("{}", render_all(ds, Source::Session { name }));
+    }
+}
+
+/// Writes `text` to `-o PATH` or stdout.
+pub fn write_output(output: Option<&std::path::Path>, text: &str) -> Result<(), Failure> {
+    use std::io::Write;
+    match output {
+        Some(p) => std::fs::write(p, text).map_err(|e| Failure::io(p, e)),
+        None => {
+            let mut out = std::io::stdout().lock();
+            out.write_all(text.as_bytes()).map_err(|e| Failure::usage(format!("cannot write to stdout: {e}")))
+        }
+    }
+}

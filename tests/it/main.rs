@@ -1,0 +1,15 @@
+//! The library's integration tests, one binary (modules by stage). Data under
+//! `tests/data/`; golden files are blessed with `UPDATE_GOLDEN=1` (`golden`).
+
+mod golden;
+
+mod docs_codes;
+mod golden_grammar;
+mod grammar_props;
+mod grammar_session_spans;
+mod semantics_emit;
+mod semantics_errors;
+mod semantics_props;
+mod semantics_simulate;
+mod semantics_tasks;
+mod session_input;
