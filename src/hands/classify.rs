@@ -227,7 +227,7 @@ impl OnnxClassifier {
     /// Classifies `n` rows and writes the probabilities into `out` (`n * PoseLabel::COUNT`).
     pub fn classify_into(&mut self, features: &[f32], n: usize, out: &mut Vec<f32>) -> Result<(), ClassifyError> {
         if features.len() != n * self.feature_len {
-            return Err(ClassifyError::Shape { got: if n == 0 { features.len() } else { features.len() / n }, expected: self.feature_len });
+            return Err(ClassifyError::Shape { got: features.len().checked_div(n).unwrap_or(features.len()), expected: self.feature_len });
         }
         out.clear();
         if n == 0 {

@@ -96,13 +96,13 @@ pub fn hand_frame(lm: &Landmarks) -> Option<HandFrame> {
     }
     let w = lm[0];
     let palm = (norm(sub(lm[5], w)) + norm(sub(lm[9], w)) + norm(sub(lm[13], w)) + norm(sub(lm[17], w))) / 4.0;
-    if !(palm > 1e-9) || !palm.is_finite() {
+    if palm.is_nan() || palm <= 1e-9 || !palm.is_finite() {
         return None;
     }
     // Distal axis: wrist → middle-finger knuckle.
     let y0 = sub(lm[9], w);
     let yn = norm(y0);
-    if !(yn > 1e-6 * palm) {
+    if yn.is_nan() || yn <= 1e-6 * palm {
         return None;
     }
     let y = scale(y0, 1.0 / yn);
@@ -110,7 +110,7 @@ pub fn hand_frame(lm: &Landmarks) -> Option<HandFrame> {
     let across = sub(lm[5], lm[17]);
     let xr = sub(across, scale(y, dot(across, y)));
     let xn = norm(xr);
-    if !(xn > 1e-3 * palm) {
+    if xn.is_nan() || xn <= 1e-3 * palm {
         return None;
     }
     let x = scale(xr, 1.0 / xn);
@@ -146,7 +146,7 @@ pub fn features_into(lm: &Landmarks, up: [f64; 3], out: &mut [f32]) -> bool {
         return false;
     }
     let upn = norm(up);
-    if !(upn > 1e-12) || !upn.is_finite() {
+    if upn.is_nan() || upn <= 1e-12 || !upn.is_finite() {
         return false;
     }
     let Some(fr) = hand_frame(lm) else { return false };

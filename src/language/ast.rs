@@ -153,7 +153,7 @@ fn cond_text(c: &Cond) -> String {
 }
 
 fn count_text(c: &Count) -> String {
-    let mut parts: Vec<String> = std::iter::repeat("ten".to_string()).take(c.tens as usize).collect();
+    let mut parts: Vec<String> = std::iter::repeat_n("ten".to_string(), c.tens as usize).collect();
     if let Some(d) = c.digit {
         parts.push(
             match d {

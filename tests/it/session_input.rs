@@ -96,7 +96,7 @@ fn bad_json_and_bad_fields_are_skipped() {
     one_bad(r#"{"hands":[]}"#, SkipReason::BadField);
     one_bad(r#"{"t":"soon","hands":[]}"#, SkipReason::BadField);
     one_bad(r#"[1,2,3]"#, SkipReason::BadJson);
-    one_bad(&format!("{WS}"), SkipReason::ExtraHeader);
+    one_bad(WS, SkipReason::ExtraHeader);
 }
 
 #[test]
@@ -223,7 +223,7 @@ fn mediapipe_js_field_names() {
 fn mediapipe_python_field_names_and_bad_lines() {
     let cat = r#"[[{"score":0.9,"index":1,"category_name":"Left","display_name":"Left"}]]"#;
     let good = |ms: u32| format!(r#"{{"timestamp_ms":{ms},"hand_landmarks":[{}],"hand_world_landmarks":[],"handedness":{cat}}}"#, mp_hand_objs(0.1));
-    let short = format!(r#"{{"timestamp_ms":40,"hand_landmarks":[[{{"x":0,"y":0,"z":0}}]]}}"#);
+    let short = r#"{"timestamp_ms":40,"hand_landmarks":[[{"x":0,"y":0,"z":0}]]}"#.to_string();
     let back = good(10);
     let nan = good(60).replacen("\"z\":-0.01", "\"z\":NaN", 1);
     let text = format!("{}\n{short}\n{back}\n{nan}\n{}\n", good(20), good(80));

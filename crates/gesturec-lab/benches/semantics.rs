@@ -9,7 +9,7 @@ use gesturec::world::scene::Scene;
 use gesturec::simulate::{self, SimOptions};
 
 fn study() -> Scene {
-    Scene::from_json(include_str!("../examples/scenes/study.json")).expect("study scene")
+    Scene::from_json(include_str!("../../../examples/scenes/study.json")).expect("study scene")
 }
 
 fn pile(n: usize) -> Scene {
@@ -25,7 +25,7 @@ fn pile(n: usize) -> Scene {
 
 fn bench(c: &mut Criterion) {
     let scene = study();
-    let task4 = gesturec::parse_script(include_str!("../examples/tasks/task4.gest")).expect("task4");
+    let task4 = gesturec::parse_script(include_str!("../../../examples/tasks/task4.gest")).expect("task4");
     c.bench_function("compile task4 on the study scene", |b| b.iter(|| gesturec::compile(&task4, &scene).expect("compiles")));
 
     let pile = pile(200);

@@ -253,6 +253,7 @@ impl SessionOutcome {
 }
 
 /// Compares a session's tokens with the scripted ones.
+#[allow(clippy::too_many_arguments)] // the session's parts, each from another source
 pub fn compare(
     index: u64,
     script: &str,
@@ -323,6 +324,9 @@ pub fn eval_session(
     Ok(o)
 }
 
+/// A token with what the synthesized person was doing when it was decided.
+pub type TracedToken = (Token, Option<Phase>);
+
 /// Tokens emitted on `seconds` of synthetic idle and thinking motion (each is a false token).
 /// Each token comes with what the synthesized person was doing at the time.
 pub fn eval_idle(
@@ -331,7 +335,7 @@ pub fn eval_idle(
     clf: &mut dyn PoseClassifier,
     opts: &PipelineOptions,
     webcam: Option<Webcam>,
-) -> Result<(Vec<(Token, Option<Phase>)>, u64), Error> {
+) -> Result<(Vec<TracedToken>, u64), Error> {
     let mut buf: Vec<u8> = Vec::new();
     let mut cfg = SessionConfig::new(seed);
     cfg.webcam = webcam;

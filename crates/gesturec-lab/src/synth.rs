@@ -264,7 +264,7 @@ pub fn ray_clearance(scene: &Scene, origin: V3, dir: V3, t_max: f64, except: Opt
 pub const POINT_CLEARANCE: f64 = 0.025;
 
 /// The nearest object the ray hits: its id and the distance along the unit direction.
-pub fn first_hit<'a>(scene: &'a Scene, origin: V3, dir: V3) -> Option<(&'a str, f64)> {
+pub fn first_hit(scene: &Scene, origin: V3, dir: V3) -> Option<(&str, f64)> {
     geometry::first_hit(&scene.objects, origin, dir, None).map(|(i, t)| (scene.objects[i].id.as_str(), t))
 }
 

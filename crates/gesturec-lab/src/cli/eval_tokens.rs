@@ -65,7 +65,7 @@ pub fn run(a: EvalTokensArgs) -> Result<(), Failure> {
         frames += o.frames;
         lat.extend(&o.latencies);
         for (k, d) in &o.deviations {
-            devs.entry(*k).or_insert_with(Vec::new).push(*d);
+            devs.entry(*k).or_default().push(*d);
         }
         if o.expected == o.got {
             terminals_ok += 1;

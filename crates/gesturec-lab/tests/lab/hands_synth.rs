@@ -13,7 +13,10 @@ const SCRIPT: &str = "loop palm (0.42, 0.10)\n  branch pinch 0.04\n    point @cu
 
 type P = [f64; 3];
 
-fn parse(text: &str) -> (Value, Vec<(f64, Vec<Vec<P>>)>) {
+/// A frame: its time and each hand's landmarks.
+type Frame = (f64, Vec<Vec<P>>);
+
+fn parse(text: &str) -> (Value, Vec<Frame>) {
     let mut lines = text.lines();
     let header: Value = serde_json::from_str(lines.next().unwrap()).unwrap();
     let frames = lines
@@ -61,7 +64,7 @@ fn first_object(scene: &Scene, o: P, d: P) -> Option<String> {
     let mut best: Option<(f64, String)> = None;
     for ob in &scene.objects {
         if let Some(t) = hits(o, d, ob.center, ob.size, ob.yaw) {
-            if best.as_ref().map_or(true, |b| t < b.0) {
+            if best.as_ref().is_none_or(|b| t < b.0) {
                 best = Some((t, ob.id.clone()));
             }
         }
