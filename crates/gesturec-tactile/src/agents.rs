@@ -14,13 +14,14 @@
 
 use crate::blackboard::{Award, Blackboard};
 use crate::confusion::{ConfusionAgent, ConfusionConfig};
-use crate::contact::{ContactAgent, ContactFilter};
+use crate::contact::ContactAgent;
+use crate::nudge::{ContactFilter, Nudge};
+use crate::diag::{strict_json, utf8, Code, Diagnostic, Invalid, JsonPath};
 use crate::fuzzy::{self, Expr};
 use crate::neuron::{Neuron, NeuronConfig};
-use crate::recognise::{Nudge, RecogniserConfig};
+use crate::recognise::RecogniserConfig;
 use crate::trajectory::Shape;
 use serde::{Deserialize, Serialize};
-use serde_json::Value;
 
 /// What a winning interpretation agent does.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -158,11 +159,24 @@ fn default_hyst() -> f64 {
 /// The bundled default configuration.
 pub const DEFAULT_CONFIG: &str = include_str!("../config/agents.json");
 
+/// Most agents a network hosts (configured plus added at run time).
+pub const MAX_AGENTS: usize = 64;
+/// Most terms in one agent's fuzzy model.
+pub const MAX_TERMS: usize = 256;
+/// Longest agent name (characters).
+pub const MAX_NAME: usize = 64;
+
 impl Config {
-    pub fn from_json(text: &str) -> Result<Config, String> {
-        let c: Config = serde_json::from_str(text).map_err(|e| format!("bad agent config: {e}"))?;
-        c.validate()?;
+    /// Reads a configuration from JSON text: duplicate keys, shape errors and
+    /// out-of-range values are all rejected with their line and column.
+    pub fn from_json(text: &str) -> Result<Config, Diagnostic> {
+        let c: Config = strict_json(text, Code::Json)?;
+        c.validate().map_err(|inv| inv.locate_in(text, 0))?;
         Ok(c)
+    }
+    /// The same from bytes (invalid UTF-8 is located too).
+    pub fn from_bytes(bytes: &[u8]) -> Result<Config, Diagnostic> {
+        Config::from_json(utf8(bytes)?)
     }
     pub fn default_config() -> Config {
         // The bundled file is checked by a unit test; fall back to no agents
@@ -174,20 +188,34 @@ impl Config {
             agents: Vec::new(),
         })
     }
-    pub fn validate(&self) -> Result<(), String> {
-        if !(self.hysteresis.is_finite() && self.hysteresis >= 0.0) {
-            return Err("hysteresis must be >= 0".into());
+    pub fn validate(&self) -> Result<(), Invalid> {
+        let root = JsonPath::default();
+        if !(self.hysteresis.is_finite() && (0.0..=1.0).contains(&self.hysteresis)) {
+            return Err(Invalid::new(Code::BadValue, &root.clone().key("hysteresis"), "hysteresis must be in [0, 1]"));
         }
-        if !(self.token_memory.is_finite() && self.token_memory >= 0.0) {
-            return Err("token_memory must be >= 0".into());
+        if !(self.token_memory.is_finite() && (0.0..=3600.0).contains(&self.token_memory)) {
+            return Err(Invalid::new(Code::BadValue, &root.clone().key("token_memory"), "token_memory must be in [0, 3600] s"));
+        }
+        self.recogniser.validate(&root.clone().key("recogniser"))?;
+        if self.agents.len() > MAX_AGENTS {
+            return Err(Invalid::new(
+                Code::TooManyAgents,
+                &root.clone().key("agents").index(MAX_AGENTS),
+                format!("{} agents configured; at most {MAX_AGENTS}", self.agents.len()),
+            ));
         }
         let mut names = Vec::new();
-        for a in &self.agents {
+        for (i, a) in self.agents.iter().enumerate() {
+            let path = root.clone().key("agents").index(i);
             if names.contains(&a.name()) {
-                return Err(format!("agent '{}' is configured twice", a.name()));
+                return Err(Invalid::new(
+                    Code::DuplicateAgent,
+                    &path.key("name"),
+                    format!("agent '{}' is configured twice", a.name()),
+                ));
             }
             names.push(a.name());
-            build(a)?;
+            build(a, &path)?;
         }
         Ok(())
     }
@@ -229,41 +257,78 @@ pub struct InterpretationAgent {
     direction: f64,
 }
 
+/// Checks an agent's name (`path` locates the agent).
+fn check_name(name: &str, path: &JsonPath) -> Result<(), Invalid> {
+    if name.trim().is_empty() || name.chars().count() > MAX_NAME || name.chars().any(char::is_control) {
+        return Err(Invalid::new(
+            Code::BadValue,
+            &path.clone().key("name"),
+            format!("an agent name must be 1 to {MAX_NAME} characters without control characters"),
+        ));
+    }
+    Ok(())
+}
+
 impl InterpretationAgent {
-    pub fn new(c: &InterpretationConfig) -> Result<InterpretationAgent, String> {
-        if c.name.trim().is_empty() {
-            return Err("agent name must not be empty".into());
-        }
+    /// Builds the agent, rejecting any setting out of range (`path` locates
+    /// the agent's configuration in its document).
+    pub fn new(c: &InterpretationConfig, path: &JsonPath) -> Result<InterpretationAgent, Invalid> {
+        check_name(&c.name, path)?;
+        let bad = |p: JsonPath, m: &str| Err(Invalid::new(Code::BadValue, &p, format!("agent '{}': {m}", c.name)));
         let n = c.neuron;
-        if !(n.tau.is_finite() && n.tau > 0.0 && n.threshold.is_finite() && (0.0..=1.0).contains(&n.threshold)) {
-            return Err(format!("agent '{}': neuron needs tau > 0 and threshold in [0,1]", c.name));
+        let np = path.clone().key("neuron");
+        if !(n.tau.is_finite() && n.tau > 0.0 && n.tau <= 1e6) {
+            return bad(np.key("tau"), "neuron tau must be in (0, 1e6] s");
         }
-        if !(n.max_stimulus.is_finite() && n.max_stimulus > 0.0) {
-            return Err(format!("agent '{}': neuron max_stimulus must be > 0", c.name));
+        if !(n.threshold.is_finite() && (0.0..=1.0).contains(&n.threshold)) {
+            return bad(np.key("threshold"), "neuron threshold must be in [0, 1]");
+        }
+        if !(n.max_stimulus.is_finite() && n.max_stimulus > 0.0 && n.max_stimulus <= 1e3) {
+            return bad(np.key("max_stimulus"), "neuron max_stimulus must be in (0, 1000]");
         }
         if let ActionConfig::Param { step, min, max, .. } = c.action {
-            if !(step.is_finite() && step > 0.0 && min.is_finite() && max.is_finite() && min < max) {
-                return Err(format!("agent '{}': param action needs step > 0 and min < max", c.name));
+            let ap = path.clone().key("action");
+            if !(step.is_finite() && step > 0.0 && step <= 10.0) {
+                return bad(ap.key("step"), "a parameter step must be in (0, 10] m");
+            }
+            if !(min.is_finite() && max.is_finite() && min > 0.0 && min < max && max <= 100.0) {
+                return bad(ap, "a parameter action needs 0 < min < max <= 100 m");
             }
         }
+        if !(c.alternate_window.is_finite() && (0.0..=1e6).contains(&c.alternate_window)) {
+            return bad(path.clone().key("alternate_window"), "alternate_window must be in [0, 1e6] s");
+        }
+        if c.terms.len() > MAX_TERMS {
+            return bad(path.clone().key("terms").index(MAX_TERMS), &format!("at most {MAX_TERMS} terms"));
+        }
         let mut terms = Vec::new();
-        for t in &c.terms {
-            let expr = fuzzy::parse(&t.when).map_err(|e| format!("agent '{}': term '{}': {e}", c.name, t.when))?;
+        for (i, t) in c.terms.iter().enumerate() {
+            let tp = path.clone().key("terms").index(i);
+            let expr = fuzzy::parse(&t.when).map_err(|e| {
+                Invalid::new(e.code, &tp.clone().key("when"), format!("agent '{}': {e}", c.name))
+            })?;
             let mut vars = Vec::new();
             expr.vars(&mut vars);
             for v in &vars {
                 if !crate::features::MEMBERSHIPS.contains(&v.as_str()) && v != "confusion" {
-                    return Err(format!("agent '{}': unknown feature '{v}' in '{}'", c.name, t.when));
+                    return Err(Invalid::new(
+                        Code::ExprUnknown,
+                        &tp.key("when"),
+                        format!("agent '{}': unknown feature '{v}' (see docs/tactile.md for the names)", c.name),
+                    ));
                 }
             }
-            if !t.weight.is_finite() || !t.direction.is_finite() {
-                return Err(format!("agent '{}': weights must be finite", c.name));
+            if !(t.weight.is_finite() && t.weight.abs() <= 1e3) {
+                return bad(tp.key("weight"), "a weight must be finite, within [-1000, 1000]");
+            }
+            if !(t.direction.is_finite() && t.direction.abs() <= 1e3) {
+                return bad(tp.key("direction"), "a direction must be finite, within [-1000, 1000]");
             }
             let alternate = match t.alternate.as_deref() {
                 None => None,
                 Some("x") => Some(0),
                 Some("z") => Some(1),
-                Some(o) => return Err(format!("agent '{}': alternate must be \"x\" or \"z\", not '{o}'", c.name)),
+                Some(o) => return bad(tp.key("alternate"), &format!("alternate must be \"x\" or \"z\", not '{o}'")),
             };
             terms.push(Term {
                 expr,
@@ -384,22 +449,27 @@ impl Agent for ContactAgent {
     }
 }
 
-/// Builds an agent from its configuration.
-pub fn build(c: &AgentConfig) -> Result<Box<dyn Agent>, String> {
+/// Builds an agent from its configuration, rejecting settings out of range
+/// (`path` locates the configuration in its document).
+pub fn build(c: &AgentConfig, path: &JsonPath) -> Result<Box<dyn Agent>, Invalid> {
     Ok(match c {
-        AgentConfig::Interpretation(ic) => Box::new(InterpretationAgent::new(ic)?),
-        AgentConfig::Confusion { name, config } => Box::new(ConfusionAgent::new(name, config.clone())),
-        AgentConfig::Contact { name, filters } => Box::new(ContactAgent {
-            name: name.clone(),
-            filters: filters.clone(),
-        }),
+        AgentConfig::Interpretation(ic) => Box::new(InterpretationAgent::new(ic, path)?),
+        AgentConfig::Confusion { name, config } => {
+            check_name(name, path)?;
+            config.validate(path)?;
+            Box::new(ConfusionAgent::new(name, config.clone()))
+        }
+        AgentConfig::Contact { name, filters } => {
+            check_name(name, path)?;
+            for (i, f) in filters.iter().enumerate() {
+                f.validate(&path.clone().key("filters").index(i))?;
+            }
+            Box::new(ContactAgent {
+                name: name.clone(),
+                filters: filters.clone(),
+            })
+        }
     })
-}
-
-/// Parses one agent's configuration from JSON (as in a stream's `add_agent`).
-pub fn agent_from_json(v: &Value) -> Result<Box<dyn Agent>, String> {
-    let c: AgentConfig = serde_json::from_value(v.clone()).map_err(|e| format!("bad agent config: {e}"))?;
-    build(&c)
 }
 
 /// A decision taken in a step.
@@ -421,8 +491,10 @@ impl Network {
 
     pub fn from_config(cfg: &Config, board: Blackboard) -> Result<Network, String> {
         let mut n = Network::new(board);
-        for a in &cfg.agents {
-            n.add(build(a)?)?;
+        for (i, a) in cfg.agents.iter().enumerate() {
+            let path = JsonPath::default().key("agents").index(i);
+            let agent = build(a, &path).map_err(|inv| inv.message)?;
+            n.add(agent)?;
         }
         Ok(n)
     }
@@ -431,8 +503,11 @@ impl Network {
         self.agents.iter().map(|a| a.name().to_string()).collect()
     }
 
-    /// Adds an agent at run time (names must be unique).
+    /// Adds an agent at run time (names must be unique, at most [`MAX_AGENTS`]).
     pub fn add(&mut self, agent: Box<dyn Agent>) -> Result<(), String> {
+        if self.agents.len() >= MAX_AGENTS {
+            return Err(format!("[{}] the network already hosts {MAX_AGENTS} agents", Code::TooManyAgents.as_str()));
+        }
         if self.agents.iter().any(|a| a.name() == agent.name()) {
             return Err(format!("an agent named '{}' is already running", agent.name()));
         }
@@ -501,5 +576,22 @@ mod tests {
         for b in bad {
             assert!(Config::from_json(b).is_err(), "{b}");
         }
+    }
+
+    #[test]
+    fn rejections_are_located_and_coded() {
+        let text = "{\"recogniser\": {\"off_threshold\": -1},\n \"agents\": []}";
+        let e = Config::from_json(text).unwrap_err();
+        assert_eq!((e.code, e.line, e.column), (Code::BadValue, Some(1), Some(34)), "{e}");
+        assert!(e.message.starts_with("recogniser.off_threshold:"), "{e}");
+        let text = "{\"agents\": [\n {\"kind\": \"interpretation\", \"name\": \"a\", \"action\": {\"shape\": \"null\"},\n  \"terms\": [{\"when\": \"corner & (q1 | \", \"weight\": 1}]}]}";
+        let e = Config::from_json(text).unwrap_err();
+        assert_eq!((e.code, e.line, e.column), (Code::ExprSyntax, Some(3), Some(22)), "{e}");
+        let e = Config::from_json("{\"agents\": [], \"agents\": []}").unwrap_err();
+        assert_eq!((e.code, e.line), (Code::DuplicateKey, Some(1)), "{e}");
+        let e = Config::from_json("{\"recogniser\": {\"max_duration\": 0}, \"agents\": []}").unwrap_err();
+        assert_eq!(e.code, Code::BadValue, "{e}");
+        let e = Config::from_bytes(b"{\"agents\": [\"\xff\"]}").unwrap_err();
+        assert_eq!((e.code, e.line, e.column), (Code::Utf8, Some(1), Some(14)), "{e}");
     }
 }

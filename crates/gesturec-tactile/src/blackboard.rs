@@ -10,7 +10,7 @@
 //! Must never: name or assume any particular agent — arbitration works for
 //! whatever set of agents is posting.
 
-use crate::contact::ContactFilter;
+use crate::nudge::ContactFilter;
 use crate::trajectory::{Params, Shape};
 use std::collections::BTreeMap;
 

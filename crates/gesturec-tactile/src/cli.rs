@@ -2,19 +2,27 @@
 //!
 //! Takes: parsed arguments (clap derive; the main `gesturec` binary flattens
 //! [`Command`] into its own subcommands).
-//! Gives: JSON-line events on stdout (or `-o FILE`), bad input lines on
-//! stderr with their line numbers, and exit codes 0 (ok), 1 (input rejected:
-//! no usable sample at all), 2 (usage or I/O error, bad configuration).
-//! Must never: panic on outside input or drop a bad line silently.
+//! Gives: JSON-line events on stdout (flushed after every input line that
+//! produced any) or `-o FILE` (written whole or not at all), coded
+//! diagnostics on stderr naming their file, line and column, and exit codes
+//! 0 (ok), 1 (input rejected: bad configuration, a line over the cap, no
+//! usable sample at all), 2 (usage or I/O error).
+//! Must never: panic on outside input, drop a bad line silently, open an
+//! output that is one of its inputs, or read without a cap.
 
 use crate::agents::Config;
+use crate::diag::{Code, Diagnostic};
 use crate::engine::{Event, RunOptions, Session};
 use crate::eval::{evaluate, summary, EvalOptions};
+use crate::files::{
+    check_distinct, read_capped, read_line, Line, Output, DEFAULT_MAX_FILE_BYTES, DEFAULT_MAX_LINE_BYTES,
+};
 use crate::forces::{to_jsonl, Item, Reader};
 use crate::operator::{synthesize, Goal, OperatorConfig};
 use crate::trajectory::{Params, Shape};
-use std::io::{BufRead, BufReader, Read, Write};
-use std::path::PathBuf;
+use std::collections::BTreeMap;
+use std::io::{BufReader, Read};
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(clap::Subcommand, Debug)]
@@ -23,8 +31,8 @@ pub enum Command {
     /// runs the given trajectory, and write the recognised nudges, the shape
     /// and parameter changes they cause, and the final trajectory, as JSON lines.
     #[command(after_help = "Events: nudge, filtered, shape, param, agent, trace (with --trace), final.
-        Bad lines are reported on stderr as FILE:LINE and skipped; the final event counts them (bad_samples).
-        Exit codes: 0 ok, 1 input rejected (no usable sample at all), 2 usage or I/O error.
+        Bad lines are reported on stderr as FILE:LINE:COL: error[CODE] and skipped; the final event counts them (bad_samples).
+        Exit codes: 0 ok, 1 input rejected (bad configuration, a line over the cap, no usable sample at all), 2 usage or I/O error.
         See docs/tactile.md for the trajectory contract, the agents and the configuration file.")]
     Tactile(TactileArgs),
     /// Measure the agents with a simulated operator over many seeded trials:
@@ -92,9 +100,16 @@ pub struct TactileArgs {
     /// Start without this agent (repeatable), e.g. --without confusion.
     #[arg(long = "without", value_name = "AGENT")]
     pub without: Vec<String>,
-    /// Write the events to this file instead of standard output.
+    /// Write the events to this file instead of standard output (through a
+    /// temporary file renamed at the end; refused if it is one of the inputs).
     #[arg(short = 'o', long = "output")]
     pub output: Option<PathBuf>,
+    /// Longest force-stream line accepted, in bytes.
+    #[arg(long, default_value_t = DEFAULT_MAX_LINE_BYTES, value_name = "BYTES")]
+    pub max_line_bytes: usize,
+    /// Largest configuration file accepted, in bytes.
+    #[arg(long, default_value_t = DEFAULT_MAX_FILE_BYTES, value_name = "BYTES")]
+    pub max_config_bytes: u64,
 }
 
 #[derive(clap::Args, Debug)]
@@ -129,6 +144,9 @@ pub struct TactileEvalArgs {
     /// Exit with code 1 unless >= 95% of trials are correct, nudges/change <= 3 and false changes = 0.
     #[arg(long)]
     pub check: bool,
+    /// Largest configuration file accepted, in bytes.
+    #[arg(long, default_value_t = DEFAULT_MAX_FILE_BYTES, value_name = "BYTES")]
+    pub max_config_bytes: u64,
 }
 
 #[derive(clap::Args, Debug)]
@@ -177,96 +195,110 @@ fn parse_point(s: &str) -> Result<[f64; 2], String> {
     Ok([x, z])
 }
 
-fn load_config(path: &Option<PathBuf>) -> Result<Config, String> {
+fn load_config(path: &Option<PathBuf>, cap: u64) -> Result<Config, Diagnostic> {
     match path {
-        None => Config::from_json(crate::agents::DEFAULT_CONFIG),
+        None => Config::from_json(crate::agents::DEFAULT_CONFIG).map_err(|d| d.in_file("bundled config/agents.json")),
         Some(p) => {
-            let text = std::fs::read_to_string(p).map_err(|e| format!("cannot read config {}: {e}", p.display()))?;
-            Config::from_json(&text).map_err(|e| format!("{}: {e}", p.display()))
+            let bytes = read_capped(p, cap, "--max-config-bytes")?;
+            Config::from_bytes(&bytes).map_err(|d| d.in_file(&p.display().to_string()))
         }
     }
 }
 
-fn open_output(path: &Option<PathBuf>) -> Result<Box<dyn Write>, String> {
-    Ok(match path {
-        None => Box::new(std::io::BufWriter::new(std::io::stdout())),
-        Some(p) => Box::new(std::io::BufWriter::new(
-            std::fs::File::create(p).map_err(|e| format!("cannot create {}: {e}", p.display()))?,
-        )),
-    })
+fn fail(d: &Diagnostic) -> ExitCode {
+    eprintln!("{d}");
+    ExitCode::from(d.exit())
 }
 
-fn usage_error(msg: &str) -> ExitCode {
-    eprintln!("error: {msg}");
-    ExitCode::from(2)
+fn usage(msg: &str) -> Diagnostic {
+    Diagnostic::new(Code::Usage, msg)
 }
 
 pub fn run(cmd: Command) -> ExitCode {
-    match cmd {
+    let r = match cmd {
         Command::Tactile(a) => run_tactile(a),
         Command::TactileEval(a) => run_eval(a),
         Command::TactileSynth(a) => run_synth(a),
+    };
+    match r {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(d) => fail(&d),
     }
 }
 
-fn run_tactile(a: TactileArgs) -> ExitCode {
-    let config = match load_config(&a.config) {
-        Ok(c) => c,
-        Err(e) => return usage_error(&e),
-    };
+/// Bad lines shown per code before the rest are only counted.
+const SHOWN_PER_CODE: usize = 10;
+
+fn run_tactile(a: TactileArgs) -> Result<(), Diagnostic> {
     let params = a.trajectory.params();
-    if let Err(e) = params.validate_for(a.trajectory.shape) {
-        return usage_error(&e);
-    }
+    params.validate_for(a.trajectory.shape).map_err(|e| usage(&e))?;
     if !(a.trace_every.is_finite() && a.trace_every >= 0.0) {
-        return usage_error("--trace-every must be >= 0");
+        return Err(usage("--trace-every must be >= 0"));
     }
+    if a.max_line_bytes == 0 {
+        return Err(usage("--max-line-bytes must be > 0"));
+    }
+    let label = a.forces.display().to_string();
+    let stdin = label == "-";
+    if let Some(o) = &a.output {
+        let mut inputs: Vec<&Path> = Vec::new();
+        if !stdin {
+            inputs.push(&a.forces);
+        } else if cfg!(unix) {
+            // standard input redirected from the output file is the same file too
+            inputs.push(Path::new("/dev/stdin"));
+        }
+        if let Some(c) = &a.config {
+            inputs.push(c);
+        }
+        check_distinct(o, &inputs)?;
+    }
+    let config = load_config(&a.config, a.max_config_bytes)?;
     let options = RunOptions {
         trace: if a.trace { Some(a.trace_every) } else { None },
     };
-    let mut session = match Session::new(a.trajectory.shape, params, &config, options) {
-        Ok(s) => s,
-        Err(e) => return usage_error(&e),
-    };
+    let mut session = Session::new(a.trajectory.shape, params, &config, options).map_err(|e| usage(&e))?;
     for name in &a.without {
         if !session.network_mut().remove(name) {
-            return usage_error(&format!("--without {name}: no such agent in the configuration"));
+            return Err(usage(&format!("--without {name}: no such agent in the configuration")));
         }
     }
-    let label = a.forces.display().to_string();
-    let input: Box<dyn Read> = if label == "-" {
+    let input: Box<dyn Read> = if stdin {
         Box::new(std::io::stdin())
     } else {
-        match std::fs::File::open(&a.forces) {
-            Ok(f) => Box::new(f),
-            Err(e) => return usage_error(&format!("cannot read {label}: {e}")),
-        }
+        let f = std::fs::File::open(&a.forces)
+            .map_err(|e| Diagnostic::new(Code::Read, format!("cannot read: {e}")).in_file(&label))?;
+        Box::new(f)
     };
-    let mut out = match open_output(&a.output) {
-        Ok(o) => o,
-        Err(e) => return usage_error(&e),
-    };
+    let mut input = BufReader::new(input);
+    let mut out = Output::open(a.output.as_deref())?;
     let mut reader = Reader::new();
     let mut events: Vec<Event> = Vec::new();
     let mut good = 0usize;
     let mut bad = 0usize;
-    let mut write_err: Option<String> = None;
-    let flush = |events: &mut Vec<Event>, out: &mut Box<dyn Write>, write_err: &mut Option<String>| {
-        for e in events.drain(..) {
-            if write_err.is_none() {
-                if let Err(err) = writeln!(out, "{}", e.to_json()) {
-                    *write_err = Some(err.to_string());
-                }
+    let mut shown: BTreeMap<&'static str, usize> = BTreeMap::new();
+    let mut buf = Vec::new();
+    let mut line_no = 0usize;
+    loop {
+        let got = read_line(&mut input, &mut buf, a.max_line_bytes)
+            .map_err(|e| Diagnostic::new(Code::Read, format!("cannot read: {e}")).in_file(&label))?;
+        line_no += 1;
+        match got {
+            Line::Eof => break,
+            Line::TooLong => {
+                return Err(Diagnostic::new(
+                    Code::LineTooLong,
+                    format!(
+                        "line longer than the cap of {} bytes (raise it with --max-line-bytes); no output written beyond this line",
+                        a.max_line_bytes
+                    ),
+                )
+                .in_file(&label)
+                .at(line_no, None));
             }
+            Line::Line => {}
         }
-    };
-    for (idx, line) in BufReader::new(input).split(b'\n').enumerate() {
-        let bytes = match line {
-            Ok(b) => b,
-            Err(e) => return usage_error(&format!("reading {label}: {e}")),
-        };
-        let text = String::from_utf8_lossy(&bytes);
-        match reader.parse_line(&text) {
+        match reader.parse_line(&buf) {
             Ok(Some(item)) => {
                 if matches!(item, Item::Sample(_)) {
                     good += 1;
@@ -274,43 +306,50 @@ fn run_tactile(a: TactileArgs) -> ExitCode {
                 session.push_item(&item, &mut events);
             }
             Ok(None) => {}
-            Err(b) => {
+            Err(d) => {
                 bad += 1;
                 session.bad_samples = bad;
-                eprintln!("{label}:{}: skipped: {}", idx + 1, b.reason);
+                let n = shown.entry(d.code.as_str()).or_default();
+                *n += 1;
+                if *n <= SHOWN_PER_CODE {
+                    eprintln!("{}; line skipped", d.in_file(&label));
+                }
             }
         }
-        flush(&mut events, &mut out, &mut write_err);
-        if write_err.is_some() {
-            break;
+        if !events.is_empty() {
+            for e in events.drain(..) {
+                out.write(&format!("{}\n", e.to_json()))?;
+            }
+            out.flush_stdout()?;
+        }
+    }
+    for (code, n) in &shown {
+        if *n > SHOWN_PER_CODE {
+            eprintln!("{label}: note[{code}]: {} more lines skipped for the same reason", n - SHOWN_PER_CODE);
         }
     }
     session.finish(&mut events);
-    flush(&mut events, &mut out, &mut write_err);
-    if let Err(e) = out.flush() {
-        return usage_error(&format!("writing output: {e}"));
+    for e in events.drain(..) {
+        out.write(&format!("{}\n", e.to_json()))?;
     }
-    if let Some(e) = write_err {
-        return usage_error(&format!("writing output: {e}"));
-    }
+    out.flush_stdout()?;
     if good == 0 && bad > 0 {
-        eprintln!("error: {label}: no usable force sample ({bad} bad lines)");
-        return ExitCode::from(1);
+        return Err(Diagnostic::new(Code::NoSample, format!("no usable force sample ({bad} bad lines)")).in_file(&label));
     }
-    ExitCode::SUCCESS
+    out.commit()
 }
 
-fn run_eval(a: TactileEvalArgs) -> ExitCode {
-    let config = match load_config(&a.config) {
-        Ok(c) => c,
-        Err(e) => return usage_error(&e),
-    };
+fn run_eval(a: TactileEvalArgs) -> Result<(), Diagnostic> {
     if !(a.steady_seconds.is_finite() && a.steady_seconds >= 0.0) {
-        return usage_error("--steady-seconds must be >= 0");
+        return Err(usage("--steady-seconds must be >= 0"));
     }
     if !(a.noise_scale.is_finite() && a.noise_scale >= 0.0) {
-        return usage_error("--noise-scale must be >= 0");
+        return Err(usage("--noise-scale must be >= 0"));
     }
+    if let (Some(o), Some(c)) = (&a.trials_out, &a.config) {
+        check_distinct(o, &[c])?;
+    }
+    let config = load_config(&a.config, a.max_config_bytes)?;
     let mut operator = OperatorConfig::default();
     operator.timing_sd *= a.noise_scale;
     operator.place_sd *= a.noise_scale;
@@ -326,47 +365,40 @@ fn run_eval(a: TactileEvalArgs) -> ExitCode {
         config,
         ..EvalOptions::default()
     };
-    let (report, trials) = match evaluate(&opts) {
-        Ok(r) => r,
-        Err(e) => return usage_error(&e),
-    };
+    let (report, trials) = evaluate(&opts).map_err(|e| usage(&e))?;
     if let Some(p) = &a.trials_out {
-        let mut text = String::new();
+        let mut o = Output::open(Some(p))?;
         for t in &trials {
-            text.push_str(&serde_json::to_string(t).unwrap_or_default());
-            text.push('\n');
+            o.write(&format!("{}\n", serde_json::to_string(t).unwrap_or_default()))?;
         }
-        if let Err(e) = std::fs::write(p, text) {
-            return usage_error(&format!("cannot write {}: {e}", p.display()));
-        }
+        o.commit()?;
     }
     let text = if a.json {
         format!("{}\n", serde_json::to_string_pretty(&report).unwrap_or_default())
     } else {
         summary(&report)
     };
-    let mut stdout = std::io::stdout();
-    if let Err(e) = stdout.write_all(text.as_bytes()).and_then(|_| stdout.flush()) {
-        return usage_error(&format!("writing output: {e}"));
-    }
+    let mut stdout = Output::open(None)?;
+    stdout.write(&text)?;
+    stdout.commit()?;
     let met = report.correct_share >= 0.95 && report.nudges_per_change <= 3.0 && report.steady.false_changes == 0;
     if a.check && !met {
-        eprintln!("goals not met (>= 95% correct, <= 3 nudges per change, 0 false changes)");
-        return ExitCode::from(1);
+        return Err(Diagnostic::new(
+            Code::GoalMissed,
+            "goals not met (>= 95% correct, <= 3 nudges per change, 0 false changes)",
+        ));
     }
-    ExitCode::SUCCESS
+    Ok(())
 }
 
-fn run_synth(a: TactileSynthArgs) -> ExitCode {
+fn run_synth(a: TactileSynthArgs) -> Result<(), Diagnostic> {
     let params = a.trajectory.params();
-    if let Err(e) = params.validate_for(a.trajectory.shape) {
-        return usage_error(&e);
-    }
+    params.validate_for(a.trajectory.shape).map_err(|e| usage(&e))?;
     if !(a.rate.is_finite() && a.rate > 0.0 && a.rate <= 10_000.0) {
-        return usage_error("--rate must be in (0, 10000] Hz");
+        return Err(usage("--rate must be in (0, 10000] Hz"));
     }
     if !(a.duration.is_finite() && a.duration > 0.0 && a.duration <= 3600.0) {
-        return usage_error("--duration must be in (0, 3600] s");
+        return Err(usage("--duration must be in (0, 3600] s"));
     }
     let goal = Goal {
         shape: a.to_shape.unwrap_or(a.trajectory.shape),
@@ -379,7 +411,7 @@ fn run_synth(a: TactileSynthArgs) -> ExitCode {
         goals.push(Goal { shape: *s, ..goal });
     }
     let config = Config::default_config();
-    let samples = match synthesize(
+    let samples = synthesize(
         a.trajectory.shape,
         params,
         &goals,
@@ -388,18 +420,11 @@ fn run_synth(a: TactileSynthArgs) -> ExitCode {
         a.seed,
         a.rate,
         a.duration,
-    ) {
-        Ok(s) => s,
-        Err(e) => return usage_error(&e),
-    };
-    let mut out = match open_output(&a.output) {
-        Ok(o) => o,
-        Err(e) => return usage_error(&e),
-    };
-    if let Err(e) = out.write_all(to_jsonl(&samples).as_bytes()).and_then(|_| out.flush()) {
-        return usage_error(&format!("writing output: {e}"));
-    }
-    ExitCode::SUCCESS
+    )
+    .map_err(|e| usage(&e))?;
+    let mut out = Output::open(a.output.as_deref())?;
+    out.write(&to_jsonl(&samples))?;
+    out.commit()
 }
 
 #[cfg(test)]

@@ -10,6 +10,7 @@
 //! the runner-up. Removing it leaves a defective (absent, read as 0) sensor.
 
 use crate::blackboard::Blackboard;
+use crate::diag::{Code, Invalid, JsonPath};
 use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -29,6 +30,25 @@ impl Default for ConfusionConfig {
             rate_gain: 0.5,
             rate_tau: 0.5,
         }
+    }
+}
+
+impl ConfusionConfig {
+    /// Checks gains and time constant (`path` locates the agent's settings).
+    pub fn validate(&self, path: &JsonPath) -> Result<(), Invalid> {
+        for (key, v, hi) in [
+            ("value_gain", self.value_gain, 1e3),
+            ("rate_gain", self.rate_gain, 1e3),
+            ("rate_tau", self.rate_tau, 1e6),
+        ] {
+            if !(v.is_finite() && (0.0..=hi).contains(&v)) {
+                return Err(Invalid::new(Code::BadValue, &path.clone().key(key), format!("{key} must be in [0, {hi}]")));
+            }
+        }
+        if self.group.trim().is_empty() {
+            return Err(Invalid::new(Code::BadValue, &path.clone().key("group"), "group must not be empty"));
+        }
+        Ok(())
     }
 }
 

@@ -8,7 +8,8 @@
 //! Must never: interpret forces itself (that is the agents' job), or let a bad
 //! item stop the run.
 
-use crate::agents::{agent_from_json, Action, Config, Network};
+use crate::agents::{build, Action, Config, Network};
+use crate::diag::JsonPath;
 use crate::blackboard::Blackboard;
 use crate::forces::{Command, Item, Sample};
 use crate::recognise::{Outcome, Recogniser};
@@ -165,9 +166,11 @@ impl Session {
                     error: if ok { None } else { Some("no such agent".into()) },
                 });
             }
-            Command::AddAgent(v) => {
-                let name = v.get("name").and_then(|n| n.as_str()).unwrap_or("?").to_string();
-                let res = agent_from_json(v).and_then(|a| self.network.add(a));
+            Command::AddAgent(cfg) => {
+                let name = cfg.name().to_string();
+                let res = build(cfg, &JsonPath::default().key("add_agent"))
+                    .map_err(|inv| format!("[{}] {}: {}", inv.code.as_str(), inv.path, inv.message))
+                    .and_then(|a| self.network.add(a));
                 out.push(Event::Agent {
                     t,
                     action: "added".into(),

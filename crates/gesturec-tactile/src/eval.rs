@@ -9,7 +9,7 @@
 //! Must never: hard-code or adjust a figure; every number comes from running the trials.
 
 use crate::agents::{AgentConfig, Config};
-use crate::contact::{ContactFilter, Region, VectorSpec};
+use crate::nudge::{ContactFilter, Region, VectorSpec};
 use crate::engine::{Event, RunOptions, Session};
 use crate::forces::Sample;
 use crate::operator::{Goal, Operator, OperatorConfig};

@@ -9,6 +9,7 @@
 //! Must never: decide what a gesture means (that is the interpretation
 //! agents' job) or look at any agent.
 
+use crate::diag::{Code, Invalid, JsonPath};
 use crate::fuzzy::{ramp, ramp_down};
 use crate::trajectory::{dot, norm, sub, unit, Path, Pose, Shape, V2};
 use serde::{Deserialize, Serialize};
@@ -89,6 +90,34 @@ impl Default for FeatureConfig {
             normal_cos: [0.2, 0.6],
             corner_frac: [0.18, 0.4],
         }
+    }
+}
+
+impl FeatureConfig {
+    /// Checks every breakpoint pair is finite and ordered (`path` locates the settings).
+    pub fn validate(&self, path: &JsonPath) -> Result<(), Invalid> {
+        let pairs = [
+            ("strong", self.strong),
+            ("long", self.long),
+            ("perp_vert_deg", self.perp_vert_deg),
+            ("diagonal_deg", self.diagonal_deg),
+            ("diag_deg", self.diag_deg),
+            ("perp_vel_deg", self.perp_vel_deg),
+            ("along_vel_deg", self.along_vel_deg),
+            ("out_cos", self.out_cos),
+            ("normal_cos", self.normal_cos),
+            ("corner_frac", self.corner_frac),
+        ];
+        for (key, [lo, hi]) in pairs {
+            if !(lo.is_finite() && hi.is_finite() && lo <= hi && lo.abs() <= 1e5 && hi.abs() <= 1e5) {
+                return Err(Invalid::new(
+                    Code::BadValue,
+                    &path.clone().key(key),
+                    format!("breakpoints [{lo}, {hi}] must be finite, within 100000, and in rising order"),
+                ));
+            }
+        }
+        Ok(())
     }
 }
 

@@ -7,10 +7,11 @@
 //! (complement 1 - x), parentheses; names are `[a-z_][a-z0-9_]*`.
 //! Gives: membership values in [0, 1]; parsed expressions that evaluate
 //! against any name → value lookup (an unknown name reads 0, a defective sensor).
-//! Must never: return a value outside [0, 1], or panic on a malformed expression
-//! (it is rejected with a message instead).
+//! Must never: return a value outside [0, 1], panic on a malformed
+//! expression (it is rejected with a coded error and its column), or recurse
+//! without bound (length and nesting are capped: [`MAX_LEN`], [`MAX_DEPTH`]).
 
-use std::collections::BTreeMap;
+use crate::diag::Code;
 
 /// 0 below `lo`, 1 above `hi`, linear in between (a rising shoulder).
 pub fn ramp(x: f64, lo: f64, hi: f64) -> f64 {
@@ -36,14 +37,20 @@ pub fn trapezoid(x: f64, a: f64, b: f64, c: f64, d: f64) -> f64 {
     ramp(x, a, b).min(ramp_down(x, c, d))
 }
 
-/// A parsed fuzzy expression.
+/// Longest expression text accepted (bytes).
+pub const MAX_LEN: usize = 4096;
+/// Deepest nesting accepted: parentheses and `!` / `NOT` each open one level.
+pub const MAX_DEPTH: usize = 64;
+
+/// A parsed fuzzy expression. `And` / `Or` hold all operands of a flat
+/// chain (`a & b & c` is one node), so only parentheses and `NOT` nest.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Expr {
     Var(String),
     Const(f64),
     Not(Box<Expr>),
-    And(Box<Expr>, Box<Expr>),
-    Or(Box<Expr>, Box<Expr>),
+    And(Vec<Expr>),
+    Or(Vec<Expr>),
 }
 
 impl Expr {
@@ -52,18 +59,14 @@ impl Expr {
             Expr::Var(n) => lookup(n).unwrap_or(0.0),
             Expr::Const(c) => *c,
             Expr::Not(e) => 1.0 - e.eval(lookup),
-            Expr::And(a, b) => a.eval(lookup).min(b.eval(lookup)),
-            Expr::Or(a, b) => a.eval(lookup).max(b.eval(lookup)),
+            Expr::And(es) => es.iter().map(|e| e.eval(lookup)).fold(1.0, f64::min),
+            Expr::Or(es) => es.iter().map(|e| e.eval(lookup)).fold(0.0, f64::max),
         };
         if v.is_finite() {
             v.clamp(0.0, 1.0)
         } else {
             0.0
         }
-    }
-
-    pub fn eval_map(&self, m: &BTreeMap<String, f64>) -> f64 {
-        self.eval(&|n| m.get(n).copied())
     }
 
     /// Names the expression reads.
@@ -76,11 +79,49 @@ impl Expr {
             }
             Expr::Const(_) => {}
             Expr::Not(e) => e.vars(out),
-            Expr::And(a, b) | Expr::Or(a, b) => {
-                a.vars(out);
-                b.vars(out)
+            Expr::And(es) | Expr::Or(es) => {
+                for e in es {
+                    e.vars(out)
+                }
             }
         }
+    }
+}
+
+/// Writes the expression back as text that [`parse`] reads to the same tree
+/// (every chain in parentheses).
+impl std::fmt::Display for Expr {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Expr::Var(n) => write!(f, "{n}"),
+            Expr::Const(c) => write!(f, "{c}"),
+            Expr::Not(e) => write!(f, "!{e}"),
+            Expr::And(es) | Expr::Or(es) => {
+                let op = if matches!(self, Expr::And(_)) { " & " } else { " | " };
+                write!(f, "(")?;
+                for (i, e) in es.iter().enumerate() {
+                    if i > 0 {
+                        write!(f, "{op}")?;
+                    }
+                    write!(f, "{e}")?;
+                }
+                write!(f, ")")
+            }
+        }
+    }
+}
+
+/// A rejected expression: what is wrong and where (1-based character column).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExprError {
+    pub code: Code,
+    pub column: usize,
+    pub message: String,
+}
+
+impl std::fmt::Display for ExprError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} (character {} of the expression)", self.message, self.column)
     }
 }
 
@@ -95,34 +136,38 @@ enum Tok {
     RParen,
 }
 
-fn lex(s: &str) -> Result<Vec<Tok>, String> {
+fn syntax(column: usize, message: String) -> ExprError {
+    ExprError {
+        code: Code::ExprSyntax,
+        column,
+        message,
+    }
+}
+
+/// Tokens with their 1-based character column.
+fn lex(s: &str) -> Result<Vec<(Tok, usize)>, ExprError> {
     let mut out = Vec::new();
     let chars: Vec<char> = s.chars().collect();
     let mut i = 0;
     while i < chars.len() {
         let c = chars[i];
+        let col = i + 1;
         if c.is_whitespace() {
             i += 1;
-        } else if c == '&' {
-            out.push(Tok::And);
+        } else if c == '&' || c == '|' {
+            out.push((if c == '&' { Tok::And } else { Tok::Or }, col));
             i += 1;
-            if i < chars.len() && chars[i] == '&' {
-                i += 1;
-            }
-        } else if c == '|' {
-            out.push(Tok::Or);
-            i += 1;
-            if i < chars.len() && chars[i] == '|' {
+            if i < chars.len() && chars[i] == c {
                 i += 1;
             }
         } else if c == '!' || c == '~' {
-            out.push(Tok::Not);
+            out.push((Tok::Not, col));
             i += 1;
         } else if c == '(' {
-            out.push(Tok::LParen);
+            out.push((Tok::LParen, col));
             i += 1;
         } else if c == ')' {
-            out.push(Tok::RParen);
+            out.push((Tok::RParen, col));
             i += 1;
         } else if c.is_ascii_digit() || c == '.' {
             let st = i;
@@ -132,11 +177,11 @@ fn lex(s: &str) -> Result<Vec<Tok>, String> {
             let text: String = chars[st..i].iter().collect();
             let v: f64 = text
                 .parse()
-                .map_err(|_| format!("bad number '{text}' in expression"))?;
+                .map_err(|_| syntax(col, format!("bad number '{text}'")))?;
             if !(0.0..=1.0).contains(&v) {
-                return Err(format!("constant {v} is not a membership value in [0,1]"));
+                return Err(syntax(col, format!("constant {v} is not a membership value in [0,1]")));
             }
-            out.push(Tok::Num(v));
+            out.push((Tok::Num(v), col));
         } else if c.is_ascii_alphabetic() || c == '_' || c == '-' {
             let st = i;
             while i < chars.len() && (chars[i].is_ascii_alphanumeric() || chars[i] == '_' || chars[i] == '-') {
@@ -145,78 +190,123 @@ fn lex(s: &str) -> Result<Vec<Tok>, String> {
             let word: String = chars[st..i].iter().collect();
             let word = word.replace('-', "_");
             match word.to_ascii_uppercase().as_str() {
-                "AND" => out.push(Tok::And),
-                "OR" => out.push(Tok::Or),
-                "NOT" => out.push(Tok::Not),
-                _ => out.push(Tok::Name(word.to_ascii_lowercase())),
+                "AND" => out.push((Tok::And, col)),
+                "OR" => out.push((Tok::Or, col)),
+                "NOT" => out.push((Tok::Not, col)),
+                _ => out.push((Tok::Name(word.to_ascii_lowercase()), col)),
             }
         } else {
-            return Err(format!("unexpected character '{c}' in expression"));
+            return Err(syntax(col, format!("unexpected character '{}'", c.escape_debug())));
         }
     }
     Ok(out)
 }
 
+/// Recursive descent whose recursion is bounded by [`MAX_DEPTH`]: every
+/// level of nesting is counted before it is entered.
 struct Parser {
-    toks: Vec<Tok>,
+    toks: Vec<(Tok, usize)>,
     pos: usize,
+    end_col: usize,
 }
 
 impl Parser {
     fn peek(&self) -> Option<&Tok> {
-        self.toks.get(self.pos)
+        self.toks.get(self.pos).map(|t| &t.0)
     }
-    fn next(&mut self) -> Option<Tok> {
-        let t = self.toks.get(self.pos).cloned();
-        self.pos += 1;
-        t
+    fn col(&self) -> usize {
+        self.toks.get(self.pos).map_or(self.end_col, |t| t.1)
     }
-    fn or(&mut self) -> Result<Expr, String> {
-        let mut e = self.and()?;
+    fn deeper(&self, depth: usize) -> Result<usize, ExprError> {
+        if depth >= MAX_DEPTH {
+            return Err(ExprError {
+                code: Code::ExprDepth,
+                column: self.col(),
+                message: format!("expression nests deeper than {MAX_DEPTH} levels of parentheses and NOT"),
+            });
+        }
+        Ok(depth + 1)
+    }
+    fn or(&mut self, depth: usize) -> Result<Expr, ExprError> {
+        let mut es = vec![self.and(depth)?];
         while self.peek() == Some(&Tok::Or) {
             self.pos += 1;
-            let r = self.and()?;
-            e = Expr::Or(Box::new(e), Box::new(r));
+            es.push(self.and(depth)?);
         }
-        Ok(e)
+        Ok(if es.len() == 1 { es.remove(0) } else { Expr::Or(es) })
     }
-    fn and(&mut self) -> Result<Expr, String> {
-        let mut e = self.unary()?;
+    fn and(&mut self, depth: usize) -> Result<Expr, ExprError> {
+        let mut es = vec![self.unary(depth)?];
         while self.peek() == Some(&Tok::And) {
             self.pos += 1;
-            let r = self.unary()?;
-            e = Expr::And(Box::new(e), Box::new(r));
+            es.push(self.unary(depth)?);
         }
-        Ok(e)
+        Ok(if es.len() == 1 { es.remove(0) } else { Expr::And(es) })
     }
-    fn unary(&mut self) -> Result<Expr, String> {
-        match self.next() {
-            Some(Tok::Not) => Ok(Expr::Not(Box::new(self.unary()?))),
+    fn unary(&mut self, depth: usize) -> Result<Expr, ExprError> {
+        let col = self.col();
+        let tok = self.toks.get(self.pos).map(|t| t.0.clone());
+        match tok {
+            Some(Tok::Not) => {
+                let d = self.deeper(depth)?;
+                self.pos += 1;
+                Ok(Expr::Not(Box::new(self.unary(d)?)))
+            }
             Some(Tok::LParen) => {
-                let e = self.or()?;
-                match self.next() {
-                    Some(Tok::RParen) => Ok(e),
-                    _ => Err("missing ')'".into()),
+                let d = self.deeper(depth)?;
+                self.pos += 1;
+                let e = self.or(d)?;
+                if self.peek() == Some(&Tok::RParen) {
+                    self.pos += 1;
+                    Ok(e)
+                } else {
+                    Err(syntax(self.col(), format!("missing ')' for the '(' at character {col}")))
                 }
             }
-            Some(Tok::Name(n)) => Ok(Expr::Var(n)),
-            Some(Tok::Num(v)) => Ok(Expr::Const(v)),
-            Some(t) => Err(format!("unexpected {t:?}")),
-            None => Err("expression ends too early".into()),
+            Some(Tok::Name(n)) => {
+                self.pos += 1;
+                Ok(Expr::Var(n))
+            }
+            Some(Tok::Num(v)) => {
+                self.pos += 1;
+                Ok(Expr::Const(v))
+            }
+            Some(t) => Err(syntax(col, format!("expected a name, a constant, '!' or '(', found {}", show(&t)))),
+            None => Err(syntax(col, "expression ends too early".into())),
         }
     }
 }
 
-/// Parses a fuzzy expression.
-pub fn parse(s: &str) -> Result<Expr, String> {
+fn show(t: &Tok) -> String {
+    match t {
+        Tok::Name(n) => format!("'{n}'"),
+        Tok::Num(v) => format!("{v}"),
+        Tok::And => "'&'".into(),
+        Tok::Or => "'|'".into(),
+        Tok::Not => "'!'".into(),
+        Tok::LParen => "'('".into(),
+        Tok::RParen => "')'".into(),
+    }
+}
+
+/// Parses a fuzzy expression (at most [`MAX_LEN`] bytes, nesting at most [`MAX_DEPTH`]).
+pub fn parse(s: &str) -> Result<Expr, ExprError> {
+    if s.len() > MAX_LEN {
+        return Err(ExprError {
+            code: Code::ExprLength,
+            column: 1,
+            message: format!("expression is {} bytes long, more than the cap of {MAX_LEN}", s.len()),
+        });
+    }
     let toks = lex(s)?;
     if toks.is_empty() {
-        return Err("empty expression".into());
+        return Err(syntax(1, "empty expression".into()));
     }
-    let mut p = Parser { toks, pos: 0 };
-    let e = p.or()?;
-    if p.pos != p.toks.len() {
-        return Err(format!("trailing input in expression '{s}'"));
+    let end_col = s.chars().count() + 1;
+    let mut p = Parser { toks, pos: 0, end_col };
+    let e = p.or(0)?;
+    if let Some(t) = p.peek() {
+        return Err(syntax(p.col(), format!("unexpected {} after a complete expression", show(t))));
     }
     Ok(e)
 }
@@ -235,25 +325,51 @@ mod tests {
         assert_eq!(ramp(f64::NAN, 0.0, 1.0), 0.0);
     }
 
+    use std::collections::BTreeMap;
+
+    fn eval_map(e: &Expr, m: &BTreeMap<String, f64>) -> f64 {
+        e.eval(&|n| m.get(n).copied())
+    }
+
     #[test]
     fn and_or_not() {
         let mut m = BTreeMap::new();
         m.insert("a".to_string(), 0.8);
         m.insert("b".to_string(), 0.3);
         let e = parse("a & !b").unwrap();
-        assert!((e.eval_map(&m) - 0.7).abs() < 1e-12);
+        assert!((eval_map(&e, &m) - 0.7).abs() < 1e-12);
         let e = parse("(a AND b) OR NOT a").unwrap();
-        assert!((e.eval_map(&m) - 0.3).abs() < 1e-12);
+        assert!((eval_map(&e, &m) - 0.3).abs() < 1e-12);
         let e = parse("perp-vert & missing").unwrap();
-        assert_eq!(e.eval_map(&m), 0.0);
+        assert_eq!(eval_map(&e, &m), 0.0);
         let e = parse("a | b & 0.1").unwrap(); // & binds tighter
-        assert!((e.eval_map(&m) - 0.8).abs() < 1e-12);
+        assert!((eval_map(&e, &m) - 0.8).abs() < 1e-12);
     }
 
     #[test]
     fn rejects_bad_expressions() {
         for bad in ["", "a &", "(a", "a b", "a + b", "2.5", "a )"] {
-            assert!(parse(bad).is_err(), "{bad}");
+            assert_eq!(parse(bad).unwrap_err().code, Code::ExprSyntax, "{bad}");
         }
+        let e = parse("a & (b | )").unwrap_err();
+        assert_eq!(e.column, 10, "{e}");
+    }
+
+    #[test]
+    fn deep_and_long_expressions_are_capped_not_overflowed() {
+        let deep = format!("{}a{}", "(".repeat(100_000), ")".repeat(100_000));
+        assert_eq!(parse(&deep).unwrap_err().code, Code::ExprLength);
+        let nots = format!("{}a", "!".repeat(100_000));
+        assert_eq!(parse(&nots).unwrap_err().code, Code::ExprLength);
+        let chain = vec!["a"; 100_000].join("&");
+        assert_eq!(parse(&chain).unwrap_err().code, Code::ExprLength);
+        // under the length cap the nesting cap holds
+        let e = parse(&format!("{}a{}", "(".repeat(MAX_DEPTH + 1), ")".repeat(MAX_DEPTH + 1))).unwrap_err();
+        assert_eq!((e.code, e.column), (Code::ExprDepth, MAX_DEPTH + 1));
+        assert_eq!(parse(&format!("{}a", "NOT ".repeat(MAX_DEPTH + 1))).unwrap_err().code, Code::ExprDepth);
+        assert!(parse(&format!("{}a{}", "(".repeat(MAX_DEPTH), ")".repeat(MAX_DEPTH))).is_ok());
+        // a flat chain is one node, however long
+        let chain = vec!["a"; 1000].join("&");
+        assert!(matches!(parse(&chain).unwrap(), Expr::And(v) if v.len() == 1000));
     }
 }

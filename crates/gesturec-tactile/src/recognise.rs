@@ -11,12 +11,12 @@
 //! Must never: interpret a nudge, change the trajectory, or depend on the
 //! sample rate (all thresholds are in newtons and seconds).
 
-use crate::contact::ContactFilter;
+use crate::nudge::{ContactFilter, Nudge};
+use crate::diag::{Code, Invalid, JsonPath};
 use crate::features::{self, FeatureConfig, Impulse, Situation};
 use crate::forces::Sample;
 use crate::trajectory::{norm, Path, Pose, V2};
 use serde::{Deserialize, Serialize};
-use std::collections::BTreeMap;
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(default)]
@@ -29,8 +29,8 @@ pub struct RecogniserConfig {
     pub min_duration: f64,
     /// Impulses whose peak stays under this are ignored (N).
     pub min_peak: f64,
-    /// A push lasting longer than this (s) is no gesture but a steady load:
-    /// it is dropped and absorbed into the baseline.
+    /// A push lasting longer than this (s, > 0) is no gesture but a steady
+    /// load: it is dropped and absorbed into the baseline.
     pub max_duration: f64,
     /// Time constant of the first-order smoothing of the force (s).
     pub smoothing: f64,
@@ -38,6 +38,31 @@ pub struct RecogniserConfig {
     /// impulse is under way (sensor offset and drift); 0 turns it off.
     pub baseline_tau: f64,
     pub features: FeatureConfig,
+}
+
+impl RecogniserConfig {
+    /// Checks the settings make a recogniser that opens and closes impulses
+    /// (`path` locates the settings in their document).
+    pub fn validate(&self, path: &JsonPath) -> Result<(), Invalid> {
+        let check = |key: &str, v: f64, lo: f64, hi: f64, what: &str| {
+            if v.is_finite() && v >= lo && v <= hi {
+                Ok(())
+            } else {
+                Err(Invalid::new(Code::BadValue, &path.clone().key(key), format!("{key} is {v}; it must be {what}")))
+            }
+        };
+        check("on_threshold", self.on_threshold, f64::MIN_POSITIVE, 1e5, "in (0, 100000] N")?;
+        check("off_threshold", self.off_threshold, 0.0, self.on_threshold, "in [0, on_threshold] N, or an impulse never ends")?;
+        check("min_duration", self.min_duration, 0.0, 60.0, "in [0, 60] s")?;
+        check("min_peak", self.min_peak, 0.0, 1e5, "in [0, 100000] N")?;
+        check("max_duration", self.max_duration, f64::MIN_POSITIVE, 3600.0, "in (0, 3600] s: a push longer than this becomes the baseline")?;
+        if self.max_duration <= self.min_duration {
+            return Err(Invalid::new(Code::BadValue, &path.clone().key("max_duration"), "max_duration must exceed min_duration"));
+        }
+        check("smoothing", self.smoothing, 0.0, 60.0, "in [0, 60] s")?;
+        check("baseline_tau", self.baseline_tau, 0.0, 3600.0, "in [0, 3600] s")?;
+        self.features.validate(&path.clone().key("features"))
+    }
 }
 
 impl Default for RecogniserConfig {
@@ -55,24 +80,6 @@ impl Default for RecogniserConfig {
     }
 }
 
-/// A recognised nudge ("gestural word").
-#[derive(Debug, Clone, Serialize)]
-pub struct Nudge {
-    pub t0: f64,
-    pub t1: f64,
-    /// Robot position at the impulse's centroid.
-    pub at: V2,
-    /// Mean in-plane force.
-    pub force: V2,
-    pub features: BTreeMap<String, f64>,
-}
-
-impl Nudge {
-    pub fn get(&self, name: &str) -> f64 {
-        self.features.get(name).copied().unwrap_or(0.0)
-    }
-}
-
 /// What the recogniser reports for a finished impulse.
 #[derive(Debug, Clone)]
 pub enum Outcome {
@@ -83,13 +90,80 @@ pub enum Outcome {
     Ignored,
 }
 
+/// Poses kept per impulse for the centroid lookup; beyond this the kept
+/// poses are thinned to every other one (an impulse's memory is bounded
+/// however long it lasts, even when time stops advancing).
+pub const MAX_POSES: usize = 8192;
+
+/// An impulse in progress, summarised as it goes (no per-sample growth
+/// beyond [`MAX_POSES`]).
 #[derive(Debug, Clone)]
 struct Active {
     t0: f64,
     last_t: f64,
     peak: f64,
-    /// (t, force, |force|, pose)
-    samples: Vec<(f64, V2, f64, Pose)>,
+    /// The newest sample `(t, force, |force|)`: its weight (the interval to
+    /// the next sample) is known only when the next one arrives.
+    pending: (f64, V2, f64),
+    /// Time-weighted sums: force, weight, time × magnitude, magnitude.
+    sum: V2,
+    wsum: f64,
+    tc: f64,
+    msum: f64,
+    /// Poses of every `stride`-th sample.
+    poses: Vec<(f64, Pose)>,
+    stride: usize,
+    count: usize,
+}
+
+impl Active {
+    fn new(t: f64, f: V2, m: f64, pose: Pose) -> Active {
+        Active {
+            t0: t,
+            last_t: t,
+            peak: m,
+            pending: (t, f, m),
+            sum: [0.0, 0.0],
+            wsum: 0.0,
+            tc: 0.0,
+            msum: 0.0,
+            poses: vec![(t, pose)],
+            stride: 1,
+            count: 1,
+        }
+    }
+
+    /// Weighs the pending sample with the interval up to `next_t`.
+    fn settle(&mut self, next_t: f64) {
+        let (t, f, mag) = self.pending;
+        let w = (next_t - t).max(1e-6);
+        self.sum[0] += f[0] * w;
+        self.sum[1] += f[1] * w;
+        self.wsum += w;
+        self.tc += t * mag * w;
+        self.msum += mag * w;
+    }
+
+    fn add(&mut self, t: f64, f: V2, m: f64, pose: Pose) {
+        self.settle(t);
+        self.pending = (t, f, m);
+        self.last_t = t;
+        self.peak = self.peak.max(m);
+        if self.count.is_multiple_of(self.stride) {
+            if self.poses.len() >= MAX_POSES {
+                let mut i = 0;
+                self.poses.retain(|_| {
+                    i += 1;
+                    i % 2 == 1
+                });
+                self.stride *= 2;
+            }
+            if self.count.is_multiple_of(self.stride) {
+                self.poses.push((t, pose));
+            }
+        }
+        self.count += 1;
+    }
 }
 
 #[derive(Debug, Clone)]
@@ -154,12 +228,7 @@ impl Recogniser {
         match &mut self.active {
             None => {
                 if m >= self.config.on_threshold {
-                    self.active = Some(Active {
-                        t0: s.t,
-                        last_t: s.t,
-                        peak: m,
-                        samples: vec![(s.t, self.smooth, m, pose)],
-                    });
+                    self.active = Some(Active::new(s.t, self.smooth, m, pose));
                 }
                 None
             }
@@ -167,16 +236,14 @@ impl Recogniser {
                 if m < self.config.off_threshold {
                     a.last_t = s.t;
                     self.finish(path, filters)
-                } else if self.config.max_duration > 0.0 && s.t - a.t0 > self.config.max_duration {
+                } else if s.t - a.t0 > self.config.max_duration {
                     // a steady load, not a nudge: make it the new baseline
                     self.active = None;
                     self.baseline = s.f;
                     self.smooth = [0.0, 0.0];
                     Some(Outcome::Ignored)
                 } else {
-                    a.last_t = s.t;
-                    a.peak = a.peak.max(m);
-                    a.samples.push((s.t, self.smooth, m, pose));
+                    a.add(s.t, self.smooth, m, pose);
                     None
                 }
             }
@@ -198,29 +265,16 @@ impl Recogniser {
         if duration < self.config.min_duration || a.peak < self.config.min_peak {
             return Some(Outcome::Ignored);
         }
-        // time-weighted mean force (trapezoid-free: each sample weighs its interval)
-        let n = a.samples.len();
-        let mut sum = [0.0, 0.0];
-        let mut wsum = 0.0;
-        let mut tc = 0.0;
-        let mut msum = 0.0;
-        for i in 0..n {
-            let (t, f, mag, _) = a.samples[i];
-            let next_t = if i + 1 < n { a.samples[i + 1].0 } else { a.last_t };
-            let w = (next_t - t).max(1e-6);
-            sum[0] += f[0] * w;
-            sum[1] += f[1] * w;
-            wsum += w;
-            tc += t * mag * w;
-            msum += mag * w;
-        }
-        let force = [sum[0] / wsum, sum[1] / wsum];
-        let centroid = if msum > 0.0 { tc / msum } else { a.t0 };
+        // time-weighted mean force (each sample weighs the interval to the next)
+        let mut a = a;
+        a.settle(a.last_t);
+        let force = [a.sum[0] / a.wsum, a.sum[1] / a.wsum];
+        let centroid = if a.msum > 0.0 { a.tc / a.msum } else { a.t0 };
         let pose = a
-            .samples
+            .poses
             .iter()
             .min_by(|x, y| (x.0 - centroid).abs().total_cmp(&(y.0 - centroid).abs()))
-            .map(|x| x.3)
+            .map(|x| x.1)
             .unwrap_or_else(|| path.pose(0.0));
         let imp = Impulse {
             force,

@@ -95,6 +95,11 @@ impl FromStr for Shape {
     }
 }
 
+/// Largest width, height or thickness (m), centre offset (m) and speed (m/s) accepted.
+pub const MAX_SIZE: f64 = 100.0;
+pub const MAX_CENTER: f64 = 1000.0;
+pub const MAX_SPEED: f64 = 100.0;
+
 /// The parameters every family shares (thickness only matters for the cross).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Params {
@@ -154,14 +159,17 @@ impl Params {
         if !finite {
             return Err("parameters must be finite numbers".into());
         }
-        if self.width <= 0.0 || self.height <= 0.0 {
-            return Err("width and height must be > 0".into());
+        if self.width <= 0.0 || self.height <= 0.0 || self.width > MAX_SIZE || self.height > MAX_SIZE {
+            return Err(format!("width and height must be in (0, {MAX_SIZE}] m"));
         }
-        if self.thickness <= 0.0 {
-            return Err("thickness must be > 0".into());
+        if self.thickness <= 0.0 || self.thickness > MAX_SIZE {
+            return Err(format!("thickness must be in (0, {MAX_SIZE}] m"));
         }
-        if self.speed <= 0.0 {
-            return Err("speed must be > 0".into());
+        if self.center[0].abs() > MAX_CENTER || self.center[1].abs() > MAX_CENTER {
+            return Err(format!("the centre must be within {MAX_CENTER} m of the origin"));
+        }
+        if self.speed <= 0.0 || self.speed > MAX_SPEED {
+            return Err(format!("speed must be in (0, {MAX_SPEED}] m/s"));
         }
         Ok(())
     }

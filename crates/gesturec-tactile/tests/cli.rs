@@ -82,8 +82,9 @@ fn bad_lines_are_reported_and_counted() {
     let out = bin().args(TRI).arg(&p).output().unwrap();
     assert_eq!(out.status.code(), Some(0));
     let err = String::from_utf8_lossy(&out.stderr);
-    for line in [902, 903, 904] {
-        assert!(err.contains(&format!(":{line}: skipped")), "line {line} in {err}");
+    for (line, code) in [(902, "T0203"), (903, "T0202"), (904, "T0103")] {
+        let l = err.lines().find(|l| l.contains(&format!("bad.jsonl:{line}:"))).unwrap_or_else(|| panic!("line {line} in {err}"));
+        assert!(l.contains(&format!("error[{code}]")) && l.ends_with("line skipped"), "{l}");
     }
     assert!(err.contains("backwards"));
     let ev = events(&out);
@@ -110,7 +111,9 @@ fn exit_codes() {
     let cfg = tmp("bad-config.json");
     std::fs::write(&cfg, "{\"agents\":[{\"kind\":\"interpretation\"}]}").unwrap();
     let out = bin().args(TRI).arg(&ok).arg("--config").arg(&cfg).output().unwrap();
-    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(out.status.code(), Some(1), "a bad configuration is rejected input");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.starts_with(&format!("{}:1:", cfg.display())) && err.contains("error[T0103]"), "{err}");
     let out = bin().args(TRI).arg(&ok).args(["--without", "nosuchagent"]).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
     // an empty stream is fine: just the final event

@@ -3,14 +3,15 @@
 
 use gesturec_tactile::agents::{build, Agent, AgentConfig, Config};
 use gesturec_tactile::blackboard::Blackboard;
+use gesturec_tactile::diag::JsonPath;
 use gesturec_tactile::features::{compute, FeatureConfig, Impulse, Situation};
-use gesturec_tactile::recognise::Nudge;
+use gesturec_tactile::nudge::Nudge;
 use gesturec_tactile::trajectory::{norm, Params, Path, Shape, V2};
 
 fn agent(name: &str) -> Box<dyn Agent> {
     let cfg = Config::default_config();
     let c: &AgentConfig = cfg.agents.iter().find(|a| a.name() == name).expect("agent in bundled config");
-    build(c).unwrap()
+    build(c, &JsonPath::default()).unwrap()
 }
 
 /// A nudge of `force` when the robot is at arc `s` of `shape`.

@@ -3,7 +3,7 @@
 //! `contact` agent filtering task-caused impulses.
 
 use gesturec_tactile::agents::{AgentConfig, Config};
-use gesturec_tactile::contact::{ContactFilter, Region, VectorSpec};
+use gesturec_tactile::nudge::{ContactFilter, Region, VectorSpec};
 use gesturec_tactile::engine::{run_items, Event, RunOptions, Session};
 use gesturec_tactile::forces::{parse_all, Item, Sample};
 use gesturec_tactile::trajectory::{Params, Shape};
@@ -118,9 +118,13 @@ fn agents_removed_and_added_from_the_stream() {
 #[test]
 fn a_bad_added_agent_is_reported_not_fatal() {
     let text = "{\"t\":0.5,\"add_agent\":{\"kind\":\"interpretation\",\"name\":\"x\",\"action\":{\"shape\":\"cross\"},\"terms\":[{\"when\":\"corner &&\",\"weight\":1}]}}\n{\"t\":0.6,\"add_agent\":{\"kind\":\"confusion\",\"name\":\"confusion\"}}\n{\"t\":0.7,\"f\":[0,0,0]}\n";
+    // the malformed rule is a bad line, located by the reader; the name clash
+    // is only known while the network runs, so it is an `agent` event
     let (items, bad) = parse_all(text);
-    assert!(bad.is_empty());
-    let ev = run_items(Shape::Rectangle, p(), &Config::default_config(), RunOptions::default(), &items, 0).unwrap();
+    assert_eq!(bad.len(), 1, "{bad:?}");
+    assert_eq!(bad[0].line, Some(1));
+    assert_eq!(bad[0].code, gesturec_tactile::diag::Code::ExprSyntax);
+    let ev = run_items(Shape::Rectangle, p(), &Config::default_config(), RunOptions::default(), &items, 1).unwrap();
     let errors: Vec<_> = ev
         .iter()
         .filter_map(|e| match e {
@@ -128,8 +132,9 @@ fn a_bad_added_agent_is_reported_not_fatal() {
             _ => None,
         })
         .collect();
-    assert_eq!(errors.len(), 2, "{errors:?}");
-    assert!(matches!(ev.last(), Some(Event::Final { .. })));
+    assert_eq!(errors.len(), 1, "{errors:?}");
+    assert!(errors[0].contains("already running"), "{errors:?}");
+    assert!(matches!(ev.last(), Some(Event::Final { bad_samples: 1, .. })));
 }
 
 #[test]
