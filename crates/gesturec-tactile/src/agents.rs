@@ -15,10 +15,10 @@
 use crate::blackboard::{Award, Blackboard};
 use crate::confusion::{ConfusionAgent, ConfusionConfig};
 use crate::contact::ContactAgent;
-use crate::nudge::{ContactFilter, Nudge};
 use crate::diag::{strict_json, utf8, Code, Diagnostic, Invalid, JsonPath};
 use crate::fuzzy::{self, Expr};
 use crate::neuron::{Neuron, NeuronConfig};
+use crate::nudge::{ContactFilter, Nudge};
 use crate::recognise::RecogniserConfig;
 use crate::trajectory::Shape;
 use serde::{Deserialize, Serialize};
@@ -191,17 +191,28 @@ impl Config {
     pub fn validate(&self) -> Result<(), Invalid> {
         let root = JsonPath::default();
         if !(self.hysteresis.is_finite() && (0.0..=1.0).contains(&self.hysteresis)) {
-            return Err(Invalid::new(Code::BadValue, &root.clone().key("hysteresis"), "hysteresis must be in [0, 1]"));
+            return Err(Invalid::new(
+                Code::BadValue,
+                &root.clone().key("hysteresis"),
+                "hysteresis must be in [0, 1]",
+            ));
         }
         if !(self.token_memory.is_finite() && (0.0..=3600.0).contains(&self.token_memory)) {
-            return Err(Invalid::new(Code::BadValue, &root.clone().key("token_memory"), "token_memory must be in [0, 3600] s"));
+            return Err(Invalid::new(
+                Code::BadValue,
+                &root.clone().key("token_memory"),
+                "token_memory must be in [0, 3600] s",
+            ));
         }
         self.recogniser.validate(&root.clone().key("recogniser"))?;
         if self.agents.len() > MAX_AGENTS {
             return Err(Invalid::new(
                 Code::TooManyAgents,
                 &root.clone().key("agents").index(MAX_AGENTS),
-                format!("{} agents configured; at most {MAX_AGENTS}", self.agents.len()),
+                format!(
+                    "{} agents configured; at most {MAX_AGENTS}",
+                    self.agents.len()
+                ),
             ));
         }
         let mut names = Vec::new();
@@ -259,7 +270,10 @@ pub struct InterpretationAgent {
 
 /// Checks an agent's name (`path` locates the agent).
 fn check_name(name: &str, path: &JsonPath) -> Result<(), Invalid> {
-    if name.trim().is_empty() || name.chars().count() > MAX_NAME || name.chars().any(char::is_control) {
+    if name.trim().is_empty()
+        || name.chars().count() > MAX_NAME
+        || name.chars().any(char::is_control)
+    {
         return Err(Invalid::new(
             Code::BadValue,
             &path.clone().key("name"),
@@ -274,7 +288,13 @@ impl InterpretationAgent {
     /// the agent's configuration in its document).
     pub fn new(c: &InterpretationConfig, path: &JsonPath) -> Result<InterpretationAgent, Invalid> {
         check_name(&c.name, path)?;
-        let bad = |p: JsonPath, m: &str| Err(Invalid::new(Code::BadValue, &p, format!("agent '{}': {m}", c.name)));
+        let bad = |p: JsonPath, m: &str| {
+            Err(Invalid::new(
+                Code::BadValue,
+                &p,
+                format!("agent '{}': {m}", c.name),
+            ))
+        };
         let n = c.neuron;
         let np = path.clone().key("neuron");
         if !(n.tau.is_finite() && n.tau > 0.0 && n.tau <= 1e6) {
@@ -284,7 +304,10 @@ impl InterpretationAgent {
             return bad(np.key("threshold"), "neuron threshold must be in [0, 1]");
         }
         if !(n.max_stimulus.is_finite() && n.max_stimulus > 0.0 && n.max_stimulus <= 1e3) {
-            return bad(np.key("max_stimulus"), "neuron max_stimulus must be in (0, 1000]");
+            return bad(
+                np.key("max_stimulus"),
+                "neuron max_stimulus must be in (0, 1000]",
+            );
         }
         if let ActionConfig::Param { step, min, max, .. } = c.action {
             let ap = path.clone().key("action");
@@ -296,16 +319,26 @@ impl InterpretationAgent {
             }
         }
         if !(c.alternate_window.is_finite() && (0.0..=1e6).contains(&c.alternate_window)) {
-            return bad(path.clone().key("alternate_window"), "alternate_window must be in [0, 1e6] s");
+            return bad(
+                path.clone().key("alternate_window"),
+                "alternate_window must be in [0, 1e6] s",
+            );
         }
         if c.terms.len() > MAX_TERMS {
-            return bad(path.clone().key("terms").index(MAX_TERMS), &format!("at most {MAX_TERMS} terms"));
+            return bad(
+                path.clone().key("terms").index(MAX_TERMS),
+                &format!("at most {MAX_TERMS} terms"),
+            );
         }
         let mut terms = Vec::new();
         for (i, t) in c.terms.iter().enumerate() {
             let tp = path.clone().key("terms").index(i);
             let expr = fuzzy::parse(&t.when).map_err(|e| {
-                Invalid::new(e.code, &tp.clone().key("when"), format!("agent '{}': {e}", c.name))
+                Invalid::new(
+                    e.code,
+                    &tp.clone().key("when"),
+                    format!("agent '{}': {e}", c.name),
+                )
             })?;
             let mut vars = Vec::new();
             expr.vars(&mut vars);
@@ -314,21 +347,35 @@ impl InterpretationAgent {
                     return Err(Invalid::new(
                         Code::ExprUnknown,
                         &tp.key("when"),
-                        format!("agent '{}': unknown feature '{v}' (see docs/tactile.md for the names)", c.name),
+                        format!(
+                            "agent '{}': unknown feature '{v}' (see docs/tactile.md for the names)",
+                            c.name
+                        ),
                     ));
                 }
             }
             if !(t.weight.is_finite() && t.weight.abs() <= 1e3) {
-                return bad(tp.key("weight"), "a weight must be finite, within [-1000, 1000]");
+                return bad(
+                    tp.key("weight"),
+                    "a weight must be finite, within [-1000, 1000]",
+                );
             }
             if !(t.direction.is_finite() && t.direction.abs() <= 1e3) {
-                return bad(tp.key("direction"), "a direction must be finite, within [-1000, 1000]");
+                return bad(
+                    tp.key("direction"),
+                    "a direction must be finite, within [-1000, 1000]",
+                );
             }
             let alternate = match t.alternate.as_deref() {
                 None => None,
                 Some("x") => Some(0),
                 Some("z") => Some(1),
-                Some(o) => return bad(tp.key("alternate"), &format!("alternate must be \"x\" or \"z\", not '{o}'")),
+                Some(o) => {
+                    return bad(
+                        tp.key("alternate"),
+                        &format!("alternate must be \"x\" or \"z\", not '{o}'"),
+                    )
+                }
             };
             terms.push(Term {
                 expr,
@@ -400,12 +447,22 @@ impl Agent for InterpretationAgent {
             self.neuron.stimulate(x);
             self.direction += d;
         }
-        board.post(&self.name, &self.group, self.neuron.confidence(), self.neuron.fires());
+        board.post(
+            &self.name,
+            &self.group,
+            self.neuron.confidence(),
+            self.neuron.fires(),
+        );
     }
     fn on_award(&mut self, board: &Blackboard) -> Option<Action> {
         match self.action {
             ActionConfig::Shape { shape } => Some(Action::SetShape(shape)),
-            ActionConfig::Param { param, step, min, max } => {
+            ActionConfig::Param {
+                param,
+                step,
+                min,
+                max,
+            } => {
                 let dir = self.direction;
                 // an incremental action consumes the evidence that caused it
                 self.neuron.reset();
@@ -486,7 +543,10 @@ pub struct Network {
 
 impl Network {
     pub fn new(board: Blackboard) -> Network {
-        Network { agents: Vec::new(), board }
+        Network {
+            agents: Vec::new(),
+            board,
+        }
     }
 
     pub fn from_config(cfg: &Config, board: Blackboard) -> Result<Network, String> {
@@ -506,10 +566,16 @@ impl Network {
     /// Adds an agent at run time (names must be unique, at most [`MAX_AGENTS`]).
     pub fn add(&mut self, agent: Box<dyn Agent>) -> Result<(), String> {
         if self.agents.len() >= MAX_AGENTS {
-            return Err(format!("[{}] the network already hosts {MAX_AGENTS} agents", Code::TooManyAgents.as_str()));
+            return Err(format!(
+                "[{}] the network already hosts {MAX_AGENTS} agents",
+                Code::TooManyAgents.as_str()
+            ));
         }
         if self.agents.iter().any(|a| a.name() == agent.name()) {
-            return Err(format!("an agent named '{}' is already running", agent.name()));
+            return Err(format!(
+                "an agent named '{}' is already running",
+                agent.name()
+            ));
         }
         self.agents.push(agent);
         Ok(())
@@ -556,7 +622,15 @@ mod tests {
         let c = Config::from_json(DEFAULT_CONFIG).unwrap();
         let names: Vec<&str> = c.agents.iter().map(|a| a.name()).collect();
         for n in [
-            "rectangle", "triangle", "cross", "pickplace", "null", "width", "height", "thickness", "contact",
+            "rectangle",
+            "triangle",
+            "cross",
+            "pickplace",
+            "null",
+            "width",
+            "height",
+            "thickness",
+            "contact",
             "confusion",
         ] {
             assert!(names.contains(&n), "{n} missing");
@@ -582,16 +656,29 @@ mod tests {
     fn rejections_are_located_and_coded() {
         let text = "{\"recogniser\": {\"off_threshold\": -1},\n \"agents\": []}";
         let e = Config::from_json(text).unwrap_err();
-        assert_eq!((e.code, e.line, e.column), (Code::BadValue, Some(1), Some(34)), "{e}");
+        assert_eq!(
+            (e.code, e.line, e.column),
+            (Code::BadValue, Some(1), Some(34)),
+            "{e}"
+        );
         assert!(e.message.starts_with("recogniser.off_threshold:"), "{e}");
         let text = "{\"agents\": [\n {\"kind\": \"interpretation\", \"name\": \"a\", \"action\": {\"shape\": \"null\"},\n  \"terms\": [{\"when\": \"corner & (q1 | \", \"weight\": 1}]}]}";
         let e = Config::from_json(text).unwrap_err();
-        assert_eq!((e.code, e.line, e.column), (Code::ExprSyntax, Some(3), Some(22)), "{e}");
+        assert_eq!(
+            (e.code, e.line, e.column),
+            (Code::ExprSyntax, Some(3), Some(22)),
+            "{e}"
+        );
         let e = Config::from_json("{\"agents\": [], \"agents\": []}").unwrap_err();
         assert_eq!((e.code, e.line), (Code::DuplicateKey, Some(1)), "{e}");
-        let e = Config::from_json("{\"recogniser\": {\"max_duration\": 0}, \"agents\": []}").unwrap_err();
+        let e = Config::from_json("{\"recogniser\": {\"max_duration\": 0}, \"agents\": []}")
+            .unwrap_err();
         assert_eq!(e.code, Code::BadValue, "{e}");
         let e = Config::from_bytes(b"{\"agents\": [\"\xff\"]}").unwrap_err();
-        assert_eq!((e.code, e.line, e.column), (Code::Utf8, Some(1), Some(14)), "{e}");
+        assert_eq!(
+            (e.code, e.line, e.column),
+            (Code::Utf8, Some(1), Some(14)),
+            "{e}"
+        );
     }
 }

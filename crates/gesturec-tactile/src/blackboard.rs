@@ -119,10 +119,10 @@ impl Blackboard {
             Some(holder) if holder == name => {
                 self.won = Some((self.time, conf));
                 Some(Award {
-                winner: name,
-                confidence: conf,
-                previous: Some(holder),
-            })
+                    winner: name,
+                    confidence: conf,
+                    previous: Some(holder),
+                })
             }
             holder => {
                 let posted = holder.as_deref().map_or(0.0, |h| self.confidence_of(h));

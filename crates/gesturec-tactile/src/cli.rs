@@ -15,7 +15,8 @@ use crate::diag::{Code, Diagnostic};
 use crate::engine::{Event, RunOptions, Session};
 use crate::eval::{evaluate, summary, EvalOptions};
 use crate::files::{
-    check_distinct, read_capped, read_line, Line, Output, DEFAULT_MAX_FILE_BYTES, DEFAULT_MAX_LINE_BYTES,
+    check_distinct, read_capped, read_line, Line, Output, DEFAULT_MAX_FILE_BYTES,
+    DEFAULT_MAX_LINE_BYTES,
 };
 use crate::forces::{to_jsonl, Item, Reader};
 use crate::operator::{synthesize, Goal, OperatorConfig};
@@ -30,10 +31,12 @@ pub enum Command {
     /// Interpret tactile nudges: read a force stream recorded while the robot
     /// runs the given trajectory, and write the recognised nudges, the shape
     /// and parameter changes they cause, and the final trajectory, as JSON lines.
-    #[command(after_help = "Events: nudge, filtered, shape, param, agent, trace (with --trace), final.
+    #[command(
+        after_help = "Events: nudge, filtered, shape, param, agent, trace (with --trace), final.
         Bad lines are reported on stderr as FILE:LINE:COL: error[CODE] and skipped; the final event counts them (bad_samples).
         Exit codes: 0 ok, 1 input rejected (bad configuration, a line over the cap, no usable sample at all), 2 usage or I/O error.
-        See docs/tactile.md for the trajectory contract, the agents and the configuration file.")]
+        See docs/tactile.md for the trajectory contract, the agents and the configuration file."
+    )]
     Tactile(TactileArgs),
     /// Measure the agents with a simulated operator over many seeded trials:
     /// share of trials ending in the desired shape and parameters, mean
@@ -187,8 +190,12 @@ fn parse_point(s: &str) -> Result<[f64; 2], String> {
     if parts.len() != 2 {
         return Err(format!("expected \"x,z\", got '{s}'"));
     }
-    let x: f64 = parts[0].parse().map_err(|_| format!("bad number '{}'", parts[0]))?;
-    let z: f64 = parts[1].parse().map_err(|_| format!("bad number '{}'", parts[1]))?;
+    let x: f64 = parts[0]
+        .parse()
+        .map_err(|_| format!("bad number '{}'", parts[0]))?;
+    let z: f64 = parts[1]
+        .parse()
+        .map_err(|_| format!("bad number '{}'", parts[1]))?;
     if !x.is_finite() || !z.is_finite() {
         return Err("centre must be finite".into());
     }
@@ -197,7 +204,8 @@ fn parse_point(s: &str) -> Result<[f64; 2], String> {
 
 fn load_config(path: &Option<PathBuf>, cap: u64) -> Result<Config, Diagnostic> {
     match path {
-        None => Config::from_json(crate::agents::DEFAULT_CONFIG).map_err(|d| d.in_file("bundled config/agents.json")),
+        None => Config::from_json(crate::agents::DEFAULT_CONFIG)
+            .map_err(|d| d.in_file("bundled config/agents.json")),
         Some(p) => {
             let bytes = read_capped(p, cap, "--max-config-bytes")?;
             Config::from_bytes(&bytes).map_err(|d| d.in_file(&p.display().to_string()))
@@ -231,7 +239,9 @@ const SHOWN_PER_CODE: usize = 10;
 
 fn run_tactile(a: TactileArgs) -> Result<(), Diagnostic> {
     let params = a.trajectory.params();
-    params.validate_for(a.trajectory.shape).map_err(|e| usage(&e))?;
+    params
+        .validate_for(a.trajectory.shape)
+        .map_err(|e| usage(&e))?;
     if !(a.trace_every.is_finite() && a.trace_every >= 0.0) {
         return Err(usage("--trace-every must be >= 0"));
     }
@@ -257,17 +267,21 @@ fn run_tactile(a: TactileArgs) -> Result<(), Diagnostic> {
     let options = RunOptions {
         trace: if a.trace { Some(a.trace_every) } else { None },
     };
-    let mut session = Session::new(a.trajectory.shape, params, &config, options).map_err(|e| usage(&e))?;
+    let mut session =
+        Session::new(a.trajectory.shape, params, &config, options).map_err(|e| usage(&e))?;
     for name in &a.without {
         if !session.network_mut().remove(name) {
-            return Err(usage(&format!("--without {name}: no such agent in the configuration")));
+            return Err(usage(&format!(
+                "--without {name}: no such agent in the configuration"
+            )));
         }
     }
     let input: Box<dyn Read> = if stdin {
         Box::new(std::io::stdin())
     } else {
-        let f = std::fs::File::open(&a.forces)
-            .map_err(|e| Diagnostic::new(Code::Read, format!("cannot read: {e}")).in_file(&label))?;
+        let f = std::fs::File::open(&a.forces).map_err(|e| {
+            Diagnostic::new(Code::Read, format!("cannot read: {e}")).in_file(&label)
+        })?;
         Box::new(f)
     };
     let mut input = BufReader::new(input);
@@ -280,8 +294,9 @@ fn run_tactile(a: TactileArgs) -> Result<(), Diagnostic> {
     let mut buf = Vec::new();
     let mut line_no = 0usize;
     loop {
-        let got = read_line(&mut input, &mut buf, a.max_line_bytes)
-            .map_err(|e| Diagnostic::new(Code::Read, format!("cannot read: {e}")).in_file(&label))?;
+        let got = read_line(&mut input, &mut buf, a.max_line_bytes).map_err(|e| {
+            Diagnostic::new(Code::Read, format!("cannot read: {e}")).in_file(&label)
+        })?;
         line_no += 1;
         match got {
             Line::Eof => break,
@@ -325,7 +340,10 @@ fn run_tactile(a: TactileArgs) -> Result<(), Diagnostic> {
     }
     for (code, n) in &shown {
         if *n > SHOWN_PER_CODE {
-            eprintln!("{label}: note[{code}]: {} more lines skipped for the same reason", n - SHOWN_PER_CODE);
+            eprintln!(
+                "{label}: note[{code}]: {} more lines skipped for the same reason",
+                n - SHOWN_PER_CODE
+            );
         }
     }
     session.finish(&mut events);
@@ -334,7 +352,11 @@ fn run_tactile(a: TactileArgs) -> Result<(), Diagnostic> {
     }
     out.flush_stdout()?;
     if good == 0 && bad > 0 {
-        return Err(Diagnostic::new(Code::NoSample, format!("no usable force sample ({bad} bad lines)")).in_file(&label));
+        return Err(Diagnostic::new(
+            Code::NoSample,
+            format!("no usable force sample ({bad} bad lines)"),
+        )
+        .in_file(&label));
     }
     out.commit()
 }
@@ -369,19 +391,27 @@ fn run_eval(a: TactileEvalArgs) -> Result<(), Diagnostic> {
     if let Some(p) = &a.trials_out {
         let mut o = Output::open(Some(p))?;
         for t in &trials {
-            o.write(&format!("{}\n", serde_json::to_string(t).unwrap_or_default()))?;
+            o.write(&format!(
+                "{}\n",
+                serde_json::to_string(t).unwrap_or_default()
+            ))?;
         }
         o.commit()?;
     }
     let text = if a.json {
-        format!("{}\n", serde_json::to_string_pretty(&report).unwrap_or_default())
+        format!(
+            "{}\n",
+            serde_json::to_string_pretty(&report).unwrap_or_default()
+        )
     } else {
         summary(&report)
     };
     let mut stdout = Output::open(None)?;
     stdout.write(&text)?;
     stdout.commit()?;
-    let met = report.correct_share >= 0.95 && report.nudges_per_change <= 3.0 && report.steady.false_changes == 0;
+    let met = report.correct_share >= 0.95
+        && report.nudges_per_change <= 3.0
+        && report.steady.false_changes == 0;
     if a.check && !met {
         return Err(Diagnostic::new(
             Code::GoalMissed,
@@ -393,7 +423,9 @@ fn run_eval(a: TactileEvalArgs) -> Result<(), Diagnostic> {
 
 fn run_synth(a: TactileSynthArgs) -> Result<(), Diagnostic> {
     let params = a.trajectory.params();
-    params.validate_for(a.trajectory.shape).map_err(|e| usage(&e))?;
+    params
+        .validate_for(a.trajectory.shape)
+        .map_err(|e| usage(&e))?;
     if !(a.rate.is_finite() && a.rate > 0.0 && a.rate <= 10_000.0) {
         return Err(usage("--rate must be in (0, 10000] Hz"));
     }

@@ -42,11 +42,19 @@ impl ConfusionConfig {
             ("rate_tau", self.rate_tau, 1e6),
         ] {
             if !(v.is_finite() && (0.0..=hi).contains(&v)) {
-                return Err(Invalid::new(Code::BadValue, &path.clone().key(key), format!("{key} must be in [0, {hi}]")));
+                return Err(Invalid::new(
+                    Code::BadValue,
+                    &path.clone().key(key),
+                    format!("{key} must be in [0, {hi}]"),
+                ));
             }
         }
         if self.group.trim().is_empty() {
-            return Err(Invalid::new(Code::BadValue, &path.clone().key("group"), "group must not be empty"));
+            return Err(Invalid::new(
+                Code::BadValue,
+                &path.clone().key("group"),
+                "group must not be empty",
+            ));
         }
         Ok(())
     }
@@ -95,7 +103,11 @@ impl ConfusionAgent {
             self.prev = Some((t, r));
         }
         let v = self.config.value_gain * r + self.config.rate_gain * self.rate.max(0.0);
-        self.value = if v.is_finite() { v.clamp(0.0, 1.0) } else { 0.0 };
+        self.value = if v.is_finite() {
+            v.clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
         board.sensors.insert(self.name.clone(), self.value);
     }
 }

@@ -25,7 +25,6 @@ impl ContactAgent {
     }
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -35,10 +34,16 @@ mod tests {
     #[test]
     fn posts_its_filters_under_its_name() {
         let f = ContactFilter {
-            region: Some(Region::Circle { center: [0.0, 0.0], radius: 0.05 }),
+            region: Some(Region::Circle {
+                center: [0.0, 0.0],
+                radius: 0.05,
+            }),
             vector: None,
         };
-        let mut a = ContactAgent { name: "contact".into(), filters: vec![f.clone()] };
+        let mut a = ContactAgent {
+            name: "contact".into(),
+            filters: vec![f.clone()],
+        };
         let mut b = Blackboard::new(Shape::Rectangle, Params::default(), 0.05);
         a.step(&mut b);
         assert_eq!(b.filters(), vec![("contact".to_string(), f)]);

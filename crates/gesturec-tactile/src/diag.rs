@@ -191,6 +191,15 @@ impl fmt::Display for Diagnostic {
     }
 }
 
+/// A number for a message: plain when of ordinary size, in exponent form otherwise.
+pub fn num(x: f64) -> String {
+    if x == 0.0 || (x.abs() >= 1e-4 && x.abs() < 1e9) || !x.is_finite() {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
 /// The message of a serde_json error without its " at line L column C" tail.
 fn bare_message(e: &serde_json::Error) -> String {
     let full = e.to_string();
@@ -262,7 +271,10 @@ impl<'de> Visitor<'de> for UniqueKeys {
 pub fn utf8_position(bytes: &[u8], valid_up_to: usize) -> (usize, usize) {
     let before = &bytes[..valid_up_to];
     let line = 1 + before.iter().filter(|&&b| b == b'\n').count();
-    let start = before.iter().rposition(|&b| b == b'\n').map_or(0, |p| p + 1);
+    let start = before
+        .iter()
+        .rposition(|&b| b == b'\n')
+        .map_or(0, |p| p + 1);
     // valid up to here, so this cannot fail; count characters of the line so far
     let col = 1 + std::str::from_utf8(&before[start..]).map_or(0, |s| s.chars().count());
     (line, col)
@@ -280,7 +292,11 @@ pub fn utf8(bytes: &[u8]) -> Result<&str, Diagnostic> {
 /// errors of shape carry `code`.
 pub fn strict_json<T: DeserializeOwned>(text: &str, code: Code) -> Result<T, Diagnostic> {
     serde_json::from_str::<UniqueKeys>(text).map_err(|e| {
-        let c = if e.is_data() { Code::DuplicateKey } else { Code::Json };
+        let c = if e.is_data() {
+            Code::DuplicateKey
+        } else {
+            Code::Json
+        };
         from_json_error(&e, c)
     })?;
     serde_json::from_str::<T>(text).map_err(|e| from_json_error(&e, code))
@@ -422,7 +438,12 @@ impl Scan<'_> {
                 }
             }
             _ => {
-                while self.i < self.b.len() && !matches!(self.b[self.i], b',' | b'}' | b']' | b' ' | b'\n' | b'\r' | b'\t') {
+                while self.i < self.b.len()
+                    && !matches!(
+                        self.b[self.i],
+                        b',' | b'}' | b']' | b' ' | b'\n' | b'\r' | b'\t'
+                    )
+                {
                     self.i += 1;
                 }
                 Some(())
@@ -466,7 +487,10 @@ impl Scan<'_> {
 /// Line and column (1-based, columns in characters) of the value at `path`
 /// in `text`, a JSON document serde_json has accepted.
 pub fn locate(text: &str, path: &JsonPath) -> Option<(usize, usize)> {
-    let mut s = Scan { b: text.as_bytes(), i: 0 };
+    let mut s = Scan {
+        b: text.as_bytes(),
+        i: 0,
+    };
     let off = s.find(&path.0)?;
     let before = text.get(..off)?;
     let line = 1 + before.matches('\n').count();
@@ -488,12 +512,27 @@ mod tests {
     }
 
     #[test]
+    fn numbers_stay_short() {
+        assert_eq!(num(1.7e308), "1.7e308");
+        assert_eq!(num(-1.0), "-1");
+        assert_eq!(num(0.05), "0.05");
+        assert_eq!(num(1e-9), "1e-9");
+    }
+
+    #[test]
     fn duplicate_keys_are_located() {
-        let e = strict_json::<serde_json::Value>("{\"a\": 1,\n \"b\": {\"c\": 1, \"c\": 2}}", Code::Json).unwrap_err();
+        let e = strict_json::<serde_json::Value>(
+            "{\"a\": 1,\n \"b\": {\"c\": 1, \"c\": 2}}",
+            Code::Json,
+        )
+        .unwrap_err();
         assert_eq!(e.code, Code::DuplicateKey);
         assert_eq!(e.line, Some(2));
         assert!(e.message.contains("\"c\""), "{}", e.message);
-        assert!(strict_json::<serde_json::Value>("{\"a\": [{\"c\": 1}, {\"c\": 2}]}", Code::Json).is_ok());
+        assert!(
+            strict_json::<serde_json::Value>("{\"a\": [{\"c\": 1}, {\"c\": 2}]}", Code::Json)
+                .is_ok()
+        );
         let e = strict_json::<serde_json::Value>("{\"a\": ", Code::Json).unwrap_err();
         assert_eq!(e.code, Code::Json);
     }
@@ -511,12 +550,20 @@ mod tests {
     #[test]
     fn paths_are_located() {
         let text = "{\n  \"agents\": [\n    {\"name\": \"a\", \"s\": \"x,]}\"},\n    {\"name\": \"b\",\n     \"terms\": [1, {\"when\": \"q\"}]}\n  ]\n}";
-        let p = JsonPath::default().key("agents").index(1).key("terms").index(1).key("when");
+        let p = JsonPath::default()
+            .key("agents")
+            .index(1)
+            .key("terms")
+            .index(1)
+            .key("when");
         assert_eq!(p.to_string(), "agents[1].terms[1].when");
         assert_eq!(locate(text, &p), Some((5, 28)));
         let p = JsonPath::default().key("agents").index(0).key("s");
         assert_eq!(locate(text, &p), Some((3, 24)));
         assert_eq!(locate(text, &JsonPath::default().key("nope")), None);
-        assert_eq!(locate(text, &JsonPath::default().key("agents").index(5)), None);
+        assert_eq!(
+            locate(text, &JsonPath::default().key("agents").index(5)),
+            None
+        );
     }
 }

@@ -9,8 +9,8 @@
 //! item stop the run.
 
 use crate::agents::{build, Action, Config, Network};
-use crate::diag::JsonPath;
 use crate::blackboard::Blackboard;
+use crate::diag::JsonPath;
 use crate::forces::{Command, Item, Sample};
 use crate::recognise::{Outcome, Recogniser};
 use crate::trajectory::{Params, Robot, Shape, V2};
@@ -89,18 +89,17 @@ pub enum Event {
 
 impl Event {
     pub fn to_json(&self) -> String {
-        serde_json::to_string(self).unwrap_or_else(|e| format!("{{\"event\":\"error\",\"message\":\"{e}\"}}"))
+        serde_json::to_string(self)
+            .unwrap_or_else(|e| format!("{{\"event\":\"error\",\"message\":\"{e}\"}}"))
     }
 }
 
 /// Options of a run.
-#[derive(Debug, Clone)]
-#[derive(Default)]
+#[derive(Debug, Clone, Default)]
 pub struct RunOptions {
     /// Emit `trace` events (every agent's confidence) at nudges and at this interval (s).
     pub trace: Option<f64>,
 }
-
 
 pub struct Session {
     robot: Robot,
@@ -116,7 +115,12 @@ pub struct Session {
 }
 
 impl Session {
-    pub fn new(shape: Shape, params: Params, config: &Config, options: RunOptions) -> Result<Session, String> {
+    pub fn new(
+        shape: Shape,
+        params: Params,
+        config: &Config,
+        options: RunOptions,
+    ) -> Result<Session, String> {
         params.validate_for(shape)?;
         let mut board = Blackboard::new(shape, params, config.hysteresis);
         board.token_memory = config.token_memory;
@@ -163,7 +167,11 @@ impl Session {
                     t,
                     action: "removed".into(),
                     name: name.clone(),
-                    error: if ok { None } else { Some("no such agent".into()) },
+                    error: if ok {
+                        None
+                    } else {
+                        Some("no such agent".into())
+                    },
                 });
             }
             Command::AddAgent(cfg) => {
@@ -199,7 +207,11 @@ impl Session {
                     t1: r4(n.t1),
                     at: r4v(n.at),
                     force: r4v(n.force),
-                    features: n.features.iter().map(|(k, v)| (k.clone(), r4(*v))).collect(),
+                    features: n
+                        .features
+                        .iter()
+                        .map(|(k, v)| (k.clone(), r4(*v)))
+                        .collect(),
                 });
                 Some(n)
             }
@@ -244,7 +256,14 @@ impl Session {
         }
     }
 
-    fn apply(&mut self, t: f64, action: Action, confidence: f64, agent: &str, out: &mut Vec<Event>) {
+    fn apply(
+        &mut self,
+        t: f64,
+        action: Action,
+        confidence: f64,
+        agent: &str,
+        out: &mut Vec<Event>,
+    ) {
         let shape = self.robot.shape();
         let params = *self.robot.params();
         match action {
@@ -280,7 +299,9 @@ impl Session {
                 let from = match name {
                     crate::agents::ParamName::Width => std::mem::replace(&mut p.width, value),
                     crate::agents::ParamName::Height => std::mem::replace(&mut p.height, value),
-                    crate::agents::ParamName::Thickness => std::mem::replace(&mut p.thickness, value),
+                    crate::agents::ParamName::Thickness => {
+                        std::mem::replace(&mut p.thickness, value)
+                    }
                 };
                 // keep the cross drawable: thickness stays below width and height
                 if p.validate_for(shape).is_err() || (value - from).abs() < 1e-12 {

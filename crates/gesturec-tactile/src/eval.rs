@@ -9,9 +9,9 @@
 //! Must never: hard-code or adjust a figure; every number comes from running the trials.
 
 use crate::agents::{AgentConfig, Config};
-use crate::nudge::{ContactFilter, Region, VectorSpec};
 use crate::engine::{Event, RunOptions, Session};
 use crate::forces::Sample;
+use crate::nudge::{ContactFilter, Region, VectorSpec};
 use crate::operator::{Goal, Operator, OperatorConfig};
 use crate::trajectory::{Params, Shape};
 use rand::rngs::ChaCha8Rng;
@@ -131,7 +131,12 @@ fn draw(rng: &mut ChaCha8Rng, op: &OperatorConfig) -> (Shape, Params, Goal, Stri
         let grow = rng.random_bool(0.5);
         let k = rng.random_range(1..=2usize);
         let sign = if grow { 1.0 } else { -1.0 };
-        let moving = [Shape::Rectangle, Shape::Triangle, Shape::Pickplace, Shape::Cross];
+        let moving = [
+            Shape::Rectangle,
+            Shape::Triangle,
+            Shape::Pickplace,
+            Shape::Cross,
+        ];
         let shape = moving[rng.random_range(0..4usize)];
         let (shape, name) = match which {
             // goals stay reachable: dimensions >= 0.1 m, thickness >= 0.02 m
@@ -156,7 +161,9 @@ fn draw(rng: &mut ChaCha8Rng, op: &OperatorConfig) -> (Shape, Params, Goal, Stri
             }
         };
         goal.shape = shape;
-        let grew = goal.width > params.width || goal.height > params.height || goal.thickness > params.thickness;
+        let grew = goal.width > params.width
+            || goal.height > params.height
+            || goal.thickness > params.thickness;
         let cat = format!("{name}{} {shape}", if grew { "+" } else { "-" });
         (shape, params, goal, cat, k)
     }
@@ -198,13 +205,18 @@ pub fn run_trial(
         for e in &events {
             match e {
                 Event::Shape { t, from, to, .. } => log.push(format!("{t:.2} shape {from}->{to}")),
-                Event::Param { t, name, from, to, .. } => log.push(format!("{t:.2} {name} {from:.3}->{to:.3}")),
+                Event::Param {
+                    t, name, from, to, ..
+                } => log.push(format!("{t:.2} {name} {from:.3}->{to:.3}")),
                 _ => {}
             }
         }
         events.clear();
         let idle = !op.busy() && !session.in_impulse();
-        if idle && done_at.is_none() && (op.satisfied(session.robot()) || op.nudges >= opts.max_nudges) {
+        if idle
+            && done_at.is_none()
+            && (op.satisfied(session.robot()) || op.nudges >= opts.max_nudges)
+        {
             done_at = Some(t);
         }
         if let Some(d) = done_at {
@@ -222,7 +234,14 @@ pub fn run_trial(
     }
     session.finish(&mut events);
     let (fs, fw, fh, ft, secs) = match events.last() {
-        Some(Event::Final { shape, width, height, thickness, t, .. }) => (*shape, *width, *height, *thickness, *t),
+        Some(Event::Final {
+            shape,
+            width,
+            height,
+            thickness,
+            t,
+            ..
+        }) => (*shape, *width, *height, *thickness, *t),
         _ => return Err("no final event".into()),
     };
     let close = |a: f64, b: f64| (a - b).abs() < 1e-3;
@@ -249,13 +268,28 @@ pub fn run_trial(
 
 /// A steady run: no nudges, sensor noise, and task contacts at the
 /// bottom-left corner that the `contact` agent is configured to filter.
-pub fn steady_run(shape: Shape, params: Params, seconds: f64, rate: f64, seed: u64, opts: &EvalOptions) -> Result<(usize, usize, usize), String> {
+pub fn steady_run(
+    shape: Shape,
+    params: Params,
+    seconds: f64,
+    rate: f64,
+    seed: u64,
+    opts: &EvalOptions,
+) -> Result<(usize, usize, usize), String> {
     let mut cfg = opts.config.clone();
     // the fixture sits at the path's start point (bottom-left corner for most families)
     let corner = crate::trajectory::Path::new(shape, params).points[0];
     let filter = ContactFilter {
-        region: Some(Region::Circle { center: corner, radius: 0.06 }),
-        vector: Some(VectorSpec { direction: [0.0, 1.0], tolerance_deg: 40.0, min_force: None, max_force: None }),
+        region: Some(Region::Circle {
+            center: corner,
+            radius: 0.06,
+        }),
+        vector: Some(VectorSpec {
+            direction: [0.0, 1.0],
+            tolerance_deg: 40.0,
+            min_force: None,
+            max_force: None,
+        }),
     };
     for a in cfg.agents.iter_mut() {
         if let AgentConfig::Contact { filters, .. } = a {
@@ -311,9 +345,17 @@ pub fn evaluate(opts: &EvalOptions) -> Result<(Report, Vec<TrialResult>), String
         let (start, params, goal, cat, needed) = draw(&mut rng, &opts.operator);
         let rate = RATES[rng.random_range(0..RATES.len())];
         let seed = rng.random::<u64>();
-        results.push(run_trial(start, params, goal, &cat, needed, rate, seed, opts)?);
+        results.push(run_trial(
+            start, params, goal, &cat, needed, rate, seed, opts,
+        )?);
     }
-    let mut steady = SteadyStats { runs: 0, seconds: 0.0, task_contacts: 0, filtered: 0, false_changes: 0 };
+    let mut steady = SteadyStats {
+        runs: 0,
+        seconds: 0.0,
+        task_contacts: 0,
+        filtered: 0,
+        false_changes: 0,
+    };
     for r in 0..opts.steady_runs {
         let shape = SHAPES[r % SHAPES.len()];
         let params = Params {
@@ -322,7 +364,14 @@ pub fn evaluate(opts: &EvalOptions) -> Result<(Report, Vec<TrialResult>), String
             ..Params::default()
         };
         let rate = RATES[rng.random_range(0..RATES.len())];
-        let (ch, contacts, filtered) = steady_run(shape, params, opts.steady_seconds, rate, rng.random::<u64>(), opts)?;
+        let (ch, contacts, filtered) = steady_run(
+            shape,
+            params,
+            opts.steady_seconds,
+            rate,
+            rng.random::<u64>(),
+            opts,
+        )?;
         steady.runs += 1;
         steady.seconds += opts.steady_seconds;
         steady.false_changes += ch;
@@ -330,8 +379,16 @@ pub fn evaluate(opts: &EvalOptions) -> Result<(Report, Vec<TrialResult>), String
         steady.filtered += filtered;
     }
     let mut by_category: BTreeMap<String, CategoryStats> = BTreeMap::new();
-    let (mut correct, mut n_all, mut c_all, mut n_shape, mut c_shape, mut n_param, mut c_param, mut extra) =
-        (0, 0, 0, 0, 0, 0, 0, 0);
+    let (
+        mut correct,
+        mut n_all,
+        mut c_all,
+        mut n_shape,
+        mut c_shape,
+        mut n_param,
+        mut c_param,
+        mut extra,
+    ) = (0, 0, 0, 0, 0, 0, 0, 0);
     for r in &results {
         let e = by_category.entry(r.category.clone()).or_default();
         e.trials += 1;
@@ -385,7 +442,11 @@ pub fn summary(r: &Report) -> String {
     ));
     s.push_str(&format!(
         "steady runs {} ({:.0} s): false changes {}, task contacts {}, filtered {}\n",
-        r.steady.runs, r.steady.seconds, r.steady.false_changes, r.steady.task_contacts, r.steady.filtered
+        r.steady.runs,
+        r.steady.seconds,
+        r.steady.false_changes,
+        r.steady.task_contacts,
+        r.steady.filtered
     ));
     for (k, c) in &r.by_category {
         s.push_str(&format!(
@@ -393,7 +454,11 @@ pub fn summary(r: &Report) -> String {
             k,
             c.correct,
             c.trials,
-            if c.changes == 0 { 0.0 } else { c.nudges as f64 / c.changes as f64 }
+            if c.changes == 0 {
+                0.0
+            } else {
+                c.nudges as f64 / c.changes as f64
+            }
         ));
     }
     s

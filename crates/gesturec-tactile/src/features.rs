@@ -9,7 +9,7 @@
 //! Must never: decide what a gesture means (that is the interpretation
 //! agents' job) or look at any agent.
 
-use crate::diag::{Code, Invalid, JsonPath};
+use crate::diag::{num, Code, Invalid, JsonPath};
 use crate::fuzzy::{ramp, ramp_down};
 use crate::trajectory::{dot, norm, sub, unit, Path, Pose, Shape, V2};
 use serde::{Deserialize, Serialize};
@@ -109,11 +109,16 @@ impl FeatureConfig {
             ("corner_frac", self.corner_frac),
         ];
         for (key, [lo, hi]) in pairs {
-            if !(lo.is_finite() && hi.is_finite() && lo <= hi && lo.abs() <= 1e5 && hi.abs() <= 1e5) {
+            if !(lo.is_finite() && hi.is_finite() && lo <= hi && lo.abs() <= 1e5 && hi.abs() <= 1e5)
+            {
                 return Err(Invalid::new(
                     Code::BadValue,
                     &path.clone().key(key),
-                    format!("breakpoints [{lo}, {hi}] must be finite, within 100000, and in rising order"),
+                    format!(
+                        "breakpoints [{}, {}] must be finite, within 100000, and in rising order",
+                        num(lo),
+                        num(hi)
+                    ),
                 ));
             }
         }
@@ -176,7 +181,11 @@ pub fn compute(imp: &Impulse, sit: &Situation, cfg: &FeatureConfig) -> BTreeMap<
     // direction of the force relative to the vertical and the shape's diagonals
     let from_horizontal = line_angle_deg(f, [1.0, 0.0]).unwrap_or(45.0);
     let perp_vert = ramp_down(from_horizontal, cfg.perp_vert_deg[0], cfg.perp_vert_deg[1]);
-    let vertical = ramp_down(90.0 - from_horizontal, cfg.perp_vert_deg[0], cfg.perp_vert_deg[1]);
+    let vertical = ramp_down(
+        90.0 - from_horizontal,
+        cfg.perp_vert_deg[0],
+        cfg.perp_vert_deg[1],
+    );
     put("perp_vert", perp_vert);
     put("vertical", vertical);
     let main = line_angle_deg(f, [p.width, p.height]).unwrap_or(90.0);
@@ -189,8 +198,11 @@ pub fn compute(imp: &Impulse, sit: &Situation, cfg: &FeatureConfig) -> BTreeMap<
     // vertical, with its own, tighter breakpoints)
     put(
         "diagonal",
-        ramp(from_horizontal, cfg.diagonal_deg[0], cfg.diagonal_deg[1])
-            .min(ramp(90.0 - from_horizontal, cfg.diagonal_deg[0], cfg.diagonal_deg[1])),
+        ramp(from_horizontal, cfg.diagonal_deg[0], cfg.diagonal_deg[1]).min(ramp(
+            90.0 - from_horizontal,
+            cfg.diagonal_deg[0],
+            cfg.diagonal_deg[1],
+        )),
     );
 
     // relation to the robot's velocity
@@ -251,7 +263,11 @@ pub fn compute(imp: &Impulse, sit: &Situation, cfg: &FeatureConfig) -> BTreeMap<
     // is on when that side is shorter (the cross's arms)
     let (sa, sb) = sit.path.segment(sit.pose.segment);
     let seg_len = norm(sub(sb, sa));
-    let corner_scale = if seg_len > 1e-9 { size.min(seg_len) } else { size };
+    let corner_scale = if seg_len > 1e-9 {
+        size.min(seg_len)
+    } else {
+        size
+    };
     put(
         "corner",
         if d.is_finite() && !paused && corner_scale > 0.0 {
@@ -292,17 +308,37 @@ pub fn compute(imp: &Impulse, sit: &Situation, cfg: &FeatureConfig) -> BTreeMap<
 
     // relation to the nearest centre line (arms of the cross)
     let ratio = xn.abs().min(zn.abs());
-    put("near_axis", if paused { 0.0 } else { ramp_down(ratio, 0.45, 0.75) });
+    put(
+        "near_axis",
+        if paused {
+            0.0
+        } else {
+            ramp_down(ratio, 0.45, 0.75)
+        },
+    );
     let away: V2 = if zn.abs() <= xn.abs() {
         [0.0, if rel[1] >= 0.0 { 1.0 } else { -1.0 }]
     } else {
         [if rel[0] >= 0.0 { 1.0 } else { -1.0 }, 0.0]
     };
     let cos_a = fu.map(|u| dot(u, away)).unwrap_or(0.0);
-    put("axis_away", if paused { 0.0 } else { ramp(cos_a, 0.5, 0.85) });
-    put("axis_toward", if paused { 0.0 } else { ramp(-cos_a, 0.5, 0.85) });
+    put(
+        "axis_away",
+        if paused { 0.0 } else { ramp(cos_a, 0.5, 0.85) },
+    );
+    put(
+        "axis_toward",
+        if paused { 0.0 } else { ramp(-cos_a, 0.5, 0.85) },
+    );
     put("paused", if paused { 1.0 } else { 0.0 });
-    put("is_cross", if sit.path.shape == Shape::Cross { 1.0 } else { 0.0 });
+    put(
+        "is_cross",
+        if sit.path.shape == Shape::Cross {
+            1.0
+        } else {
+            0.0
+        },
+    );
     m
 }
 
@@ -315,7 +351,11 @@ mod tests {
         let path = Path::new(shape, Params::default());
         let pose = path.pose(s);
         compute(
-            &Impulse { force: f, peak: norm(f), duration: 0.4 },
+            &Impulse {
+                force: f,
+                peak: norm(f),
+                duration: 0.4,
+            },
             &Situation { path: &path, pose },
             &FeatureConfig::default(),
         )

@@ -27,7 +27,8 @@ fn label(p: &Path) -> String {
 /// Reads a whole file of at most `cap` bytes; `flag` names the option that raises the cap.
 pub fn read_capped(path: &Path, cap: u64, flag: &str) -> Result<Vec<u8>, Diagnostic> {
     let name = label(path);
-    let f = File::open(path).map_err(|e| Diagnostic::new(Code::Read, format!("cannot read: {e}")).in_file(&name))?;
+    let f = File::open(path)
+        .map_err(|e| Diagnostic::new(Code::Read, format!("cannot read: {e}")).in_file(&name))?;
     let mut buf = Vec::new();
     f.take(cap.saturating_add(1))
         .read_to_end(&mut buf)
@@ -108,7 +109,10 @@ pub fn check_distinct(output: &Path, inputs: &[&Path]) -> Result<(), Diagnostic>
         if same_file(output, i) {
             return Err(Diagnostic::new(
                 Code::SameFile,
-                format!("the output is the same file as the input {}; refusing to overwrite it", label(i)),
+                format!(
+                    "the output is the same file as the input {}; refusing to overwrite it",
+                    label(i)
+                ),
             )
             .in_file(&label(output)));
         }
@@ -119,9 +123,15 @@ pub fn check_distinct(output: &Path, inputs: &[&Path]) -> Result<(), Diagnostic>
 enum Sink {
     Stdout(BufWriter<io::Stdout>),
     /// A temporary file next to the destination, renamed over it on commit.
-    Temp { tmp: PathBuf, dest: PathBuf, w: BufWriter<File> },
+    Temp {
+        tmp: PathBuf,
+        dest: PathBuf,
+        w: BufWriter<File>,
+    },
     /// An existing special file (a device such as /dev/null, a pipe): written directly.
-    Direct { w: BufWriter<File> },
+    Direct {
+        w: BufWriter<File>,
+    },
 }
 
 /// Where the results go: standard output or a file written atomically.
@@ -142,19 +152,32 @@ impl Output {
             });
         };
         let name = label(dest);
-        let err = |e: io::Error| Diagnostic::new(Code::Write, format!("cannot write: {e}")).in_file(&name);
+        let err = |e: io::Error| {
+            Diagnostic::new(Code::Write, format!("cannot write: {e}")).in_file(&name)
+        };
         let special = std::fs::metadata(dest).is_ok_and(|m| !m.is_file() && !m.is_dir());
         let sink = if special {
             Sink::Direct {
-                w: BufWriter::new(std::fs::OpenOptions::new().write(true).open(dest).map_err(err)?),
+                w: BufWriter::new(
+                    std::fs::OpenOptions::new()
+                        .write(true)
+                        .open(dest)
+                        .map_err(err)?,
+                ),
             }
         } else {
-            let file_name = dest.file_name().ok_or_else(|| err(io::Error::other("not a file name")))?;
+            let file_name = dest
+                .file_name()
+                .ok_or_else(|| err(io::Error::other("not a file name")))?;
             let mut tmp_name = std::ffi::OsString::from(".");
             tmp_name.push(file_name);
             tmp_name.push(format!(".tmp-{}", std::process::id()));
             let tmp = dest.with_file_name(tmp_name);
-            let f = std::fs::OpenOptions::new().write(true).create_new(true).open(&tmp).map_err(err)?;
+            let f = std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&tmp)
+                .map_err(err)?;
             Sink::Temp {
                 tmp,
                 dest: dest.to_path_buf(),
@@ -181,14 +204,19 @@ impl Output {
 
     /// Writes `text` as is.
     pub fn write(&mut self, text: &str) -> Result<(), Diagnostic> {
-        self.writer().write_all(text.as_bytes()).map_err(|e| self.err(e))
+        self.writer()
+            .write_all(text.as_bytes())
+            .map_err(|e| self.err(e))
     }
 
     /// Pushes what was written so far to standard output (files are only
     /// complete when committed, so for them this is a no-op).
     pub fn flush_stdout(&mut self) -> Result<(), Diagnostic> {
         if let Sink::Stdout(w) = &mut self.sink {
-            w.flush().map_err(|e| Diagnostic::new(Code::Write, format!("cannot write: {e}")).in_file("standard output"))?;
+            w.flush().map_err(|e| {
+                Diagnostic::new(Code::Write, format!("cannot write: {e}"))
+                    .in_file("standard output")
+            })?;
         }
         Ok(())
     }
@@ -198,7 +226,10 @@ impl Output {
     pub fn commit(mut self) -> Result<(), Diagnostic> {
         self.writer().flush().map_err(|e| self.err(e))?;
         if let Sink::Temp { tmp, dest, w } = &mut self.sink {
-            let r = w.get_ref().sync_all().and_then(|_| std::fs::rename(&*tmp, &*dest));
+            let r = w
+                .get_ref()
+                .sync_all()
+                .and_then(|_| std::fs::rename(&*tmp, &*dest));
             if let Err(e) = r {
                 return Err(self.err(e));
             }
@@ -261,11 +292,17 @@ mod tests {
         assert_eq!(read_capped(&a, 5, "--x").unwrap(), b"12345");
         let e = read_capped(&a, 4, "--max-x").unwrap_err();
         assert_eq!(e.code, Code::TooLarge);
-        assert!(e.to_string().contains("--max-x") && e.to_string().contains("a.txt"), "{e}");
+        assert!(
+            e.to_string().contains("--max-x") && e.to_string().contains("a.txt"),
+            "{e}"
+        );
         let other = d.join(".").join("a.txt");
         assert!(same_file(&a, &other));
         assert!(!same_file(&a, &d.join("missing")));
-        assert_eq!(check_distinct(&other, &[&a]).unwrap_err().code, Code::SameFile);
+        assert_eq!(
+            check_distinct(&other, &[&a]).unwrap_err().code,
+            Code::SameFile
+        );
     }
 
     #[test]
@@ -276,12 +313,20 @@ mod tests {
         let mut o = Output::open(Some(&dest)).unwrap();
         o.write("new\n").unwrap();
         drop(o);
-        assert_eq!(std::fs::read_to_string(&dest).unwrap(), "old\n", "a failed run keeps the old file");
+        assert_eq!(
+            std::fs::read_to_string(&dest).unwrap(),
+            "old\n",
+            "a failed run keeps the old file"
+        );
         let mut o = Output::open(Some(&dest)).unwrap();
         o.write("new\n").unwrap();
         o.commit().unwrap();
         assert_eq!(std::fs::read_to_string(&dest).unwrap(), "new\n");
-        let left: Vec<_> = std::fs::read_dir(&d).unwrap().filter_map(|e| e.ok()).filter(|e| e.file_name().to_string_lossy().contains(".tmp-")).collect();
+        let left: Vec<_> = std::fs::read_dir(&d)
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_name().to_string_lossy().contains(".tmp-"))
+            .collect();
         assert!(left.is_empty());
     }
 }

@@ -15,22 +15,16 @@
 //! (non-finite or absurd values are rejected with their line, never clamped).
 
 use crate::agents::{build, AgentConfig};
-use crate::diag::{from_json_error, strict_json, utf8, Code, Diagnostic, Invalid, JsonPath, Seg};
-use serde::Serialize;
+use crate::diag::{
+    from_json_error, num, strict_json, utf8, Code, Diagnostic, Invalid, JsonPath, Seg,
+};
+pub use crate::nudge::Sample;
 use serde_json::Value;
 
 /// Largest |time| accepted (s, about 31 years).
 pub const MAX_TIME: f64 = 1e9;
 /// Largest |force component| accepted (N); a wrist sensor reads hundreds.
 pub const MAX_FORCE: f64 = 1e5;
-
-/// One force sample in the trajectory plane.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Sample {
-    pub t: f64,
-    /// In-plane force `[fx, fz]` in newtons.
-    pub f: [f64; 2],
-}
 
 /// A run-time change of the agent network carried in the stream (an added
 /// agent's configuration has already been checked).
@@ -92,7 +86,10 @@ impl Reader {
         let v: Value = strict_json(trimmed, Code::Json).map_err(|mut d| {
             if d.code == Code::Json && (trimmed.contains("NaN") || trimmed.contains("Infinity")) {
                 d.code = Code::Range;
-                d.message = format!("non-finite number (NaN or Infinity) is not JSON: {}", d.message);
+                d.message = format!(
+                    "non-finite number (NaN or Infinity) is not JSON: {}",
+                    d.message
+                );
             } else if d.code == Code::Json {
                 d.message = format!("not JSON: {}", d.message);
             }
@@ -103,16 +100,23 @@ impl Reader {
             .as_object()
             .ok_or_else(|| here(Invalid::new(Code::Field, &root, "not a JSON object")))?;
         let t = match obj.get("t") {
-            Some(tv) => tv
-                .as_f64()
-                .ok_or_else(|| here(Invalid::new(Code::Field, &root.clone().key("t"), "\"t\" is not a number")))?,
+            Some(tv) => tv.as_f64().ok_or_else(|| {
+                here(Invalid::new(
+                    Code::Field,
+                    &root.clone().key("t"),
+                    "\"t\" is not a number",
+                ))
+            })?,
             None => return Err(here(Invalid::new(Code::Field, &root, "missing \"t\""))),
         };
         if !(t.is_finite() && t.abs() <= MAX_TIME) {
             return Err(here(Invalid::new(
                 Code::Range,
                 &root.clone().key("t"),
-                format!("\"t\" = {t} is beyond the plausible range of +-{MAX_TIME:e} s"),
+                format!(
+                    "\"t\" = {} s is beyond the plausible range of +-{MAX_TIME:e} s",
+                    num(t)
+                ),
             )));
         }
         if let Some(last) = self.last_t {
@@ -120,13 +124,17 @@ impl Reader {
                 return Err(here(Invalid::new(
                     Code::Backwards,
                     &root.clone().key("t"),
-                    format!("time goes backwards ({t} after {last})"),
+                    format!("time goes backwards ({} after {})", num(t), num(last)),
                 )));
             }
         }
         if let Some(name) = obj.get("remove_agent") {
             let name = name.as_str().ok_or_else(|| {
-                here(Invalid::new(Code::Field, &root.clone().key("remove_agent"), "\"remove_agent\" must be an agent name"))
+                here(Invalid::new(
+                    Code::Field,
+                    &root.clone().key("remove_agent"),
+                    "\"remove_agent\" must be an agent name",
+                ))
             })?;
             self.last_t = Some(t);
             return Ok(Some(Item::Command {
@@ -138,7 +146,11 @@ impl Reader {
             let path = root.clone().key("add_agent");
             let c: AgentConfig = serde_json::from_value(cfg.clone()).map_err(|e| {
                 let d = from_json_error(&e, Code::Json);
-                here(Invalid::new(d.code, &path, format!("bad agent config: {}", d.message)))
+                here(Invalid::new(
+                    d.code,
+                    &path,
+                    format!("bad agent config: {}", d.message),
+                ))
             })?;
             build(&c, &path).map_err(here)?;
             self.last_t = Some(t);
@@ -151,32 +163,50 @@ impl Reader {
         let f = obj
             .get("f")
             .ok_or_else(|| here(Invalid::new(Code::Field, &root, "missing \"f\"")))?;
-        let arr = f
-            .as_array()
-            .ok_or_else(|| here(Invalid::new(Code::Field, &fpath, "\"f\" must be an array [fx, fy, fz]")))?;
+        let arr = f.as_array().ok_or_else(|| {
+            here(Invalid::new(
+                Code::Field,
+                &fpath,
+                "\"f\" must be an array [fx, fy, fz]",
+            ))
+        })?;
         if arr.len() != 2 && arr.len() != 3 {
             return Err(here(Invalid::new(
                 Code::Field,
                 &fpath,
-                format!("\"f\" has {} components, expected 3 (or the in-plane pair)", arr.len()),
+                format!(
+                    "\"f\" has {} components, expected 3 (or the in-plane pair)",
+                    arr.len()
+                ),
             )));
         }
         let mut comps = Vec::with_capacity(3);
         for (i, c) in arr.iter().enumerate() {
             let x = c.as_f64().ok_or_else(|| {
-                here(Invalid::new(Code::Field, &fpath.clone().index(i), "\"f\" holds a non-number (NaN or null?)"))
+                here(Invalid::new(
+                    Code::Field,
+                    &fpath.clone().index(i),
+                    "\"f\" holds a non-number (NaN or null?)",
+                ))
             })?;
             if !(x.is_finite() && x.abs() <= MAX_FORCE) {
                 return Err(here(Invalid::new(
                     Code::Range,
                     &fpath.clone().index(i),
-                    format!("force component {x} N is beyond the plausible range of +-{MAX_FORCE:e} N"),
+                    format!(
+                        "force component {} N is beyond the plausible range of +-{MAX_FORCE:e} N",
+                        num(x)
+                    ),
                 )));
             }
             comps.push(x);
         }
         // [fx, fy, fz], or the in-plane pair [fx, fz]
-        let (fx, fz) = if comps.len() == 3 { (comps[0], comps[2]) } else { (comps[0], comps[1]) };
+        let (fx, fz) = if comps.len() == 3 {
+            (comps[0], comps[2])
+        } else {
+            (comps[0], comps[1])
+        };
         self.last_t = Some(t);
         Ok(Some(Item::Sample(Sample { t, f: [fx, fz] })))
     }
@@ -225,14 +255,33 @@ mod tests {
         let text = "{\"t\":0.0,\"f\":[1,2,3]}\n\n# comment\n{\"t\":0.01,\"f\":[NaN,0,0]}\n{\"t\":-0.5,\"f\":[0,0,0]}\nnot json\n{\"t\":0.02,\"f\":[4,0,5]}\n{\"t\":0.03,\"remove_agent\":\"confusion\"}\n";
         let (items, bad) = parse_all(text);
         assert_eq!(items.len(), 3);
-        assert_eq!(sample(&items[0]), Some(Sample { t: 0.0, f: [1.0, 3.0] }));
-        assert_eq!(sample(&items[1]), Some(Sample { t: 0.02, f: [4.0, 5.0] }));
-        assert!(matches!(&items[2], Item::Command { command: Command::RemoveAgent(n), .. } if n == "confusion"));
+        assert_eq!(
+            sample(&items[0]),
+            Some(Sample {
+                t: 0.0,
+                f: [1.0, 3.0]
+            })
+        );
+        assert_eq!(
+            sample(&items[1]),
+            Some(Sample {
+                t: 0.02,
+                f: [4.0, 5.0]
+            })
+        );
+        assert!(
+            matches!(&items[2], Item::Command { command: Command::RemoveAgent(n), .. } if n == "confusion")
+        );
         let lines: Vec<Option<usize>> = bad.iter().map(|b| b.line).collect();
         assert_eq!(lines, vec![Some(4), Some(5), Some(6)]);
         assert_eq!(bad[0].code, Code::Range);
         assert!(bad[0].message.contains("NaN"), "{}", bad[0]);
-        assert_eq!((bad[1].code, bad[1].column), (Code::Backwards, Some(6)), "{}", bad[1]);
+        assert_eq!(
+            (bad[1].code, bad[1].column),
+            (Code::Backwards, Some(6)),
+            "{}",
+            bad[1]
+        );
         assert_eq!(bad[2].code, Code::Json);
     }
 
@@ -246,7 +295,19 @@ mod tests {
         assert!(items.is_empty());
         let codes: Vec<Code> = bad.iter().map(|b| b.code).collect();
         use Code::*;
-        assert_eq!(codes, vec![Field, Field, Field, Field, DuplicateKey, Range, Range, Range]);
+        assert_eq!(
+            codes,
+            vec![
+                Field,
+                Field,
+                Field,
+                Field,
+                DuplicateKey,
+                Range,
+                Range,
+                Range
+            ]
+        );
         assert_eq!(bad[0].column, Some(13), "{}", bad[0]);
         assert_eq!(bad[7].column, Some(19), "{}", bad[7]);
     }
@@ -255,8 +316,14 @@ mod tests {
     fn invalid_utf8_is_located() {
         let mut r = Reader::new();
         assert!(r.parse_line(b"{\"t\":0,\"f\":[0,0,0]}").unwrap().is_some());
-        let e = r.parse_line(b"{\"t\":0.1,\"f\":[0,0,0],\"x\":\"\xc3\x28\"}").unwrap_err();
-        assert_eq!((e.code, e.line, e.column), (Code::Utf8, Some(2), Some(27)), "{e}");
+        let e = r
+            .parse_line(b"{\"t\":0.1,\"f\":[0,0,0],\"x\":\"\xc3\x28\"}")
+            .unwrap_err();
+        assert_eq!(
+            (e.code, e.line, e.column),
+            (Code::Utf8, Some(2), Some(27)),
+            "{e}"
+        );
     }
 
     #[test]
@@ -264,7 +331,12 @@ mod tests {
         let line = r#"{"t":1,"add_agent":{"kind":"interpretation","name":"x","action":{"shape":"cross"},"terms":[{"when":"corner &&","weight":1}]}}"#;
         let (items, bad) = parse_all(line);
         assert!(items.is_empty());
-        assert_eq!((bad[0].code, bad[0].line, bad[0].column), (Code::ExprSyntax, Some(1), Some(100)), "{}", bad[0]);
+        assert_eq!(
+            (bad[0].code, bad[0].line, bad[0].column),
+            (Code::ExprSyntax, Some(1), Some(100)),
+            "{}",
+            bad[0]
+        );
         let deep = format!(
             r#"{{"t":1,"add_agent":{{"kind":"interpretation","name":"x","action":{{"shape":"cross"}},"terms":[{{"when":"{}corner{}","weight":1}}]}}}}"#,
             "(".repeat(100_000),
@@ -272,14 +344,25 @@ mod tests {
         );
         assert_eq!(parse_all(&deep).1[0].code, Code::ExprLength);
         let (_, bad) = parse_all(r#"{"t":1,"add_agent":{"kind":"robot","name":"x"}}"#);
-        assert_eq!((bad[0].code, bad[0].column), (Code::Json, Some(20)), "{}", bad[0]);
+        assert_eq!(
+            (bad[0].code, bad[0].column),
+            (Code::Json, Some(20)),
+            "{}",
+            bad[0]
+        );
     }
 
     #[test]
     fn roundtrip() {
-        let s = vec![Sample { t: 0.5, f: [1.25, -3.0] }];
+        let s = vec![Sample {
+            t: 0.5,
+            f: [1.25, -3.0],
+        }];
         let (items, bad) = parse_all(&to_jsonl(&s));
         assert!(bad.is_empty());
-        assert_eq!(items.iter().map(sample).collect::<Vec<_>>(), vec![Some(s[0])]);
+        assert_eq!(
+            items.iter().map(sample).collect::<Vec<_>>(),
+            vec![Some(s[0])]
+        );
     }
 }

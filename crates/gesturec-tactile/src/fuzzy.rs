@@ -97,7 +97,11 @@ impl std::fmt::Display for Expr {
             Expr::Const(c) => write!(f, "{c}"),
             Expr::Not(e) => write!(f, "!{e}"),
             Expr::And(es) | Expr::Or(es) => {
-                let op = if matches!(self, Expr::And(_)) { " & " } else { " | " };
+                let op = if matches!(self, Expr::And(_)) {
+                    " & "
+                } else {
+                    " | "
+                };
                 write!(f, "(")?;
                 for (i, e) in es.iter().enumerate() {
                     if i > 0 {
@@ -121,7 +125,11 @@ pub struct ExprError {
 
 impl std::fmt::Display for ExprError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{} (character {} of the expression)", self.message, self.column)
+        write!(
+            f,
+            "{} (character {} of the expression)",
+            self.message, self.column
+        )
     }
 }
 
@@ -179,12 +187,17 @@ fn lex(s: &str) -> Result<Vec<(Tok, usize)>, ExprError> {
                 .parse()
                 .map_err(|_| syntax(col, format!("bad number '{text}'")))?;
             if !(0.0..=1.0).contains(&v) {
-                return Err(syntax(col, format!("constant {v} is not a membership value in [0,1]")));
+                return Err(syntax(
+                    col,
+                    format!("constant {v} is not a membership value in [0,1]"),
+                ));
             }
             out.push((Tok::Num(v), col));
         } else if c.is_ascii_alphabetic() || c == '_' || c == '-' {
             let st = i;
-            while i < chars.len() && (chars[i].is_ascii_alphanumeric() || chars[i] == '_' || chars[i] == '-') {
+            while i < chars.len()
+                && (chars[i].is_ascii_alphanumeric() || chars[i] == '_' || chars[i] == '-')
+            {
                 i += 1;
             }
             let word: String = chars[st..i].iter().collect();
@@ -196,7 +209,10 @@ fn lex(s: &str) -> Result<Vec<(Tok, usize)>, ExprError> {
                 _ => out.push((Tok::Name(word.to_ascii_lowercase()), col)),
             }
         } else {
-            return Err(syntax(col, format!("unexpected character '{}'", c.escape_debug())));
+            return Err(syntax(
+                col,
+                format!("unexpected character '{}'", c.escape_debug()),
+            ));
         }
     }
     Ok(out)
@@ -222,7 +238,9 @@ impl Parser {
             return Err(ExprError {
                 code: Code::ExprDepth,
                 column: self.col(),
-                message: format!("expression nests deeper than {MAX_DEPTH} levels of parentheses and NOT"),
+                message: format!(
+                    "expression nests deeper than {MAX_DEPTH} levels of parentheses and NOT"
+                ),
             });
         }
         Ok(depth + 1)
@@ -233,7 +251,11 @@ impl Parser {
             self.pos += 1;
             es.push(self.and(depth)?);
         }
-        Ok(if es.len() == 1 { es.remove(0) } else { Expr::Or(es) })
+        Ok(if es.len() == 1 {
+            es.remove(0)
+        } else {
+            Expr::Or(es)
+        })
     }
     fn and(&mut self, depth: usize) -> Result<Expr, ExprError> {
         let mut es = vec![self.unary(depth)?];
@@ -241,7 +263,11 @@ impl Parser {
             self.pos += 1;
             es.push(self.unary(depth)?);
         }
-        Ok(if es.len() == 1 { es.remove(0) } else { Expr::And(es) })
+        Ok(if es.len() == 1 {
+            es.remove(0)
+        } else {
+            Expr::And(es)
+        })
     }
     fn unary(&mut self, depth: usize) -> Result<Expr, ExprError> {
         let col = self.col();
@@ -260,7 +286,10 @@ impl Parser {
                     self.pos += 1;
                     Ok(e)
                 } else {
-                    Err(syntax(self.col(), format!("missing ')' for the '(' at character {col}")))
+                    Err(syntax(
+                        self.col(),
+                        format!("missing ')' for the '(' at character {col}"),
+                    ))
                 }
             }
             Some(Tok::Name(n)) => {
@@ -271,7 +300,13 @@ impl Parser {
                 self.pos += 1;
                 Ok(Expr::Const(v))
             }
-            Some(t) => Err(syntax(col, format!("expected a name, a constant, '!' or '(', found {}", show(&t)))),
+            Some(t) => Err(syntax(
+                col,
+                format!(
+                    "expected a name, a constant, '!' or '(', found {}",
+                    show(&t)
+                ),
+            )),
             None => Err(syntax(col, "expression ends too early".into())),
         }
     }
@@ -295,7 +330,10 @@ pub fn parse(s: &str) -> Result<Expr, ExprError> {
         return Err(ExprError {
             code: Code::ExprLength,
             column: 1,
-            message: format!("expression is {} bytes long, more than the cap of {MAX_LEN}", s.len()),
+            message: format!(
+                "expression is {} bytes long, more than the cap of {MAX_LEN}",
+                s.len()
+            ),
         });
     }
     let toks = lex(s)?;
@@ -303,10 +341,17 @@ pub fn parse(s: &str) -> Result<Expr, ExprError> {
         return Err(syntax(1, "empty expression".into()));
     }
     let end_col = s.chars().count() + 1;
-    let mut p = Parser { toks, pos: 0, end_col };
+    let mut p = Parser {
+        toks,
+        pos: 0,
+        end_col,
+    };
     let e = p.or(0)?;
     if let Some(t) = p.peek() {
-        return Err(syntax(p.col(), format!("unexpected {} after a complete expression", show(t))));
+        return Err(syntax(
+            p.col(),
+            format!("unexpected {} after a complete expression", show(t)),
+        ));
     }
     Ok(e)
 }
@@ -364,12 +409,153 @@ mod tests {
         let chain = vec!["a"; 100_000].join("&");
         assert_eq!(parse(&chain).unwrap_err().code, Code::ExprLength);
         // under the length cap the nesting cap holds
-        let e = parse(&format!("{}a{}", "(".repeat(MAX_DEPTH + 1), ")".repeat(MAX_DEPTH + 1))).unwrap_err();
+        let e = parse(&format!(
+            "{}a{}",
+            "(".repeat(MAX_DEPTH + 1),
+            ")".repeat(MAX_DEPTH + 1)
+        ))
+        .unwrap_err();
         assert_eq!((e.code, e.column), (Code::ExprDepth, MAX_DEPTH + 1));
-        assert_eq!(parse(&format!("{}a", "NOT ".repeat(MAX_DEPTH + 1))).unwrap_err().code, Code::ExprDepth);
-        assert!(parse(&format!("{}a{}", "(".repeat(MAX_DEPTH), ")".repeat(MAX_DEPTH))).is_ok());
+        assert_eq!(
+            parse(&format!("{}a", "NOT ".repeat(MAX_DEPTH + 1)))
+                .unwrap_err()
+                .code,
+            Code::ExprDepth
+        );
+        assert!(parse(&format!(
+            "{}a{}",
+            "(".repeat(MAX_DEPTH),
+            ")".repeat(MAX_DEPTH)
+        ))
+        .is_ok());
         // a flat chain is one node, however long
         let chain = vec!["a"; 1000].join("&");
         assert!(matches!(parse(&chain).unwrap(), Expr::And(v) if v.len() == 1000));
+    }
+
+    /// Property tests over seeded random inputs (the crate's own generator).
+    mod props {
+        use super::super::*;
+        use rand::rngs::ChaCha8Rng;
+        use rand::{RngExt, SeedableRng};
+
+        const NAMES: [&str; 6] = [
+            "corner",
+            "points_out",
+            "q1",
+            "perp_vert",
+            "long",
+            "confusion",
+        ];
+
+        fn random_expr(r: &mut ChaCha8Rng, depth: usize) -> Expr {
+            let pick = if depth == 0 {
+                r.random_range(0..2)
+            } else {
+                r.random_range(0..5)
+            };
+            match pick {
+                0 => Expr::Var(NAMES[r.random_range(0..NAMES.len())].to_string()),
+                1 => Expr::Const([0.0, 0.25, 0.5, 1.0][r.random_range(0..4)]),
+                2 => Expr::Not(Box::new(random_expr(r, depth - 1))),
+                k => {
+                    let n = r.random_range(2..5);
+                    let es = (0..n).map(|_| random_expr(r, depth - 1)).collect();
+                    if k == 3 {
+                        Expr::And(es)
+                    } else {
+                        Expr::Or(es)
+                    }
+                }
+            }
+        }
+
+        fn random_lookup(r: &mut ChaCha8Rng) -> Vec<(String, f64)> {
+            NAMES
+                .iter()
+                .map(|n| (n.to_string(), r.random_range(0.0..=1.0)))
+                .collect()
+        }
+
+        #[test]
+        fn printed_expressions_parse_back_to_the_same_tree() {
+            let mut r = ChaCha8Rng::seed_from_u64(11);
+            for _ in 0..3000 {
+                let e = random_expr(&mut r, 6);
+                let text = e.to_string();
+                let back = parse(&text).unwrap_or_else(|err| panic!("{text}: {err}"));
+                assert_eq!(back, e, "{text}");
+                let m = random_lookup(&mut r);
+                let v = e.eval(&|n| m.iter().find(|(k, _)| k == n).map(|x| x.1));
+                assert!((0.0..=1.0).contains(&v), "{text} = {v}");
+            }
+        }
+
+        #[test]
+        fn any_text_is_parsed_or_rejected_with_a_column_inside_it() {
+            let mut r = ChaCha8Rng::seed_from_u64(12);
+            let pieces = [
+                "(",
+                ")",
+                "!",
+                "~",
+                "&",
+                "&&",
+                "|",
+                "||",
+                "AND",
+                "or",
+                "NOT",
+                " ",
+                "corner",
+                "q1",
+                "0.5",
+                "1",
+                "2",
+                "1.2.3",
+                ".",
+                "-",
+                "_x",
+                "é",
+                "\u{0}",
+                "+",
+                "\n",
+                "points-out",
+            ];
+            for _ in 0..20_000 {
+                let n = r.random_range(0..40);
+                let text: String = (0..n)
+                    .map(|_| pieces[r.random_range(0..pieces.len())])
+                    .collect();
+                match parse(&text) {
+                    Ok(e) => assert_eq!(parse(&e.to_string()).as_ref(), Ok(&e), "{text}"),
+                    Err(err) => {
+                        let len = text.chars().count();
+                        assert!(err.column >= 1 && err.column <= len + 1, "{text}: {err}");
+                    }
+                }
+            }
+        }
+
+        #[test]
+        fn nesting_is_accepted_exactly_up_to_the_cap() {
+            let mut r = ChaCha8Rng::seed_from_u64(13);
+            for _ in 0..500 {
+                let parens = r.random_range(0..80);
+                let nots = r.random_range(0..80);
+                let text = format!(
+                    "{}{}q1{}",
+                    "(".repeat(parens),
+                    "!".repeat(nots),
+                    ")".repeat(parens)
+                );
+                let ok = parse(&text).is_ok();
+                assert_eq!(
+                    ok,
+                    parens + nots <= MAX_DEPTH,
+                    "{parens} parens, {nots} nots"
+                );
+            }
+        }
     }
 }

@@ -15,18 +15,18 @@
 
 pub mod agents;
 pub mod blackboard;
+pub mod cli;
 pub mod confusion;
 pub mod contact;
 pub mod diag;
 pub mod engine;
+pub mod eval;
 pub mod features;
 pub mod files;
 pub mod forces;
 pub mod fuzzy;
 pub mod neuron;
 pub mod nudge;
+pub mod operator;
 pub mod recognise;
 pub mod trajectory;
-pub mod cli;
-pub mod eval;
-pub mod operator;

@@ -41,7 +41,11 @@ pub struct Neuron {
 
 impl Neuron {
     pub fn new(config: NeuronConfig) -> Neuron {
-        Neuron { config, acc: 0.0, t: None }
+        Neuron {
+            config,
+            acc: 0.0,
+            t: None,
+        }
     }
     /// Exponential decay factor from the last update to `t`.
     pub fn decay_factor(&self, t: f64) -> f64 {
@@ -85,7 +89,11 @@ mod tests {
 
     #[test]
     fn accumulates_decays_and_fires() {
-        let mut n = Neuron::new(NeuronConfig { tau: 2.0, threshold: 0.6, max_stimulus: 1.0 });
+        let mut n = Neuron::new(NeuronConfig {
+            tau: 2.0,
+            threshold: 0.6,
+            max_stimulus: 1.0,
+        });
         n.decay_to(0.0);
         n.stimulate(0.4);
         assert!(!n.fires());
@@ -103,7 +111,11 @@ mod tests {
 
     #[test]
     fn one_nudge_is_capped() {
-        let mut n = Neuron::new(NeuronConfig { tau: 20.0, threshold: 0.6, max_stimulus: 0.55 });
+        let mut n = Neuron::new(NeuronConfig {
+            tau: 20.0,
+            threshold: 0.6,
+            max_stimulus: 0.55,
+        });
         n.decay_to(0.0);
         n.stimulate(1.0);
         assert_eq!(n.confidence(), 0.55);

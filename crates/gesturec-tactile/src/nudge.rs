@@ -1,21 +1,31 @@
-//! The gestural word and the filters that match it: the types the
-//! recogniser, the blackboard and the contact agent share.
+//! The types the stages hand each other: the force sample, the gestural
+//! word, and the filters that match it (shared by the reader, the
+//! recogniser, the blackboard and the contact agent).
 //!
 //! Takes: nothing from other stages (only plane geometry from
 //! [`crate::trajectory`] and [`crate::diag`] for rejections).
-//! Gives: [`Nudge`] (a recognised impulse with its features) and
+//! Gives: [`Sample`] (one in-plane force reading), [`Nudge`] (a recognised
+//! impulse with its features) and
 //! [`ContactFilter`] (a region and/or impulse vector of a task-caused contact:
 //! a circle `{"center":[x,z],"radius":r}` or box `{"min":[x,z],"max":[x,z]}`,
 //! and `{"direction":[fx,fz],"tolerance_deg":a}` with optional
 //! `min_force` / `max_force` in N), with the test whether a nudge matches and
 //! the validation of a configured filter.
-//! Must never: import the recogniser, the blackboard or any agent (it sits
-//! below all of them, which keeps their imports acyclic).
+//! Must never: import the reader, the recogniser, the blackboard or any
+//! agent (it sits below all of them, which keeps their imports acyclic).
 
 use crate::diag::{Code, Invalid, JsonPath};
 use crate::trajectory::{dot, norm, sub, unit, V2};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
+
+/// One force sample in the trajectory plane (read by [`crate::forces`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Sample {
+    pub t: f64,
+    /// In-plane force `[fx, fz]` in newtons.
+    pub f: [f64; 2],
+}
 
 /// A recognised nudge ("gestural word").
 #[derive(Debug, Clone, Serialize)]
@@ -113,7 +123,6 @@ impl ContactFilter {
     }
 }
 
-
 /// Largest coordinate or radius a filter may name (m), and force bound (N).
 const MAX_COORD: f64 = 1e3;
 const MAX_FORCE: f64 = 1e5;
@@ -127,13 +136,20 @@ impl ContactFilter {
             let p = path.clone().key("region");
             match r {
                 Region::Circle { center, radius } => {
-                    if !coord(center) || !(radius.is_finite() && *radius >= 0.0 && *radius <= MAX_COORD) {
+                    if !(coord(center)
+                        && radius.is_finite()
+                        && *radius >= 0.0
+                        && *radius <= MAX_COORD)
+                    {
                         return bad(p, "a circle needs a finite centre within 1000 m and a radius in [0, 1000] m");
                     }
                 }
                 Region::Box { min, max } => {
                     if !coord(min) || !coord(max) || min[0] > max[0] || min[1] > max[1] {
-                        return bad(p, "a box needs finite corners within 1000 m with min <= max");
+                        return bad(
+                            p,
+                            "a box needs finite corners within 1000 m with min <= max",
+                        );
                     }
                 }
             }
@@ -141,7 +157,10 @@ impl ContactFilter {
         if let Some(v) = &self.vector {
             let p = path.clone().key("vector");
             if !v.direction.iter().all(|x| x.is_finite()) || unit(v.direction).is_none() {
-                return bad(p.key("direction"), "direction must be a finite, non-zero vector");
+                return bad(
+                    p.key("direction"),
+                    "direction must be a finite, non-zero vector",
+                );
             }
             if !(v.tolerance_deg.is_finite() && (0.0..=180.0).contains(&v.tolerance_deg)) {
                 return bad(p.key("tolerance_deg"), "tolerance_deg must be in [0, 180]");
@@ -180,7 +199,10 @@ mod tests {
     #[test]
     fn region_and_vector() {
         let f = ContactFilter {
-            region: Some(Region::Box { min: [0.1, -0.2], max: [0.2, 0.0] }),
+            region: Some(Region::Box {
+                min: [0.1, -0.2],
+                max: [0.2, 0.0],
+            }),
             vector: Some(VectorSpec {
                 direction: [0.0, 1.0],
                 tolerance_deg: 30.0,
@@ -192,11 +214,18 @@ mod tests {
         assert!(!f.matches(&nudge([0.15, -0.1], [10.0, 1.0])));
         assert!(!f.matches(&nudge([0.0, -0.1], [1.0, 10.0])));
         let c = ContactFilter {
-            region: Some(Region::Circle { center: [0.0, 0.0], radius: 0.05 }),
+            region: Some(Region::Circle {
+                center: [0.0, 0.0],
+                radius: 0.05,
+            }),
             vector: None,
         };
         assert!(c.matches(&nudge([0.01, 0.02], [5.0, 5.0])));
-        assert!(!ContactFilter { region: None, vector: None }.matches(&nudge([0.0, 0.0], [1.0, 1.0])));
+        assert!(!ContactFilter {
+            region: None,
+            vector: None
+        }
+        .matches(&nudge([0.0, 0.0], [1.0, 1.0])));
     }
 
     #[test]
@@ -209,7 +238,9 @@ mod tests {
         assert_eq!(f.vector.as_ref().unwrap().tolerance_deg, 30.0);
         assert!(f.validate(&JsonPath::default()).is_ok());
         let bad: ContactFilter = serde_json::from_str(r#"{"vector":{"direction":[0,0]}}"#).unwrap();
-        let e = bad.validate(&JsonPath::default().key("filters").index(0)).unwrap_err();
+        let e = bad
+            .validate(&JsonPath::default().key("filters").index(0))
+            .unwrap_err();
         assert_eq!(e.path.to_string(), "filters[0].vector.direction");
     }
 }

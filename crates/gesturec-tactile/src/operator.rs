@@ -156,7 +156,9 @@ impl Operator {
             if (p.height - g.height).abs() > half {
                 return Some((2, g.height > p.height));
             }
-            if robot.shape() == Shape::Cross && (p.thickness - g.thickness).abs() > self.config.thickness_step / 2.0 {
+            if robot.shape() == Shape::Cross
+                && (p.thickness - g.thickness).abs() > self.config.thickness_step / 2.0
+            {
                 return Some((3, g.thickness > p.thickness));
             }
         }
@@ -202,7 +204,11 @@ impl Operator {
                         Shape::Pickplace => [0.0, sgn],
                         Shape::Null => return None,
                     };
-                    return Some(Gesture { at: None, dir, hold: false });
+                    return Some(Gesture {
+                        at: None,
+                        dir,
+                        hold: false,
+                    });
                 }
                 match goal {
                     Shape::Null => {
@@ -221,7 +227,11 @@ impl Operator {
                             let s = on_segment(&path, 1, self.u(0.3, 0.7));
                             let here = path.pose(s).pos;
                             let corner = add(c, [w / 2.0, h / 2.0]);
-                            Some(Gesture { at: Some(s), dir: sub(corner, here), hold: false })
+                            Some(Gesture {
+                                at: Some(s),
+                                dir: sub(corner, here),
+                                hold: false,
+                            })
                         } else {
                             // tug outward at corners (toward the corners of the rectangle)
                             let idx: Vec<usize> = match cur {
@@ -233,7 +243,11 @@ impl Operator {
                             let r = sub(v, c);
                             // toward the corners of a very large square
                             let dir = [r[0].signum(), r[1].signum()];
-                            Some(Gesture { at: Some(at_vertex(i)), dir, hold: false })
+                            Some(Gesture {
+                                at: Some(at_vertex(i)),
+                                dir,
+                                hold: false,
+                            })
                         }
                     }
                     Shape::Triangle => {
@@ -251,7 +265,11 @@ impl Operator {
                         // (from bottom-right: toward top-left, along the hypotenuse)
                         let r = sub(vertex(i), c);
                         let dir = [-r[0].signum() * w, -r[1].signum() * h];
-                        Some(Gesture { at: Some(at_vertex(i)), dir, hold: false })
+                        Some(Gesture {
+                            at: Some(at_vertex(i)),
+                            dir,
+                            hold: false,
+                        })
                     }
                     Shape::Cross => {
                         // notch the bottom-left corner inward
@@ -260,7 +278,11 @@ impl Operator {
                             let r = sub(vertex(i), c);
                             r[0] < -0.4 * w && r[1] < -0.4 * h
                         })?;
-                        Some(Gesture { at: Some(at_vertex(i)), dir: sub(c, vertex(i)), hold: false })
+                        Some(Gesture {
+                            at: Some(at_vertex(i)),
+                            dir: sub(c, vertex(i)),
+                            hold: false,
+                        })
                     }
                     Shape::Pickplace => {
                         // push back against the motion along a side
@@ -296,8 +318,16 @@ impl Operator {
                 }
                 // one class per side of the centre, alternating between them
                 let mut classes: Vec<Vec<(usize, V2)>> = Vec::new();
-                let pos: Vec<(usize, V2)> = sides.iter().copied().filter(|(_, d)| d[0] + d[1] > 0.0).collect();
-                let neg: Vec<(usize, V2)> = sides.iter().copied().filter(|(_, d)| d[0] + d[1] < 0.0).collect();
+                let pos: Vec<(usize, V2)> = sides
+                    .iter()
+                    .copied()
+                    .filter(|(_, d)| d[0] + d[1] > 0.0)
+                    .collect();
+                let neg: Vec<(usize, V2)> = sides
+                    .iter()
+                    .copied()
+                    .filter(|(_, d)| d[0] + d[1] < 0.0)
+                    .collect();
                 for cl in [pos, neg] {
                     if !cl.is_empty() {
                         classes.push(cl);
@@ -310,7 +340,11 @@ impl Operator {
                     for i in 0..n {
                         let (a, b) = path.segment(i);
                         let d = sub(b, a);
-                        let along_axis = if horizontal { d[1].abs() < 1e-9 } else { d[0].abs() < 1e-9 };
+                        let along_axis = if horizontal {
+                            d[1].abs() < 1e-9
+                        } else {
+                            d[0].abs() < 1e-9
+                        };
                         if along_axis && norm(d) > 0.5 * w.min(h) {
                             a_class.push((i, seg_dir(i)));
                         }
@@ -319,9 +353,15 @@ impl Operator {
                         classes.push(a_class);
                     }
                 }
-                let class = self.pick(&classes.iter().map(|c| c.as_slice()).collect::<Vec<_>>())?.to_vec();
+                let class = self
+                    .pick(&classes.iter().map(|c| c.as_slice()).collect::<Vec<_>>())?
+                    .to_vec();
                 let (i, dir) = self.soonest(robot, &class, mid)?;
-                Some(Gesture { at: Some(on_segment(&path, i, mid)), dir, hold: false })
+                Some(Gesture {
+                    at: Some(on_segment(&path, i, mid)),
+                    dir,
+                    hold: false,
+                })
             }
             _ => {
                 // thickness: pull an arm's edge away from (or push toward) its axis
@@ -331,7 +371,11 @@ impl Operator {
                 let out = if grow { 1.0 } else { -1.0 };
                 let choice = [(2usize, [0.0, -out]), (8usize, [0.0, out])];
                 let (i, dir) = self.pick(&choice)?;
-                Some(Gesture { at: Some(on_segment(&path, i, mid)), dir, hold: false })
+                Some(Gesture {
+                    at: Some(on_segment(&path, i, mid)),
+                    dir,
+                    hold: false,
+                })
             }
         }
     }
@@ -451,7 +495,12 @@ pub fn synthesize(
     duration: f64,
 ) -> Result<Vec<Sample>, String> {
     let first = *goals.first().ok_or("no goal given")?;
-    let mut session = crate::engine::Session::new(robot_shape, params, config, crate::engine::RunOptions::default())?;
+    let mut session = crate::engine::Session::new(
+        robot_shape,
+        params,
+        config,
+        crate::engine::RunOptions::default(),
+    )?;
     let mut operator = Operator::new(first, op, seed);
     let mut next_goal = 1;
     let mut reached_at: Option<f64> = None;

@@ -11,10 +11,9 @@
 //! Must never: interpret a nudge, change the trajectory, or depend on the
 //! sample rate (all thresholds are in newtons and seconds).
 
-use crate::nudge::{ContactFilter, Nudge};
-use crate::diag::{Code, Invalid, JsonPath};
+use crate::diag::{num, Code, Invalid, JsonPath};
 use crate::features::{self, FeatureConfig, Impulse, Situation};
-use crate::forces::Sample;
+use crate::nudge::{ContactFilter, Nudge, Sample};
 use crate::trajectory::{norm, Path, Pose, V2};
 use serde::{Deserialize, Serialize};
 
@@ -48,19 +47,51 @@ impl RecogniserConfig {
             if v.is_finite() && v >= lo && v <= hi {
                 Ok(())
             } else {
-                Err(Invalid::new(Code::BadValue, &path.clone().key(key), format!("{key} is {v}; it must be {what}")))
+                Err(Invalid::new(
+                    Code::BadValue,
+                    &path.clone().key(key),
+                    format!("{key} is {}; it must be {what}", num(v)),
+                ))
             }
         };
-        check("on_threshold", self.on_threshold, f64::MIN_POSITIVE, 1e5, "in (0, 100000] N")?;
-        check("off_threshold", self.off_threshold, 0.0, self.on_threshold, "in [0, on_threshold] N, or an impulse never ends")?;
+        check(
+            "on_threshold",
+            self.on_threshold,
+            f64::MIN_POSITIVE,
+            1e5,
+            "in (0, 100000] N",
+        )?;
+        check(
+            "off_threshold",
+            self.off_threshold,
+            0.0,
+            self.on_threshold,
+            "in [0, on_threshold] N, or an impulse never ends",
+        )?;
         check("min_duration", self.min_duration, 0.0, 60.0, "in [0, 60] s")?;
         check("min_peak", self.min_peak, 0.0, 1e5, "in [0, 100000] N")?;
-        check("max_duration", self.max_duration, f64::MIN_POSITIVE, 3600.0, "in (0, 3600] s: a push longer than this becomes the baseline")?;
+        check(
+            "max_duration",
+            self.max_duration,
+            f64::MIN_POSITIVE,
+            3600.0,
+            "in (0, 3600] s: a push longer than this becomes the baseline",
+        )?;
         if self.max_duration <= self.min_duration {
-            return Err(Invalid::new(Code::BadValue, &path.clone().key("max_duration"), "max_duration must exceed min_duration"));
+            return Err(Invalid::new(
+                Code::BadValue,
+                &path.clone().key("max_duration"),
+                "max_duration must exceed min_duration",
+            ));
         }
         check("smoothing", self.smoothing, 0.0, 60.0, "in [0, 60] s")?;
-        check("baseline_tau", self.baseline_tau, 0.0, 3600.0, "in [0, 3600] s")?;
+        check(
+            "baseline_tau",
+            self.baseline_tau,
+            0.0,
+            3600.0,
+            "in [0, 3600] s",
+        )?;
         self.features.validate(&path.clone().key("features"))
     }
 }
@@ -85,7 +116,10 @@ impl Default for RecogniserConfig {
 pub enum Outcome {
     Nudge(Nudge),
     /// Matched the named contact filter (a task-caused impulse).
-    Filtered { nudge: Nudge, filter: String },
+    Filtered {
+        nudge: Nudge,
+        filter: String,
+    },
     /// Too short or too weak to count as a gesture.
     Ignored,
 }
@@ -355,12 +389,18 @@ mod tests {
             if (20.0..20.4).contains(&t) {
                 f[1] += 12.0 * (std::f64::consts::PI * (t - 20.0) / 0.4).sin();
             }
-            if let Some(Outcome::Nudge(n)) = r.push(&Sample { t, f }, path.pose(0.1 * t), &path, &[]) {
+            if let Some(Outcome::Nudge(n)) =
+                r.push(&Sample { t, f }, path.pose(0.1 * t), &path, &[])
+            {
                 nudges.push(n);
             }
         }
         assert_eq!(nudges.len(), 1);
-        assert!(nudges[0].force[0].abs() < 0.5, "offset removed: {:?}", nudges[0].force);
+        assert!(
+            nudges[0].force[0].abs() < 0.5,
+            "offset removed: {:?}",
+            nudges[0].force
+        );
     }
 
     #[test]
@@ -374,7 +414,9 @@ mod tests {
             if (20.0..20.4).contains(&t) {
                 f[0] += 12.0 * (std::f64::consts::PI * (t - 20.0) / 0.4).sin();
             }
-            if let Some(Outcome::Nudge(n)) = r.push(&Sample { t, f }, path.pose(0.1 * t), &path, &[]) {
+            if let Some(Outcome::Nudge(n)) =
+                r.push(&Sample { t, f }, path.pose(0.1 * t), &path, &[])
+            {
                 assert!(n.force[1].abs() < 1.0 && n.force[0] > 5.0, "{:?}", n.force);
                 nudges += 1;
             }
@@ -384,7 +426,72 @@ mod tests {
 
     #[test]
     fn weak_or_short_impulses_are_not_nudges() {
-        assert!(run(100.0, 3.5, 0.4).iter().all(|o| matches!(o, Outcome::Ignored)));
-        assert!(run(1000.0, 20.0, 0.03).iter().all(|o| matches!(o, Outcome::Ignored)));
+        assert!(run(100.0, 3.5, 0.4)
+            .iter()
+            .all(|o| matches!(o, Outcome::Ignored)));
+        assert!(run(1000.0, 20.0, 0.03)
+            .iter()
+            .all(|o| matches!(o, Outcome::Ignored)));
+    }
+
+    #[test]
+    fn an_impulse_that_never_ends_keeps_bounded_memory() {
+        let path = Path::new(Shape::Rectangle, Params::default());
+        let mut r = Recogniser::new(RecogniserConfig::default());
+        // a steady push whose timestamps stop advancing: never "longer than max_duration"
+        for i in 0..200_000 {
+            let t = if i < 10 { i as f64 * 0.01 } else { 0.1 };
+            assert!(r
+                .push(&Sample { t, f: [20.0, 0.0] }, path.pose(0.0), &path, &[])
+                .is_none());
+        }
+        let a = r.active.as_ref().expect("still in the impulse");
+        assert!(a.poses.len() <= MAX_POSES, "{} poses kept", a.poses.len());
+        assert_eq!(a.count, 200_000);
+        // when time moves on and the push ends, the impulse closes as usual
+        let o = r.push(
+            &Sample {
+                t: 0.2,
+                f: [0.0, 0.0],
+            },
+            path.pose(0.0),
+            &path,
+            &[],
+        );
+        assert!(matches!(o, Some(Outcome::Nudge(_))), "{o:?}");
+        assert!(!r.in_impulse());
+    }
+
+    #[test]
+    fn settings_that_never_close_an_impulse_are_rejected() {
+        let p = JsonPath::default().key("recogniser");
+        let ok = RecogniserConfig::default();
+        assert!(ok.validate(&p).is_ok());
+        for bad in [
+            RecogniserConfig {
+                off_threshold: -1.0,
+                ..ok.clone()
+            },
+            RecogniserConfig {
+                off_threshold: 5.0,
+                ..ok.clone()
+            },
+            RecogniserConfig {
+                max_duration: 0.0,
+                ..ok.clone()
+            },
+            RecogniserConfig {
+                on_threshold: f64::INFINITY,
+                ..ok.clone()
+            },
+            RecogniserConfig {
+                smoothing: f64::NAN,
+                ..ok.clone()
+            },
+        ] {
+            let e = bad.validate(&p).unwrap_err();
+            assert_eq!(e.code, Code::BadValue);
+            assert!(e.path.to_string().starts_with("recogniser."), "{}", e.path);
+        }
     }
 }

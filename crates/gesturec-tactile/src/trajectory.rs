@@ -159,14 +159,20 @@ impl Params {
         if !finite {
             return Err("parameters must be finite numbers".into());
         }
-        if self.width <= 0.0 || self.height <= 0.0 || self.width > MAX_SIZE || self.height > MAX_SIZE {
+        if self.width <= 0.0
+            || self.height <= 0.0
+            || self.width > MAX_SIZE
+            || self.height > MAX_SIZE
+        {
             return Err(format!("width and height must be in (0, {MAX_SIZE}] m"));
         }
         if self.thickness <= 0.0 || self.thickness > MAX_SIZE {
             return Err(format!("thickness must be in (0, {MAX_SIZE}] m"));
         }
         if self.center[0].abs() > MAX_CENTER || self.center[1].abs() > MAX_CENTER {
-            return Err(format!("the centre must be within {MAX_CENTER} m of the origin"));
+            return Err(format!(
+                "the centre must be within {MAX_CENTER} m of the origin"
+            ));
         }
         if self.speed <= 0.0 || self.speed > MAX_SPEED {
             return Err(format!("speed must be in (0, {MAX_SPEED}] m/s"));
@@ -239,10 +245,11 @@ pub struct Pose {
 
 impl Path {
     pub fn new(shape: Shape, params: Params) -> Path {
-        let points: Vec<V2> = relative_waypoints(shape, params.width, params.height, params.thickness)
-            .into_iter()
-            .map(|r| add(params.center, r))
-            .collect();
+        let points: Vec<V2> =
+            relative_waypoints(shape, params.width, params.height, params.thickness)
+                .into_iter()
+                .map(|r| add(params.center, r))
+                .collect();
         let n = points.len();
         let mut cum = Vec::with_capacity(n + 1);
         let mut acc = 0.0;
@@ -331,7 +338,11 @@ impl Path {
         }
         let (a, b) = self.segment(i);
         let seg_len = self.cum[i + 1] - self.cum[i];
-        let u = if seg_len > 0.0 { (s - self.cum[i]) / seg_len } else { 0.0 };
+        let u = if seg_len > 0.0 {
+            (s - self.cum[i]) / seg_len
+        } else {
+            0.0
+        };
         let dir = unit(sub(b, a)).unwrap_or([0.0, 0.0]);
         Pose {
             pos: add(a, scale(sub(b, a), u.clamp(0.0, 1.0))),
@@ -492,7 +503,10 @@ mod tests {
         assert_eq!(q.segment, 1);
         assert!(q.dir[0] < 0.0 && q.dir[1] > 0.0);
         let n = path.outward_normal(1).unwrap();
-        assert!(n[0] > 0.0 && n[1] > 0.0, "hypotenuse normal points top-right: {n:?}");
+        assert!(
+            n[0] > 0.0 && n[1] > 0.0,
+            "hypotenuse normal points top-right: {n:?}"
+        );
         let n0 = path.outward_normal(0).unwrap();
         assert!((n0[1] + 1.0).abs() < 1e-9);
     }
@@ -507,7 +521,10 @@ mod tests {
         let n = pp.outward_normal(0).unwrap();
         assert!(n[0] < 0.0, "pickplace left side normal points left");
         let n = pp.outward_normal(3).unwrap();
-        assert!(n[0] > 0.0, "pickplace return right side normal points right");
+        assert!(
+            n[0] > 0.0,
+            "pickplace return right side normal points right"
+        );
     }
 
     #[test]
@@ -520,7 +537,10 @@ mod tests {
         let j = r.change(Shape::Rectangle, p());
         let now = r.pose().pos;
         assert!((norm(sub(here, now)) - j.gap).abs() < 1e-9);
-        assert!((now[1] + 0.1).abs() < 1e-9, "joins the bottom side: {now:?}");
+        assert!(
+            (now[1] + 0.1).abs() < 1e-9,
+            "joins the bottom side: {now:?}"
+        );
         // same shape, wider: continuous up to the width change
         let j = r.change(Shape::Rectangle, Params { width: 0.4, ..p() });
         assert!(j.gap < 1e-9);
@@ -528,11 +548,23 @@ mod tests {
 
     #[test]
     fn null_holds_still_at_centre() {
-        let mut r = Robot::new(Shape::Null, Params { center: [0.1, 0.2], ..p() });
+        let mut r = Robot::new(
+            Shape::Null,
+            Params {
+                center: [0.1, 0.2],
+                ..p()
+            },
+        );
         r.advance_to(5.0);
         assert_eq!(r.pose().pos, [0.1, 0.2]);
         assert_eq!(r.pose().dir, [0.0, 0.0]);
-        let j = r.change(Shape::Rectangle, Params { center: [0.1, 0.2], ..p() });
+        let j = r.change(
+            Shape::Rectangle,
+            Params {
+                center: [0.1, 0.2],
+                ..p()
+            },
+        );
         assert!((j.gap - 0.1).abs() < 1e-9);
     }
 
@@ -540,9 +572,22 @@ mod tests {
     fn params_validation() {
         assert!(p().validate().is_ok());
         assert!(Params { width: -1.0, ..p() }.validate().is_err());
-        assert!(Params { thickness: 0.5, ..p() }.validate().is_err());
-        assert!(Params { speed: f64::NAN, ..p() }.validate().is_err());
-        let flat = Params { height: 0.05, ..p() };
+        assert!(Params {
+            thickness: 0.5,
+            ..p()
+        }
+        .validate()
+        .is_err());
+        assert!(Params {
+            speed: f64::NAN,
+            ..p()
+        }
+        .validate()
+        .is_err());
+        let flat = Params {
+            height: 0.05,
+            ..p()
+        };
         assert!(flat.validate_for(Shape::Rectangle).is_ok());
         assert!(flat.validate_for(Shape::Cross).is_err());
         assert_eq!(flat.fitting_thickness(), 0.025);

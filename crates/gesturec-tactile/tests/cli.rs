@@ -41,14 +41,21 @@ fn tri_pulls() -> String {
     s
 }
 
-const TRI: [&str; 7] = ["tactile", "--shape", "triangle", "--width", "0.30", "--height", "0.20"];
+const TRI: [&str; 7] = [
+    "tactile", "--shape", "triangle", "--width", "0.30", "--height", "0.20",
+];
 
 #[test]
 fn tactile_writes_events_and_final() {
     let p = tmp("pulls.jsonl");
     std::fs::write(&p, tri_pulls()).unwrap();
     let out = bin().args(TRI).arg(&p).output().unwrap();
-    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let ev = events(&out);
     let kinds: Vec<&str> = ev.iter().map(|e| e["event"].as_str().unwrap()).collect();
     assert_eq!(kinds, ["nudge", "nudge", "shape", "final"]);
@@ -59,7 +66,14 @@ fn tactile_writes_events_and_final() {
     assert!(n["t0"].as_f64().unwrap() < n["t1"].as_f64().unwrap());
     assert_eq!(n["at"].as_array().unwrap().len(), 2);
     assert_eq!(n["force"].as_array().unwrap().len(), 2);
-    for k in ["magnitude", "perp_vert", "perp_vel", "points_out", "quadrant", "corner"] {
+    for k in [
+        "magnitude",
+        "perp_vert",
+        "perp_vel",
+        "points_out",
+        "quadrant",
+        "corner",
+    ] {
         assert!(n["features"][k].is_number(), "feature {k}");
     }
     let fin = &ev[3];
@@ -83,8 +97,14 @@ fn bad_lines_are_reported_and_counted() {
     assert_eq!(out.status.code(), Some(0));
     let err = String::from_utf8_lossy(&out.stderr);
     for (line, code) in [(902, "T0203"), (903, "T0202"), (904, "T0103")] {
-        let l = err.lines().find(|l| l.contains(&format!("bad.jsonl:{line}:"))).unwrap_or_else(|| panic!("line {line} in {err}"));
-        assert!(l.contains(&format!("error[{code}]")) && l.ends_with("line skipped"), "{l}");
+        let l = err
+            .lines()
+            .find(|l| l.contains(&format!("bad.jsonl:{line}:")))
+            .unwrap_or_else(|| panic!("line {line} in {err}"));
+        assert!(
+            l.contains(&format!("error[{code}]")) && l.ends_with("line skipped"),
+            "{l}"
+        );
     }
     assert!(err.contains("backwards"));
     let ev = events(&out);
@@ -97,24 +117,67 @@ fn exit_codes() {
     let junk = tmp("junk.jsonl");
     std::fs::write(&junk, "not json\n{\"x\":1}\n").unwrap();
     let out = bin().args(TRI).arg(&junk).output().unwrap();
-    assert_eq!(out.status.code(), Some(1), "wholly malformed input is rejected");
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "wholly malformed input is rejected"
+    );
     assert!(String::from_utf8_lossy(&out.stderr).contains("no usable force sample"));
 
     let missing = tmp("does-not-exist.jsonl");
-    assert_eq!(bin().args(TRI).arg(&missing).output().unwrap().status.code(), Some(2));
+    assert_eq!(
+        bin()
+            .args(TRI)
+            .arg(&missing)
+            .output()
+            .unwrap()
+            .status
+            .code(),
+        Some(2)
+    );
     let ok = tmp("ok.jsonl");
     std::fs::write(&ok, "{\"t\":0,\"f\":[0,0,0]}\n").unwrap();
-    let out = bin().args(["tactile", "--shape", "hexagon", "--width", "0.3", "--height", "0.2"]).arg(&ok).output().unwrap();
+    let out = bin()
+        .args([
+            "tactile", "--shape", "hexagon", "--width", "0.3", "--height", "0.2",
+        ])
+        .arg(&ok)
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
-    let out = bin().args(["tactile", "--shape", "cross", "--width", "-0.3", "--height", "0.2"]).arg(&ok).output().unwrap();
+    let out = bin()
+        .args([
+            "tactile", "--shape", "cross", "--width", "-0.3", "--height", "0.2",
+        ])
+        .arg(&ok)
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     let cfg = tmp("bad-config.json");
     std::fs::write(&cfg, "{\"agents\":[{\"kind\":\"interpretation\"}]}").unwrap();
-    let out = bin().args(TRI).arg(&ok).arg("--config").arg(&cfg).output().unwrap();
-    assert_eq!(out.status.code(), Some(1), "a bad configuration is rejected input");
+    let out = bin()
+        .args(TRI)
+        .arg(&ok)
+        .arg("--config")
+        .arg(&cfg)
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "a bad configuration is rejected input"
+    );
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.starts_with(&format!("{}:1:", cfg.display())) && err.contains("error[T0103]"), "{err}");
-    let out = bin().args(TRI).arg(&ok).args(["--without", "nosuchagent"]).output().unwrap();
+    assert!(
+        err.starts_with(&format!("{}:1:", cfg.display())) && err.contains("error[T0103]"),
+        "{err}"
+    );
+    let out = bin()
+        .args(TRI)
+        .arg(&ok)
+        .args(["--without", "nosuchagent"])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     // an empty stream is fine: just the final event
     let empty = tmp("empty.jsonl");
@@ -128,8 +191,25 @@ fn exit_codes() {
 fn stdin_trace_output_file_without_and_center() {
     let out_path = tmp("events.jsonl");
     let mut child = bin()
-        .args(["tactile", "--shape", "triangle", "--width", "0.30", "--height", "0.20", "--center", "-0.1,0.05"])
-        .args(["--trace", "--trace-every", "1.0", "--without", "confusion", "-o"])
+        .args([
+            "tactile",
+            "--shape",
+            "triangle",
+            "--width",
+            "0.30",
+            "--height",
+            "0.20",
+            "--center",
+            "-0.1,0.05",
+        ])
+        .args([
+            "--trace",
+            "--trace-every",
+            "1.0",
+            "--without",
+            "confusion",
+            "-o",
+        ])
         .arg(&out_path)
         .arg("-")
         .stdin(Stdio::piped())
@@ -137,50 +217,125 @@ fn stdin_trace_output_file_without_and_center() {
         .spawn()
         .unwrap();
     // same pulls, shifted with the centre (forces do not depend on it)
-    child.stdin.take().unwrap().write_all(tri_pulls().as_bytes()).unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(tri_pulls().as_bytes())
+        .unwrap();
     let out = child.wait_with_output().unwrap();
     assert_eq!(out.status.code(), Some(0));
     assert!(out.stdout.is_empty());
     let text = std::fs::read_to_string(&out_path).unwrap();
-    let ev: Vec<serde_json::Value> = text.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    let ev: Vec<serde_json::Value> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
     let traces: Vec<&serde_json::Value> = ev.iter().filter(|e| e["event"] == "trace").collect();
     assert!(traces.len() >= 9, "{} traces", traces.len());
     let conf = traces[0]["confidence"].as_object().unwrap();
-    for a in ["rectangle", "triangle", "cross", "pickplace", "null", "width", "height", "thickness"] {
+    for a in [
+        "rectangle",
+        "triangle",
+        "cross",
+        "pickplace",
+        "null",
+        "width",
+        "height",
+        "thickness",
+    ] {
         assert!(conf.contains_key(a), "{a} in trace");
     }
-    assert!(traces.iter().all(|t| t.get("confusion").is_none()), "confusion was removed");
+    assert!(
+        traces.iter().all(|t| t.get("confusion").is_none()),
+        "confusion was removed"
+    );
     assert_eq!(ev.last().unwrap()["shape"], "rectangle");
     let n = ev.iter().find(|e| e["event"] == "nudge").unwrap();
-    assert!(n["at"][0].as_f64().unwrap() < 0.0, "positions include the centre offset");
+    assert!(
+        n["at"][0].as_f64().unwrap() < 0.0,
+        "positions include the centre offset"
+    );
 }
 
 #[test]
 fn synth_then_tactile() {
     let p = tmp("synth.jsonl");
     let out = bin()
-        .args(["tactile-synth", "--shape", "rectangle", "--width", "0.3", "--height", "0.2"])
-        .args(["--to-width", "0.4", "--seed", "7", "--rate", "200", "--duration", "40", "-o"])
+        .args([
+            "tactile-synth",
+            "--shape",
+            "rectangle",
+            "--width",
+            "0.3",
+            "--height",
+            "0.2",
+        ])
+        .args([
+            "--to-width",
+            "0.4",
+            "--seed",
+            "7",
+            "--rate",
+            "200",
+            "--duration",
+            "40",
+            "-o",
+        ])
         .arg(&p)
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
-    let out = bin().args(["tactile", "--shape", "rectangle", "--width", "0.3", "--height", "0.2"]).arg(&p).output().unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = bin()
+        .args([
+            "tactile",
+            "--shape",
+            "rectangle",
+            "--width",
+            "0.3",
+            "--height",
+            "0.2",
+        ])
+        .arg(&p)
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(0));
     let ev = events(&out);
     let fin = ev.last().unwrap();
     assert_eq!(fin["shape"], "rectangle");
     assert!((fin["width"].as_f64().unwrap() - 0.4).abs() < 1e-6, "{fin}");
-    assert!(ev.iter().filter(|e| e["event"] == "param").all(|e| e["name"] == "width"));
+    assert!(ev
+        .iter()
+        .filter(|e| e["event"] == "param")
+        .all(|e| e["name"] == "width"));
 }
 
 #[test]
 fn eval_smoke() {
     let out = bin()
-        .args(["tactile-eval", "--trials", "6", "--steady-runs", "1", "--steady-seconds", "20", "--json"])
+        .args([
+            "tactile-eval",
+            "--trials",
+            "6",
+            "--steady-runs",
+            "1",
+            "--steady-seconds",
+            "20",
+            "--json",
+        ])
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(r["trials"], 6);
     assert_eq!(r["steady"]["false_changes"], 0);

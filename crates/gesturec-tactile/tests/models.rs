@@ -10,7 +10,11 @@ use gesturec_tactile::trajectory::{norm, Params, Path, Shape, V2};
 
 fn agent(name: &str) -> Box<dyn Agent> {
     let cfg = Config::default_config();
-    let c: &AgentConfig = cfg.agents.iter().find(|a| a.name() == name).expect("agent in bundled config");
+    let c: &AgentConfig = cfg
+        .agents
+        .iter()
+        .find(|a| a.name() == name)
+        .expect("agent in bundled config");
     build(c, &JsonPath::default()).unwrap()
 }
 
@@ -19,11 +23,21 @@ fn nudge(shape: Shape, s: f64, force: V2, duration: f64) -> Nudge {
     let path = Path::new(shape, Params::default());
     let pose = path.pose(s);
     let features = compute(
-        &Impulse { force, peak: norm(force) * 1.5, duration },
+        &Impulse {
+            force,
+            peak: norm(force) * 1.5,
+            duration,
+        },
         &Situation { path: &path, pose },
         &FeatureConfig::default(),
     );
-    Nudge { t0: 1.0, t1: 1.0 + duration, at: pose.pos, force, features }
+    Nudge {
+        t0: 1.0,
+        t1: 1.0 + duration,
+        at: pose.pos,
+        force,
+        features,
+    }
 }
 
 /// Confidence of the agent right after the nudges, 2 s apart.
@@ -56,28 +70,68 @@ fn rectangle_model() {
     assert!(one > 0.3 && one < 0.6, "one pull is not enough: {one}");
     assert!(after("rectangle", Shape::Triangle, &[pull.clone(), pull]) >= 0.6);
     // tug out at a corner (pick-and-place's top-right corner)
-    assert!(after("rectangle", Shape::Pickplace, &[nudge(Shape::Pickplace, 0.5, [8.0, 8.0], 0.4)]) > 0.3);
+    assert!(
+        after(
+            "rectangle",
+            Shape::Pickplace,
+            &[nudge(Shape::Pickplace, 0.5, [8.0, 8.0], 0.4)]
+        ) > 0.3
+    );
     // inward forces are inhibitory
-    assert_eq!(after("rectangle", Shape::Rectangle, &[nudge(Shape::Rectangle, 0.5, [-8.0, -6.0], 0.4)]), 0.0);
+    assert_eq!(
+        after(
+            "rectangle",
+            Shape::Rectangle,
+            &[nudge(Shape::Rectangle, 0.5, [-8.0, -6.0], 0.4)]
+        ),
+        0.0
+    );
 }
 
 #[test]
 fn triangle_model() {
     let collapse = nudge(Shape::Rectangle, 0.5, [-9.0, -6.0], 0.4);
     let along_hyp = nudge(Shape::Rectangle, 0.3, [-9.0, 6.0], 0.4);
-    assert!(after("triangle", Shape::Rectangle, std::slice::from_ref(&collapse)) > 0.3);
+    assert!(
+        after(
+            "triangle",
+            Shape::Rectangle,
+            std::slice::from_ref(&collapse)
+        ) > 0.3
+    );
     assert!(after("triangle", Shape::Rectangle, &[collapse, along_hyp]) >= 0.6);
     // the bottom-left corner is the cross's, not the triangle's
-    assert_eq!(after("triangle", Shape::Rectangle, &[nudge(Shape::Rectangle, 0.0, [9.0, 6.0], 0.4)]), 0.0);
+    assert_eq!(
+        after(
+            "triangle",
+            Shape::Rectangle,
+            &[nudge(Shape::Rectangle, 0.0, [9.0, 6.0], 0.4)]
+        ),
+        0.0
+    );
     // tugging out is not a triangle gesture
-    assert_eq!(after("triangle", Shape::Rectangle, &[nudge(Shape::Rectangle, 0.5, [9.0, 6.0], 0.4)]), 0.0);
+    assert_eq!(
+        after(
+            "triangle",
+            Shape::Rectangle,
+            &[nudge(Shape::Rectangle, 0.5, [9.0, 6.0], 0.4)]
+        ),
+        0.0
+    );
 }
 
 #[test]
 fn cross_model() {
     let notch = nudge(Shape::Rectangle, 0.0, [9.0, 6.0], 0.4);
     assert!(after("cross", Shape::Rectangle, &[notch.clone(), notch]) >= 0.6);
-    assert_eq!(after("cross", Shape::Rectangle, &[nudge(Shape::Rectangle, 0.5, [-9.0, -6.0], 0.4)]), 0.0);
+    assert_eq!(
+        after(
+            "cross",
+            Shape::Rectangle,
+            &[nudge(Shape::Rectangle, 0.5, [-9.0, -6.0], 0.4)]
+        ),
+        0.0
+    );
 }
 
 #[test]
@@ -86,7 +140,14 @@ fn pickplace_model() {
     let back = nudge(Shape::Rectangle, 0.15, [-10.0, 0.0], 0.4);
     assert!(after("pickplace", Shape::Rectangle, &[back.clone(), back]) >= 0.6);
     // pushing along the motion is not a reversal
-    assert_eq!(after("pickplace", Shape::Rectangle, &[nudge(Shape::Rectangle, 0.15, [10.0, 0.0], 0.4)]), 0.0);
+    assert_eq!(
+        after(
+            "pickplace",
+            Shape::Rectangle,
+            &[nudge(Shape::Rectangle, 0.15, [10.0, 0.0], 0.4)]
+        ),
+        0.0
+    );
 }
 
 #[test]
@@ -96,7 +157,10 @@ fn null_model() {
     let short = nudge(Shape::Rectangle, 0.15, [-10.0, 0.0], 0.5);
     assert_eq!(after("null", Shape::Rectangle, &[short]), 0.0);
     // a long hold is nothing else
-    assert_eq!(after("pickplace", Shape::Rectangle, std::slice::from_ref(&hold)), 0.0);
+    assert_eq!(
+        after("pickplace", Shape::Rectangle, std::slice::from_ref(&hold)),
+        0.0
+    );
     assert_eq!(after("width", Shape::Rectangle, &[hold]), 0.0);
 }
 
@@ -106,7 +170,12 @@ fn width_model_alternation() {
     let left = nudge(Shape::Rectangle, 0.9, [-12.0, 0.0], 0.4);
     let one = after("width", Shape::Rectangle, std::slice::from_ref(&right));
     // the same side once a lap (10 s) vs the two sides half a lap apart
-    let same = after_dt("width", Shape::Rectangle, &[right.clone(), right.clone()], 10.0);
+    let same = after_dt(
+        "width",
+        Shape::Rectangle,
+        &[right.clone(), right.clone()],
+        10.0,
+    );
     let alt = after_dt("width", Shape::Rectangle, &[right, left], 5.0);
     assert!(one < 0.6 && same < 0.6, "one {one} same side twice {same}");
     assert!(alt >= 0.6, "alternate {alt}");
@@ -114,7 +183,14 @@ fn width_model_alternation() {
     let a = nudge(Shape::Rectangle, 0.15, [12.0, 0.0], 0.4);
     assert!(after("width", Shape::Rectangle, &[a.clone(), a]) >= 0.6);
     // vertical gestures discredit width
-    assert_eq!(after("width", Shape::Rectangle, &[nudge(Shape::Rectangle, 0.65, [0.0, 12.0], 0.4)]), 0.0);
+    assert_eq!(
+        after(
+            "width",
+            Shape::Rectangle,
+            &[nudge(Shape::Rectangle, 0.65, [0.0, 12.0], 0.4)]
+        ),
+        0.0
+    );
 }
 
 #[test]
@@ -122,7 +198,14 @@ fn height_model() {
     let top = nudge(Shape::Rectangle, 0.65, [0.0, 12.0], 0.4);
     let bottom = nudge(Shape::Rectangle, 0.15, [0.0, -12.0], 0.4);
     assert!(after("height", Shape::Rectangle, &[top, bottom]) >= 0.6);
-    assert_eq!(after("height", Shape::Rectangle, &[nudge(Shape::Rectangle, 0.4, [12.0, 0.0], 0.4)]), 0.0);
+    assert_eq!(
+        after(
+            "height",
+            Shape::Rectangle,
+            &[nudge(Shape::Rectangle, 0.4, [12.0, 0.0], 0.4)]
+        ),
+        0.0
+    );
 }
 
 #[test]
@@ -131,10 +214,29 @@ fn thickness_model() {
     // from (0.03,-0.03) to (0.15,-0.03), arc 0.06 + 0.07 .. + 0.12
     let s = 0.06 + 0.07 + 0.06;
     let pull_down = nudge(Shape::Cross, s, [0.0, -10.0], 0.4);
-    assert!(after("thickness", Shape::Cross, &[pull_down.clone(), pull_down.clone()]) >= 0.6);
-    assert!(after("height", Shape::Cross, &[pull_down.clone(), pull_down.clone()]) < 0.3);
+    assert!(
+        after(
+            "thickness",
+            Shape::Cross,
+            &[pull_down.clone(), pull_down.clone()]
+        ) >= 0.6
+    );
+    assert!(
+        after(
+            "height",
+            Shape::Cross,
+            &[pull_down.clone(), pull_down.clone()]
+        ) < 0.3
+    );
     // thickness means nothing on a rectangle
-    assert_eq!(after("thickness", Shape::Rectangle, &[nudge(Shape::Rectangle, 0.15, [0.0, -10.0], 0.4)]), 0.0);
+    assert_eq!(
+        after(
+            "thickness",
+            Shape::Rectangle,
+            &[nudge(Shape::Rectangle, 0.15, [0.0, -10.0], 0.4)]
+        ),
+        0.0
+    );
 }
 
 #[test]

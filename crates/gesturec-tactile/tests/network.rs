@@ -3,9 +3,9 @@
 //! `contact` agent filtering task-caused impulses.
 
 use gesturec_tactile::agents::{AgentConfig, Config};
-use gesturec_tactile::nudge::{ContactFilter, Region, VectorSpec};
 use gesturec_tactile::engine::{run_items, Event, RunOptions, Session};
 use gesturec_tactile::forces::{parse_all, Item, Sample};
+use gesturec_tactile::nudge::{ContactFilter, Region, VectorSpec};
 use gesturec_tactile::trajectory::{Params, Shape};
 
 const W: f64 = 0.30;
@@ -51,25 +51,43 @@ fn changes(ev: &[Event]) -> Vec<String> {
 }
 
 fn p() -> Params {
-    Params { width: W, height: H, ..Params::default() }
+    Params {
+        width: W,
+        height: H,
+        ..Params::default()
+    }
 }
 
 /// Triangle: two pulls toward the top-right on the hypotenuse (3.0–6.6 s).
 fn tri_to_rect() -> Vec<Item> {
-    samples(&[(3.9, [1.0, 1.0]), (5.4, [1.0, 1.0])], 9.0).into_iter().map(Item::Sample).collect()
+    samples(&[(3.9, [1.0, 1.0]), (5.4, [1.0, 1.0])], 9.0)
+        .into_iter()
+        .map(Item::Sample)
+        .collect()
 }
 
 /// Rectangle: alternate outward pulls at the right (4 s) and left (9 s) side middles.
 fn widen() -> Vec<Item> {
-    samples(&[(4.0, [1.0, 0.0]), (9.0, [-1.0, 0.0])], 11.0).into_iter().map(Item::Sample).collect()
+    samples(&[(4.0, [1.0, 0.0]), (9.0, [-1.0, 0.0])], 11.0)
+        .into_iter()
+        .map(Item::Sample)
+        .collect()
 }
 
 #[test]
 fn the_rest_works_without_confusion() {
     let cfg = Config::default_config();
     for (shape, items, expect) in [
-        (Shape::Triangle, tri_to_rect(), vec!["triangle->rectangle".to_string()]),
-        (Shape::Rectangle, widen(), vec!["width 0.3->0.35".to_string()]),
+        (
+            Shape::Triangle,
+            tri_to_rect(),
+            vec!["triangle->rectangle".to_string()],
+        ),
+        (
+            Shape::Rectangle,
+            widen(),
+            vec!["width 0.3->0.35".to_string()],
+        ),
     ] {
         let mut s = Session::new(shape, p(), &cfg, RunOptions { trace: Some(0.5) }).unwrap();
         assert!(s.network_mut().remove("confusion"));
@@ -77,15 +95,33 @@ fn the_rest_works_without_confusion() {
         let ev = run_session(s, &items);
         assert_eq!(changes(&ev), expect);
         // the sensor is gone from the blackboard: traces carry no confusion value
-        assert!(ev.iter().all(|e| !matches!(e, Event::Trace { confusion: Some(_), .. })));
+        assert!(ev.iter().all(|e| !matches!(
+            e,
+            Event::Trace {
+                confusion: Some(_),
+                ..
+            }
+        )));
     }
 }
 
 #[test]
 fn confusion_is_posted_while_present() {
-    let s = Session::new(Shape::Triangle, p(), &Config::default_config(), RunOptions { trace: Some(0.5) }).unwrap();
+    let s = Session::new(
+        Shape::Triangle,
+        p(),
+        &Config::default_config(),
+        RunOptions { trace: Some(0.5) },
+    )
+    .unwrap();
     let ev = run_session(s, &tri_to_rect());
-    assert!(ev.iter().any(|e| matches!(e, Event::Trace { confusion: Some(_), .. })));
+    assert!(ev.iter().any(|e| matches!(
+        e,
+        Event::Trace {
+            confusion: Some(_),
+            ..
+        }
+    )));
 }
 
 #[test]
@@ -95,18 +131,35 @@ fn agents_removed_and_added_from_the_stream() {
         command: gesturec_tactile::forces::Command::RemoveAgent("rectangle".into()),
     }];
     items.extend(tri_to_rect());
-    let ev = run_items(Shape::Triangle, p(), &Config::default_config(), RunOptions::default(), &items, 0).unwrap();
-    assert!(changes(&ev).is_empty(), "without its agent the rectangle cannot win");
+    let ev = run_items(
+        Shape::Triangle,
+        p(),
+        &Config::default_config(),
+        RunOptions::default(),
+        &items,
+        0,
+    )
+    .unwrap();
+    assert!(
+        changes(&ev).is_empty(),
+        "without its agent the rectangle cannot win"
+    );
     assert!(ev.iter().any(|e| matches!(e, Event::Agent { action, name, error: None, .. } if action == "removed" && name == "rectangle")));
 
     // put it back mid-run (from a JSON line), before the pulls
     let cfg = Config::default_config();
     let rect = cfg.agents.iter().find(|a| a.name() == "rectangle").unwrap();
     let mut text = String::from("{\"t\":0.0,\"remove_agent\":\"rectangle\"}\n");
-    text.push_str(&format!("{{\"t\":1.0,\"add_agent\":{}}}\n", serde_json::to_string(rect).unwrap()));
+    text.push_str(&format!(
+        "{{\"t\":1.0,\"add_agent\":{}}}\n",
+        serde_json::to_string(rect).unwrap()
+    ));
     for s in samples(&[(3.9, [1.0, 1.0]), (5.4, [1.0, 1.0])], 9.0) {
         if s.t > 1.0 {
-            text.push_str(&format!("{{\"t\":{},\"f\":[{},0,{}]}}\n", s.t, s.f[0], s.f[1]));
+            text.push_str(&format!(
+                "{{\"t\":{},\"f\":[{},0,{}]}}\n",
+                s.t, s.f[0], s.f[1]
+            ));
         }
     }
     let (items, bad) = parse_all(&text);
@@ -124,7 +177,15 @@ fn a_bad_added_agent_is_reported_not_fatal() {
     assert_eq!(bad.len(), 1, "{bad:?}");
     assert_eq!(bad[0].line, Some(1));
     assert_eq!(bad[0].code, gesturec_tactile::diag::Code::ExprSyntax);
-    let ev = run_items(Shape::Rectangle, p(), &Config::default_config(), RunOptions::default(), &items, 1).unwrap();
+    let ev = run_items(
+        Shape::Rectangle,
+        p(),
+        &Config::default_config(),
+        RunOptions::default(),
+        &items,
+        1,
+    )
+    .unwrap();
     let errors: Vec<_> = ev
         .iter()
         .filter_map(|e| match e {
@@ -134,7 +195,10 @@ fn a_bad_added_agent_is_reported_not_fatal() {
         .collect();
     assert_eq!(errors.len(), 1, "{errors:?}");
     assert!(errors[0].contains("already running"), "{errors:?}");
-    assert!(matches!(ev.last(), Some(Event::Final { bad_samples: 1, .. })));
+    assert!(matches!(
+        ev.last(),
+        Some(Event::Final { bad_samples: 1, .. })
+    ));
 }
 
 #[test]
@@ -142,46 +206,114 @@ fn arbitration_works_with_any_set_of_agents() {
     // only the width agent
     let mut cfg = Config::default_config();
     cfg.agents.retain(|a| a.name() == "width");
-    let ev = run_items(Shape::Rectangle, p(), &cfg, RunOptions::default(), &widen(), 0).unwrap();
+    let ev = run_items(
+        Shape::Rectangle,
+        p(),
+        &cfg,
+        RunOptions::default(),
+        &widen(),
+        0,
+    )
+    .unwrap();
     assert_eq!(changes(&ev), vec!["width 0.3->0.35"]);
     // only rectangle and triangle
     let mut cfg = Config::default_config();
-    cfg.agents.retain(|a| a.name() == "rectangle" || a.name() == "triangle");
-    let ev = run_items(Shape::Triangle, p(), &cfg, RunOptions::default(), &tri_to_rect(), 0).unwrap();
+    cfg.agents
+        .retain(|a| a.name() == "rectangle" || a.name() == "triangle");
+    let ev = run_items(
+        Shape::Triangle,
+        p(),
+        &cfg,
+        RunOptions::default(),
+        &tri_to_rect(),
+        0,
+    )
+    .unwrap();
     assert_eq!(changes(&ev), vec!["triangle->rectangle"]);
     // no agents at all: nudges are recognised, nothing changes
     let mut cfg = Config::default_config();
     cfg.agents.clear();
-    let ev = run_items(Shape::Triangle, p(), &cfg, RunOptions::default(), &tri_to_rect(), 0).unwrap();
+    let ev = run_items(
+        Shape::Triangle,
+        p(),
+        &cfg,
+        RunOptions::default(),
+        &tri_to_rect(),
+        0,
+    )
+    .unwrap();
     assert!(changes(&ev).is_empty());
-    assert_eq!(ev.iter().filter(|e| matches!(e, Event::Nudge { .. })).count(), 2);
+    assert_eq!(
+        ev.iter()
+            .filter(|e| matches!(e, Event::Nudge { .. }))
+            .count(),
+        2
+    );
 }
 
 #[test]
 fn contact_filters_task_impulses() {
     // the task pushes up-left at the top-right corner (a fixture): without the
     // contact agent's filter these would read as a triangle gesture
-    let pushes: Vec<Item> = samples(&[(5.0, [-3.0, -2.0]), (15.0, [-3.0, -2.0]), (25.0, [-3.0, -2.0])], 27.0)
-        .into_iter()
-        .map(Item::Sample)
-        .collect();
-    let plain = run_items(Shape::Rectangle, p(), &Config::default_config(), RunOptions::default(), &pushes, 0).unwrap();
+    let pushes: Vec<Item> = samples(
+        &[
+            (5.0, [-3.0, -2.0]),
+            (15.0, [-3.0, -2.0]),
+            (25.0, [-3.0, -2.0]),
+        ],
+        27.0,
+    )
+    .into_iter()
+    .map(Item::Sample)
+    .collect();
+    let plain = run_items(
+        Shape::Rectangle,
+        p(),
+        &Config::default_config(),
+        RunOptions::default(),
+        &pushes,
+        0,
+    )
+    .unwrap();
     assert_eq!(changes(&plain), vec!["rectangle->triangle"]);
 
     let mut cfg = Config::default_config();
     for a in cfg.agents.iter_mut() {
         if let AgentConfig::Contact { filters, .. } = a {
             filters.push(ContactFilter {
-                region: Some(Region::Circle { center: [W / 2.0, H / 2.0], radius: 0.05 }),
-                vector: Some(VectorSpec { direction: [-1.0, -0.7], tolerance_deg: 30.0, min_force: None, max_force: None }),
+                region: Some(Region::Circle {
+                    center: [W / 2.0, H / 2.0],
+                    radius: 0.05,
+                }),
+                vector: Some(VectorSpec {
+                    direction: [-1.0, -0.7],
+                    tolerance_deg: 30.0,
+                    min_force: None,
+                    max_force: None,
+                }),
             });
         }
     }
-    let ev = run_items(Shape::Rectangle, p(), &cfg, RunOptions::default(), &pushes, 0).unwrap();
+    let ev = run_items(
+        Shape::Rectangle,
+        p(),
+        &cfg,
+        RunOptions::default(),
+        &pushes,
+        0,
+    )
+    .unwrap();
     assert!(changes(&ev).is_empty(), "{:?}", changes(&ev));
-    assert_eq!(ev.iter().filter(|e| matches!(e, Event::Filtered { .. })).count(), 3);
+    assert_eq!(
+        ev.iter()
+            .filter(|e| matches!(e, Event::Filtered { .. }))
+            .count(),
+        3
+    );
     match ev.last() {
-        Some(Event::Final { filtered, nudges, .. }) => assert_eq!((*filtered, *nudges), (3, 0)),
+        Some(Event::Final {
+            filtered, nudges, ..
+        }) => assert_eq!((*filtered, *nudges), (3, 0)),
         other => panic!("{other:?}"),
     }
 }

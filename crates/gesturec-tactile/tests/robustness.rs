@@ -58,7 +58,8 @@ struct Sim {
 impl Sim {
     fn new(shape: Shape, p: Params, rate: f64) -> Sim {
         Sim {
-            session: Session::new(shape, p, &Config::default_config(), RunOptions::default()).unwrap(),
+            session: Session::new(shape, p, &Config::default_config(), RunOptions::default())
+                .unwrap(),
             shadow: Robot::new(shape, p),
             t: 0.0,
             rate,
@@ -114,7 +115,10 @@ impl Sim {
         while !pred(self.shadow.predict(self.t + dur / 2.0).pos) {
             self.idle_until(self.t + 1.0 / self.rate);
             if self.t > limit {
-                return Err(format!("position never reached on the {}", self.shadow.shape()));
+                return Err(format!(
+                    "position never reached on the {}",
+                    self.shadow.shape()
+                ));
             }
         }
         let mid = self.shadow.predict(self.t + dur / 2.0).pos;
@@ -149,7 +153,11 @@ fn near(a: [f64; 2], b: [f64; 2], r: f64) -> bool {
 
 /// Triangle → rectangle → triangle in one stream, as in the seed's figure 8.
 fn seed_round_trip(v: &Variation) -> Result<(), String> {
-    let p = Params { width: v.w, height: v.h, ..Params::default() };
+    let p = Params {
+        width: v.w,
+        height: v.h,
+        ..Params::default()
+    };
     let (a, b) = (v.w / 2.0, v.h / 2.0);
     let mut sim = Sim::new(Shape::Triangle, p, v.rate);
     sim.profile = v.profile;
@@ -165,7 +173,11 @@ fn seed_round_trip(v: &Variation) -> Result<(), String> {
         if sim.shape() == Shape::Rectangle {
             break;
         }
-        let u = if v.per_lap { v.u } else { v.u + 0.25 * k as f64 - 0.1 };
+        let u = if v.per_lap {
+            v.u
+        } else {
+            v.u + 0.25 * k as f64 - 0.1
+        };
         let target = [a - u * v.w, -b + u * v.h];
         sim.nudge_when(|pos| near(pos, target, 0.01), outward, v.amp, v.dur)?;
     }
@@ -177,24 +189,47 @@ fn seed_round_trip(v: &Variation) -> Result<(), String> {
             .iter()
             .filter(|e| matches!(e, Event::Shape { .. } | Event::Nudge { .. }))
             .map(|e| match e {
-                Event::Nudge { at, force, features, .. } => format!(
+                Event::Nudge {
+                    at,
+                    force,
+                    features,
+                    ..
+                } => format!(
                     "at {at:?} f {force:?} {}",
-                    ["outward", "oblique_side", "corner", "points_in", "perp_vel", "against_vel", "strong", "diagonal"]
-                        .iter()
-                        .map(|k| format!("{k}={:.2}", features.get(*k).copied().unwrap_or(-1.0)))
-                        .collect::<Vec<_>>()
-                        .join(" ")
+                    [
+                        "outward",
+                        "oblique_side",
+                        "corner",
+                        "points_in",
+                        "perp_vel",
+                        "against_vel",
+                        "strong",
+                        "diagonal"
+                    ]
+                    .iter()
+                    .map(|k| format!("{k}={:.2}", features.get(*k).copied().unwrap_or(-1.0)))
+                    .collect::<Vec<_>>()
+                    .join(" ")
                 ),
                 e => e.to_json(),
             })
             .collect();
-        return Err(format!("triangle→rectangle failed: {:?} {log:?}", sim.shape()));
+        return Err(format!(
+            "triangle→rectangle failed: {:?} {log:?}",
+            sim.shape()
+        ));
     }
     // inward push at the top-right corner, then pushes toward the top-left from the bottom-right corner
     let diagonal = matches!(v.aim, Aim::Diagonal);
     sim.nudge_when(
         |pos| near(pos, [a, b], 0.01),
-        move |pos| if diagonal { [-1.0, -1.0] } else { [-pos[0], -pos[1]] },
+        move |pos| {
+            if diagonal {
+                [-1.0, -1.0]
+            } else {
+                [-pos[0], -pos[1]]
+            }
+        },
         v.amp,
         v.dur,
     )?;
@@ -204,7 +239,13 @@ fn seed_round_trip(v: &Variation) -> Result<(), String> {
         }
         sim.nudge_when(
             |pos| near(pos, [a, -b], 0.01),
-            move |pos| if diagonal { [-1.0, 1.0] } else { [-a - pos[0], b - pos[1]] },
+            move |pos| {
+                if diagonal {
+                    [-1.0, 1.0]
+                } else {
+                    [-a - pos[0], b - pos[1]]
+                }
+            },
             v.amp,
             v.dur,
         )?;
@@ -226,7 +267,11 @@ fn seed_round_trip(v: &Variation) -> Result<(), String> {
 }
 
 fn widen(v: &Variation) -> Result<(), String> {
-    let p = Params { width: v.w, height: v.h, ..Params::default() };
+    let p = Params {
+        width: v.w,
+        height: v.h,
+        ..Params::default()
+    };
     let (a, b) = (v.w / 2.0, v.h / 2.0);
     // pull at the middle of the side, or 40% of the way toward a corner
     let z = (v.u - 0.5) * 2.0 * b;
@@ -245,22 +290,48 @@ fn widen(v: &Variation) -> Result<(), String> {
     sim.idle_until(sim.t + 3.0);
     let ev = sim.finish();
     match ev.last() {
-        Some(Event::Final { shape: Shape::Rectangle, width, .. }) if *width > v.w + 0.01 => Ok(()),
+        Some(Event::Final {
+            shape: Shape::Rectangle,
+            width,
+            ..
+        }) if *width > v.w + 0.01 => Ok(()),
         other => Err(format!("not widened: {other:?}")),
     }
 }
 
 fn variations(full: bool) -> Vec<Variation> {
     let mut out = Vec::new();
-    let rates: &[f64] = if full { &[25.0, 50.0, 100.0, 333.0, 1000.0] } else { &[50.0, 200.0] };
-    let amps: &[f64] = if full { &[5.0, 8.0, 15.0, 30.0] } else { &[6.0, 25.0] };
-    let durs: &[f64] = if full { &[0.2, 0.4, 0.7, 1.0] } else { &[0.25, 0.9] };
+    let rates: &[f64] = if full {
+        &[25.0, 50.0, 100.0, 333.0, 1000.0]
+    } else {
+        &[50.0, 200.0]
+    };
+    let amps: &[f64] = if full {
+        &[5.0, 8.0, 15.0, 30.0]
+    } else {
+        &[6.0, 25.0]
+    };
+    let durs: &[f64] = if full {
+        &[0.2, 0.4, 0.7, 1.0]
+    } else {
+        &[0.25, 0.9]
+    };
     let sizes: &[(f64, f64)] = if full {
-        &[(0.30, 0.20), (0.20, 0.20), (0.40, 0.20), (0.50, 0.30), (0.25, 0.35)]
+        &[
+            (0.30, 0.20),
+            (0.20, 0.20),
+            (0.40, 0.20),
+            (0.50, 0.30),
+            (0.25, 0.35),
+        ]
     } else {
         &[(0.30, 0.20), (0.40, 0.25)]
     };
-    let aims: &[Aim] = if full { &[Aim::TowardTopRight, Aim::Diagonal, Aim::HypNormal] } else { &[Aim::TowardTopRight] };
+    let aims: &[Aim] = if full {
+        &[Aim::TowardTopRight, Aim::Diagonal, Aim::HypNormal]
+    } else {
+        &[Aim::TowardTopRight]
+    };
     let us: &[f64] = if full { &[0.3, 0.5, 0.7] } else { &[0.5] };
     let mut i = 0;
     for &rate in rates {
@@ -270,7 +341,17 @@ fn variations(full: bool) -> Vec<Variation> {
                     for &aim in aims {
                         for &u in us {
                             i += 1;
-                            out.push(Variation { rate, amp, dur, w, h, aim, u, per_lap: i % 2 == 0, profile: (i / 2 % 3) as u8 });
+                            out.push(Variation {
+                                rate,
+                                amp,
+                                dur,
+                                w,
+                                h,
+                                aim,
+                                u,
+                                per_lap: i % 2 == 0,
+                                profile: (i / 2 % 3) as u8,
+                            });
                         }
                     }
                 }
@@ -298,7 +379,12 @@ fn sweep(full: bool) {
     for f in fails.iter() {
         println!("{f}");
     }
-    assert!(fails.is_empty(), "{} of {} variations failed", fails.len(), 2 * vs.len());
+    assert!(
+        fails.is_empty(),
+        "{} of {} variations failed",
+        fails.len(),
+        2 * vs.len()
+    );
 }
 
 #[test]
@@ -316,7 +402,11 @@ fn full_sweep() {
 /// slow drift: no nudge, no change.
 #[test]
 fn noisy_steady_runs_change_nothing() {
-    for (shape, rate) in [(Shape::Triangle, 1000.0), (Shape::Rectangle, 50.0), (Shape::Cross, 200.0)] {
+    for (shape, rate) in [
+        (Shape::Triangle, 1000.0),
+        (Shape::Rectangle, 50.0),
+        (Shape::Cross, 200.0),
+    ] {
         let p = Params::default();
         let mut sim = Sim::new(shape, p, rate);
         // a small deterministic generator (xorshift) for the noise
@@ -334,8 +424,14 @@ fn noisy_steady_runs_change_nothing() {
             sim.step(f);
         }
         let ev = sim.finish();
-        let n = ev.iter().filter(|e| matches!(e, Event::Nudge { .. })).count();
-        let ch = ev.iter().filter(|e| matches!(e, Event::Shape { .. } | Event::Param { .. })).count();
+        let n = ev
+            .iter()
+            .filter(|e| matches!(e, Event::Nudge { .. }))
+            .count();
+        let ch = ev
+            .iter()
+            .filter(|e| matches!(e, Event::Shape { .. } | Event::Param { .. }))
+            .count();
         assert_eq!((n, ch), (0, 0), "{shape} at {rate} Hz");
     }
 }

@@ -17,7 +17,12 @@ struct Pulse {
 
 fn pulse_toward(tc: f64, from: [f64; 2], to: [f64; 2], amp: f64) -> Pulse {
     let d = [to[0] - from[0], to[1] - from[1]];
-    Pulse { tc, dur: 0.4, amp, dir: d }
+    Pulse {
+        tc,
+        dur: 0.4,
+        amp,
+        dir: d,
+    }
 }
 
 /// Writes the stream as JSON text at `rate` Hz with a small deterministic ripple.
@@ -45,12 +50,25 @@ fn stream(pulses: &[Pulse], t_end: f64, rate: f64) -> String {
 fn run(shape: Shape, params: Params, text: &str) -> Vec<Event> {
     let (items, bad): (Vec<Item>, _) = parse_all(text);
     assert!(bad.is_empty());
-    run_items(shape, params, &Config::default_config(), RunOptions::default(), &items, 0).unwrap()
+    run_items(
+        shape,
+        params,
+        &Config::default_config(),
+        RunOptions::default(),
+        &items,
+        0,
+    )
+    .unwrap()
 }
 
 fn final_of(ev: &[Event]) -> (Shape, f64, f64) {
     match ev.last() {
-        Some(Event::Final { shape, width, height, .. }) => (*shape, *width, *height),
+        Some(Event::Final {
+            shape,
+            width,
+            height,
+            ..
+        }) => (*shape, *width, *height),
         other => panic!("no final event: {other:?}"),
     }
 }
@@ -76,7 +94,11 @@ const W: f64 = 0.30;
 const H: f64 = 0.20;
 
 fn p() -> Params {
-    Params { width: W, height: H, ..Params::default() }
+    Params {
+        width: W,
+        height: H,
+        ..Params::default()
+    }
 }
 
 /// Robot position on the triangle's hypotenuse at time t (before any change).
@@ -95,7 +117,12 @@ fn triangle_to_rectangle_by_outward_pulls_on_the_hypotenuse() {
             pulse_toward(5.4, on_hyp(5.4), [W / 2.0, H / 2.0], 12.0),
         ];
         let ev = run(Shape::Triangle, p(), &stream(&pulses, 10.0, rate));
-        assert_eq!(shape_changes(&ev), vec![(Shape::Triangle, Shape::Rectangle)], "rate {rate}\n{}", dump(&ev));
+        assert_eq!(
+            shape_changes(&ev),
+            vec![(Shape::Triangle, Shape::Rectangle)],
+            "rate {rate}\n{}",
+            dump(&ev)
+        );
         assert_eq!(final_of(&ev).0, Shape::Rectangle);
     }
 }
@@ -104,11 +131,30 @@ fn triangle_to_rectangle_by_outward_pulls_on_the_hypotenuse() {
 fn triangle_to_rectangle_one_pull_per_lap() {
     let lap = (W + H + (W * W + H * H).sqrt()) / 0.1;
     let pulses = vec![
-        Pulse { tc: 4.6, dur: 0.5, amp: 20.0, dir: [1.0, 1.0] },
-        Pulse { tc: 4.6 + lap, dur: 0.5, amp: 20.0, dir: [1.0, 1.0] },
+        Pulse {
+            tc: 4.6,
+            dur: 0.5,
+            amp: 20.0,
+            dir: [1.0, 1.0],
+        },
+        Pulse {
+            tc: 4.6 + lap,
+            dur: 0.5,
+            amp: 20.0,
+            dir: [1.0, 1.0],
+        },
     ];
-    let ev = run(Shape::Triangle, p(), &stream(&pulses, 4.6 + lap + 3.0, 100.0));
-    assert_eq!(shape_changes(&ev), vec![(Shape::Triangle, Shape::Rectangle)], "{}", dump(&ev));
+    let ev = run(
+        Shape::Triangle,
+        p(),
+        &stream(&pulses, 4.6 + lap + 3.0, 100.0),
+    );
+    assert_eq!(
+        shape_changes(&ev),
+        vec![(Shape::Triangle, Shape::Rectangle)],
+        "{}",
+        dump(&ev)
+    );
 }
 
 #[test]
@@ -121,15 +167,30 @@ fn rectangle_to_triangle_by_corner_pushes() {
     ];
     let ev = run(Shape::Rectangle, p(), &stream(&pulses, 26.0, 100.0));
     let ch = shape_changes(&ev);
-    assert_eq!(ch, vec![(Shape::Rectangle, Shape::Triangle)], "{}", dump(&ev));
+    assert_eq!(
+        ch,
+        vec![(Shape::Rectangle, Shape::Triangle)],
+        "{}",
+        dump(&ev)
+    );
 }
 
 #[test]
 fn alternate_outward_pulls_widen_a_rectangle() {
     // right side middle at t = 4 s, left side middle at t = 9 s (lap 10 s)
     let pulses = vec![
-        Pulse { tc: 4.0, dur: 0.4, amp: 15.0, dir: [1.0, 0.0] },
-        Pulse { tc: 9.0, dur: 0.4, amp: 15.0, dir: [-1.0, 0.0] },
+        Pulse {
+            tc: 4.0,
+            dur: 0.4,
+            amp: 15.0,
+            dir: [1.0, 0.0],
+        },
+        Pulse {
+            tc: 9.0,
+            dur: 0.4,
+            amp: 15.0,
+            dir: [-1.0, 0.0],
+        },
     ];
     let ev = run(Shape::Rectangle, p(), &stream(&pulses, 12.0, 100.0));
     let (shape, w, h) = final_of(&ev);
@@ -143,5 +204,8 @@ fn alternate_outward_pulls_widen_a_rectangle() {
 fn steady_run_without_nudges_changes_nothing() {
     let ev = run(Shape::Triangle, p(), &stream(&[], 60.0, 200.0));
     assert_eq!(final_of(&ev), (Shape::Triangle, W, H));
-    assert!(ev.iter().all(|e| !matches!(e, Event::Nudge { .. } | Event::Shape { .. } | Event::Param { .. })));
+    assert!(ev.iter().all(|e| !matches!(
+        e,
+        Event::Nudge { .. } | Event::Shape { .. } | Event::Param { .. }
+    )));
 }

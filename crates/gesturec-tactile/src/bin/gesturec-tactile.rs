@@ -4,7 +4,10 @@ use clap::Parser;
 use std::process::ExitCode;
 
 #[derive(Parser, Debug)]
-#[command(name = "gesturec-tactile", about = "Tactile nudges: multi-agent interpretation of force impulses")]
+#[command(
+    name = "gesturec-tactile",
+    about = "Tactile nudges: multi-agent interpretation of force impulses"
+)]
 struct Cli {
     #[command(subcommand)]
     command: gesturec_tactile::cli::Command,
