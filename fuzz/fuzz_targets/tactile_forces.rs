@@ -23,7 +23,8 @@ fn finite_only(v: &Value) -> bool {
 fuzz_target!(|data: &[u8]| {
     static CONFIG: OnceLock<Config> = OnceLock::new();
     let config = CONFIG.get_or_init(Config::default_config);
-    let opts = RunOptions { trace: Some(0.05) };
+    // traces are left out for speed (they only repeat the confidences)
+    let opts = RunOptions { trace: None };
     let mut s = Session::new(Shape::Rectangle, Params::default(), config, opts).expect("bundled config");
     let mut r = Reader::new();
     let mut events = Vec::new();

@@ -21,6 +21,9 @@ pub const DEFAULT_MAX_FILE_BYTES: u64 = 4 * 1024 * 1024;
 pub const DEFAULT_MAX_LINE_BYTES: usize = 1024 * 1024;
 
 fn label(p: &Path) -> String {
+    if p == Path::new("/dev/stdin") {
+        return "standard input".into();
+    }
     p.display().to_string()
 }
 

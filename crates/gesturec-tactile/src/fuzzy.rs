@@ -155,64 +155,82 @@ fn syntax(column: usize, message: String) -> ExprError {
 /// Tokens with their 1-based character column.
 fn lex(s: &str) -> Result<Vec<(Tok, usize)>, ExprError> {
     let mut out = Vec::new();
-    let chars: Vec<char> = s.chars().collect();
-    let mut i = 0;
-    while i < chars.len() {
-        let c = chars[i];
-        let col = i + 1;
-        if c.is_whitespace() {
-            i += 1;
-        } else if c == '&' || c == '|' {
-            out.push((if c == '&' { Tok::And } else { Tok::Or }, col));
-            i += 1;
-            if i < chars.len() && chars[i] == c {
-                i += 1;
+    let mut it = s.char_indices().peekable();
+    let mut col = 0;
+    // advances while `keep` holds; returns the end byte offset
+    let run = |it: &mut std::iter::Peekable<std::str::CharIndices>,
+               col: &mut usize,
+               keep: fn(char) -> bool| {
+        while let Some(&(_, c)) = it.peek() {
+            if !keep(c) {
+                break;
             }
-        } else if c == '!' || c == '~' {
-            out.push((Tok::Not, col));
-            i += 1;
-        } else if c == '(' {
-            out.push((Tok::LParen, col));
-            i += 1;
-        } else if c == ')' {
-            out.push((Tok::RParen, col));
-            i += 1;
-        } else if c.is_ascii_digit() || c == '.' {
-            let st = i;
-            while i < chars.len() && (chars[i].is_ascii_digit() || chars[i] == '.') {
-                i += 1;
+            it.next();
+            *col += 1;
+        }
+        it.peek().map_or(s.len(), |&(i, _)| i)
+    };
+    while let Some((st, c)) = it.next() {
+        col += 1;
+        let at = col;
+        match c {
+            c if c.is_whitespace() => {}
+            '&' | '|' => {
+                out.push((if c == '&' { Tok::And } else { Tok::Or }, at));
+                if it.peek().map(|x| x.1) == Some(c) {
+                    it.next();
+                    col += 1;
+                }
             }
-            let text: String = chars[st..i].iter().collect();
-            let v: f64 = text
-                .parse()
-                .map_err(|_| syntax(col, format!("bad number '{text}'")))?;
-            if !(0.0..=1.0).contains(&v) {
+            '!' | '~' => out.push((Tok::Not, at)),
+            '(' => out.push((Tok::LParen, at)),
+            ')' => out.push((Tok::RParen, at)),
+            c if c.is_ascii_digit() || c == '.' => {
+                let end = run(&mut it, &mut col, |c| c.is_ascii_digit() || c == '.');
+                let text = &s[st..end];
+                let v: f64 = text
+                    .parse()
+                    .map_err(|_| syntax(at, format!("bad number '{text}'")))?;
+                if !(0.0..=1.0).contains(&v) {
+                    return Err(syntax(
+                        at,
+                        format!("constant {v} is not a membership value in [0,1]"),
+                    ));
+                }
+                out.push((Tok::Num(v), at));
+            }
+            c if c.is_ascii_alphabetic() || c == '_' || c == '-' => {
+                let end = run(&mut it, &mut col, |c| {
+                    c.is_ascii_alphanumeric() || c == '_' || c == '-'
+                });
+                let word = &s[st..end];
+                let tok = if word.eq_ignore_ascii_case("and") {
+                    Tok::And
+                } else if word.eq_ignore_ascii_case("or") {
+                    Tok::Or
+                } else if word.eq_ignore_ascii_case("not") {
+                    Tok::Not
+                } else {
+                    Tok::Name(
+                        word.chars()
+                            .map(|c| {
+                                if c == '-' {
+                                    '_'
+                                } else {
+                                    c.to_ascii_lowercase()
+                                }
+                            })
+                            .collect(),
+                    )
+                };
+                out.push((tok, at));
+            }
+            c => {
                 return Err(syntax(
-                    col,
-                    format!("constant {v} is not a membership value in [0,1]"),
-                ));
+                    at,
+                    format!("unexpected character '{}'", c.escape_debug()),
+                ))
             }
-            out.push((Tok::Num(v), col));
-        } else if c.is_ascii_alphabetic() || c == '_' || c == '-' {
-            let st = i;
-            while i < chars.len()
-                && (chars[i].is_ascii_alphanumeric() || chars[i] == '_' || chars[i] == '-')
-            {
-                i += 1;
-            }
-            let word: String = chars[st..i].iter().collect();
-            let word = word.replace('-', "_");
-            match word.to_ascii_uppercase().as_str() {
-                "AND" => out.push((Tok::And, col)),
-                "OR" => out.push((Tok::Or, col)),
-                "NOT" => out.push((Tok::Not, col)),
-                _ => out.push((Tok::Name(word.to_ascii_lowercase()), col)),
-            }
-        } else {
-            return Err(syntax(
-                col,
-                format!("unexpected character '{}'", c.escape_debug()),
-            ));
         }
     }
     Ok(out)
@@ -271,8 +289,16 @@ impl Parser {
     }
     fn unary(&mut self, depth: usize) -> Result<Expr, ExprError> {
         let col = self.col();
-        let tok = self.toks.get(self.pos).map(|t| t.0.clone());
-        match tok {
+        let leaf = match self.peek() {
+            Some(Tok::Name(n)) => Some(Expr::Var(n.clone())),
+            Some(Tok::Num(v)) => Some(Expr::Const(*v)),
+            _ => None,
+        };
+        if let Some(e) = leaf {
+            self.pos += 1;
+            return Ok(e);
+        }
+        match self.peek() {
             Some(Tok::Not) => {
                 let d = self.deeper(depth)?;
                 self.pos += 1;
@@ -292,20 +318,9 @@ impl Parser {
                     ))
                 }
             }
-            Some(Tok::Name(n)) => {
-                self.pos += 1;
-                Ok(Expr::Var(n))
-            }
-            Some(Tok::Num(v)) => {
-                self.pos += 1;
-                Ok(Expr::Const(v))
-            }
             Some(t) => Err(syntax(
                 col,
-                format!(
-                    "expected a name, a constant, '!' or '(', found {}",
-                    show(&t)
-                ),
+                format!("expected a name, a constant, '!' or '(', found {}", show(t)),
             )),
             None => Err(syntax(col, "expression ends too early".into())),
         }

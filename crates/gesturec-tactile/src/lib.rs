@@ -1,13 +1,16 @@
-//! Tactile nudges (issue 5): a multi-agent interpretation of force impulses
+//! Tactile nudges: a multi-agent interpretation of force impulses
 //! ("nudges") on a robot's end effector that reshape its running periodic
 //! trajectory, after Voyles & Khosla, "Tactile gestures for human/robot
 //! interaction". See docs/tactile.md.
 //!
 //! Stages: [`forces`] (input) → [`recognise`] + [`features`] (gesture
-//! recognisers) → [`agents`] (interpretation agents: [`fuzzy`] models feeding
-//! a [`neuron`]; [`contact`]; [`confusion`]) on a [`blackboard`] →
+//! recognisers) → [`agents`] (interpretation agents: [`fuzzy`] models
+//! feeding a [`neuron`]; [`contact`]; [`confusion`]) on a [`blackboard`] →
 //! [`trajectory`] changes; [`engine`] runs them, [`operator`] simulates a
-//! person nudging, [`eval`] measures, [`cli`] is the command line.
+//! person nudging, [`eval`] measures, [`cli`] is the command line. Below
+//! them: [`nudge`] (the sample, nudge and contact-filter types the stages
+//! hand each other), [`diag`] (coded, located rejections and strict JSON)
+//! and [`files`] (capped reads, same-file refusal, atomic outputs).
 //!
 //! Takes: a running trajectory and a force stream. Gives: events (nudges,
 //! shape and parameter changes, the final trajectory). Must never: panic on

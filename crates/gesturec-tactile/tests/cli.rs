@@ -342,3 +342,81 @@ fn eval_smoke() {
     // loose bound: a handful of trials, most end right
     assert!(r["correct"].as_u64().unwrap() >= 4, "{r}");
 }
+
+#[test]
+fn events_before_a_fatal_line_are_kept_and_a_failed_output_is_not_written() {
+    // a nudge, then a line over the cap: the nudge's event is already out
+    let mut text = tri_pulls();
+    text.push_str(&format!(
+        "{{\"t\":9.5,\"f\":[0,0,0],\"pad\":\"{}\"}}\n",
+        "x".repeat(500)
+    ));
+    let p = tmp("fatal.jsonl");
+    std::fs::write(&p, &text).unwrap();
+    let out = bin()
+        .args(TRI)
+        .arg(&p)
+        .args(["--max-line-bytes", "200"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let kinds: Vec<String> = events(&out)
+        .iter()
+        .map(|e| e["event"].as_str().unwrap().to_string())
+        .collect();
+    assert_eq!(
+        kinds,
+        ["nudge", "nudge", "shape"],
+        "events produced before the bad line survive"
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains(":902: error[T0204]"));
+    // with -o, the old file stays as it was and no temporary file is left
+    let o = tmp("kept.jsonl");
+    std::fs::write(&o, "previous results\n").unwrap();
+    let out = bin()
+        .args(TRI)
+        .arg(&p)
+        .args(["--max-line-bytes", "200", "-o"])
+        .arg(&o)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(std::fs::read_to_string(&o).unwrap(), "previous results\n");
+    let dir = o.parent().unwrap();
+    assert!(std::fs::read_dir(dir).unwrap().all(|e| !e
+        .unwrap()
+        .file_name()
+        .to_string_lossy()
+        .contains(".tmp-")));
+    // the same run without the cap problem replaces it whole
+    let out = bin()
+        .args(TRI)
+        .arg(&p)
+        .args(["-o"])
+        .arg(&o)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    assert!(std::fs::read_to_string(&o)
+        .unwrap()
+        .contains("\"event\":\"final\""));
+}
+
+#[test]
+fn an_output_that_is_an_input_is_refused_before_writing() {
+    let p = tmp("self.jsonl");
+    std::fs::write(&p, tri_pulls()).unwrap();
+    let before = std::fs::read(&p).unwrap();
+    // through standard input redirected from the output file
+    let out = bin()
+        .args(TRI)
+        .arg("-")
+        .arg("-o")
+        .arg(&p)
+        .stdin(std::fs::File::open(&p).unwrap())
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("error[T0004]"));
+    assert_eq!(std::fs::read(&p).unwrap(), before);
+}

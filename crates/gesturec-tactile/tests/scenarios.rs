@@ -1,4 +1,4 @@
-//! "Done when" scenarios of issue 5 on hand-crafted force streams (written
+//! The acceptance scenarios of docs/tactile.md ("Tests") on hand-crafted force streams (written
 //! here from the contract's geometry, independently of the crate's simulated
 //! operator): half-sine impulses placed by computing where the robot is.
 
