@@ -9,7 +9,6 @@ use gesturec_tactile::forces::Reader;
 use gesturec_tactile::trajectory::{Params, Shape};
 use libfuzzer_sys::fuzz_target;
 use serde_json::Value;
-use std::sync::OnceLock;
 
 fn finite_only(v: &Value) -> bool {
     match v {
@@ -20,12 +19,16 @@ fn finite_only(v: &Value) -> bool {
     }
 }
 
+thread_local! {
+    /// A fresh session with the bundled agents, cloned for every input
+    /// (building the agents costs more than running a short stream).
+    /// Traces are left out for speed: they only repeat the confidences.
+    static FRESH: Session = Session::new(Shape::Rectangle, Params::default(), &Config::default_config(), RunOptions { trace: None })
+        .expect("bundled config");
+}
+
 fuzz_target!(|data: &[u8]| {
-    static CONFIG: OnceLock<Config> = OnceLock::new();
-    let config = CONFIG.get_or_init(Config::default_config);
-    // traces are left out for speed (they only repeat the confidences)
-    let opts = RunOptions { trace: None };
-    let mut s = Session::new(Shape::Rectangle, Params::default(), config, opts).expect("bundled config");
+    let mut s = FRESH.with(Session::clone);
     let mut r = Reader::new();
     let mut events = Vec::new();
     for (i, line) in data.split(|&b| b == b'\n').enumerate() {

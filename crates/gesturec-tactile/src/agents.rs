@@ -246,8 +246,11 @@ pub trait Agent {
     fn confidence(&self) -> Option<f64> {
         None
     }
+    /// A copy in the same state (for snapshots of a running network).
+    fn clone_agent(&self) -> Box<dyn Agent>;
 }
 
+#[derive(Clone)]
 struct Term {
     expr: Expr,
     weight: f64,
@@ -257,6 +260,7 @@ struct Term {
 }
 
 /// An interpretation agent: fuzzy model + neuron + action.
+#[derive(Clone)]
 pub struct InterpretationAgent {
     name: String,
     group: String,
@@ -483,6 +487,9 @@ impl Agent for InterpretationAgent {
     fn confidence(&self) -> Option<f64> {
         Some(self.neuron.confidence())
     }
+    fn clone_agent(&self) -> Box<dyn Agent> {
+        Box::new(self.clone())
+    }
 }
 
 impl Agent for ConfusionAgent {
@@ -492,8 +499,8 @@ impl Agent for ConfusionAgent {
     fn step(&mut self, t: f64, _nudge: Option<&Nudge>, board: &mut Blackboard) {
         ConfusionAgent::step(self, t, board)
     }
-    fn confidence(&self) -> Option<f64> {
-        None
+    fn clone_agent(&self) -> Box<dyn Agent> {
+        Box::new(self.clone())
     }
 }
 
@@ -503,6 +510,9 @@ impl Agent for ContactAgent {
     }
     fn step(&mut self, _t: f64, _nudge: Option<&Nudge>, board: &mut Blackboard) {
         ContactAgent::step(self, board)
+    }
+    fn clone_agent(&self) -> Box<dyn Agent> {
+        Box::new(self.clone())
     }
 }
 
@@ -539,6 +549,16 @@ pub struct Decision {
 pub struct Network {
     agents: Vec<Box<dyn Agent>>,
     pub board: Blackboard,
+}
+
+/// A snapshot: every agent in its current state, and the blackboard.
+impl Clone for Network {
+    fn clone(&self) -> Network {
+        Network {
+            agents: self.agents.iter().map(|a| a.clone_agent()).collect(),
+            board: self.board.clone(),
+        }
+    }
 }
 
 impl Network {

@@ -101,6 +101,9 @@ pub struct RunOptions {
     pub trace: Option<f64>,
 }
 
+/// A running session; cloning it snapshots the robot, the recogniser and
+/// every agent, and both copies then run on independently.
+#[derive(Clone)]
 pub struct Session {
     robot: Robot,
     recogniser: Recogniser,

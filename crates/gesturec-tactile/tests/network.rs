@@ -317,3 +317,32 @@ fn contact_filters_task_impulses() {
         other => panic!("{other:?}"),
     }
 }
+
+#[test]
+fn a_cloned_session_runs_on_exactly_like_the_original() {
+    let items = tri_to_rect();
+    let (head, tail) = items.split_at(450); // mid-way, between the two pulls
+    let mut a = Session::new(
+        Shape::Triangle,
+        p(),
+        &Config::default_config(),
+        RunOptions { trace: Some(0.5) },
+    )
+    .unwrap();
+    let mut ev = Vec::new();
+    for i in head {
+        a.push_item(i, &mut ev);
+    }
+    assert!(
+        ev.iter().any(|e| matches!(e, Event::Nudge { .. })),
+        "the first pull is in the head"
+    );
+    let b = a.clone();
+    let json = |evs: Vec<Event>| evs.iter().map(Event::to_json).collect::<Vec<_>>();
+    let (ea, eb) = (json(run_session(a, tail)), json(run_session(b, tail)));
+    assert_eq!(ea, eb);
+    assert!(
+        ea.iter().any(|e| e.contains("\"to\":\"rectangle\"")),
+        "{ea:?}"
+    );
+}
