@@ -362,8 +362,8 @@ fn run_tactile(a: TactileArgs) -> Result<(), Diagnostic> {
 }
 
 fn run_eval(a: TactileEvalArgs) -> Result<(), Diagnostic> {
-    if !(a.steady_seconds.is_finite() && a.steady_seconds >= 0.0) {
-        return Err(usage("--steady-seconds must be >= 0"));
+    if !(a.steady_seconds.is_finite() && (0.0..=86_400.0).contains(&a.steady_seconds)) {
+        return Err(usage("--steady-seconds must be in [0, 86400]"));
     }
     if !(a.noise_scale.is_finite() && a.noise_scale >= 0.0) {
         return Err(usage("--noise-scale must be >= 0"));

@@ -358,7 +358,12 @@ impl Invalid {
     /// `line_offset` is added to the line (a stream line's number minus 1).
     pub fn locate_in(&self, text: &str, line_offset: usize) -> Diagnostic {
         let d = Diagnostic::new(self.code, format!("{}: {}", self.path, self.message));
-        match locate(text, &self.path) {
+        // a value left to its default is not in the text: point at the
+        // nearest enclosing value that is
+        let found = (0..=self.path.0.len())
+            .rev()
+            .find_map(|n| locate(text, &JsonPath(self.path.0[..n].to_vec())));
+        match found {
             Some((l, c)) => d.at(l + line_offset, Some(c)),
             None => d.at(line_offset.max(1), None),
         }
@@ -561,6 +566,17 @@ mod tests {
         let p = JsonPath::default().key("agents").index(0).key("s");
         assert_eq!(locate(text, &p), Some((3, 24)));
         assert_eq!(locate(text, &JsonPath::default().key("nope")), None);
+        let inv = Invalid::new(
+            Code::BadValue,
+            &JsonPath::default().key("agents").index(1).key("absent"),
+            "x",
+        );
+        let d = inv.locate_in(text, 0);
+        assert_eq!(
+            (d.line, d.column),
+            (Some(4), Some(5)),
+            "the enclosing agent"
+        );
         assert_eq!(
             locate(text, &JsonPath::default().key("agents").index(5)),
             None

@@ -158,7 +158,10 @@ impl Output {
         let err = |e: io::Error| {
             Diagnostic::new(Code::Write, format!("cannot write: {e}")).in_file(&name)
         };
-        let special = std::fs::metadata(dest).is_ok_and(|m| !m.is_file() && !m.is_dir());
+        if dest.is_dir() {
+            return Err(err(io::Error::other("it is a directory")));
+        }
+        let special = std::fs::metadata(dest).is_ok_and(|m| !m.is_file());
         let sink = if special {
             Sink::Direct {
                 w: BufWriter::new(
