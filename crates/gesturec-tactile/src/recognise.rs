@@ -11,12 +11,11 @@
 //! Must never: interpret a nudge, change the trajectory, or depend on the
 //! sample rate (all thresholds are in newtons and seconds).
 
-use crate::contact::ContactFilter;
+use crate::diag::{num, Code, Invalid, JsonPath};
 use crate::features::{self, FeatureConfig, Impulse, Situation};
-use crate::forces::Sample;
+use crate::nudge::{ContactFilter, Nudge, Sample};
 use crate::trajectory::{norm, Path, Pose, V2};
 use serde::{Deserialize, Serialize};
-use std::collections::BTreeMap;
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(default)]
@@ -29,8 +28,8 @@ pub struct RecogniserConfig {
     pub min_duration: f64,
     /// Impulses whose peak stays under this are ignored (N).
     pub min_peak: f64,
-    /// A push lasting longer than this (s) is no gesture but a steady load:
-    /// it is dropped and absorbed into the baseline.
+    /// A push lasting longer than this (s, > 0) is no gesture but a steady
+    /// load: it is dropped and absorbed into the baseline.
     pub max_duration: f64,
     /// Time constant of the first-order smoothing of the force (s).
     pub smoothing: f64,
@@ -38,6 +37,63 @@ pub struct RecogniserConfig {
     /// impulse is under way (sensor offset and drift); 0 turns it off.
     pub baseline_tau: f64,
     pub features: FeatureConfig,
+}
+
+impl RecogniserConfig {
+    /// Checks the settings make a recogniser that opens and closes impulses
+    /// (`path` locates the settings in their document).
+    pub fn validate(&self, path: &JsonPath) -> Result<(), Invalid> {
+        let check = |key: &str, v: f64, lo: f64, hi: f64, what: &str| {
+            if v.is_finite() && v >= lo && v <= hi {
+                Ok(())
+            } else {
+                Err(Invalid::new(
+                    Code::BadValue,
+                    &path.clone().key(key),
+                    format!("{key} is {}; it must be {what}", num(v)),
+                ))
+            }
+        };
+        check(
+            "on_threshold",
+            self.on_threshold,
+            f64::MIN_POSITIVE,
+            1e5,
+            "in (0, 100000] N",
+        )?;
+        check(
+            "off_threshold",
+            self.off_threshold,
+            0.0,
+            self.on_threshold,
+            "in [0, on_threshold] N, or an impulse never ends",
+        )?;
+        check("min_duration", self.min_duration, 0.0, 60.0, "in [0, 60] s")?;
+        check("min_peak", self.min_peak, 0.0, 1e5, "in [0, 100000] N")?;
+        check(
+            "max_duration",
+            self.max_duration,
+            f64::MIN_POSITIVE,
+            3600.0,
+            "in (0, 3600] s: a push longer than this becomes the baseline",
+        )?;
+        if self.max_duration <= self.min_duration {
+            return Err(Invalid::new(
+                Code::BadValue,
+                &path.clone().key("max_duration"),
+                "max_duration must exceed min_duration",
+            ));
+        }
+        check("smoothing", self.smoothing, 0.0, 60.0, "in [0, 60] s")?;
+        check(
+            "baseline_tau",
+            self.baseline_tau,
+            0.0,
+            3600.0,
+            "in [0, 3600] s",
+        )?;
+        self.features.validate(&path.clone().key("features"))
+    }
 }
 
 impl Default for RecogniserConfig {
@@ -55,41 +111,93 @@ impl Default for RecogniserConfig {
     }
 }
 
-/// A recognised nudge ("gestural word").
-#[derive(Debug, Clone, Serialize)]
-pub struct Nudge {
-    pub t0: f64,
-    pub t1: f64,
-    /// Robot position at the impulse's centroid.
-    pub at: V2,
-    /// Mean in-plane force.
-    pub force: V2,
-    pub features: BTreeMap<String, f64>,
-}
-
-impl Nudge {
-    pub fn get(&self, name: &str) -> f64 {
-        self.features.get(name).copied().unwrap_or(0.0)
-    }
-}
-
 /// What the recogniser reports for a finished impulse.
 #[derive(Debug, Clone)]
 pub enum Outcome {
     Nudge(Nudge),
     /// Matched the named contact filter (a task-caused impulse).
-    Filtered { nudge: Nudge, filter: String },
+    Filtered {
+        nudge: Nudge,
+        filter: String,
+    },
     /// Too short or too weak to count as a gesture.
     Ignored,
 }
 
+/// Poses kept per impulse for the centroid lookup; beyond this the kept
+/// poses are thinned to every other one (an impulse's memory is bounded
+/// however long it lasts, even when time stops advancing).
+pub const MAX_POSES: usize = 8192;
+
+/// An impulse in progress, summarised as it goes (no per-sample growth
+/// beyond [`MAX_POSES`]).
 #[derive(Debug, Clone)]
 struct Active {
     t0: f64,
     last_t: f64,
     peak: f64,
-    /// (t, force, |force|, pose)
-    samples: Vec<(f64, V2, f64, Pose)>,
+    /// The newest sample `(t, force, |force|)`: its weight (the interval to
+    /// the next sample) is known only when the next one arrives.
+    pending: (f64, V2, f64),
+    /// Time-weighted sums: force, weight, time × magnitude, magnitude.
+    sum: V2,
+    wsum: f64,
+    tc: f64,
+    msum: f64,
+    /// Poses of every `stride`-th sample.
+    poses: Vec<(f64, Pose)>,
+    stride: usize,
+    count: usize,
+}
+
+impl Active {
+    fn new(t: f64, f: V2, m: f64, pose: Pose) -> Active {
+        Active {
+            t0: t,
+            last_t: t,
+            peak: m,
+            pending: (t, f, m),
+            sum: [0.0, 0.0],
+            wsum: 0.0,
+            tc: 0.0,
+            msum: 0.0,
+            poses: vec![(t, pose)],
+            stride: 1,
+            count: 1,
+        }
+    }
+
+    /// Weighs the pending sample with the interval up to `next_t`.
+    fn settle(&mut self, next_t: f64) {
+        let (t, f, mag) = self.pending;
+        let w = (next_t - t).max(1e-6);
+        self.sum[0] += f[0] * w;
+        self.sum[1] += f[1] * w;
+        self.wsum += w;
+        self.tc += t * mag * w;
+        self.msum += mag * w;
+    }
+
+    fn add(&mut self, t: f64, f: V2, m: f64, pose: Pose) {
+        self.settle(t);
+        self.pending = (t, f, m);
+        self.last_t = t;
+        self.peak = self.peak.max(m);
+        if self.count.is_multiple_of(self.stride) {
+            if self.poses.len() >= MAX_POSES {
+                let mut i = 0;
+                self.poses.retain(|_| {
+                    i += 1;
+                    i % 2 == 1
+                });
+                self.stride *= 2;
+            }
+            if self.count.is_multiple_of(self.stride) {
+                self.poses.push((t, pose));
+            }
+        }
+        self.count += 1;
+    }
 }
 
 #[derive(Debug, Clone)]
@@ -154,12 +262,7 @@ impl Recogniser {
         match &mut self.active {
             None => {
                 if m >= self.config.on_threshold {
-                    self.active = Some(Active {
-                        t0: s.t,
-                        last_t: s.t,
-                        peak: m,
-                        samples: vec![(s.t, self.smooth, m, pose)],
-                    });
+                    self.active = Some(Active::new(s.t, self.smooth, m, pose));
                 }
                 None
             }
@@ -167,16 +270,14 @@ impl Recogniser {
                 if m < self.config.off_threshold {
                     a.last_t = s.t;
                     self.finish(path, filters)
-                } else if self.config.max_duration > 0.0 && s.t - a.t0 > self.config.max_duration {
+                } else if s.t - a.t0 > self.config.max_duration {
                     // a steady load, not a nudge: make it the new baseline
                     self.active = None;
                     self.baseline = s.f;
                     self.smooth = [0.0, 0.0];
                     Some(Outcome::Ignored)
                 } else {
-                    a.last_t = s.t;
-                    a.peak = a.peak.max(m);
-                    a.samples.push((s.t, self.smooth, m, pose));
+                    a.add(s.t, self.smooth, m, pose);
                     None
                 }
             }
@@ -198,29 +299,16 @@ impl Recogniser {
         if duration < self.config.min_duration || a.peak < self.config.min_peak {
             return Some(Outcome::Ignored);
         }
-        // time-weighted mean force (trapezoid-free: each sample weighs its interval)
-        let n = a.samples.len();
-        let mut sum = [0.0, 0.0];
-        let mut wsum = 0.0;
-        let mut tc = 0.0;
-        let mut msum = 0.0;
-        for i in 0..n {
-            let (t, f, mag, _) = a.samples[i];
-            let next_t = if i + 1 < n { a.samples[i + 1].0 } else { a.last_t };
-            let w = (next_t - t).max(1e-6);
-            sum[0] += f[0] * w;
-            sum[1] += f[1] * w;
-            wsum += w;
-            tc += t * mag * w;
-            msum += mag * w;
-        }
-        let force = [sum[0] / wsum, sum[1] / wsum];
-        let centroid = if msum > 0.0 { tc / msum } else { a.t0 };
+        // time-weighted mean force (each sample weighs the interval to the next)
+        let mut a = a;
+        a.settle(a.last_t);
+        let force = [a.sum[0] / a.wsum, a.sum[1] / a.wsum];
+        let centroid = if a.msum > 0.0 { a.tc / a.msum } else { a.t0 };
         let pose = a
-            .samples
+            .poses
             .iter()
             .min_by(|x, y| (x.0 - centroid).abs().total_cmp(&(y.0 - centroid).abs()))
-            .map(|x| x.3)
+            .map(|x| x.1)
             .unwrap_or_else(|| path.pose(0.0));
         let imp = Impulse {
             force,
@@ -301,12 +389,18 @@ mod tests {
             if (20.0..20.4).contains(&t) {
                 f[1] += 12.0 * (std::f64::consts::PI * (t - 20.0) / 0.4).sin();
             }
-            if let Some(Outcome::Nudge(n)) = r.push(&Sample { t, f }, path.pose(0.1 * t), &path, &[]) {
+            if let Some(Outcome::Nudge(n)) =
+                r.push(&Sample { t, f }, path.pose(0.1 * t), &path, &[])
+            {
                 nudges.push(n);
             }
         }
         assert_eq!(nudges.len(), 1);
-        assert!(nudges[0].force[0].abs() < 0.5, "offset removed: {:?}", nudges[0].force);
+        assert!(
+            nudges[0].force[0].abs() < 0.5,
+            "offset removed: {:?}",
+            nudges[0].force
+        );
     }
 
     #[test]
@@ -320,7 +414,9 @@ mod tests {
             if (20.0..20.4).contains(&t) {
                 f[0] += 12.0 * (std::f64::consts::PI * (t - 20.0) / 0.4).sin();
             }
-            if let Some(Outcome::Nudge(n)) = r.push(&Sample { t, f }, path.pose(0.1 * t), &path, &[]) {
+            if let Some(Outcome::Nudge(n)) =
+                r.push(&Sample { t, f }, path.pose(0.1 * t), &path, &[])
+            {
                 assert!(n.force[1].abs() < 1.0 && n.force[0] > 5.0, "{:?}", n.force);
                 nudges += 1;
             }
@@ -330,7 +426,72 @@ mod tests {
 
     #[test]
     fn weak_or_short_impulses_are_not_nudges() {
-        assert!(run(100.0, 3.5, 0.4).iter().all(|o| matches!(o, Outcome::Ignored)));
-        assert!(run(1000.0, 20.0, 0.03).iter().all(|o| matches!(o, Outcome::Ignored)));
+        assert!(run(100.0, 3.5, 0.4)
+            .iter()
+            .all(|o| matches!(o, Outcome::Ignored)));
+        assert!(run(1000.0, 20.0, 0.03)
+            .iter()
+            .all(|o| matches!(o, Outcome::Ignored)));
+    }
+
+    #[test]
+    fn an_impulse_that_never_ends_keeps_bounded_memory() {
+        let path = Path::new(Shape::Rectangle, Params::default());
+        let mut r = Recogniser::new(RecogniserConfig::default());
+        // a steady push whose timestamps stop advancing: never "longer than max_duration"
+        for i in 0..200_000 {
+            let t = if i < 10 { i as f64 * 0.01 } else { 0.1 };
+            assert!(r
+                .push(&Sample { t, f: [20.0, 0.0] }, path.pose(0.0), &path, &[])
+                .is_none());
+        }
+        let a = r.active.as_ref().expect("still in the impulse");
+        assert!(a.poses.len() <= MAX_POSES, "{} poses kept", a.poses.len());
+        assert_eq!(a.count, 200_000);
+        // when time moves on and the push ends, the impulse closes as usual
+        let o = r.push(
+            &Sample {
+                t: 0.2,
+                f: [0.0, 0.0],
+            },
+            path.pose(0.0),
+            &path,
+            &[],
+        );
+        assert!(matches!(o, Some(Outcome::Nudge(_))), "{o:?}");
+        assert!(!r.in_impulse());
+    }
+
+    #[test]
+    fn settings_that_never_close_an_impulse_are_rejected() {
+        let p = JsonPath::default().key("recogniser");
+        let ok = RecogniserConfig::default();
+        assert!(ok.validate(&p).is_ok());
+        for bad in [
+            RecogniserConfig {
+                off_threshold: -1.0,
+                ..ok.clone()
+            },
+            RecogniserConfig {
+                off_threshold: 5.0,
+                ..ok.clone()
+            },
+            RecogniserConfig {
+                max_duration: 0.0,
+                ..ok.clone()
+            },
+            RecogniserConfig {
+                on_threshold: f64::INFINITY,
+                ..ok.clone()
+            },
+            RecogniserConfig {
+                smoothing: f64::NAN,
+                ..ok.clone()
+            },
+        ] {
+            let e = bad.validate(&p).unwrap_err();
+            assert_eq!(e.code, Code::BadValue);
+            assert!(e.path.to_string().starts_with("recogniser."), "{}", e.path);
+        }
     }
 }
