@@ -128,8 +128,12 @@ pub struct Sensor {
     pub size_noise: f64,
     pub hand_dropout: f64,
     pub face_dropout: f64,
-    /// Probability that the hand tracker reports the face instead of the hand.
+    /// Probability that the hand tracker jumps to a wrong blob: half of these
+    /// outliers are the face, half anywhere in the image.
     pub outlier_rate: f64,
+    /// Probability that the face detector fires somewhere else (a random
+    /// place and size).
+    pub face_outlier_rate: f64,
     /// Frame rate and timing jitter (s), probability a frame is dropped.
     pub rate_hz: f64,
     pub jitter_s: f64,
@@ -150,6 +154,7 @@ impl Default for Sensor {
             hand_dropout: 0.05,
             face_dropout: 0.05,
             outlier_rate: 0.005,
+            face_outlier_rate: 0.0,
             rate_hz: 30.0,
             jitter_s: 0.004,
             frame_drop: 0.02,
@@ -171,6 +176,61 @@ pub struct Scenario {
     /// How long the user waits after circling before pointing (s); the
     /// robots' selection interval should fit in it.
     pub wait_after_circle: f64,
+    /// The user's motion.
+    pub user: UserModel,
+}
+
+/// How the user draws and points.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct UserModel {
+    /// Turns of the circle (uniform in this range).
+    pub turns: (f64, f64),
+    /// Half-axes of the curve in grid steps beyond the block's half-size
+    /// (uniform in +-this, independently per axis: eccentricity and size vary
+    /// while the curve still passes between the block and its neighbours).
+    pub axis_play: f64,
+    /// Probability of a pause mid-circle and (separately) mid-pointing.
+    pub hesitate: f64,
+}
+
+impl Default for UserModel {
+    fn default() -> Self {
+        UserModel {
+            turns: (0.94, 1.12),
+            axis_play: 0.0,
+            hesitate: 0.0,
+        }
+    }
+}
+
+impl UserModel {
+    /// The harder user of issue 16: 1 to 1.5 turns, sizes and eccentricities
+    /// that vary, pauses.
+    pub fn hard() -> Self {
+        UserModel {
+            turns: (1.0, 1.5),
+            axis_play: 0.2,
+            hesitate: 0.5,
+        }
+    }
+}
+
+impl Sensor {
+    /// The harder tracker of issue 16 (the noise and the frame rate are set
+    /// by the caller): 10 % dropped detections, 2 % outliers (hand to the face
+    /// or elsewhere; face elsewhere).
+    pub fn hard(noise_px: f64, rate_hz: f64, camera_height: f64) -> Self {
+        Sensor {
+            noise_px,
+            rate_hz,
+            camera_height,
+            hand_dropout: 0.10,
+            face_dropout: 0.10,
+            outlier_rate: 0.02,
+            face_outlier_rate: 0.02,
+            ..Sensor::default()
+        }
+    }
 }
 
 /// The ground truth of a synthesized arena.
@@ -261,9 +321,16 @@ pub fn synthesize(sc: &Scenario) -> (Arena, Truth) {
     let kr = rb - ra + 1;
     let kc = cb - ca + 1;
     let rc = lay.r0 + lay.dr * (ra + rb) as f64 / 2.0;
-    let hr = lay.dr * kr as f64 / 2.0;
+    let um = sc.user;
+    let play = um.axis_play.clamp(0.0, 0.45);
+    // With a single row the radial size is free (no neighbours behind or in front).
+    let hr = if lay.rows == 1 {
+        lay.dr * rng.range(0.5 - 2.0 * play, 0.5 + play).max(0.1)
+    } else {
+        lay.dr * (kr as f64 / 2.0 + rng.range(-play, play))
+    };
     let phic = ((ca + cb) as f64 / 2.0 - (lay.cols as f64 - 1.0) / 2.0) * lay.dphi;
-    let hphi = lay.dphi * kc as f64 / 2.0;
+    let hphi = lay.dphi * (kc as f64 / 2.0 + rng.range(-play, play));
     let p = exponent(kr, kc);
     // Hand-drawn wobble: a low-frequency radial perturbation, small against
     // the half spacing between robots.
@@ -293,7 +360,18 @@ pub fn synthesize(sc: &Scenario) -> (Arena, Truth) {
     let aim_hold = rng.range(0.0, 0.4);
     let tau0 = rng.range(0.0, TAU);
     let dir = if rng.chance(0.5) { 1.0 } else { -1.0 };
-    let turns = 1.0 + rng.range(-0.06, 0.12);
+    let turns = rng.range(um.turns.0, um.turns.1.max(um.turns.0));
+    // Hesitations: (progress where the pause begins, its duration).
+    let pause_c = if rng.chance(um.hesitate) {
+        (rng.range(0.3, 0.7), rng.range(0.2, 0.6))
+    } else {
+        (0.5, 0.0)
+    };
+    let pause_p = if rng.chance(um.hesitate) {
+        (rng.range(0.35, 0.65), rng.range(0.2, 0.5))
+    } else {
+        (0.5, 0.0)
+    };
     // Loop length at the hand, to set a natural drawing speed.
     let mut hand_len = 0.0;
     let mut prev = hand_on_line(curve(tau0), 0.0);
@@ -302,11 +380,11 @@ pub fn synthesize(sc: &Scenario) -> (Arena, Truth) {
         hand_len += norm(sub(h, prev));
         prev = h;
     }
-    let d_circle = (hand_len / rng.range(0.3, 0.5)).clamp(1.5, 3.5);
+    let d_circle = (turns * hand_len / rng.range(0.3, 0.5)).clamp(1.5, 5.0) + pause_c.1;
     let t_c0 = t_raise + d_raise + aim_hold;
     let t_c1 = t_c0 + d_circle;
     let t_p0 = t_c1 + sc.wait_after_circle + rng.range(0.0, 0.4);
-    let d_point = rng.range(0.5, 0.8);
+    let d_point = rng.range(0.5, 0.8) + pause_p.1;
     let t_p1 = t_p0 + d_point;
     let t_l0 = t_p1 + rng.range(1.0, 1.5);
     let t_l1 = t_l0 + rng.range(0.6, 0.8);
@@ -321,6 +399,20 @@ pub fn synthesize(sc: &Scenario) -> (Arena, Truth) {
         let pr = 0.8 * s + 0.2 * (s - (TAU * s).sin() / TAU);
         hand_on_line(curve(tau0 + dir * TAU * turns * pr), t)
     };
+    // Time warp of a motion of duration d with a pause (at progress a, for p s).
+    let warp = |x: f64, d: f64, (a, p): (f64, f64)| -> f64 {
+        let x = x.clamp(0.0, 1.0);
+        let moving = (d - p).max(1e-6);
+        let e = x * d;
+        let ta = a * moving;
+        if e < ta {
+            e / moving
+        } else if e < ta + p {
+            a
+        } else {
+            (e - p) / moving
+        }
+    };
     let start_hand = circle_at(0.0, t_c0);
     let end_hand = circle_at(1.0, t_c1);
     let hand_at = |t: f64| -> V3 {
@@ -331,11 +423,15 @@ pub fn synthesize(sc: &Scenario) -> (Arena, Truth) {
         } else if t < t_c0 {
             start_hand
         } else if t < t_c1 {
-            circle_at((t - t_c0) / d_circle, t)
+            circle_at(warp((t - t_c0) / d_circle, d_circle, pause_c), t)
         } else if t < t_p0 {
             end_hand
         } else if t < t_p1 {
-            lerp(end_hand, point_hand, minjerk((t - t_p0) / d_point))
+            lerp(
+                end_hand,
+                point_hand,
+                minjerk(warp((t - t_p0) / d_point, d_point, pause_p)),
+            )
         } else if t < t_l0 {
             point_hand
         } else if t < t_l1 {
@@ -367,22 +463,30 @@ pub fn synthesize(sc: &Scenario) -> (Arena, Truth) {
             let fp = cam.project(face_pt, &sen);
             let hp = cam.project(hand_at(t), &sen);
             let in_img = |u: f64, v: f64| u >= 0.0 && v >= 0.0 && u < sen.width && v < sen.height;
+            let face_seen = t >= face_latency && !rr.chance(sen.face_dropout);
+            let face_wrong = rr.chance(sen.face_outlier_rate);
             let face = match fp {
-                Some((u, v, z))
-                    if in_img(u, v) && t >= face_latency && !rr.chance(sen.face_dropout) =>
-                {
-                    Some(Face {
-                        u: u + rr.gauss(sen.noise_px),
-                        v: v + rr.gauss(sen.noise_px),
-                        size: (sen.focal_px * 0.16 / z) * (1.0 + rr.gauss(sen.size_noise)),
-                    })
-                }
+                Some((_, _, z)) if face_seen && face_wrong => Some(Face {
+                    u: rr.range(0.0, sen.width),
+                    v: rr.range(0.0, sen.height),
+                    size: (sen.focal_px * 0.16 / z) * rr.range(0.5, 1.5),
+                }),
+                Some((u, v, z)) if in_img(u, v) && face_seen => Some(Face {
+                    u: u + rr.gauss(sen.noise_px),
+                    v: v + rr.gauss(sen.noise_px),
+                    size: (sen.focal_px * 0.16 / z) * (1.0 + rr.gauss(sen.size_noise)),
+                }),
                 _ => None,
             };
             let hand = match hp {
                 Some((u, v, _)) if in_img(u, v) && !rr.chance(sen.hand_dropout) => {
-                    if let (true, Some((fu, fv, _))) = (rr.chance(sen.outlier_rate), fp) {
-                        Some([fu + rr.gauss(sen.noise_px), fv + rr.gauss(sen.noise_px)])
+                    if rr.chance(sen.outlier_rate) {
+                        match fp {
+                            Some((fu, fv, _)) if rr.chance(0.5) => {
+                                Some([fu + rr.gauss(sen.noise_px), fv + rr.gauss(sen.noise_px)])
+                            }
+                            _ => Some([rr.range(0.0, sen.width), rr.range(0.0, sen.height)]),
+                        }
                     } else {
                         Some([u + rr.gauss(sen.noise_px), v + rr.gauss(sen.noise_px)])
                     }
@@ -440,6 +544,7 @@ mod tests {
             cols: (1, 2),
             command: Direction::Left,
             wait_after_circle: 1.3,
+            user: UserModel::default(),
         }
     }
 

@@ -178,6 +178,18 @@ pub struct CircleSynthArgs {
     /// Probability that the hand tracker reports the face instead of the hand.
     #[arg(long, default_value_t = 0.005)]
     pub outliers: f64,
+    /// Probability that the face detector fires somewhere else.
+    #[arg(long, default_value_t = 0.0)]
+    pub face_outliers: f64,
+    /// Tracker frame rate (Hz).
+    #[arg(long, default_value_t = 30.0)]
+    pub rate: f64,
+    /// Camera height above the floor (m).
+    #[arg(long, default_value_t = 0.3)]
+    pub camera_height: f64,
+    /// The harder user: 1-1.5 turns, varying size and eccentricity, pauses.
+    #[arg(long)]
+    pub hard: bool,
     /// Seconds the user waits after circling before pointing.
     #[arg(long, default_value_t = 1.3)]
     pub wait: f64,
@@ -209,6 +221,18 @@ pub struct CircleEvalArgs {
     /// Trials with 100 robots (0 skips).
     #[arg(long, default_value_t = 50)]
     pub trials_100: usize,
+    /// Frame rate of the synthesized trackers (Hz; default 30, or 10-30 per
+    /// trial with --hard).
+    #[arg(long)]
+    pub rate: Option<f64>,
+    /// Harder arenas: 10 % dropped detections, 2 % outliers, camera heights
+    /// 0.2-1.0 m, 1-1.5 turns of varying size and eccentricity, hesitations.
+    #[arg(long)]
+    pub hard: bool,
+    /// Override a pipeline parameter (see docs/circle.md), KEY=VALUE; may
+    /// be repeated (used for the documented sweeps).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
     /// Also write the full report as JSON here.
     #[arg(long)]
     pub json: Option<PathBuf>,
@@ -553,7 +577,11 @@ fn circle_synth(args: CircleSynthArgs) -> ExitCode {
         Ok(r) => r,
         Err(e) => return fail(2, e),
     };
-    for (n, v) in [("--dropout", args.dropout), ("--outliers", args.outliers)] {
+    for (n, v) in [
+        ("--dropout", args.dropout),
+        ("--outliers", args.outliers),
+        ("--face-outliers", args.face_outliers),
+    ] {
         if !(0.0..=1.0).contains(&v) {
             return fail(2, format!("{n} must be a probability"));
         }
@@ -561,11 +589,19 @@ fn circle_synth(args: CircleSynthArgs) -> ExitCode {
     if !(args.noise.is_finite() && args.noise >= 0.0 && args.wait.is_finite() && args.wait >= 0.0) {
         return fail(2, "--noise and --wait must be non-negative");
     }
+    if !(args.rate.is_finite() && (1.0..=240.0).contains(&args.rate))
+        || !(args.camera_height.is_finite() && (0.05..=3.0).contains(&args.camera_height))
+    {
+        return fail(2, "--rate must be 1-240 Hz and --camera-height 0.05-3 m");
+    }
     let sensor = Sensor {
         noise_px: args.noise,
         hand_dropout: args.dropout,
         face_dropout: args.dropout,
         outlier_rate: args.outliers,
+        face_outlier_rate: args.face_outliers,
+        rate_hz: args.rate,
+        camera_height: args.camera_height,
         ..Sensor::default()
     };
     let command = match args.command {
@@ -580,6 +616,11 @@ fn circle_synth(args: CircleSynthArgs) -> ExitCode {
         cols,
         command,
         wait_after_circle: args.wait,
+        user: if args.hard {
+            crate::arena::UserModel::hard()
+        } else {
+            crate::arena::UserModel::default()
+        },
     };
     let (arena, truth) = synthesize(&sc);
     let extra = if args.truth {
@@ -608,10 +649,25 @@ fn circle_eval(args: CircleEvalArgs) -> ExitCode {
     if !(args.noise.is_finite() && args.noise >= 0.0) {
         return fail(2, "--noise must be non-negative");
     }
-    let cfg = Config::default();
+    if let Some(r) = args.rate {
+        if !(r.is_finite() && (1.0..=240.0).contains(&r)) {
+            return fail(2, "--rate must be between 1 and 240 Hz");
+        }
+    }
+    let mut cfg = Config::default();
+    for kv in &args.set {
+        if let Err(e) = cfg.set(kv) {
+            return fail(2, e);
+        }
+    }
+    let spec = crate::eval::Spec {
+        noise_px: args.noise,
+        rate_hz: args.rate,
+        hard: args.hard,
+    };
     let rep = crate::eval::full(
         args.seed,
-        args.noise,
+        &spec,
         args.per_case,
         args.trials_20,
         args.trials_100,

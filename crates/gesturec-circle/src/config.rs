@@ -5,12 +5,12 @@
 //! the segmenter, the selection and command readers and the state machine.
 //! Never: holds hidden state or reads the environment.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// All tunables. Distances and speeds are in *face sizes* (the face box size in
 /// the robot's own image), so they do not depend on the robot's distance to
 /// the user; times are in seconds of the shared time base.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Config {
     // --- face finding ---
     /// Face detections needed within `face_confirm_window` to leave face finding.
@@ -23,15 +23,55 @@ pub struct Config {
     /// Number of recent face detections whose median is the face estimate.
     pub face_median_frames: usize,
 
+    /// Face detections farther than this many face sizes from the median,
+    /// or with a size off by more than the factor `face_size_gate`, are
+    /// outliers (dropped and counted).
+    pub face_gate: f64,
+    pub face_size_gate: f64,
+
+    // --- tracking (robust tracks: Kalman filter, gating, dropout bridging) ---
+    /// Process noise of the constant-velocity hand filters: white
+    /// acceleration with spectral density (accel x face size)^2 px^2/s^3.
+    /// `track_accel`: the slow filter whose speed finds motion and holds;
+    /// `gate_accel`: the fast filter that follows the circling hand and gates
+    /// outliers; `path_accel`: the zero-lag smoother of a selection path.
+    pub track_accel: f64,
+    pub gate_accel: f64,
+    pub path_accel: f64,
+    /// A hand detection is an outlier when it is farther from the prediction
+    /// than `gate_sigma` standard deviations and `gate_min` face sizes.
+    pub gate_sigma: f64,
+    pub gate_min: f64,
+    /// This many consecutive outliers that agree with each other re-start the
+    /// track there (the hand really is somewhere else).
+    pub reacquire_frames: usize,
+    /// The pixel noise is estimated from the face's jitter (scaled MAD); never
+    /// below this floor, and this value until enough faces are seen.
+    pub noise_floor_px: f64,
+    pub noise_default_px: f64,
+
+    /// The hold test: the hand holds still when the least-squares line through
+    /// its detections of the last `hold_window` s moves less than
+    /// max(`hold_disp` face sizes, `hold_z` standard deviations of that
+    /// displacement under the measured noise and the actual sample times).
+    pub hold_window: f64,
+    pub hold_disp: f64,
+    pub hold_z: f64,
+
     // --- segmentation (section 4.3.3) ---
-    /// Hand speed is the slope of a least-squares line through the hand samples
-    /// of the last `speed_window` seconds.
-    pub speed_window: f64,
-    /// A gesture starts when the hand speed reaches this (face sizes / s) ...
+    /// A gesture starts when the filtered hand speed reaches `speed_high`
+    /// (face sizes / s) and `start_z` standard deviations of a still hand's
+    /// speed noise ...
     pub speed_high: f64,
-    /// ... and ends after `slow_frames` hand frames in a row below this.
-    pub speed_low: f64,
-    pub slow_frames: usize,
+    pub start_z: f64,
+    /// ... and ends when the hand holds still (the hold test) for `slow_time` s.
+    pub slow_time: f64,
+    /// A starting gesture includes the detections of this many seconds
+    /// before (the filter lags the onset).
+    pub start_lookback: f64,
+    /// Gestures that follow each other within this many seconds are read
+    /// together as one selection path (a user who hesitates mid-circle).
+    pub merge_gap: f64,
     /// A gesture also ends when the hand is lost for longer than this ...
     pub max_gap: f64,
     /// ... or when it has lasted this long.
@@ -54,23 +94,29 @@ pub struct Config {
     pub min_arc_ratio: f64,
     /// ... and enclosing at least this fraction of the squared diagonal.
     pub min_area_ratio: f64,
-    /// Centred moving-average window (samples) applied to the hand path.
-    pub smooth_window: usize,
-    /// A hand sample farther than this (face sizes) from the median of its
-    /// neighbours is a tracker outlier and is dropped from the path.
-    pub spike_distance: f64,
+    /// The selection path is smoothed by the tracker's Kalman filter and a
+    /// Rauch-Tung-Striebel pass (see `track`), not by a moving average.
+    /// The face is inside when the loop winds around it and it is at least
+    /// `inside_margin` face sizes inside; outside when it is at least that far
+    /// outside or not wound; a face closer to the boundary is decided by the
+    /// winding number of the loop around the face's recent detections
+    /// (majority), the hysteresis band of the decision.
+    pub inside_margin: f64,
 
     // --- command (section 4.3.4) ---
     /// Lateral distance of the hand from the face (face sizes) that counts as
-    /// pointing to one side.
+    /// pointing to one side (full confidence) ...
     pub min_lateral: f64,
-    /// ... at the end of a motion of at least this many face sizes (start to end).
+    /// ... after a lateral displacement of at least this many face sizes from
+    /// the hold where the circle ended to the pointing hold.
     pub min_command_motion: f64,
-    /// The command reading is the median over this many last samples of the
-    /// gesture (the hold at the pointing position).
-    pub command_end_samples: usize,
-    /// A command gesture must start after the selection interval began
-    /// (t_s) minus this slack; earlier motion is the circle itself.
+    /// A hold for the command is the hold test passing for this long (s).
+    pub command_hold: f64,
+    /// The pointing displacement must be at least this fraction lateral
+    /// (|du| >= ratio x |dv|): a drop to the hip is not a command.
+    pub command_lateral_ratio: f64,
+    /// Pointing is read from the first hold at or after the selection
+    /// interval began (t_s) minus this slack.
     pub command_start_slack: f64,
 
     // --- timers (section 4.3.6) ---
@@ -93,10 +139,24 @@ impl Default for Config {
             face_confirm_spread: 0.75,
             face_lost_after: 3.0,
             face_median_frames: 45,
-            speed_window: 0.4,
+            face_gate: 1.5,
+            face_size_gate: 1.6,
+            track_accel: 0.32,
+            gate_accel: 4.0,
+            path_accel: 3.0,
+            gate_sigma: 4.0,
+            gate_min: 1.0,
+            reacquire_frames: 3,
+            noise_floor_px: 0.5,
+            noise_default_px: 3.0,
+            hold_window: 0.4,
+            hold_disp: 0.5,
+            hold_z: 2.5,
             speed_high: 1.2,
-            speed_low: 0.6,
-            slow_frames: 6,
+            start_z: 3.5,
+            slow_time: 0.2,
+            start_lookback: 0.8,
+            merge_gap: 1.0,
             max_gap: 0.6,
             max_gesture: 10.0,
             min_duration: 0.6,
@@ -107,16 +167,38 @@ impl Default for Config {
             well_closed_ratio: 0.15,
             min_arc_ratio: 1.7,
             min_area_ratio: 0.08,
-            smooth_window: 5,
-            spike_distance: 1.0,
+            inside_margin: 0.1,
             min_lateral: 1.0,
             min_command_motion: 1.0,
-            command_end_samples: 6,
+            command_hold: 0.25,
+            command_lateral_ratio: 0.7,
             command_start_slack: 0.2,
             selection_interval: 1.0,
             command_interval: 1.5,
             command_timeout: 6.0,
             work_time: 3.0,
         }
+    }
+}
+
+impl Config {
+    /// Override one parameter by name (`key=value`, value as JSON), e.g.
+    /// `track_accel=0.5`: the sweeps of docs/circle.md use this.
+    pub fn set(&mut self, spec: &str) -> Result<(), String> {
+        let (k, v) = spec
+            .split_once('=')
+            .ok_or_else(|| format!("--set expects KEY=VALUE, got {spec:?}"))?;
+        let mut all = serde_json::to_value(&*self).map_err(|e| e.to_string())?;
+        let obj = all
+            .as_object_mut()
+            .ok_or_else(|| "config is not an object".to_string())?;
+        if !obj.contains_key(k) {
+            return Err(format!("--set: unknown parameter {k:?}"));
+        }
+        let val: serde_json::Value =
+            serde_json::from_str(v).map_err(|e| format!("--set {k}: bad value {v:?}: {e}"))?;
+        obj.insert(k.to_string(), val);
+        *self = serde_json::from_value(all).map_err(|e| format!("--set {k}: {e}"))?;
+        Ok(())
     }
 }

@@ -7,7 +7,7 @@
 //! often the group's command was right, and whether all robots agreed. Never:
 //! hard-codes a result, or runs inside the unit tests at full size.
 
-use crate::arena::{synthesize, Layout, Scenario, Sensor};
+use crate::arena::{synthesize, Layout, Scenario, Sensor, UserModel};
 use crate::command::Direction;
 use crate::config::Config;
 use crate::rng::Rng;
@@ -141,15 +141,55 @@ fn summarize(name: &str, robots: usize, trials: Vec<Trial>) -> Protocol {
     }
 }
 
+/// What the trials are made of: the tracker noise, the frame rate, and
+/// whether the harder tracker and user of issue 16 are used.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Spec {
+    pub noise_px: f64,
+    /// Fixed frame rate; None: 30 Hz, or in `hard` mode uniform 10-30 Hz per trial.
+    pub rate_hz: Option<f64>,
+    /// Harder arenas: 10 % dropped detections, 2 % outliers (hand to the face
+    /// or elsewhere, face elsewhere), camera heights 0.2-1.0 m, 1-1.5 turns,
+    /// sizes and eccentricities that vary, both directions, users who hesitate.
+    pub hard: bool,
+}
+
+impl Spec {
+    pub fn plain(noise_px: f64) -> Self {
+        Spec {
+            noise_px,
+            rate_hz: None,
+            hard: false,
+        }
+    }
+
+    /// The sensor and user of one trial (drawn from the trial's seed).
+    pub fn draw(&self, seed: u64) -> (Sensor, UserModel) {
+        if !self.hard {
+            let sensor = Sensor {
+                noise_px: self.noise_px,
+                rate_hz: self.rate_hz.unwrap_or(30.0),
+                ..Sensor::default()
+            };
+            return (sensor, UserModel::default());
+        }
+        let mut r = Rng::derive(seed, 4242);
+        let rate = self.rate_hz.unwrap_or_else(|| r.range(10.0, 30.0));
+        let height = r.range(0.2, 1.0);
+        (Sensor::hard(self.noise_px, rate, height), UserModel::hard())
+    }
+}
+
 fn scenario(
     seed: u64,
     layout: Layout,
-    sensor: Sensor,
+    spec: &Spec,
     rows: (usize, usize),
     cols: (usize, usize),
     cmd: Direction,
     cfg: &Config,
 ) -> Scenario {
+    let (sensor, user) = spec.draw(seed);
     Scenario {
         seed,
         layout,
@@ -158,11 +198,12 @@ fn scenario(
         cols,
         command: cmd,
         wait_after_circle: cfg.selection_interval + 0.3,
+        user,
     }
 }
 
 /// The thesis protocol: ten selections x `per_case` trials.
-pub fn thesis(seed: u64, sensor: Sensor, per_case: usize, cfg: &Config) -> Protocol {
+pub fn thesis(seed: u64, spec: &Spec, per_case: usize, cfg: &Config) -> Protocol {
     let lay = Layout::thesis();
     let mut rng = Rng::derive(seed, 77);
     let mut trials = Vec::new();
@@ -179,7 +220,7 @@ pub fn thesis(seed: u64, sensor: Sensor, per_case: usize, cfg: &Config) -> Proto
             let s = seed
                 .wrapping_mul(1_000_003)
                 .wrapping_add((ci * 100 + k) as u64);
-            let tr = run_trial(&scenario(s, lay, sensor, (0, 0), (a, b), cmd, cfg), cfg);
+            let tr = run_trial(&scenario(s, lay, spec, (0, 0), (a, b), cmd, cfg), cfg);
             if tr.exact {
                 exact += 1;
             } else {
@@ -213,7 +254,7 @@ pub fn many(
     name: &str,
     lay: Layout,
     seed: u64,
-    sensor: Sensor,
+    spec: &Spec,
     trials: usize,
     max_rows: usize,
     max_cols: usize,
@@ -235,15 +276,7 @@ pub fn many(
             .wrapping_mul(7_919)
             .wrapping_add(10_000 * lay.count() as u64 + k as u64);
         out.push(run_trial(
-            &scenario(
-                s,
-                lay,
-                sensor,
-                (r0, r0 + kr - 1),
-                (c0, c0 + kc - 1),
-                cmd,
-                cfg,
-            ),
+            &scenario(s, lay, spec, (r0, r0 + kr - 1), (c0, c0 + kc - 1), cmd, cfg),
             cfg,
         ));
     }
@@ -254,14 +287,22 @@ pub fn many(
 pub struct Report {
     pub seed: u64,
     pub noise_px: f64,
+    pub spec: Spec,
     pub protocols: Vec<Protocol>,
 }
 
 impl Report {
     pub fn text(&self) -> String {
+        let rate = match (self.spec.rate_hz, self.spec.hard) {
+            (Some(r), _) => format!("{r} Hz"),
+            (None, true) => "10-30 Hz".into(),
+            (None, false) => "30 Hz".into(),
+        };
         let mut s = format!(
-            "circle evaluation: seed {}, pixel noise {} px\n",
-            self.seed, self.noise_px
+            "circle evaluation: seed {}, pixel noise {} px, {rate}{}\n",
+            self.seed,
+            self.noise_px,
+            if self.spec.hard { ", hard arenas" } else { "" }
         );
         s.push_str("protocol                              robots trials exact-group robots-correct  command-correct agreed\n");
         for p in &self.protocols {
@@ -316,23 +357,19 @@ impl Report {
 /// Everything the docs report.
 pub fn full(
     seed: u64,
-    noise_px: f64,
+    spec: &Spec,
     per_case: usize,
     trials20: usize,
     trials100: usize,
     cfg: &Config,
 ) -> Report {
-    let sensor = Sensor {
-        noise_px,
-        ..Sensor::default()
-    };
-    let mut protocols = vec![thesis(seed, sensor, per_case, cfg)];
+    let mut protocols = vec![thesis(seed, spec, per_case, cfg)];
     if trials20 > 0 {
         protocols.push(many(
             "20 robots (2 arcs x 10), random blocks",
             Layout::twenty(),
             seed,
-            sensor,
+            spec,
             trials20,
             2,
             5,
@@ -344,7 +381,7 @@ pub fn full(
             "100 robots (5 arcs x 20), random blocks",
             Layout::hundred(),
             seed,
-            sensor,
+            spec,
             trials100,
             3,
             6,
@@ -353,7 +390,8 @@ pub fn full(
     }
     Report {
         seed,
-        noise_px,
+        noise_px: spec.noise_px,
+        spec: *spec,
         protocols,
     }
 }

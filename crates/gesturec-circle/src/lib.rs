@@ -21,3 +21,4 @@ pub mod segment;
 pub mod selection;
 pub mod state;
 pub mod store;
+pub mod track;

@@ -1,35 +1,28 @@
 //! Deterministic seeded pseudo-random numbers for the synthesizer and evaluation.
 //!
 //! Takes: a 64-bit seed. Gives: uniform and Gaussian draws that are identical on
-//! every platform and every run for the same seed (SplitMix64 seeding a
-//! xoshiro256** generator). Never: reads the clock, the OS entropy pool or any
-//! global state.
+//! every platform and every run for the same seed: a thin wrapper around
+//! `rand_xoshiro::Xoshiro256StarStar` (seeded by SplitMix64 through
+//! `seed_from_u64`) with the few sampling helpers the synthesizer needs. Never:
+//! reads the clock, the OS entropy pool or any global state, or reimplements
+//! the generator.
 
-/// xoshiro256** seeded by SplitMix64.
+use rand_xoshiro::rand_core::{RngCore, SeedableRng};
+use rand_xoshiro::Xoshiro256StarStar;
+
+/// xoshiro256** (from `rand_xoshiro`) with a cached Box-Muller spare.
 #[derive(Debug, Clone)]
 pub struct Rng {
-    s: [u64; 4],
+    g: Xoshiro256StarStar,
     spare: Option<f64>,
-}
-
-fn splitmix(x: &mut u64) -> u64 {
-    *x = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    let mut z = *x;
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
 }
 
 impl Rng {
     pub fn new(seed: u64) -> Self {
-        let mut x = seed;
-        let s = [
-            splitmix(&mut x),
-            splitmix(&mut x),
-            splitmix(&mut x),
-            splitmix(&mut x),
-        ];
-        Rng { s, spare: None }
+        Rng {
+            g: Xoshiro256StarStar::seed_from_u64(seed),
+            spare: None,
+        }
     }
 
     /// A new generator derived from this seed and a stream label, so that
@@ -39,15 +32,7 @@ impl Rng {
     }
 
     pub fn next_u64(&mut self) -> u64 {
-        let result = self.s[1].wrapping_mul(5).rotate_left(7).wrapping_mul(9);
-        let t = self.s[1] << 17;
-        self.s[2] ^= self.s[0];
-        self.s[3] ^= self.s[1];
-        self.s[1] ^= self.s[2];
-        self.s[0] ^= self.s[3];
-        self.s[2] ^= t;
-        self.s[3] = self.s[3].rotate_left(45);
-        result
+        self.g.next_u64()
     }
 
     /// Uniform in [0, 1).

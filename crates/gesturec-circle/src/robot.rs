@@ -17,16 +17,20 @@
 //! the command records with t <= that time. Records carry times of the shared
 //! time base, so the decision does not depend on when a robot happens to read.
 
-use crate::command::{read_command, vote, CommandReading, Direction};
+use crate::command::{read_pointing, vote, CommandReading, Direction};
 use crate::config::Config;
 use crate::input::{Arena, Face, Frame, RobotInput, Skipped};
 use crate::segment::{Gesture, Segmenter};
-use crate::selection::{median, read_selection, SelectionReading};
+use crate::selection::{median, read_selection_with, SelectionReading};
 use crate::state::{Machine, State, Transition};
 use crate::store::{CommandRecord, Decision, SelectionRecord, Store, StoreError};
+use crate::track::{FaceTrack, HandTrack, TrackPoint};
 use serde::Serialize;
 use serde_json::{json, Value};
 use std::collections::VecDeque;
+
+/// Seconds of filtered hand track a robot keeps (for the command reader).
+const TRACK_KEEP: f64 = 15.0;
 
 /// What one robot concluded in one round.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -61,9 +65,14 @@ pub struct Robot {
     cfg: Config,
     m: Machine,
     round: u64,
-    faces: VecDeque<(f64, Face)>,
+    faces: FaceTrack,
     last_face_t: Option<f64>,
+    hand: HandTrack,
+    /// The filtered hand track of the last `TRACK_KEEP` seconds.
+    points: VecDeque<TrackPoint>,
     seg: Segmenter,
+    /// Recent gestures not yet read as a selection (merged on hesitation).
+    recent: Vec<Gesture>,
     now: f64,
     started: bool,
     // per round
@@ -95,9 +104,12 @@ impl Robot {
             cfg,
             m: Machine::new(0.0),
             round: 0,
-            faces: VecDeque::new(),
+            faces: FaceTrack::new(),
             last_face_t: None,
+            hand: HandTrack::new(),
+            points: VecDeque::new(),
             seg: Segmenter::new(),
+            recent: Vec::new(),
             now: f64::NEG_INFINITY,
             started: false,
             my_selection: None,
@@ -146,25 +158,25 @@ impl Robot {
         self.now
     }
 
-    /// Median face over recent detections: (u, v, size).
+    /// Median face over recent (gated) detections: (u, v, size).
     pub fn face_estimate(&self) -> Option<Face> {
-        if self.faces.is_empty() {
-            return None;
-        }
-        let mut us: Vec<f64> = self.faces.iter().map(|f| f.1.u).collect();
-        let mut vs: Vec<f64> = self.faces.iter().map(|f| f.1.v).collect();
-        let mut ss: Vec<f64> = self.faces.iter().map(|f| f.1.size).collect();
-        Some(Face {
-            u: median(&mut us),
-            v: median(&mut vs),
-            size: median(&mut ss),
-        })
+        self.faces.estimate()
+    }
+
+    /// The tracker's pixel noise as estimated from the face's jitter.
+    pub fn noise_px(&self) -> f64 {
+        self.faces.noise_px(&self.cfg)
+    }
+
+    /// Hand and face detections dropped as outliers so far.
+    pub fn outliers(&self) -> (usize, usize) {
+        (self.hand.outliers, self.faces.outliers)
     }
 
     fn face_confirmed(&self) -> bool {
         let recent: Vec<&Face> = self
             .faces
-            .iter()
+            .recent()
             .filter(|(t, _)| *t > self.now - self.cfg.face_confirm_window)
             .map(|(_, f)| f)
             .collect();
@@ -191,6 +203,7 @@ impl Robot {
         self.pending_cmd = None;
         self.posted_cmd = None;
         self.seg.reset();
+        self.recent.clear();
     }
 
     fn go(&mut self, to: State, t: f64, reason: String) {
@@ -310,7 +323,7 @@ impl Robot {
                 let cmds: Vec<CommandRecord> = store
                     .commands(self.round)?
                     .into_iter()
-                    .filter(|c| c.t <= d)
+                    .filter(|c| c.t <= d && ts.is_none_or(|ts| c.t >= ts))
                     .collect();
                 let tc = cmds.iter().map(|c| c.t).min_by(|a, b| a.total_cmp(b));
                 let readings: Vec<CommandReading> = cmds
@@ -318,6 +331,8 @@ impl Robot {
                     .filter(|c| c.weight.is_finite() && c.weight >= 0.0)
                     .map(|c| CommandReading {
                         lateral: c.lateral,
+                        displacement: 0.0,
+                        confidence: 0.0,
                         weight: c.weight,
                         direction: c.direction,
                         t: c.t,
@@ -389,65 +404,147 @@ impl Robot {
         let Some(face) = self.face_estimate() else {
             return Ok(());
         };
-        let t = self.now;
         let state = self.m.state();
-        let sel = read_selection(&g, [face.u, face.v], &self.cfg);
-        match state {
-            State::Ready | State::AnotherSelected if sel.is_selection => {
+        let late = state == State::ReadCommand && !self.posted_selected;
+        if !matches!(state, State::Ready | State::AnotherSelected) && !late {
+            return Ok(());
+        }
+        // Gestures that follow each other closely are one path (a user who
+        // hesitates mid-circle); the loop finder cuts off what is not a loop.
+        self.recent
+            .retain(|r| r.t_end >= g.t_start - self.cfg.max_gesture);
+        let mut merged = g.clone();
+        if let Some(prev) = self.recent.last() {
+            if g.t_start - prev.t_end <= self.cfg.merge_gap {
+                let first = self
+                    .recent
+                    .iter()
+                    .rposition(|r| r.t_start < g.t_start - self.cfg.max_gesture)
+                    .map(|i| i + 1)
+                    .unwrap_or(0);
+                let mut samples: Vec<_> = self.recent[first..]
+                    .iter()
+                    .flat_map(|r| r.samples.iter().copied())
+                    .collect();
+                samples.extend(g.samples.iter().copied());
+                samples.dedup_by(|a, b| a.t <= b.t);
+                merged = Gesture {
+                    t_start: samples.first().map(|s| s.t).unwrap_or(g.t_start),
+                    t_end: g.t_end,
+                    samples,
+                    scale: g.scale,
+                    ended: g.ended,
+                };
+            }
+        }
+        let faces: Vec<[f64; 2]> = self.faces.recent().map(|(_, f)| [f.u, f.v]).collect();
+        let sel = read_selection_with(
+            &merged,
+            [face.u, face.v],
+            &faces,
+            self.noise_px(),
+            &self.cfg,
+        );
+        if !sel.is_selection {
+            self.recent.push(g);
+            return Ok(());
+        }
+        self.recent.clear();
+        let t = sel.t_loop_end.min(self.now);
+        if late {
+            // The loop closed while this robot already waited for the command:
+            // its record still counts if the loop closed inside the interval.
+            let ts = earliest_selected(&store.selections(self.round)?);
+            let inside = ts.is_some_and(|ts| t <= ts + self.cfg.selection_interval);
+            if sel.face_inside && inside {
                 self.selection_readings.push((self.round, sel.clone()));
-                self.my_selection = Some(sel.clone());
-                if sel.face_inside {
-                    store.post_selection(
-                        self.round,
-                        &SelectionRecord {
-                            robot: self.id.clone(),
-                            selected: true,
-                            t,
-                        },
-                    )?;
-                    self.posted_selected = true;
-                    self.go(
-                        State::Selected,
+                store.post_selection(
+                    self.round,
+                    &SelectionRecord {
+                        robot: self.id.clone(),
+                        selected: true,
                         t,
-                        format!(
-                            "face inside the hand loop (winding {}, margin {:.2} face sizes)",
-                            sel.winding,
-                            sel.margin.unwrap_or(0.0)
-                        ),
-                    );
-                } else if !self.posted_selected {
-                    store.post_selection(
-                        self.round,
-                        &SelectionRecord {
-                            robot: self.id.clone(),
-                            selected: false,
-                            t,
-                        },
-                    )?;
-                }
+                    },
+                )?;
+                self.posted_selected = true;
             }
-            State::Ready | State::AnotherSelected | State::Selected => {
-                // Not a selection loop, and begun after the selection: a
-                // possible command, kept until read command.
-                if !sel.is_selection {
-                    let ts = earliest_selected(&store.selections(self.round)?);
-                    if ts.is_some_and(|ts| g.t_start >= ts - self.cfg.command_start_slack) {
-                        if let Some(c) = read_command(&g, face.u, &self.cfg) {
-                            self.pending_cmd = Some(c);
-                        }
-                    }
-                }
+            return Ok(());
+        }
+        self.selection_readings.push((self.round, sel.clone()));
+        self.my_selection = Some(sel.clone());
+        if sel.face_inside {
+            store.post_selection(
+                self.round,
+                &SelectionRecord {
+                    robot: self.id.clone(),
+                    selected: true,
+                    t,
+                },
+            )?;
+            self.posted_selected = true;
+            self.go(
+                State::Selected,
+                self.now,
+                format!(
+                    "face inside the hand loop (winding {}, margin {:.2} face sizes, loop closed at {:.3})",
+                    sel.winding,
+                    sel.margin.unwrap_or(0.0),
+                    t
+                ),
+            );
+        } else if !self.posted_selected {
+            store.post_selection(
+                self.round,
+                &SelectionRecord {
+                    robot: self.id.clone(),
+                    selected: false,
+                    t,
+                },
+            )?;
+        }
+        Ok(())
+    }
+
+    /// Look for the pointing command in the track since the selection began.
+    fn look_for_command(&mut self, store: &mut dyn Store) -> Result<(), StoreError> {
+        if self.pending_cmd.is_some() || self.posted_cmd.is_some() {
+            return Ok(());
+        }
+        let state = self.m.state();
+        if !matches!(
+            state,
+            State::Selected | State::AnotherSelected | State::ReadCommand
+        ) {
+            return Ok(());
+        }
+        // Only when the hand is holding still can a new hold have completed.
+        let Some(last) = self.points.back() else {
+            return Ok(());
+        };
+        let Some(face) = self.face_estimate() else {
+            return Ok(());
+        };
+        if last.t < self.now - 1e-9 || last.hold != Some(true) {
+            return Ok(());
+        }
+        let Some(ts) = earliest_selected(&store.selections(self.round)?) else {
+            return Ok(());
+        };
+        self.points.make_contiguous();
+        let reading = read_pointing(
+            self.points.as_slices().0,
+            ts - self.cfg.command_start_slack,
+            face,
+            self.noise_px(),
+            &self.cfg,
+        );
+        if let Some(c) = reading {
+            if state == State::ReadCommand {
+                let t = self.now;
+                self.post_command(c, t, store)?;
+            } else {
+                self.pending_cmd = Some(c);
             }
-            State::ReadCommand => {
-                let ts = earliest_selected(&store.selections(self.round)?);
-                let after = ts.is_none_or(|ts| g.t_start >= ts - self.cfg.command_start_slack);
-                if self.posted_cmd.is_none() && !sel.is_selection && after {
-                    if let Some(c) = read_command(&g, face.u, &self.cfg) {
-                        self.post_command(c, t, store)?;
-                    }
-                }
-            }
-            State::FaceFinding | State::Work => {}
         }
         Ok(())
     }
@@ -462,11 +559,9 @@ impl Robot {
         self.now = f.t;
         self.frames += 1;
         if let Some(face) = f.face {
-            self.faces.push_back((f.t, face));
-            while self.faces.len() > self.cfg.face_median_frames.max(1) {
-                self.faces.pop_front();
+            if self.faces.push(f.t, face, &self.cfg) {
+                self.last_face_t = Some(f.t);
             }
-            self.last_face_t = Some(f.t);
         }
         match self.m.state() {
             State::FaceFinding => {
@@ -486,8 +581,19 @@ impl Robot {
                     return Ok(());
                 }
                 let scale = self.face_estimate().map(|x| x.size).unwrap_or(0.0);
-                if let Some(g) = self.seg.feed(f.t, f.hand, scale, &self.cfg) {
-                    self.on_gesture(g, store)?;
+                if scale > 0.0 {
+                    let sigma = self.noise_px();
+                    let (_, point) = self.hand.step(f.t, f.hand, sigma, scale, &self.cfg);
+                    if let Some(p) = point {
+                        self.points.push_back(p);
+                        while self.points.front().is_some_and(|q| q.t < f.t - TRACK_KEEP) {
+                            self.points.pop_front();
+                        }
+                    }
+                    if let Some(g) = self.seg.feed(f.t, point, scale, &self.cfg) {
+                        self.on_gesture(g, store)?;
+                    }
+                    self.look_for_command(store)?;
                 }
                 self.advance_to(f.t, store)?;
             }
@@ -519,6 +625,8 @@ impl Robot {
             "skipped": skipped,
             "frames": self.frames,
             "gestures": self.gestures,
+            "noise_px": self.noise_px(),
+            "outliers": {"hand": self.hand.outliers, "face": self.faces.outliers},
             "final_state": self.m.state(),
             "rounds": self.outcomes,
         })

@@ -1,14 +1,20 @@
-//! Segment: cuts one robot's hand track into gestures by hand speed.
+//! Segment: cuts one robot's filtered hand track into gestures by hand speed.
 //!
-//! Takes: hand samples (time, pixel position, or none) and the current face size
-//! in pixels. Gives: completed gestures, each a list of timed hand samples with
-//! the face size it was measured against. Two thresholds (start fast, end slow)
-//! and a count of slow frames, as in section 4.3.3; speeds are in face sizes per
-//! second so they do not depend on the distance to the user, and are the slope
-//! of a least-squares fit over a short window so that pixel noise does not look
-//! like motion. Never: decides what a gesture means, or reads the store.
+//! Takes: the hand track, frame by frame (a Kalman-filtered state with its
+//! velocity variance, or none while the hand is lost; see `track`), and the
+//! current face size in pixels. Gives: completed gestures, each a list of the
+//! accepted (gated) hand detections with the face size it was measured
+//! against. Two thresholds (start fast, end slow) as in section 4.3.3, made
+//! noise-aware: a gesture starts only when the filtered speed is both above
+//! `speed_high` and `start_z` standard deviations above a still hand's speed
+//! noise (and the hold test says it moves), and ends when the hold test has
+//! passed for `slow_time` seconds (counted in seconds, not frames, so the rule means the
+//! same at 10 and 30 fps). Speeds are in face sizes per second so they do not
+//! depend on the distance to the user. Never: decides what a gesture means, or
+//! reads the store.
 
 use crate::config::Config;
+use crate::track::TrackPoint;
 use std::collections::VecDeque;
 
 /// One hand sample in image pixels.
@@ -39,63 +45,17 @@ pub struct Gesture {
     pub ended: EndReason,
 }
 
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub struct Segmenter {
-    window: VecDeque<Sample>,
+    recent: VecDeque<Sample>,
     current: Option<Vec<Sample>>,
-    slow: usize,
-    last_hand_t: Option<f64>,
+    slow_since: Option<f64>,
     last_speed: Option<f64>,
-}
-
-impl Default for Segmenter {
-    fn default() -> Self {
-        Self::new()
-    }
-}
-
-/// Speed (px/s) of the least-squares line through the samples, or None when
-/// there are too few samples or they span too little time.
-pub fn fit_speed(samples: &VecDeque<Sample>, window: f64) -> Option<f64> {
-    let n = samples.len();
-    if n < 3 {
-        return None;
-    }
-    let t0 = samples[0].t;
-    let span = samples[n - 1].t - t0;
-    if span < window / 3.0 {
-        return None;
-    }
-    let nf = n as f64;
-    let (mut st, mut su, mut sv) = (0.0, 0.0, 0.0);
-    for s in samples {
-        st += s.t - t0;
-        su += s.u;
-        sv += s.v;
-    }
-    let (mt, mu, mv) = (st / nf, su / nf, sv / nf);
-    let (mut stt, mut stu, mut stv) = (0.0, 0.0, 0.0);
-    for s in samples {
-        let dt = s.t - t0 - mt;
-        stt += dt * dt;
-        stu += dt * (s.u - mu);
-        stv += dt * (s.v - mv);
-    }
-    if stt <= 0.0 {
-        return None;
-    }
-    Some(((stu / stt).powi(2) + (stv / stt).powi(2)).sqrt())
 }
 
 impl Segmenter {
     pub fn new() -> Self {
-        Segmenter {
-            window: VecDeque::new(),
-            current: None,
-            slow: 0,
-            last_hand_t: None,
-            last_speed: None,
-        }
+        Self::default()
     }
 
     /// Forget everything (used when the robot returns to face finding).
@@ -107,14 +67,14 @@ impl Segmenter {
         self.current.is_some()
     }
 
-    /// Last measured hand speed in face sizes per second (for diagnostics).
+    /// Last filtered hand speed in face sizes per second (for diagnostics).
     pub fn last_speed(&self) -> Option<f64> {
         self.last_speed
     }
 
     fn finish(&mut self, scale: f64, ended: EndReason) -> Option<Gesture> {
         let samples = self.current.take()?;
-        self.slow = 0;
+        self.slow_since = None;
         let t_start = samples.first()?.t;
         let t_end = samples.last()?.t;
         Some(Gesture {
@@ -126,11 +86,12 @@ impl Segmenter {
         })
     }
 
-    /// Feed one frame. `scale` is the current face size in pixels (must be > 0).
+    /// Feed one frame of the hand track (`None`: the track is lost). `scale`
+    /// is the current face size in pixels (must be > 0).
     pub fn feed(
         &mut self,
         t: f64,
-        hand: Option<[f64; 2]>,
+        point: Option<TrackPoint>,
         scale: f64,
         cfg: &Config,
     ) -> Option<Gesture> {
@@ -139,57 +100,49 @@ impl Segmenter {
         } else {
             return None;
         };
-        let Some([u, v]) = hand else {
-            // A missing hand does not end a gesture unless it stays missing.
-            if let (true, Some(lt)) = (self.current.is_some(), self.last_hand_t) {
-                if t - lt > cfg.max_gap {
-                    return self.finish(scale, EndReason::HandLost);
-                }
-            }
-            return None;
+        let Some(p) = point else {
+            // The track is lost (longer than the bridged gap).
+            self.recent.clear();
+            self.last_speed = None;
+            return self.finish(scale, EndReason::HandLost);
         };
-        let s = Sample { t, u, v };
-        if let (Some(lt), true) = (self.last_hand_t, self.current.is_some()) {
-            if t - lt > cfg.max_gap {
-                // The hand came back after a long gap: close the old gesture first.
-                let g = self.finish(scale, EndReason::HandLost);
-                self.window.clear();
-                self.window.push_back(s);
-                self.last_hand_t = Some(t);
-                return g;
+        if let Some([u, v]) = p.meas {
+            let s = Sample { t, u, v };
+            self.recent.push_back(s);
+            if let Some(cur) = self.current.as_mut() {
+                cur.push(s);
             }
         }
-        self.last_hand_t = Some(t);
-        self.window.push_back(s);
-        while let Some(f) = self.window.front() {
-            if f.t <= t - cfg.speed_window {
-                self.window.pop_front();
-            } else {
-                break;
-            }
+        while self
+            .recent
+            .front()
+            .is_some_and(|f| f.t < t - cfg.start_lookback)
+        {
+            self.recent.pop_front();
         }
-        let speed = fit_speed(&self.window, cfg.speed_window).map(|px| px / scale);
-        self.last_speed = speed;
-        match self.current.as_mut() {
+        let speed = p.speed(scale);
+        let sd = p.speed_sd(scale);
+        self.last_speed = Some(speed);
+        match self.current.as_ref() {
             None => {
-                if speed.is_some_and(|sp| sp >= cfg.speed_high) {
-                    // Include the window that showed the motion, so the start is kept.
-                    self.current = Some(self.window.iter().copied().collect());
-                    self.slow = 0;
+                if speed >= cfg.speed_high && speed >= cfg.start_z * sd && p.hold == Some(false) {
+                    // Include the recent past: the filter lags the motion's onset.
+                    self.current = Some(self.recent.iter().copied().collect());
+                    self.slow_since = None;
                 }
                 None
             }
             Some(cur) => {
-                cur.push(s);
                 let start = cur.first().map(|f| f.t).unwrap_or(t);
-                match speed {
-                    Some(sp) if sp < cfg.speed_low => self.slow += 1,
-                    Some(_) => self.slow = 0,
-                    None => {}
+                if p.hold == Some(true) {
+                    let since = *self.slow_since.get_or_insert(t);
+                    if t - since >= cfg.slow_time {
+                        return self.finish(scale, EndReason::Slow);
+                    }
+                } else {
+                    self.slow_since = None;
                 }
-                if self.slow >= cfg.slow_frames {
-                    self.finish(scale, EndReason::Slow)
-                } else if t - start > cfg.max_gesture {
+                if t - start > cfg.max_gesture {
                     self.finish(scale, EndReason::TooLong)
                 } else {
                     None
@@ -212,25 +165,42 @@ impl Segmenter {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::rng::Rng;
+    use crate::track::HandTrack;
 
-    fn run(track: &[(f64, Option<[f64; 2]>)]) -> Vec<Gesture> {
+    fn run_at(track: &[(f64, Option<[f64; 2]>)], scale: f64, sigma: f64) -> Vec<Gesture> {
         let cfg = Config::default();
         let mut s = Segmenter::new();
+        let mut h = HandTrack::new();
         let mut out = Vec::new();
-        for &(t, h) in track {
-            if let Some(g) = s.feed(t, h, 30.0, &cfg) {
+        for &(t, z) in track {
+            let (_, p) = h.step(t, z, sigma, scale, &cfg);
+            if let Some(g) = s.feed(t, p, scale, &cfg) {
                 out.push(g);
             }
         }
         out
     }
 
+    fn run(track: &[(f64, Option<[f64; 2]>)]) -> Vec<Gesture> {
+        run_at(track, 30.0, 1.0)
+    }
+
     #[test]
-    fn still_hand_makes_no_gesture() {
-        let track: Vec<_> = (0..90)
-            .map(|i| (i as f64 / 30.0, Some([100.0, 100.0])))
-            .collect();
-        assert!(run(&track).is_empty());
+    fn still_hand_makes_no_gesture_even_with_noise() {
+        for (rate, sigma) in [(30.0, 0.0), (15.0, 8.0), (10.0, 10.0)] {
+            let mut rng = Rng::new(5);
+            let track: Vec<_> = (0..(10.0 * rate) as usize)
+                .map(|i| {
+                    (
+                        i as f64 / rate,
+                        Some([100.0 + rng.gauss(sigma), 100.0 + rng.gauss(sigma)]),
+                    )
+                })
+                .collect();
+            let g = run_at(&track, 34.0, sigma.max(0.5));
+            assert!(g.is_empty(), "{rate} Hz {sigma} px: {}", g.len());
+        }
     }
 
     #[test]
@@ -256,10 +226,35 @@ mod tests {
         let g = run(&track);
         assert_eq!(g.len(), 1, "{g:?}");
         assert!(
-            g[0].t_start < 1.2 && g[0].t_end > 2.0 && g[0].t_end < 2.8,
+            g[0].t_start < 1.2 && g[0].t_end > 2.0 && g[0].t_end < 3.0,
             "{:?}",
             (g[0].t_start, g[0].t_end)
         );
+        assert_eq!(g[0].ended, EndReason::Slow);
+    }
+
+    #[test]
+    fn hold_after_motion_ends_the_gesture_under_heavy_noise() {
+        // 15 fps, 8 px on a 34 px face: the failure of the old segmenter.
+        let mut rng = Rng::new(11);
+        let mut track = Vec::new();
+        for i in 0..120 {
+            let t = i as f64 / 15.0;
+            let x = if t < 1.0 {
+                0.0
+            } else if t < 3.0 {
+                (t - 1.0) * 80.0
+            } else {
+                160.0
+            };
+            track.push((
+                t,
+                Some([100.0 + x + rng.gauss(8.0), 100.0 + rng.gauss(8.0)]),
+            ));
+        }
+        let g = run_at(&track, 34.0, 8.0);
+        assert_eq!(g.len(), 1, "{g:?}");
+        assert!(g[0].t_end < 4.6, "{}", g[0].t_end);
         assert_eq!(g[0].ended, EndReason::Slow);
     }
 
@@ -282,24 +277,21 @@ mod tests {
     fn scale_makes_thresholds_distance_free() {
         // The same physical motion seen from twice as far: half the pixels and
         // half the face size. Both must segment the same.
-        let cfg = Config::default();
         for k in [1.0, 0.5] {
-            let mut s = Segmenter::new();
-            let mut n = 0;
-            for i in 0..150 {
-                let t = i as f64 / 30.0;
-                let x = if t < 1.0 {
-                    0.0
-                } else if t < 2.0 {
-                    (t - 1.0) * 100.0
-                } else {
-                    100.0
-                };
-                if s.feed(t, Some([k * x, 0.0]), k * 30.0, &cfg).is_some() {
-                    n += 1;
-                }
-            }
-            assert_eq!(n, 1, "scale {k}");
+            let track: Vec<_> = (0..150)
+                .map(|i| {
+                    let t = i as f64 / 30.0;
+                    let x = if t < 1.0 {
+                        0.0
+                    } else if t < 2.0 {
+                        (t - 1.0) * 100.0
+                    } else {
+                        100.0
+                    };
+                    (t, Some([k * x, 0.0]))
+                })
+                .collect();
+            assert_eq!(run_at(&track, k * 30.0, k).len(), 1, "scale {k}");
         }
     }
 }

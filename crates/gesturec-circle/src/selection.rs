@@ -31,6 +31,8 @@ pub struct SelectionReading {
     pub failed_rule: Option<String>,
     pub t_start: f64,
     pub t_end: f64,
+    /// When the loop closed (its last sample): the time of the selection record.
+    pub t_loop_end: f64,
     pub duration: f64,
     pub samples: usize,
     /// Hand path length in face sizes.
@@ -265,11 +267,25 @@ pub fn find_loop(pts: &[[f64; 2]], scale: f64, cfg: &Config) -> Option<LoopFit> 
     best_long.map(|b| b.1).or(best_gap.map(|b| b.2))
 }
 
-/// Read one gesture as a possible selection.
+/// Read one gesture as a possible selection, with the default noise (for
+/// callers without a face track).
 pub fn read_selection(g: &Gesture, face: [f64; 2], cfg: &Config) -> SelectionReading {
+    read_selection_with(g, face, &[], cfg.noise_default_px, cfg)
+}
+
+/// Read one gesture as a possible selection. `faces` are the face's recent
+/// detections (for the hysteresis band of the inside test) and `sigma` the
+/// tracker's pixel noise (for the smoother and the outlier limit).
+pub fn read_selection_with(
+    g: &Gesture,
+    face: [f64; 2],
+    faces: &[[f64; 2]],
+    sigma: f64,
+    cfg: &Config,
+) -> SelectionReading {
     let scale = g.scale;
-    let clean = despike(&g.samples, cfg.spike_distance * scale);
-    let pts = smooth(&clean, cfg.smooth_window.max(1));
+    let clean = despike(&g.samples, (cfg.gate_min * scale).max(4.0 * sigma));
+    let pts = crate::track::smooth_path(&clean, sigma.max(cfg.noise_floor_px), scale, cfg);
     let path: f64 = pts.windows(2).map(|w| dist(w[0], w[1])).sum::<f64>() / scale;
     let duration = g.t_end - g.t_start;
     let mut r = SelectionReading {
@@ -277,6 +293,7 @@ pub fn read_selection(g: &Gesture, face: [f64; 2], cfg: &Config) -> SelectionRea
         failed_rule: None,
         t_start: g.t_start,
         t_end: g.t_end,
+        t_loop_end: g.t_end,
         duration,
         samples: clean.len(),
         path,
@@ -310,11 +327,23 @@ pub fn read_selection(g: &Gesture, face: [f64; 2], cfg: &Config) -> SelectionRea
     let poly = &pts[fit.i..=fit.j];
     r.extent = fit.diag / scale;
     r.closure_gap = Some(fit.gap_ratio);
+    r.t_loop_end = clean[fit.j].t;
     r.is_selection = true;
     r.winding = winding_number(poly, face);
-    r.face_inside = r.winding != 0;
     let d = boundary_distance(poly, face) / scale;
-    r.margin = Some(if r.face_inside { d } else { -d });
+    let inside = r.winding != 0;
+    r.face_inside = if d >= cfg.inside_margin || faces.len() < 3 {
+        inside
+    } else {
+        // Hysteresis band: too close to the boundary to trust one point; the
+        // majority of the face's recent detections decides.
+        let wound = faces
+            .iter()
+            .filter(|f| winding_number(poly, **f) != 0)
+            .count();
+        2 * wound > faces.len()
+    };
+    r.margin = Some(if inside { d } else { -d });
     r
 }
 
