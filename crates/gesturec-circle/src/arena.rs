@@ -325,7 +325,7 @@ pub fn synthesize(sc: &Scenario) -> (Arena, Truth) {
     let play = um.axis_play.clamp(0.0, 0.45);
     // With a single row the radial size is free (no neighbours behind or in front).
     let hr = if lay.rows == 1 {
-        lay.dr * rng.range(0.5 - 2.0 * play, 0.5 + play).max(0.1)
+        lay.dr * rng.range(0.5 - 0.75 * play, 0.5 + play)
     } else {
         lay.dr * (kr as f64 / 2.0 + rng.range(-play, play))
     };

@@ -181,13 +181,17 @@ pub struct CircleSynthArgs {
     /// Probability that the face detector fires somewhere else.
     #[arg(long, default_value_t = 0.0)]
     pub face_outliers: f64,
-    /// Tracker frame rate (Hz).
-    #[arg(long, default_value_t = 30.0)]
-    pub rate: f64,
+    /// Tracker frame rate (Hz; default 30, or with --hard drawn from the seed
+    /// in 10-30 as by `circle-eval --hard`).
+    #[arg(long)]
+    pub rate: Option<f64>,
     /// Camera height above the floor (m).
     #[arg(long, default_value_t = 0.3)]
     pub camera_height: f64,
-    /// The harder user: 1-1.5 turns, varying size and eccentricity, pauses.
+    /// The harder arena of `circle-eval --hard` for this seed: tracker (10 %
+    /// dropped detections, 2 % outliers, frame rate and camera height drawn
+    /// from the seed) and user (1-1.5 turns, varying size and eccentricity,
+    /// pauses); --noise, --rate and --command still apply.
     #[arg(long)]
     pub hard: bool,
     /// Seconds the user waits after circling before pointing.
@@ -589,7 +593,9 @@ fn circle_synth(args: CircleSynthArgs) -> ExitCode {
     if !(args.noise.is_finite() && args.noise >= 0.0 && args.wait.is_finite() && args.wait >= 0.0) {
         return fail(2, "--noise and --wait must be non-negative");
     }
-    if !(args.rate.is_finite() && (1.0..=240.0).contains(&args.rate))
+    if !args
+        .rate
+        .is_none_or(|r| r.is_finite() && (1.0..=240.0).contains(&r))
         || !(args.camera_height.is_finite() && (0.05..=3.0).contains(&args.camera_height))
     {
         return fail(2, "--rate must be 1-240 Hz and --camera-height 0.05-3 m");
@@ -600,9 +606,20 @@ fn circle_synth(args: CircleSynthArgs) -> ExitCode {
         face_dropout: args.dropout,
         outlier_rate: args.outliers,
         face_outlier_rate: args.face_outliers,
-        rate_hz: args.rate,
+        rate_hz: args.rate.unwrap_or(30.0),
         camera_height: args.camera_height,
         ..Sensor::default()
+    };
+    let sensor = if args.hard {
+        crate::eval::Spec {
+            noise_px: args.noise,
+            rate_hz: args.rate,
+            hard: true,
+        }
+        .draw(args.seed)
+        .0
+    } else {
+        sensor
     };
     let command = match args.command {
         CommandArg::Left => Direction::Left,

@@ -52,10 +52,11 @@ pub struct Config {
 
     /// The hold test: the hand holds still when the least-squares line through
     /// its detections of the last `hold_window` s moves less than
-    /// max(`hold_disp` face sizes, `hold_z` standard deviations of that
-    /// displacement under the measured noise and the actual sample times).
+    /// max(`hold_speed` x `hold_window` face sizes, `hold_z` standard
+    /// deviations of that displacement under the measured noise and the
+    /// actual sample times).
     pub hold_window: f64,
-    pub hold_disp: f64,
+    pub hold_speed: f64,
     pub hold_z: f64,
 
     // --- segmentation (section 4.3.3) ---
@@ -149,12 +150,12 @@ impl Default for Config {
             reacquire_frames: 3,
             noise_floor_px: 0.5,
             noise_default_px: 3.0,
-            hold_window: 0.4,
-            hold_disp: 0.5,
+            hold_window: 0.8,
+            hold_speed: 1.25,
             hold_z: 2.5,
             speed_high: 1.2,
             start_z: 3.5,
-            slow_time: 0.2,
+            slow_time: 0.8,
             start_lookback: 0.8,
             merge_gap: 1.0,
             max_gap: 0.6,

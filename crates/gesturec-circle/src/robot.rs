@@ -20,7 +20,7 @@
 use crate::command::{read_pointing, vote, CommandReading, Direction};
 use crate::config::Config;
 use crate::input::{Arena, Face, Frame, RobotInput, Skipped};
-use crate::segment::{Gesture, Segmenter};
+use crate::segment::{Gesture, Sample, Segmenter};
 use crate::selection::{median, read_selection_with, SelectionReading};
 use crate::state::{Machine, State, Transition};
 use crate::store::{CommandRecord, Decision, SelectionRecord, Store, StoreError};
@@ -227,16 +227,14 @@ impl Robot {
     fn peek(&self, store: &mut dyn Store) -> Result<Option<(f64, Event)>, StoreError> {
         Ok(match self.m.state() {
             State::FaceFinding => None,
-            State::Ready => {
-                earliest_selected(&store.selections(self.round)?).map(|t| (t, Event::OtherSelected))
-            }
-            State::Selected | State::AnotherSelected => {
-                earliest_selected(&store.selections(self.round)?)
-                    .map(|t| (t + self.cfg.selection_interval, Event::SelectionOver))
-            }
+            State::Ready => store
+                .earliest_selected(self.round)?
+                .map(|t| (t.0, Event::OtherSelected)),
+            State::Selected | State::AnotherSelected => store
+                .earliest_selected(self.round)?
+                .map(|t| (t.0 + self.cfg.selection_interval, Event::SelectionOver)),
             State::ReadCommand => {
-                let cmds = store.commands(self.round)?;
-                let tc = cmds.iter().map(|c| c.t).min_by(|a, b| a.total_cmp(b));
+                let tc = store.earliest_command(self.round)?;
                 Some(match tc {
                     Some(tc) => (tc + self.cfg.command_interval, Event::Decide),
                     None => (self.read_since + self.cfg.command_timeout, Event::Decide),
@@ -289,11 +287,8 @@ impl Robot {
         match ev {
             Event::OtherSelected => {
                 let who = store
-                    .selections(self.round)?
-                    .into_iter()
-                    .filter(|s| s.selected)
-                    .min_by(|a, b| a.t.total_cmp(&b.t))
-                    .map(|s| s.robot)
+                    .earliest_selected(self.round)?
+                    .map(|s| s.1)
                     .unwrap_or_default();
                 self.go(
                     State::AnotherSelected,
@@ -416,25 +411,33 @@ impl Robot {
         let mut merged = g.clone();
         if let Some(prev) = self.recent.last() {
             if g.t_start - prev.t_end <= self.cfg.merge_gap {
-                let first = self
-                    .recent
+                // The chain of gestures, each within `merge_gap` of the next.
+                let mut from = prev.t_start;
+                for w in self.recent.windows(2).rev() {
+                    if w[1].t_start - w[0].t_end <= self.cfg.merge_gap {
+                        from = w[0].t_start;
+                    } else {
+                        break;
+                    }
+                }
+                from = from.max(g.t_end - self.cfg.max_gesture);
+                // Every accepted detection of the chain, including those of
+                // the pauses between its gestures.
+                let samples: Vec<Sample> = self
+                    .points
                     .iter()
-                    .rposition(|r| r.t_start < g.t_start - self.cfg.max_gesture)
-                    .map(|i| i + 1)
-                    .unwrap_or(0);
-                let mut samples: Vec<_> = self.recent[first..]
-                    .iter()
-                    .flat_map(|r| r.samples.iter().copied())
+                    .filter(|p| p.t >= from && p.t <= g.t_end)
+                    .filter_map(|p| p.meas.map(|[u, v]| Sample { t: p.t, u, v }))
                     .collect();
-                samples.extend(g.samples.iter().copied());
-                samples.dedup_by(|a, b| a.t <= b.t);
-                merged = Gesture {
-                    t_start: samples.first().map(|s| s.t).unwrap_or(g.t_start),
-                    t_end: g.t_end,
-                    samples,
-                    scale: g.scale,
-                    ended: g.ended,
-                };
+                if samples.len() > g.samples.len() {
+                    merged = Gesture {
+                        t_start: samples[0].t,
+                        t_end: g.t_end,
+                        samples,
+                        scale: g.scale,
+                        ended: g.ended,
+                    };
+                }
             }
         }
         let faces: Vec<[f64; 2]> = self.faces.recent().map(|(_, f)| [f.u, f.v]).collect();
@@ -454,7 +457,7 @@ impl Robot {
         if late {
             // The loop closed while this robot already waited for the command:
             // its record still counts if the loop closed inside the interval.
-            let ts = earliest_selected(&store.selections(self.round)?);
+            let ts = store.earliest_selected(self.round)?.map(|x| x.0);
             let inside = ts.is_some_and(|ts| t <= ts + self.cfg.selection_interval);
             if sel.face_inside && inside {
                 self.selection_readings.push((self.round, sel.clone()));
@@ -527,7 +530,7 @@ impl Robot {
         if last.t < self.now - 1e-9 || last.hold != Some(true) {
             return Ok(());
         }
-        let Some(ts) = earliest_selected(&store.selections(self.round)?) else {
+        let Some((ts, _)) = store.earliest_selected(self.round)? else {
             return Ok(());
         };
         self.points.make_contiguous();
@@ -701,85 +704,241 @@ pub fn run_robots(
     cfg: &Config,
     store: &mut dyn Store,
 ) -> Result<ArenaRun, StoreError> {
+    run_robots_paced(inputs, cfg, store, None, &[]).map(|x| x.0)
+}
+
+/// Wall-clock facts of a paced run (`circle-fleet`).
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct FleetTiming {
+    /// Per robot that decided round 0: wall-clock ms from the moment its
+    /// decision was due (epoch + decision time / speed) to when it knew the
+    /// group and the command.
+    pub lag_ms: Vec<f64>,
+    /// Wall-clock ms from the first robot's round-0 decision to the last.
+    pub spread_ms: f64,
+    /// Wall-clock ms from the last frame before the decision was due to the
+    /// moment every live robot knew the group and the command.
+    pub last_frame_to_all_ms: f64,
+    /// Events (frames and timers) processed, and how many were processed
+    /// more than 100 ms late.
+    pub events: usize,
+    pub late_events: usize,
+}
+
+/// A min-heap entry: (deadline, robot, generation).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Due(f64, usize, u64);
+impl Eq for Due {}
+impl PartialOrd for Due {
+    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Due {
+    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+        // Reversed: BinaryHeap is a max-heap.
+        o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
+    }
+}
+
+/// The discrete-event driver: frames and timers of every robot in the order
+/// of the shared time base, in O((frames + timers + posts x robots) log n):
+/// each robot's next timer sits in a heap and is recomputed only for that
+/// robot after its own frame, or for every robot after a write to the store.
+/// With `pace`, each event waits for its wall-clock time (epoch + t / speed),
+/// so a shared remote store sees the robots as live tasks; `kills` stops a
+/// robot (no more frames or timers) at a time of the shared time base.
+pub fn run_robots_paced(
+    inputs: &[RobotInput],
+    cfg: &Config,
+    store: &mut dyn Store,
+    pace: Option<&Pacing>,
+    kills: &[(usize, f64)],
+) -> Result<(ArenaRun, FleetTiming), StoreError> {
+    use std::collections::BinaryHeap;
     let mut robots: Vec<Robot> = inputs
         .iter()
         .map(|r| Robot::new(&r.id, cfg.clone()))
         .collect();
+    let killed_at = |ri: usize| -> f64 {
+        kills
+            .iter()
+            .filter(|k| k.0 == ri)
+            .map(|k| k.1)
+            .fold(f64::INFINITY, f64::min)
+    };
+    let kill: Vec<f64> = (0..robots.len()).map(killed_at).collect();
     // (time, robot, frame index or usize::MAX for end of input)
     let mut events: Vec<(f64, usize, usize)> = Vec::new();
     for (ri, r) in inputs.iter().enumerate() {
         for (fi, f) in r.frames.iter().enumerate() {
-            events.push((f.t, ri, fi));
+            if f.t < kill[ri] {
+                events.push((f.t, ri, fi));
+            }
         }
         if let Some(last) = r.frames.last() {
-            events.push((last.t, ri, usize::MAX));
+            if last.t < kill[ri] {
+                events.push((last.t, ri, usize::MAX));
+            }
         }
     }
     events.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
-    let mut cache: Vec<Option<f64>> = Vec::with_capacity(robots.len());
-    for r in &robots {
-        cache.push(r.next_deadline(store)?);
-    }
-    let mut version = store.version();
-
-    fn refresh(
+    let mut gen = vec![0u64; robots.len()];
+    let mut heap: BinaryHeap<Due> = BinaryHeap::new();
+    let mut timing = FleetTiming::default();
+    let speed = pace.map(|p| if p.speed > 0.0 { p.speed } else { 1.0 });
+    let wall_at = |t: f64| -> f64 {
+        match (pace, speed) {
+            (Some(p), Some(sp)) => p.epoch_ms as f64 + t.max(0.0) * 1000.0 / sp,
+            _ => 0.0,
+        }
+    };
+    let wait = |t: f64, timing: &mut FleetTiming| {
+        if pace.is_some() {
+            let due = wall_at(t);
+            let now = wall_ms() as f64;
+            if due > now {
+                std::thread::sleep(std::time::Duration::from_micros(
+                    ((due - now) * 1000.0).min(3.6e9) as u64,
+                ));
+            } else if now - due > 100.0 {
+                timing.late_events += 1;
+            }
+            timing.events += 1;
+        }
+    };
+    fn push(
         robots: &[Robot],
-        cache: &mut [Option<f64>],
+        gen: &mut [u64],
+        heap: &mut BinaryHeap<Due>,
         i: usize,
         store: &mut dyn Store,
-        version: &mut Option<u64>,
+        kill: &[f64],
     ) -> Result<(), StoreError> {
-        let v = store.version();
-        if v.is_none() || v != *version {
-            for (k, r) in robots.iter().enumerate() {
-                cache[k] = r.next_deadline(store)?;
+        gen[i] += 1;
+        if let Some(d) = robots[i].next_deadline(store)? {
+            if d < kill[i] {
+                heap.push(Due(d, i, gen[i]));
             }
-            *version = v;
-        } else {
-            cache[i] = robots[i].next_deadline(store)?;
         }
         Ok(())
     }
-
-    fn earliest(cache: &[Option<f64>]) -> Option<(usize, f64)> {
-        cache
-            .iter()
-            .enumerate()
-            .filter_map(|(i, d)| d.map(|d| (i, d)))
-            .min_by(|a, b| a.1.total_cmp(&b.1))
+    for i in 0..robots.len() {
+        push(&robots, &mut gen, &mut heap, i, store, &kill)?;
     }
-
-    let mut guard = 0usize;
+    let mut version = store.version();
+    let mut decided_wall: Vec<Option<f64>> = vec![None; robots.len()];
+    let mut last_frame_wall = 0.0f64;
+    // After a robot ran: its own timer, or every robot's if the store changed.
+    let mut after = |robots: &mut [Robot],
+                     gen: &mut [u64],
+                     heap: &mut BinaryHeap<Due>,
+                     i: usize,
+                     store: &mut dyn Store,
+                     version: &mut Option<u64>|
+     -> Result<(), StoreError> {
+        let v = store.version();
+        if v.is_none() || v != *version {
+            for k in 0..robots.len() {
+                push(robots, gen, heap, k, store, &kill)?;
+            }
+            *version = v;
+        } else {
+            push(robots, gen, heap, i, store, &kill)?;
+        }
+        if decided_wall[i].is_none() && !robots[i].outcomes.is_empty() {
+            decided_wall[i] = Some(wall_ms() as f64);
+        }
+        Ok(())
+    };
     let limit = events.len() * 4 + 100_000;
-    for &(t, ri, fi) in &events {
-        while let Some((i, d)) = earliest(&cache) {
-            if d > t || guard > limit {
+    let mut guard = 0usize;
+    let mut run_timers = |upto: f64,
+                          robots: &mut Vec<Robot>,
+                          gen: &mut Vec<u64>,
+                          heap: &mut BinaryHeap<Due>,
+                          store: &mut dyn Store,
+                          version: &mut Option<u64>,
+                          timing: &mut FleetTiming,
+                          after: &mut dyn FnMut(
+        &mut [Robot],
+        &mut [u64],
+        &mut BinaryHeap<Due>,
+        usize,
+        &mut dyn Store,
+        &mut Option<u64>,
+    ) -> Result<(), StoreError>|
+     -> Result<(), StoreError> {
+        while let Some(&Due(d, i, g)) = heap.peek() {
+            if d > upto || guard > limit {
                 break;
             }
+            heap.pop();
+            if g != gen[i] {
+                continue;
+            }
             guard += 1;
+            wait(d, timing);
             robots[i].advance_to(d, store)?;
-            refresh(&robots, &mut cache, i, store, &mut version)?;
+            after(robots, gen, heap, i, store, version)?;
         }
+        Ok(())
+    };
+    for &(t, ri, fi) in &events {
+        run_timers(
+            t,
+            &mut robots,
+            &mut gen,
+            &mut heap,
+            store,
+            &mut version,
+            &mut timing,
+            &mut after,
+        )?;
+        wait(t, &mut timing);
         if fi == usize::MAX {
             robots[ri].end_of_input(store)?;
         } else {
             robots[ri].on_frame(&inputs[ri].frames[fi], store)?;
+            if robots.iter().all(|r| r.outcomes.is_empty()) {
+                last_frame_wall = wall_ms() as f64;
+            }
         }
-        refresh(&robots, &mut cache, ri, store, &mut version)?;
+        after(&mut robots, &mut gen, &mut heap, ri, store, &mut version)?;
     }
     // After the last frame: let every pending timer run out.
-    while let Some((i, d)) = earliest(&cache) {
-        if guard > limit {
-            break;
+    run_timers(
+        f64::INFINITY,
+        &mut robots,
+        &mut gen,
+        &mut heap,
+        store,
+        &mut version,
+        &mut timing,
+        &mut after,
+    )?;
+    if pace.is_some() {
+        for (i, r) in robots.iter().enumerate() {
+            if let (Some(o), Some(w)) = (r.outcomes.first(), decided_wall[i]) {
+                timing.lag_ms.push(w - wall_at(o.t));
+            }
         }
-        guard += 1;
-        robots[i].advance_to(d, store)?;
-        refresh(&robots, &mut cache, i, store, &mut version)?;
+        let ws: Vec<f64> = decided_wall.iter().flatten().copied().collect();
+        if let (Some(lo), Some(hi)) = (
+            ws.iter().copied().reduce(f64::min),
+            ws.iter().copied().reduce(f64::max),
+        ) {
+            timing.spread_ms = hi - lo;
+            timing.last_frame_to_all_ms = hi - last_frame_wall;
+        }
     }
-    Ok(ArenaRun {
-        robots,
-        skipped: inputs.iter().map(|r| r.skipped.clone()).collect(),
-    })
+    Ok((
+        ArenaRun {
+            robots,
+            skipped: inputs.iter().map(|r| r.skipped.clone()).collect(),
+        },
+        timing,
+    ))
 }
 
 /// Real-time pacing of one robot process against a shared store.

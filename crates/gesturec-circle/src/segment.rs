@@ -226,7 +226,9 @@ mod tests {
         let g = run(&track);
         assert_eq!(g.len(), 1, "{g:?}");
         assert!(
-            g[0].t_start < 1.2 && g[0].t_end > 2.0 && g[0].t_end < 3.0,
+            // Ends once the hold test has passed for `slow_time` (the hold
+            // window and the slow time after the motion stopped at 2.0 s).
+            g[0].t_start < 1.2 && g[0].t_end > 2.5 && g[0].t_end < 3.8,
             "{:?}",
             (g[0].t_start, g[0].t_end)
         );
@@ -254,7 +256,7 @@ mod tests {
         }
         let g = run_at(&track, 34.0, 8.0);
         assert_eq!(g.len(), 1, "{g:?}");
-        assert!(g[0].t_end < 4.6, "{}", g[0].t_end);
+        assert!(g[0].t_end < 5.0, "{}", g[0].t_end);
         assert_eq!(g[0].ended, EndReason::Slow);
     }
 

@@ -327,7 +327,14 @@ pub fn read_selection_with(
     let poly = &pts[fit.i..=fit.j];
     r.extent = fit.diag / scale;
     r.closure_gap = Some(fit.gap_ratio);
-    r.t_loop_end = clean[fit.j].t;
+    // The loop closed when the hand arrived where it ends, not at the end of
+    // the hold that may follow (the longest well-closed stretch can run into it).
+    let tol = (cfg.well_closed_ratio * fit.diag).max(2.0 * sigma);
+    let mut k = fit.j;
+    while k > fit.i + 1 && dist(pts[k - 1], pts[fit.j]) <= tol {
+        k -= 1;
+    }
+    r.t_loop_end = clean[k].t;
     r.is_selection = true;
     r.winding = winding_number(poly, face);
     let d = boundary_distance(poly, face) / scale;

@@ -65,6 +65,25 @@ pub trait Store {
     /// Record a decision unless one is already there.
     fn post_decision(&mut self, d: &Decision) -> Result<(), StoreError>;
     fn decision(&mut self, round: u64) -> Result<Option<Decision>, StoreError>;
+    /// Time of the earliest `selected: true` record of a round (the start of
+    /// the selection interval) and the robot that posted it.
+    fn earliest_selected(&mut self, round: u64) -> Result<Option<(f64, String)>, StoreError> {
+        Ok(self
+            .selections(round)?
+            .into_iter()
+            .filter(|s| s.selected && s.t.is_finite())
+            .min_by(|a, b| a.t.total_cmp(&b.t))
+            .map(|s| (s.t, s.robot)))
+    }
+    /// Time of the earliest command record of a round.
+    fn earliest_command(&mut self, round: u64) -> Result<Option<f64>, StoreError> {
+        Ok(self
+            .commands(round)?
+            .into_iter()
+            .map(|c| c.t)
+            .filter(|t| t.is_finite())
+            .min_by(|a, b| a.total_cmp(b)))
+    }
     /// A counter that changes whenever anything is written through this
     /// handle (the in-process driver uses it to know when robots must look
     /// again). None means "unknown: look again every time".
@@ -78,6 +97,10 @@ struct RoundData {
     selections: BTreeMap<String, SelectionRecord>,
     commands: BTreeMap<String, CommandRecord>,
     decision: Option<Decision>,
+    /// Cached minima (recomputed on every post), so that the timers of every
+    /// robot can be looked up in constant time.
+    first_selected: Option<(f64, String)>,
+    first_command: Option<f64>,
 }
 
 /// In-process store, used by `gesturec circle` and the evaluation.
@@ -100,6 +123,14 @@ impl Store for MemoryStore {
             .or_default()
             .selections
             .insert(rec.robot.clone(), rec.clone());
+        if let Some(r) = self.rounds.get_mut(&round) {
+            r.first_selected = r
+                .selections
+                .values()
+                .filter(|s| s.selected && s.t.is_finite())
+                .min_by(|a, b| a.t.total_cmp(&b.t))
+                .map(|s| (s.t, s.robot.clone()));
+        }
         self.version += 1;
         Ok(())
     }
@@ -116,6 +147,14 @@ impl Store for MemoryStore {
             .or_default()
             .commands
             .insert(rec.robot.clone(), rec.clone());
+        if let Some(r) = self.rounds.get_mut(&round) {
+            r.first_command = r
+                .commands
+                .values()
+                .map(|c| c.t)
+                .filter(|t| t.is_finite())
+                .min_by(|a, b| a.total_cmp(b));
+        }
         self.version += 1;
         Ok(())
     }
@@ -136,6 +175,15 @@ impl Store for MemoryStore {
     }
     fn decision(&mut self, round: u64) -> Result<Option<Decision>, StoreError> {
         Ok(self.rounds.get(&round).and_then(|r| r.decision.clone()))
+    }
+    fn earliest_selected(&mut self, round: u64) -> Result<Option<(f64, String)>, StoreError> {
+        Ok(self
+            .rounds
+            .get(&round)
+            .and_then(|r| r.first_selected.clone()))
+    }
+    fn earliest_command(&mut self, round: u64) -> Result<Option<f64>, StoreError> {
+        Ok(self.rounds.get(&round).and_then(|r| r.first_command))
     }
     fn version(&self) -> Option<u64> {
         Some(self.version)

@@ -41,7 +41,8 @@ pub struct TrackPoint {
     pub meas: Option<[f64; 2]>,
     /// The hold test: displacement (px) of the least-squares line through
     /// the accepted detections of the last `hold_window` s, and whether it is
-    /// below max(`hold_disp` face sizes, `hold_z` x its noise sd). None when
+    /// below max(`hold_speed` x `hold_window` face sizes, `hold_z` x its
+    /// noise sd). None when
     /// the window holds fewer than 3 detections.
     pub disp: f64,
     pub hold: Option<bool>,
@@ -185,7 +186,10 @@ impl HandTrack {
             self.window.pop_front();
         }
         self.hold = match window_displacement(&self.window, cfg.hold_window, sigma) {
-            Some((d, sd)) => (d, Some(d <= (cfg.hold_disp * scale).max(cfg.hold_z * sd))),
+            Some((d, sd)) => (
+                d,
+                Some(d <= (cfg.hold_speed * cfg.hold_window * scale).max(cfg.hold_z * sd)),
+            ),
             None => (0.0, None),
         };
     }

@@ -2,7 +2,7 @@
 //! version of `gesturec circle-eval` with loose bounds (the real figures are
 //! measured by the committed command, not here).
 
-use gesturec_circle::arena::{synthesize, Layout, Scenario, Sensor};
+use gesturec_circle::arena::{synthesize, Layout, Scenario, Sensor, UserModel};
 use gesturec_circle::command::Direction;
 use gesturec_circle::config::Config;
 use gesturec_circle::eval;
@@ -19,13 +19,14 @@ fn scenario(seed: u64, cols: (usize, usize), command: Direction) -> Scenario {
         cols,
         command,
         wait_after_circle: 1.3,
+        user: UserModel::default(),
     }
 }
 
 #[test]
 fn thesis_protocol_smoke() {
     let cfg = Config::default();
-    let p = eval::thesis(99, Sensor::default(), 1, &cfg);
+    let p = eval::thesis(99, &eval::Spec::plain(3.0), 1, &cfg);
     assert_eq!(p.trials, 10);
     assert!(p.exact >= 8, "exact {} of 10", p.exact);
     assert!(
@@ -39,7 +40,16 @@ fn thesis_protocol_smoke() {
 #[test]
 fn twenty_robots_smoke() {
     let cfg = Config::default();
-    let p = eval::many("20", Layout::twenty(), 5, Sensor::default(), 2, 2, 4, &cfg);
+    let p = eval::many(
+        "20",
+        Layout::twenty(),
+        5,
+        &eval::Spec::plain(3.0),
+        2,
+        2,
+        4,
+        &cfg,
+    );
     assert!(p.robot_rate() >= 0.9, "{}", p.robot_rate());
 }
 
@@ -91,8 +101,15 @@ fn short_timers_are_honoured() {
         "decided at the end of the command interval"
     );
     let tr = run.robots[2].transitions();
-    let rc = tr.iter().find(|t| t.to.as_str() == "read_command").unwrap();
-    assert!((rc.t - (ts + 0.3)).abs() < 1e-9);
+    let k = tr
+        .iter()
+        .position(|t| t.to.as_str() == "read_command")
+        .unwrap();
+    // Selection records carry the time the loop closed, which can be before
+    // the robot posted it: the timer fires at t_s + interval, or on entry to
+    // the previous state if that was later.
+    let rc = &tr[k];
+    assert!((rc.t - (ts + 0.3).max(tr[k - 1].t)).abs() < 1e-9, "{tr:?}");
     let work = tr.iter().find(|t| t.to.as_str() == "work").unwrap();
     let back = tr.iter().rev().find(|t| t.from.as_str() == "work").unwrap();
     assert!((back.t - work.t - 0.2).abs() < 1e-9);
