@@ -74,7 +74,14 @@ pub const VERSION: u64 = 1;
 
 /// Replace bare `NaN`, `Infinity` and `-Infinity` tokens outside strings by
 /// `null`, so that one bad number spoils only its own frame.
-pub fn sanitize_non_finite(text: &str) -> String {
+pub fn sanitize_non_finite(text: &str) -> std::borrow::Cow<'_, str> {
+    if !(text.contains("NaN") || text.contains("Infinity")) {
+        return std::borrow::Cow::Borrowed(text);
+    }
+    std::borrow::Cow::Owned(sanitize_tokens(text))
+}
+
+fn sanitize_tokens(text: &str) -> String {
     let b = text.as_bytes();
     let mut out = String::with_capacity(text.len());
     let mut i = 0;
@@ -275,13 +282,14 @@ pub fn parse_arena(text: &str) -> Result<Arena, InputError> {
         .and_then(Value::as_array)
         .ok_or_else(|| InputError("missing `robots` array".into()))?;
     let mut robots: Vec<RobotInput> = Vec::new();
+    let mut seen = std::collections::HashSet::new();
     for (ri, r) in robots_v.iter().enumerate() {
         let id = r
             .get("id")
             .and_then(Value::as_str)
             .ok_or_else(|| InputError(format!("robots[{ri}] has no string `id`")))?;
         validate_id(id).map_err(|e| InputError(format!("robots[{ri}]: {e}")))?;
-        if robots.iter().any(|x| x.id == id) {
+        if !seen.insert(id.to_string()) {
             return Err(InputError(format!("robots[{ri}]: duplicate id {id:?}")));
         }
         let frames = r

@@ -27,7 +27,6 @@ use crate::store::{CommandRecord, Decision, SelectionRecord, Store, StoreError};
 use crate::track::{FaceTrack, HandTrack, TrackPoint};
 use serde::Serialize;
 use serde_json::{json, Value};
-use std::collections::VecDeque;
 
 /// Seconds of filtered hand track a robot keeps (for the command reader).
 const TRACK_KEEP: f64 = 15.0;
@@ -69,7 +68,13 @@ pub struct Robot {
     last_face_t: Option<f64>,
     hand: HandTrack,
     /// The filtered hand track of the last `TRACK_KEEP` seconds.
-    points: VecDeque<TrackPoint>,
+    points: Vec<TrackPoint>,
+    /// Index of the first point still kept (the older ones are dropped in
+    /// batches, so the kept points stay one slice).
+    points_from: usize,
+    /// Start of the current run of hold frames, and the run already read.
+    hold_since: Option<f64>,
+    checked_hold: Option<f64>,
     seg: Segmenter,
     /// Recent gestures not yet read as a selection (merged on hesitation).
     recent: Vec<Gesture>,
@@ -107,7 +112,10 @@ impl Robot {
             faces: FaceTrack::new(),
             last_face_t: None,
             hand: HandTrack::new(),
-            points: VecDeque::new(),
+            points: Vec::new(),
+            points_from: 0,
+            hold_since: None,
+            checked_hold: None,
             seg: Segmenter::new(),
             recent: Vec::new(),
             now: f64::NEG_INFINITY,
@@ -228,11 +236,11 @@ impl Robot {
         Ok(match self.m.state() {
             State::FaceFinding => None,
             State::Ready => store
-                .earliest_selected(self.round)?
-                .map(|t| (t.0, Event::OtherSelected)),
+                .first_selected_t(self.round)?
+                .map(|t| (t, Event::OtherSelected)),
             State::Selected | State::AnotherSelected => store
-                .earliest_selected(self.round)?
-                .map(|t| (t.0 + self.cfg.selection_interval, Event::SelectionOver)),
+                .first_selected_t(self.round)?
+                .map(|t| (t + self.cfg.selection_interval, Event::SelectionOver)),
             State::ReadCommand => {
                 let tc = store.earliest_command(self.round)?;
                 Some(match tc {
@@ -423,8 +431,7 @@ impl Robot {
                 from = from.max(g.t_end - self.cfg.max_gesture);
                 // Every accepted detection of the chain, including those of
                 // the pauses between its gestures.
-                let samples: Vec<Sample> = self
-                    .points
+                let samples: Vec<Sample> = self.points[self.points_from..]
                     .iter()
                     .filter(|p| p.t >= from && p.t <= g.t_end)
                     .filter_map(|p| p.meas.map(|[u, v]| Sample { t: p.t, u, v }))
@@ -521,7 +528,7 @@ impl Robot {
             return Ok(());
         }
         // Only when the hand is holding still can a new hold have completed.
-        let Some(last) = self.points.back() else {
+        let Some(last) = self.points.last() else {
             return Ok(());
         };
         let Some(face) = self.face_estimate() else {
@@ -530,12 +537,19 @@ impl Robot {
         if last.t < self.now - 1e-9 || last.hold != Some(true) {
             return Ok(());
         }
-        let Some((ts, _)) = store.earliest_selected(self.round)? else {
+        // A new pointing hold completes only once per run of hold frames.
+        let Some(since) = self.hold_since else {
             return Ok(());
         };
-        self.points.make_contiguous();
+        if self.now - since < self.cfg.command_hold || self.checked_hold == Some(since) {
+            return Ok(());
+        }
+        let Some(ts) = store.first_selected_t(self.round)? else {
+            return Ok(());
+        };
+        self.checked_hold = Some(since);
         let reading = read_pointing(
-            self.points.as_slices().0,
+            &self.points[self.points_from..],
             ts - self.cfg.command_start_slack,
             face,
             self.noise_px(),
@@ -588,9 +602,22 @@ impl Robot {
                     let sigma = self.noise_px();
                     let (_, point) = self.hand.step(f.t, f.hand, sigma, scale, &self.cfg);
                     if let Some(p) = point {
-                        self.points.push_back(p);
-                        while self.points.front().is_some_and(|q| q.t < f.t - TRACK_KEEP) {
-                            self.points.pop_front();
+                        match (p.hold, self.hold_since) {
+                            (Some(true), None) => self.hold_since = Some(p.t),
+                            (Some(true), Some(_)) => {}
+                            _ => self.hold_since = None,
+                        }
+                        self.points.push(p);
+                        while self
+                            .points
+                            .get(self.points_from)
+                            .is_some_and(|q| q.t < f.t - TRACK_KEEP)
+                        {
+                            self.points_from += 1;
+                        }
+                        if self.points_from > 256 && self.points_from * 2 > self.points.len() {
+                            self.points.drain(..self.points_from);
+                            self.points_from = 0;
                         }
                     }
                     if let Some(g) = self.seg.feed(f.t, point, scale, &self.cfg) {
@@ -782,7 +809,7 @@ pub fn run_robots_paced(
             }
         }
     }
-    events.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+    events.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
     let mut gen = vec![0u64; robots.len()];
     let mut heap: BinaryHeap<Due> = BinaryHeap::new();
     let mut timing = FleetTiming::default();
@@ -826,9 +853,10 @@ pub fn run_robots_paced(
     for i in 0..robots.len() {
         push(&robots, &mut gen, &mut heap, i, store, &kill)?;
     }
-    let mut version = store.version();
+    let mut version = store.timer_version();
     let mut decided_wall: Vec<Option<f64>> = vec![None; robots.len()];
     let mut last_frame_wall = 0.0f64;
+    let decided = std::cell::Cell::new(0usize);
     // After a robot ran: its own timer, or every robot's if the store changed.
     let mut after = |robots: &mut [Robot],
                      gen: &mut [u64],
@@ -837,7 +865,7 @@ pub fn run_robots_paced(
                      store: &mut dyn Store,
                      version: &mut Option<u64>|
      -> Result<(), StoreError> {
-        let v = store.version();
+        let v = store.timer_version();
         if v.is_none() || v != *version {
             for k in 0..robots.len() {
                 push(robots, gen, heap, k, store, &kill)?;
@@ -848,6 +876,7 @@ pub fn run_robots_paced(
         }
         if decided_wall[i].is_none() && !robots[i].outcomes.is_empty() {
             decided_wall[i] = Some(wall_ms() as f64);
+            decided.set(decided.get() + 1);
         }
         Ok(())
     };
@@ -900,7 +929,7 @@ pub fn run_robots_paced(
             robots[ri].end_of_input(store)?;
         } else {
             robots[ri].on_frame(&inputs[ri].frames[fi], store)?;
-            if robots.iter().all(|r| r.outcomes.is_empty()) {
+            if pace.is_some() && decided.get() == 0 {
                 last_frame_wall = wall_ms() as f64;
             }
         }

@@ -80,12 +80,15 @@ pub fn median(xs: &mut [f64]) -> f64 {
     if xs.is_empty() {
         return 0.0;
     }
-    xs.sort_by(|a, b| a.total_cmp(b));
+    // Linear-time selection, not a sort (called for every face detection).
     let n = xs.len();
+    let (lo, mid, _) = xs.select_nth_unstable_by(n / 2, |a, b| a.total_cmp(b));
+    let m = *mid;
     if n % 2 == 1 {
-        xs[n / 2]
+        m
     } else {
-        0.5 * (xs[n / 2 - 1] + xs[n / 2])
+        let below = lo.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        0.5 * (below + m)
     }
 }
 

@@ -75,6 +75,10 @@ pub trait Store {
             .min_by(|a, b| a.t.total_cmp(&b.t))
             .map(|s| (s.t, s.robot)))
     }
+    /// Only the time of `earliest_selected` (what the timers need).
+    fn first_selected_t(&mut self, round: u64) -> Result<Option<f64>, StoreError> {
+        Ok(self.earliest_selected(round)?.map(|x| x.0))
+    }
     /// Time of the earliest command record of a round.
     fn earliest_command(&mut self, round: u64) -> Result<Option<f64>, StoreError> {
         Ok(self
@@ -89,6 +93,11 @@ pub trait Store {
     /// again). None means "unknown: look again every time".
     fn version(&self) -> Option<u64> {
         None
+    }
+    /// As `version`, but changes only when something a timer depends on
+    /// (the earliest selected or command record of a round) changed.
+    fn timer_version(&self) -> Option<u64> {
+        self.version()
     }
 }
 
@@ -108,6 +117,7 @@ struct RoundData {
 pub struct MemoryStore {
     rounds: HashMap<u64, RoundData>,
     version: u64,
+    timer_version: u64,
 }
 
 impl MemoryStore {
@@ -124,12 +134,16 @@ impl Store for MemoryStore {
             .selections
             .insert(rec.robot.clone(), rec.clone());
         if let Some(r) = self.rounds.get_mut(&round) {
-            r.first_selected = r
+            let first = r
                 .selections
                 .values()
                 .filter(|s| s.selected && s.t.is_finite())
                 .min_by(|a, b| a.t.total_cmp(&b.t))
                 .map(|s| (s.t, s.robot.clone()));
+            if first != r.first_selected {
+                self.timer_version += 1;
+                r.first_selected = first;
+            }
         }
         self.version += 1;
         Ok(())
@@ -148,12 +162,16 @@ impl Store for MemoryStore {
             .commands
             .insert(rec.robot.clone(), rec.clone());
         if let Some(r) = self.rounds.get_mut(&round) {
-            r.first_command = r
+            let first = r
                 .commands
                 .values()
                 .map(|c| c.t)
                 .filter(|t| t.is_finite())
                 .min_by(|a, b| a.total_cmp(b));
+            if first != r.first_command {
+                self.timer_version += 1;
+                r.first_command = first;
+            }
         }
         self.version += 1;
         Ok(())
@@ -182,11 +200,20 @@ impl Store for MemoryStore {
             .get(&round)
             .and_then(|r| r.first_selected.clone()))
     }
+    fn first_selected_t(&mut self, round: u64) -> Result<Option<f64>, StoreError> {
+        Ok(self
+            .rounds
+            .get(&round)
+            .and_then(|r| r.first_selected.as_ref().map(|x| x.0)))
+    }
     fn earliest_command(&mut self, round: u64) -> Result<Option<f64>, StoreError> {
         Ok(self.rounds.get(&round).and_then(|r| r.first_command))
     }
     fn version(&self) -> Option<u64> {
         Some(self.version)
+    }
+    fn timer_version(&self) -> Option<u64> {
+        Some(self.timer_version)
     }
 }
 

@@ -360,6 +360,9 @@ pub struct FaceTrack {
     faces: VecDeque<(f64, Face)>,
     gated_run: usize,
     pub outliers: usize,
+    /// Median face and MAD noise, recomputed once per accepted detection.
+    cache: Option<(Face, Option<f64>)>,
+    pushes: usize,
 }
 
 impl FaceTrack {
@@ -370,6 +373,7 @@ impl FaceTrack {
     pub fn clear(&mut self) {
         self.faces.clear();
         self.gated_run = 0;
+        self.cache = None;
     }
 
     pub fn len(&self) -> usize {
@@ -397,8 +401,7 @@ impl FaceTrack {
                     self.gated_run += 1;
                     if self.gated_run >= cfg.face_median_frames.max(1) / 3 + 1 {
                         // The face really moved (or the first lock was wrong).
-                        self.faces.clear();
-                        self.gated_run = 0;
+                        self.clear();
                     } else {
                         return false;
                     }
@@ -410,38 +413,53 @@ impl FaceTrack {
         while self.faces.len() > cfg.face_median_frames.max(1) {
             self.faces.pop_front();
         }
+        self.pushes += 1;
+        // The noise changes slowly: its MAD is recomputed every 8th detection.
+        let noise_due = self.pushes % 8 == 1 || self.cache.is_none_or(|c| c.1.is_none());
+        let old_noise = self.cache.and_then(|c| c.1);
+        self.cache = self.compute(noise_due);
+        if !noise_due {
+            if let Some(c) = self.cache.as_mut() {
+                c.1 = old_noise;
+            }
+        }
         true
     }
 
     pub fn estimate(&self) -> Option<Face> {
+        self.cache.map(|c| c.0)
+    }
+
+    fn compute(&self, with_noise: bool) -> Option<(Face, Option<f64>)> {
         if self.faces.is_empty() {
             return None;
         }
         let mut us: Vec<f64> = self.faces.iter().map(|f| f.1.u).collect();
         let mut vs: Vec<f64> = self.faces.iter().map(|f| f.1.v).collect();
         let mut ss: Vec<f64> = self.faces.iter().map(|f| f.1.size).collect();
-        Some(Face {
+        let m = Face {
             u: crate::selection::median(&mut us),
             v: crate::selection::median(&mut vs),
             size: crate::selection::median(&mut ss),
-        })
+        };
+        let noise = (with_noise && self.faces.len() >= 8).then(|| {
+            let mut dev: Vec<f64> = self
+                .faces
+                .iter()
+                .flat_map(|(_, f)| [(f.u - m.u).abs(), (f.v - m.v).abs()])
+                .collect();
+            1.4826 * crate::selection::median(&mut dev)
+        });
+        Some((m, noise))
     }
 
     /// Pixel noise (sigma, px) from the face's jitter: 1.4826 x the median
     /// absolute deviation of both coordinates, at least `noise_floor_px`.
     pub fn noise_px(&self, cfg: &Config) -> f64 {
-        let Some(m) = self.estimate() else {
-            return cfg.noise_floor_px.max(cfg.noise_default_px);
-        };
-        if self.faces.len() < 8 {
-            return cfg.noise_floor_px.max(cfg.noise_default_px);
+        match self.cache.and_then(|c| c.1) {
+            Some(n) => n.max(cfg.noise_floor_px),
+            None => cfg.noise_floor_px.max(cfg.noise_default_px),
         }
-        let mut dev: Vec<f64> = self
-            .faces
-            .iter()
-            .flat_map(|(_, f)| [(f.u - m.u).abs(), (f.v - m.v).abs()])
-            .collect();
-        (1.4826 * crate::selection::median(&mut dev)).max(cfg.noise_floor_px)
     }
 }
 
