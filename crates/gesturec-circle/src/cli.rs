@@ -30,6 +30,12 @@ pub enum Command {
     /// Run ONE robot as its own process against a shared Redis store, paced in
     /// real time on the shared time base; prints that robot's JSON report.
     CircleRobot(CircleRobotArgs),
+    /// Run N robots as tasks of ONE process against one shared store (Redis),
+    /// paced in real time on the shared time base, and measure the round:
+    /// from the last frame before the decision to every robot knowing the
+    /// group and the command. Robots come from a synthesized arena (or
+    /// --arena); --kill stops robots mid-round.
+    CircleFleet(CircleFleetArgs),
     /// Synthesize a seeded arena: a user circling some robots and pointing
     /// left or right, seen by pinhole cameras low on every robot.
     CircleSynth(CircleSynthArgs),
@@ -137,6 +143,54 @@ pub struct CircleRobotArgs {
     /// round sets it to its start time and the others read it from the store.
     #[arg(long)]
     pub epoch_ms: Option<u64>,
+    /// Write the JSON report here instead of stdout.
+    #[arg(short = 'o', long)]
+    pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub timers: TimerArgs,
+}
+
+#[derive(Args, Debug)]
+pub struct CircleFleetArgs {
+    /// Number of robots (a synthesized arena: 4 = the thesis layout, more =
+    /// arcs of up to 50 robots, 25 cm apart, the user circling a block).
+    #[arg(long, default_value_t = 1000)]
+    pub robots: usize,
+    /// Use this arena instead of synthesizing one (--robots is then ignored).
+    #[arg(long)]
+    pub arena: Option<PathBuf>,
+    /// The shared store: a Redis URL such as redis://127.0.0.1:6379, or
+    /// `memory` (in-process, for comparison).
+    #[arg(long)]
+    pub store: String,
+    /// Key namespace of the round (default: a fresh name).
+    #[arg(long)]
+    pub round: Option<String>,
+    /// Seed and tracker noise of the synthesized arena.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    #[arg(long, default_value_t = 3.0)]
+    pub noise: f64,
+    /// Frame rate of the synthesized trackers (Hz).
+    #[arg(long, default_value_t = 15.0)]
+    pub rate: f64,
+    /// Replay speed (1 = real time).
+    #[arg(long, default_value_t = 1.0)]
+    pub speed: f64,
+    /// Stop robot ID at time T of the shared time base (no more frames or
+    /// timers): ID@T, may be repeated.
+    #[arg(long = "kill", value_name = "ID@T")]
+    pub kill: Vec<String>,
+    /// Reads of a round are reused for this many ms (or until this process
+    /// writes): one read serves every robot due at the same time.
+    #[arg(long, default_value_t = 20)]
+    pub cache_ms: u64,
+    /// Expiry of this round's keys in the store, in seconds (1 to 2592000).
+    #[arg(long, default_value_t = 600)]
+    pub ttl: u64,
+    /// Connection and command timeout in milliseconds.
+    #[arg(long, default_value_t = 2000)]
+    pub timeout_ms: u64,
     /// Write the JSON report here instead of stdout.
     #[arg(short = 'o', long)]
     pub out: Option<PathBuf>,
@@ -700,11 +754,256 @@ fn circle_eval(args: CircleEvalArgs) -> ExitCode {
     ExitCode::SUCCESS
 }
 
+/// The synthesized arena of `circle-fleet --robots N`.
+fn fleet_arena(n: usize, seed: u64, noise: f64, rate: f64) -> (Arena, crate::arena::Truth) {
+    let (layout, rows, cols) = if n <= 4 {
+        (Layout::thesis(), (0, 0), (1, 2.min(n.max(1) - 1)))
+    } else {
+        // Arcs of up to 25 robots over a 2-radian fan, 20 cm apart in depth;
+        // the user circles a block of 2 x 4 robots near the front.
+        let cols = n.min(25);
+        let rows = n.div_ceil(cols);
+        let lay = Layout {
+            rows,
+            cols,
+            r0: 1.5,
+            dr: 0.2,
+            dphi: 0.08,
+        };
+        let bc = cols / 2;
+        (
+            lay,
+            (0, 1.min(rows - 1)),
+            (bc.saturating_sub(2), (bc + 1).min(cols - 1)),
+        )
+    };
+    let sc = Scenario {
+        seed,
+        layout,
+        sensor: Sensor {
+            noise_px: noise,
+            rate_hz: rate,
+            ..Sensor::default()
+        },
+        rows,
+        cols,
+        command: Direction::Left,
+        wait_after_circle: 1.3,
+        user: crate::arena::UserModel::default(),
+    };
+    let (mut arena, mut truth) = synthesize(&sc);
+    arena.robots.truncate(n.max(1));
+    let keep: std::collections::HashSet<String> =
+        arena.robots.iter().map(|r| r.id.clone()).collect();
+    truth.selected.retain(|id| keep.contains(id));
+    (arena, truth)
+}
+
+fn circle_fleet(args: CircleFleetArgs) -> ExitCode {
+    let cfg = match args.timers.config() {
+        Ok(c) => c,
+        Err(e) => return fail(2, e),
+    };
+    if args.robots == 0 || args.robots > 100_000 {
+        return fail(2, "--robots must be between 1 and 100000");
+    }
+    if !(args.speed.is_finite() && args.speed > 0.0 && args.speed <= 1000.0) {
+        return fail(2, "--speed must be in (0, 1000]");
+    }
+    if !(1..=2_592_000).contains(&args.ttl) {
+        return fail(
+            2,
+            format!(
+                "--ttl {} is out of range: give 1 to 2592000 seconds",
+                args.ttl
+            ),
+        );
+    }
+    if !(args.noise.is_finite()
+        && args.noise >= 0.0
+        && args.rate.is_finite()
+        && (1.0..=240.0).contains(&args.rate))
+    {
+        return fail(2, "--noise must be non-negative and --rate 1-240 Hz");
+    }
+    let (robots, truth) = match &args.arena {
+        Some(p) => {
+            let text = match read_text(p) {
+                Ok(t) => t,
+                Err(e) => return fail(2, e),
+            };
+            match input::parse_arena(&text) {
+                Ok(a) => (a.robots, None),
+                Err(e) => return fail(1, format!("{}: input rejected: {e}", p.display())),
+            }
+        }
+        None => {
+            let (a, t) = fleet_arena(args.robots, args.seed, args.noise, args.rate);
+            (a.robots, Some(t))
+        }
+    };
+    let mut kills = Vec::new();
+    for k in &args.kill {
+        let Some((id, t)) = k.split_once('@') else {
+            return fail(2, format!("--kill expects ID@T, got {k:?}"));
+        };
+        let Some(ri) = robots.iter().position(|r| r.id == id) else {
+            return fail(2, format!("--kill {k:?}: no robot {id:?}"));
+        };
+        match t.parse::<f64>() {
+            Ok(t) if t.is_finite() => kills.push((ri, t)),
+            _ => return fail(2, format!("--kill {k:?}: T must be a number of seconds")),
+        }
+    }
+    let round = args
+        .round
+        .clone()
+        .unwrap_or_else(|| format!("fleet-{}-{}", std::process::id(), wall_ms()));
+    let inner = match open_store(&args.store, &round, args.ttl, args.timeout_ms) {
+        Ok(s) => s,
+        Err(e) => return fail(2, e),
+    };
+    let t_lo = robots
+        .iter()
+        .filter_map(|r| r.frames.first().map(|f| f.t))
+        .fold(f64::INFINITY, f64::min);
+    let t_hi = robots
+        .iter()
+        .filter_map(|r| r.frames.last().map(|f| f.t))
+        .fold(f64::NEG_INFINITY, f64::max);
+    let check = crate::store::RecordCheck {
+        roster: Some(robots.iter().map(|r| r.id.clone()).collect()),
+        t_window: Some((t_lo - 60.0, t_hi + 3600.0)),
+    };
+    let mut store = crate::store::FailSoft::new(crate::store::CachedStore::new(
+        inner,
+        args.cache_ms.max(1),
+        check,
+    ));
+    // Start a little ahead so the first frames are not late.
+    let epoch_ms = wall_ms() + 300 - (t_lo.max(0.0) * 1000.0 / args.speed) as u64;
+    let pacing = Pacing {
+        epoch_ms,
+        speed: args.speed,
+        grace_ms: 0,
+        linger: 0.0,
+    };
+    let started = std::time::Instant::now();
+    let (run, timing) =
+        match crate::robot::run_robots_paced(&robots, &cfg, &mut store, Some(&pacing), &kills) {
+            Ok(x) => x,
+            Err(e) => return fail(2, e),
+        };
+    let wall_s = started.elapsed().as_secs_f64();
+    // The same robots in-process with a memory store: the reference decision.
+    let reference = run_robots(
+        &robots
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                let mut r = r.clone();
+                if let Some(k) = kills.iter().find(|k| k.0 == i) {
+                    r.frames.retain(|f| f.t < k.1);
+                }
+                r
+            })
+            .collect::<Vec<_>>(),
+        &cfg,
+        &mut MemoryStore::new(),
+    )
+    .ok()
+    .map(|r| r.decision());
+    let (group, command, agreed) = run.decision();
+    let mut lags = timing.lag_ms.clone();
+    lags.sort_by(|a, b| a.total_cmp(b));
+    let pct = |q: f64| -> f64 {
+        if lags.is_empty() {
+            0.0
+        } else {
+            lags[((lags.len() - 1) as f64 * q).round() as usize]
+        }
+    };
+    let decided = run
+        .robots
+        .iter()
+        .filter(|r| !r.outcomes().is_empty())
+        .count();
+    let killed: Vec<&str> = kills.iter().map(|k| robots[k.0].id.as_str()).collect();
+    let correct = truth.as_ref().map(|t| {
+        let mut want = t.selected.clone();
+        want.sort();
+        // A robot killed before the circle ended cannot have posted: the
+        // right group is then the intended one without it.
+        let killed_early: Vec<&str> = kills
+            .iter()
+            .filter(|k| k.1 < t.circle.1)
+            .map(|k| robots[k.0].id.as_str())
+            .collect();
+        let live: Vec<String> = want
+            .iter()
+            .filter(|id| !killed_early.contains(&id.as_str()))
+            .cloned()
+            .collect();
+        json!({"group": live == group, "command": Some(t.command) == command,
+               "intended": want, "intended_without_killed_before_circle_end": live,
+               "intended_command": t.command, "circle_end": t.circle.1})
+    });
+    let rep = json!({
+        "round_name": round,
+        "store": crate::store::redact_url(&args.store),
+        "robots": robots.len(),
+        "killed": killed,
+        "decided": decided,
+        "selected": group,
+        "command": command,
+        "agreed": agreed,
+        "correct": correct,
+        "same_as_in_process": reference.as_ref().map(|r| r.0 == group && r.1 == command),
+        "store_error": store.error.as_ref().map(|e| e.1.to_string()),
+        "refused_records": store.inner.refused,
+        "timing": {
+            "wall_s": wall_s,
+            "last_frame_to_all_ms": timing.last_frame_to_all_ms,
+            "decision_spread_ms": timing.spread_ms,
+            "lag_ms_median": pct(0.5),
+            "lag_ms_p99": pct(0.99),
+            "lag_ms_max": pct(1.0),
+            "events": timing.events,
+            "late_events": timing.late_events,
+        },
+    });
+    eprintln!(
+        "gesturec circle-fleet: {} robots ({} killed), {} decided, group of {} {}, command {}, agreed {}; last frame to all robots knowing: {:.0} ms (decision lag median {:.0} ms, max {:.0} ms); {} of {} events late by > 100 ms",
+        robots.len(),
+        killed.len(),
+        decided,
+        group.len(),
+        correct
+            .as_ref()
+            .map(|c| if c["group"] == true { "(correct)" } else { "(WRONG)" })
+            .unwrap_or(""),
+        command.map(|c| c.as_str()).unwrap_or("none"),
+        agreed,
+        timing.last_frame_to_all_ms,
+        pct(0.5),
+        pct(1.0),
+        timing.late_events,
+        timing.events
+    );
+    let code = if store.error.is_some() { 2 } else { 0 };
+    match write_out(&args.out, &rep) {
+        Ok(()) if code == 0 => ExitCode::SUCCESS,
+        Ok(()) => ExitCode::from(code),
+        Err(e) => fail(2, e),
+    }
+}
+
 /// Run one of the circle subcommands.
 pub fn run(cmd: Command) -> ExitCode {
     match cmd {
         Command::Circle(a) => circle(a),
         Command::CircleRobot(a) => circle_robot(a),
+        Command::CircleFleet(a) => circle_fleet(a),
         Command::CircleSynth(a) => circle_synth(a),
         Command::CircleEval(a) => circle_eval(a),
     }

@@ -386,6 +386,437 @@ impl Store for RedisStore {
     }
 }
 
+impl Store for Box<dyn Store> {
+    fn post_selection(&mut self, round: u64, rec: &SelectionRecord) -> Result<(), StoreError> {
+        (**self).post_selection(round, rec)
+    }
+    fn selections(&mut self, round: u64) -> Result<Vec<SelectionRecord>, StoreError> {
+        (**self).selections(round)
+    }
+    fn post_command(&mut self, round: u64, rec: &CommandRecord) -> Result<(), StoreError> {
+        (**self).post_command(round, rec)
+    }
+    fn commands(&mut self, round: u64) -> Result<Vec<CommandRecord>, StoreError> {
+        (**self).commands(round)
+    }
+    fn post_decision(&mut self, d: &Decision) -> Result<(), StoreError> {
+        (**self).post_decision(d)
+    }
+    fn decision(&mut self, round: u64) -> Result<Option<Decision>, StoreError> {
+        (**self).decision(round)
+    }
+    fn earliest_selected(&mut self, round: u64) -> Result<Option<(f64, String)>, StoreError> {
+        (**self).earliest_selected(round)
+    }
+    fn first_selected_t(&mut self, round: u64) -> Result<Option<f64>, StoreError> {
+        (**self).first_selected_t(round)
+    }
+    fn earliest_command(&mut self, round: u64) -> Result<Option<f64>, StoreError> {
+        (**self).earliest_command(round)
+    }
+    fn version(&self) -> Option<u64> {
+        (**self).version()
+    }
+    fn timer_version(&self) -> Option<u64> {
+        (**self).timer_version()
+    }
+}
+
+/// The store URL as it may be shown: the password (if any) replaced by `***`.
+pub fn redact_url(url: &str) -> String {
+    let Some((scheme, rest)) = url.split_once("://") else {
+        return url.to_string();
+    };
+    // The authority ends at the first '/' after the last '@' of the userinfo.
+    match rest.rfind('@') {
+        Some(at) => {
+            let (user, host) = rest.split_at(at);
+            let user = match user.split_once(':') {
+                Some((u, _)) => format!("{u}:***"),
+                None => "***".to_string(),
+            };
+            format!("{scheme}://{user}{host}")
+        }
+        None => url.to_string(),
+    }
+}
+
+/// Checks on records read back from a shared store that other clients can
+/// write to: the robot id must be known (when a roster is given) and well
+/// formed, the time finite and inside the round's window, the weight finite
+/// and non-negative. Refused records are counted with the reason (and never
+/// vote).
+#[derive(Debug, Clone, Default)]
+pub struct RecordCheck {
+    pub roster: Option<std::collections::HashSet<String>>,
+    /// Times of the shared time base a record may carry.
+    pub t_window: Option<(f64, f64)>,
+}
+
+impl RecordCheck {
+    fn check(&self, robot: &str, t: f64) -> Result<(), String> {
+        if crate::input::validate_id(robot).is_err() {
+            return Err(format!("robot id {robot:?} is not a valid id"));
+        }
+        if let Some(r) = &self.roster {
+            if !r.contains(robot) {
+                return Err(format!("robot {robot:?} is not in the roster"));
+            }
+        }
+        if !t.is_finite() {
+            return Err(format!("robot {robot:?}: time {t} is not finite"));
+        }
+        if let Some((lo, hi)) = self.t_window {
+            if t < lo || t > hi {
+                return Err(format!(
+                    "robot {robot:?}: time {t} is outside the round ({lo:.3} to {hi:.3})"
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A refused record: where it was and why.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Refusal {
+    pub round: u64,
+    pub kind: &'static str,
+    pub robot: String,
+    pub reason: String,
+}
+
+#[derive(Debug, Clone, Default)]
+struct CachedRound {
+    selections: Option<(u64, Vec<SelectionRecord>, Option<(f64, String)>)>,
+    commands: Option<(u64, Vec<CommandRecord>, Option<f64>)>,
+    /// A decision never changes once written (first writer wins).
+    decision: Option<Decision>,
+}
+
+/// A read cache in front of a (remote) store, for many robots in one process
+/// (`circle-fleet`): reads of a round are reused for `max_age_ms` of wall
+/// clock or until this process writes; every record read is checked
+/// (`RecordCheck`) and refusals are kept. Never: delays or reorders writes.
+pub struct CachedStore<S: Store> {
+    inner: S,
+    max_age_ms: u64,
+    rounds: HashMap<u64, CachedRound>,
+    writes: u64,
+    timer_writes: u64,
+    pub check: RecordCheck,
+    pub refused: Vec<Refusal>,
+    refused_keys: std::collections::HashSet<(u64, &'static str, String)>,
+}
+
+impl<S: Store> CachedStore<S> {
+    pub fn new(inner: S, max_age_ms: u64, check: RecordCheck) -> Self {
+        CachedStore {
+            inner,
+            max_age_ms,
+            rounds: HashMap::new(),
+            writes: 0,
+            timer_writes: 0,
+            check,
+            refused: Vec::new(),
+            refused_keys: Default::default(),
+        }
+    }
+
+    fn refuse(&mut self, round: u64, kind: &'static str, robot: &str, reason: String) {
+        if self.refused_keys.insert((round, kind, robot.to_string())) {
+            eprintln!("gesturec: store: refused {kind} record of round {round}: {reason}");
+            self.refused.push(Refusal {
+                round,
+                kind,
+                robot: robot.to_string(),
+                reason,
+            });
+        }
+    }
+
+    fn fresh(&self, at: u64) -> bool {
+        crate::robot::wall_ms().saturating_sub(at) <= self.max_age_ms
+    }
+
+    fn load_selections(&mut self, round: u64) -> Result<(), StoreError> {
+        let ok = self
+            .rounds
+            .get(&round)
+            .and_then(|r| r.selections.as_ref())
+            .is_some_and(|c| self.fresh(c.0));
+        if ok {
+            return Ok(());
+        }
+        let raw = self.inner.selections(round)?;
+        let mut good = Vec::with_capacity(raw.len());
+        for r in raw {
+            match self.check.check(&r.robot, r.t) {
+                Ok(()) => good.push(r),
+                Err(e) => self.refuse(round, "selected", &r.robot.clone(), e),
+            }
+        }
+        let first = good
+            .iter()
+            .filter(|s| s.selected)
+            .min_by(|a, b| a.t.total_cmp(&b.t))
+            .map(|s| (s.t, s.robot.clone()));
+        self.rounds.entry(round).or_default().selections =
+            Some((crate::robot::wall_ms(), good, first));
+        Ok(())
+    }
+
+    fn load_commands(&mut self, round: u64) -> Result<(), StoreError> {
+        let ok = self
+            .rounds
+            .get(&round)
+            .and_then(|r| r.commands.as_ref())
+            .is_some_and(|c| self.fresh(c.0));
+        if ok {
+            return Ok(());
+        }
+        let raw = self.inner.commands(round)?;
+        let mut good = Vec::with_capacity(raw.len());
+        for c in raw {
+            let res = self.check.check(&c.robot, c.t).and_then(|()| {
+                if c.weight.is_finite() && c.weight >= 0.0 && c.lateral.is_finite() {
+                    Ok(())
+                } else {
+                    Err(format!(
+                        "robot {:?}: weight {} is not a finite non-negative number",
+                        c.robot, c.weight
+                    ))
+                }
+            });
+            match res {
+                Ok(()) => good.push(c),
+                Err(e) => self.refuse(round, "command", &c.robot.clone(), e),
+            }
+        }
+        let first = good.iter().map(|c| c.t).min_by(|a, b| a.total_cmp(b));
+        self.rounds.entry(round).or_default().commands =
+            Some((crate::robot::wall_ms(), good, first));
+        Ok(())
+    }
+
+    fn wrote(&mut self) {
+        self.writes += 1;
+    }
+
+    pub fn inner_mut(&mut self) -> &mut S {
+        &mut self.inner
+    }
+}
+
+impl<S: Store> Store for CachedStore<S> {
+    fn post_selection(&mut self, round: u64, rec: &SelectionRecord) -> Result<(), StoreError> {
+        let before = self.first_selected_t(round).ok().flatten();
+        self.inner.post_selection(round, rec)?;
+        self.wrote();
+        // Keep the cached round up to date with this process's own write.
+        if let Some((_, v, first)) = self
+            .rounds
+            .get_mut(&round)
+            .and_then(|r| r.selections.as_mut())
+        {
+            v.retain(|x| x.robot != rec.robot);
+            v.push(rec.clone());
+            *first = v
+                .iter()
+                .filter(|s| s.selected)
+                .min_by(|a, b| a.t.total_cmp(&b.t))
+                .map(|s| (s.t, s.robot.clone()));
+        }
+        if rec.selected && before.is_none_or(|b| rec.t < b) {
+            self.timer_writes += 1;
+        }
+        Ok(())
+    }
+    fn selections(&mut self, round: u64) -> Result<Vec<SelectionRecord>, StoreError> {
+        self.load_selections(round)?;
+        Ok(self.rounds[&round]
+            .selections
+            .as_ref()
+            .map(|c| c.1.clone())
+            .unwrap_or_default())
+    }
+    fn post_command(&mut self, round: u64, rec: &CommandRecord) -> Result<(), StoreError> {
+        let before = self.earliest_command(round).ok().flatten();
+        self.inner.post_command(round, rec)?;
+        self.wrote();
+        if let Some((_, v, first)) = self
+            .rounds
+            .get_mut(&round)
+            .and_then(|r| r.commands.as_mut())
+        {
+            v.retain(|x| x.robot != rec.robot);
+            v.push(rec.clone());
+            *first = v.iter().map(|c| c.t).min_by(|a, b| a.total_cmp(b));
+        }
+        if before.is_none_or(|b| rec.t < b) {
+            self.timer_writes += 1;
+        }
+        Ok(())
+    }
+    fn commands(&mut self, round: u64) -> Result<Vec<CommandRecord>, StoreError> {
+        self.load_commands(round)?;
+        Ok(self.rounds[&round]
+            .commands
+            .as_ref()
+            .map(|c| c.1.clone())
+            .unwrap_or_default())
+    }
+    fn post_decision(&mut self, d: &Decision) -> Result<(), StoreError> {
+        if self
+            .rounds
+            .get(&d.round)
+            .is_some_and(|r| r.decision.is_some())
+        {
+            // The store already holds one; first writer wins, so this is a no-op.
+            return Ok(());
+        }
+        self.inner.post_decision(d)?;
+        self.writes += 1;
+        let stored = self.inner.decision(d.round)?;
+        self.rounds.entry(d.round).or_default().decision = stored;
+        Ok(())
+    }
+    fn decision(&mut self, round: u64) -> Result<Option<Decision>, StoreError> {
+        if let Some(d) = self.rounds.get(&round).and_then(|r| r.decision.clone()) {
+            return Ok(Some(d));
+        }
+        let d = self.inner.decision(round)?;
+        if d.is_some() {
+            self.rounds.entry(round).or_default().decision = d.clone();
+        }
+        Ok(d)
+    }
+    fn earliest_selected(&mut self, round: u64) -> Result<Option<(f64, String)>, StoreError> {
+        self.load_selections(round)?;
+        Ok(self.rounds[&round]
+            .selections
+            .as_ref()
+            .and_then(|c| c.2.clone()))
+    }
+    fn first_selected_t(&mut self, round: u64) -> Result<Option<f64>, StoreError> {
+        self.load_selections(round)?;
+        Ok(self.rounds[&round]
+            .selections
+            .as_ref()
+            .and_then(|c| c.2.as_ref().map(|x| x.0)))
+    }
+    fn earliest_command(&mut self, round: u64) -> Result<Option<f64>, StoreError> {
+        self.load_commands(round)?;
+        Ok(self.rounds[&round].commands.as_ref().and_then(|c| c.2))
+    }
+    fn version(&self) -> Option<u64> {
+        Some(self.writes)
+    }
+    /// Changes on own writes that move a timer, and at least every cache
+    /// period (another client may have written): the driver then looks again.
+    fn timer_version(&self) -> Option<u64> {
+        Some(self.timer_writes * 1_000_000 + crate::robot::wall_ms() / self.max_age_ms.max(1))
+    }
+}
+
+/// A store that remembers its first error and from then on answers empty
+/// (so the robots run on offline) instead of failing: `circle-fleet` uses it
+/// to give a partial report when the server dies mid-round.
+pub struct FailSoft<S: Store> {
+    pub inner: S,
+    pub error: Option<(f64, StoreError)>,
+}
+
+impl<S: Store> FailSoft<S> {
+    pub fn new(inner: S) -> Self {
+        FailSoft { inner, error: None }
+    }
+    fn guard<T: Default>(&mut self, r: Result<T, StoreError>) -> Result<T, StoreError> {
+        match r {
+            Ok(v) => Ok(v),
+            Err(e) => {
+                if self.error.is_none() {
+                    eprintln!("gesturec: {e}; continuing without the store (partial report)");
+                    self.error = Some((crate::robot::wall_ms() as f64, e));
+                }
+                Ok(T::default())
+            }
+        }
+    }
+}
+
+impl<S: Store> Store for FailSoft<S> {
+    fn post_selection(&mut self, round: u64, rec: &SelectionRecord) -> Result<(), StoreError> {
+        if self.error.is_some() {
+            return Ok(());
+        }
+        let r = self.inner.post_selection(round, rec);
+        self.guard(r)
+    }
+    fn selections(&mut self, round: u64) -> Result<Vec<SelectionRecord>, StoreError> {
+        if self.error.is_some() {
+            return Ok(Vec::new());
+        }
+        let r = self.inner.selections(round);
+        self.guard(r)
+    }
+    fn post_command(&mut self, round: u64, rec: &CommandRecord) -> Result<(), StoreError> {
+        if self.error.is_some() {
+            return Ok(());
+        }
+        let r = self.inner.post_command(round, rec);
+        self.guard(r)
+    }
+    fn commands(&mut self, round: u64) -> Result<Vec<CommandRecord>, StoreError> {
+        if self.error.is_some() {
+            return Ok(Vec::new());
+        }
+        let r = self.inner.commands(round);
+        self.guard(r)
+    }
+    fn post_decision(&mut self, d: &Decision) -> Result<(), StoreError> {
+        if self.error.is_some() {
+            return Ok(());
+        }
+        let r = self.inner.post_decision(d);
+        self.guard(r)
+    }
+    fn decision(&mut self, round: u64) -> Result<Option<Decision>, StoreError> {
+        if self.error.is_some() {
+            return Ok(None);
+        }
+        let r = self.inner.decision(round);
+        self.guard(r)
+    }
+    fn earliest_selected(&mut self, round: u64) -> Result<Option<(f64, String)>, StoreError> {
+        if self.error.is_some() {
+            return Ok(None);
+        }
+        let r = self.inner.earliest_selected(round);
+        self.guard(r)
+    }
+    fn first_selected_t(&mut self, round: u64) -> Result<Option<f64>, StoreError> {
+        if self.error.is_some() {
+            return Ok(None);
+        }
+        let r = self.inner.first_selected_t(round);
+        self.guard(r)
+    }
+    fn earliest_command(&mut self, round: u64) -> Result<Option<f64>, StoreError> {
+        if self.error.is_some() {
+            return Ok(None);
+        }
+        let r = self.inner.earliest_command(round);
+        self.guard(r)
+    }
+    fn version(&self) -> Option<u64> {
+        self.inner.version()
+    }
+    fn timer_version(&self) -> Option<u64> {
+        self.inner.timer_version()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
