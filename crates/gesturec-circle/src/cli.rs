@@ -106,6 +106,8 @@ pub struct CircleArgs {
     pub out: Option<PathBuf>,
     #[command(flatten)]
     pub timers: TimerArgs,
+    #[command(flatten)]
+    pub limits: LimitArgs,
 }
 
 #[derive(Args, Debug)]
@@ -143,11 +145,21 @@ pub struct CircleRobotArgs {
     /// round sets it to its start time and the others read it from the store.
     #[arg(long)]
     pub epoch_ms: Option<u64>,
+    /// The robots of the round, comma-separated: records of any other robot
+    /// in the store are refused (and reported).
+    #[arg(long)]
+    pub roster: Option<String>,
+    /// A frame more than this many seconds ahead of the shared clock is
+    /// skipped and reported (instead of sleeping until it is due).
+    #[arg(long, default_value_t = 600.0)]
+    pub max_ahead: f64,
     /// Write the JSON report here instead of stdout.
     #[arg(short = 'o', long)]
     pub out: Option<PathBuf>,
     #[command(flatten)]
     pub timers: TimerArgs,
+    #[command(flatten)]
+    pub limits: LimitArgs,
 }
 
 #[derive(Args, Debug)]
@@ -196,6 +208,8 @@ pub struct CircleFleetArgs {
     pub out: Option<PathBuf>,
     #[command(flatten)]
     pub timers: TimerArgs,
+    #[command(flatten)]
+    pub limits: LimitArgs,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -301,19 +315,162 @@ fn fail(code: u8, msg: impl std::fmt::Display) -> ExitCode {
     ExitCode::from(code)
 }
 
+/// Write the report: to stdout, or to a temporary file next to OUT renamed
+/// over it at the end (a reader never sees half a report).
 fn write_out(out: &Option<PathBuf>, v: &Value) -> Result<(), String> {
     let text = serde_json::to_string_pretty(v).map_err(|e| e.to_string())? + "\n";
     match out {
         Some(p) => {
-            std::fs::write(p, text).map_err(|e| format!("cannot write {}: {e}", p.display()))
+            let name = p
+                .file_name()
+                .map(|n| n.to_string_lossy().to_string())
+                .unwrap_or_else(|| "out".into());
+            let tmp = p.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
+            std::fs::write(&tmp, text)
+                .and_then(|()| std::fs::rename(&tmp, p))
+                .map_err(|e| {
+                    let _ = std::fs::remove_file(&tmp);
+                    format!("C0202 cannot write {}: {e}", p.display())
+                })
         }
         None => {
             use std::io::Write;
             std::io::stdout()
                 .write_all(text.as_bytes())
-                .map_err(|e| e.to_string())
+                .map_err(|e| format!("C0202 cannot write the report to stdout: {e}"))
         }
     }
+}
+
+/// Limits on what is read (a huge or endless input must not exhaust memory).
+#[derive(Args, Debug, Clone)]
+pub struct LimitArgs {
+    /// Largest input file accepted, in MiB.
+    #[arg(long, default_value_t = 512)]
+    pub max_input_mb: u64,
+    /// Longest JSON-lines line accepted, in KiB.
+    #[arg(long, default_value_t = 1024)]
+    pub max_line_kb: u64,
+}
+
+impl LimitArgs {
+    fn input_bytes(&self) -> u64 {
+        self.max_input_mb.saturating_mul(1 << 20)
+    }
+    fn line_bytes(&self) -> usize {
+        self.max_line_kb
+            .saturating_mul(1 << 10)
+            .min(usize::MAX as u64) as usize
+    }
+}
+
+/// Why a subcommand stops: input rejected (exit 1) or usage / I/O (exit 2).
+enum Stop {
+    Rejected(String),
+    Io(String),
+}
+
+impl Stop {
+    fn exit(self) -> ExitCode {
+        match self {
+            Stop::Rejected(m) => fail(1, format!("input rejected: {m}")),
+            Stop::Io(m) => fail(2, m),
+        }
+    }
+}
+
+/// "C0101 msg" about FILE -> "C0101 FILE: msg".
+fn locate(e: &InputError, file: &str) -> String {
+    match e.0.split_once(' ') {
+        Some((code, rest)) if code.starts_with('C') => format!("{code} {file}: {rest}"),
+        _ => format!("{file}: {}", e.0),
+    }
+}
+
+/// -o must not name one of the inputs (compared as files: device and inode).
+fn check_out(out: &Option<PathBuf>, inputs: &[&std::path::Path]) -> Result<(), Stop> {
+    let Some(o) = out else { return Ok(()) };
+    let Ok(om) = std::fs::metadata(o) else {
+        return Ok(());
+    };
+    for i in inputs {
+        if i.as_os_str() == "-" {
+            continue;
+        }
+        if let Ok(im) = std::fs::metadata(i) {
+            if same_file(&om, &im) {
+                return Err(Stop::Io(format!(
+                    "C0203 -o {} is the input file {}: writing it would destroy the input; choose another output",
+                    o.display(),
+                    i.display()
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+#[cfg(unix)]
+fn same_file(a: &std::fs::Metadata, b: &std::fs::Metadata) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    a.dev() == b.dev() && a.ino() == b.ino()
+}
+
+#[cfg(not(unix))]
+fn same_file(a: &std::fs::Metadata, b: &std::fs::Metadata) -> bool {
+    a.len() == b.len() && a.modified().ok() == b.modified().ok()
+}
+
+/// Read a whole input (a file or `-` for stdin) within the size limit, as
+/// UTF-8; JSON-lines inputs also get their line length checked.
+fn read_input(p: &std::path::Path, lim: &LimitArgs, lines: bool) -> Result<String, Stop> {
+    use std::io::Read;
+    let name = if p.as_os_str() == "-" {
+        "stdin".to_string()
+    } else {
+        p.display().to_string()
+    };
+    let cap = lim.input_bytes();
+    let too_big = |n: u64| {
+        Stop::Rejected(format!(
+            "C0114 {name}: {n} bytes is more than --max-input-mb {} MiB: raise --max-input-mb if the input is right",
+            lim.max_input_mb
+        ))
+    };
+    let mut bytes = Vec::new();
+    if p.as_os_str() == "-" {
+        std::io::stdin()
+            .take(cap.saturating_add(1))
+            .read_to_end(&mut bytes)
+            .map_err(|e| Stop::Io(format!("C0201 cannot read stdin: {e}")))?;
+    } else {
+        let f = std::fs::File::open(p)
+            .map_err(|e| Stop::Io(format!("C0201 cannot read {name}: {e}")))?;
+        if let Ok(m) = f.metadata() {
+            if m.len() > cap {
+                return Err(too_big(m.len()));
+            }
+        }
+        f.take(cap.saturating_add(1))
+            .read_to_end(&mut bytes)
+            .map_err(|e| Stop::Io(format!("C0201 cannot read {name}: {e}")))?;
+    }
+    if bytes.len() as u64 > cap {
+        return Err(too_big(bytes.len() as u64));
+    }
+    let text = input::utf8_text(bytes).map_err(|e| Stop::Rejected(locate(&e, &name)))?;
+    if lines {
+        let max = lim.line_bytes();
+        if let Some((k, l)) = text.lines().enumerate().find(|(_, l)| l.len() > max) {
+            return Err(Stop::Rejected(format!(
+                "C0113 {name}: line {} is {} bytes, longer than --max-line-kb {} KiB: raise --max-line-kb if the input is right",
+                k + 1,
+                l.len(),
+                lim.max_line_kb
+            )));
+        }
+    }
+    Ok(text)
 }
 
 fn report_skipped(r: &RobotInput) {
@@ -331,60 +488,50 @@ fn report_skipped(r: &RobotInput) {
     }
 }
 
-enum Loaded {
-    Ok(Vec<RobotInput>),
-    Rejected(InputError),
-    Io(String),
-}
-
-fn read_text(p: &PathBuf) -> Result<String, String> {
-    if p.as_os_str() == "-" {
-        let mut s = String::new();
-        use std::io::Read;
-        std::io::stdin()
-            .read_to_string(&mut s)
-            .map_err(|e| format!("cannot read stdin: {e}"))?;
-        Ok(s)
-    } else {
-        std::fs::read_to_string(p).map_err(|e| format!("cannot read {}: {e}", p.display()))
-    }
-}
-
-fn load(args: &CircleArgs) -> Loaded {
+fn load(args: &CircleArgs) -> Result<Vec<RobotInput>, Stop> {
     let mut robots = Vec::new();
+    let mut files: Vec<&std::path::Path> = Vec::new();
     if let Some(p) = &args.arena {
-        let text = match read_text(p) {
-            Ok(t) => t,
-            Err(e) => return Loaded::Io(e),
-        };
+        files.push(p.as_path());
+        let text = read_input(p, &args.limits, false)?;
         match input::parse_arena(&text) {
             Ok(Arena { robots: rs, .. }) => robots.extend(rs),
-            Err(e) => return Loaded::Rejected(e),
+            Err(e) => return Err(Stop::Rejected(locate(&e, &p.display().to_string()))),
         }
     }
+    let mut seen: std::collections::HashSet<String> = robots.iter().map(|r| r.id.clone()).collect();
     for spec in &args.robots {
         let Some((id, file)) = spec.split_once('=') else {
-            return Loaded::Io(format!("--robot expects ID=FILE, got {spec:?}"));
+            return Err(Stop::Io(format!(
+                "C0204 --robot expects ID=FILE, got {spec:?}"
+            )));
         };
         if let Err(e) = input::validate_id(id) {
-            return Loaded::Rejected(InputError(e));
+            return Err(Stop::Rejected(format!("C0107 --robot {spec}: {e}")));
         }
-        if robots.iter().any(|r: &RobotInput| r.id == id) {
-            return Loaded::Rejected(InputError(format!("duplicate robot id {id:?}")));
+        if !seen.insert(id.to_string()) {
+            return Err(Stop::Rejected(format!(
+                "C0108 --robot {spec}: duplicate robot id {id:?}"
+            )));
         }
-        let text = match read_text(&PathBuf::from(file)) {
-            Ok(t) => t,
-            Err(e) => return Loaded::Io(e),
-        };
+        let path = std::path::Path::new(file);
+        files.push(path);
+        let text = read_input(path, &args.limits, true)?;
         robots.push(input::parse_jsonl(id, &text));
     }
+    check_out(&args.out, &files)?;
     if robots.is_empty() {
-        if args.arena.is_some() {
-            return Loaded::Rejected(InputError("the arena has no robots".into()));
+        if let Some(p) = &args.arena {
+            return Err(Stop::Rejected(format!(
+                "C0112 {}: the arena has no robots",
+                p.display()
+            )));
         }
-        return Loaded::Io("no robots: give ARENA.json and/or --robot ID=FILE".into());
+        return Err(Stop::Io(
+            "C0204 no robots: give ARENA.json and/or --robot ID=FILE".into(),
+        ));
     }
-    Loaded::Ok(robots)
+    Ok(robots)
 }
 
 fn open_store(
@@ -401,12 +548,27 @@ fn open_store(
         || spec.starts_with("redis+unix://"))
     {
         return Err(format!(
-            "--store must be `memory` or a redis:// URL, got {spec:?}"
+            "C0205 --store must be `memory` or a redis:// URL, got {:?}",
+            crate::store::redact_url(spec)
         ));
     }
     RedisStore::connect(spec, round, ttl, Duration::from_millis(timeout_ms.max(1)))
         .map(|s| Box::new(s) as Box<dyn Store>)
         .map_err(|e| e.to_string())
+}
+
+/// Times a record of these robots' round may carry: the span of their frames,
+/// with an hour of slack on either side.
+fn time_window(robots: &[RobotInput]) -> Option<(f64, f64)> {
+    let lo = robots
+        .iter()
+        .filter_map(|r| r.frames.first().map(|f| f.t))
+        .fold(f64::INFINITY, f64::min);
+    let hi = robots
+        .iter()
+        .filter_map(|r| r.frames.last().map(|f| f.t))
+        .fold(f64::NEG_INFINITY, f64::max);
+    (lo.is_finite() && hi.is_finite()).then_some((lo - 3600.0, hi + 3600.0))
 }
 
 fn circle(args: CircleArgs) -> ExitCode {
@@ -415,9 +577,8 @@ fn circle(args: CircleArgs) -> ExitCode {
         Err(e) => return fail(2, e),
     };
     let robots = match load(&args) {
-        Loaded::Ok(r) => r,
-        Loaded::Rejected(e) => return fail(1, format!("input rejected: {e}")),
-        Loaded::Io(e) => return fail(2, e),
+        Ok(r) => r,
+        Err(stop) => return stop.exit(),
     };
     for r in &robots {
         report_skipped(r);
@@ -426,16 +587,33 @@ fn circle(args: CircleArgs) -> ExitCode {
         .round
         .clone()
         .unwrap_or_else(|| format!("circle-{}-{}", std::process::id(), wall_ms()));
-    let mut store = match open_store(&args.store, &round, 600, 2000) {
+    let inner = match open_store(&args.store, &round, 600, 2000) {
         Ok(s) => s,
         Err(e) => return fail(2, e),
     };
-    let run = match run_robots(&robots, &cfg, store.as_mut()) {
+    // Records read back are checked (a shared store can hold forged ones),
+    // and a store that fails mid-round gives a partial report (exit 2).
+    let check = crate::store::RecordCheck {
+        roster: Some(robots.iter().map(|r| r.id.clone()).collect()),
+        t_window: time_window(&robots),
+    };
+    let mut store = crate::store::FailSoft::new(crate::store::CachedStore::new(inner, 0, check));
+    let run = match run_robots(&robots, &cfg, &mut store) {
         Ok(r) => r,
         Err(e) => return fail(2, e),
     };
-    match write_out(&args.out, &run.report()) {
-        Ok(()) => ExitCode::SUCCESS,
+    let mut rep = run.report();
+    if let Some(m) = rep.as_object_mut() {
+        m.insert("refused_records".into(), json!(store.inner.refused));
+        m.insert(
+            "store_error".into(),
+            json!(store.error.as_ref().map(|e| e.1.to_string())),
+        );
+    }
+    let code = if store.error.is_some() { 2 } else { 0 };
+    match write_out(&args.out, &rep) {
+        Ok(()) if code == 0 => ExitCode::SUCCESS,
+        Ok(()) => ExitCode::from(code),
         Err(e) => fail(2, e),
     }
 }
@@ -446,25 +624,51 @@ fn circle_robot(args: CircleRobotArgs) -> ExitCode {
         Err(e) => return fail(2, e),
     };
     if let Err(e) = input::validate_id(&args.id) {
-        return fail(1, format!("input rejected: {e}"));
+        return fail(1, format!("input rejected: C0107 --id {:?}: {e}", args.id));
     }
     if !(args.speed.is_finite() && args.speed > 0.0 && args.speed <= 1000.0) {
-        return fail(2, "--speed must be in (0, 1000]");
+        return fail(2, "C0204 --speed must be in (0, 1000]");
     }
     if !(args.linger.is_finite() && (0.0..=3600.0).contains(&args.linger)) {
-        return fail(2, "--linger must be between 0 and 3600 seconds");
+        return fail(2, "C0204 --linger must be between 0 and 3600 seconds");
+    }
+    if !(1..=2_592_000).contains(&args.ttl) {
+        return fail(
+            2,
+            format!(
+                "C0204 --ttl {} is out of range: give 1 to 2592000 seconds",
+                args.ttl
+            ),
+        );
+    }
+    if !(args.max_ahead.is_finite() && args.max_ahead > 0.0) {
+        return fail(2, "C0204 --max-ahead must be a positive number of seconds");
+    }
+    if let Err(stop) = check_out(&args.out, &[args.input.as_path()]) {
+        return stop.exit();
     }
     // Connect first: an unreachable store is an error before anything is read.
-    let mut store: Box<dyn Store> = match args.store.as_str() {
+    let inner: Box<dyn Store> = match args.store.as_str() {
         "memory" => Box::new(MemoryStore::new()),
         spec => match open_store(spec, &args.round, args.ttl, args.timeout_ms) {
             Ok(s) => s,
             Err(e) => return fail(2, e),
         },
     };
+    let now = wall_ms();
     let epoch_ms = match (args.epoch_ms, args.store.as_str()) {
-        (Some(e), _) => e,
-        (None, "memory") => wall_ms(),
+        (Some(e), _) => {
+            if e.abs_diff(now) > 86_400_000 {
+                return fail(
+                    2,
+                    format!(
+                        "C0204 --epoch-ms {e} is not within a day of now ({now}): give a Unix time in ms"
+                    ),
+                );
+            }
+            e
+        }
+        (None, "memory") => now,
         (None, spec) => {
             // The epoch lives in the store so every robot of the round shares it.
             match RedisStore::connect(
@@ -473,7 +677,7 @@ fn circle_robot(args: CircleRobotArgs) -> ExitCode {
                 args.ttl,
                 Duration::from_millis(args.timeout_ms.max(1)),
             )
-            .and_then(|mut s| s.epoch(wall_ms()))
+            .and_then(|mut s| s.epoch(now))
             {
                 Ok(e) => e,
                 Err(e) => return fail(2, e),
@@ -486,7 +690,27 @@ fn circle_robot(args: CircleRobotArgs) -> ExitCode {
         grace_ms: args.grace_ms,
         linger: args.linger,
     };
-    let (robot, skipped) = if args.input.as_os_str() == "-" {
+    let roster: Option<std::collections::HashSet<String>> = args.roster.as_ref().map(|r| {
+        r.split(',')
+            .map(|x| x.trim().to_string())
+            .filter(|x| !x.is_empty())
+            .chain(std::iter::once(args.id.clone()))
+            .collect()
+    });
+    // Frames may not lie further ahead of the shared clock than --max-ahead:
+    // a frame at t = 1e9 would otherwise put the robot to sleep for decades.
+    let max_ahead = args.max_ahead;
+    let speed = args.speed;
+    let ahead = move |t: f64| -> Option<String> {
+        let due = epoch_ms as f64 + t.max(0.0) * 1000.0 / speed;
+        let lead = (due - wall_ms() as f64) / 1000.0;
+        (lead > max_ahead).then(|| {
+            format!(
+                "C0302 frame time {t} is {lead:.0} s ahead of the shared clock (more than --max-ahead {max_ahead} s): skipped"
+            )
+        })
+    };
+    let (robot, skipped, store_error, refused, stream_error) = if args.input.as_os_str() == "-" {
         // Live: frames are processed as they arrive on standard input.
         let mut stream = StdinFrames {
             id: args.id.clone(),
@@ -494,21 +718,53 @@ fn circle_robot(args: CircleRobotArgs) -> ExitCode {
             index: 0,
             last_t: None,
             skipped: Vec::new(),
+            max_line: args.limits.line_bytes(),
+            max_line_kb: args.limits.max_line_kb,
+            error: None,
+            ahead: Box::new(ahead),
         };
-        let r = run_live_stream(&args.id, &mut stream, &cfg, store.as_mut(), &pacing);
-        (r, stream.skipped)
+        let check = crate::store::RecordCheck {
+            roster,
+            t_window: None,
+        };
+        let mut store =
+            crate::store::FailSoft::new(crate::store::CachedStore::new(inner, 0, check));
+        let r = run_live_stream(&args.id, &mut stream, &cfg, &mut store, &pacing);
+        let err = store.error.as_ref().map(|e| e.1.to_string());
+        (r, stream.skipped, err, store.inner.refused, stream.error)
     } else {
-        let text = match read_text(&args.input) {
+        let text = match read_input(&args.input, &args.limits, true) {
             Ok(t) => t,
-            Err(e) => return fail(2, e),
+            Err(stop) => return stop.exit(),
         };
-        let input = input::parse_jsonl(&args.id, &text);
+        let mut input = input::parse_jsonl(&args.id, &text);
+        // Drop frames too far ahead (reported like any bad frame).
+        let mut kept = Vec::with_capacity(input.frames.len());
+        for (k, f) in input.frames.iter().enumerate() {
+            match ahead(f.t) {
+                Some(reason) => input.skipped.push(Skipped {
+                    index: k,
+                    line: None,
+                    reason,
+                }),
+                None => kept.push(*f),
+            }
+        }
+        input.frames = kept;
         report_skipped(&input);
-        (
-            run_live(&input, &cfg, store.as_mut(), &pacing),
-            input.skipped,
-        )
+        let check = crate::store::RecordCheck {
+            roster,
+            t_window: time_window(std::slice::from_ref(&input)),
+        };
+        let mut store =
+            crate::store::FailSoft::new(crate::store::CachedStore::new(inner, 0, check));
+        let r = run_live(&input, &cfg, &mut store, &pacing);
+        let err = store.error.as_ref().map(|e| e.1.to_string());
+        (r, input.skipped, err, store.inner.refused, None)
     };
+    if let Some(e) = stream_error {
+        return fail(1, format!("input rejected: {e}"));
+    }
     let robot = match robot {
         Ok(r) => r,
         Err(e) => return fail(2, e),
@@ -516,42 +772,82 @@ fn circle_robot(args: CircleRobotArgs) -> ExitCode {
     let mut rep = robot.report(&skipped);
     if let Some(m) = rep.as_object_mut() {
         m.insert("round_name".into(), json!(args.round));
+        m.insert("refused_records".into(), json!(refused));
+        m.insert("store_error".into(), json!(store_error));
     }
+    let code = if store_error.is_some() { 2 } else { 0 };
     match write_out(&args.out, &rep) {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(()) if code == 0 => ExitCode::SUCCESS,
+        Ok(()) => ExitCode::from(code),
         Err(e) => fail(2, e),
     }
 }
 
-/// JSON-lines frames read from standard input one line at a time; bad lines
-/// are reported on stderr as they come and kept for the report.
+/// JSON-lines frames read from standard input one line at a time (each
+/// within the line limit, as UTF-8); bad lines are reported on stderr as they
+/// come and kept for the report. A line over the limit or invalid UTF-8 stops
+/// the stream with `error` (the input is rejected).
 struct StdinFrames {
     id: String,
     line: usize,
     index: usize,
     last_t: Option<f64>,
     skipped: Vec<Skipped>,
+    max_line: usize,
+    max_line_kb: u64,
+    error: Option<String>,
+    ahead: Box<dyn Fn(f64) -> Option<String>>,
 }
 
 impl Iterator for StdinFrames {
     type Item = Frame;
     fn next(&mut self) -> Option<Frame> {
-        // Bounded: stops at end of input or on a read error.
+        use std::io::{BufRead, Read};
+        // Bounded: stops at end of input, on a read error or on a bad line.
         loop {
-            let mut buf = String::new();
-            match std::io::stdin().read_line(&mut buf) {
+            let mut raw = Vec::new();
+            let stdin = std::io::stdin();
+            let lock = stdin.lock();
+            match lock
+                .take(self.max_line as u64 + 2)
+                .read_until(b'\n', &mut raw)
+            {
                 Ok(0) | Err(_) => return None,
                 Ok(_) => {}
             }
             self.line += 1;
+            let body = raw.strip_suffix(b"\n").unwrap_or(&raw);
+            let body = body.strip_suffix(b"\r").unwrap_or(body);
+            if body.len() > self.max_line {
+                self.error = Some(format!(
+                    "C0113 stdin: line {} is longer than --max-line-kb {} KiB: raise --max-line-kb if the input is right",
+                    self.line, self.max_line_kb
+                ));
+                return None;
+            }
+            let buf = match std::str::from_utf8(body) {
+                Ok(b) => b.to_string(),
+                Err(e) => {
+                    self.error = Some(format!(
+                        "C0111 stdin: invalid UTF-8 at line {} column {}",
+                        self.line,
+                        e.valid_up_to() + 1
+                    ));
+                    return None;
+                }
+            };
             if buf.trim().is_empty() {
                 continue;
             }
             let index = self.index;
             self.index += 1;
-            let parsed = serde_json::from_str::<Value>(&input::sanitize_non_finite(&buf))
+            let parsed = input::parse_strict(&input::sanitize_non_finite(&buf))
                 .map_err(|e| format!("line is not valid JSON: {e}"))
-                .and_then(|v| input::parse_frame(&v, self.last_t));
+                .and_then(|v| input::parse_frame(&v, self.last_t))
+                .and_then(|f| match (self.ahead)(f.t) {
+                    Some(r) => Err(r),
+                    None => Ok(f),
+                });
             match parsed {
                 Ok(f) => {
                     self.last_t = Some(f.t);
@@ -814,7 +1110,7 @@ fn circle_fleet(args: CircleFleetArgs) -> ExitCode {
         return fail(
             2,
             format!(
-                "--ttl {} is out of range: give 1 to 2592000 seconds",
+                "C0204 --ttl {} is out of range: give 1 to 2592000 seconds",
                 args.ttl
             ),
         );
@@ -828,13 +1124,16 @@ fn circle_fleet(args: CircleFleetArgs) -> ExitCode {
     }
     let (robots, truth) = match &args.arena {
         Some(p) => {
-            let text = match read_text(p) {
+            if let Err(stop) = check_out(&args.out, &[p.as_path()]) {
+                return stop.exit();
+            }
+            let text = match read_input(p, &args.limits, false) {
                 Ok(t) => t,
-                Err(e) => return fail(2, e),
+                Err(stop) => return stop.exit(),
             };
             match input::parse_arena(&text) {
                 Ok(a) => (a.robots, None),
-                Err(e) => return fail(1, format!("{}: input rejected: {e}", p.display())),
+                Err(e) => return Stop::Rejected(locate(&e, &p.display().to_string())).exit(),
             }
         }
         None => {

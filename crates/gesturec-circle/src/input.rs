@@ -57,9 +57,101 @@ pub struct Arena {
     pub robots: Vec<RobotInput>,
 }
 
-/// Why a whole input was rejected (exit code 1).
+/// Why a whole input was rejected (exit code 1). The message starts with its
+/// stable code (`C01xx`, listed in docs/circle.md).
 #[derive(Debug, Clone, PartialEq)]
 pub struct InputError(pub String);
+
+impl InputError {
+    pub fn coded(code: &str, msg: impl fmt::Display) -> Self {
+        InputError(format!("{code} {msg}"))
+    }
+}
+
+/// A JSON value parsed strictly: a key repeated in one object is an error
+/// (serde_json keeps the last one silently), reported with its line and column.
+struct Strict(Value);
+
+impl<'de> serde::Deserialize<'de> for Strict {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_any(StrictVisitor).map(Strict)
+    }
+}
+
+struct StrictVisitor;
+
+impl<'de> serde::de::Visitor<'de> for StrictVisitor {
+    type Value = Value;
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a JSON value")
+    }
+    fn visit_bool<E>(self, v: bool) -> Result<Value, E> {
+        Ok(Value::Bool(v))
+    }
+    fn visit_i64<E>(self, v: i64) -> Result<Value, E> {
+        Ok(Value::from(v))
+    }
+    fn visit_u64<E>(self, v: u64) -> Result<Value, E> {
+        Ok(Value::from(v))
+    }
+    fn visit_f64<E>(self, v: f64) -> Result<Value, E> {
+        Ok(serde_json::Number::from_f64(v).map_or(Value::Null, Value::Number))
+    }
+    fn visit_str<E>(self, v: &str) -> Result<Value, E> {
+        Ok(Value::String(v.to_string()))
+    }
+    fn visit_string<E>(self, v: String) -> Result<Value, E> {
+        Ok(Value::String(v))
+    }
+    fn visit_unit<E>(self) -> Result<Value, E> {
+        Ok(Value::Null)
+    }
+    fn visit_none<E>(self) -> Result<Value, E> {
+        Ok(Value::Null)
+    }
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Value, A::Error> {
+        let mut v = Vec::new();
+        while let Some(Strict(x)) = seq.next_element()? {
+            v.push(x);
+        }
+        Ok(Value::Array(v))
+    }
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<Value, A::Error> {
+        let mut m = serde_json::Map::new();
+        while let Some(k) = map.next_key::<String>()? {
+            if m.contains_key(&k) {
+                return Err(serde::de::Error::custom(format!("duplicate key {k:?}")));
+            }
+            let Strict(v) = map.next_value()?;
+            m.insert(k, v);
+        }
+        Ok(Value::Object(m))
+    }
+}
+
+/// Parse JSON text strictly (duplicate keys rejected), with the error's
+/// line and column in the message.
+pub fn parse_strict(text: &str) -> Result<Value, serde_json::Error> {
+    serde_json::from_str::<Strict>(text).map(|s| s.0)
+}
+
+/// Text from bytes: invalid UTF-8 is reported with its line and column.
+pub fn utf8_text(bytes: Vec<u8>) -> Result<String, InputError> {
+    String::from_utf8(bytes).map_err(|e| {
+        let upto = e.utf8_error().valid_up_to();
+        let b = e.as_bytes();
+        let line = 1 + b[..upto].iter().filter(|&&c| c == b'\n').count();
+        let col = 1 + upto
+            - b[..upto]
+                .iter()
+                .rposition(|&c| c == b'\n')
+                .map_or(0, |p| p + 1);
+        InputError::coded(
+            "C0111",
+            format!("invalid UTF-8 at line {line} column {col} (byte {upto})"),
+        )
+    })
+}
 
 impl fmt::Display for InputError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -233,35 +325,53 @@ where
 /// Parse a whole arena document.
 pub fn parse_arena(text: &str) -> Result<Arena, InputError> {
     let clean = sanitize_non_finite(text);
-    let doc: Value = serde_json::from_str(&clean)
-        .map_err(|e| InputError(format!("arena is not valid JSON: {e}")))?;
+    let doc: Value = parse_strict(&clean).map_err(|e| {
+        if e.to_string().starts_with("duplicate key") {
+            InputError::coded("C0110", format!("arena has a {e}"))
+        } else {
+            InputError::coded("C0101", format!("arena is not valid JSON: {e}"))
+        }
+    })?;
     let obj = doc
         .as_object()
-        .ok_or_else(|| InputError("arena is not a JSON object".into()))?;
+        .ok_or_else(|| InputError::coded("C0102", "arena is not a JSON object"))?;
     match obj.get("format").and_then(Value::as_str) {
         Some(FORMAT) => {}
         Some(other) => {
-            return Err(InputError(format!(
-                "unknown format {other:?}, expected {FORMAT:?}"
-            )))
+            return Err(InputError::coded(
+                "C0103",
+                format!("unknown format {other:?}, expected {FORMAT:?}"),
+            ))
         }
         None => {
-            return Err(InputError(format!(
-                "missing `format` (expected {FORMAT:?})"
-            )))
+            return Err(InputError::coded(
+                "C0103",
+                format!("missing `format` (expected {FORMAT:?})"),
+            ))
         }
     }
     match obj.get("version").and_then(Value::as_u64) {
         Some(VERSION) => {}
         Some(v) => {
-            return Err(InputError(format!(
-                "unsupported version {v}, expected {VERSION}"
-            )))
+            return Err(InputError::coded(
+                "C0104",
+                format!("unsupported version {v}, expected {VERSION}"),
+            ))
         }
-        None => return Err(InputError("missing or non-integer `version`".into())),
+        None => {
+            return Err(InputError::coded(
+                "C0104",
+                "missing or non-integer `version`",
+            ))
+        }
     }
     let (width, height) = match obj.get("image") {
-        None => return Err(InputError("missing `image` {width, height}".into())),
+        None => {
+            return Err(InputError::coded(
+                "C0105",
+                "missing `image` {width, height}",
+            ))
+        }
         Some(img) => {
             let w = img.get("width").and_then(Value::as_f64);
             let h = img.get("height").and_then(Value::as_f64);
@@ -270,8 +380,9 @@ pub fn parse_arena(text: &str) -> Result<Arena, InputError> {
                     (w, h)
                 }
                 _ => {
-                    return Err(InputError(
-                        "`image` needs positive `width` and `height`".into(),
+                    return Err(InputError::coded(
+                        "C0105",
+                        "`image` needs positive `width` and `height`",
                     ))
                 }
             }
@@ -280,22 +391,23 @@ pub fn parse_arena(text: &str) -> Result<Arena, InputError> {
     let robots_v = obj
         .get("robots")
         .and_then(Value::as_array)
-        .ok_or_else(|| InputError("missing `robots` array".into()))?;
+        .ok_or_else(|| InputError::coded("C0106", "missing `robots` array"))?;
     let mut robots: Vec<RobotInput> = Vec::new();
     let mut seen = std::collections::HashSet::new();
     for (ri, r) in robots_v.iter().enumerate() {
-        let id = r
-            .get("id")
-            .and_then(Value::as_str)
-            .ok_or_else(|| InputError(format!("robots[{ri}] has no string `id`")))?;
-        validate_id(id).map_err(|e| InputError(format!("robots[{ri}]: {e}")))?;
+        let id = r.get("id").and_then(Value::as_str).ok_or_else(|| {
+            InputError::coded("C0107", format!("robots[{ri}] has no string `id`"))
+        })?;
+        validate_id(id).map_err(|e| InputError::coded("C0107", format!("robots[{ri}]: {e}")))?;
         if !seen.insert(id.to_string()) {
-            return Err(InputError(format!("robots[{ri}]: duplicate id {id:?}")));
+            return Err(InputError::coded(
+                "C0108",
+                format!("robots[{ri}]: duplicate id {id:?}"),
+            ));
         }
-        let frames = r
-            .get("frames")
-            .and_then(Value::as_array)
-            .ok_or_else(|| InputError(format!("robot {id:?} has no `frames` array")))?;
+        let frames = r.get("frames").and_then(Value::as_array).ok_or_else(|| {
+            InputError::coded("C0109", format!("robot {id:?} has no `frames` array"))
+        })?;
         robots.push(frames_from_values(
             id,
             frames.iter().enumerate().map(|(i, v)| (i, None, Ok(v))),
@@ -333,7 +445,7 @@ pub fn parse_jsonl(id: &str, text: &str) -> RobotInput {
         if line.trim().is_empty() {
             continue;
         }
-        let v = serde_json::from_str::<Value>(&sanitize_non_finite(line))
+        let v = parse_strict(&sanitize_non_finite(line))
             .map_err(|e| format!("line is not valid JSON: {e}"));
         parsed.push((index, Some(ln + 1), v));
         index += 1;

@@ -49,7 +49,11 @@ pub struct StoreError(pub String);
 
 impl fmt::Display for StoreError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "store: {}", self.0)
+        if self.0.starts_with('C') && self.0.as_bytes().get(5) == Some(&b' ') {
+            f.write_str(&self.0)
+        } else {
+            write!(f, "store: {}", self.0)
+        }
     }
 }
 
@@ -234,10 +238,69 @@ pub struct RedisStore {
     prefix: String,
     ttl: u64,
     writes: u64,
+    /// The URL without its password, for messages.
+    name: String,
 }
 
-fn rerr(e: redis::RedisError) -> StoreError {
-    StoreError(format!("redis: {e}"))
+/// A Redis error as a coded message that names the store (never the
+/// password), the key and what to do.
+pub fn redis_error(store: &str, key: Option<&str>, e: &redis::RedisError) -> StoreError {
+    let at = key.map(|k| format!(" at key {k}")).unwrap_or_default();
+    let msg = if e.code() == Some("WRONGTYPE") || e.kind() == redis::ErrorKind::TypeError {
+        format!(
+            "C0207 store {store}{at}: the key holds another type of value ({e}); another \
+             program uses this namespace: choose another --round, or delete the key"
+        )
+    } else if e.is_timeout() {
+        format!(
+            "C0206 store {store}{at}: no answer within --timeout-ms (the server is silent or \
+             overloaded): check it, or raise --timeout-ms"
+        )
+    } else if e.is_connection_refusal() {
+        format!(
+            "C0206 store {store}: connection refused: is redis-server running at that address? \
+             Start it, or give the right --store"
+        )
+    } else if e.kind() == redis::ErrorKind::AuthenticationFailed {
+        format!(
+            "C0206 store {store}: authentication failed: check the user and password in --store"
+        )
+    } else if e.is_connection_dropped() || e.is_io_error() {
+        format!(
+            "C0209 store {store}{at}: the server closed the connection ({e}); it may have \
+             stopped: restart it and run again"
+        )
+    } else {
+        format!("C0206 store {store}{at}: {e}")
+    };
+    StoreError(msg)
+}
+
+/// Refuse a Redis URL whose password holds an unencoded `/`, `#`, `?` or
+/// `@` (the URL would be cut there and the wrong host or password used).
+pub fn check_redis_url(url: &str) -> Result<(), StoreError> {
+    let Some((_, rest)) = url.split_once("://") else {
+        return Err(StoreError(format!(
+            "C0205 --store {:?}: not a URL (expected redis://HOST:PORT)",
+            redact_url(url)
+        )));
+    };
+    if let Some(at) = rest.rfind('@') {
+        let userinfo = &rest[..at];
+        if userinfo.contains(['/', '#', '?', '@']) {
+            return Err(StoreError(format!(
+                "C0205 --store {}: the user or password holds an unencoded '/', '#', '?' or '@': \
+                 percent-encode them (%2F, %23, %3F, %40)",
+                redact_url(url)
+            )));
+        }
+    } else if rest.contains('#') {
+        return Err(StoreError(format!(
+            "C0205 --store {}: unexpected '#' in the URL: percent-encode it (%23)",
+            redact_url(url)
+        )));
+    }
+    Ok(())
 }
 
 impl RedisStore {
@@ -256,10 +319,15 @@ impl RedisStore {
                 .all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c))
         {
             return Err(StoreError(format!(
-                "round name {namespace:?} must be 1 to 64 letters, digits, '-', '_' or '.'"
+                "C0204 --round {namespace:?}: must be 1 to 64 letters, digits, '-', '_' or '.'"
             )));
         }
-        let client = redis::Client::open(url).map_err(rerr)?;
+        check_redis_url(url)?;
+        let name = redact_url(url);
+        let client = redis::Client::open(url).map_err(|e| {
+            StoreError(format!("C0205 --store {name}: not a valid Redis URL ({e})"))
+        })?;
+        let rerr = |e: redis::RedisError| redis_error(&name, None, &e);
         let conn = client.get_connection_with_timeout(timeout).map_err(rerr)?;
         conn.set_read_timeout(Some(timeout)).map_err(rerr)?;
         conn.set_write_timeout(Some(timeout)).map_err(rerr)?;
@@ -268,6 +336,7 @@ impl RedisStore {
             prefix: format!("gesturec:circle:{namespace}:"),
             ttl: ttl.max(1),
             writes: 0,
+            name: name.clone(),
         };
         redis::cmd("PING")
             .query::<String>(&mut s.conn)
@@ -279,9 +348,18 @@ impl RedisStore {
         format!("{}r{}:{}", self.prefix, round, kind)
     }
 
-    /// The shared epoch (wall-clock ms of time 0): the first caller's proposal wins.
+    fn err(&self, key: &str, e: redis::RedisError) -> StoreError {
+        redis_error(&self.name, Some(key), &e)
+    }
+
+    /// The shared epoch (wall-clock ms of time 0): the first caller's proposal
+    /// wins. A value that is not a Unix time in ms within a day of the
+    /// proposal (text, u64::MAX written by another client) is refused.
     pub fn epoch(&mut self, proposal_ms: u64) -> Result<u64, StoreError> {
         let key = format!("{}epoch", self.prefix);
+        let name = self.name.clone();
+        let k2 = key.clone();
+        let rerr = |e: redis::RedisError| redis_error(&name, Some(&k2), &e);
         let _: Option<String> = redis::cmd("SET")
             .arg(&key)
             .arg(proposal_ms)
@@ -294,13 +372,28 @@ impl RedisStore {
             .arg(&key)
             .query(&mut self.conn)
             .map_err(rerr)?;
-        v.and_then(|s| s.parse().ok())
-            .ok_or_else(|| StoreError("epoch key vanished".into()))
+        let v = v.ok_or_else(|| {
+            StoreError(format!(
+                "C0208 store {}: key {key} vanished right after it was set: is another program \
+                 deleting keys? Run again",
+                self.name
+            ))
+        })?;
+        const DAY_MS: u64 = 86_400_000;
+        match v.trim().parse::<u64>() {
+            Ok(e) if e.abs_diff(proposal_ms) <= DAY_MS => Ok(e),
+            _ => Err(StoreError(format!(
+                "C0208 store {}: key {key} holds {:?}, not a Unix time in ms within a day of now: \
+                 delete it (redis-cli DEL {key}) or give --epoch-ms",
+                self.name,
+                v.chars().take(40).collect::<String>()
+            ))),
+        }
     }
 
     fn hset(&mut self, key: String, field: &str, json: String) -> Result<(), StoreError> {
         self.writes += 1;
-        redis::pipe()
+        let r = redis::pipe()
             .atomic()
             .cmd("HSET")
             .arg(&key)
@@ -311,15 +404,15 @@ impl RedisStore {
             .arg(&key)
             .arg(self.ttl)
             .ignore()
-            .query::<()>(&mut self.conn)
-            .map_err(rerr)
+            .query::<()>(&mut self.conn);
+        r.map_err(|e| self.err(&key, e))
     }
 
     fn hvals<T: for<'de> Deserialize<'de>>(&mut self, key: String) -> Result<Vec<T>, StoreError> {
         let vals: Vec<String> = redis::cmd("HVALS")
             .arg(&key)
             .query(&mut self.conn)
-            .map_err(rerr)?;
+            .map_err(|e| self.err(&key, e))?;
         // A record that does not parse was not written by a robot of this
         // protocol: it is ignored (it cannot vote) rather than trusted.
         Ok(vals
@@ -367,7 +460,7 @@ impl Store for RedisStore {
             .arg("EX")
             .arg(self.ttl)
             .query(&mut self.conn)
-            .map_err(rerr)?;
+            .map_err(|e| self.err(&k, e))?;
         Ok(())
     }
     fn decision(&mut self, round: u64) -> Result<Option<Decision>, StoreError> {
@@ -375,7 +468,7 @@ impl Store for RedisStore {
         let v: Option<String> = redis::cmd("GET")
             .arg(&k)
             .query(&mut self.conn)
-            .map_err(rerr)?;
+            .map_err(|e| self.err(&k, e))?;
         Ok(v.and_then(|s| serde_json::from_str(&s).ok()))
     }
     /// Writes made through this handle. Right for the in-process driver,
