@@ -943,11 +943,11 @@ fn circle_synth(args: CircleSynthArgs) -> ExitCode {
     if !(args.noise.is_finite() && args.noise >= 0.0 && args.wait.is_finite() && args.wait >= 0.0) {
         return fail(2, "--noise and --wait must be non-negative");
     }
-    if !args
+    let rate_ok = args
         .rate
-        .is_none_or(|r| r.is_finite() && (1.0..=240.0).contains(&r))
-        || !(args.camera_height.is_finite() && (0.05..=3.0).contains(&args.camera_height))
-    {
+        .is_none_or(|r| r.is_finite() && (1.0..=240.0).contains(&r));
+    let height_ok = args.camera_height.is_finite() && (0.05..=3.0).contains(&args.camera_height);
+    if !(rate_ok && height_ok) {
         return fail(2, "--rate must be 1-240 Hz and --camera-height 0.05-3 m");
     }
     let sensor = Sensor {

@@ -752,6 +752,17 @@ pub struct FleetTiming {
     pub late_events: usize,
 }
 
+/// The driver's "after a robot ran" step, passed to the timer loop.
+type AfterFn<'a> = dyn FnMut(
+        &mut [Robot],
+        &mut [u64],
+        &mut std::collections::BinaryHeap<Due>,
+        usize,
+        &mut dyn Store,
+        &mut Option<u64>,
+    ) -> Result<(), StoreError>
+    + 'a;
+
 /// A min-heap entry: (deadline, robot, generation).
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Due(f64, usize, u64);
@@ -889,14 +900,7 @@ pub fn run_robots_paced(
                           store: &mut dyn Store,
                           version: &mut Option<u64>,
                           timing: &mut FleetTiming,
-                          after: &mut dyn FnMut(
-        &mut [Robot],
-        &mut [u64],
-        &mut BinaryHeap<Due>,
-        usize,
-        &mut dyn Store,
-        &mut Option<u64>,
-    ) -> Result<(), StoreError>|
+                          after: &mut AfterFn|
      -> Result<(), StoreError> {
         while let Some(&Due(d, i, g)) = heap.peek() {
             if d > upto || guard > limit {

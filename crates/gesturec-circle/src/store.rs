@@ -579,10 +579,13 @@ pub struct Refusal {
     pub reason: String,
 }
 
+/// A cached read: wall ms of the fetch, the checked records, their earliest.
+type Cached<R, E> = Option<(u64, Vec<R>, Option<E>)>;
+
 #[derive(Debug, Clone, Default)]
 struct CachedRound {
-    selections: Option<(u64, Vec<SelectionRecord>, Option<(f64, String)>)>,
-    commands: Option<(u64, Vec<CommandRecord>, Option<f64>)>,
+    selections: Cached<SelectionRecord, (f64, String)>,
+    commands: Cached<CommandRecord, f64>,
     /// A decision never changes once written (first writer wins).
     decision: Option<Decision>,
 }

@@ -399,7 +399,7 @@ impl FaceTrack {
                 if bad {
                     self.outliers += 1;
                     self.gated_run += 1;
-                    if self.gated_run >= cfg.face_median_frames.max(1) / 3 + 1 {
+                    if self.gated_run > cfg.face_median_frames.max(1) / 3 {
                         // The face really moved (or the first lock was wrong).
                         self.clear();
                     } else {
