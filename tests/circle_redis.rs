@@ -2,7 +2,9 @@
 //! the Redis store with one process per robot (one of them killed mid-round).
 //!
 //! Needs `redis-server` on PATH (CI installs it: `apt-get install -y
-//! redis-server`); set GESTUREC_SKIP_REDIS=1 to skip the Redis parts.
+//! redis-server`). Without it the Redis parts are skipped with a loud
+//! message, except under `CI=true`, where they fail; GESTUREC_SKIP_REDIS=1
+//! also skips them (not under CI).
 
 use serde_json::Value;
 use std::net::TcpListener;
@@ -47,10 +49,12 @@ impl Drop for Redis {
 }
 
 /// Start a private redis-server on a free loopback port, or None when the
-/// Redis tests are explicitly skipped.
+/// Redis tests are skipped: redis-server not installed (a loud message; with
+/// `CI=true` the test fails instead) or GESTUREC_SKIP_REDIS=1 (not under CI).
 fn redis() -> Option<Redis> {
-    if std::env::var("GESTUREC_SKIP_REDIS").as_deref() == Ok("1") {
-        eprintln!("GESTUREC_SKIP_REDIS=1: skipping the Redis test");
+    let ci = std::env::var("CI").as_deref() == Ok("true");
+    if !ci && std::env::var("GESTUREC_SKIP_REDIS").as_deref() == Ok("1") {
+        eprintln!("\n*** SKIPPED: GESTUREC_SKIP_REDIS=1, the Redis test did not run ***\n");
         return None;
     }
     let found = Command::new("redis-server")
@@ -58,10 +62,16 @@ fn redis() -> Option<Redis> {
         .stdout(Stdio::null())
         .status();
     if !matches!(found, Ok(s) if s.success()) {
-        panic!(
-            "redis-server is not on PATH: install it (apt-get install -y redis-server) \
-             or set GESTUREC_SKIP_REDIS=1 to skip the Redis tests"
+        if ci {
+            panic!(
+                "CI=true but redis-server is not on PATH: install it (apt-get install -y redis-server)"
+            );
+        }
+        eprintln!(
+            "\n*** SKIPPED: redis-server is not on PATH, the Redis test did not run \
+             (apt-get install -y redis-server; with CI=true it fails instead) ***\n"
         );
+        return None;
     }
     let port = TcpListener::bind("127.0.0.1:0")
         .unwrap()
