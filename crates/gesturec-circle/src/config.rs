@@ -103,6 +103,9 @@ pub struct Config {
     /// winding number of the loop around the face's recent detections
     /// (majority), the hysteresis band of the decision.
     pub inside_margin: f64,
+    /// Stamp a selection record with the time its loop closed (true) or
+    /// with the time the robot recognised it, at the end of the gesture.
+    pub stamp_loop_close: bool,
 
     // --- command (section 4.3.4) ---
     /// Lateral distance of the hand from the face (face sizes) that counts as
@@ -169,6 +172,7 @@ impl Default for Config {
             min_arc_ratio: 1.7,
             min_area_ratio: 0.08,
             inside_margin: 0.1,
+            stamp_loop_close: false,
             min_lateral: 1.0,
             min_command_motion: 1.0,
             command_hold: 0.25,

@@ -460,7 +460,11 @@ impl Robot {
             return Ok(());
         }
         self.recent.clear();
-        let t = sel.t_loop_end.min(self.now);
+        let t = if self.cfg.stamp_loop_close {
+            sel.t_loop_end.min(self.now)
+        } else {
+            self.now
+        };
         if late {
             // The loop closed while this robot already waited for the command:
             // its record still counts if the loop closed inside the interval.
