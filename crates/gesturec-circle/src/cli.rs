@@ -1,11 +1,15 @@
-//! CLI: the `circle`, `circle-robot`, `circle-synth` and `circle-eval`
-//! subcommands, flattened into the `gesturec` binary.
+//! CLI: the `circle`, `circle-robot`, `circle-fleet`, `circle-synth` and
+//! `circle-eval` subcommands, flattened into the `gesturec` binary (and the
+//! crate's own `gesturec-circle` binary).
 //!
-//! Takes: command-line arguments and the files they name. Gives: JSON reports
-//! on stdout or in a file, bad frames on stderr with their position, and exit
-//! codes 0 (ok), 1 (input rejected), 2 (usage or I/O error, e.g. the store is
-//! unreachable). Never: panics on outside input or talks to a store other than
-//! the one given.
+//! Takes: command-line arguments and the files they name, within size and
+//! line-length limits. Gives: JSON reports on stdout or in a file (written to
+//! a temporary file and renamed), bad frames on stderr with their position,
+//! coded messages (C01xx rejected input, C02xx usage, I/O and store errors,
+//! listed in docs/circle.md) and exit codes 0 (ok), 1 (input rejected), 2
+//! (usage or I/O error, e.g. the store is unreachable). Never: panics on
+//! outside input, overwrites one of its inputs, sleeps unboundedly on a frame
+//! time, or talks to a store other than the one given.
 
 use crate::arena::{synthesize, Layout, Scenario, Sensor};
 use crate::command::Direction;

@@ -1,5 +1,6 @@
-//! Circling selection of robot groups (issue 6): each robot decides from its own
-//! camera's face and hand tracks whether the user circled it (face inside the
+//! Circling selection of robot groups (issues 6 and 16): each robot filters its
+//! own camera's face and hand tracks (gated Kalman filters, noise estimated
+//! from the face's jitter) and decides whether the user circled it (face inside the
 //! hand-path polygon: the cone argument), reads the lateral command gesture, and
 //! the group agrees through a shared store (in-memory or Redis) on who is
 //! selected and which command wins the weighted vote.

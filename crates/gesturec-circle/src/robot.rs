@@ -1,6 +1,7 @@
-//! Robot: one robot's full run, frame by frame, against a store; and the two
-//! drivers that run robots (all in one process in time order, or one robot
-//! paced in real time against a shared remote store).
+//! Robot: one robot's full run, frame by frame, against a store; and the
+//! drivers that run robots (all in one process in time order, in linear time,
+//! optionally paced in real time against a shared store as `circle-fleet`
+//! does; or one robot paced in real time against a shared remote store).
 //!
 //! Takes: a robot's validated frames, the config, and a store. Gives: the
 //! robot's timestamped state transitions, its readings (selection loop, command)

@@ -3,11 +3,17 @@
 //!
 //! Takes: records posted by robots (selected or not, command readings,
 //! decisions), each stamped with the shared time base, under a round number.
-//! Gives: every record of a round back to any robot. Two implementations: an
-//! in-process memory store (the embedded default) and Redis, where keys are
-//! namespaced `gesturec:circle:<namespace>:r<round>:<kind>` and expire. Never:
-//! decides anything (the robots do, identically, from the same records), talks
-//! to any address other than the one it was given, or blocks without a timeout.
+//! Gives: every record of a round back to any robot, and the earliest
+//! `selected` and command times the timers need. Implementations: an
+//! in-process memory store (the embedded default), Redis (keys namespaced
+//! `gesturec:circle:<namespace>:r<round>:<kind>`, expiring, errors coded and
+//! naming the store without its password, the key and what to do), a read
+//! cache for many robots in one process that also checks every record read
+//! back (roster, id, time window, weight) and reports refusals, and a
+//! fail-soft wrapper that turns a failing server into a partial report.
+//! Never: decides anything (the robots do, identically, from the same
+//! records), trusts a record it did not check, talks to any address other
+//! than the one it was given, shows a password, or blocks without a timeout.
 
 use crate::command::Direction;
 use serde::{Deserialize, Serialize};
