@@ -60,6 +60,23 @@ fn robot_frames_at(
     point_u: f64,
     inject: bool,
 ) -> String {
+    robot_frames_noisy(2.0, rate, seed, fu, fv, s, loop_off, turns, point_u, inject)
+}
+
+/// As `robot_frames_at`, with `sigma` px of noise on face and hand.
+#[allow(clippy::too_many_arguments)]
+fn robot_frames_noisy(
+    sigma: f64,
+    rate: f64,
+    seed: u64,
+    fu: f64,
+    fv: f64,
+    s: f64,
+    loop_off: (f64, f64),
+    turns: f64,
+    point_u: f64,
+    inject: bool,
+) -> String {
     let mut n = Noise(seed * 2654435761 + 1);
     let t0 = 1000.0;
     let rest = (fu - 1.5 * s, fv + 5.0 * s);
@@ -102,8 +119,8 @@ fn robot_frames_at(
         } else {
             format!(
                 "[{:.2}, {:.2}, {:.2}]",
-                fu + n.g(2.0),
-                fv + n.g(2.0),
+                fu + n.g(sigma),
+                fv + n.g(sigma),
                 s * (1.0 + n.g(0.03))
             )
         };
@@ -111,7 +128,7 @@ fn robot_frames_at(
         let hand_s = if n.u() < 0.05 {
             "null".to_string()
         } else {
-            format!("[{:.2}, {:.2}]", hu + n.g(2.0), hv + n.g(2.0))
+            format!("[{:.2}, {:.2}]", hu + n.g(sigma), hv + n.g(sigma))
         };
         lines.push(format!(
             "{{\"t\": {:.4}, \"face\": {face}, \"hand\": {hand_s}}}",
@@ -283,5 +300,49 @@ fn other_frame_rates() {
         let v = run(&arena(&robots));
         assert_eq!(ids(&v["selected"]), vec!["a"], "{rate} Hz");
         assert_eq!(v["command"], "left", "{rate} Hz");
+    }
+}
+
+#[test]
+fn heavy_noise_at_15_fps() {
+    // 8 px of noise on 40 px faces at 15 fps (a fifth of a face: the regime
+    // where the old speed-threshold segmenter lost the command), several seeds.
+    for seed in 0..4u64 {
+        let specs = [
+            ("a", 600.0, 200.0, 40.0, (0.2, 0.5)),
+            ("b", 640.0, 220.0, 40.0, (-3.6, 0.5)),
+            ("c", 560.0, 210.0, 40.0, (3.4, 0.6)),
+        ];
+        let point = if seed % 2 == 0 { 3.5 } else { -3.5 };
+        let robots: Vec<(String, String)> = specs
+            .iter()
+            .enumerate()
+            .map(|(i, &(id, fu, fv, s, off))| {
+                (
+                    id.to_string(),
+                    robot_frames_noisy(
+                        8.0,
+                        15.0,
+                        60 + 7 * seed + i as u64,
+                        fu,
+                        fv,
+                        s,
+                        off,
+                        1.05,
+                        point,
+                        false,
+                    ),
+                )
+            })
+            .collect();
+        let v = run(&arena(&robots));
+        assert_eq!(
+            ids(&v["selected"]),
+            vec!["a"],
+            "seed {seed}: {}",
+            v["robots"]
+        );
+        let want = if point > 0.0 { "left" } else { "right" };
+        assert_eq!(v["command"], want, "seed {seed}");
     }
 }
