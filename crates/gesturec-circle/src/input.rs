@@ -240,11 +240,17 @@ pub fn parse_frame(v: &Value, last_t: Option<f64>) -> Result<Frame, String> {
     let obj = v
         .as_object()
         .ok_or_else(|| "frame is not an object".to_string())?;
-    let t = finite(
-        obj.get("t")
-            .ok_or_else(|| "missing field `t`".to_string())?,
-        "`t`",
-    )?;
+    parse_parts(obj.get("t"), obj.get("face"), obj.get("hand"), last_t)
+}
+
+/// A frame's three fields (each absent or a value), checked.
+fn parse_parts(
+    t: Option<&Value>,
+    face: Option<&Value>,
+    hand: Option<&Value>,
+    last_t: Option<f64>,
+) -> Result<Frame, String> {
+    let t = finite(t.ok_or_else(|| "missing field `t`".to_string())?, "`t`")?;
     if let Some(lt) = last_t {
         if t < lt {
             return Err(format!("time goes backwards ({t} after {lt})"));
@@ -253,9 +259,7 @@ pub fn parse_frame(v: &Value, last_t: Option<f64>) -> Result<Frame, String> {
             return Err(format!("repeated time {t}"));
         }
     }
-    let face_v = obj
-        .get("face")
-        .ok_or_else(|| "missing field `face`".to_string())?;
+    let face_v = face.ok_or_else(|| "missing field `face`".to_string())?;
     let face = if face_v.is_null() {
         None
     } else {
@@ -276,9 +280,7 @@ pub fn parse_frame(v: &Value, last_t: Option<f64>) -> Result<Frame, String> {
         }
         Some(Face { u, v: vv, size: s })
     };
-    let hand_v = obj
-        .get("hand")
-        .ok_or_else(|| "missing field `hand`".to_string())?;
+    let hand_v = hand.ok_or_else(|| "missing field `hand`".to_string())?;
     let hand = if hand_v.is_null() {
         None
     } else {
@@ -322,20 +324,165 @@ where
     }
 }
 
-/// Parse a whole arena document.
-pub fn parse_arena(text: &str) -> Result<Arena, InputError> {
-    let clean = sanitize_non_finite(text);
-    let doc: Value = parse_strict(&clean).map_err(|e| {
-        if e.to_string().starts_with("duplicate key") {
-            InputError::coded("C0110", format!("arena has a {e}"))
-        } else {
-            InputError::coded("C0101", format!("arena is not valid JSON: {e}"))
+/// One frame as read by the fast path: its three fields, or not an object.
+/// Deserializing it never fails on a bad frame (that frame is skipped later,
+/// as in the general path); only a repeated key is an error.
+struct FrameSlot {
+    object: bool,
+    t: Option<Value>,
+    face: Option<Value>,
+    hand: Option<Value>,
+}
+
+enum FrameKey {
+    T,
+    Face,
+    Hand,
+    Other(String),
+}
+
+impl<'de> serde::Deserialize<'de> for FrameKey {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = FrameKey;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a key")
+            }
+            fn visit_str<E>(self, v: &str) -> Result<FrameKey, E> {
+                Ok(match v {
+                    "t" => FrameKey::T,
+                    "face" => FrameKey::Face,
+                    "hand" => FrameKey::Hand,
+                    o => FrameKey::Other(o.to_string()),
+                })
+            }
         }
-    })?;
-    let obj = doc
-        .as_object()
-        .ok_or_else(|| InputError::coded("C0102", "arena is not a JSON object"))?;
-    match obj.get("format").and_then(Value::as_str) {
+        d.deserialize_str(V)
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for FrameSlot {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = FrameSlot;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a frame")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                mut map: A,
+            ) -> Result<FrameSlot, A::Error> {
+                let mut f = FrameSlot {
+                    object: true,
+                    t: None,
+                    face: None,
+                    hand: None,
+                };
+                let mut others: Vec<String> = Vec::new();
+                let dup = |k: &str| serde::de::Error::custom(format!("duplicate key {k:?}"));
+                while let Some(k) = map.next_key::<FrameKey>()? {
+                    match k {
+                        FrameKey::T if f.t.is_some() => return Err(dup("t")),
+                        FrameKey::Face if f.face.is_some() => return Err(dup("face")),
+                        FrameKey::Hand if f.hand.is_some() => return Err(dup("hand")),
+                        FrameKey::T => f.t = Some(map.next_value::<Strict>()?.0),
+                        FrameKey::Face => f.face = Some(map.next_value::<Strict>()?.0),
+                        FrameKey::Hand => f.hand = Some(map.next_value::<Strict>()?.0),
+                        FrameKey::Other(o) => {
+                            if others.contains(&o) {
+                                return Err(dup(&o));
+                            }
+                            map.next_value::<Strict>()?;
+                            others.push(o);
+                        }
+                    }
+                }
+                Ok(f)
+            }
+            // Anything else is a frame that is not an object.
+            fn visit_bool<E>(self, _: bool) -> Result<FrameSlot, E> {
+                Ok(FrameSlot::not_object())
+            }
+            fn visit_i64<E>(self, _: i64) -> Result<FrameSlot, E> {
+                Ok(FrameSlot::not_object())
+            }
+            fn visit_u64<E>(self, _: u64) -> Result<FrameSlot, E> {
+                Ok(FrameSlot::not_object())
+            }
+            fn visit_f64<E>(self, _: f64) -> Result<FrameSlot, E> {
+                Ok(FrameSlot::not_object())
+            }
+            fn visit_str<E>(self, _: &str) -> Result<FrameSlot, E> {
+                Ok(FrameSlot::not_object())
+            }
+            fn visit_unit<E>(self) -> Result<FrameSlot, E> {
+                Ok(FrameSlot::not_object())
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> Result<FrameSlot, A::Error> {
+                while seq.next_element::<Strict>()?.is_some() {}
+                Ok(FrameSlot::not_object())
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+impl FrameSlot {
+    fn not_object() -> Self {
+        FrameSlot {
+            object: false,
+            t: None,
+            face: None,
+            hand: None,
+        }
+    }
+    fn parse(&self, last_t: Option<f64>) -> Result<Frame, String> {
+        if !self.object {
+            return Err("frame is not an object".into());
+        }
+        parse_parts(
+            self.t.as_ref(),
+            self.face.as_ref(),
+            self.hand.as_ref(),
+            last_t,
+        )
+    }
+}
+
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FastRobot {
+    id: Strict,
+    frames: Vec<FrameSlot>,
+}
+
+/// The well-formed arena, read without building a JSON tree of every frame.
+/// Any doubt (a missing or odd field, an unknown key, a repeated key, a syntax
+/// error) sends the text to the general path, which gives the exact message.
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FastArena {
+    format: Strict,
+    version: Strict,
+    image: Strict,
+    robots: Vec<FastRobot>,
+    #[serde(default)]
+    truth: Option<serde::de::IgnoredAny>,
+    #[serde(default)]
+    scenario: Option<serde::de::IgnoredAny>,
+}
+
+fn check_header(
+    format: Option<&Value>,
+    version: Option<&Value>,
+    image: Option<&Value>,
+) -> Result<(f64, f64), InputError> {
+    match format.and_then(Value::as_str) {
         Some(FORMAT) => {}
         Some(other) => {
             return Err(InputError::coded(
@@ -350,7 +497,7 @@ pub fn parse_arena(text: &str) -> Result<Arena, InputError> {
             ))
         }
     }
-    match obj.get("version").and_then(Value::as_u64) {
+    match version.and_then(Value::as_u64) {
         Some(VERSION) => {}
         Some(v) => {
             return Err(InputError::coded(
@@ -365,29 +512,102 @@ pub fn parse_arena(text: &str) -> Result<Arena, InputError> {
             ))
         }
     }
-    let (width, height) = match obj.get("image") {
-        None => {
-            return Err(InputError::coded(
-                "C0105",
-                "missing `image` {width, height}",
-            ))
-        }
+    match image {
+        None => Err(InputError::coded(
+            "C0105",
+            "missing `image` {width, height}",
+        )),
         Some(img) => {
             let w = img.get("width").and_then(Value::as_f64);
             let h = img.get("height").and_then(Value::as_f64);
             match (w, h) {
                 (Some(w), Some(h)) if w > 0.0 && h > 0.0 && w.is_finite() && h.is_finite() => {
-                    (w, h)
+                    Ok((w, h))
                 }
-                _ => {
-                    return Err(InputError::coded(
-                        "C0105",
-                        "`image` needs positive `width` and `height`",
-                    ))
-                }
+                _ => Err(InputError::coded(
+                    "C0105",
+                    "`image` needs positive `width` and `height`",
+                )),
             }
         }
-    };
+    }
+}
+
+fn check_robot_id<'a>(
+    ri: usize,
+    id: Option<&'a Value>,
+    seen: &mut std::collections::HashSet<String>,
+) -> Result<&'a str, InputError> {
+    let id = id
+        .and_then(Value::as_str)
+        .ok_or_else(|| InputError::coded("C0107", format!("robots[{ri}] has no string `id`")))?;
+    validate_id(id).map_err(|e| InputError::coded("C0107", format!("robots[{ri}]: {e}")))?;
+    if !seen.insert(id.to_string()) {
+        return Err(InputError::coded(
+            "C0108",
+            format!("robots[{ri}]: duplicate id {id:?}"),
+        ));
+    }
+    Ok(id)
+}
+
+fn parse_arena_fast(text: &str) -> Option<Result<Arena, InputError>> {
+    let a: FastArena = serde_json::from_str(text).ok()?;
+    let _ = (&a.truth, &a.scenario);
+    Some((|| {
+        let (width, height) =
+            check_header(Some(&a.format.0), Some(&a.version.0), Some(&a.image.0))?;
+        let mut seen = std::collections::HashSet::new();
+        let mut robots = Vec::with_capacity(a.robots.len());
+        for (ri, r) in a.robots.iter().enumerate() {
+            let id = check_robot_id(ri, Some(&r.id.0), &mut seen)?;
+            let mut frames = Vec::with_capacity(r.frames.len());
+            let mut skipped = Vec::new();
+            let mut last_t = None;
+            for (index, f) in r.frames.iter().enumerate() {
+                match f.parse(last_t) {
+                    Ok(f) => {
+                        last_t = Some(f.t);
+                        frames.push(f);
+                    }
+                    Err(reason) => skipped.push(Skipped {
+                        index,
+                        line: None,
+                        reason,
+                    }),
+                }
+            }
+            robots.push(RobotInput {
+                id: id.to_string(),
+                frames,
+                skipped,
+            });
+        }
+        Ok(Arena {
+            width,
+            height,
+            robots,
+        })
+    })())
+}
+
+/// Parse a whole arena document.
+pub fn parse_arena(text: &str) -> Result<Arena, InputError> {
+    let clean = sanitize_non_finite(text);
+    if let Some(r) = parse_arena_fast(&clean) {
+        return r;
+    }
+    let doc: Value = parse_strict(&clean).map_err(|e| {
+        if e.to_string().starts_with("duplicate key") {
+            InputError::coded("C0110", format!("arena has a {e}"))
+        } else {
+            InputError::coded("C0101", format!("arena is not valid JSON: {e}"))
+        }
+    })?;
+    let obj = doc
+        .as_object()
+        .ok_or_else(|| InputError::coded("C0102", "arena is not a JSON object"))?;
+    let (width, height) = check_header(obj.get("format"), obj.get("version"), obj.get("image"))?;
     let robots_v = obj
         .get("robots")
         .and_then(Value::as_array)
@@ -395,16 +615,7 @@ pub fn parse_arena(text: &str) -> Result<Arena, InputError> {
     let mut robots: Vec<RobotInput> = Vec::new();
     let mut seen = std::collections::HashSet::new();
     for (ri, r) in robots_v.iter().enumerate() {
-        let id = r.get("id").and_then(Value::as_str).ok_or_else(|| {
-            InputError::coded("C0107", format!("robots[{ri}] has no string `id`"))
-        })?;
-        validate_id(id).map_err(|e| InputError::coded("C0107", format!("robots[{ri}]: {e}")))?;
-        if !seen.insert(id.to_string()) {
-            return Err(InputError::coded(
-                "C0108",
-                format!("robots[{ri}]: duplicate id {id:?}"),
-            ));
-        }
+        let id = check_robot_id(ri, r.get("id"), &mut seen)?;
         let frames = r.get("frames").and_then(Value::as_array).ok_or_else(|| {
             InputError::coded("C0109", format!("robot {id:?} has no `frames` array"))
         })?;
