@@ -1,11 +1,15 @@
-//! CLI: the `circle`, `circle-robot`, `circle-synth` and `circle-eval`
-//! subcommands, flattened into the `gesturec` binary.
+//! CLI: the `circle`, `circle-robot`, `circle-fleet`, `circle-synth` and
+//! `circle-eval` subcommands, flattened into the `gesturec` binary (and the
+//! crate's own `gesturec-circle` binary).
 //!
-//! Takes: command-line arguments and the files they name. Gives: JSON reports
-//! on stdout or in a file, bad frames on stderr with their position, and exit
-//! codes 0 (ok), 1 (input rejected), 2 (usage or I/O error, e.g. the store is
-//! unreachable). Never: panics on outside input or talks to a store other than
-//! the one given.
+//! Takes: command-line arguments and the files they name, within size and
+//! line-length limits. Gives: JSON reports on stdout or in a file (written to
+//! a temporary file and renamed), bad frames on stderr with their position,
+//! coded messages (C01xx rejected input, C02xx usage, I/O and store errors,
+//! listed in docs/circle.md) and exit codes 0 (ok), 1 (input rejected), 2
+//! (usage or I/O error, e.g. the store is unreachable). Never: panics on
+//! outside input, overwrites one of its inputs, sleeps unboundedly on a frame
+//! time, or talks to a store other than the one given.
 
 use crate::arena::{synthesize, Layout, Scenario, Sensor};
 use crate::command::Direction;
@@ -30,6 +34,12 @@ pub enum Command {
     /// Run ONE robot as its own process against a shared Redis store, paced in
     /// real time on the shared time base; prints that robot's JSON report.
     CircleRobot(CircleRobotArgs),
+    /// Run N robots as tasks of ONE process against one shared store (Redis),
+    /// paced in real time on the shared time base, and measure the round:
+    /// from the last frame before the decision to every robot knowing the
+    /// group and the command. Robots come from a synthesized arena (or
+    /// --arena); --kill stops robots mid-round.
+    CircleFleet(CircleFleetArgs),
     /// Synthesize a seeded arena: a user circling some robots and pointing
     /// left or right, seen by pinhole cameras low on every robot.
     CircleSynth(CircleSynthArgs),
@@ -100,6 +110,8 @@ pub struct CircleArgs {
     pub out: Option<PathBuf>,
     #[command(flatten)]
     pub timers: TimerArgs,
+    #[command(flatten)]
+    pub limits: LimitArgs,
 }
 
 #[derive(Args, Debug)]
@@ -137,11 +149,71 @@ pub struct CircleRobotArgs {
     /// round sets it to its start time and the others read it from the store.
     #[arg(long)]
     pub epoch_ms: Option<u64>,
+    /// The robots of the round, comma-separated: records of any other robot
+    /// in the store are refused (and reported).
+    #[arg(long)]
+    pub roster: Option<String>,
+    /// A frame more than this many seconds ahead of the shared clock is
+    /// skipped and reported (instead of sleeping until it is due).
+    #[arg(long, default_value_t = 600.0)]
+    pub max_ahead: f64,
     /// Write the JSON report here instead of stdout.
     #[arg(short = 'o', long)]
     pub out: Option<PathBuf>,
     #[command(flatten)]
     pub timers: TimerArgs,
+    #[command(flatten)]
+    pub limits: LimitArgs,
+}
+
+#[derive(Args, Debug)]
+pub struct CircleFleetArgs {
+    /// Number of robots (a synthesized arena: 4 = the thesis layout, more =
+    /// arcs of up to 50 robots, 25 cm apart, the user circling a block).
+    #[arg(long, default_value_t = 1000)]
+    pub robots: usize,
+    /// Use this arena instead of synthesizing one (--robots is then ignored).
+    #[arg(long)]
+    pub arena: Option<PathBuf>,
+    /// The shared store: a Redis URL such as redis://127.0.0.1:6379, or
+    /// `memory` (in-process, for comparison).
+    #[arg(long)]
+    pub store: String,
+    /// Key namespace of the round (default: a fresh name).
+    #[arg(long)]
+    pub round: Option<String>,
+    /// Seed and tracker noise of the synthesized arena.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    #[arg(long, default_value_t = 3.0)]
+    pub noise: f64,
+    /// Frame rate of the synthesized trackers (Hz).
+    #[arg(long, default_value_t = 15.0)]
+    pub rate: f64,
+    /// Replay speed (1 = real time).
+    #[arg(long, default_value_t = 1.0)]
+    pub speed: f64,
+    /// Stop robot ID at time T of the shared time base (no more frames or
+    /// timers): ID@T, may be repeated.
+    #[arg(long = "kill", value_name = "ID@T")]
+    pub kill: Vec<String>,
+    /// Reads of a round are reused for this many ms (or until this process
+    /// writes): one read serves every robot due at the same time.
+    #[arg(long, default_value_t = 20)]
+    pub cache_ms: u64,
+    /// Expiry of this round's keys in the store, in seconds (1 to 2592000).
+    #[arg(long, default_value_t = 600)]
+    pub ttl: u64,
+    /// Connection and command timeout in milliseconds.
+    #[arg(long, default_value_t = 2000)]
+    pub timeout_ms: u64,
+    /// Write the JSON report here instead of stdout.
+    #[arg(short = 'o', long)]
+    pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub timers: TimerArgs,
+    #[command(flatten)]
+    pub limits: LimitArgs,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -178,6 +250,22 @@ pub struct CircleSynthArgs {
     /// Probability that the hand tracker reports the face instead of the hand.
     #[arg(long, default_value_t = 0.005)]
     pub outliers: f64,
+    /// Probability that the face detector fires somewhere else.
+    #[arg(long, default_value_t = 0.0)]
+    pub face_outliers: f64,
+    /// Tracker frame rate (Hz; default 30, or with --hard drawn from the seed
+    /// in 10-30 as by `circle-eval --hard`).
+    #[arg(long)]
+    pub rate: Option<f64>,
+    /// Camera height above the floor (m).
+    #[arg(long, default_value_t = 0.3)]
+    pub camera_height: f64,
+    /// The harder arena of `circle-eval --hard` for this seed: tracker (10 %
+    /// dropped detections, 2 % outliers, frame rate and camera height drawn
+    /// from the seed) and user (1-1.5 turns, varying size and eccentricity,
+    /// pauses); --noise, --rate and --command still apply.
+    #[arg(long)]
+    pub hard: bool,
     /// Seconds the user waits after circling before pointing.
     #[arg(long, default_value_t = 1.3)]
     pub wait: f64,
@@ -209,6 +297,18 @@ pub struct CircleEvalArgs {
     /// Trials with 100 robots (0 skips).
     #[arg(long, default_value_t = 50)]
     pub trials_100: usize,
+    /// Frame rate of the synthesized trackers (Hz; default 30, or 10-30 per
+    /// trial with --hard).
+    #[arg(long)]
+    pub rate: Option<f64>,
+    /// Harder arenas: 10 % dropped detections, 2 % outliers, camera heights
+    /// 0.2-1.0 m, 1-1.5 turns of varying size and eccentricity, hesitations.
+    #[arg(long)]
+    pub hard: bool,
+    /// Override a pipeline parameter (see docs/circle.md), KEY=VALUE; may
+    /// be repeated (used for the documented sweeps).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
     /// Also write the full report as JSON here.
     #[arg(long)]
     pub json: Option<PathBuf>,
@@ -219,19 +319,162 @@ fn fail(code: u8, msg: impl std::fmt::Display) -> ExitCode {
     ExitCode::from(code)
 }
 
+/// Write the report: to stdout, or to a temporary file next to OUT renamed
+/// over it at the end (a reader never sees half a report).
 fn write_out(out: &Option<PathBuf>, v: &Value) -> Result<(), String> {
     let text = serde_json::to_string_pretty(v).map_err(|e| e.to_string())? + "\n";
     match out {
         Some(p) => {
-            std::fs::write(p, text).map_err(|e| format!("cannot write {}: {e}", p.display()))
+            let name = p
+                .file_name()
+                .map(|n| n.to_string_lossy().to_string())
+                .unwrap_or_else(|| "out".into());
+            let tmp = p.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
+            std::fs::write(&tmp, text)
+                .and_then(|()| std::fs::rename(&tmp, p))
+                .map_err(|e| {
+                    let _ = std::fs::remove_file(&tmp);
+                    format!("C0202 cannot write {}: {e}", p.display())
+                })
         }
         None => {
             use std::io::Write;
             std::io::stdout()
                 .write_all(text.as_bytes())
-                .map_err(|e| e.to_string())
+                .map_err(|e| format!("C0202 cannot write the report to stdout: {e}"))
         }
     }
+}
+
+/// Limits on what is read (a huge or endless input must not exhaust memory).
+#[derive(Args, Debug, Clone)]
+pub struct LimitArgs {
+    /// Largest input file accepted, in MiB.
+    #[arg(long, default_value_t = 512)]
+    pub max_input_mb: u64,
+    /// Longest JSON-lines line accepted, in KiB.
+    #[arg(long, default_value_t = 1024)]
+    pub max_line_kb: u64,
+}
+
+impl LimitArgs {
+    fn input_bytes(&self) -> u64 {
+        self.max_input_mb.saturating_mul(1 << 20)
+    }
+    fn line_bytes(&self) -> usize {
+        self.max_line_kb
+            .saturating_mul(1 << 10)
+            .min(usize::MAX as u64) as usize
+    }
+}
+
+/// Why a subcommand stops: input rejected (exit 1) or usage / I/O (exit 2).
+enum Stop {
+    Rejected(String),
+    Io(String),
+}
+
+impl Stop {
+    fn exit(self) -> ExitCode {
+        match self {
+            Stop::Rejected(m) => fail(1, format!("input rejected: {m}")),
+            Stop::Io(m) => fail(2, m),
+        }
+    }
+}
+
+/// "C0101 msg" about FILE -> "C0101 FILE: msg".
+fn locate(e: &InputError, file: &str) -> String {
+    match e.0.split_once(' ') {
+        Some((code, rest)) if code.starts_with('C') => format!("{code} {file}: {rest}"),
+        _ => format!("{file}: {}", e.0),
+    }
+}
+
+/// -o must not name one of the inputs (compared as files: device and inode).
+fn check_out(out: &Option<PathBuf>, inputs: &[&std::path::Path]) -> Result<(), Stop> {
+    let Some(o) = out else { return Ok(()) };
+    let Ok(om) = std::fs::metadata(o) else {
+        return Ok(());
+    };
+    for i in inputs {
+        if i.as_os_str() == "-" {
+            continue;
+        }
+        if let Ok(im) = std::fs::metadata(i) {
+            if same_file(&om, &im) {
+                return Err(Stop::Io(format!(
+                    "C0203 -o {} is the input file {}: writing it would destroy the input; choose another output",
+                    o.display(),
+                    i.display()
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+#[cfg(unix)]
+fn same_file(a: &std::fs::Metadata, b: &std::fs::Metadata) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    a.dev() == b.dev() && a.ino() == b.ino()
+}
+
+#[cfg(not(unix))]
+fn same_file(a: &std::fs::Metadata, b: &std::fs::Metadata) -> bool {
+    a.len() == b.len() && a.modified().ok() == b.modified().ok()
+}
+
+/// Read a whole input (a file or `-` for stdin) within the size limit, as
+/// UTF-8; JSON-lines inputs also get their line length checked.
+fn read_input(p: &std::path::Path, lim: &LimitArgs, lines: bool) -> Result<String, Stop> {
+    use std::io::Read;
+    let name = if p.as_os_str() == "-" {
+        "stdin".to_string()
+    } else {
+        p.display().to_string()
+    };
+    let cap = lim.input_bytes();
+    let too_big = |n: u64| {
+        Stop::Rejected(format!(
+            "C0114 {name}: {n} bytes is more than --max-input-mb {} MiB: raise --max-input-mb if the input is right",
+            lim.max_input_mb
+        ))
+    };
+    let mut bytes = Vec::new();
+    if p.as_os_str() == "-" {
+        std::io::stdin()
+            .take(cap.saturating_add(1))
+            .read_to_end(&mut bytes)
+            .map_err(|e| Stop::Io(format!("C0201 cannot read stdin: {e}")))?;
+    } else {
+        let f = std::fs::File::open(p)
+            .map_err(|e| Stop::Io(format!("C0201 cannot read {name}: {e}")))?;
+        if let Ok(m) = f.metadata() {
+            if m.len() > cap {
+                return Err(too_big(m.len()));
+            }
+        }
+        f.take(cap.saturating_add(1))
+            .read_to_end(&mut bytes)
+            .map_err(|e| Stop::Io(format!("C0201 cannot read {name}: {e}")))?;
+    }
+    if bytes.len() as u64 > cap {
+        return Err(too_big(bytes.len() as u64));
+    }
+    let text = input::utf8_text(bytes).map_err(|e| Stop::Rejected(locate(&e, &name)))?;
+    if lines {
+        let max = lim.line_bytes();
+        if let Some((k, l)) = text.lines().enumerate().find(|(_, l)| l.len() > max) {
+            return Err(Stop::Rejected(format!(
+                "C0113 {name}: line {} is {} bytes, longer than --max-line-kb {} KiB: raise --max-line-kb if the input is right",
+                k + 1,
+                l.len(),
+                lim.max_line_kb
+            )));
+        }
+    }
+    Ok(text)
 }
 
 fn report_skipped(r: &RobotInput) {
@@ -249,60 +492,50 @@ fn report_skipped(r: &RobotInput) {
     }
 }
 
-enum Loaded {
-    Ok(Vec<RobotInput>),
-    Rejected(InputError),
-    Io(String),
-}
-
-fn read_text(p: &PathBuf) -> Result<String, String> {
-    if p.as_os_str() == "-" {
-        let mut s = String::new();
-        use std::io::Read;
-        std::io::stdin()
-            .read_to_string(&mut s)
-            .map_err(|e| format!("cannot read stdin: {e}"))?;
-        Ok(s)
-    } else {
-        std::fs::read_to_string(p).map_err(|e| format!("cannot read {}: {e}", p.display()))
-    }
-}
-
-fn load(args: &CircleArgs) -> Loaded {
+fn load(args: &CircleArgs) -> Result<Vec<RobotInput>, Stop> {
     let mut robots = Vec::new();
+    let mut files: Vec<&std::path::Path> = Vec::new();
     if let Some(p) = &args.arena {
-        let text = match read_text(p) {
-            Ok(t) => t,
-            Err(e) => return Loaded::Io(e),
-        };
+        files.push(p.as_path());
+        let text = read_input(p, &args.limits, false)?;
         match input::parse_arena(&text) {
             Ok(Arena { robots: rs, .. }) => robots.extend(rs),
-            Err(e) => return Loaded::Rejected(e),
+            Err(e) => return Err(Stop::Rejected(locate(&e, &p.display().to_string()))),
         }
     }
+    let mut seen: std::collections::HashSet<String> = robots.iter().map(|r| r.id.clone()).collect();
     for spec in &args.robots {
         let Some((id, file)) = spec.split_once('=') else {
-            return Loaded::Io(format!("--robot expects ID=FILE, got {spec:?}"));
+            return Err(Stop::Io(format!(
+                "C0204 --robot expects ID=FILE, got {spec:?}"
+            )));
         };
         if let Err(e) = input::validate_id(id) {
-            return Loaded::Rejected(InputError(e));
+            return Err(Stop::Rejected(format!("C0107 --robot {spec}: {e}")));
         }
-        if robots.iter().any(|r: &RobotInput| r.id == id) {
-            return Loaded::Rejected(InputError(format!("duplicate robot id {id:?}")));
+        if !seen.insert(id.to_string()) {
+            return Err(Stop::Rejected(format!(
+                "C0108 --robot {spec}: duplicate robot id {id:?}"
+            )));
         }
-        let text = match read_text(&PathBuf::from(file)) {
-            Ok(t) => t,
-            Err(e) => return Loaded::Io(e),
-        };
+        let path = std::path::Path::new(file);
+        files.push(path);
+        let text = read_input(path, &args.limits, true)?;
         robots.push(input::parse_jsonl(id, &text));
     }
+    check_out(&args.out, &files)?;
     if robots.is_empty() {
-        if args.arena.is_some() {
-            return Loaded::Rejected(InputError("the arena has no robots".into()));
+        if let Some(p) = &args.arena {
+            return Err(Stop::Rejected(format!(
+                "C0112 {}: the arena has no robots",
+                p.display()
+            )));
         }
-        return Loaded::Io("no robots: give ARENA.json and/or --robot ID=FILE".into());
+        return Err(Stop::Io(
+            "C0204 no robots: give ARENA.json and/or --robot ID=FILE".into(),
+        ));
     }
-    Loaded::Ok(robots)
+    Ok(robots)
 }
 
 fn open_store(
@@ -319,12 +552,27 @@ fn open_store(
         || spec.starts_with("redis+unix://"))
     {
         return Err(format!(
-            "--store must be `memory` or a redis:// URL, got {spec:?}"
+            "C0205 --store must be `memory` or a redis:// URL, got {:?}",
+            crate::store::redact_url(spec)
         ));
     }
     RedisStore::connect(spec, round, ttl, Duration::from_millis(timeout_ms.max(1)))
         .map(|s| Box::new(s) as Box<dyn Store>)
         .map_err(|e| e.to_string())
+}
+
+/// Times a record of these robots' round may carry: the span of their frames,
+/// with an hour of slack on either side.
+fn time_window(robots: &[RobotInput]) -> Option<(f64, f64)> {
+    let lo = robots
+        .iter()
+        .filter_map(|r| r.frames.first().map(|f| f.t))
+        .fold(f64::INFINITY, f64::min);
+    let hi = robots
+        .iter()
+        .filter_map(|r| r.frames.last().map(|f| f.t))
+        .fold(f64::NEG_INFINITY, f64::max);
+    (lo.is_finite() && hi.is_finite()).then_some((lo - 3600.0, hi + 3600.0))
 }
 
 fn circle(args: CircleArgs) -> ExitCode {
@@ -333,9 +581,8 @@ fn circle(args: CircleArgs) -> ExitCode {
         Err(e) => return fail(2, e),
     };
     let robots = match load(&args) {
-        Loaded::Ok(r) => r,
-        Loaded::Rejected(e) => return fail(1, format!("input rejected: {e}")),
-        Loaded::Io(e) => return fail(2, e),
+        Ok(r) => r,
+        Err(stop) => return stop.exit(),
     };
     for r in &robots {
         report_skipped(r);
@@ -344,16 +591,33 @@ fn circle(args: CircleArgs) -> ExitCode {
         .round
         .clone()
         .unwrap_or_else(|| format!("circle-{}-{}", std::process::id(), wall_ms()));
-    let mut store = match open_store(&args.store, &round, 600, 2000) {
+    let inner = match open_store(&args.store, &round, 600, 2000) {
         Ok(s) => s,
         Err(e) => return fail(2, e),
     };
-    let run = match run_robots(&robots, &cfg, store.as_mut()) {
+    // Records read back are checked (a shared store can hold forged ones),
+    // and a store that fails mid-round gives a partial report (exit 2).
+    let check = crate::store::RecordCheck {
+        roster: Some(robots.iter().map(|r| r.id.clone()).collect()),
+        t_window: time_window(&robots),
+    };
+    let mut store = crate::store::FailSoft::new(crate::store::CachedStore::new(inner, 0, check));
+    let run = match run_robots(&robots, &cfg, &mut store) {
         Ok(r) => r,
         Err(e) => return fail(2, e),
     };
-    match write_out(&args.out, &run.report()) {
-        Ok(()) => ExitCode::SUCCESS,
+    let mut rep = run.report();
+    if let Some(m) = rep.as_object_mut() {
+        m.insert("refused_records".into(), json!(store.inner.refused));
+        m.insert(
+            "store_error".into(),
+            json!(store.error.as_ref().map(|e| e.1.to_string())),
+        );
+    }
+    let code = if store.error.is_some() { 2 } else { 0 };
+    match write_out(&args.out, &rep) {
+        Ok(()) if code == 0 => ExitCode::SUCCESS,
+        Ok(()) => ExitCode::from(code),
         Err(e) => fail(2, e),
     }
 }
@@ -364,25 +628,51 @@ fn circle_robot(args: CircleRobotArgs) -> ExitCode {
         Err(e) => return fail(2, e),
     };
     if let Err(e) = input::validate_id(&args.id) {
-        return fail(1, format!("input rejected: {e}"));
+        return fail(1, format!("input rejected: C0107 --id {:?}: {e}", args.id));
     }
     if !(args.speed.is_finite() && args.speed > 0.0 && args.speed <= 1000.0) {
-        return fail(2, "--speed must be in (0, 1000]");
+        return fail(2, "C0204 --speed must be in (0, 1000]");
     }
     if !(args.linger.is_finite() && (0.0..=3600.0).contains(&args.linger)) {
-        return fail(2, "--linger must be between 0 and 3600 seconds");
+        return fail(2, "C0204 --linger must be between 0 and 3600 seconds");
+    }
+    if !(1..=2_592_000).contains(&args.ttl) {
+        return fail(
+            2,
+            format!(
+                "C0204 --ttl {} is out of range: give 1 to 2592000 seconds",
+                args.ttl
+            ),
+        );
+    }
+    if !(args.max_ahead.is_finite() && args.max_ahead > 0.0) {
+        return fail(2, "C0204 --max-ahead must be a positive number of seconds");
+    }
+    if let Err(stop) = check_out(&args.out, &[args.input.as_path()]) {
+        return stop.exit();
     }
     // Connect first: an unreachable store is an error before anything is read.
-    let mut store: Box<dyn Store> = match args.store.as_str() {
+    let inner: Box<dyn Store> = match args.store.as_str() {
         "memory" => Box::new(MemoryStore::new()),
         spec => match open_store(spec, &args.round, args.ttl, args.timeout_ms) {
             Ok(s) => s,
             Err(e) => return fail(2, e),
         },
     };
+    let now = wall_ms();
     let epoch_ms = match (args.epoch_ms, args.store.as_str()) {
-        (Some(e), _) => e,
-        (None, "memory") => wall_ms(),
+        (Some(e), _) => {
+            if e.abs_diff(now) > 86_400_000 {
+                return fail(
+                    2,
+                    format!(
+                        "C0204 --epoch-ms {e} is not within a day of now ({now}): give a Unix time in ms"
+                    ),
+                );
+            }
+            e
+        }
+        (None, "memory") => now,
         (None, spec) => {
             // The epoch lives in the store so every robot of the round shares it.
             match RedisStore::connect(
@@ -391,7 +681,7 @@ fn circle_robot(args: CircleRobotArgs) -> ExitCode {
                 args.ttl,
                 Duration::from_millis(args.timeout_ms.max(1)),
             )
-            .and_then(|mut s| s.epoch(wall_ms()))
+            .and_then(|mut s| s.epoch(now))
             {
                 Ok(e) => e,
                 Err(e) => return fail(2, e),
@@ -404,7 +694,27 @@ fn circle_robot(args: CircleRobotArgs) -> ExitCode {
         grace_ms: args.grace_ms,
         linger: args.linger,
     };
-    let (robot, skipped) = if args.input.as_os_str() == "-" {
+    let roster: Option<std::collections::HashSet<String>> = args.roster.as_ref().map(|r| {
+        r.split(',')
+            .map(|x| x.trim().to_string())
+            .filter(|x| !x.is_empty())
+            .chain(std::iter::once(args.id.clone()))
+            .collect()
+    });
+    // Frames may not lie further ahead of the shared clock than --max-ahead:
+    // a frame at t = 1e9 would otherwise put the robot to sleep for decades.
+    let max_ahead = args.max_ahead;
+    let speed = args.speed;
+    let ahead = move |t: f64| -> Option<String> {
+        let due = epoch_ms as f64 + t.max(0.0) * 1000.0 / speed;
+        let lead = (due - wall_ms() as f64) / 1000.0;
+        (lead > max_ahead).then(|| {
+            format!(
+                "C0302 frame time {t} is {lead:.0} s ahead of the shared clock (more than --max-ahead {max_ahead} s): skipped"
+            )
+        })
+    };
+    let (robot, skipped, store_error, refused, stream_error) = if args.input.as_os_str() == "-" {
         // Live: frames are processed as they arrive on standard input.
         let mut stream = StdinFrames {
             id: args.id.clone(),
@@ -412,21 +722,53 @@ fn circle_robot(args: CircleRobotArgs) -> ExitCode {
             index: 0,
             last_t: None,
             skipped: Vec::new(),
+            max_line: args.limits.line_bytes(),
+            max_line_kb: args.limits.max_line_kb,
+            error: None,
+            ahead: Box::new(ahead),
         };
-        let r = run_live_stream(&args.id, &mut stream, &cfg, store.as_mut(), &pacing);
-        (r, stream.skipped)
+        let check = crate::store::RecordCheck {
+            roster,
+            t_window: None,
+        };
+        let mut store =
+            crate::store::FailSoft::new(crate::store::CachedStore::new(inner, 0, check));
+        let r = run_live_stream(&args.id, &mut stream, &cfg, &mut store, &pacing);
+        let err = store.error.as_ref().map(|e| e.1.to_string());
+        (r, stream.skipped, err, store.inner.refused, stream.error)
     } else {
-        let text = match read_text(&args.input) {
+        let text = match read_input(&args.input, &args.limits, true) {
             Ok(t) => t,
-            Err(e) => return fail(2, e),
+            Err(stop) => return stop.exit(),
         };
-        let input = input::parse_jsonl(&args.id, &text);
+        let mut input = input::parse_jsonl(&args.id, &text);
+        // Drop frames too far ahead (reported like any bad frame).
+        let mut kept = Vec::with_capacity(input.frames.len());
+        for (k, f) in input.frames.iter().enumerate() {
+            match ahead(f.t) {
+                Some(reason) => input.skipped.push(Skipped {
+                    index: k,
+                    line: None,
+                    reason,
+                }),
+                None => kept.push(*f),
+            }
+        }
+        input.frames = kept;
         report_skipped(&input);
-        (
-            run_live(&input, &cfg, store.as_mut(), &pacing),
-            input.skipped,
-        )
+        let check = crate::store::RecordCheck {
+            roster,
+            t_window: time_window(std::slice::from_ref(&input)),
+        };
+        let mut store =
+            crate::store::FailSoft::new(crate::store::CachedStore::new(inner, 0, check));
+        let r = run_live(&input, &cfg, &mut store, &pacing);
+        let err = store.error.as_ref().map(|e| e.1.to_string());
+        (r, input.skipped, err, store.inner.refused, None)
     };
+    if let Some(e) = stream_error {
+        return fail(1, format!("input rejected: {e}"));
+    }
     let robot = match robot {
         Ok(r) => r,
         Err(e) => return fail(2, e),
@@ -434,42 +776,82 @@ fn circle_robot(args: CircleRobotArgs) -> ExitCode {
     let mut rep = robot.report(&skipped);
     if let Some(m) = rep.as_object_mut() {
         m.insert("round_name".into(), json!(args.round));
+        m.insert("refused_records".into(), json!(refused));
+        m.insert("store_error".into(), json!(store_error));
     }
+    let code = if store_error.is_some() { 2 } else { 0 };
     match write_out(&args.out, &rep) {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(()) if code == 0 => ExitCode::SUCCESS,
+        Ok(()) => ExitCode::from(code),
         Err(e) => fail(2, e),
     }
 }
 
-/// JSON-lines frames read from standard input one line at a time; bad lines
-/// are reported on stderr as they come and kept for the report.
+/// JSON-lines frames read from standard input one line at a time (each
+/// within the line limit, as UTF-8); bad lines are reported on stderr as they
+/// come and kept for the report. A line over the limit or invalid UTF-8 stops
+/// the stream with `error` (the input is rejected).
 struct StdinFrames {
     id: String,
     line: usize,
     index: usize,
     last_t: Option<f64>,
     skipped: Vec<Skipped>,
+    max_line: usize,
+    max_line_kb: u64,
+    error: Option<String>,
+    ahead: Box<dyn Fn(f64) -> Option<String>>,
 }
 
 impl Iterator for StdinFrames {
     type Item = Frame;
     fn next(&mut self) -> Option<Frame> {
-        // Bounded: stops at end of input or on a read error.
+        use std::io::{BufRead, Read};
+        // Bounded: stops at end of input, on a read error or on a bad line.
         loop {
-            let mut buf = String::new();
-            match std::io::stdin().read_line(&mut buf) {
+            let mut raw = Vec::new();
+            let stdin = std::io::stdin();
+            let lock = stdin.lock();
+            match lock
+                .take(self.max_line as u64 + 2)
+                .read_until(b'\n', &mut raw)
+            {
                 Ok(0) | Err(_) => return None,
                 Ok(_) => {}
             }
             self.line += 1;
+            let body = raw.strip_suffix(b"\n").unwrap_or(&raw);
+            let body = body.strip_suffix(b"\r").unwrap_or(body);
+            if body.len() > self.max_line {
+                self.error = Some(format!(
+                    "C0113 stdin: line {} is longer than --max-line-kb {} KiB: raise --max-line-kb if the input is right",
+                    self.line, self.max_line_kb
+                ));
+                return None;
+            }
+            let buf = match std::str::from_utf8(body) {
+                Ok(b) => b.to_string(),
+                Err(e) => {
+                    self.error = Some(format!(
+                        "C0111 stdin: invalid UTF-8 at line {} column {}",
+                        self.line,
+                        e.valid_up_to() + 1
+                    ));
+                    return None;
+                }
+            };
             if buf.trim().is_empty() {
                 continue;
             }
             let index = self.index;
             self.index += 1;
-            let parsed = serde_json::from_str::<Value>(&input::sanitize_non_finite(&buf))
+            let parsed = input::parse_strict(&input::sanitize_non_finite(&buf))
                 .map_err(|e| format!("line is not valid JSON: {e}"))
-                .and_then(|v| input::parse_frame(&v, self.last_t));
+                .and_then(|v| input::parse_frame(&v, self.last_t))
+                .and_then(|f| match (self.ahead)(f.t) {
+                    Some(r) => Err(r),
+                    None => Ok(f),
+                });
             match parsed {
                 Ok(f) => {
                     self.last_t = Some(f.t);
@@ -553,7 +935,11 @@ fn circle_synth(args: CircleSynthArgs) -> ExitCode {
         Ok(r) => r,
         Err(e) => return fail(2, e),
     };
-    for (n, v) in [("--dropout", args.dropout), ("--outliers", args.outliers)] {
+    for (n, v) in [
+        ("--dropout", args.dropout),
+        ("--outliers", args.outliers),
+        ("--face-outliers", args.face_outliers),
+    ] {
         if !(0.0..=1.0).contains(&v) {
             return fail(2, format!("{n} must be a probability"));
         }
@@ -561,12 +947,33 @@ fn circle_synth(args: CircleSynthArgs) -> ExitCode {
     if !(args.noise.is_finite() && args.noise >= 0.0 && args.wait.is_finite() && args.wait >= 0.0) {
         return fail(2, "--noise and --wait must be non-negative");
     }
+    let rate_ok = args
+        .rate
+        .is_none_or(|r| r.is_finite() && (1.0..=240.0).contains(&r));
+    let height_ok = args.camera_height.is_finite() && (0.05..=3.0).contains(&args.camera_height);
+    if !(rate_ok && height_ok) {
+        return fail(2, "--rate must be 1-240 Hz and --camera-height 0.05-3 m");
+    }
     let sensor = Sensor {
         noise_px: args.noise,
         hand_dropout: args.dropout,
         face_dropout: args.dropout,
         outlier_rate: args.outliers,
+        face_outlier_rate: args.face_outliers,
+        rate_hz: args.rate.unwrap_or(30.0),
+        camera_height: args.camera_height,
         ..Sensor::default()
+    };
+    let sensor = if args.hard {
+        crate::eval::Spec {
+            noise_px: args.noise,
+            rate_hz: args.rate,
+            hard: true,
+        }
+        .draw(args.seed)
+        .0
+    } else {
+        sensor
     };
     let command = match args.command {
         CommandArg::Left => Direction::Left,
@@ -580,6 +987,11 @@ fn circle_synth(args: CircleSynthArgs) -> ExitCode {
         cols,
         command,
         wait_after_circle: args.wait,
+        user: if args.hard {
+            crate::arena::UserModel::hard()
+        } else {
+            crate::arena::UserModel::default()
+        },
     };
     let (arena, truth) = synthesize(&sc);
     let extra = if args.truth {
@@ -608,10 +1020,25 @@ fn circle_eval(args: CircleEvalArgs) -> ExitCode {
     if !(args.noise.is_finite() && args.noise >= 0.0) {
         return fail(2, "--noise must be non-negative");
     }
-    let cfg = Config::default();
+    if let Some(r) = args.rate {
+        if !(r.is_finite() && (1.0..=240.0).contains(&r)) {
+            return fail(2, "--rate must be between 1 and 240 Hz");
+        }
+    }
+    let mut cfg = Config::default();
+    for kv in &args.set {
+        if let Err(e) = cfg.set(kv) {
+            return fail(2, e);
+        }
+    }
+    let spec = crate::eval::Spec {
+        noise_px: args.noise,
+        rate_hz: args.rate,
+        hard: args.hard,
+    };
     let rep = crate::eval::full(
         args.seed,
-        args.noise,
+        &spec,
         args.per_case,
         args.trials_20,
         args.trials_100,
@@ -627,11 +1054,259 @@ fn circle_eval(args: CircleEvalArgs) -> ExitCode {
     ExitCode::SUCCESS
 }
 
+/// The synthesized arena of `circle-fleet --robots N`.
+fn fleet_arena(n: usize, seed: u64, noise: f64, rate: f64) -> (Arena, crate::arena::Truth) {
+    let (layout, rows, cols) = if n <= 4 {
+        (Layout::thesis(), (0, 0), (1, 2.min(n.max(1) - 1)))
+    } else {
+        // Arcs of up to 25 robots over a 2-radian fan, 20 cm apart in depth;
+        // the user circles a block of 2 x 4 robots near the front.
+        let cols = n.min(25);
+        let rows = n.div_ceil(cols);
+        let lay = Layout {
+            rows,
+            cols,
+            r0: 1.5,
+            dr: 0.2,
+            dphi: 0.08,
+        };
+        let bc = cols / 2;
+        (
+            lay,
+            (0, 1.min(rows - 1)),
+            (bc.saturating_sub(2), (bc + 1).min(cols - 1)),
+        )
+    };
+    let sc = Scenario {
+        seed,
+        layout,
+        sensor: Sensor {
+            noise_px: noise,
+            rate_hz: rate,
+            ..Sensor::default()
+        },
+        rows,
+        cols,
+        command: Direction::Left,
+        wait_after_circle: 1.3,
+        user: crate::arena::UserModel::default(),
+    };
+    let (mut arena, mut truth) = synthesize(&sc);
+    arena.robots.truncate(n.max(1));
+    let keep: std::collections::HashSet<String> =
+        arena.robots.iter().map(|r| r.id.clone()).collect();
+    truth.selected.retain(|id| keep.contains(id));
+    (arena, truth)
+}
+
+fn circle_fleet(args: CircleFleetArgs) -> ExitCode {
+    let cfg = match args.timers.config() {
+        Ok(c) => c,
+        Err(e) => return fail(2, e),
+    };
+    if args.robots == 0 || args.robots > 100_000 {
+        return fail(2, "--robots must be between 1 and 100000");
+    }
+    if !(args.speed.is_finite() && args.speed > 0.0 && args.speed <= 1000.0) {
+        return fail(2, "--speed must be in (0, 1000]");
+    }
+    if !(1..=2_592_000).contains(&args.ttl) {
+        return fail(
+            2,
+            format!(
+                "C0204 --ttl {} is out of range: give 1 to 2592000 seconds",
+                args.ttl
+            ),
+        );
+    }
+    if !(args.noise.is_finite()
+        && args.noise >= 0.0
+        && args.rate.is_finite()
+        && (1.0..=240.0).contains(&args.rate))
+    {
+        return fail(2, "--noise must be non-negative and --rate 1-240 Hz");
+    }
+    let (robots, truth) = match &args.arena {
+        Some(p) => {
+            if let Err(stop) = check_out(&args.out, &[p.as_path()]) {
+                return stop.exit();
+            }
+            let text = match read_input(p, &args.limits, false) {
+                Ok(t) => t,
+                Err(stop) => return stop.exit(),
+            };
+            match input::parse_arena(&text) {
+                Ok(a) => (a.robots, None),
+                Err(e) => return Stop::Rejected(locate(&e, &p.display().to_string())).exit(),
+            }
+        }
+        None => {
+            let (a, t) = fleet_arena(args.robots, args.seed, args.noise, args.rate);
+            (a.robots, Some(t))
+        }
+    };
+    let mut kills = Vec::new();
+    for k in &args.kill {
+        let Some((id, t)) = k.split_once('@') else {
+            return fail(2, format!("--kill expects ID@T, got {k:?}"));
+        };
+        let Some(ri) = robots.iter().position(|r| r.id == id) else {
+            return fail(2, format!("--kill {k:?}: no robot {id:?}"));
+        };
+        match t.parse::<f64>() {
+            Ok(t) if t.is_finite() => kills.push((ri, t)),
+            _ => return fail(2, format!("--kill {k:?}: T must be a number of seconds")),
+        }
+    }
+    let round = args
+        .round
+        .clone()
+        .unwrap_or_else(|| format!("fleet-{}-{}", std::process::id(), wall_ms()));
+    let inner = match open_store(&args.store, &round, args.ttl, args.timeout_ms) {
+        Ok(s) => s,
+        Err(e) => return fail(2, e),
+    };
+    let t_lo = robots
+        .iter()
+        .filter_map(|r| r.frames.first().map(|f| f.t))
+        .fold(f64::INFINITY, f64::min);
+    let t_hi = robots
+        .iter()
+        .filter_map(|r| r.frames.last().map(|f| f.t))
+        .fold(f64::NEG_INFINITY, f64::max);
+    let check = crate::store::RecordCheck {
+        roster: Some(robots.iter().map(|r| r.id.clone()).collect()),
+        t_window: Some((t_lo - 60.0, t_hi + 3600.0)),
+    };
+    let mut store = crate::store::FailSoft::new(crate::store::CachedStore::new(
+        inner,
+        args.cache_ms.max(1),
+        check,
+    ));
+    // Start a little ahead so the first frames are not late.
+    let epoch_ms = wall_ms() + 300 - (t_lo.max(0.0) * 1000.0 / args.speed) as u64;
+    let pacing = Pacing {
+        epoch_ms,
+        speed: args.speed,
+        grace_ms: 0,
+        linger: 0.0,
+    };
+    let started = std::time::Instant::now();
+    let (run, timing) =
+        match crate::robot::run_robots_paced(&robots, &cfg, &mut store, Some(&pacing), &kills) {
+            Ok(x) => x,
+            Err(e) => return fail(2, e),
+        };
+    let wall_s = started.elapsed().as_secs_f64();
+    // The same robots in-process with a memory store: the reference decision.
+    let reference = run_robots(
+        &robots
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                let mut r = r.clone();
+                if let Some(k) = kills.iter().find(|k| k.0 == i) {
+                    r.frames.retain(|f| f.t < k.1);
+                }
+                r
+            })
+            .collect::<Vec<_>>(),
+        &cfg,
+        &mut MemoryStore::new(),
+    )
+    .ok()
+    .map(|r| r.decision());
+    let (group, command, agreed) = run.decision();
+    let mut lags = timing.lag_ms.clone();
+    lags.sort_by(|a, b| a.total_cmp(b));
+    let pct = |q: f64| -> f64 {
+        if lags.is_empty() {
+            0.0
+        } else {
+            lags[((lags.len() - 1) as f64 * q).round() as usize]
+        }
+    };
+    let decided = run
+        .robots
+        .iter()
+        .filter(|r| !r.outcomes().is_empty())
+        .count();
+    let killed: Vec<&str> = kills.iter().map(|k| robots[k.0].id.as_str()).collect();
+    let correct = truth.as_ref().map(|t| {
+        let mut want = t.selected.clone();
+        want.sort();
+        // A robot killed before the circle ended cannot have posted: the
+        // right group is then the intended one without it.
+        let killed_early: Vec<&str> = kills
+            .iter()
+            .filter(|k| k.1 < t.circle.1)
+            .map(|k| robots[k.0].id.as_str())
+            .collect();
+        let live: Vec<String> = want
+            .iter()
+            .filter(|id| !killed_early.contains(&id.as_str()))
+            .cloned()
+            .collect();
+        json!({"group": live == group, "command": Some(t.command) == command,
+               "intended": want, "intended_without_killed_before_circle_end": live,
+               "intended_command": t.command, "circle_end": t.circle.1})
+    });
+    let rep = json!({
+        "round_name": round,
+        "store": crate::store::redact_url(&args.store),
+        "robots": robots.len(),
+        "killed": killed,
+        "decided": decided,
+        "selected": group,
+        "command": command,
+        "agreed": agreed,
+        "correct": correct,
+        "same_as_in_process": reference.as_ref().map(|r| r.0 == group && r.1 == command),
+        "store_error": store.error.as_ref().map(|e| e.1.to_string()),
+        "refused_records": store.inner.refused,
+        "timing": {
+            "wall_s": wall_s,
+            "last_frame_to_all_ms": timing.last_frame_to_all_ms,
+            "decision_spread_ms": timing.spread_ms,
+            "lag_ms_median": pct(0.5),
+            "lag_ms_p99": pct(0.99),
+            "lag_ms_max": pct(1.0),
+            "events": timing.events,
+            "late_events": timing.late_events,
+        },
+    });
+    eprintln!(
+        "gesturec circle-fleet: {} robots ({} killed), {} decided, group of {} {}, command {}, agreed {}; last frame to all robots knowing: {:.0} ms (decision lag median {:.0} ms, max {:.0} ms); {} of {} events late by > 100 ms",
+        robots.len(),
+        killed.len(),
+        decided,
+        group.len(),
+        correct
+            .as_ref()
+            .map(|c| if c["group"] == true { "(correct)" } else { "(WRONG)" })
+            .unwrap_or(""),
+        command.map(|c| c.as_str()).unwrap_or("none"),
+        agreed,
+        timing.last_frame_to_all_ms,
+        pct(0.5),
+        pct(1.0),
+        timing.late_events,
+        timing.events
+    );
+    let code = if store.error.is_some() { 2 } else { 0 };
+    match write_out(&args.out, &rep) {
+        Ok(()) if code == 0 => ExitCode::SUCCESS,
+        Ok(()) => ExitCode::from(code),
+        Err(e) => fail(2, e),
+    }
+}
+
 /// Run one of the circle subcommands.
 pub fn run(cmd: Command) -> ExitCode {
     match cmd {
         Command::Circle(a) => circle(a),
         Command::CircleRobot(a) => circle_robot(a),
+        Command::CircleFleet(a) => circle_fleet(a),
         Command::CircleSynth(a) => circle_synth(a),
         Command::CircleEval(a) => circle_eval(a),
     }

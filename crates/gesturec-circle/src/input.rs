@@ -57,9 +57,101 @@ pub struct Arena {
     pub robots: Vec<RobotInput>,
 }
 
-/// Why a whole input was rejected (exit code 1).
+/// Why a whole input was rejected (exit code 1). The message starts with its
+/// stable code (`C01xx`, listed in docs/circle.md).
 #[derive(Debug, Clone, PartialEq)]
 pub struct InputError(pub String);
+
+impl InputError {
+    pub fn coded(code: &str, msg: impl fmt::Display) -> Self {
+        InputError(format!("{code} {msg}"))
+    }
+}
+
+/// A JSON value parsed strictly: a key repeated in one object is an error
+/// (serde_json keeps the last one silently), reported with its line and column.
+struct Strict(Value);
+
+impl<'de> serde::Deserialize<'de> for Strict {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_any(StrictVisitor).map(Strict)
+    }
+}
+
+struct StrictVisitor;
+
+impl<'de> serde::de::Visitor<'de> for StrictVisitor {
+    type Value = Value;
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a JSON value")
+    }
+    fn visit_bool<E>(self, v: bool) -> Result<Value, E> {
+        Ok(Value::Bool(v))
+    }
+    fn visit_i64<E>(self, v: i64) -> Result<Value, E> {
+        Ok(Value::from(v))
+    }
+    fn visit_u64<E>(self, v: u64) -> Result<Value, E> {
+        Ok(Value::from(v))
+    }
+    fn visit_f64<E>(self, v: f64) -> Result<Value, E> {
+        Ok(serde_json::Number::from_f64(v).map_or(Value::Null, Value::Number))
+    }
+    fn visit_str<E>(self, v: &str) -> Result<Value, E> {
+        Ok(Value::String(v.to_string()))
+    }
+    fn visit_string<E>(self, v: String) -> Result<Value, E> {
+        Ok(Value::String(v))
+    }
+    fn visit_unit<E>(self) -> Result<Value, E> {
+        Ok(Value::Null)
+    }
+    fn visit_none<E>(self) -> Result<Value, E> {
+        Ok(Value::Null)
+    }
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Value, A::Error> {
+        let mut v = Vec::new();
+        while let Some(Strict(x)) = seq.next_element()? {
+            v.push(x);
+        }
+        Ok(Value::Array(v))
+    }
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<Value, A::Error> {
+        let mut m = serde_json::Map::new();
+        while let Some(k) = map.next_key::<String>()? {
+            if m.contains_key(&k) {
+                return Err(serde::de::Error::custom(format!("duplicate key {k:?}")));
+            }
+            let Strict(v) = map.next_value()?;
+            m.insert(k, v);
+        }
+        Ok(Value::Object(m))
+    }
+}
+
+/// Parse JSON text strictly (duplicate keys rejected), with the error's
+/// line and column in the message.
+pub fn parse_strict(text: &str) -> Result<Value, serde_json::Error> {
+    serde_json::from_str::<Strict>(text).map(|s| s.0)
+}
+
+/// Text from bytes: invalid UTF-8 is reported with its line and column.
+pub fn utf8_text(bytes: Vec<u8>) -> Result<String, InputError> {
+    String::from_utf8(bytes).map_err(|e| {
+        let upto = e.utf8_error().valid_up_to();
+        let b = e.as_bytes();
+        let line = 1 + b[..upto].iter().filter(|&&c| c == b'\n').count();
+        let col = 1 + upto
+            - b[..upto]
+                .iter()
+                .rposition(|&c| c == b'\n')
+                .map_or(0, |p| p + 1);
+        InputError::coded(
+            "C0111",
+            format!("invalid UTF-8 at line {line} column {col} (byte {upto})"),
+        )
+    })
+}
 
 impl fmt::Display for InputError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -74,7 +166,14 @@ pub const VERSION: u64 = 1;
 
 /// Replace bare `NaN`, `Infinity` and `-Infinity` tokens outside strings by
 /// `null`, so that one bad number spoils only its own frame.
-pub fn sanitize_non_finite(text: &str) -> String {
+pub fn sanitize_non_finite(text: &str) -> std::borrow::Cow<'_, str> {
+    if !(text.contains("NaN") || text.contains("Infinity")) {
+        return std::borrow::Cow::Borrowed(text);
+    }
+    std::borrow::Cow::Owned(sanitize_tokens(text))
+}
+
+fn sanitize_tokens(text: &str) -> String {
     let b = text.as_bytes();
     let mut out = String::with_capacity(text.len());
     let mut i = 0;
@@ -141,11 +240,17 @@ pub fn parse_frame(v: &Value, last_t: Option<f64>) -> Result<Frame, String> {
     let obj = v
         .as_object()
         .ok_or_else(|| "frame is not an object".to_string())?;
-    let t = finite(
-        obj.get("t")
-            .ok_or_else(|| "missing field `t`".to_string())?,
-        "`t`",
-    )?;
+    parse_parts(obj.get("t"), obj.get("face"), obj.get("hand"), last_t)
+}
+
+/// A frame's three fields (each absent or a value), checked.
+fn parse_parts(
+    t: Option<&Value>,
+    face: Option<&Value>,
+    hand: Option<&Value>,
+    last_t: Option<f64>,
+) -> Result<Frame, String> {
+    let t = finite(t.ok_or_else(|| "missing field `t`".to_string())?, "`t`")?;
     if let Some(lt) = last_t {
         if t < lt {
             return Err(format!("time goes backwards ({t} after {lt})"));
@@ -154,9 +259,7 @@ pub fn parse_frame(v: &Value, last_t: Option<f64>) -> Result<Frame, String> {
             return Err(format!("repeated time {t}"));
         }
     }
-    let face_v = obj
-        .get("face")
-        .ok_or_else(|| "missing field `face`".to_string())?;
+    let face_v = face.ok_or_else(|| "missing field `face`".to_string())?;
     let face = if face_v.is_null() {
         None
     } else {
@@ -177,9 +280,7 @@ pub fn parse_frame(v: &Value, last_t: Option<f64>) -> Result<Frame, String> {
         }
         Some(Face { u, v: vv, size: s })
     };
-    let hand_v = obj
-        .get("hand")
-        .ok_or_else(|| "missing field `hand`".to_string())?;
+    let hand_v = hand.ok_or_else(|| "missing field `hand`".to_string())?;
     let hand = if hand_v.is_null() {
         None
     } else {
@@ -223,71 +324,301 @@ where
     }
 }
 
-/// Parse a whole arena document.
-pub fn parse_arena(text: &str) -> Result<Arena, InputError> {
-    let clean = sanitize_non_finite(text);
-    let doc: Value = serde_json::from_str(&clean)
-        .map_err(|e| InputError(format!("arena is not valid JSON: {e}")))?;
-    let obj = doc
-        .as_object()
-        .ok_or_else(|| InputError("arena is not a JSON object".into()))?;
-    match obj.get("format").and_then(Value::as_str) {
+/// One frame as read by the fast path: its three fields, or not an object.
+/// Deserializing it never fails on a bad frame (that frame is skipped later,
+/// as in the general path); only a repeated key is an error.
+struct FrameSlot {
+    object: bool,
+    t: Option<Value>,
+    face: Option<Value>,
+    hand: Option<Value>,
+}
+
+enum FrameKey {
+    T,
+    Face,
+    Hand,
+    Other(String),
+}
+
+impl<'de> serde::Deserialize<'de> for FrameKey {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = FrameKey;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a key")
+            }
+            fn visit_str<E>(self, v: &str) -> Result<FrameKey, E> {
+                Ok(match v {
+                    "t" => FrameKey::T,
+                    "face" => FrameKey::Face,
+                    "hand" => FrameKey::Hand,
+                    o => FrameKey::Other(o.to_string()),
+                })
+            }
+        }
+        d.deserialize_str(V)
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for FrameSlot {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = FrameSlot;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a frame")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                mut map: A,
+            ) -> Result<FrameSlot, A::Error> {
+                let mut f = FrameSlot {
+                    object: true,
+                    t: None,
+                    face: None,
+                    hand: None,
+                };
+                let mut others: Vec<String> = Vec::new();
+                let dup = |k: &str| serde::de::Error::custom(format!("duplicate key {k:?}"));
+                while let Some(k) = map.next_key::<FrameKey>()? {
+                    match k {
+                        FrameKey::T if f.t.is_some() => return Err(dup("t")),
+                        FrameKey::Face if f.face.is_some() => return Err(dup("face")),
+                        FrameKey::Hand if f.hand.is_some() => return Err(dup("hand")),
+                        FrameKey::T => f.t = Some(map.next_value::<Strict>()?.0),
+                        FrameKey::Face => f.face = Some(map.next_value::<Strict>()?.0),
+                        FrameKey::Hand => f.hand = Some(map.next_value::<Strict>()?.0),
+                        FrameKey::Other(o) => {
+                            if others.contains(&o) {
+                                return Err(dup(&o));
+                            }
+                            map.next_value::<Strict>()?;
+                            others.push(o);
+                        }
+                    }
+                }
+                Ok(f)
+            }
+            // Anything else is a frame that is not an object.
+            fn visit_bool<E>(self, _: bool) -> Result<FrameSlot, E> {
+                Ok(FrameSlot::not_object())
+            }
+            fn visit_i64<E>(self, _: i64) -> Result<FrameSlot, E> {
+                Ok(FrameSlot::not_object())
+            }
+            fn visit_u64<E>(self, _: u64) -> Result<FrameSlot, E> {
+                Ok(FrameSlot::not_object())
+            }
+            fn visit_f64<E>(self, _: f64) -> Result<FrameSlot, E> {
+                Ok(FrameSlot::not_object())
+            }
+            fn visit_str<E>(self, _: &str) -> Result<FrameSlot, E> {
+                Ok(FrameSlot::not_object())
+            }
+            fn visit_unit<E>(self) -> Result<FrameSlot, E> {
+                Ok(FrameSlot::not_object())
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> Result<FrameSlot, A::Error> {
+                while seq.next_element::<Strict>()?.is_some() {}
+                Ok(FrameSlot::not_object())
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+impl FrameSlot {
+    fn not_object() -> Self {
+        FrameSlot {
+            object: false,
+            t: None,
+            face: None,
+            hand: None,
+        }
+    }
+    fn parse(&self, last_t: Option<f64>) -> Result<Frame, String> {
+        if !self.object {
+            return Err("frame is not an object".into());
+        }
+        parse_parts(
+            self.t.as_ref(),
+            self.face.as_ref(),
+            self.hand.as_ref(),
+            last_t,
+        )
+    }
+}
+
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FastRobot {
+    id: Strict,
+    frames: Vec<FrameSlot>,
+}
+
+/// The well-formed arena, read without building a JSON tree of every frame.
+/// Any doubt (a missing or odd field, an unknown key, a repeated key, a syntax
+/// error) sends the text to the general path, which gives the exact message.
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FastArena {
+    format: Strict,
+    version: Strict,
+    image: Strict,
+    robots: Vec<FastRobot>,
+    #[serde(default)]
+    truth: Option<serde::de::IgnoredAny>,
+    #[serde(default)]
+    scenario: Option<serde::de::IgnoredAny>,
+}
+
+fn check_header(
+    format: Option<&Value>,
+    version: Option<&Value>,
+    image: Option<&Value>,
+) -> Result<(f64, f64), InputError> {
+    match format.and_then(Value::as_str) {
         Some(FORMAT) => {}
         Some(other) => {
-            return Err(InputError(format!(
-                "unknown format {other:?}, expected {FORMAT:?}"
-            )))
+            return Err(InputError::coded(
+                "C0103",
+                format!("unknown format {other:?}, expected {FORMAT:?}"),
+            ))
         }
         None => {
-            return Err(InputError(format!(
-                "missing `format` (expected {FORMAT:?})"
-            )))
+            return Err(InputError::coded(
+                "C0103",
+                format!("missing `format` (expected {FORMAT:?})"),
+            ))
         }
     }
-    match obj.get("version").and_then(Value::as_u64) {
+    match version.and_then(Value::as_u64) {
         Some(VERSION) => {}
         Some(v) => {
-            return Err(InputError(format!(
-                "unsupported version {v}, expected {VERSION}"
-            )))
+            return Err(InputError::coded(
+                "C0104",
+                format!("unsupported version {v}, expected {VERSION}"),
+            ))
         }
-        None => return Err(InputError("missing or non-integer `version`".into())),
+        None => {
+            return Err(InputError::coded(
+                "C0104",
+                "missing or non-integer `version`",
+            ))
+        }
     }
-    let (width, height) = match obj.get("image") {
-        None => return Err(InputError("missing `image` {width, height}".into())),
+    match image {
+        None => Err(InputError::coded(
+            "C0105",
+            "missing `image` {width, height}",
+        )),
         Some(img) => {
             let w = img.get("width").and_then(Value::as_f64);
             let h = img.get("height").and_then(Value::as_f64);
             match (w, h) {
                 (Some(w), Some(h)) if w > 0.0 && h > 0.0 && w.is_finite() && h.is_finite() => {
-                    (w, h)
+                    Ok((w, h))
                 }
-                _ => {
-                    return Err(InputError(
-                        "`image` needs positive `width` and `height`".into(),
-                    ))
-                }
+                _ => Err(InputError::coded(
+                    "C0105",
+                    "`image` needs positive `width` and `height`",
+                )),
             }
         }
-    };
+    }
+}
+
+fn check_robot_id<'a>(
+    ri: usize,
+    id: Option<&'a Value>,
+    seen: &mut std::collections::HashSet<String>,
+) -> Result<&'a str, InputError> {
+    let id = id
+        .and_then(Value::as_str)
+        .ok_or_else(|| InputError::coded("C0107", format!("robots[{ri}] has no string `id`")))?;
+    validate_id(id).map_err(|e| InputError::coded("C0107", format!("robots[{ri}]: {e}")))?;
+    if !seen.insert(id.to_string()) {
+        return Err(InputError::coded(
+            "C0108",
+            format!("robots[{ri}]: duplicate id {id:?}"),
+        ));
+    }
+    Ok(id)
+}
+
+fn parse_arena_fast(text: &str) -> Option<Result<Arena, InputError>> {
+    let a: FastArena = serde_json::from_str(text).ok()?;
+    let _ = (&a.truth, &a.scenario);
+    Some((|| {
+        let (width, height) =
+            check_header(Some(&a.format.0), Some(&a.version.0), Some(&a.image.0))?;
+        let mut seen = std::collections::HashSet::new();
+        let mut robots = Vec::with_capacity(a.robots.len());
+        for (ri, r) in a.robots.iter().enumerate() {
+            let id = check_robot_id(ri, Some(&r.id.0), &mut seen)?;
+            let mut frames = Vec::with_capacity(r.frames.len());
+            let mut skipped = Vec::new();
+            let mut last_t = None;
+            for (index, f) in r.frames.iter().enumerate() {
+                match f.parse(last_t) {
+                    Ok(f) => {
+                        last_t = Some(f.t);
+                        frames.push(f);
+                    }
+                    Err(reason) => skipped.push(Skipped {
+                        index,
+                        line: None,
+                        reason,
+                    }),
+                }
+            }
+            robots.push(RobotInput {
+                id: id.to_string(),
+                frames,
+                skipped,
+            });
+        }
+        Ok(Arena {
+            width,
+            height,
+            robots,
+        })
+    })())
+}
+
+/// Parse a whole arena document.
+pub fn parse_arena(text: &str) -> Result<Arena, InputError> {
+    let clean = sanitize_non_finite(text);
+    if let Some(r) = parse_arena_fast(&clean) {
+        return r;
+    }
+    let doc: Value = parse_strict(&clean).map_err(|e| {
+        if e.to_string().starts_with("duplicate key") {
+            InputError::coded("C0110", format!("arena has a {e}"))
+        } else {
+            InputError::coded("C0101", format!("arena is not valid JSON: {e}"))
+        }
+    })?;
+    let obj = doc
+        .as_object()
+        .ok_or_else(|| InputError::coded("C0102", "arena is not a JSON object"))?;
+    let (width, height) = check_header(obj.get("format"), obj.get("version"), obj.get("image"))?;
     let robots_v = obj
         .get("robots")
         .and_then(Value::as_array)
-        .ok_or_else(|| InputError("missing `robots` array".into()))?;
+        .ok_or_else(|| InputError::coded("C0106", "missing `robots` array"))?;
     let mut robots: Vec<RobotInput> = Vec::new();
+    let mut seen = std::collections::HashSet::new();
     for (ri, r) in robots_v.iter().enumerate() {
-        let id = r
-            .get("id")
-            .and_then(Value::as_str)
-            .ok_or_else(|| InputError(format!("robots[{ri}] has no string `id`")))?;
-        validate_id(id).map_err(|e| InputError(format!("robots[{ri}]: {e}")))?;
-        if robots.iter().any(|x| x.id == id) {
-            return Err(InputError(format!("robots[{ri}]: duplicate id {id:?}")));
-        }
-        let frames = r
-            .get("frames")
-            .and_then(Value::as_array)
-            .ok_or_else(|| InputError(format!("robot {id:?} has no `frames` array")))?;
+        let id = check_robot_id(ri, r.get("id"), &mut seen)?;
+        let frames = r.get("frames").and_then(Value::as_array).ok_or_else(|| {
+            InputError::coded("C0109", format!("robot {id:?} has no `frames` array"))
+        })?;
         robots.push(frames_from_values(
             id,
             frames.iter().enumerate().map(|(i, v)| (i, None, Ok(v))),
@@ -325,7 +656,7 @@ pub fn parse_jsonl(id: &str, text: &str) -> RobotInput {
         if line.trim().is_empty() {
             continue;
         }
-        let v = serde_json::from_str::<Value>(&sanitize_non_finite(line))
+        let v = parse_strict(&sanitize_non_finite(line))
             .map_err(|e| format!("line is not valid JSON: {e}"));
         parsed.push((index, Some(ln + 1), v));
         index += 1;

@@ -1,6 +1,7 @@
-//! Robot: one robot's full run, frame by frame, against a store; and the two
-//! drivers that run robots (all in one process in time order, or one robot
-//! paced in real time against a shared remote store).
+//! Robot: one robot's full run, frame by frame, against a store; and the
+//! drivers that run robots (all in one process in time order, in linear time,
+//! optionally paced in real time against a shared store as `circle-fleet`
+//! does; or one robot paced in real time against a shared remote store).
 //!
 //! Takes: a robot's validated frames, the config, and a store. Gives: the
 //! robot's timestamped state transitions, its readings (selection loop, command)
@@ -17,16 +18,19 @@
 //! the command records with t <= that time. Records carry times of the shared
 //! time base, so the decision does not depend on when a robot happens to read.
 
-use crate::command::{read_command, vote, CommandReading, Direction};
+use crate::command::{read_pointing, vote, CommandReading, Direction};
 use crate::config::Config;
 use crate::input::{Arena, Face, Frame, RobotInput, Skipped};
-use crate::segment::{Gesture, Segmenter};
-use crate::selection::{median, read_selection, SelectionReading};
+use crate::segment::{Gesture, Sample, Segmenter};
+use crate::selection::{median, read_selection_with, SelectionReading};
 use crate::state::{Machine, State, Transition};
 use crate::store::{CommandRecord, Decision, SelectionRecord, Store, StoreError};
+use crate::track::{FaceTrack, HandTrack, TrackPoint};
 use serde::Serialize;
 use serde_json::{json, Value};
-use std::collections::VecDeque;
+
+/// Seconds of filtered hand track a robot keeps (for the command reader).
+const TRACK_KEEP: f64 = 15.0;
 
 /// What one robot concluded in one round.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -61,9 +65,20 @@ pub struct Robot {
     cfg: Config,
     m: Machine,
     round: u64,
-    faces: VecDeque<(f64, Face)>,
+    faces: FaceTrack,
     last_face_t: Option<f64>,
+    hand: HandTrack,
+    /// The filtered hand track of the last `TRACK_KEEP` seconds.
+    points: Vec<TrackPoint>,
+    /// Index of the first point still kept (the older ones are dropped in
+    /// batches, so the kept points stay one slice).
+    points_from: usize,
+    /// Start of the current run of hold frames, and the run already read.
+    hold_since: Option<f64>,
+    checked_hold: Option<f64>,
     seg: Segmenter,
+    /// Recent gestures not yet read as a selection (merged on hesitation).
+    recent: Vec<Gesture>,
     now: f64,
     started: bool,
     // per round
@@ -95,9 +110,15 @@ impl Robot {
             cfg,
             m: Machine::new(0.0),
             round: 0,
-            faces: VecDeque::new(),
+            faces: FaceTrack::new(),
             last_face_t: None,
+            hand: HandTrack::new(),
+            points: Vec::new(),
+            points_from: 0,
+            hold_since: None,
+            checked_hold: None,
             seg: Segmenter::new(),
+            recent: Vec::new(),
             now: f64::NEG_INFINITY,
             started: false,
             my_selection: None,
@@ -146,25 +167,25 @@ impl Robot {
         self.now
     }
 
-    /// Median face over recent detections: (u, v, size).
+    /// Median face over recent (gated) detections: (u, v, size).
     pub fn face_estimate(&self) -> Option<Face> {
-        if self.faces.is_empty() {
-            return None;
-        }
-        let mut us: Vec<f64> = self.faces.iter().map(|f| f.1.u).collect();
-        let mut vs: Vec<f64> = self.faces.iter().map(|f| f.1.v).collect();
-        let mut ss: Vec<f64> = self.faces.iter().map(|f| f.1.size).collect();
-        Some(Face {
-            u: median(&mut us),
-            v: median(&mut vs),
-            size: median(&mut ss),
-        })
+        self.faces.estimate()
+    }
+
+    /// The tracker's pixel noise as estimated from the face's jitter.
+    pub fn noise_px(&self) -> f64 {
+        self.faces.noise_px(&self.cfg)
+    }
+
+    /// Hand and face detections dropped as outliers so far.
+    pub fn outliers(&self) -> (usize, usize) {
+        (self.hand.outliers, self.faces.outliers)
     }
 
     fn face_confirmed(&self) -> bool {
         let recent: Vec<&Face> = self
             .faces
-            .iter()
+            .recent()
             .filter(|(t, _)| *t > self.now - self.cfg.face_confirm_window)
             .map(|(_, f)| f)
             .collect();
@@ -191,6 +212,7 @@ impl Robot {
         self.pending_cmd = None;
         self.posted_cmd = None;
         self.seg.reset();
+        self.recent.clear();
     }
 
     fn go(&mut self, to: State, t: f64, reason: String) {
@@ -214,16 +236,14 @@ impl Robot {
     fn peek(&self, store: &mut dyn Store) -> Result<Option<(f64, Event)>, StoreError> {
         Ok(match self.m.state() {
             State::FaceFinding => None,
-            State::Ready => {
-                earliest_selected(&store.selections(self.round)?).map(|t| (t, Event::OtherSelected))
-            }
-            State::Selected | State::AnotherSelected => {
-                earliest_selected(&store.selections(self.round)?)
-                    .map(|t| (t + self.cfg.selection_interval, Event::SelectionOver))
-            }
+            State::Ready => store
+                .first_selected_t(self.round)?
+                .map(|t| (t, Event::OtherSelected)),
+            State::Selected | State::AnotherSelected => store
+                .first_selected_t(self.round)?
+                .map(|t| (t + self.cfg.selection_interval, Event::SelectionOver)),
             State::ReadCommand => {
-                let cmds = store.commands(self.round)?;
-                let tc = cmds.iter().map(|c| c.t).min_by(|a, b| a.total_cmp(b));
+                let tc = store.earliest_command(self.round)?;
                 Some(match tc {
                     Some(tc) => (tc + self.cfg.command_interval, Event::Decide),
                     None => (self.read_since + self.cfg.command_timeout, Event::Decide),
@@ -276,11 +296,8 @@ impl Robot {
         match ev {
             Event::OtherSelected => {
                 let who = store
-                    .selections(self.round)?
-                    .into_iter()
-                    .filter(|s| s.selected)
-                    .min_by(|a, b| a.t.total_cmp(&b.t))
-                    .map(|s| s.robot)
+                    .earliest_selected(self.round)?
+                    .map(|s| s.1)
                     .unwrap_or_default();
                 self.go(
                     State::AnotherSelected,
@@ -310,7 +327,7 @@ impl Robot {
                 let cmds: Vec<CommandRecord> = store
                     .commands(self.round)?
                     .into_iter()
-                    .filter(|c| c.t <= d)
+                    .filter(|c| c.t <= d && ts.is_none_or(|ts| c.t >= ts))
                     .collect();
                 let tc = cmds.iter().map(|c| c.t).min_by(|a, b| a.total_cmp(b));
                 let readings: Vec<CommandReading> = cmds
@@ -318,6 +335,8 @@ impl Robot {
                     .filter(|c| c.weight.is_finite() && c.weight >= 0.0)
                     .map(|c| CommandReading {
                         lateral: c.lateral,
+                        displacement: 0.0,
+                        confidence: 0.0,
                         weight: c.weight,
                         direction: c.direction,
                         t: c.t,
@@ -389,65 +408,165 @@ impl Robot {
         let Some(face) = self.face_estimate() else {
             return Ok(());
         };
-        let t = self.now;
         let state = self.m.state();
-        let sel = read_selection(&g, [face.u, face.v], &self.cfg);
-        match state {
-            State::Ready | State::AnotherSelected if sel.is_selection => {
+        let late = state == State::ReadCommand && !self.posted_selected;
+        if !matches!(state, State::Ready | State::AnotherSelected) && !late {
+            return Ok(());
+        }
+        // Gestures that follow each other closely are one path (a user who
+        // hesitates mid-circle); the loop finder cuts off what is not a loop.
+        self.recent
+            .retain(|r| r.t_end >= g.t_start - self.cfg.max_gesture);
+        let mut merged = g.clone();
+        if let Some(prev) = self.recent.last() {
+            if g.t_start - prev.t_end <= self.cfg.merge_gap {
+                // The chain of gestures, each within `merge_gap` of the next.
+                let mut from = prev.t_start;
+                for w in self.recent.windows(2).rev() {
+                    if w[1].t_start - w[0].t_end <= self.cfg.merge_gap {
+                        from = w[0].t_start;
+                    } else {
+                        break;
+                    }
+                }
+                from = from.max(g.t_end - self.cfg.max_gesture);
+                // Every accepted detection of the chain, including those of
+                // the pauses between its gestures.
+                let samples: Vec<Sample> = self.points[self.points_from..]
+                    .iter()
+                    .filter(|p| p.t >= from && p.t <= g.t_end)
+                    .filter_map(|p| p.meas.map(|[u, v]| Sample { t: p.t, u, v }))
+                    .collect();
+                if samples.len() > g.samples.len() {
+                    merged = Gesture {
+                        t_start: samples[0].t,
+                        t_end: g.t_end,
+                        samples,
+                        scale: g.scale,
+                        ended: g.ended,
+                    };
+                }
+            }
+        }
+        let faces: Vec<[f64; 2]> = self.faces.recent().map(|(_, f)| [f.u, f.v]).collect();
+        let sel = read_selection_with(
+            &merged,
+            [face.u, face.v],
+            &faces,
+            self.noise_px(),
+            &self.cfg,
+        );
+        if !sel.is_selection {
+            self.recent.push(g);
+            return Ok(());
+        }
+        self.recent.clear();
+        let t = if self.cfg.stamp_loop_close {
+            sel.t_loop_end.min(self.now)
+        } else {
+            self.now
+        };
+        if late {
+            // The loop closed while this robot already waited for the command:
+            // its record still counts if the loop closed inside the interval.
+            let ts = store.earliest_selected(self.round)?.map(|x| x.0);
+            let inside = ts.is_some_and(|ts| t <= ts + self.cfg.selection_interval);
+            if sel.face_inside && inside {
                 self.selection_readings.push((self.round, sel.clone()));
-                self.my_selection = Some(sel.clone());
-                if sel.face_inside {
-                    store.post_selection(
-                        self.round,
-                        &SelectionRecord {
-                            robot: self.id.clone(),
-                            selected: true,
-                            t,
-                        },
-                    )?;
-                    self.posted_selected = true;
-                    self.go(
-                        State::Selected,
+                store.post_selection(
+                    self.round,
+                    &SelectionRecord {
+                        robot: self.id.clone(),
+                        selected: true,
                         t,
-                        format!(
-                            "face inside the hand loop (winding {}, margin {:.2} face sizes)",
-                            sel.winding,
-                            sel.margin.unwrap_or(0.0)
-                        ),
-                    );
-                } else if !self.posted_selected {
-                    store.post_selection(
-                        self.round,
-                        &SelectionRecord {
-                            robot: self.id.clone(),
-                            selected: false,
-                            t,
-                        },
-                    )?;
-                }
+                    },
+                )?;
+                self.posted_selected = true;
             }
-            State::Ready | State::AnotherSelected | State::Selected => {
-                // Not a selection loop, and begun after the selection: a
-                // possible command, kept until read command.
-                if !sel.is_selection {
-                    let ts = earliest_selected(&store.selections(self.round)?);
-                    if ts.is_some_and(|ts| g.t_start >= ts - self.cfg.command_start_slack) {
-                        if let Some(c) = read_command(&g, face.u, &self.cfg) {
-                            self.pending_cmd = Some(c);
-                        }
-                    }
-                }
+            return Ok(());
+        }
+        self.selection_readings.push((self.round, sel.clone()));
+        self.my_selection = Some(sel.clone());
+        if sel.face_inside {
+            store.post_selection(
+                self.round,
+                &SelectionRecord {
+                    robot: self.id.clone(),
+                    selected: true,
+                    t,
+                },
+            )?;
+            self.posted_selected = true;
+            self.go(
+                State::Selected,
+                self.now,
+                format!(
+                    "face inside the hand loop (winding {}, margin {:.2} face sizes, loop closed at {:.3})",
+                    sel.winding,
+                    sel.margin.unwrap_or(0.0),
+                    t
+                ),
+            );
+        } else if !self.posted_selected {
+            store.post_selection(
+                self.round,
+                &SelectionRecord {
+                    robot: self.id.clone(),
+                    selected: false,
+                    t,
+                },
+            )?;
+        }
+        Ok(())
+    }
+
+    /// Look for the pointing command in the track since the selection began.
+    fn look_for_command(&mut self, store: &mut dyn Store) -> Result<(), StoreError> {
+        if self.pending_cmd.is_some() || self.posted_cmd.is_some() {
+            return Ok(());
+        }
+        let state = self.m.state();
+        if !matches!(
+            state,
+            State::Selected | State::AnotherSelected | State::ReadCommand
+        ) {
+            return Ok(());
+        }
+        // Only when the hand is holding still can a new hold have completed.
+        let Some(last) = self.points.last() else {
+            return Ok(());
+        };
+        let Some(face) = self.face_estimate() else {
+            return Ok(());
+        };
+        if last.t < self.now - 1e-9 || last.hold != Some(true) {
+            return Ok(());
+        }
+        // A new pointing hold completes only once per run of hold frames.
+        let Some(since) = self.hold_since else {
+            return Ok(());
+        };
+        if self.now - since < self.cfg.command_hold || self.checked_hold == Some(since) {
+            return Ok(());
+        }
+        let Some(ts) = store.first_selected_t(self.round)? else {
+            return Ok(());
+        };
+        self.checked_hold = Some(since);
+        let reading = read_pointing(
+            &self.points[self.points_from..],
+            ts - self.cfg.command_start_slack,
+            face,
+            self.noise_px(),
+            &self.cfg,
+        );
+        if let Some(c) = reading {
+            if state == State::ReadCommand {
+                let t = self.now;
+                self.post_command(c, t, store)?;
+            } else {
+                self.pending_cmd = Some(c);
             }
-            State::ReadCommand => {
-                let ts = earliest_selected(&store.selections(self.round)?);
-                let after = ts.is_none_or(|ts| g.t_start >= ts - self.cfg.command_start_slack);
-                if self.posted_cmd.is_none() && !sel.is_selection && after {
-                    if let Some(c) = read_command(&g, face.u, &self.cfg) {
-                        self.post_command(c, t, store)?;
-                    }
-                }
-            }
-            State::FaceFinding | State::Work => {}
         }
         Ok(())
     }
@@ -462,11 +581,9 @@ impl Robot {
         self.now = f.t;
         self.frames += 1;
         if let Some(face) = f.face {
-            self.faces.push_back((f.t, face));
-            while self.faces.len() > self.cfg.face_median_frames.max(1) {
-                self.faces.pop_front();
+            if self.faces.push(f.t, face, &self.cfg) {
+                self.last_face_t = Some(f.t);
             }
-            self.last_face_t = Some(f.t);
         }
         match self.m.state() {
             State::FaceFinding => {
@@ -486,8 +603,32 @@ impl Robot {
                     return Ok(());
                 }
                 let scale = self.face_estimate().map(|x| x.size).unwrap_or(0.0);
-                if let Some(g) = self.seg.feed(f.t, f.hand, scale, &self.cfg) {
-                    self.on_gesture(g, store)?;
+                if scale > 0.0 {
+                    let sigma = self.noise_px();
+                    let (_, point) = self.hand.step(f.t, f.hand, sigma, scale, &self.cfg);
+                    if let Some(p) = point {
+                        match (p.hold, self.hold_since) {
+                            (Some(true), None) => self.hold_since = Some(p.t),
+                            (Some(true), Some(_)) => {}
+                            _ => self.hold_since = None,
+                        }
+                        self.points.push(p);
+                        while self
+                            .points
+                            .get(self.points_from)
+                            .is_some_and(|q| q.t < f.t - TRACK_KEEP)
+                        {
+                            self.points_from += 1;
+                        }
+                        if self.points_from > 256 && self.points_from * 2 > self.points.len() {
+                            self.points.drain(..self.points_from);
+                            self.points_from = 0;
+                        }
+                    }
+                    if let Some(g) = self.seg.feed(f.t, point, scale, &self.cfg) {
+                        self.on_gesture(g, store)?;
+                    }
+                    self.look_for_command(store)?;
                 }
                 self.advance_to(f.t, store)?;
             }
@@ -519,6 +660,8 @@ impl Robot {
             "skipped": skipped,
             "frames": self.frames,
             "gestures": self.gestures,
+            "noise_px": self.noise_px(),
+            "outliers": {"hand": self.hand.outliers, "face": self.faces.outliers},
             "final_state": self.m.state(),
             "rounds": self.outcomes,
         })
@@ -593,85 +736,247 @@ pub fn run_robots(
     cfg: &Config,
     store: &mut dyn Store,
 ) -> Result<ArenaRun, StoreError> {
+    run_robots_paced(inputs, cfg, store, None, &[]).map(|x| x.0)
+}
+
+/// Wall-clock facts of a paced run (`circle-fleet`).
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct FleetTiming {
+    /// Per robot that decided round 0: wall-clock ms from the moment its
+    /// decision was due (epoch + decision time / speed) to when it knew the
+    /// group and the command.
+    pub lag_ms: Vec<f64>,
+    /// Wall-clock ms from the first robot's round-0 decision to the last.
+    pub spread_ms: f64,
+    /// Wall-clock ms from the last frame before the decision was due to the
+    /// moment every live robot knew the group and the command.
+    pub last_frame_to_all_ms: f64,
+    /// Events (frames and timers) processed, and how many were processed
+    /// more than 100 ms late.
+    pub events: usize,
+    pub late_events: usize,
+}
+
+/// The driver's "after a robot ran" step, passed to the timer loop.
+type AfterFn<'a> = dyn FnMut(
+        &mut [Robot],
+        &mut [u64],
+        &mut std::collections::BinaryHeap<Due>,
+        usize,
+        &mut dyn Store,
+        &mut Option<u64>,
+    ) -> Result<(), StoreError>
+    + 'a;
+
+/// A min-heap entry: (deadline, robot, generation).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Due(f64, usize, u64);
+impl Eq for Due {}
+impl PartialOrd for Due {
+    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Due {
+    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+        // Reversed: BinaryHeap is a max-heap.
+        o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
+    }
+}
+
+/// The discrete-event driver: frames and timers of every robot in the order
+/// of the shared time base, in O((frames + timers + posts x robots) log n):
+/// each robot's next timer sits in a heap and is recomputed only for that
+/// robot after its own frame, or for every robot after a write to the store.
+/// With `pace`, each event waits for its wall-clock time (epoch + t / speed),
+/// so a shared remote store sees the robots as live tasks; `kills` stops a
+/// robot (no more frames or timers) at a time of the shared time base.
+pub fn run_robots_paced(
+    inputs: &[RobotInput],
+    cfg: &Config,
+    store: &mut dyn Store,
+    pace: Option<&Pacing>,
+    kills: &[(usize, f64)],
+) -> Result<(ArenaRun, FleetTiming), StoreError> {
+    use std::collections::BinaryHeap;
     let mut robots: Vec<Robot> = inputs
         .iter()
         .map(|r| Robot::new(&r.id, cfg.clone()))
         .collect();
+    let killed_at = |ri: usize| -> f64 {
+        kills
+            .iter()
+            .filter(|k| k.0 == ri)
+            .map(|k| k.1)
+            .fold(f64::INFINITY, f64::min)
+    };
+    let kill: Vec<f64> = (0..robots.len()).map(killed_at).collect();
     // (time, robot, frame index or usize::MAX for end of input)
     let mut events: Vec<(f64, usize, usize)> = Vec::new();
     for (ri, r) in inputs.iter().enumerate() {
         for (fi, f) in r.frames.iter().enumerate() {
-            events.push((f.t, ri, fi));
+            if f.t < kill[ri] {
+                events.push((f.t, ri, fi));
+            }
         }
         if let Some(last) = r.frames.last() {
-            events.push((last.t, ri, usize::MAX));
+            if last.t < kill[ri] {
+                events.push((last.t, ri, usize::MAX));
+            }
         }
     }
-    events.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
-    let mut cache: Vec<Option<f64>> = Vec::with_capacity(robots.len());
-    for r in &robots {
-        cache.push(r.next_deadline(store)?);
-    }
-    let mut version = store.version();
-
-    fn refresh(
+    events.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+    let mut gen = vec![0u64; robots.len()];
+    let mut heap: BinaryHeap<Due> = BinaryHeap::new();
+    let mut timing = FleetTiming::default();
+    let speed = pace.map(|p| if p.speed > 0.0 { p.speed } else { 1.0 });
+    let wall_at = |t: f64| -> f64 {
+        match (pace, speed) {
+            (Some(p), Some(sp)) => p.epoch_ms as f64 + t.max(0.0) * 1000.0 / sp,
+            _ => 0.0,
+        }
+    };
+    let wait = |t: f64, timing: &mut FleetTiming| {
+        if pace.is_some() {
+            let due = wall_at(t);
+            let now = wall_ms() as f64;
+            if due > now {
+                std::thread::sleep(std::time::Duration::from_micros(
+                    ((due - now) * 1000.0).min(3.6e9) as u64,
+                ));
+            } else if now - due > 100.0 {
+                timing.late_events += 1;
+            }
+            timing.events += 1;
+        }
+    };
+    fn push(
         robots: &[Robot],
-        cache: &mut [Option<f64>],
+        gen: &mut [u64],
+        heap: &mut BinaryHeap<Due>,
         i: usize,
         store: &mut dyn Store,
-        version: &mut Option<u64>,
+        kill: &[f64],
     ) -> Result<(), StoreError> {
-        let v = store.version();
-        if v.is_none() || v != *version {
-            for (k, r) in robots.iter().enumerate() {
-                cache[k] = r.next_deadline(store)?;
+        gen[i] += 1;
+        if let Some(d) = robots[i].next_deadline(store)? {
+            if d < kill[i] {
+                heap.push(Due(d, i, gen[i]));
             }
-            *version = v;
-        } else {
-            cache[i] = robots[i].next_deadline(store)?;
         }
         Ok(())
     }
-
-    fn earliest(cache: &[Option<f64>]) -> Option<(usize, f64)> {
-        cache
-            .iter()
-            .enumerate()
-            .filter_map(|(i, d)| d.map(|d| (i, d)))
-            .min_by(|a, b| a.1.total_cmp(&b.1))
+    for i in 0..robots.len() {
+        push(&robots, &mut gen, &mut heap, i, store, &kill)?;
     }
-
-    let mut guard = 0usize;
+    let mut version = store.timer_version();
+    let mut decided_wall: Vec<Option<f64>> = vec![None; robots.len()];
+    let mut last_frame_wall = 0.0f64;
+    let decided = std::cell::Cell::new(0usize);
+    // After a robot ran: its own timer, or every robot's if the store changed.
+    let mut after = |robots: &mut [Robot],
+                     gen: &mut [u64],
+                     heap: &mut BinaryHeap<Due>,
+                     i: usize,
+                     store: &mut dyn Store,
+                     version: &mut Option<u64>|
+     -> Result<(), StoreError> {
+        let v = store.timer_version();
+        if v.is_none() || v != *version {
+            for k in 0..robots.len() {
+                push(robots, gen, heap, k, store, &kill)?;
+            }
+            *version = v;
+        } else {
+            push(robots, gen, heap, i, store, &kill)?;
+        }
+        if decided_wall[i].is_none() && !robots[i].outcomes.is_empty() {
+            decided_wall[i] = Some(wall_ms() as f64);
+            decided.set(decided.get() + 1);
+        }
+        Ok(())
+    };
     let limit = events.len() * 4 + 100_000;
-    for &(t, ri, fi) in &events {
-        while let Some((i, d)) = earliest(&cache) {
-            if d > t || guard > limit {
+    let mut guard = 0usize;
+    let mut run_timers = |upto: f64,
+                          robots: &mut Vec<Robot>,
+                          gen: &mut Vec<u64>,
+                          heap: &mut BinaryHeap<Due>,
+                          store: &mut dyn Store,
+                          version: &mut Option<u64>,
+                          timing: &mut FleetTiming,
+                          after: &mut AfterFn|
+     -> Result<(), StoreError> {
+        while let Some(&Due(d, i, g)) = heap.peek() {
+            if d > upto || guard > limit {
                 break;
             }
+            heap.pop();
+            if g != gen[i] {
+                continue;
+            }
             guard += 1;
+            wait(d, timing);
             robots[i].advance_to(d, store)?;
-            refresh(&robots, &mut cache, i, store, &mut version)?;
+            after(robots, gen, heap, i, store, version)?;
         }
+        Ok(())
+    };
+    for &(t, ri, fi) in &events {
+        run_timers(
+            t,
+            &mut robots,
+            &mut gen,
+            &mut heap,
+            store,
+            &mut version,
+            &mut timing,
+            &mut after,
+        )?;
+        wait(t, &mut timing);
         if fi == usize::MAX {
             robots[ri].end_of_input(store)?;
         } else {
             robots[ri].on_frame(&inputs[ri].frames[fi], store)?;
+            if pace.is_some() && decided.get() == 0 {
+                last_frame_wall = wall_ms() as f64;
+            }
         }
-        refresh(&robots, &mut cache, ri, store, &mut version)?;
+        after(&mut robots, &mut gen, &mut heap, ri, store, &mut version)?;
     }
     // After the last frame: let every pending timer run out.
-    while let Some((i, d)) = earliest(&cache) {
-        if guard > limit {
-            break;
+    run_timers(
+        f64::INFINITY,
+        &mut robots,
+        &mut gen,
+        &mut heap,
+        store,
+        &mut version,
+        &mut timing,
+        &mut after,
+    )?;
+    if pace.is_some() {
+        for (i, r) in robots.iter().enumerate() {
+            if let (Some(o), Some(w)) = (r.outcomes.first(), decided_wall[i]) {
+                timing.lag_ms.push(w - wall_at(o.t));
+            }
         }
-        guard += 1;
-        robots[i].advance_to(d, store)?;
-        refresh(&robots, &mut cache, i, store, &mut version)?;
+        let ws: Vec<f64> = decided_wall.iter().flatten().copied().collect();
+        if let (Some(lo), Some(hi)) = (
+            ws.iter().copied().reduce(f64::min),
+            ws.iter().copied().reduce(f64::max),
+        ) {
+            timing.spread_ms = hi - lo;
+            timing.last_frame_to_all_ms = hi - last_frame_wall;
+        }
     }
-    Ok(ArenaRun {
-        robots,
-        skipped: inputs.iter().map(|r| r.skipped.clone()).collect(),
-    })
+    Ok((
+        ArenaRun {
+            robots,
+            skipped: inputs.iter().map(|r| r.skipped.clone()).collect(),
+        },
+        timing,
+    ))
 }
 
 /// Real-time pacing of one robot process against a shared store.
