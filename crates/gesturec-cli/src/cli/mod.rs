@@ -35,6 +35,8 @@ pub enum Command {
     Circle(gesturec_circle::cli::Command),
     #[command(flatten)]
     Lab(gesturec_lab::cli::Command),
+    #[command(flatten)]
+    Web(gesturec_web::cli::Command),
     /// Print a landmark session's gesture tokens as `.gest` text (times in comments).
     Tokens(tokens::TokensArgs),
     /// Write per-frame, per-hand pose probabilities of a landmark session as JSON lines.
@@ -59,6 +61,7 @@ pub fn main() -> ExitCode {
         Command::Tactile(c) => return gesturec_tactile::cli::run(c),
         Command::Circle(c) => return gesturec_circle::cli::run(c),
         Command::Lab(c) => gesturec_lab::cli::run(c),
+        Command::Web(c) => gesturec_web::cli::run(c),
         Command::Tokens(a) => tokens::run(a),
         Command::Classify(a) => classify::run(a),
         Command::CheckSession(a) => check_session::run(a),

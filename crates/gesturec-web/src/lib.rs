@@ -1,0 +1,12 @@
+//! gesturec's browser views: the session report (`gesturec report`, a
+//! self-contained HTML file with SVG plots) and the live teaching monitor
+//! (`gesturec serve`). See `docs/monitor.md`.
+//!
+//! Takes: sessions and scenes through the `gesturec` library.
+//! Gives: HTML and SVG text, the subcommands (`cli`), flattened into the
+//! `gesturec` binary.
+//! Must never: implement a compiler stage (every stage is the library's).
+
+pub mod cli;
+pub mod report;
+pub mod svg;
