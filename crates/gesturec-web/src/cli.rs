@@ -1,4 +1,4 @@
-//! CLI: the `report` subcommand (and `serve`), flattened into the `gesturec` binary.
+//! CLI: the `report` subcommand, flattened into the `gesturec` binary.
 //!
 //! Takes: command-line arguments and the files they name.
 //! Gives: the report file (or stdout), diagnostics of rejected input on
@@ -7,7 +7,9 @@
 
 use clap::{Args, Subcommand};
 use gesturec::diagnostics::{render_all, Error, Source};
-use gesturec::options::{load_classifier, report as print_diagnostics, write_output, DwellArgs, Failure, ModelArgs};
+use gesturec::options::{
+    load_classifier, report as print_diagnostics, write_output, DwellArgs, Failure, ModelArgs,
+};
 use gesturec::world::scene::Scene;
 use std::path::{Path, PathBuf};
 
@@ -40,7 +42,16 @@ pub fn read_scene(path: &Path) -> Result<Scene, Failure> {
     let text = std::fs::read_to_string(path).map_err(|e| Failure::io(path, e))?;
     Scene::from_json(&text).map_err(|ds| {
         let name = path.display().to_string();
-        eprint!("{}", render_all(&ds, Source::Script { name: &name, text: &text }));
+        eprint!(
+            "{}",
+            render_all(
+                &ds,
+                Source::Script {
+                    name: &name,
+                    text: &text
+                }
+            )
+        );
         Failure::Rejected
     })
 }
@@ -49,6 +60,17 @@ fn open(path: &Path) -> Result<std::io::BufReader<std::fs::File>, Error> {
     std::fs::File::open(path)
         .map(|f| std::io::BufReader::with_capacity(1 << 16, f))
         .map_err(|e| Error::io(&path.display().to_string(), &e))
+}
+
+/// A library error as the command line's failure (rejected input's diagnostics printed).
+fn failure(e: Error, name: &str) -> Failure {
+    match e {
+        Error::Rejected(ds) => {
+            print_diagnostics(&ds, name);
+            Failure::Rejected
+        }
+        Error::Io(d) => Failure::Io(d),
+    }
 }
 
 pub fn run(c: Command) -> Result<(), Failure> {
@@ -62,14 +84,15 @@ fn report(a: ReportArgs) -> Result<(), Failure> {
     let scene = read_scene(&a.scene)?;
     let mut clf = load_classifier(a.model.model.as_deref())?;
     let opts = a.dwell.options(&a.model)?;
-    let data = match crate::report::analyse(|| open(&a.session), &name, &scene, &a.scene.display().to_string(), clf.as_mut(), &opts) {
-        Ok(d) => d,
-        Err(Error::Rejected(ds)) => {
-            print_diagnostics(&ds, &name);
-            return Err(Failure::Rejected);
-        }
-        Err(Error::Io(d)) => return Err(Failure::Io(d)),
-    };
+    let data = crate::report::analyse(
+        || open(&a.session),
+        &name,
+        &scene,
+        &a.scene.display().to_string(),
+        clf.as_mut(),
+        &opts,
+    )
+    .map_err(|e| failure(e, &name))?;
     print_diagnostics(&data.diagnostics, &name);
     write_output(a.output.as_deref(), &crate::report::html(&data))
 }

@@ -1,9 +1,8 @@
 //! gesturec's browser views: the session report (`gesturec report`, a
-//! self-contained HTML file with SVG plots) and the live teaching monitor
-//! (`gesturec serve`). See `docs/monitor.md`.
+//! self-contained HTML file with SVG plots). See `docs/monitor.md`.
 //!
 //! Takes: sessions and scenes through the `gesturec` library.
-//! Gives: HTML and SVG text, the subcommands (`cli`), flattened into the
+//! Gives: HTML and SVG text, and the subcommand (`cli`), flattened into the
 //! `gesturec` binary.
 //! Must never: implement a compiler stage (every stage is the library's).
 

@@ -61,7 +61,10 @@ pub fn analyse<R: BufRead>(
         t0 = t0.min(c.frame.t);
         t1 = t1.max(c.frame.t);
         for (k, tr) in c.tracks.iter().enumerate() {
-            let s = by_hand.entry(tr.id).or_insert_with(|| Series { hand: tr.id, ..Series::default() });
+            let s = by_hand.entry(tr.id).or_insert_with(|| Series {
+                hand: tr.id,
+                ..Series::default()
+            });
             s.t.push(c.frame.t);
             s.p.push(c.probs[k]);
         }
@@ -75,17 +78,13 @@ pub fn analyse<R: BufRead>(
     let parsed = gesturec::language::parser::parse(out.tokens.clone());
     diagnostics.extend(parsed.diagnostics);
     let mut view = TopView::default();
+    // (palm points are drawn with their groups)
     for (i, t) in out.tokens.iter().enumerate() {
-        match t.payload.deixis() {
-            Some(Deixis::Ray { origin, direction }) => {
-                if let Some(m) = svg::ray_mark(scene, *origin, *direction, format!("token {} {}", i + 1, t.terminal.keyword())) {
-                    view.rays.push(m);
-                }
+        if let Some(Deixis::Ray { origin, direction }) = t.payload.deixis() {
+            let label = format!("token {} {}", i + 1, t.terminal.keyword());
+            if let Some(m) = svg::ray_mark(scene, *origin, *direction, label) {
+                view.rays.push(m);
             }
-            Some(Deixis::Table { x, y }) => {
-                view.rays.push(svg::RayMark { from: [*x, *y], to: [*x, *y], hit: None, label: format!("token {} {}", i + 1, t.to_gest()) })
-            }
-            _ => {}
         }
     }
     let (mut program, mut listing, mut trace) = (None, None, Vec::new());
@@ -96,7 +95,11 @@ pub fn analyse<R: BufRead>(
                 diagnostics.extend(warnings);
                 listing = Some(gesturec::emit::listing::emit(&ir));
                 marks(&ir.program, &mut BTreeMap::new(), &mut view);
-                match gesturec::simulate::run(&ir, scene, &gesturec::simulate::SimOptions::default()) {
+                match gesturec::simulate::run(
+                    &ir,
+                    scene,
+                    &gesturec::simulate::SimOptions::default(),
+                ) {
                     Ok(run) => trace = run.trace.iter().map(|e| e.describe()).collect(),
                     Err(ds) => diagnostics.extend(ds),
                 }
@@ -127,13 +130,19 @@ fn decimate(s: Series) -> Series {
         return s;
     }
     let n = s.t.len();
-    let keep: Vec<usize> = (0..MAX_POINTS).map(|i| i * (n - 1) / (MAX_POINTS - 1)).collect();
-    Series { hand: s.hand, t: keep.iter().map(|&i| s.t[i]).collect(), p: keep.iter().map(|&i| s.p[i]).collect() }
+    let keep: Vec<usize> = (0..MAX_POINTS)
+        .map(|i| i * (n - 1) / (MAX_POINTS - 1))
+        .collect();
+    Series {
+        hand: s.hand,
+        t: keep.iter().map(|&i| s.t[i]).collect(),
+        p: keep.iter().map(|&i| s.p[i]).collect(),
+    }
 }
 
 /// The moves and groups of the IR, for the top view; a pick of a for-each
 /// element is drawn from every member of its group.
-fn marks(nodes: &[Node], groups: &mut BTreeMap<String, Vec<[f64; 2]>>, view: &mut TopView) {
+pub fn marks(nodes: &[Node], groups: &mut BTreeMap<String, Vec<[f64; 2]>>, view: &mut TopView) {
     for n in nodes {
         match n {
             Node::Move { pick, place, span } => {
@@ -143,13 +152,23 @@ fn marks(nodes: &[Node], groups: &mut BTreeMap<String, Vec<[f64; 2]>>, view: &mu
                     Pick::Element { var, .. } => groups.get(var).cloned().unwrap_or_default(),
                 };
                 for f in from {
-                    view.moves.push(MoveMark { from: f, to: place.position, label: label.clone() });
+                    view.moves.push(MoveMark {
+                        from: f,
+                        to: place.position,
+                        label: label.clone(),
+                    });
                 }
             }
-            Node::ForEach { var, group, body, .. } => {
+            Node::ForEach {
+                var, group, body, ..
+            } => {
                 let members: Vec<[f64; 2]> = group.members.iter().map(|m| m.position).collect();
                 let ids: Vec<&str> = group.members.iter().map(|m| m.id.as_str()).collect();
-                view.groups.push(GroupMark { palm: group.palm, members: members.clone(), label: format!("group {var}: {}", ids.join(", ")) });
+                view.groups.push(GroupMark {
+                    palm: group.palm,
+                    members: members.clone(),
+                    label: format!("group {var}: {}", ids.join(", ")),
+                });
                 let old = groups.insert(var.clone(), members);
                 marks(body, groups, view);
                 match old {
@@ -176,9 +195,18 @@ fn diagnostic_item(d: &Diagnostic) -> String {
         Severity::Error => "error",
         Severity::Warning => "warning",
     };
-    let mut s = format!(r#"<li class="diagnostic {sev}"><b>{sev}[{}]</b> {}"#, esc(d.code), esc(&d.message));
+    let mut s = format!(
+        r#"<li class="diagnostic {sev}"><b>{sev}[{}]</b> {}"#,
+        esc(d.code),
+        esc(&d.message)
+    );
     for l in &d.labels {
-        let _ = write!(s, r#"<br><span class="where">{}: {}</span>"#, esc(&span_text(&l.span)), esc(&l.message));
+        let _ = write!(
+            s,
+            r#"<br><span class="where">{}: {}</span>"#,
+            esc(&span_text(&l.span)),
+            esc(&l.message)
+        );
     }
     if let Some(h) = &d.help {
         let _ = write!(s, r#"<br><span class="help">help: {}</span>"#, esc(h));
@@ -224,7 +252,13 @@ pub fn html(d: &ReportData) -> String {
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><meta name=\"viewport\" content=\"width=device-width, initial-scale=1\"><title>{}</title><style>{STYLE}</style></head><body>",
         esc(&title)
     );
-    let _ = write!(s, "<h1>{}</h1><p class=\"meta\">scene <code>{}</code> · {}</p>", esc(&title), esc(&d.scene_name), esc(&d.reading_summary));
+    let _ = write!(
+        s,
+        "<h1>{}</h1><p class=\"meta\">scene <code>{}</code> · {}</p>",
+        esc(&title),
+        esc(&d.scene_name),
+        esc(&d.reading_summary)
+    );
 
     s.push_str("<h2>Pose probabilities over time</h2><ul class=\"legend\" aria-label=\"poses\">");
     for (k, p) in PoseLabel::ALL.iter().enumerate() {
@@ -246,7 +280,12 @@ pub fn html(d: &ReportData) -> String {
                 Span::Session { t_start, t_end, .. } => (t_start, t_end),
                 Span::Script { .. } => (at, at),
             };
-            TokenMark { label: t.terminal.keyword().to_string(), t_start: a, t_end: b, emitted_at: at }
+            TokenMark {
+                label: t.terminal.keyword().to_string(),
+                t_start: a,
+                t_end: b,
+                emitted_at: at,
+            }
         })
         .collect();
     if d.series.is_empty() {
@@ -271,7 +310,9 @@ pub fn html(d: &ReportData) -> String {
         Some(p) => {
             let _ = write!(s, "<pre id=\"program\">{}</pre>", esc(p));
         }
-        None => s.push_str("<p id=\"program\">The tokens do not make a program (see the diagnostics).</p>"),
+        None => s.push_str(
+            "<p id=\"program\">The tokens do not make a program (see the diagnostics).</p>",
+        ),
     }
     s.push_str("<h2>Checked listing</h2>");
     match &d.listing {
@@ -287,7 +328,11 @@ pub fn html(d: &ReportData) -> String {
         }
         s.push_str("</ol>");
     }
-    let _ = write!(s, "<h2>Diagnostics ({})</h2><ul id=\"diagnostics\">", d.diagnostics.0.len());
+    let _ = write!(
+        s,
+        "<h2>Diagnostics ({})</h2><ul id=\"diagnostics\">",
+        d.diagnostics.0.len()
+    );
     if d.diagnostics.is_empty() {
         s.push_str("<li class=\"none\">none</li>");
     }
@@ -297,4 +342,3 @@ pub fn html(d: &ReportData) -> String {
     let _ = write!(s, "</ul><script>{SCRIPT}</script></body></html>\n");
     s
 }
-

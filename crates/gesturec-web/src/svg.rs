@@ -34,7 +34,8 @@ pub fn esc(s: &str) -> String {
 
 /// One colour per pose, in [`PoseLabel::ALL`] order (distinguishable, colour-blind aware first).
 pub const POSE_COLOURS: [&str; PoseLabel::COUNT] = [
-    "#9e9e9e", "#0072b2", "#e69f00", "#009e73", "#cc79a7", "#56b4e9", "#d55e00", "#f0e442", "#000000", "#8c564b", "#7b3294", "#e7298a",
+    "#9e9e9e", "#0072b2", "#e69f00", "#009e73", "#cc79a7", "#56b4e9", "#d55e00", "#f0e442",
+    "#000000", "#8c564b", "#7b3294", "#e7298a",
 ];
 
 /// Page coordinates (mm) of a workspace point.
@@ -45,9 +46,21 @@ pub fn page(x: f64, y: f64) -> (f64, f64) {
 fn rotate(q: [f64; 4], p: [f64; 3]) -> [f64; 3] {
     let [w, x, y, z] = q;
     let r = [
-        [1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - w * z), 2.0 * (x * z + w * y)],
-        [2.0 * (x * y + w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - w * x)],
-        [2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y)],
+        [
+            1.0 - 2.0 * (y * y + z * z),
+            2.0 * (x * y - w * z),
+            2.0 * (x * z + w * y),
+        ],
+        [
+            2.0 * (x * y + w * z),
+            1.0 - 2.0 * (x * x + z * z),
+            2.0 * (y * z - w * x),
+        ],
+        [
+            2.0 * (x * z - w * y),
+            2.0 * (y * z + w * x),
+            1.0 - 2.0 * (x * x + y * y),
+        ],
     ];
     [0, 1, 2].map(|i| r[i][0] * p[0] + r[i][1] * p[1] + r[i][2] * p[2])
 }
@@ -74,13 +87,21 @@ fn convex_hull(mut pts: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
     if pts.len() < 3 {
         return pts;
     }
-    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
+    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| {
+        (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+    };
     let mut hull: Vec<[f64; 2]> = Vec::new();
     for pass in 0..2 {
         let start = hull.len();
-        let iter: Box<dyn Iterator<Item = &[f64; 2]>> = if pass == 0 { Box::new(pts.iter()) } else { Box::new(pts.iter().rev()) };
+        let iter: Box<dyn Iterator<Item = &[f64; 2]>> = if pass == 0 {
+            Box::new(pts.iter())
+        } else {
+            Box::new(pts.iter().rev())
+        };
         for &p in iter {
-            while hull.len() >= start + 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0 {
+            while hull.len() >= start + 2
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
+            {
                 hull.pop();
             }
             hull.push(p);
@@ -125,15 +146,26 @@ pub struct TopView {
 }
 
 /// The pointing ray of a token, ended as the semantics would end it.
-pub fn ray_mark(scene: &Scene, origin: [f64; 3], direction: [f64; 3], label: String) -> Option<RayMark> {
+pub fn ray_mark(
+    scene: &Scene,
+    origin: [f64; 3],
+    direction: [f64; 3],
+    label: String,
+) -> Option<RayMark> {
     use gesturec::world::geometry;
     let dir = geometry::normalise(direction)?;
     let hit = geometry::first_hit(&scene.objects, origin, dir, None);
     let to = match hit {
         Some((_, l)) => [origin[0] + l * dir[0], origin[1] + l * dir[1]],
-        None => geometry::table_point(scene.table.z, origin, dir).unwrap_or([origin[0] + dir[0], origin[1] + dir[1]]),
+        None => geometry::table_point(scene.table.z, origin, dir)
+            .unwrap_or([origin[0] + dir[0], origin[1] + dir[1]]),
     };
-    Some(RayMark { from: [origin[0], origin[1]], to, hit: hit.map(|(i, _)| scene.objects[i].id.clone()), label })
+    Some(RayMark {
+        from: [origin[0], origin[1]],
+        to,
+        hit: hit.map(|(i, _)| scene.objects[i].id.clone()),
+        label,
+    })
 }
 
 /// The page box (min u, min v, width, height), mm, around everything drawn, with a margin.
@@ -154,7 +186,12 @@ fn bounds(scene: &Scene, view: &TopView) -> (f64, f64, f64, f64) {
         pts.push(g.palm);
         pts.extend(g.members.iter().copied());
     }
-    let (mut u0, mut v0, mut u1, mut v1) = (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
+    let (mut u0, mut v0, mut u1, mut v1) = (
+        f64::INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::NEG_INFINITY,
+    );
     for p in pts.iter().filter(|p| p[0].is_finite() && p[1].is_finite()) {
         let (u, v) = page(p[0], p[1]);
         u0 = u0.min(u);
@@ -192,7 +229,10 @@ pub fn top_view(scene: &Scene, view: &TopView, id: &str) -> String {
         s,
         r##"<defs><marker id="{id}-arrow" viewBox="0 0 10 10" refX="9" refY="5" markerWidth="7" markerHeight="7" orient="auto-start-reverse"><path d="M0,0 L10,5 L0,10 z" fill="#d55e00"/></marker></defs>"##
     );
-    let _ = write!(s, r##"<rect x="{u0:.1}" y="{v0:.1}" width="{w:.1}" height="{h:.1}" fill="#f7f4ee"/>"##);
+    let _ = write!(
+        s,
+        r##"<rect x="{u0:.1}" y="{v0:.1}" width="{w:.1}" height="{h:.1}" fill="#f7f4ee"/>"##
+    );
     let (bu, bv) = page(scene.robot.base[0], scene.robot.base[1]);
     let r = scene.robot.reach * 1000.0;
     let _ = write!(
@@ -219,9 +259,18 @@ pub fn top_view(scene: &Scene, view: &TopView, id: &str) -> String {
         let _ = write!(s, r##"<g class="group" data-label="{}">"##, esc(&g.label));
         for m in &g.members {
             let (mu, mv) = page(m[0], m[1]);
-            let _ = write!(s, r##"<circle cx="{mu:.1}" cy="{mv:.1}" r="45" fill="none" stroke="#009e73" stroke-width="4"/><line x1="{pu:.1}" y1="{pv:.1}" x2="{mu:.1}" y2="{mv:.1}" stroke="#009e73" stroke-width="2" stroke-dasharray="6 6"/>"##);
+            let _ = write!(
+                s,
+                r##"<circle cx="{mu:.1}" cy="{mv:.1}" r="45" fill="none" stroke="#009e73" stroke-width="4"/><line x1="{pu:.1}" y1="{pv:.1}" x2="{mu:.1}" y2="{mv:.1}" stroke="#009e73" stroke-width="2" stroke-dasharray="6 6"/>"##
+            );
         }
-        let _ = write!(s, r##"<rect x="{:.1}" y="{:.1}" width="24" height="24" fill="#009e73"/><title>{}</title></g>"##, pu - 12.0, pv - 12.0, esc(&g.label));
+        let _ = write!(
+            s,
+            r##"<rect x="{:.1}" y="{:.1}" width="24" height="24" fill="#009e73"/><title>{}</title></g>"##,
+            pu - 12.0,
+            pv - 12.0,
+            esc(&g.label)
+        );
     }
     s.push_str("</g>");
     s.push_str(r#"<g class="rays">"#);
@@ -270,7 +319,12 @@ pub struct TokenMark {
 /// The timeline of one hand: one polyline per pose (class `series`,
 /// `data-pose`), the dwell threshold, and each token's dwell window (`dwell`)
 /// and emission (`token`).
-pub fn timeline(series: &Series, t_range: (f64, f64), tokens: &[TokenMark], threshold: f64) -> String {
+pub fn timeline(
+    series: &Series,
+    t_range: (f64, f64),
+    tokens: &[TokenMark],
+    threshold: f64,
+) -> String {
     let (w, h) = (1100.0, 300.0);
     let (l, r, top, bottom) = (50.0, 10.0, 30.0, 30.0);
     let (t0, t1) = t_range;
@@ -283,15 +337,33 @@ pub fn timeline(series: &Series, t_range: (f64, f64), tokens: &[TokenMark], thre
         r##"<svg class="timeline" data-hand="{}" xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {w} {h}" role="img" aria-label="pose probabilities of hand {} over time">"##,
         series.hand, series.hand
     );
-    let _ = write!(s, r##"<rect x="{l}" y="{top}" width="{}" height="{}" fill="#fff" stroke="#ccc"/>"##, w - l - r, h - top - bottom);
+    let _ = write!(
+        s,
+        r##"<rect x="{l}" y="{top}" width="{}" height="{}" fill="#fff" stroke="#ccc"/>"##,
+        w - l - r,
+        h - top - bottom
+    );
     for k in 0..=4 {
         let p = k as f64 / 4.0;
-        let _ = write!(s, r##"<line x1="{l}" x2="{}" y1="{y:.1}" y2="{y:.1}" stroke="#eee"/><text x="{}" y="{:.1}" font-size="11" text-anchor="end" fill="#555">{p:.2}</text>"##, w - r, l - 4.0, y(p) + 4.0, y = y(p));
+        let _ = write!(
+            s,
+            r##"<line x1="{l}" x2="{}" y1="{y:.1}" y2="{y:.1}" stroke="#eee"/><text x="{}" y="{:.1}" font-size="11" text-anchor="end" fill="#555">{p:.2}</text>"##,
+            w - r,
+            l - 4.0,
+            y(p) + 4.0,
+            y = y(p)
+        );
     }
     let step = nice_step(span);
     let mut t = (t0 / step).ceil() * step;
     while t <= t1 + 1e-9 {
-        let _ = write!(s, r##"<line x1="{xx:.1}" x2="{xx:.1}" y1="{top}" y2="{}" stroke="#eee"/><text x="{xx:.1}" y="{}" font-size="11" text-anchor="middle" fill="#555">{t:.0} s</text>"##, h - bottom, h - bottom + 14.0, xx = x(t));
+        let _ = write!(
+            s,
+            r##"<line x1="{xx:.1}" x2="{xx:.1}" y1="{top}" y2="{}" stroke="#eee"/><text x="{xx:.1}" y="{}" font-size="11" text-anchor="middle" fill="#555">{t:.0} s</text>"##,
+            h - bottom,
+            h - bottom + 14.0,
+            xx = x(t)
+        );
         t += step;
     }
     s.push_str(r#"<g class="dwells">"#);
@@ -308,7 +380,12 @@ pub fn timeline(series: &Series, t_range: (f64, f64), tokens: &[TokenMark], thre
         );
     }
     s.push_str("</g>");
-    let _ = write!(s, r##"<line class="threshold" x1="{l}" x2="{}" y1="{yy:.1}" y2="{yy:.1}" stroke="#c00" stroke-dasharray="5 4"><title>dwell threshold {threshold}</title></line>"##, w - r, yy = y(threshold));
+    let _ = write!(
+        s,
+        r##"<line class="threshold" x1="{l}" x2="{}" y1="{yy:.1}" y2="{yy:.1}" stroke="#c00" stroke-dasharray="5 4"><title>dwell threshold {threshold}</title></line>"##,
+        w - r,
+        yy = y(threshold)
+    );
     s.push_str(r#"<g class="series-all">"#);
     for (k, pose) in PoseLabel::ALL.iter().enumerate() {
         let mut pts = String::new();
@@ -360,15 +437,29 @@ mod tests {
 
     #[test]
     fn footprint_of_a_yawed_box_is_its_rotated_rectangle() {
-        let o = Object { id: "b".into(), label: String::new(), center: [0.3, -0.2, 0.05], size: [0.2, 0.1, 0.1], yaw: 0.5, rotation: None };
+        let o = Object {
+            id: "b".into(),
+            label: String::new(),
+            center: [0.3, -0.2, 0.05],
+            size: [0.2, 0.1, 0.1],
+            yaw: 0.5,
+            rotation: None,
+        };
         let f = footprint(&o);
         assert_eq!(f.len(), 4);
-        let area: f64 = (0..f.len()).map(|i| f[i][0] * f[(i + 1) % 4][1] - f[(i + 1) % 4][0] * f[i][1]).sum::<f64>().abs() / 2.0;
+        let area: f64 = (0..f.len())
+            .map(|i| f[i][0] * f[(i + 1) % 4][1] - f[(i + 1) % 4][0] * f[i][1])
+            .sum::<f64>()
+            .abs()
+            / 2.0;
         assert!((area - 0.02).abs() < 1e-9, "{area}");
     }
 
     #[test]
     fn escapes_markup() {
-        assert_eq!(esc("<a href=\"x\">&'"), "&lt;a href=&quot;x&quot;&gt;&amp;&#39;");
+        assert_eq!(
+            esc("<a href=\"x\">&'"),
+            "&lt;a href=&quot;x&quot;&gt;&amp;&#39;"
+        );
     }
 }

@@ -1,0 +1,1 @@
+//! Tests only: see `tests/browser/` and docs/monitor.md.

@@ -1,0 +1,5 @@
+//! The web views in a real browser: headless Chromium driven through WebDriver.
+//! Skipped loudly without Chromium, except under CI=true (see `support`).
+
+mod report;
+mod support;
