@@ -23,6 +23,7 @@ pub mod emit;
 pub mod hands;
 pub mod ir;
 pub mod language;
+pub mod live;
 #[cfg(feature = "clap")]
 pub mod options;
 pub mod semantics;

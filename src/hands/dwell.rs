@@ -183,6 +183,32 @@ impl HandState {
     }
 }
 
+/// Where one hand is in the dwell filter ([`DwellFilter::progress`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Phase {
+    /// No label stable.
+    Armed,
+    /// A label is stable; its dwell time runs.
+    Holding,
+    /// A stable palm or fist waits for a second hand.
+    Pending,
+    /// The label's token was given; the hand must leave the pose first.
+    Fired,
+}
+
+/// A hand's dwell progress.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HandProgress {
+    pub phase: Phase,
+    /// The label held (Holding, Pending, Fired).
+    pub label: Option<PoseLabel>,
+    /// Held time over the dwell time, 0..1 (1 once decided).
+    pub progress: f64,
+    /// The best non-`none` label's windowed probability, and that label.
+    pub windowed: f64,
+    pub best: PoseLabel,
+}
+
 /// The dwell filter over all hands of a session.
 #[derive(Debug)]
 pub struct DwellFilter {
@@ -282,6 +308,22 @@ impl DwellFilter {
         }
         self.hands.push(HandState::new(uid));
         self.hands.len() - 1
+    }
+
+    /// Where the hand of track `uid` stands (for live feedback), if it is known.
+    pub fn progress(&self, uid: u64) -> Option<HandProgress> {
+        let h = self.hands.iter().find(|h| h.uid == uid)?;
+        let (best, p) = h.best();
+        Some(match h.state {
+            State::Armed => HandProgress { phase: Phase::Armed, label: None, progress: 0.0, windowed: p, best },
+            State::Holding { label, since_t, .. } => {
+                let held = h.last_seen - since_t;
+                let progress = if self.cfg.dwell > 0.0 { (held / self.cfg.dwell).clamp(0.0, 1.0) } else { 1.0 };
+                HandProgress { phase: Phase::Holding, label: Some(label), progress, windowed: p, best }
+            }
+            State::Pending { label, .. } => HandProgress { phase: Phase::Pending, label: Some(label), progress: 1.0, windowed: p, best },
+            State::Fired { label } => HandProgress { phase: Phase::Fired, label: Some(label), progress: 1.0, windowed: p, best },
+        })
     }
 
     /// Feeds one frame: `ended` are track uids that ended before this frame,

@@ -75,8 +75,7 @@ struct Pending {
 }
 
 /// Drives reading, tracking, features and batched classification.
-struct Driver<'c> {
-    clf: &'c mut dyn PoseClassifier,
+struct Driver {
     tracker: Tracker,
     batch: usize,
     pending: Vec<Pending>,
@@ -93,8 +92,8 @@ fn model_error(e: crate::hands::pose::ClassifyError) -> Error {
     ))
 }
 
-impl<'c> Driver<'c> {
-    fn new(clf: &'c mut dyn PoseClassifier, opts: &PipelineOptions) -> Result<Driver<'c>, Error> {
+impl Driver {
+    fn new(clf: &dyn PoseClassifier, opts: &PipelineOptions) -> Result<Driver, Error> {
         if clf.feature_len() != FEATURE_LEN {
             return Err(Error::Rejected(Diagnostics::one(
                 Diagnostic::unlocated(
@@ -107,7 +106,6 @@ impl<'c> Driver<'c> {
         }
         let batch = opts.batch.max(1);
         Ok(Driver {
-            clf,
             tracker: Tracker::new(opts.track.clone()),
             batch,
             pending: Vec::new(),
@@ -118,7 +116,7 @@ impl<'c> Driver<'c> {
         })
     }
 
-    fn push(&mut self, frame: Frame, f: &mut dyn FnMut(Classified<'_>)) -> Result<(), Error> {
+    fn push(&mut self, clf: &mut dyn PoseClassifier, frame: Frame, f: &mut dyn FnMut(Classified<'_>)) -> Result<(), Error> {
         let mut ended = Vec::new();
         let tracks = self.tracker.assign(frame.t, frame.kind, &frame.hands, &mut ended);
         let up = frame.kind.up();
@@ -137,14 +135,14 @@ impl<'c> Driver<'c> {
         }
         self.pending.push(Pending { frame, tracks, ended, rows });
         if self.rows >= self.batch {
-            self.flush(f)?;
+            self.flush(clf, f)?;
         }
         Ok(())
     }
 
-    fn flush(&mut self, f: &mut dyn FnMut(Classified<'_>)) -> Result<(), Error> {
+    fn flush(&mut self, clf: &mut dyn PoseClassifier, f: &mut dyn FnMut(Classified<'_>)) -> Result<(), Error> {
         let probs = if self.rows > 0 {
-            let p = self.clf.classify_batch(&self.features, self.rows).map_err(model_error)?;
+            let p = clf.classify_batch(&self.features, self.rows).map_err(model_error)?;
             if p.len() != self.rows * PoseLabel::COUNT {
                 return Err(model_error(crate::hands::pose::ClassifyError::Shape { got: p.len(), expected: self.rows * PoseLabel::COUNT }));
             }
@@ -189,9 +187,9 @@ pub fn classify_reader<R: BufRead>(
     let kind = reader.kind();
     let mut d = Driver::new(clf, opts)?;
     while let Some(frame) = reader.next_frame() {
-        d.push(frame, &mut f)?;
+        d.push(clf, frame, &mut f)?;
     }
-    d.flush(&mut f)?;
+    d.flush(clf, &mut f)?;
     let degenerate = d.degenerate;
     let (report, diags) = reader.finish()?;
     Ok((report, degenerate, kind, diags))
@@ -217,31 +215,100 @@ pub fn tokens_from_reader<R: BufRead>(
     let cfg = opts.dwell.clone();
     let (report, degenerate, kind, mut diags) = classify_reader(r, name, clf, opts, |c| {
         let filter = dwell.get_or_insert_with(|| DwellFilter::new(cfg.clone(), c.frame.kind));
-        let inputs: Vec<HandInput<'_>> = c
-            .frame
-            .hands
-            .iter()
-            .zip(c.tracks)
-            .zip(c.probs)
-            .map(|((h, a), p)| HandInput { uid: a.uid, landmarks: &h.landmarks, probs: p })
-            .collect();
-        filter.push_frame(c.frame.index, c.frame.t, c.ended, &inputs, &mut emitted);
+        dwell_step(filter, &c, &mut emitted);
     })?;
     if let Some(mut filter) = dwell {
         // Tracks still open at the end: let pending palm/fist resolve.
         diags.extend(filter.finish(&mut emitted));
     }
-    if degenerate > 0 {
-        diags.push(
-            Diagnostic::unlocated(
-                "W0702",
-                Severity::Warning,
-                format!("{degenerate} hands had degenerate geometry (zero palm length or collinear landmarks) and were taken as no pose"),
-            )
-            .with_help("check the landmark source; such hands cannot be normalised"),
-        );
+    if let Some(d) = degenerate_warning(degenerate) {
+        diags.push(d);
     }
     let emitted_at = emitted.iter().map(|e| e.at_t).collect();
     let tokens = emitted.into_iter().map(|e| e.token).collect();
     Ok(SessionTokens { tokens, emitted_at, report, degenerate_hands: degenerate, kind, warnings: diags })
+}
+
+/// Feeds one classified frame to the dwell filter.
+fn dwell_step(filter: &mut DwellFilter, c: &Classified<'_>, out: &mut Vec<Emitted>) {
+    let inputs: Vec<HandInput<'_>> = c
+        .frame
+        .hands
+        .iter()
+        .zip(c.tracks)
+        .zip(c.probs)
+        .map(|((h, a), p)| HandInput { uid: a.uid, landmarks: &h.landmarks, probs: p })
+        .collect();
+    filter.push_frame(c.frame.index, c.frame.t, c.ended, &inputs, out);
+}
+
+fn degenerate_warning(degenerate: u64) -> Option<Diagnostic> {
+    (degenerate > 0).then(|| {
+        Diagnostic::unlocated(
+            "W0702",
+            Severity::Warning,
+            format!("{degenerate} hands had degenerate geometry (zero palm length or collinear landmarks) and were taken as no pose"),
+        )
+        .with_help("check the landmark source; such hands cannot be normalised")
+    })
+}
+
+/// The pipeline one frame at a time (live use, `crate::live`): each pushed
+/// frame is tracked, classified at once (a batch of one frame) and fed to the
+/// dwell filter, so its tokens are decided in the call that gets the frame
+/// that decides them. Same stages and settings as [`tokens_from_reader`]; the
+/// classifier is lent per call, so the caller may own it.
+pub struct FramePipeline {
+    driver: Driver,
+    cfg: DwellConfig,
+    track: TrackConfig,
+    dwell: Option<DwellFilter>,
+}
+
+impl FramePipeline {
+    /// Checks the options and the classifier's feature layout (E0700, E0702).
+    pub fn new(clf: &dyn PoseClassifier, opts: &PipelineOptions) -> Result<FramePipeline, Error> {
+        opts.dwell.validate().map_err(|d| Error::Rejected(Diagnostics::one(d)))?;
+        let opts = PipelineOptions { batch: 1, ..opts.clone() };
+        Ok(FramePipeline { driver: Driver::new(clf, &opts)?, cfg: opts.dwell.clone(), track: opts.track.clone(), dwell: None })
+    }
+
+    /// Feeds one frame: `on_frame` sees it classified, with the dwell filter
+    /// after the frame; decided tokens are appended to `out`.
+    pub fn push(
+        &mut self,
+        clf: &mut dyn PoseClassifier,
+        frame: Frame,
+        out: &mut Vec<Emitted>,
+        mut on_frame: impl FnMut(&Classified<'_>, &DwellFilter),
+    ) -> Result<(), Error> {
+        let (cfg, dwell) = (&self.cfg, &mut self.dwell);
+        let mut f = |c: Classified<'_>| {
+            let filter = dwell.get_or_insert_with(|| DwellFilter::new(cfg.clone(), c.frame.kind));
+            dwell_step(filter, &c, out);
+            on_frame(&c, filter);
+        };
+        self.driver.push(clf, frame, &mut f)?;
+        self.driver.flush(clf, &mut f)
+    }
+
+    /// Ends the stream: pending palm/fist tokens are decided; returns the dwell
+    /// filter's warnings and W0702 for degenerate hands. The pipeline starts afresh.
+    pub fn finish(&mut self, out: &mut Vec<Emitted>) -> Diagnostics {
+        let mut diags = match self.dwell.take() {
+            Some(mut filter) => filter.finish(out),
+            None => Diagnostics::default(),
+        };
+        if let Some(d) = degenerate_warning(self.driver.degenerate) {
+            diags.push(d);
+        }
+        self.driver.degenerate = 0;
+        self.driver.tracker = Tracker::new(self.track.clone());
+        diags
+    }
+
+    /// The dwell filter, once a frame was pushed.
+    pub fn dwell(&self) -> Option<&DwellFilter> {
+        self.dwell.as_ref()
+    }
 }

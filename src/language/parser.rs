@@ -62,7 +62,7 @@ pub fn apply_undo(tokens: impl IntoIterator<Item = Token>) -> (Vec<Token>, Diagn
 /// Parses tokens into a program, collecting warnings as well as errors.
 pub fn parse(tokens: impl IntoIterator<Item = Token>) -> Parsed {
     let (tokens, mut diagnostics) = apply_undo(tokens);
-    if let Some(d) = check_depth(&tokens) {
+    if let Some((_, d)) = check_depth(&tokens) {
         diagnostics.push(d);
         return Parsed { program: None, diagnostics };
     }
@@ -86,14 +86,16 @@ pub fn parse_tokens(tokens: impl IntoIterator<Item = Token>) -> Result<Program, 
     }
 }
 
-fn check_depth(tokens: &[Token]) -> Option<Diagnostic> {
+/// The first token nesting deeper than [`MAX_DEPTH`]: its index and E0104.
+fn check_depth(tokens: &[Token]) -> Option<(usize, Diagnostic)> {
     let mut depth = 0usize;
-    for t in tokens {
+    for (i, t) in tokens.iter().enumerate() {
         match t.terminal {
             Terminal::Loop | Terminal::Branch => {
                 depth += 1;
                 if depth > MAX_DEPTH {
-                    return Some(
+                    return Some((
+                        i,
                         Diagnostic::error(
                             "E0104",
                             format!("loops and branches are nested more than {MAX_DEPTH} deep"),
@@ -101,7 +103,7 @@ fn check_depth(tokens: &[Token]) -> Option<Diagnostic> {
                             format!("level {depth} opens here"),
                         )
                         .with_help("close some loops or branches with `end` (fist) first; no real task needs this much nesting"),
-                    );
+                    ));
                 }
             }
             Terminal::End => depth = depth.saturating_sub(1),
@@ -109,6 +111,65 @@ fn check_depth(tokens: &[Token]) -> Option<Diagnostic> {
         }
     }
     None
+}
+
+/// How a token prefix stands, for live teaching (`crate::live`): read from the
+/// LALRPOP parser's state over the prefix.
+#[derive(Debug, Clone)]
+pub enum Prefix {
+    /// The tokens parse as a whole program.
+    Complete(Program),
+    /// A viable prefix: the parser ran out of tokens expecting one of `expected`
+    /// (LALRPOP's `UnrecognizedEof`).
+    Incomplete { expected: Vec<Terminal> },
+    /// Token `at` cannot come where it is: the parser's diagnostic (E0101, E0103,
+    /// or E0104 for nesting too deep) and the terminals it expected there.
+    Rejected { at: usize, expected: Vec<Terminal>, diagnostic: Diagnostic },
+}
+
+fn terminals_of(expected: &[String]) -> Vec<Terminal> {
+    let mut v: Vec<Terminal> = expected.iter().filter_map(|s| Terminal::from_keyword(s.trim_matches('"'))).collect();
+    v.sort();
+    v.dedup();
+    v
+}
+
+/// Parses a token prefix (UNDO already applied, e.g. by [`apply_undo`]) and says
+/// whether it is a complete program, a viable prefix (with what may come next),
+/// or where it goes wrong. Never panics; an UNDO token in `tokens` is rejected.
+///
+/// ```
+/// use gesturec::language::parser::{parse_prefix, Prefix};
+/// use gesturec::language::token::{Token, Terminal, Span};
+/// let t = |x| Token::new(x, Span::default());
+/// match parse_prefix(&[t(Terminal::Point)]) {
+///     Prefix::Incomplete { expected } => assert_eq!(expected, vec![Terminal::Point]),
+///     other => panic!("{other:?}"),
+/// }
+/// ```
+pub fn parse_prefix(tokens: &[Token]) -> Prefix {
+    if let Some((at, diagnostic)) = check_depth(tokens) {
+        return Prefix::Rejected { at, expected: vec![], diagnostic };
+    }
+    if let Some(at) = tokens.iter().position(|t| t.terminal == Terminal::Undo) {
+        let diagnostic = Diagnostic::error("E0101", "undo must be applied before parsing a prefix", tokens[at].span, "undo")
+            .with_help("apply UNDO first (language::parser::apply_undo)");
+        return Prefix::Rejected { at, expected: vec![], diagnostic };
+    }
+    let input = tokens.iter().enumerate().map(|(i, t)| Ok::<_, std::convert::Infallible>((i, t.clone(), i + 1)));
+    match grammar::ProgramParser::new().parse(input) {
+        Ok(p) => Prefix::Complete(p),
+        Err(ParseError::UnrecognizedEof { expected, .. }) => Prefix::Incomplete { expected: terminals_of(&expected) },
+        Err(e) => {
+            let (at, expected) = match &e {
+                ParseError::UnrecognizedToken { token: (l, _, _), expected } => (*l, terminals_of(expected)),
+                ParseError::ExtraToken { token: (l, _, _) } => (*l, vec![]),
+                ParseError::InvalidToken { location } => (*location, vec![]),
+                _ => (tokens.len().saturating_sub(1), vec![]),
+            };
+            Prefix::Rejected { at, expected, diagnostic: convert_error(e, tokens) }
+        }
+    }
 }
 
 /// The loops and branches still open before token index `upto`.
