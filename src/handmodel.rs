@@ -15,45 +15,31 @@
 
 use crate::landmarks::Landmarks;
 use crate::pose::PoseLabel;
+use rand_xoshiro::rand_core::{RngCore, SeedableRng};
+use rand_xoshiro::Xoshiro256StarStar;
 use std::f64::consts::PI;
 
 // ---------------------------------------------------------------------------
-// Small deterministic RNG (SplitMix64 seeding + xoshiro256**), so seeds give the
-// same data on every platform and crate version.
+// Seeded RNG: `rand_xoshiro`'s xoshiro256** (seeded through SplitMix64), the project's one
+// generator implementation, so seeds give the same data on every platform.
 
-/// A seeded pseudo-random generator (xoshiro256**).
+/// A seeded pseudo-random generator (xoshiro256** from `rand_xoshiro`) with the sampling
+/// helpers the hand model uses.
 #[derive(Clone, Debug)]
 pub struct Rng {
-    s: [u64; 4],
+    inner: Xoshiro256StarStar,
 }
 
 impl Rng {
     pub fn new(seed: u64) -> Rng {
-        let mut z = seed;
-        let mut next = || {
-            z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut x = z;
-            x = (x ^ (x >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            x = (x ^ (x >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            x ^ (x >> 31)
-        };
-        Rng { s: [next(), next(), next(), next()] }
+        Rng { inner: Xoshiro256StarStar::seed_from_u64(seed) }
     }
     /// A generator for a sub-stream (e.g. one sample of a data set), independent of call order.
     pub fn derive(seed: u64, stream: u64) -> Rng {
         Rng::new(seed.wrapping_mul(0x2545_F491_4F6C_DD1D) ^ stream.wrapping_mul(0x9E37_79B9_7F4A_7C15).rotate_left(17))
     }
     pub fn next_u64(&mut self) -> u64 {
-        let s = &mut self.s;
-        let result = s[1].wrapping_mul(5).rotate_left(7).wrapping_mul(9);
-        let t = s[1] << 17;
-        s[2] ^= s[0];
-        s[3] ^= s[1];
-        s[1] ^= s[2];
-        s[0] ^= s[3];
-        s[2] ^= t;
-        s[3] = s[3].rotate_left(45);
-        result
+        self.inner.next_u64()
     }
     /// Uniform in [0, 1).
     pub fn f64(&mut self) -> f64 {
@@ -432,6 +418,9 @@ pub enum FingerState {
     Curled,
     /// Half flexed (only in `none` hands).
     Half,
+    /// Curled, but as loosely as in a real thumbs-up or thumbs-down (proximal joints
+    /// 35–90°, middle joints 65–115°).
+    Loose,
 }
 
 /// Samples one long finger in a state; `k` is 0 (index) .. 3 (pinky), `spread` 0..1.
@@ -439,14 +428,18 @@ pub fn sample_finger(rng: &mut Rng, state: FingerState, k: usize, spread: f64) -
     let abd_mean = [9.0, 0.0, -8.0, -16.0][k] * spread;
     let f = match state {
         FingerState::Extended => Finger {
-            mcp: rng.deg(-12.0, 14.0),
+            mcp: rng.deg(-10.0, 18.0),
             abd: (abd_mean + rng.range(-4.0, 4.0)).to_radians(),
             pip: rng.deg(0.0, 14.0),
             dip: rng.deg(-3.0, 12.0),
         },
         FingerState::Curled => {
-            let pip = rng.deg(85.0, 112.0);
-            Finger { mcp: rng.deg(62.0, 94.0), abd: rng.deg(-5.0, 5.0), pip, dip: pip * rng.range(0.45, 0.7) }
+            let pip = rng.deg(85.0, 115.0);
+            Finger { mcp: rng.deg(42.0, 92.0), abd: rng.deg(-5.0, 5.0), pip, dip: pip * rng.range(0.45, 0.7) }
+        }
+        FingerState::Loose => {
+            let pip = rng.deg(65.0, 115.0);
+            Finger { mcp: rng.deg(35.0, 90.0), abd: rng.deg(-6.0, 6.0), pip, dip: pip * rng.range(0.4, 0.75) }
         }
         FingerState::Half => {
             let pip = rng.deg(30.0, 70.0);
@@ -461,7 +454,9 @@ pub fn sample_finger(rng: &mut Rng, state: FingerState, k: usize, spread: f64) -
 pub enum ThumbState {
     /// Out to the side, straight (palm, ily).
     Out,
-    /// Straight along the distal-radial direction over a fist (thumb-up/down).
+    /// Straight, lying near the palm plane and leaning from the fingers' direction towards
+    /// the radial side, over a fist (thumb-up/down, as real people hold them: the thumb's
+    /// first bone 22–60° from the finger axis, −10..30° out of the palm plane).
     Along,
     /// Wrapped over the curled fingers (fist, point, two).
     OverFingers,
@@ -469,15 +464,21 @@ pub enum ThumbState {
     Across,
     /// Relaxed, half bent (none).
     Relaxed,
+    /// Straight beside the index finger (a palm with the fingers together, "stop").
+    Adducted,
+    /// Straight and raised in front of the curled fingers (the "shh" hand: `none`).
+    Upright,
 }
 
 pub fn sample_thumb(rng: &mut Rng, state: ThumbState) -> Thumb {
     match state {
         ThumbState::Out => Thumb::from_angles(rng.deg(48.0, 75.0), rng.deg(5.0, 28.0), rng.deg(-5.0, 15.0), rng.deg(-10.0, 15.0)),
-        ThumbState::Along => Thumb::from_angles(rng.deg(18.0, 38.0), rng.deg(20.0, 42.0), rng.deg(-10.0, 12.0), rng.deg(-15.0, 10.0)),
-        ThumbState::OverFingers => Thumb::from_angles(rng.deg(15.0, 32.0), rng.deg(32.0, 50.0), rng.deg(30.0, 50.0), rng.deg(25.0, 50.0)),
+        ThumbState::Along => Thumb::from_angles(rng.deg(22.0, 60.0), rng.deg(-10.0, 30.0), rng.deg(-8.0, 12.0), rng.deg(-12.0, 10.0)),
+        ThumbState::OverFingers => Thumb::from_angles(rng.deg(2.0, 32.0), rng.deg(8.0, 40.0), rng.deg(25.0, 50.0), rng.deg(15.0, 50.0)),
         ThumbState::Across => Thumb::from_angles(rng.deg(5.0, 20.0), rng.deg(20.0, 38.0), rng.deg(40.0, 60.0), rng.deg(25.0, 50.0)),
         ThumbState::Relaxed => Thumb::from_angles(rng.deg(25.0, 50.0), rng.deg(15.0, 40.0), rng.deg(10.0, 35.0), rng.deg(5.0, 30.0)),
+        ThumbState::Adducted => Thumb::from_angles(rng.deg(8.0, 35.0), rng.deg(-8.0, 12.0), rng.deg(-5.0, 12.0), rng.deg(-10.0, 10.0)),
+        ThumbState::Upright => Thumb::from_angles(rng.deg(-12.0, 15.0), rng.deg(15.0, 38.0), rng.deg(-5.0, 10.0), rng.deg(-10.0, 10.0)),
     }
 }
 
@@ -488,6 +489,12 @@ fn fingers_of(rng: &mut Rng, states: [FingerState; 4], spread: f64) -> [Finger; 
 /// Places the thumb tip at `target` (local) by choosing the MCP on the sphere around the
 /// CMC and bending MCP→IP→tip as a two-link chain; exact when `target` is reachable.
 pub fn thumb_reaching(an: &Anatomy, target: V3, prefer: V3, rng: &mut Rng) -> Thumb {
+    thumb_reaching_with(an, target, prefer, rng.range(0.78, 0.93))
+}
+
+/// As [`thumb_reaching`], with the MCP → tip distance as a share `reach` of the two
+/// distal bones' length (0.985: a straight thumb; 0.78: its last joint bent ≈ 75°).
+pub fn thumb_reaching_with(an: &Anatomy, target: V3, prefer: V3, reach: f64) -> Thumb {
     let c = an.thumb_base;
     let [l1, l2, l3] = an.bones[0];
     let to = sub(target, c);
@@ -496,7 +503,7 @@ pub fn thumb_reaching(an: &Anatomy, target: V3, prefer: V3, rng: &mut Rng) -> Th
     // Distance MCP → target for the two-link chain.
     let lo = (l2 - l3).abs() * 1.05 + 1e-6;
     let hi = (l2 + l3) * 0.985;
-    let mut dt = (l2 + l3) * rng.range(0.78, 0.93);
+    let mut dt = (l2 + l3) * reach;
     dt = dt.max(r - l1 + 1e-6).max(l1 - r + 1e-6).min(l1 + r - 1e-6).clamp(lo, hi);
     // MCP on the circle of the two spheres |M - C| = l1, |T - M| = dt.
     let x = ((l1 * l1 - dt * dt + r * r) / (2.0 * r)).clamp(-l1, l1);
@@ -519,10 +526,16 @@ pub fn thumb_reaching(an: &Anatomy, target: V3, prefer: V3, rng: &mut Rng) -> Th
 
 /// The index-finger flexion that brings its tip to distance `want` from the thumb base.
 fn index_for_reach(an: &Anatomy, abd: f64, want: f64) -> Finger {
+    finger_for_reach(an, 0, abd, want)
+}
+
+/// The flexion of long finger `k` (0 index .. 3 pinky) that brings its tip to distance
+/// `want` from the thumb base.
+fn finger_for_reach(an: &Anatomy, k: usize, abd: f64, want: f64) -> Finger {
     let f = |g: f64| Finger { mcp: (5.0 + 45.0 * g).to_radians(), abd, pip: (5.0 + 75.0 * g).to_radians(), dip: (3.0 + 45.0 * g).to_radians() };
     let reach = |g: f64| {
         let art = Articulation { thumb: Thumb::from_angles(0.5, 0.3, 0.0, 0.0), fingers: [f(g), f(g), f(g), f(g)] };
-        norm(sub(art.local_landmarks(an)[8], an.thumb_base))
+        norm(sub(art.local_landmarks(an)[8 + 4 * k], an.thumb_base))
     };
     let (mut a, mut b) = (0.0, 1.0);
     if reach(a) <= want {
@@ -543,15 +556,23 @@ fn index_for_reach(an: &Anatomy, abd: f64, want: f64) -> Finger {
 }
 
 /// An articulation whose thumb tip (4) and index tip (8) are exactly `width` metres apart
-/// (pinch when `others_curled`, the OK sign when the others are extended and width ≈ 0).
+/// (pinch when `others_curled`; the OK sign when the others are extended: then the thumb
+/// is nearly straight and the other three fingers relaxed and splayed, as people make it).
 pub fn pinch_articulation(rng: &mut Rng, an: &Anatomy, width: f64, others_curled: bool) -> Articulation {
     let thumb_len: f64 = an.bones[0].iter().sum();
     let abd = rng.deg(-2.0, 8.0);
     let want = (width + thumb_len * rng.range(0.72, 0.85)).max(0.4 * thumb_len);
     let index = index_for_reach(an, abd, want);
-    let others = if others_curled { FingerState::Curled } else { FingerState::Extended };
-    let spread = rng.range(0.3, 1.0);
-    let mut fingers = fingers_of(rng, [FingerState::Extended, others, others, others], spread);
+    let mut fingers = if others_curled {
+        let spread = rng.range(0.3, 1.0);
+        fingers_of(rng, [FingerState::Extended, FingerState::Curled, FingerState::Curled, FingerState::Curled], spread)
+    } else {
+        let spread = rng.range(0.5, 1.6);
+        [0, 1, 2, 3].map(|k| {
+            let pip = rng.deg(0.0, 30.0);
+            Finger { mcp: rng.deg(-18.0, 28.0), abd: ([9.0, 0.0, -8.0, -16.0][k] * spread + rng.range(-5.0, 5.0)).to_radians(), pip, dip: pip * rng.range(0.3, 0.8) }.clamp()
+        })
+    };
     fingers[0] = index;
     let tmp = Articulation { thumb: Thumb::from_angles(0.6, 0.4, 0.0, 0.0), fingers };
     let tip8 = tmp.local_landmarks(an)[8];
@@ -559,7 +580,25 @@ pub fn pinch_articulation(rng: &mut Rng, an: &Anatomy, width: f64, others_curled
     let towards = normalize(add(normalize(sub(an.thumb_base, tip8)), [rng.range(0.1, 0.5), 0.0, rng.range(0.0, 0.4)]));
     let target = add(tip8, scale(towards, width));
     let prefer = normalize([0.8, 0.2, 0.6]);
-    let thumb = thumb_reaching(an, target, prefer, rng);
+    let reach = if others_curled { rng.range(0.78, 0.93) } else { rng.range(0.92, 0.99) };
+    let thumb = thumb_reaching_with(an, target, prefer, reach);
+    Articulation { thumb, fingers }
+}
+
+/// The thumb tip `width` metres from the tip of long finger `k` (0 index .. 3 pinky), that
+/// finger flexed to meet it, the other fingers in `others` (`none` shapes: an o-shape,
+/// the thumb holding the middle or ring finger with the rest up).
+pub fn touching_articulation(rng: &mut Rng, an: &Anatomy, k: usize, width: f64, others: [FingerState; 4]) -> Articulation {
+    let thumb_len: f64 = an.bones[0].iter().sum();
+    let want = (width + thumb_len * rng.range(0.7, 0.88)).max(0.4 * thumb_len);
+    let spread = rng.range(0.3, 1.2);
+    let mut fingers = fingers_of(rng, others, spread);
+    fingers[k] = finger_for_reach(an, k, rng.deg(-6.0, 6.0), want);
+    let tmp = Articulation { thumb: Thumb::from_angles(0.6, 0.4, 0.0, 0.0), fingers };
+    let tip = tmp.local_landmarks(an)[8 + 4 * k];
+    let towards = normalize(add(normalize(sub(an.thumb_base, tip)), [rng.range(0.0, 0.4), 0.0, rng.range(0.0, 0.4)]));
+    let target = add(tip, scale(towards, width));
+    let thumb = thumb_reaching_with(an, target, normalize([0.8, 0.2, 0.6]), rng.range(0.8, 0.98));
     Articulation { thumb, fingers }
 }
 
@@ -567,7 +606,7 @@ pub fn pinch_articulation(rng: &mut Rng, an: &Anatomy, width: f64, others_curled
 /// sideways-thumb and near-miss shapes). The second value is true when the shape needs
 /// a "sideways" thumb orientation (a thumb-up shape held level, which is `none`).
 pub fn sample_articulation(rng: &mut Rng, an: &Anatomy, label: PoseLabel) -> (Articulation, bool) {
-    use FingerState::{Curled as C, Extended as E};
+    use FingerState::{Curled as C, Extended as E, Loose as L};
     let spread = rng.range(0.2, 1.2);
     let art = |rng: &mut Rng, t: ThumbState, s: [FingerState; 4]| Articulation { thumb: sample_thumb(rng, t), fingers: fingers_of(rng, s, spread) };
     let a = match label {
@@ -575,14 +614,19 @@ pub fn sample_articulation(rng: &mut Rng, an: &Anatomy, label: PoseLabel) -> (Ar
         PoseLabel::Two => art(rng, ThumbState::OverFingers, [E, E, C, C]),
         PoseLabel::Three => art(rng, ThumbState::Across, [E, E, E, C]),
         PoseLabel::Four => art(rng, ThumbState::Across, [E, E, E, E]),
-        PoseLabel::Palm => art(rng, ThumbState::Out, [E, E, E, E]),
-        PoseLabel::ThumbUp | PoseLabel::ThumbDown => art(rng, ThumbState::Along, [C, C, C, C]),
+        // An open palm with the thumb out, or with the fingers together and the thumb beside them.
+        PoseLabel::Palm => {
+            let t = if rng.chance(0.6) { ThumbState::Out } else { ThumbState::Adducted };
+            art(rng, t, [E, E, E, E])
+        }
+        PoseLabel::ThumbUp | PoseLabel::ThumbDown => art(rng, ThumbState::Along, [L, L, L, L]),
         PoseLabel::Pinch => {
             let w = rng.range(0.018, 0.11);
             pinch_articulation(rng, an, w, true)
         }
+        // MediaPipe puts touching fingertips about 2 cm apart.
         PoseLabel::Ok => {
-            let w = rng.range(0.0, 0.01);
+            let w = rng.range(0.004, 0.035);
             pinch_articulation(rng, an, w, false)
         }
         PoseLabel::Ily => art(rng, ThumbState::Out, [E, C, C, E]),
@@ -593,9 +637,36 @@ pub fn sample_articulation(rng: &mut Rng, an: &Anatomy, label: PoseLabel) -> (Ar
 }
 
 fn sample_none(rng: &mut Rng, an: &Anatomy) -> (Articulation, bool) {
-    let kind = rng.below(6);
+    // Relaxed, half-open, mixed, in-between, sideways-thumb and loose open hands one share
+    // each; out-of-vocabulary finger combinations and a thumb touching another fingertip
+    // two shares each.
+    let kind = [0, 1, 2, 3, 4, 5, 6, 6, 7, 7][rng.below(10)];
     sample_none_kind(rng, an, kind)
 }
+
+/// Out-of-vocabulary finger combinations (index, middle, ring, pinky) and the thumbs they
+/// are made with, with weights: a phone-call hand, a lone pinky, rock horns (the thumb over
+/// the fingers; with the thumb out it is `ily`), a thumb+index+middle three, the "shh" hand
+/// (index up, a straight thumb raised in front), and the combinations no pose uses.
+const OOV_SHAPES: [([FingerState; 4], &[ThumbState], usize); 12] = {
+    use FingerState::{Curled as C, Extended as E};
+    use ThumbState::{Across, OverFingers, Out, Relaxed};
+    const ANY: &[ThumbState] = &[Out, OverFingers, Across, Relaxed];
+    [
+        ([C, C, C, E], &[Out, Out, OverFingers, Across], 3),
+        ([E, C, C, E], &[OverFingers, Across], 3),
+        ([E, E, C, C], &[Out], 3),
+        ([E, C, C, C], &[ThumbState::Upright], 2),
+        ([C, E, C, C], ANY, 1),
+        ([C, C, E, C], ANY, 1),
+        ([C, E, E, C], ANY, 1),
+        ([E, C, E, C], ANY, 1),
+        ([C, C, E, E], ANY, 1),
+        ([E, E, C, E], ANY, 1),
+        ([E, C, E, E], ANY, 1),
+        ([C, E, C, E], ANY, 1),
+    ]
+};
 
 /// A relaxed `none` shape: a flexion cascade, every finger half flexed, or a loose open
 /// hand (never a mix or an in-between shape that could be near a pose).
@@ -646,7 +717,40 @@ fn sample_none_kind(rng: &mut Rng, an: &Anatomy, kind: usize) -> (Articulation, 
             }
         }
         // A thumb-up shape held sideways.
-        4 => (Articulation { thumb: sample_thumb(rng, ThumbState::Along), fingers: fingers_of(rng, [C, C, C, C], spread) }, true),
+        4 => (Articulation { thumb: sample_thumb(rng, ThumbState::Along), fingers: fingers_of(rng, [FingerState::Loose; 4], spread) }, true),
+        // An out-of-vocabulary finger combination.
+        6 => {
+            let total: usize = OOV_SHAPES.iter().map(|s| s.2).sum();
+            let mut r = rng.below(total);
+            let mut pick = &OOV_SHAPES[0];
+            for s in OOV_SHAPES.iter() {
+                if r < s.2 {
+                    pick = s;
+                    break;
+                }
+                r -= s.2;
+            }
+            let t = pick.1[rng.below(pick.1.len())];
+            (Articulation { thumb: sample_thumb(rng, t), fingers: fingers_of(rng, pick.0, spread) }, false)
+        }
+        // The thumb touching another fingertip: an o-shape (every finger curved, the thumb
+        // meeting the index or middle finger), or the thumb holding the middle or ring tip
+        // with the other fingers up (with the index it is `ok`, with the pinky `three`).
+        7 => {
+            let w = rng.range(0.0, 0.03);
+            if rng.chance(0.4) {
+                let k = rng.below(2);
+                let a = touching_articulation(rng, an, k, w, [H, H, H, H]);
+                (a, false)
+            } else {
+                let k = 1 + rng.below(2);
+                let mut others = [E, E, E, E];
+                if rng.chance(0.3) {
+                    others[0] = C;
+                }
+                (touching_articulation(rng, an, k, w, others), false)
+            }
+        }
         // Fingers extended but thumb relaxed and fingers slightly bent: a loose open hand.
         _ => {
             let fingers = [0, 1, 2, 3].map(|k| {
@@ -726,50 +830,140 @@ pub fn aim(rng: &mut Rng, local: V3, world: V3, roll: f64) -> M3 {
     mat_mul(&axis_angle(world, rng.range(-roll, roll)), &base)
 }
 
+/// The world's up direction in the hand frame (x radial, y distal, z palmar) of a real
+/// thumbs-up: the fist held nearly level, the index knuckle on top (median of real hands
+/// through MediaPipe, `docs/model.md`).
+pub const THUMB_UP_AXIS: V3 = [0.95, 0.2, 0.05];
+/// The same for a real thumbs-down (the fist level, the radial side down, the palm a little
+/// turned down).
+pub const THUMB_DOWN_AXIS: V3 = [-0.95, -0.12, -0.25];
+
+/// The largest angle between a thumbs-up's thumb and vertical (radians).
+pub const THUMB_MAX_LEAN: f64 = 50.0 * PI / 180.0;
+
+/// A thumbs-up (`up`) or thumbs-down orientation, any heading: three times in four the
+/// fist held as real people do (the world's up within 28° of [`THUMB_UP_AXIS`] /
+/// [`THUMB_DOWN_AXIS`] in the hand frame, the thumb at most [`THUMB_MAX_LEAN`] from
+/// vertical), otherwise the thumb itself within 25° of up /
+/// down with any roll.
+pub fn thumb_orientation(rng: &mut Rng, an: &Anatomy, art: &Articulation, up: bool, left: bool) -> M3 {
+    let mirror = |v: V3| if left { [-v[0], v[1], v[2]] } else { v };
+    let world_up = [0.0, 0.0, 1.0];
+    let tdir = thumb_direction(an, art);
+    let sign = if up { 1.0 } else { -1.0 };
+    if rng.chance(0.75) {
+        let axis = normalize(if up { THUMB_UP_AXIS } else { THUMB_DOWN_AXIS });
+        // The thumb leans at most 50° from vertical (real hands: 21–43°).
+        for _ in 0..30 {
+            let a = cone(rng, axis, 0.0, 28f64.to_radians());
+            if sign * dot(tdir, a) >= THUMB_MAX_LEAN.cos() {
+                return aim(rng, mirror(a), world_up, PI);
+            }
+        }
+    }
+    let w = cone(rng, scale(world_up, sign), 0.0, 25f64.to_radians());
+    aim(rng, mirror(tdir), w, PI)
+}
+
 /// Samples a natural workspace orientation for a pose (the world is z up).
 ///
-/// Thumb-up: the thumb within 30° of up; thumb-down: within 30° of down; a
-/// sideways thumb: 65°–115° from up; point: the index anywhere from 80° below
-/// the horizon to straight up (a digit 1); palm: facing down or towards the camera;
-/// the rest: fingers anywhere in the upper half-space, any roll.
+/// Thumb-up / thumb-down: [`thumb_orientation`]; a sideways thumb (`none`): the world's up
+/// at least 70° from both thumb axes in the hand frame and the thumb 60°–120° from up;
+/// point: the index anywhere from 80° below the horizon to straight up (a digit 1), a third
+/// of them 55–90° up; palm: held up (35 %), facing down or towards the camera; the rest:
+/// fingers within 30° of up (40 %) or anywhere in the upper half-space, any roll.
 pub fn sample_orientation(rng: &mut Rng, an: &Anatomy, art: &Articulation, label: PoseLabel, sideways: bool, left: bool) -> M3 {
     let up = [0.0, 0.0, 1.0];
     let mirror = |v: V3| if left { [-v[0], v[1], v[2]] } else { v };
-    let tdir = mirror(thumb_direction(an, art));
     let r = match label {
-        PoseLabel::ThumbUp if !sideways => {
-            let w = cone(rng, up, 0.0, 30f64.to_radians());
-            aim(rng, tdir, w, PI)
-        }
-        PoseLabel::ThumbDown => {
-            let w = cone(rng, [0.0, 0.0, -1.0], 0.0, 30f64.to_radians());
-            aim(rng, tdir, w, PI)
-        }
+        PoseLabel::ThumbUp if !sideways => thumb_orientation(rng, an, art, true, left),
+        PoseLabel::ThumbDown => thumb_orientation(rng, an, art, false, left),
         PoseLabel::None if sideways => {
-            let w = cone(rng, up, 65f64.to_radians(), 115f64.to_radians());
-            aim(rng, tdir, w, PI)
+            let tdir = thumb_direction(an, art);
+            let (ua, da) = (normalize(THUMB_UP_AXIS), normalize(THUMB_DOWN_AXIS));
+            let lim = 70f64.to_radians().cos();
+            let mut a = [0.0, 0.0, 1.0];
+            for _ in 0..100 {
+                let c = rng.unit();
+                if dot(c, ua) < lim && dot(c, da) < lim && dot(c, tdir).abs() < 0.5 {
+                    a = c;
+                    break;
+                }
+            }
+            aim(rng, mirror(a), up, PI)
         }
         PoseLabel::Point => {
             let dir = mirror(ray_direction(an, art));
-            let el = rng.deg(-80.0, 90.0);
+            // A third of the pointing hands shown upright (a digit 1 held up to a camera).
+            let el = if rng.chance(0.3) { rng.deg(55.0, 90.0) } else { rng.deg(-80.0, 90.0) };
             let az = rng.range(0.0, 2.0 * PI);
             let w = [el.cos() * az.cos(), el.cos() * az.sin(), el.sin()];
             aim(rng, dir, w, PI)
         }
         PoseLabel::Palm => {
-            let normal = if rng.chance(0.6) {
-                cone(rng, [0.0, 0.0, -1.0], 0.0, 40f64.to_radians())
+            if rng.chance(0.35) {
+                // Held up, the fingers within 30° of vertical, facing any way (to a camera).
+                let d = cone(rng, up, 0.0, 30f64.to_radians());
+                aim(rng, [0.0, 1.0, 0.0], d, PI)
             } else {
-                cone(rng, [0.0, -1.0, 0.0], 0.0, 60f64.to_radians())
-            };
-            aim(rng, [0.0, 0.0, 1.0], normal, PI)
+                let normal = if rng.chance(0.6) {
+                    cone(rng, [0.0, 0.0, -1.0], 0.0, 40f64.to_radians())
+                } else {
+                    cone(rng, [0.0, -1.0, 0.0], 0.0, 60f64.to_radians())
+                };
+                aim(rng, [0.0, 0.0, 1.0], normal, PI)
+            }
         }
         _ => {
-            let d = cone(rng, up, 0.0, 100f64.to_radians());
+            // Two in five held up (the fingers within 30° of vertical), as people show a
+            // hand to a camera; the rest anywhere in the upper half-space.
+            let max = if rng.chance(0.4) { 30.0 } else { 100.0 };
+            let d = cone(rng, up, 0.0, f64::to_radians(max));
             aim(rng, [0.0, 1.0, 0.0], d, PI)
         }
     };
     r
+}
+
+/// Where the camera is, seen from a hand shown to it (a unit direction in the hand frame:
+/// x radial, y distal, z palmar), as people show a pose to a camera (measured on real
+/// photographs through MediaPipe's world landmarks, `docs/model.md`): most poses with the
+/// palm towards the camera, a palm or a pose now and then from the back, a thumbs-up
+/// mostly from the back of the fingers, a thumbs-down with the palm towards it; within 35°.
+pub fn presented_view(rng: &mut Rng, label: PoseLabel) -> V3 {
+    let palm_side = normalize([-0.2, 0.28, 0.92]);
+    let back = normalize([0.1, 0.3, -0.95]);
+    let axis = match label {
+        PoseLabel::ThumbUp => {
+            if rng.chance(0.7) {
+                normalize([0.0, 0.5, -0.85])
+            } else {
+                palm_side
+            }
+        }
+        PoseLabel::None => {
+            if rng.chance(0.3) {
+                back
+            } else {
+                palm_side
+            }
+        }
+        PoseLabel::Palm | PoseLabel::ThumbDown => {
+            if rng.chance(0.25) {
+                back
+            } else {
+                palm_side
+            }
+        }
+        _ => {
+            if rng.chance(0.15) {
+                back
+            } else {
+                palm_side
+            }
+        }
+    };
+    cone(rng, axis, 0.0, 35f64.to_radians())
 }
 
 // ---------------------------------------------------------------------------
@@ -829,12 +1023,28 @@ pub struct Camera {
 }
 
 impl Camera {
-    /// A webcam in front of the hand looking at it (optical axis from 20° below to 10°
-    /// above the horizontal), rolled by up to ±8°, with random z scale, aspect handling and mirror.
+    /// A webcam in front of the hand looking at it (optical axis from 45° below to 15°
+    /// above the horizontal, any heading), rolled by up to ±8°, with random z scale, aspect
+    /// handling and mirror.
     pub fn sample(rng: &mut Rng, target: V3) -> Camera {
         let az = rng.range(0.0, 2.0 * PI);
         let el = rng.deg(-45.0, 15.0);
         let fwd = normalize([el.cos() * az.cos(), el.cos() * az.sin(), el.sin()]);
+        Camera::looking(rng, target, fwd)
+    }
+
+    /// A camera the hand is shown to: it sits in the direction `to_camera` (workspace, from
+    /// the hand) when that is between 60° below and 45° above the horizon (otherwise `None`).
+    pub fn facing(rng: &mut Rng, target: V3, to_camera: V3) -> Option<Camera> {
+        let fwd = scale(normalize(to_camera), -1.0);
+        if !(-45f64.to_radians().sin()..=60f64.to_radians().sin()).contains(&fwd[2]) {
+            return None;
+        }
+        Some(Camera::looking(rng, target, fwd))
+    }
+
+    /// A camera looking along the unit `fwd` at `target` (not vertical).
+    fn looking(rng: &mut Rng, target: V3, fwd: V3) -> Camera {
         let dist = rng.range(0.35, 1.1);
         let position = sub(target, scale(fwd, dist));
         let down0 = normalize(reject([0.0, 0.0, -1.0], fwd));
@@ -848,7 +1058,9 @@ impl Camera {
             fx: rng.range(0.7, 1.3),
             aspect,
             raw_aspect: rng.chance(0.5),
-            z_scale: rng.range(0.25, 1.5),
+            // Real MediaPipe image z follows the depth at 0.23–0.7 of x's scale (median 0.45,
+            // from its world landmarks), and barely (≈ 0.07) for a thumbs-up seen from the front.
+            z_scale: if rng.chance(0.25) { rng.range(0.03, 0.25) } else { rng.range(0.2, 0.9) },
             mirror: rng.chance(0.5),
         }
     }
@@ -919,6 +1131,14 @@ mod tests {
             let d = norm(sub(lm[4], lm[8]));
             assert!((d - w).abs() < 1e-3, "width {w}: got {d}");
         }
+    }
+
+    #[test]
+    fn rng_stream_is_the_former_hand_written_xoshiro() {
+        // The first outputs of the hand-written SplitMix64-seeded xoshiro256** this crate
+        // used before `rand_xoshiro` (computed from its algorithm): the same seeds give the same data.
+        let mut r = Rng::new(42);
+        assert_eq!([r.next_u64(), r.next_u64(), r.next_u64()], [0x1578_0b2e_0c2e_c716, 0x6104_d986_6d11_3a7e, 0xae17_5332_39e4_99a1]);
     }
 
     #[test]

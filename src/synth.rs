@@ -11,8 +11,9 @@
 
 use crate::diagnostics::{Diagnostic, Diagnostics, Severity};
 use crate::handmodel::{
-    add, aim, axis_angle, cone, dot, lerp, mat_vec, norm, normalize, orthogonal, pinch_articulation, ray_direction,
-    reject, rotation_between, mat_mul, sample_articulation, sample_orientation, scale, slerp, sub, thumb_direction,
+    add, axis_angle, cone, dot, lerp, mat_vec, norm, normalize, orthogonal, pinch_articulation, ray_direction,
+    reject, rotation_between, mat_mul, sample_articulation, sample_orientation, scale, slerp, sub,
+    presented_view, thumb_orientation,
     Anatomy, Articulation, Camera, Hand, Noise, Rng, M3, TRAIN_PALM, V3,
 };
 use crate::landmarks::{FrameKind, Landmarks};
@@ -146,16 +147,27 @@ pub fn sample_pose(cfg: &PoseSetConfig, index: u64) -> PoseSample {
     let wrist = [rng.range(0.1, 0.7), rng.range(-0.4, 0.4), rng.range(0.05, 0.5)];
     let hand = Hand { anatomy, art, wrist, rot, left };
     let mut lm = hand.landmarks();
-    let noise = Noise { jitter: rng.range(0.0, 0.004), outlier_p: 0.04, outlier: 0.02 };
+    // MediaPipe's landmarks are smooth (an extended finger's joints bend 2–8° on real
+    // photographs): jitter up to 2.5 mm, and outliers.
+    let noise = Noise { jitter: rng.range(0.0, 0.0025), outlier_p: 0.04, outlier: 0.02 };
     noise.apply(&mut rng, &mut lm);
     let (landmarks, up) = match variant {
         Variant::Workspace => (lm, FrameKind::Workspace.up()),
         Variant::Image | Variant::ImageMirrored => {
             let mut out = None;
+            // Half the image hands are shown to the camera as people show a pose
+            // (`handmodel::presented_view`), half seen from any side.
+            let presented = rng.chance(0.5);
             for _ in 0..20 {
-                let mut cam = Camera::sample(&mut rng, lm[9]);
+                let view = presented_view(&mut rng, label);
+                let shown = if presented { Camera::facing(&mut rng, lm[9], hand.dir_to_world(view)) } else { None };
+                let mut cam = match shown {
+                    Some(c) => c,
+                    None => Camera::sample(&mut rng, lm[9]),
+                };
                 cam.mirror = variant == Variant::ImageMirrored;
-                let zn = rng.range(0.0, 0.015);
+                // MediaPipe's image z is smooth: a little independent noise only.
+                let zn = rng.range(0.0, 0.004);
                 if let Some(p) = cam.project(&lm, &mut rng, zn) {
                     out = Some(p);
                     break;
@@ -695,11 +707,7 @@ impl<'w, W: Write> Synth<'w, W> {
         let (art, _) = sample_articulation(self.rng(), &an, label);
         let mut st = self.show_state(art, left);
         if matches!(label, PoseLabel::ThumbUp | PoseLabel::ThumbDown) {
-            let mirror = |v: V3| if left { [-v[0], v[1], v[2]] } else { v };
-            let td = mirror(thumb_direction(&an, &art));
-            let target = if label == PoseLabel::ThumbUp { [0.0, 0.0, 1.0] } else { [0.0, 0.0, -1.0] };
-            let w = cone(self.rng(), target, 0.0, 0.3);
-            st.rot = aim(self.rng(), td, w, PI);
+            st.rot = thumb_orientation(self.rng(), &an, &art, label == PoseLabel::ThumbUp, left);
             if label == PoseLabel::ThumbDown {
                 st.wrist[2] += 0.12;
             }

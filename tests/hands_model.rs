@@ -59,7 +59,17 @@ fn orientation_ranges_hold() {
             let h = Hand { anatomy: an.clone(), art, wrist: [0.0; 3], rot, left };
             let lm = h.landmarks();
             let t = normalize(sub(lm[4], lm[2]));
-            assert!(sign * t[2] > 30f64.to_radians().cos() - 1e-9, "{label:?}: thumb at z {}", t[2]);
+            // Either the fist held as real people do (the world's up near the recipe's axis in
+            // the hand frame, i.e. in the features), or the thumb itself near vertical.
+            let f = gesturec::normalise::features(&lm, [0.0, 0.0, 1.0]).unwrap();
+            let o = gesturec::normalise::layout::UP;
+            let up_in_hand = [f[o] as f64, f[o + 1] as f64, f[o + 2] as f64];
+            let axis = normalize(if sign > 0.0 { THUMB_UP_AXIS } else { THUMB_DOWN_AXIS });
+            let level = dot(up_in_hand, axis) > 31f64.to_radians().cos();
+            let vertical = sign * t[2] > 25f64.to_radians().cos() - 1e-9;
+            assert!(level || vertical, "{label:?}: up in the hand frame {up_in_hand:?}, thumb at z {}", t[2]);
+            // Either way the thumb points up (down), never sideways.
+            assert!(sign * t[2] > THUMB_MAX_LEAN.cos() - 1e-9, "{label:?}: thumb at z {}", t[2]);
         }
     }
 }
@@ -81,4 +91,44 @@ fn noise_is_millimetres_and_projection_is_image_normalised() {
         assert!(p[0] > -0.5 && p[0] < 1.5 && p[1] > -0.5 && p[1] < 1.5);
     }
     assert!(img[0][2].abs() < 1e-9, "z is relative to the wrist");
+}
+
+#[test]
+fn ok_and_thumbs_are_made_as_people_make_them() {
+    // OK: a nearly straight thumb, the tips about 2 cm apart or less (as MediaPipe reports
+    // touching tips), the other three fingers up. Thumbs: a straight thumb.
+    let mut rng = Rng::new(21);
+    let straightness = |lm: &[[f64; 3]; 21]| {
+        let chain = norm(sub(lm[2], lm[1])) + norm(sub(lm[3], lm[2])) + norm(sub(lm[4], lm[3]));
+        norm(sub(lm[4], lm[1])) / chain
+    };
+    for _ in 0..200 {
+        let an = Anatomy::sample(&mut rng, rng.range(0.07, 0.12));
+        let (ok, _) = sample_articulation(&mut rng, &an, PoseLabel::Ok);
+        let lm = ok.local_landmarks(&an);
+        let gap = norm(sub(lm[4], lm[8]));
+        assert!(gap < 0.036, "ok: tips {gap} m apart");
+        assert!(straightness(&lm) > 0.85, "ok: thumb straightness {}", straightness(&lm));
+        for f in &ok.fingers[1..] {
+            assert!(f.pip < 31f64.to_radians() && f.mcp < 29f64.to_radians(), "ok: a curled finger {f:?}");
+        }
+        for label in [PoseLabel::ThumbUp, PoseLabel::ThumbDown] {
+            let (t, _) = sample_articulation(&mut rng, &an, label);
+            let lm = t.local_landmarks(&an);
+            assert!(straightness(&lm) > 0.9, "{label:?}: thumb straightness {}", straightness(&lm));
+            // The thumb lies near the palm plane: its tip at most 0.6 palm lengths in front of it.
+            assert!(lm[4][2] / an.palm < 0.6, "{label:?}: thumb tip {} palm lengths out of the palm", lm[4][2] / an.palm);
+        }
+    }
+}
+
+#[test]
+fn presented_views_face_the_palm_mostly() {
+    let mut rng = Rng::new(4);
+    for label in PoseLabel::ALL {
+        let n = 400;
+        let palm_side = (0..n).filter(|_| presented_view(&mut rng, label)[2] > 0.0).count() as f64 / n as f64;
+        let want = if label == PoseLabel::ThumbUp { 0.0..0.5 } else { 0.6..1.0 };
+        assert!(want.contains(&palm_side), "{label:?}: {palm_side} of the views from the palm side");
+    }
 }

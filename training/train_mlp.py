@@ -88,6 +88,46 @@ def forward(weights, biases, x):
     return e / e.sum(axis=1, keepdims=True)
 
 
+def ece(p, y, bins=15):
+    """Expected calibration error of the top label: sum over confidence bins of |accuracy - confidence| x share."""
+    conf = p.max(axis=1)
+    correct = (p.argmax(axis=1) == y).astype(np.float64)
+    e = 0.0
+    for i in range(bins):
+        m = (conf > i / bins) & (conf <= (i + 1) / bins)
+        if m.any():
+            e += m.mean() * abs(correct[m].mean() - conf[m].mean())
+    return float(e)
+
+
+def fit_temperature(logits, y):
+    """The softmax temperature that minimises the negative log-likelihood (golden-section search on log T)."""
+    def nll(log_t):
+        z = logits / np.exp(log_t)
+        z = z - z.max(axis=1, keepdims=True)
+        lp = z - np.log(np.exp(z).sum(axis=1, keepdims=True))
+        return -lp[np.arange(len(y)), y].mean()
+    a, b = np.log(0.25), np.log(8.0)
+    g = (np.sqrt(5) - 1) / 2
+    c, d = b - g * (b - a), a + g * (b - a)
+    for _ in range(60):
+        if nll(c) < nll(d):
+            b = d
+        else:
+            a = c
+        c, d = b - g * (b - a), a + g * (b - a)
+    return float(np.exp((a + b) / 2))
+
+
+def logits_of(weights, biases, x):
+    h = x.astype(np.float64)
+    for i, (w, b) in enumerate(zip(weights, biases)):
+        h = h @ w + b
+        if i < len(weights) - 1:
+            h = np.maximum(h, 0)
+    return h
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--gesturec", default=os.path.join(ROOT, "target", "release", "gesturec"), help="the built gesturec binary")
@@ -96,6 +136,8 @@ def main():
     ap.add_argument("--train-seed", type=int, default=0)
     ap.add_argument("--eval-n", type=int, default=15000)
     ap.add_argument("--eval-seed", type=int, default=1001, help="held-out data seed (hand sizes outside the training range)")
+    ap.add_argument("--calib-n", type=int, default=15000)
+    ap.add_argument("--calib-seed", type=int, default=2001, help="calibration data seed (training hand sizes): fits the softmax temperature")
     ap.add_argument("--hidden", default="192,96")
     ap.add_argument("--max-iter", type=int, default=200)
     ap.add_argument("--feature-version", type=int, default=1)
@@ -108,8 +150,11 @@ def main():
     train_csv, eval_csv = os.path.join(tmp, "train.csv"), os.path.join(tmp, "eval.csv")
     train_cmd = synth(a.gesturec, a.n, a.data_seed, "train", train_csv)
     eval_cmd = synth(a.gesturec, a.eval_n, a.eval_seed, "held-out", eval_csv)
+    calib_csv = os.path.join(tmp, "calib.csv")
+    calib_cmd = synth(a.gesturec, a.calib_n, a.calib_seed, "train", calib_csv)
     x, y, _ = load(train_csv)
     xe, ye, ve = load(eval_csv)
+    xc, yc, _ = load(calib_csv)
     nfeat = x.shape[1]
     scaler = StandardScaler().fit(x)
     clf = MLPClassifier(hidden_layer_sizes=hidden, activation="relu", solver="adam", alpha=1e-4, batch_size=256,
@@ -128,10 +173,19 @@ def main():
     order = [list(clf.classes_).index(k) for k in range(len(LABELS))]
     weights[-1] = weights[-1][:, order]
     biases[-1] = biases[-1][order]
-    # The exported graph must agree with scikit-learn.
+    # The exported graph (before calibration) must agree with scikit-learn.
     p_sk = clf.predict_proba(scaler.transform(xe))[:, order]
     p_ex = forward(weights, biases, xe)
     assert np.abs(p_sk - p_ex).max() < 1e-3, np.abs(p_sk - p_ex).max()
+    # Calibration: one softmax temperature, fitted on the calibration set (another seed),
+    # folded into the last Gemm. It rescales the logits, so the labels do not change.
+    ece_before = ece(p_ex, ye)
+    temperature = fit_temperature(logits_of(weights, biases, xc), yc)
+    weights[-1] = weights[-1] / temperature
+    biases[-1] = biases[-1] / temperature
+    p_ex = forward(weights, biases, xe)
+    ece_after = ece(p_ex, ye)
+    print(f"temperature {temperature:.3f}: held-out ECE {ece_before:.4f} -> {ece_after:.4f}", flush=True)
     pred = p_ex.argmax(axis=1)
     acc = float((pred == ye).mean())
     per_variant = {v: float((pred[ve == v] == ye[ve == v]).mean()) for v in sorted(set(ve))}
@@ -153,13 +207,17 @@ def main():
             "generator": "gesturec synth-poses (src/handmodel.rs, src/synth.rs)",
             "train": {"command": " ".join(["gesturec"] + train_cmd[:-2]), "n": a.n, "seed": a.data_seed, "sizes": "train (palm 80-105 mm)"},
             "held_out": {"command": " ".join(["gesturec"] + eval_cmd[:-2]), "n": a.eval_n, "seed": a.eval_seed, "sizes": "held-out (palm 62-80 and 105-122 mm)"},
+            "calibration": {"command": " ".join(["gesturec"] + calib_cmd[:-2]), "n": a.calib_n, "seed": a.calib_seed, "sizes": "train (palm 80-105 mm)"},
             "variants": "50% workspace metres (half left hands), 25% image-frame webcam, 25% selfie-mirrored image-frame; random z scale 0.25-1.5, aspect 1, 3/4, 9/16 rectified or not",
             "labels_share": "none 4/15 (of those: 8/20 none shape recipes in any orientation, 7/20 resting hands, 5/20 thinking hands, as gesturec synth shows between gestures), every other label 1/15",
         },
         "training": {"library": f"scikit-learn {sklearn.__version__}", "train_seed": a.train_seed, "epochs": int(clf.n_iter_),
                      "max_iter": a.max_iter, "batch_size": 256, "alpha": 1e-4, "seconds": round(train_s, 1)},
+        "calibration": {"method": "temperature scaling, folded into the last Gemm", "temperature": temperature,
+                        "held_out_ece_uncalibrated": ece_before, "held_out_ece": ece_after, "ece_bins": 15},
         "accuracy": {"train": train_acc, "held_out": acc, "held_out_per_variant": per_variant, "held_out_per_label": per_label},
     }
+
     with open(os.path.join(a.out, "gesture_mlp.json"), "w") as f:
         json.dump(meta, f, indent=2)
         f.write("\n")
