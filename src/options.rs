@@ -79,9 +79,20 @@ pub struct ModelArgs {
     /// so tokens get metric payloads (docs/session.md).
     #[arg(long, value_name = "FILE")]
     pub calibration: Option<PathBuf>,
+    /// Frame rate for MediaPipe result lines without timestamps (image mode, a legacy
+    /// `mp.solutions.hands` dump): line k is at k / FPS seconds.
+    #[arg(long, value_name = "FPS", value_parser = parse_fps)]
+    pub fps: Option<f64>,
     /// Hand rows per classifier call.
     #[arg(long, default_value_t = 256)]
     pub batch: usize,
+}
+
+fn parse_fps(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(f) if f.is_finite() && f > 0.0 => Ok(f),
+        _ => Err(format!("`{s}` is not a positive frame rate")),
+    }
 }
 
 impl ModelArgs {
@@ -100,7 +111,7 @@ impl ModelArgs {
             }
             None => None,
         };
-        Ok(SessionOptions { image_size: self.image_size, calibration })
+        Ok(SessionOptions { image_size: self.image_size, calibration, fps: self.fps })
     }
 }
 

@@ -139,7 +139,7 @@ def main():
     ap.add_argument("--calib-n", type=int, default=15000)
     ap.add_argument("--calib-seed", type=int, default=2001, help="calibration data seed (training hand sizes): fits the softmax temperature")
     ap.add_argument("--hidden", default="192,96")
-    ap.add_argument("--max-iter", type=int, default=200)
+    ap.add_argument("--max-iter", type=int, default=80)
     ap.add_argument("--feature-version", type=int, default=1)
     ap.add_argument("--out", default=os.path.join(ROOT, "models"))
     a = ap.parse_args()
@@ -208,7 +208,8 @@ def main():
             "train": {"command": " ".join(["gesturec"] + train_cmd[:-2]), "n": a.n, "seed": a.data_seed, "sizes": "train (palm 80-105 mm)"},
             "held_out": {"command": " ".join(["gesturec"] + eval_cmd[:-2]), "n": a.eval_n, "seed": a.eval_seed, "sizes": "held-out (palm 62-80 and 105-122 mm)"},
             "calibration": {"command": " ".join(["gesturec"] + calib_cmd[:-2]), "n": a.calib_n, "seed": a.calib_seed, "sizes": "train (palm 80-105 mm)"},
-            "variants": "50% workspace metres (half left hands), 25% image-frame webcam, 25% selfie-mirrored image-frame; random z scale 0.25-1.5, aspect 1, 3/4, 9/16 rectified or not",
+            "variants": "50% workspace metres (half left hands), 25% image-frame webcam, 25% selfie-mirrored image-frame; half the image hands shown to the camera as people show a pose (handmodel::presented_view), half from any side; z scale 0.03-0.25 (1/4) or 0.2-0.9, halved for a hand sideways or hanging down in the image; aspect 1, 3/4, 9/16 rectified or not",
+            "recipes": "pose recipes measured on real hands through MediaPipe (docs/model.md, Real hands)",
             "labels_share": "none 4/15 (of those: 8/20 none shape recipes in any orientation, 7/20 resting hands, 5/20 thinking hands, as gesturec synth shows between gestures), every other label 1/15",
         },
         "training": {"library": f"scikit-learn {sklearn.__version__}", "train_seed": a.train_seed, "epochs": int(clf.n_iter_),

@@ -74,4 +74,15 @@ pub struct Frame {
     pub t: f64,
     pub kind: FrameKind,
     pub hands: Vec<HandObs>,
+    /// Each hand's index in the input line when it differs from its place in `hands`
+    /// (a duplicate was dropped); empty when they are the same.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub input_index: Vec<usize>,
+}
+
+impl Frame {
+    /// The index in the input line of hand `k` of `hands`.
+    pub fn input_index(&self, k: usize) -> usize {
+        self.input_index.get(k).copied().unwrap_or(k)
+    }
 }

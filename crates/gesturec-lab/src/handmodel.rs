@@ -258,7 +258,9 @@ pub struct Anatomy {
 
 /// Mean proportions, in palm lengths (adult hands; after Buryanov & Kotiuk 2010 and MediaPipe topology).
 const KNUCKLES: [V3; 4] = [[0.27, 0.95, 0.02], [0.0, 1.0, 0.0], [-0.22, 0.93, 0.01], [-0.42, 0.83, 0.04]];
-const THUMB_BASE: V3 = [0.24, 0.26, 0.07];
+/// The thumb's CMC lies well in front of the palm plane: MediaPipe puts landmark 1 at 0.17–0.23
+/// palm lengths palmar on real hands of every pose.
+const THUMB_BASE: V3 = [0.24, 0.26, 0.19];
 const BONES: [[f64; 3]; 5] = [
     [0.44, 0.34, 0.29],
     [0.45, 0.26, 0.23],
@@ -296,7 +298,7 @@ impl Anatomy {
         a.thumb_base = [
             a.thumb_base[0] * rng.gauss(1.0, 0.08).clamp(0.8, 1.2),
             a.thumb_base[1] * rng.gauss(1.0, 0.08).clamp(0.8, 1.2),
-            a.thumb_base[2] * rng.gauss(1.0, 0.2).clamp(0.5, 1.5),
+            a.thumb_base[2] * rng.gauss(1.0, 0.2).clamp(0.6, 1.4),
         ];
         for f in a.bones.iter_mut() {
             for l in f.iter_mut() {
@@ -389,9 +391,11 @@ impl Articulation {
             let base = an.knuckles[k];
             // The finger's rest direction: along its metacarpal (wrist → knuckle), fanned out.
             let rest = normalize([base[0] * 0.35, base[1], 0.0]);
+            // cross(rest, z) points to the radial side (+x) for a distal rest: abduction is
+            // towards radial, so the fingers of a spread hand fan out (index radial, pinky
+            // ulnar). (Until this was checked against real hands the sign was reversed and
+            // spread fingers converged.)
             let radial = normalize(cross(rest, [0.0, 0.0, 1.0]));
-            // cross(rest, z) points to the ulnar side for a distal rest; abduction towards radial.
-            let radial = scale(radial, -1.0);
             let u = normalize(add(scale(rest, f.abd.cos()), scale(radial, f.abd.sin())));
             let n = [0.0, 0.0, 1.0];
             let i0 = 5 + 4 * k;
@@ -427,15 +431,18 @@ pub enum FingerState {
 pub fn sample_finger(rng: &mut Rng, state: FingerState, k: usize, spread: f64) -> Finger {
     let abd_mean = [9.0, 0.0, -8.0, -16.0][k] * spread;
     let f = match state {
+        // Real extended fingers through MediaPipe bend a little towards the palm (≈ 10–17°).
         FingerState::Extended => Finger {
-            mcp: rng.deg(-10.0, 18.0),
+            mcp: rng.deg(-8.0, 24.0),
             abd: (abd_mean + rng.range(-4.0, 4.0)).to_radians(),
             pip: rng.deg(0.0, 14.0),
             dip: rng.deg(-3.0, 12.0),
         },
         FingerState::Curled => {
+            // Real fists through MediaPipe: the proximal joints 30–85°, the last joints often
+            // nearly straight in the image.
             let pip = rng.deg(85.0, 115.0);
-            Finger { mcp: rng.deg(42.0, 92.0), abd: rng.deg(-5.0, 5.0), pip, dip: pip * rng.range(0.45, 0.7) }
+            Finger { mcp: rng.deg(30.0, 85.0), abd: rng.deg(-5.0, 5.0), pip, dip: pip * rng.range(0.15, 0.65) }
         }
         FingerState::Loose => {
             let pip = rng.deg(65.0, 115.0);
@@ -611,8 +618,21 @@ pub fn sample_articulation(rng: &mut Rng, an: &Anatomy, label: PoseLabel) -> (Ar
     let art = |rng: &mut Rng, t: ThumbState, s: [FingerState; 4]| Articulation { thumb: sample_thumb(rng, t), fingers: fingers_of(rng, s, spread) };
     let a = match label {
         PoseLabel::Point => art(rng, ThumbState::OverFingers, [E, C, C, C]),
-        PoseLabel::Two => art(rng, ThumbState::OverFingers, [E, E, C, C]),
-        PoseLabel::Three => art(rng, ThumbState::Across, [E, E, E, C]),
+        // Two: a V, the middle finger spread away from the index.
+        PoseLabel::Two => {
+            let mut a = art(rng, ThumbState::OverFingers, [E, E, C, C]);
+            a.fingers[1] = Finger { abd: a.fingers[1].abd - rng.deg(0.0, 12.0), ..a.fingers[1] }.clamp();
+            a
+        }
+        // Three: the thumb holds the pinky (its tip on the pinky's) or lies across the palm.
+        PoseLabel::Three => {
+            if rng.chance(0.5) {
+                let w = rng.range(0.0, 0.025);
+                touching_articulation(rng, an, 3, w, [E, E, E, C])
+            } else {
+                art(rng, ThumbState::Across, [E, E, E, C])
+            }
+        }
         PoseLabel::Four => art(rng, ThumbState::Across, [E, E, E, E]),
         // An open palm with the thumb out, or with the fingers together and the thumb beside them.
         PoseLabel::Palm => {
@@ -1074,6 +1094,14 @@ impl Camera {
         if cam.iter().any(|c| c[2] < 0.05) {
             return None;
         }
+        // MediaPipe's image z follows depth for an upright hand (0.43 of x's scale, median on
+        // real photographs) but less for a hand lying sideways or hanging down in the image
+        // (a whole-hand fit gives 0.08–0.12, though a thumbs-down keeps its thumb's depth):
+        // the z scale falls off with the angle of wrist → middle knuckle from image-up, from
+        // 1 below 40° to 0.5 beyond 80°.
+        let d = sub(cam[9], cam[0]);
+        let tilt = d[0].abs().atan2(-d[1]).to_degrees();
+        let z_factor = if tilt <= 40.0 { 1.0 } else if tilt >= 80.0 { 0.5 } else { 1.0 - 0.5 * (tilt - 40.0) / 40.0 };
         let mut out = [[0.0; 3]; 21];
         for (i, c) in cam.iter().enumerate() {
             let mut x = 0.5 + self.fx * c[0] / c[2];
@@ -1086,7 +1114,7 @@ impl Camera {
             if self.mirror {
                 x = 1.0 - x;
             }
-            let z = self.fx * (c[2] - zw) / zw * self.z_scale + rng.gauss(0.0, z_noise);
+            let z = self.fx * (c[2] - zw) / zw * self.z_scale * z_factor + rng.gauss(0.0, z_noise);
             if !x.is_finite() {
                 x = 0.5;
             }

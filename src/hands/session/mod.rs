@@ -62,6 +62,37 @@ pub struct SessionOptions {
     /// Camera calibration for MediaPipe input: with it, hands are placed in the
     /// workspace from `landmarks` + `worldLandmarks` (see [`Calibration`]).
     pub calibration: Option<Calibration>,
+    /// Frame rate for MediaPipe lines without a timestamp (image mode, the legacy
+    /// `mp.solutions.hands` dump): line k is at k / fps seconds.
+    pub fps: Option<f64>,
+}
+
+/// Two hands of one frame whose landmarks lie on average within this share of the hand's
+/// size (mean wrist-to-knuckle distance) of each other are one hand reported twice
+/// (MediaPipe does this now and then: 0.08–0.26 apart in the real phone video; two real
+/// hands are palm lengths apart): the second is dropped.
+pub const DUPLICATE_HAND: f64 = 0.35;
+
+/// Indices of the hands to keep: a hand nearly coinciding with an earlier one is dropped.
+pub fn distinct_hands(hands: &[HandObs]) -> Vec<usize> {
+    let size = |lm: &Landmarks| [5usize, 9, 13, 17].iter().map(|&i| dist(lm[i], lm[0])).sum::<f64>() / 4.0;
+    let mut keep: Vec<usize> = Vec::with_capacity(hands.len());
+    for (i, h) in hands.iter().enumerate() {
+        let dup = keep.iter().any(|&k| {
+            let a = &hands[k].landmarks;
+            let s = size(a).max(size(&h.landmarks));
+            let d = (0..21).map(|j| dist(a[j], h.landmarks[j])).sum::<f64>() / 21.0;
+            s > 0.0 && d < DUPLICATE_HAND * s
+        });
+        if !dup {
+            keep.push(i);
+        }
+    }
+    keep
+}
+
+fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }
 
 /// Why a frame was skipped.
@@ -162,6 +193,8 @@ pub struct SessionReport {
     pub skipped: [u64; 9],
     /// Lines on which unknown fields were ignored (W0201).
     pub lines_with_unknown_fields: u64,
+    /// Hands dropped as duplicates of another hand of the same frame ([`distinct_hands`]).
+    pub duplicate_hands: u64,
 }
 
 impl SessionReport {
@@ -195,6 +228,9 @@ impl SessionReport {
         }
         if self.lines_with_unknown_fields > 0 {
             s.push_str(&format!("; unknown fields ignored on {} lines", self.lines_with_unknown_fields));
+        }
+        if self.duplicate_hands > 0 {
+            s.push_str(&format!("; {} duplicate hands merged", self.duplicate_hands));
         }
         s
     }
@@ -291,9 +327,13 @@ const MP_KEYS: &[&str] = &[
     "hand_world_landmarks",
     "handedness",
     "handednesses",
+    // The legacy `mp.solutions.hands` result as `MessageToDict` writes it.
+    "multi_hand_landmarks",
+    "multi_hand_world_landmarks",
+    "multi_handedness",
 ];
 const MP_LANDMARK_KEYS: &[&str] = &["x", "y", "z", "visibility", "presence", "name"];
-const MP_CATEGORY_KEYS: &[&str] = &["score", "index", "categoryName", "displayName", "category_name", "display_name"];
+const MP_CATEGORY_KEYS: &[&str] = &["score", "index", "categoryName", "displayName", "category_name", "display_name", "label"];
 const FRAME_KEYS: &[&str] = &["t", "hands", "meta"];
 const HAND_KEYS: &[&str] = &["handedness", "score", "landmarks"];
 
@@ -328,6 +368,7 @@ pub struct SessionReader<R: BufRead> {
     eof: bool,
     fast: fast::FastFrame,
     calibration: Option<Calibration>,
+    fps: Option<f64>,
 }
 
 enum LineRead {
@@ -359,6 +400,7 @@ impl<R: BufRead> SessionReader<R> {
             eof: false,
             fast: fast::FastFrame::default(),
             calibration: None,
+            fps: opts.fps.filter(|f| f.is_finite() && *f > 0.0),
         };
         // First non-blank line.
         let newline = loop {
@@ -686,10 +728,20 @@ impl<R: BufRead> SessionReader<R> {
         if had_unknown {
             self.report.lines_with_unknown_fields += 1;
         }
+        let mut input_index = Vec::new();
+        if hands.len() > 1 {
+            let keep = distinct_hands(&hands);
+            if keep.len() < hands.len() {
+                self.report.duplicate_hands += (hands.len() - keep.len()) as u64;
+                let mut all: Vec<Option<HandObs>> = hands.into_iter().map(Some).collect();
+                hands = keep.iter().filter_map(|&k| all[k].take()).collect();
+                input_index = keep;
+            }
+        }
         self.last_t = Some(t);
         self.report.frames_read += 1;
         self.report.hands_read += hands.len() as u64;
-        let frame = Frame { index: self.frame_index, t, kind: self.header.kind(), hands };
+        let frame = Frame { index: self.frame_index, t, kind: self.header.kind(), hands, input_index };
         self.frame_index += 1;
         Ok(frame)
     }
@@ -754,23 +806,28 @@ impl<R: BufRead> SessionReader<R> {
             Some(Value::Number(n)) => finite(n.as_f64(), "timestampMs")?,
             Some(Value::Null) => return Err(skip(SkipReason::NonFinite, "`timestampMs` is null")),
             Some(other) => return Err(skip(SkipReason::BadField, format!("`timestampMs` is {}, expected milliseconds", type_name(other)))),
-            None => {
-                return Err(skip(
-                    SkipReason::BadField,
-                    "missing `timestampMs` (or `timestamp_ms`): write the timestamp passed to detectForVideo with each result",
-                ))
-            }
+            None => match self.fps {
+                // Image mode and the legacy dump carry no time: the line's place at --fps.
+                Some(fps) => self.frame_index as f64 * 1000.0 / fps,
+                None => {
+                    return Err(skip(
+                        SkipReason::BadField,
+                        "missing `timestampMs` (or `timestamp_ms`): write the timestamp passed to detectForVideo with each result, \
+                         or give --fps for result lines that have none (image mode, a legacy mp.solutions.hands dump)",
+                    ))
+                }
+            },
         };
-        let hands_v = match obj.get("landmarks").or_else(|| obj.get("hand_landmarks")) {
+        let hands_v = match obj.get("landmarks").or_else(|| obj.get("hand_landmarks")).or_else(|| obj.get("multi_hand_landmarks")) {
             Some(Value::Array(a)) => a.as_slice(),
             Some(Value::Null) | None => &[],
             Some(other) => return Err(skip(SkipReason::BadField, format!("`landmarks` is {}, expected a list of hands", type_name(other)))),
         };
-        let cats = match obj.get("handedness").or_else(|| obj.get("handednesses")) {
+        let cats = match obj.get("handedness").or_else(|| obj.get("handednesses")).or_else(|| obj.get("multi_handedness")) {
             Some(Value::Array(a)) => a.as_slice(),
             _ => &[],
         };
-        let worlds = match obj.get("worldLandmarks").or_else(|| obj.get("hand_world_landmarks")) {
+        let worlds = match obj.get("worldLandmarks").or_else(|| obj.get("hand_world_landmarks")).or_else(|| obj.get("multi_hand_world_landmarks")) {
             Some(Value::Array(a)) => a.as_slice(),
             _ => &[],
         };
@@ -789,6 +846,10 @@ impl<R: BufRead> SessionReader<R> {
             if let Some(cal) = &self.calibration {
                 let world = match worlds.get(i) {
                     Some(Value::Array(w)) => landmark_list(w, i, true)?,
+                    Some(Value::Object(o)) if matches!(o.get("landmark"), Some(Value::Array(_))) => match o.get("landmark") {
+                        Some(Value::Array(w)) => landmark_list(w, i, true)?,
+                        _ => unreachable!("checked by the guard"),
+                    },
                     _ => {
                         return Err(skip(
                             SkipReason::BadField,
@@ -809,7 +870,12 @@ impl<R: BufRead> SessionReader<R> {
                     }
                 }
             }
-            let (handedness, score) = match cats.get(i) {
+            // Tasks API: a list of categories per hand; legacy dump: {"classification": [..]}.
+            let cat_list = match cats.get(i) {
+                Some(Value::Object(o)) => o.get("classification"),
+                other => other,
+            };
+            let (handedness, score) = match cat_list {
                 Some(Value::Array(list)) => match list.first() {
                     Some(Value::Object(c)) => {
                         for k in c.keys() {
@@ -822,6 +888,7 @@ impl<R: BufRead> SessionReader<R> {
                             .or_else(|| c.get("category_name"))
                             .or_else(|| c.get("displayName"))
                             .or_else(|| c.get("display_name"))
+                            .or_else(|| c.get("label"))
                             .and_then(Value::as_str)
                             .map(str::to_string);
                         let score = c.get("score").and_then(Value::as_f64).filter(|s| s.is_finite());

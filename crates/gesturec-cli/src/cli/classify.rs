@@ -1,9 +1,10 @@
 //! `gesturec classify SESSION`: per-frame, per-hand pose probabilities as JSON lines.
 //!
 //! Takes: a session file (or `-`), the model options.
-//! Gives: one line per frame and hand, `{"t":…,"frame":…,"hand":i,"label":"…","p":{label:prob,…}}`,
+//! Gives: one line per frame and hand, `{"t":…,"frame":…,"hand":i,"index":k,"label":"…","p":{label:prob,…}}`,
 //! where `hand` is the tracked hand index (stable across frames, not
-//! MediaPipe's arbitrary order); the reading summary on stderr. Works on
+//! MediaPipe's arbitrary order) and `index` the hand's place in its input line (so
+//! lines trace back to hands; a duplicate hand MediaPipe reported twice is merged); the reading summary on stderr. Works on
 //! image-frame sessions with no calibration (shape needs no metric scale).
 //! Must never: buffer the session or its output beyond one classifier batch.
 
@@ -37,10 +38,10 @@ pub struct ClassifyArgs {
     pub quiet: bool,
 }
 
-fn line(out: &mut String, t: f64, frame: u64, hand: usize, p: &[f32]) {
+fn line(out: &mut String, t: f64, frame: u64, hand: usize, index: usize, p: &[f32]) {
     use std::fmt::Write as _;
     let best = PoseLabel::ALL.iter().copied().max_by(|a, b| p[a.index()].total_cmp(&p[b.index()])).unwrap_or(PoseLabel::None);
-    let _ = write!(out, "{{\"t\":{t:.4},\"frame\":{frame},\"hand\":{hand},\"label\":\"{}\",\"p\":{{", best.name());
+    let _ = write!(out, "{{\"t\":{t:.4},\"frame\":{frame},\"hand\":{hand},\"index\":{index},\"label\":\"{}\",\"p\":{{", best.name());
     for (k, l) in PoseLabel::ALL.iter().enumerate() {
         if k > 0 {
             out.push(',');
@@ -75,7 +76,7 @@ pub fn run(a: ClassifyArgs) -> Result<(), Failure> {
         }
         for (k, tr) in c.tracks.iter().enumerate() {
             buf.clear();
-            line(&mut buf, c.frame.t, c.frame.index, tr.id, &c.probs[k]);
+            line(&mut buf, c.frame.t, c.frame.index, tr.id, c.frame.input_index(k), &c.probs[k]);
             if let Err(e) = w.write_all(buf.as_bytes()) {
                 write_err = Some(e);
                 return;

@@ -1,6 +1,6 @@
 //! The lab's subcommands, flattened into the `gesturec` binary: synthesis
 //! (`synth`, `synth-poses`, `synth-idle`), evaluation (`eval-classifier`,
-//! `eval-tokens`) and benchmarking (`bench-session`).
+//! `eval-tokens`, `eval-real`) and benchmarking (`bench-session`).
 //!
 //! Takes: parsed arguments.
 //! Gives: one subcommand run, its [`Failure`] mapped to the exit code by the binary.
@@ -8,6 +8,7 @@
 
 mod bench_session;
 mod eval_classifier;
+mod eval_real;
 mod eval_tokens;
 pub mod synth;
 
@@ -26,6 +27,8 @@ pub enum Command {
     EvalClassifier(eval_classifier::EvalClassifierArgs),
     /// Measure token accuracy, latency and false tokens on synthesized sessions.
     EvalTokens(eval_tokens::EvalTokensArgs),
+    /// Measure the pose classifier on real people's hands (labelled MediaPipe hands, sessions with expected tokens).
+    EvalReal(eval_real::EvalRealArgs),
     /// Measure the landmark pipeline's throughput and memory on a long synthesized session.
     BenchSession(bench_session::BenchSessionArgs),
 }
@@ -38,6 +41,7 @@ pub fn run(cmd: Command) -> Result<(), Failure> {
         Command::SynthIdle(a) => synth::run_idle(a),
         Command::EvalClassifier(a) => eval_classifier::run(a),
         Command::EvalTokens(a) => eval_tokens::run(a),
+        Command::EvalReal(a) => eval_real::run(a),
         Command::BenchSession(a) => bench_session::run(a),
     }
 }

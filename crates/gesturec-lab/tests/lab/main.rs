@@ -5,4 +5,5 @@ mod hands_model;
 mod hands_normalise;
 mod hands_synth;
 mod pipeline_dev;
+mod real_hands;
 mod session_e2e;

@@ -1,0 +1,193 @@
+//! `gesturec eval-real FILE...`: the pose classifier on real people's hands.
+//!
+//! Takes: files of labelled MediaPipe hands (JSON lines, `docs/model.md` "Real hands") and
+//! session manifests (a landmark session with the tokens a person expects), a model.
+//! Gives: per file the per-label accuracy, the confusion matrix, the macro accuracy, the
+//! share of out-of-vocabulary (`oov:`) hands called a pose and the expected calibration
+//! error; per session the tokens against the expected ones; as text or `--format json`.
+//! Exit 1 when a file cannot be read as either.
+//! Must never: hold evaluation logic (that is `crate::real_eval`), or look for data
+//! anywhere but the files it is given.
+
+use crate::real_eval::{check_session, evaluate_hands, parse_session_spec, Expected, RealReport, SessionCheck, SESSION_MANIFEST};
+use clap::{Args, ValueEnum};
+use gesturec::diagnostics::Source;
+use gesturec::hands::pose::PoseLabel;
+use gesturec::options::{load_classifier, Failure};
+use serde_json::{json, Value};
+use std::io::BufRead;
+use std::path::PathBuf;
+
+#[derive(Args, Debug)]
+pub struct EvalRealArgs {
+    /// Labelled hands (JSON lines) or session manifests (`{"format":"gesturec-real-session",...}`).
+    #[arg(required = true)]
+    pub files: Vec<PathBuf>,
+    /// A model file instead of the embedded model.
+    #[arg(long, value_name = "PATH")]
+    pub model: Option<PathBuf>,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Text)]
+    pub format: Format,
+    /// Rows per classifier call.
+    #[arg(long, default_value_t = 512)]
+    pub batch: usize,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Format {
+    Text,
+    Json,
+}
+
+enum Outcome {
+    Hands(RealReport),
+    Session(SessionCheck),
+}
+
+fn is_manifest(path: &std::path::Path) -> Result<Option<String>, Failure> {
+    let f = std::fs::File::open(path).map_err(|e| Failure::io(path, e))?;
+    let mut first = String::new();
+    std::io::BufReader::new(f).read_line(&mut first).map_err(|e| Failure::io(path, e))?;
+    if first.contains(SESSION_MANIFEST) {
+        Ok(Some(std::fs::read_to_string(path).map_err(|e| Failure::io(path, e))?))
+    } else {
+        Ok(None)
+    }
+}
+
+pub fn run(a: EvalRealArgs) -> Result<(), Failure> {
+    let mut clf = load_classifier(a.model.as_deref())?;
+    let mut outcomes = Vec::new();
+    for path in &a.files {
+        let name = path.display().to_string();
+        if let Some(text) = is_manifest(path)? {
+            let base = path.parent().map(|p| p.to_path_buf()).unwrap_or_default();
+            let spec = parse_session_spec(&text, &base).map_err(|e| Failure::usage(format!("{name}: {e}")))?;
+            let session_name = spec.session.display().to_string();
+            let check = check_session(&spec, &session_name, clf.as_mut()).map_err(|e| Failure::from_error(e, Source::Session { name: &session_name }))?;
+            outcomes.push(Outcome::Session(SessionCheck { name, ..check }));
+        } else {
+            let f = std::fs::File::open(path).map_err(|e| Failure::io(path, e))?;
+            let rep = evaluate_hands(std::io::BufReader::new(f), &name, clf.as_mut(), a.batch).map_err(Failure::usage)?;
+            if rep.rows.is_empty() {
+                let why = rep.skipped.first().map(|(l, e)| format!("line {l}: {e}")).unwrap_or_else(|| "no lines".into());
+                return Err(Failure::usage(format!("{name}: no labelled hand could be read ({why}); docs/model.md describes the format")));
+            }
+            outcomes.push(Outcome::Hands(rep));
+        }
+    }
+    match a.format {
+        Format::Json => {
+            let files: Vec<Value> = outcomes.iter().map(to_json).collect();
+            println!("{}", serde_json::to_string_pretty(&json!({ "files": files })).unwrap_or_default());
+        }
+        Format::Text => {
+            for o in &outcomes {
+                print!("{}", to_text(o));
+            }
+        }
+    }
+    Ok(())
+}
+
+fn round(x: f64) -> f64 {
+    (x * 10000.0).round() / 10000.0
+}
+
+fn to_json(o: &Outcome) -> Value {
+    match o {
+        Outcome::Hands(r) => {
+            let mut labels = serde_json::Map::new();
+            for (l, row) in &r.rows {
+                let mut pred = serde_json::Map::new();
+                for p in PoseLabel::ALL {
+                    if row.predicted[p.index()] > 0 {
+                        pred.insert(p.name().to_string(), json!(row.predicted[p.index()]));
+                    }
+                }
+                let mut e = json!({ "n": row.n, "predicted": pred });
+                if !matches!(l, Expected::Mixed(_)) {
+                    e["correct"] = json!(row.correct(l));
+                    e["accuracy"] = json!(round(row.correct(l) as f64 / row.n.max(1) as f64));
+                }
+                labels.insert(l.name(), e);
+            }
+            let (oc, on) = r.oov_called_pose();
+            json!({
+                "file": r.name,
+                "kind": "hands",
+                "hands": r.rows.values().map(|x| x.n).sum::<u64>(),
+                "macro_accuracy": r.macro_accuracy().map(round),
+                "oov": { "n": on, "called_pose": oc, "share": if on > 0 { Some(round(oc as f64 / on as f64)) } else { None } },
+                "ece": r.ece().map(round),
+                "labels": labels,
+                "degenerate": r.degenerate,
+                "skipped_lines": r.skipped.len(),
+            })
+        }
+        Outcome::Session(s) => json!({
+            "file": s.name,
+            "kind": "session",
+            "expect": s.expect,
+            "tokens": s.got.iter().map(|(k, t)| json!({ "token": k, "t": round(*t) })).collect::<Vec<_>>(),
+            "exact": s.exact(),
+        }),
+    }
+}
+
+fn to_text(o: &Outcome) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::new();
+    match o {
+        Outcome::Hands(r) => {
+            let n: u64 = r.rows.values().map(|x| x.n).sum();
+            let _ = writeln!(s, "{}: {n} hands", r.name);
+            let cols: Vec<PoseLabel> = PoseLabel::ALL.iter().copied().filter(|p| r.rows.values().any(|x| x.predicted[p.index()] > 0)).collect();
+            let _ = write!(s, "  {:<34} {:>5} {:>8}  |", "label", "n", "accuracy");
+            for c in &cols {
+                let _ = write!(s, " {:>6}", short(c.name()));
+            }
+            s.push('\n');
+            for (l, row) in &r.rows {
+                let acc = match l {
+                    Expected::Mixed(_) => "-".to_string(),
+                    _ => format!("{:.3}", row.correct(l) as f64 / row.n.max(1) as f64),
+                };
+                let _ = write!(s, "  {:<34} {:>5} {:>8}  |", l.name(), row.n, acc);
+                for c in &cols {
+                    let _ = write!(s, " {:>6}", row.predicted[c.index()]);
+                }
+                s.push('\n');
+            }
+            let (oc, on) = r.oov_called_pose();
+            let m = r.macro_accuracy().map(|m| format!("{m:.3}")).unwrap_or("-".into());
+            let oov = if on > 0 { format!("{oc}/{on} = {:.3}", oc as f64 / on as f64) } else { "-".into() };
+            let ece = r.ece().map(|e| format!("{e:.3}")).unwrap_or("-".into());
+            let _ = writeln!(s, "  macro accuracy {m}; oov called a pose {oov}; ECE {ece}");
+            if r.degenerate > 0 || !r.skipped.is_empty() {
+                let _ = writeln!(s, "  {} degenerate hands (as none), {} unreadable lines", r.degenerate, r.skipped.len());
+            }
+        }
+        Outcome::Session(c) => {
+            let got: Vec<String> = c.got.iter().map(|(k, t)| format!("{k} ({t:.2} s)")).collect();
+            let _ = writeln!(
+                s,
+                "{}: tokens {} — expected {}: {}",
+                c.name,
+                if got.is_empty() { "(none)".into() } else { got.join(", ") },
+                c.expect.join(", "),
+                if c.exact() { "exact" } else { "DIFFERENT" }
+            );
+        }
+    }
+    s
+}
+
+fn short(n: &str) -> &str {
+    match n {
+        "thumb_up" => "t_up",
+        "thumb_down" => "t_down",
+        other => other,
+    }
+}

@@ -1,0 +1,338 @@
+//! Real-hand evaluation: labelled MediaPipe hands (JSON lines, one hand a line) through
+//! the pose classifier, and landmark sessions with the tokens a person expects.
+//!
+//! Takes: readers of labelled hands (`docs/model.md`, "Real hands"), a classifier.
+//! Gives: [`RealReport`] per file: per-label accuracy, the confusion matrix, macro
+//! accuracy, the share of out-of-vocabulary (`oov:`) hands called a pose, the expected
+//! calibration error; [`SessionCheck`] for a session manifest.
+//! Must never: train anything, or read files it was not given.
+
+use gesturec::hands::landmarks::{FrameKind, Landmarks};
+use gesturec::hands::normalise::{features_into, FEATURE_LEN};
+use gesturec::hands::pose::{PoseClassifier, PoseLabel};
+use serde_json::Value;
+use std::collections::BTreeMap;
+use std::io::BufRead;
+
+/// What a labelled hand should be called.
+#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Expected {
+    /// One of the poses.
+    Pose(PoseLabel),
+    /// A shape that is none of the poses (`oov:NAME`): it should come out `none`.
+    Oov(String),
+    /// A folder of several poses (`mixed:a/b`): reported, not scored.
+    Mixed(String),
+}
+
+impl Expected {
+    pub fn parse(s: &str) -> Option<Expected> {
+        if let Some(n) = s.strip_prefix("oov:") {
+            return Some(Expected::Oov(n.to_string()));
+        }
+        if let Some(n) = s.strip_prefix("mixed:") {
+            return Some(Expected::Mixed(n.to_string()));
+        }
+        PoseLabel::from_name(s).map(Expected::Pose)
+    }
+    pub fn name(&self) -> String {
+        match self {
+            Expected::Pose(p) => p.name().to_string(),
+            Expected::Oov(n) => format!("oov:{n}"),
+            Expected::Mixed(n) => format!("mixed:{n}"),
+        }
+    }
+}
+
+/// One labelled real hand.
+#[derive(Clone, Debug)]
+pub struct RealHand {
+    pub label: Expected,
+    /// MediaPipe's image-normalised landmarks (x, y of the image's width and height, z like x).
+    pub landmarks: Landmarks,
+    /// Image width and height in pixels (for the aspect correction).
+    pub image_size: (f64, f64),
+}
+
+fn point(v: &Value) -> Option<[f64; 3]> {
+    match v {
+        Value::Array(a) if a.len() >= 2 => {
+            let x = a[0].as_f64()?;
+            let y = a[1].as_f64()?;
+            let z = a.get(2).and_then(|z| z.as_f64()).unwrap_or(0.0);
+            Some([x, y, z])
+        }
+        Value::Object(o) => Some([o.get("x")?.as_f64()?, o.get("y")?.as_f64()?, o.get("z").and_then(|z| z.as_f64()).unwrap_or(0.0)]),
+        _ => None,
+    }
+}
+
+/// 21 landmarks from `[[x,y,z],...]` or `[{"x":..,"y":..,"z":..},...]`.
+pub fn landmark_list(v: &Value) -> Option<Landmarks> {
+    let a = v.as_array()?;
+    if a.len() != 21 {
+        return None;
+    }
+    let mut lm = [[0.0; 3]; 21];
+    for (i, p) in a.iter().enumerate() {
+        lm[i] = point(p)?;
+        if !lm[i].iter().all(|c| c.is_finite()) {
+            return None;
+        }
+    }
+    Some(lm)
+}
+
+/// Parses one labelled hand line.
+pub fn parse_hand(line: &str) -> Result<RealHand, String> {
+    let v: Value = serde_json::from_str(line).map_err(|e| format!("not JSON: {e}"))?;
+    let o = v.as_object().ok_or("not a JSON object")?;
+    let label = o.get("label").and_then(|l| l.as_str()).ok_or("no `label`")?;
+    let label = Expected::parse(label).ok_or_else(|| format!("unknown label `{label}` (a pose name, `oov:NAME` or `mixed:NAME`)"))?;
+    let landmarks = o.get("landmarks").and_then(landmark_list).ok_or("`landmarks` is not a list of 21 [x, y, z]")?;
+    let w = o.get("image_width").and_then(|v| v.as_f64()).ok_or("no `image_width`")?;
+    let h = o.get("image_height").and_then(|v| v.as_f64()).ok_or("no `image_height`")?;
+    if !(w > 0.0 && h > 0.0) {
+        return Err("`image_width` and `image_height` must be positive".into());
+    }
+    Ok(RealHand { label, landmarks, image_size: (w, h) })
+}
+
+/// The feature row of a real hand as the session reader makes it: x and z times
+/// width / height (so x, y and z share one unit), up = −y of the image.
+pub fn hand_features(h: &RealHand, out: &mut [f32]) -> bool {
+    let a = h.image_size.0 / h.image_size.1;
+    let mut lm = h.landmarks;
+    for p in lm.iter_mut() {
+        p[0] *= a;
+        p[2] *= a;
+    }
+    features_into(&lm, FrameKind::Image.up(), out)
+}
+
+/// Counts for one expected label.
+#[derive(Clone, Debug, Default)]
+pub struct LabelRow {
+    pub n: u64,
+    /// Predictions per `PoseLabel` column.
+    pub predicted: [u64; PoseLabel::COUNT],
+}
+
+impl LabelRow {
+    pub fn correct(&self, label: &Expected) -> u64 {
+        match label {
+            Expected::Pose(p) => self.predicted[p.index()],
+            Expected::Oov(_) => self.predicted[PoseLabel::None.index()],
+            Expected::Mixed(_) => 0,
+        }
+    }
+}
+
+/// The figures of one file of labelled hands.
+#[derive(Clone, Debug, Default)]
+pub struct RealReport {
+    pub name: String,
+    pub rows: BTreeMap<Expected, LabelRow>,
+    /// Lines that could not be read (line number, reason).
+    pub skipped: Vec<(u64, String)>,
+    /// Hands with degenerate geometry (counted as `none`).
+    pub degenerate: u64,
+    /// Top-label confidence and correctness of every scored hand (pose and oov).
+    pub confidences: Vec<(f32, bool)>,
+}
+
+impl RealReport {
+    /// Per-pose accuracy (poses only).
+    pub fn accuracy(&self) -> Vec<(PoseLabel, f64, u64)> {
+        self.rows
+            .iter()
+            .filter_map(|(l, r)| match l {
+                Expected::Pose(p) if r.n > 0 => Some((*p, r.correct(l) as f64 / r.n as f64, r.n)),
+                _ => None,
+            })
+            .collect()
+    }
+    /// Mean of the per-pose accuracies (None without pose hands).
+    pub fn macro_accuracy(&self) -> Option<f64> {
+        let a = self.accuracy();
+        if a.is_empty() {
+            None
+        } else {
+            Some(a.iter().map(|x| x.1).sum::<f64>() / a.len() as f64)
+        }
+    }
+    /// Out-of-vocabulary hands called a pose: (count, of).
+    pub fn oov_called_pose(&self) -> (u64, u64) {
+        let mut k = (0, 0);
+        for (l, r) in &self.rows {
+            if let Expected::Oov(_) = l {
+                k.0 += r.n - r.predicted[PoseLabel::None.index()];
+                k.1 += r.n;
+            }
+        }
+        k
+    }
+    /// Expected calibration error of the top label over the scored hands (15 bins).
+    pub fn ece(&self) -> Option<f64> {
+        expected_calibration_error(&self.confidences, 15)
+    }
+}
+
+/// Expected calibration error: Σ over equal-width confidence bins of share × |accuracy − confidence|.
+pub fn expected_calibration_error(c: &[(f32, bool)], bins: usize) -> Option<f64> {
+    if c.is_empty() || bins == 0 {
+        return None;
+    }
+    let mut acc = vec![(0.0f64, 0.0f64, 0u64); bins];
+    for &(p, ok) in c {
+        let b = ((p as f64 * bins as f64).ceil() as usize).clamp(1, bins) - 1;
+        acc[b].0 += p as f64;
+        acc[b].1 += ok as u8 as f64;
+        acc[b].2 += 1;
+    }
+    let n = c.len() as f64;
+    Some(acc.iter().filter(|b| b.2 > 0).map(|b| (b.2 as f64 / n) * (b.1 / b.2 as f64 - b.0 / b.2 as f64).abs()).sum())
+}
+
+/// Classifies every labelled hand of `r` (batches of `batch`).
+pub fn evaluate_hands<R: BufRead>(r: R, name: &str, clf: &mut dyn PoseClassifier, batch: usize) -> Result<RealReport, String> {
+    let batch = batch.max(1);
+    let mut rep = RealReport { name: name.to_string(), ..Default::default() };
+    let mut feats: Vec<f32> = Vec::with_capacity(batch * FEATURE_LEN);
+    let mut labels: Vec<Expected> = Vec::with_capacity(batch);
+    let mut row = [0.0f32; FEATURE_LEN];
+    let mut flush = |feats: &mut Vec<f32>, labels: &mut Vec<Expected>, rep: &mut RealReport| -> Result<(), String> {
+        if labels.is_empty() {
+            return Ok(());
+        }
+        let p = clf.classify_batch(feats, labels.len()).map_err(|e| e.to_string())?;
+        for (k, l) in labels.drain(..).enumerate() {
+            let pr = &p[k * PoseLabel::COUNT..(k + 1) * PoseLabel::COUNT];
+            let best = gesturec::hands::classify::argmax(pr);
+            record(rep, l, best, pr[best.index()]);
+        }
+        feats.clear();
+        Ok(())
+    };
+    for (i, line) in r.lines().enumerate() {
+        let line = line.map_err(|e| format!("{name}: {e}"))?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let h = match parse_hand(&line) {
+            Ok(h) => h,
+            Err(e) => {
+                rep.skipped.push((i as u64 + 1, e));
+                continue;
+            }
+        };
+        if !hand_features(&h, &mut row) {
+            rep.degenerate += 1;
+            record(&mut rep, h.label, PoseLabel::None, 1.0);
+            continue;
+        }
+        feats.extend_from_slice(&row);
+        labels.push(h.label);
+        if labels.len() >= batch {
+            flush(&mut feats, &mut labels, &mut rep)?;
+        }
+    }
+    flush(&mut feats, &mut labels, &mut rep)?;
+    Ok(rep)
+}
+
+fn record(rep: &mut RealReport, l: Expected, best: PoseLabel, p: f32) {
+    let ok = match &l {
+        Expected::Pose(x) => Some(*x == best),
+        Expected::Oov(_) => Some(best == PoseLabel::None),
+        Expected::Mixed(_) => None,
+    };
+    if let Some(ok) = ok {
+        rep.confidences.push((p, ok));
+    }
+    let r = rep.rows.entry(l).or_default();
+    r.n += 1;
+    r.predicted[best.index()] += 1;
+}
+
+// ---------------------------------------------------------------------------
+// Sessions with expected tokens.
+
+/// A landmark session and the tokens a person watching it expects (a manifest file,
+/// `docs/model.md`): `{"format":"gesturec-real-session","session":PATH,"image_size":[W,H],"fps":F,"expect":["palm","yes"]}`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SessionSpec {
+    /// The session file (relative paths are relative to the manifest).
+    pub session: std::path::PathBuf,
+    pub image_size: Option<(f64, f64)>,
+    /// Frame rate for result lines without timestamps.
+    pub fps: Option<f64>,
+    /// Token keywords in order (`gesturec tokens` names: `palm`, `yes`, ...).
+    pub expect: Vec<String>,
+}
+
+/// The `format` value of a session manifest.
+pub const SESSION_MANIFEST: &str = "gesturec-real-session";
+
+/// Parses a session manifest (`base`: the manifest's folder).
+pub fn parse_session_spec(text: &str, base: &std::path::Path) -> Result<SessionSpec, String> {
+    let v: Value = serde_json::from_str(text.trim()).map_err(|e| format!("not JSON: {e}"))?;
+    let o = v.as_object().ok_or("not a JSON object")?;
+    if o.get("format").and_then(|f| f.as_str()) != Some(SESSION_MANIFEST) {
+        return Err(format!("`format` is not \"{SESSION_MANIFEST}\""));
+    }
+    let s = o.get("session").and_then(|s| s.as_str()).ok_or("no `session` path")?;
+    let p = std::path::Path::new(s);
+    let session = if p.is_absolute() { p.to_path_buf() } else { base.join(p) };
+    let image_size = match o.get("image_size") {
+        None | Some(Value::Null) => None,
+        Some(Value::Array(a)) if a.len() == 2 => match (a[0].as_f64(), a[1].as_f64()) {
+            (Some(w), Some(h)) if w > 0.0 && h > 0.0 => Some((w, h)),
+            _ => return Err("`image_size` must be [width, height] in pixels".into()),
+        },
+        Some(_) => return Err("`image_size` must be [width, height] in pixels".into()),
+    };
+    let fps = o.get("fps").and_then(|f| f.as_f64());
+    let expect = o
+        .get("expect")
+        .and_then(|e| e.as_array())
+        .ok_or("no `expect` list of token names")?
+        .iter()
+        .map(|t| t.as_str().map(str::to_string).ok_or("`expect` holds a non-string"))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(SessionSpec { session, image_size, fps, expect })
+}
+
+/// What a session gave against what was expected.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SessionCheck {
+    pub name: String,
+    pub expect: Vec<String>,
+    /// Token keywords with the time (s) each was decided.
+    pub got: Vec<(String, f64)>,
+}
+
+impl SessionCheck {
+    /// Exactly the expected tokens, in order.
+    pub fn exact(&self) -> bool {
+        self.got.len() == self.expect.len() && self.got.iter().zip(&self.expect).all(|(g, e)| &g.0 == e)
+    }
+}
+
+/// Runs the session of `spec` through the pipeline (default tracking and dwell).
+pub fn check_session(spec: &SessionSpec, name: &str, clf: &mut dyn PoseClassifier) -> Result<SessionCheck, gesturec::Error> {
+    use gesturec::hands::pipeline::{tokens_from_reader, PipelineOptions};
+    let file = std::fs::File::open(&spec.session).map_err(|e| {
+        gesturec::Error::Io(gesturec::diagnostics::Diagnostic::unlocated(
+            "E0901",
+            gesturec::diagnostics::Severity::Error,
+            format!("cannot read {}: {e}", spec.session.display()),
+        ))
+    })?;
+    let mut opts = PipelineOptions::default();
+    opts.session.image_size = spec.image_size;
+    opts.session.fps = spec.fps;
+    let out = tokens_from_reader(std::io::BufReader::new(file), name, clf, &opts)?;
+    let got = out.tokens.iter().zip(&out.emitted_at).map(|(t, at)| (t.terminal.keyword().to_string(), *at)).collect();
+    Ok(SessionCheck { name: name.to_string(), expect: spec.expect.clone(), got })
+}

@@ -1,0 +1,147 @@
+//! The real-hand evaluation (`gesturec_lab::real_eval`) and the MediaPipe details it needs
+//! from the session reader: duplicate hands merged, `--fps` for untimed lines, the legacy
+//! `mp.solutions.hands` dump.
+use gesturec::hands::landmarks::Landmarks;
+use gesturec::hands::pose::{PoseClassifier, PoseLabel};
+use gesturec::hands::session::{SessionOptions, SessionReader};
+use gesturec_lab::real_eval::*;
+
+fn hand(x0: f64) -> Landmarks {
+    let mut lm = [[0.0; 3]; 21];
+    for (i, p) in lm.iter_mut().enumerate() {
+        *p = [x0 + 0.01 * (i % 5) as f64, 0.8 - 0.02 * (i / 4) as f64, -0.001 * i as f64];
+    }
+    lm
+}
+
+fn objs(lm: &Landmarks) -> String {
+    let p: Vec<String> = lm.iter().map(|p| format!(r#"{{"x":{},"y":{},"z":{}}}"#, p[0], p[1], p[2])).collect();
+    format!("[{}]", p.join(","))
+}
+
+fn frames(text: &str, opts: &SessionOptions) -> Vec<gesturec::hands::landmarks::Frame> {
+    let mut r = SessionReader::open(text.as_bytes(), "t.jsonl", opts).unwrap();
+    let mut out = vec![];
+    while let Some(f) = r.next_frame() {
+        out.push(f);
+    }
+    r.finish().unwrap();
+    out
+}
+
+#[test]
+fn a_hand_reported_twice_is_merged_and_hands_keep_their_input_index() {
+    let a = hand(0.3);
+    let mut dup = a;
+    for p in dup.iter_mut() {
+        p[0] += 0.004; // 0.2 of this hand's size: MediaPipe's duplicate in frame 92 of the phone video
+    }
+    let other = hand(0.6);
+    let line = format!(r#"{{"timestampMs":0,"landmarks":[{},{},{}]}}"#, objs(&a), objs(&dup), objs(&other));
+    let f = frames(&line, &SessionOptions::default());
+    assert_eq!(f[0].hands.len(), 2, "the duplicate is dropped, the other hand kept");
+    assert_eq!(f[0].input_index(0), 0);
+    assert_eq!(f[0].input_index(1), 2, "the kept hands name their place in the input line");
+    // Two distinct hands are never merged.
+    let line = format!(r#"{{"timestampMs":0,"landmarks":[{},{}]}}"#, objs(&a), objs(&other));
+    let f = frames(&line, &SessionOptions::default());
+    assert_eq!(f[0].hands.len(), 2);
+    assert_eq!(f[0].input_index(1), 1);
+}
+
+#[test]
+fn untimed_lines_and_the_legacy_dump_read_with_fps() {
+    let a = hand(0.3);
+    // The legacy mp.solutions.hands result as MessageToDict writes it, no timestamp.
+    let legacy = format!(
+        r#"{{"multi_hand_landmarks":[{{"landmark":{}}}],"multi_handedness":[{{"classification":[{{"index":1,"score":0.97,"label":"Right"}}]}}]}}"#,
+        objs(&a)
+    );
+    let text = format!("{legacy}\n{legacy}\n{legacy}\n");
+    let opts = SessionOptions { fps: Some(30.0), ..Default::default() };
+    let f = frames(&text, &opts);
+    assert_eq!(f.len(), 3);
+    assert!((f[2].t - 2.0 / 30.0).abs() < 1e-9, "line 2 at 2/30 s, got {}", f[2].t);
+    assert_eq!(f[0].hands[0].handedness.as_deref(), Some("Right"));
+    assert_eq!(f[0].hands[0].landmarks[3], a[3]);
+    // Without --fps an untimed line is skipped with a hint to give it.
+    let mut r = SessionReader::open(text.as_bytes(), "t.jsonl", &SessionOptions::default()).unwrap();
+    while r.next_frame().is_some() {}
+    let e = match r.finish() {
+        Err(gesturec::Error::Rejected(d)) => format!("{d:?}"),
+        other => panic!("expected a rejection, got {other:?}"),
+    };
+    assert!(e.contains("--fps"), "{e}");
+}
+
+/// A classifier that calls every hand with a flat index finger a `point`, the rest `none`.
+struct ByIndex;
+impl PoseClassifier for ByIndex {
+    fn feature_len(&self) -> usize {
+        gesturec::hands::normalise::FEATURE_LEN
+    }
+    fn classify_batch(&mut self, f: &[f32], n: usize) -> Result<Vec<f32>, gesturec::hands::pose::ClassifyError> {
+        let mut out = vec![0.0; n * PoseLabel::COUNT];
+        for k in 0..n {
+            let straight = f[k * self.feature_len() + gesturec::hands::normalise::layout::STRAIGHTNESS + 1];
+            let l = if straight > 0.9 { PoseLabel::Point } else { PoseLabel::None };
+            out[k * PoseLabel::COUNT + l.index()] = 0.9;
+            out[k * PoseLabel::COUNT + if l == PoseLabel::None { 1 } else { 0 }] = 0.1;
+        }
+        Ok(out)
+    }
+}
+
+fn row(label: &str, lm: &Landmarks) -> String {
+    let p: Vec<String> = lm.iter().map(|p| format!("[{},{},{}]", p[0], p[1], p[2])).collect();
+    format!(r#"{{"label":"{label}","image_width":640,"image_height":480,"landmarks":[{}]}}"#, p.join(","))
+}
+
+#[test]
+fn eval_real_counts_labels_oov_and_calibration() {
+    let straight = hand(0.3); // every finger a straight chain
+    let mut bent = straight;
+    bent[7] = [bent[5][0] + 0.02, bent[5][1], 0.03];
+    bent[8] = [bent[5][0], bent[5][1] + 0.01, 0.03];
+    let text = [
+        row("point", &straight),
+        row("point", &bent),
+        row("oov:rock", &bent),
+        row("oov:call", &straight),
+        row("mixed:three/ok", &straight),
+        "not json".to_string(),
+    ]
+    .join("\n");
+    let rep = evaluate_hands(text.as_bytes(), "t", &mut ByIndex, 2).unwrap();
+    assert_eq!(rep.skipped.len(), 1);
+    let acc = rep.accuracy();
+    assert_eq!(acc, vec![(PoseLabel::Point, 0.5, 2)]);
+    assert_eq!(rep.macro_accuracy(), Some(0.5));
+    assert_eq!(rep.oov_called_pose(), (1, 2), "the straight `call` hand was called a pose");
+    let mixed = &rep.rows[&Expected::Mixed("three/ok".into())];
+    assert_eq!(mixed.n, 1);
+    // Four scored hands at confidence 0.9, two right: |0.5 - 0.9| = 0.4.
+    assert!((rep.ece().unwrap() - 0.4).abs() < 1e-6, "{:?}", rep.ece());
+}
+
+#[test]
+fn calibration_error_is_zero_when_confidence_matches_accuracy() {
+    let c: Vec<(f32, bool)> = (0..100).map(|i| (0.75, i % 4 != 0)).collect();
+    assert!(expected_calibration_error(&c, 15).unwrap() < 1e-6);
+    let over: Vec<(f32, bool)> = (0..100).map(|i| (0.95, i % 2 == 0)).collect();
+    assert!((expected_calibration_error(&over, 15).unwrap() - 0.45).abs() < 1e-6);
+}
+
+#[test]
+fn session_manifest_parses() {
+    let m = r#"{"format":"gesturec-real-session","session":"v.jsonl","image_size":[720,1280],"expect":["palm","yes"]}"#;
+    let s = parse_session_spec(m, std::path::Path::new("/data")).unwrap();
+    assert_eq!(s.session, std::path::PathBuf::from("/data/v.jsonl"));
+    assert_eq!(s.image_size, Some((720.0, 1280.0)));
+    assert_eq!(s.expect, vec!["palm".to_string(), "yes".to_string()]);
+    assert!(parse_session_spec(r#"{"format":"other"}"#, std::path::Path::new(".")).is_err());
+    let c = SessionCheck { name: "v".into(), expect: s.expect.clone(), got: vec![("palm".into(), 0.3), ("yes".into(), 5.6)] };
+    assert!(c.exact());
+    let c2 = SessionCheck { got: vec![("palm".into(), 0.3), ("palm".into(), 2.0), ("yes".into(), 5.6)], ..c };
+    assert!(!c2.exact());
+}
