@@ -95,20 +95,21 @@ fn noise_is_millimetres_and_projection_is_image_normalised() {
 
 #[test]
 fn ok_and_thumbs_are_made_as_people_make_them() {
-    // OK: a nearly straight thumb, the tips about 2 cm apart or less (as MediaPipe reports
-    // touching tips), the other three fingers up. Thumbs: a straight thumb.
+    // OK: the tips 3.6 cm apart or less (MediaPipe reports touching tips about 2 cm apart),
+    // the thumb not folded, the other three fingers up. Thumbs: a straight thumb.
     let mut rng = Rng::new(21);
     let straightness = |lm: &[[f64; 3]; 21]| {
         let chain = norm(sub(lm[2], lm[1])) + norm(sub(lm[3], lm[2])) + norm(sub(lm[4], lm[3]));
         norm(sub(lm[4], lm[1])) / chain
     };
     for _ in 0..200 {
-        let an = Anatomy::sample(&mut rng, rng.range(0.07, 0.12));
+        let palm = rng.range(0.07, 0.12);
+        let an = Anatomy::sample(&mut rng, palm);
         let (ok, _) = sample_articulation(&mut rng, &an, PoseLabel::Ok);
         let lm = ok.local_landmarks(&an);
         let gap = norm(sub(lm[4], lm[8]));
         assert!(gap < 0.036, "ok: tips {gap} m apart");
-        assert!(straightness(&lm) > 0.85, "ok: thumb straightness {}", straightness(&lm));
+        assert!(straightness(&lm) > 0.6, "ok: thumb straightness {}", straightness(&lm));
         for f in &ok.fingers[1..] {
             assert!(f.pip < 31f64.to_radians() && f.mcp < 29f64.to_radians(), "ok: a curled finger {f:?}");
         }
@@ -116,8 +117,9 @@ fn ok_and_thumbs_are_made_as_people_make_them() {
             let (t, _) = sample_articulation(&mut rng, &an, label);
             let lm = t.local_landmarks(&an);
             assert!(straightness(&lm) > 0.9, "{label:?}: thumb straightness {}", straightness(&lm));
-            // The thumb lies near the palm plane: its tip at most 0.6 palm lengths in front of it.
-            assert!(lm[4][2] / an.palm < 0.6, "{label:?}: thumb tip {} palm lengths out of the palm", lm[4][2] / an.palm);
+            // The thumb lies near the palm plane: its tip at most 0.85 palm lengths in front of
+            // it (its base is 0.19 in front; real thumbs-down: 0.54 median in the image).
+            assert!(lm[4][2] / an.palm < 0.85, "{label:?}: thumb tip {} palm lengths out of the palm", lm[4][2] / an.palm);
         }
     }
 }

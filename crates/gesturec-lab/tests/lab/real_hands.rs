@@ -74,17 +74,17 @@ fn untimed_lines_and_the_legacy_dump_read_with_fps() {
     assert!(e.contains("--fps"), "{e}");
 }
 
-/// A classifier that calls every hand with a flat index finger a `point`, the rest `none`.
-struct ByIndex;
-impl PoseClassifier for ByIndex {
+/// A classifier that gives the labels of a script in turn (one per row, confidence 0.9).
+struct Scripted(Vec<PoseLabel>, usize);
+impl PoseClassifier for Scripted {
     fn feature_len(&self) -> usize {
         gesturec::hands::normalise::FEATURE_LEN
     }
-    fn classify_batch(&mut self, f: &[f32], n: usize) -> Result<Vec<f32>, gesturec::hands::pose::ClassifyError> {
+    fn classify_batch(&mut self, _f: &[f32], n: usize) -> Result<Vec<f32>, gesturec::hands::pose::ClassifyError> {
         let mut out = vec![0.0; n * PoseLabel::COUNT];
         for k in 0..n {
-            let straight = f[k * self.feature_len() + gesturec::hands::normalise::layout::STRAIGHTNESS + 1];
-            let l = if straight > 0.9 { PoseLabel::Point } else { PoseLabel::None };
+            let l = self.0[self.1];
+            self.1 += 1;
             out[k * PoseLabel::COUNT + l.index()] = 0.9;
             out[k * PoseLabel::COUNT + if l == PoseLabel::None { 1 } else { 0 }] = 0.1;
         }
@@ -99,25 +99,16 @@ fn row(label: &str, lm: &Landmarks) -> String {
 
 #[test]
 fn eval_real_counts_labels_oov_and_calibration() {
-    let straight = hand(0.3); // every finger a straight chain
-    let mut bent = straight;
-    bent[7] = [bent[5][0] + 0.02, bent[5][1], 0.03];
-    bent[8] = [bent[5][0], bent[5][1] + 0.01, 0.03];
-    let text = [
-        row("point", &straight),
-        row("point", &bent),
-        row("oov:rock", &bent),
-        row("oov:call", &straight),
-        row("mixed:three/ok", &straight),
-        "not json".to_string(),
-    ]
-    .join("\n");
-    let rep = evaluate_hands(text.as_bytes(), "t", &mut ByIndex, 2).unwrap();
+    let h = hand(0.3);
+    let text = [row("point", &h), row("point", &h), row("oov:rock", &h), row("oov:call", &h), row("mixed:three/ok", &h), "not json".to_string()].join("\n");
+    use PoseLabel::{None as N, Ok as K, Point as P};
+    let mut clf = Scripted(vec![P, N, N, P, K], 0);
+    let rep = evaluate_hands(text.as_bytes(), "t", &mut clf, 2).unwrap();
     assert_eq!(rep.skipped.len(), 1);
     let acc = rep.accuracy();
     assert_eq!(acc, vec![(PoseLabel::Point, 0.5, 2)]);
     assert_eq!(rep.macro_accuracy(), Some(0.5));
-    assert_eq!(rep.oov_called_pose(), (1, 2), "the straight `call` hand was called a pose");
+    assert_eq!(rep.oov_called_pose(), (1, 2), "the `call` hand was called a pose");
     let mixed = &rep.rows[&Expected::Mixed("three/ok".into())];
     assert_eq!(mixed.n, 1);
     // Four scored hands at confidence 0.9, two right: |0.5 - 0.9| = 0.4.
