@@ -49,13 +49,19 @@ pub fn percentile(sorted: &[f64], q: f64) -> f64 {
 
 /// Levenshtein distance between two words (in characters).
 pub fn edit_distance(a: &str, b: &str) -> usize {
+    let a: Vec<char> = a.chars().collect();
     let b: Vec<char> = b.chars().collect();
+    edit_distance_of(&a, &b)
+}
+
+/// Levenshtein distance between two sequences (insertions, deletions, substitutions).
+pub fn edit_distance_of<T: PartialEq>(a: &[T], b: &[T]) -> usize {
     let mut prev: Vec<usize> = (0..=b.len()).collect();
     let mut cur = vec![0; b.len() + 1];
-    for (i, ca) in a.chars().enumerate() {
+    for (i, ca) in a.iter().enumerate() {
         cur[0] = i + 1;
         for (j, cb) in b.iter().enumerate() {
-            let sub = prev[j] + usize::from(ca != *cb);
+            let sub = prev[j] + usize::from(ca != cb);
             cur[j + 1] = sub.min(prev[j + 1] + 1).min(cur[j] + 1);
         }
         std::mem::swap(&mut prev, &mut cur);
@@ -86,5 +92,6 @@ mod tests {
         assert_eq!(edit_distance("lop", "loop"), 1);
         assert_eq!(edit_distance("kitten", "sitting"), 3);
         assert_eq!(edit_distance("", "abc"), 3);
+        assert_eq!(edit_distance_of(&["point", "yes"], &["point", "point", "yes"]), 1);
     }
 }
