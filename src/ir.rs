@@ -13,7 +13,8 @@
 //! place is a table position (the object is set down on whatever is under its
 //! footprint there). Every node keeps the span of the gestures it came from.
 
-use crate::diagnostics::{line_col, Diagnostic, Diagnostics, Severity};
+use crate::diagnostics::{Diagnostic, Diagnostics, Severity};
+use crate::language::lines::LineIndex;
 use crate::language::token::Span;
 use serde::{Deserialize, Serialize};
 
@@ -138,8 +139,18 @@ pub enum Via {
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Pick {
     /// The topmost object whose footprint contains `position` when the pick runs;
-    /// `object` is the one there at compile time.
-    At { position: [f64; 2], object: String, via: Via, span: IrSpan },
+    /// `object` is the one the checker found taken there the first time the
+    /// step runs (on the taught scene, as the program leaves it); `pointed`
+    /// the object the gesture designated, when that is another one (the top
+    /// of a pile is taken, not the disc pointed at).
+    At {
+        position: [f64; 2],
+        object: String,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pointed: Option<String>,
+        via: Via,
+        span: IrSpan,
+    },
     /// The current element of the enclosing for-each that binds `var`.
     Element { var: String, span: IrSpan },
 }
@@ -260,23 +271,26 @@ impl Program {
         Ok(p)
     }
 
-    /// Fills in line and column of every script span from the script's text.
+    /// Fills in line and column of every script span from the script's text
+    /// (one line index for the whole program: linear in the text and the program).
     pub fn annotate_lines(&mut self, text: &str) {
-        fn fix(s: &mut IrSpan, text: &str) {
+        let index = LineIndex::new(text);
+        let text = &index;
+        fn fix(s: &mut IrSpan, text: &LineIndex) {
             if let Span::Script { start, .. } = s.span {
-                let (l, c) = line_col(text, start);
+                let (l, c) = text.line_col(start);
                 s.line = Some(l);
                 s.column = Some(c);
             }
         }
-        fn conds(cs: &mut [Cond], text: &str) {
+        fn conds(cs: &mut [Cond], text: &LineIndex) {
             for c in cs {
                 match c {
                     Cond::Present { span } | Cond::Absent { span } | Cond::WidthWithin { span, .. } => fix(span, text),
                 }
             }
         }
-        fn block(nodes: &mut [Node], text: &str) {
+        fn block(nodes: &mut [Node], text: &LineIndex) {
             for n in nodes {
                 match n {
                     Node::Move { pick, place, span } => {

@@ -26,7 +26,7 @@
 use crate::diagnostics::{Diagnostic, Diagnostics};
 use crate::ir::{self, IrSpan, Node};
 use crate::world::scene::Scene;
-use crate::world::geometry::{self, dist3};
+use crate::world::state::{MoveError, Take, Target, Test, Who, World};
 use serde::Serialize;
 use std::collections::HashMap;
 
@@ -98,23 +98,31 @@ pub struct SimOutcome {
 /// assert_eq!(out.final_scene.objects[0].center, [0.5, -0.2, 0.02]);
 /// ```
 pub fn run(program: &ir::Program, scene: &Scene, opts: &SimOptions) -> Result<SimOutcome, Diagnostics> {
-    let mut m = Machine { scene: scene.clone(), opts, trace: Vec::new(), vars: HashMap::new(), nodes: 0 };
+    let mut m = Machine { world: World::new(scene), opts, trace: Vec::new(), vars: HashMap::new(), nodes: 0 };
     m.block(&program.program).map_err(Diagnostics::one)?;
-    Ok(SimOutcome { final_scene: m.scene, trace: m.trace })
+    Ok(SimOutcome { final_scene: m.world.to_scene(scene), trace: m.trace })
+}
+
+/// The IR's conditions as the world's tests.
+pub fn tests(conds: &[ir::Cond]) -> Vec<Test> {
+    conds
+        .iter()
+        .map(|c| match c {
+            ir::Cond::Present { .. } => Test::Present,
+            ir::Cond::Absent { .. } => Test::Absent,
+            ir::Cond::WidthWithin { min, max, .. } => Test::WidthWithin { min: *min, max: *max },
+        })
+        .collect()
 }
 
 struct Machine<'a> {
-    scene: Scene,
+    world: World,
     opts: &'a SimOptions,
     trace: Vec<TraceEvent>,
     /// for-each variable -> (object index, where it stood when its iteration began)
     vars: HashMap<String, (usize, [f64; 2])>,
     /// Nodes executed so far.
     nodes: u64,
-}
-
-fn round6(v: f64) -> f64 {
-    (v * 1e6).round() / 1e6
 }
 
 impl Machine<'_> {
@@ -169,13 +177,12 @@ impl Machine<'_> {
             }
             Node::ForEach { var, group, body, span } => {
                 for member in &group.members {
-                    let Some(i) = self.scene.objects.iter().position(|o| o.id == member.id) else {
+                    let Some(i) = self.world.index_of(&member.id) else {
                         return Err(Diagnostic::error("E0505", format!("the group's member `{}` is not in the scene", member.id), group.span.span, "unknown object")
                             .with_label(span.span, "in this for-each")
                             .with_help("simulate on the scene the program was compiled against"));
                     };
-                    let c = self.scene.objects[i].center;
-                    let previous = self.vars.insert(var.clone(), (i, [c[0], c[1]]));
+                    let previous = self.vars.insert(var.clone(), (i, self.world.spot(i)));
                     let r = self.block(body);
                     match previous {
                         Some(p) => self.vars.insert(var.clone(), p),
@@ -196,21 +203,6 @@ impl Machine<'_> {
         }
     }
 
-    /// The subject's object (None: nothing there) and, for an element, whether it is at home.
-    fn subject(&self, s: &ir::Subject, span: &IrSpan) -> Result<(Option<usize>, bool), Diagnostic> {
-        match s {
-            ir::Subject::At { position, .. } => {
-                let i = geometry::topmost_at(&self.scene.objects, position[0], position[1], None);
-                Ok((i, i.is_some()))
-            }
-            ir::Subject::Element { var } => {
-                let (i, home) = self.var(var, span)?;
-                let at_home = geometry::footprint_contains(&self.scene.objects[i], home[0], home[1]);
-                Ok((Some(i), at_home))
-            }
-        }
-    }
-
     fn holds(&self, conds: &[ir::Cond], subject: Option<&ir::Subject>, span: &IrSpan) -> Result<bool, Diagnostic> {
         if conds.is_empty() {
             return Ok(true);
@@ -218,18 +210,14 @@ impl Machine<'_> {
         let Some(s) = subject else {
             return Err(Diagnostic::error("E0505", "these conditions have no subject", span.span, "no subject").with_help("the IR is inconsistent; recompile it"));
         };
-        let (obj, present) = self.subject(s, span)?;
-        Ok(conds.iter().all(|c| match c {
-            ir::Cond::Present { .. } => present,
-            ir::Cond::Absent { .. } => !present,
-            ir::Cond::WidthWithin { min, max, .. } => {
-                let there = matches!(s, ir::Subject::Element { .. }) || present;
-                there && obj.is_some_and(|i| {
-                    let w = geometry::width(&self.scene.objects[i]);
-                    w >= *min - 1e-9 && w <= *max + 1e-9
-                })
+        let who = match s {
+            ir::Subject::At { position, .. } => Who::At(*position),
+            ir::Subject::Element { var } => {
+                let (object, home) = self.var(var, span)?;
+                Who::Element { object, home }
             }
-        }))
+        };
+        Ok(self.world.holds(&tests(conds), who))
     }
 
     fn mv(&mut self, pick: &ir::Pick, place: &ir::Place, span: &IrSpan) -> Result<(), Diagnostic> {
@@ -238,66 +226,61 @@ impl Machine<'_> {
             return Err(Diagnostic::error("E0507", format!("the run exceeds {} moves", self.opts.max_moves), span.span, "stopped here")
                 .with_help("the program is too long to simulate; check its repeat counts"));
         }
-        let i = match pick {
-            ir::Pick::At { position, object, span: ps, .. } => geometry::topmost_at(&self.scene.objects, position[0], position[1], None).ok_or_else(|| {
-                Diagnostic::error(
-                    "E0501",
-                    format!("step {step}: there is nothing left at ({:.3}, {:.3}) to pick (`{object}` stood there when the program was compiled)", position[0], position[1]),
-                    ps.span,
-                    "nothing to pick here",
-                )
-                .with_label(span.span, "in this move")
-                .with_help("an earlier step took it away; wrap the move in a branch or while loop with thumb-up (\"while it is there\")")
-            })?,
-            ir::Pick::Element { var, span: ps } => self.var(var, ps)?.0,
+        let take = match pick {
+            ir::Pick::At { position, .. } => Take::At(*position),
+            ir::Pick::Element { var, span: ps } => Take::Object(self.var(var, ps)?.0),
         };
-        let objs = &self.scene.objects;
-        let o = &objs[i];
-        let above = geometry::resting_on(objs, i);
-        if let Some(&j) = above.first() {
-            return Err(Diagnostic::error(
-                "E0503",
-                format!("step {step}: `{}` cannot be picked, `{}` lies on it", o.id, objs[j].id),
-                pick.span().span,
-                "covered object",
-            )
-            .with_help(format!("move `{}` away first", objs[j].id)));
-        }
-        let reach = self.scene.robot.reach;
-        let base = self.scene.robot.base;
-        let grasp = [o.center[0], o.center[1], geometry::top(o)];
-        if dist3(base, grasp) > reach {
-            return Err(Diagnostic::error("E0504", format!("step {step}: `{}` is out of the robot's reach ({:.3} m > {reach} m)", o.id, dist3(base, grasp)), pick.span().span, "out of reach")
-                .with_help("move the object closer to the robot"));
-        }
         // A target object is followed to where it stands now.
         let target = match &place.on {
-            None => place.position,
-            Some(id) => match objs.iter().position(|x| &x.id == id) {
-                Some(j) if j == i => {
-                    return Err(Diagnostic::error("E0508", format!("step {step}: `{id}` cannot be placed on itself"), place.span.span, "the target is the held object")
-                        .with_label(span.span, "in this move")
-                        .with_help("a pick takes the topmost object at its place, here the target itself (or, inside a for-each, the current element); point the target at another object or at a free table point"));
-                }
-                Some(j) => [objs[j].center[0], objs[j].center[1]],
+            None => Target::At(place.position),
+            Some(id) => match self.world.index_of(id) {
+                Some(j) => Target::On(j),
                 None => {
                     return Err(Diagnostic::error("E0505", format!("step {step}: the target object `{id}` is not in the scene"), place.span.span, "unknown object")
                         .with_help("simulate on the scene the program was compiled against"));
                 }
             },
         };
-        let (z, on) = geometry::landing(objs, o, target[0], target[1], self.scene.table.z, Some(i));
-        let surface = z - geometry::half_height(o);
-        let d = dist3(base, [target[0], target[1], surface]);
-        if d > reach {
-            return Err(Diagnostic::error("E0504", format!("step {step}: the target is out of the robot's reach ({d:.3} m > {reach} m)"), place.span.span, "out of reach")
-                .with_help("a stack can grow out of reach; place somewhere lower or closer"));
-        }
-        let from = o.center;
-        let to = [target[0], target[1], round6(z)];
-        let on = on.map(|j| objs[j].id.clone());
-        let id = o.id.clone();
-        self.scene.objects[i].center = to;
+        let moved = self.world.apply(take, target).map_err(|e| {
+            let objs = self.world.objects();
+            let reach = self.world.reach();
+            match e {
+                MoveError::NothingAt(position) => {
+                    let (object, ps) = match pick {
+                        ir::Pick::At { object, span, .. } => (object.as_str(), span),
+                        ir::Pick::Element { span, .. } => ("?", span),
+                    };
+                    Diagnostic::error(
+                        "E0501",
+                        format!("step {step}: there is nothing left at ({:.3}, {:.3}) to pick (`{object}` stood there when the program was compiled)", position[0], position[1]),
+                        ps.span,
+                        "nothing to pick here",
+                    )
+                    .with_label(span.span, "in this move")
+                    .with_help("an earlier step took it away; wrap the move in a branch or while loop with thumb-up (\"while it is there\")")
+                }
+                MoveError::Covered { object, by } => Diagnostic::error(
+                    "E0503",
+                    format!("step {step}: `{}` cannot be picked, `{}` lies on it", objs[object].id, objs[by].id),
+                    pick.span().span,
+                    "covered object",
+                )
+                .with_help(format!("move `{}` away first", objs[by].id)),
+                MoveError::PickOutOfReach { object, distance } => {
+                    Diagnostic::error("E0504", format!("step {step}: `{}` is out of the robot's reach ({distance:.3} m > {reach} m)", objs[object].id), pick.span().span, "out of reach")
+                        .with_help("move the object closer to the robot")
+                }
+                MoveError::OnItself { object } => Diagnostic::error("E0508", format!("step {step}: `{}` cannot be placed on itself", objs[object].id), place.span.span, "the target is the held object")
+                    .with_label(span.span, "in this move")
+                    .with_help("a pick takes the topmost object at its place, here the target itself (or, inside a for-each, the current element); point the target at another object or at a free table point"),
+                MoveError::PlaceOutOfReach { distance, .. } => {
+                    Diagnostic::error("E0504", format!("step {step}: the target is out of the robot's reach ({distance:.3} m > {reach} m)"), place.span.span, "out of reach")
+                        .with_help("a stack can grow out of reach; place somewhere lower or closer")
+                }
+            }
+        })?;
+        let objs = self.world.objects();
+        let (id, from, to, on) = (objs[moved.object].id.clone(), moved.from, moved.to, moved.on.map(|j| objs[j].id.clone()));
         self.trace.push(TraceEvent { step, object: id, from, to, on, span: *span });
         Ok(())
     }

@@ -25,6 +25,7 @@ fn via(v: Via) -> &'static str {
 
 fn subject(s: &Subject) -> String {
     match s {
+        Subject::At { position, object } if object.is_empty() => format!("the object at {} (now nothing)", p2(*position)),
         Subject::At { position, object } => format!("the object at {} (now {object})", p2(*position)),
         Subject::Element { var } => var.clone(),
     }
@@ -63,6 +64,9 @@ impl L {
         match n {
             Node::Move { pick, place, span } => {
                 let what = match pick {
+                    Pick::At { position, object, pointed: Some(p), via: v, .. } => {
+                        format!("pick {object}, the top of the pile at {p}, at {} ({})", p2(*position), via(*v))
+                    }
                     Pick::At { position, object, via: v, .. } => format!("pick {object} at {} ({})", p2(*position), via(*v)),
                     Pick::Element { var, .. } => format!("pick {var}"),
                 };

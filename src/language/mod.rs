@@ -8,5 +8,6 @@
 
 pub mod ast;
 pub mod lexer;
+pub mod lines;
 pub mod parser;
 pub mod token;

@@ -32,6 +32,10 @@ pub const MIN_SEPARATION: f64 = 0.10;
 pub const MAX_GROUPS: usize = 8;
 /// The K-means seed (fixed: the same scene always gives the same groups).
 pub const SEED: u64 = 42;
+/// Above this many objects the mean silhouette is estimated from this many
+/// objects spread evenly over the scene's order (each still measured against
+/// every object): O(SILHOUETTE_SAMPLE · n), not O(n²).
+pub const SILHOUETTE_SAMPLE: usize = 500;
 
 /// The objects' partition into groups.
 #[derive(Clone, Debug, PartialEq)]
@@ -79,7 +83,8 @@ fn from_labels(points: &[[f64; 2]], labels: &[usize], k: usize) -> Clustering {
     Clustering { groups, centres, silhouette: None }
 }
 
-/// The mean silhouette of a partition (a singleton's silhouette is 0).
+/// The mean silhouette of a partition (a singleton's silhouette is 0): exact
+/// up to [`SILHOUETTE_SAMPLE`] objects, else the mean over that many of them.
 pub fn silhouette(points: &[[f64; 2]], groups: &[Vec<usize>]) -> f64 {
     if groups.len() < 2 || points.is_empty() {
         return 0.0;
@@ -90,8 +95,14 @@ pub fn silhouette(points: &[[f64; 2]], groups: &[Vec<usize>]) -> f64 {
             label[i] = g;
         }
     }
+    let n = points.len();
+    let sample: Vec<usize> = if n <= SILHOUETTE_SAMPLE {
+        (0..n).collect()
+    } else {
+        (0..SILHOUETTE_SAMPLE).map(|k| k * n / SILHOUETTE_SAMPLE).collect()
+    };
     let mut total = 0.0;
-    for i in 0..points.len() {
+    for &i in &sample {
         let own = &groups[label[i]];
         if own.len() < 2 {
             continue;
@@ -106,7 +117,7 @@ pub fn silhouette(points: &[[f64; 2]], groups: &[Vec<usize>]) -> f64 {
         let s = if a.max(b) > 0.0 { (b - a) / a.max(b) } else { 0.0 };
         total += s;
     }
-    total / points.len() as f64
+    total / sample.len() as f64
 }
 
 fn kmeans(points: &[[f64; 2]], k: usize) -> Option<Clustering> {
@@ -260,6 +271,22 @@ mod tests {
         assert_eq!(sizes(&c), vec![2, 4]);
         // everything at one spot: one group
         assert_eq!(cluster(&[[0.3, 0.3]; 5]).groups.len(), 1);
+    }
+
+    #[test]
+    fn large_scenes_use_a_sampled_silhouette_and_find_the_same_groups() {
+        // three clear groups of 1000 objects each
+        let mut pts = Vec::new();
+        for c in [[0.4, 0.1], [0.1, 0.5], [0.5, -0.4]] {
+            pts.extend((0..1000).map(|i| {
+                let a = i as f64 * 0.61803;
+                let r = 0.04 * ((i % 97) as f64 / 97.0);
+                [c[0] + r * (a * 6.283).cos(), c[1] + r * (a * 6.283).sin()]
+            }));
+        }
+        let c = cluster(&pts);
+        assert_eq!(sizes(&c), vec![1000, 1000, 1000]);
+        assert!(c.silhouette.unwrap() > 0.8, "{c:?}");
     }
 
     #[test]

@@ -12,13 +12,16 @@
 pub mod checks;
 pub mod groups;
 pub mod pointing;
+pub mod walk;
 
 use crate::world::geometry;
 use crate::language::ast::{self, Stmt};
 use crate::diagnostics::{Diagnostic, Diagnostics};
 use crate::ir::{self, IrSpan, Node};
 use crate::world::scene::Scene;
+use crate::world::state::World;
 use pointing::PalmRes;
+use std::collections::HashMap;
 
 /// Tolerances and defaults of the analysis (all in metres).
 #[derive(Clone, Debug, PartialEq)]
@@ -33,11 +36,13 @@ pub struct Options {
     pub width_tolerance: f64,
     /// Plausible pinch widths; outside is error E0411. Default 0.005–0.15 m.
     pub pinch_range: (f64, f64),
+    /// The while-loop iteration guard the state walk assumes (as the simulator's). Default 100.
+    pub max_iterations: u64,
 }
 
 impl Default for Options {
     fn default() -> Self {
-        Options { near_miss: 0.03, palm_radius: 0.15, width_tolerance: 0.01, pinch_range: (0.005, 0.15) }
+        Options { near_miss: 0.03, palm_radius: 0.15, width_tolerance: 0.01, pinch_range: (0.005, 0.15), max_iterations: 100 }
     }
 }
 
@@ -59,22 +64,37 @@ pub fn compile(program: &ast::Program, scene: &Scene) -> Result<(ir::Program, Di
 
 /// [`compile`] with explicit options.
 pub fn compile_with(program: &ast::Program, scene: &Scene, opts: &Options) -> Result<(ir::Program, Diagnostics), Diagnostics> {
-    let points: Vec<[f64; 2]> = scene.objects.iter().map(|o| [o.center[0], o.center[1]]).collect();
-    let clustering = groups::cluster(&points);
-    let mut cx = Ctx { scene, opts, points, clustering, errors: vec![], warnings: vec![], groups: vec![], next_var: 1 };
-    let body = cx.block(&program.body);
-    let mut ds = Diagnostics(cx.warnings);
-    if !cx.errors.is_empty() {
-        let mut all = Diagnostics(cx.errors);
-        all.extend(ds);
-        return Err(all);
+    match check(program, scene, opts) {
+        (Some(ir), ds) if !ds.has_errors() => Ok((ir, ds)),
+        (_, ds) => Err(ds),
     }
-    ds.0.sort_by_key(|d| match d.span() {
+}
+
+/// [`compile_with`] that also gives the IR when only the state walk found
+/// errors (every deixis resolved; a check fails on every path), for tools
+/// and tests that want to run it anyway: the IR (None when a deixis could not
+/// be resolved) and every diagnostic, errors first.
+pub fn check(program: &ast::Program, scene: &Scene, opts: &Options) -> (Option<ir::Program>, Diagnostics) {
+    let taught = World::new(scene);
+    let mut cx = Ctx { scene, opts, taught: &taught, points: None, clustering: None, errors: vec![], warnings: vec![], groups: vec![], next_var: 1, unseen: HashMap::new() };
+    // Resolve every deixis against the taught scene, then walk the program
+    // over the world as it leaves it (`walk`).
+    let mut body = cx.block(&program.body);
+    let resolved = cx.errors.is_empty();
+    let outcome = walk::Walk::new(&taught, &cx.unseen, opts.max_iterations).run(&mut body);
+    cx.errors.extend(outcome.errors);
+    cx.warnings.extend(outcome.warnings);
+    let by_place = |d: &Diagnostic| match d.span() {
         Some(crate::language::token::Span::Script { start, .. }) => start as u64,
         Some(crate::language::token::Span::Session { frame_start, .. }) => frame_start,
         None => 0,
-    });
-    Ok((ir::Program { format: ir::FORMAT.into(), version: ir::VERSION, scene: summary(scene), program: body }, ds))
+    };
+    cx.errors.sort_by_key(by_place);
+    cx.warnings.sort_by_key(by_place);
+    let mut all = Diagnostics(cx.errors);
+    all.extend(Diagnostics(cx.warnings));
+    let ir = resolved.then(|| ir::Program { format: ir::FORMAT.into(), version: ir::VERSION, scene: summary(scene), program: body });
+    (ir, all)
 }
 
 /// The scene summary written into the IR.
@@ -105,8 +125,13 @@ struct GroupCtx {
 struct Ctx<'a> {
     scene: &'a Scene,
     opts: &'a Options,
-    points: Vec<[f64; 2]>,
-    clustering: groups::Clustering,
+    taught: &'a World,
+    /// The objects' table positions and their groups: computed when a palm first needs them.
+    points: Option<Vec<[f64; 2]>>,
+    clustering: Option<groups::Clustering>,
+    /// Diagnostics for picks at places where nothing stands in the taught
+    /// scene, by pick span: given if nothing stands there when the step runs.
+    unseen: HashMap<(u8, u64, u64), Diagnostic>,
     errors: Vec<Diagnostic>,
     warnings: Vec<Diagnostic>,
     groups: Vec<GroupCtx>,
@@ -114,6 +139,19 @@ struct Ctx<'a> {
 }
 
 impl Ctx<'_> {
+    /// The palm groups (K-means over the table positions), computed once, on first use.
+    fn groups(&mut self) -> (&groups::Clustering, &[[f64; 2]]) {
+        if self.clustering.is_none() {
+            let points: Vec<[f64; 2]> = self.scene.objects.iter().map(|o| [o.center[0], o.center[1]]).collect();
+            self.clustering = Some(groups::cluster(&points));
+            self.points = Some(points);
+        }
+        match (&self.clustering, &self.points) {
+            (Some(c), Some(p)) => (c, p),
+            _ => unreachable!("computed above"),
+        }
+    }
+
     fn block(&mut self, body: &[Stmt]) -> Vec<Node> {
         body.iter().filter_map(|s| self.stmt(s)).collect()
     }
@@ -148,6 +186,12 @@ impl Ctx<'_> {
                 Some(Node::While { conds: conds?, subject: subject?, body, span: w.span.into() })
             }
             Stmt::If(chain) => {
+                if let Some(first) = chain.arms.first().filter(|a| a.conds.is_empty()) {
+                    self.warnings.push(
+                        Diagnostic::warning("W0407", "this branch has no condition and no branch before it: it always runs", first.opener, "a branch without a condition")
+                            .with_help("a branch without a condition is the `else` of the branches right before it; give it a condition (thumb-up, thumb-down or a pinch) after `branch`, or drop the branch and its `end`"),
+                    );
+                }
                 let mut arms = Vec::new();
                 for a in &chain.arms {
                     let conds = checks::conds(&a.conds, self.opts, &mut self.errors);
@@ -178,7 +222,11 @@ impl Ctx<'_> {
             _ => {}
         });
         match first? {
-            ir::Pick::At { position, object, .. } => Some(ir::Subject::At { position: *position, object: object.clone() }),
+            // "now": what stands there in the taught scene
+            ir::Pick::At { position, .. } => {
+                let there = self.taught.topmost_at(position[0], position[1], None);
+                Some(ir::Subject::At { position: *position, object: there.map(|i| self.scene.objects[i].id.clone()).unwrap_or_default() })
+            }
             // The first move picks the element of a for-each nested in the
             // body: the subject is that group's first member, where it stands.
             ir::Pick::Element { .. } => {
@@ -190,7 +238,7 @@ impl Ctx<'_> {
 
     fn mv(&mut self, m: &ast::Move) -> Option<Node> {
         let mut warnings = Vec::new();
-        let pick = pointing::resolve_pick(self.scene, &m.pick, self.opts, &mut warnings);
+        let pick = pointing::resolve_pick(self.scene, self.taught, &m.pick, self.opts, &mut warnings);
         self.warnings.extend(warnings);
         let pick = match pick {
             Ok(p) => Some(p),
@@ -200,7 +248,7 @@ impl Ctx<'_> {
             }
         };
         let mut warnings = Vec::new();
-        let place = pointing::resolve_place(self.scene, &m.place, pick.as_ref().map(|p| p.object), self.opts, &mut warnings);
+        let place = pointing::resolve_place(self.scene, self.taught, &m.place, pick.as_ref().and_then(|p| p.object), self.opts, &mut warnings);
         self.warnings.extend(warnings);
         let place = match place {
             Ok(p) => Some(p),
@@ -211,36 +259,27 @@ impl Ctx<'_> {
         };
         let (pick, place) = (pick?, place?);
         let objs = &self.scene.objects;
-        let picked = &objs[pick.object];
         // Inside a for-each, a pick of a member of the group is the current element.
-        let element = self.groups.iter().rev().find(|g| g.members.contains(&pick.object)).map(|g| g.var.clone());
-        if element.is_none() {
-            let top = geometry::topmost_at(objs, pick.position[0], pick.position[1], None);
-            if let Some(t) = top.filter(|t| *t != pick.object) {
-                self.warnings.push(
-                    Diagnostic::warning(
-                        "W0403",
-                        format!("`{}` lies on `{}`: the robot takes the topmost object here, `{}`", objs[t].id, picked.id, objs[t].id),
-                        m.pick.span,
-                        format!("points at `{}`", picked.id),
-                    )
-                    .with_help("a pick takes the topmost object at its place; unstack with a while loop, or point at the top object"),
-                );
-            }
+        let element = pick.object.and_then(|o| self.groups.iter().rev().find(|g| g.members.contains(&o)).map(|g| g.var.clone()));
+        if let Some(d) = pick.unseen {
+            self.unseen.insert(walk::span_key(&m.pick.span), d);
         }
-        checks::reach_pick(self.scene, pick.object, m.pick.span, &mut self.errors);
-        let surface_z = geometry::topmost_at(objs, place.position[0], place.position[1], Some(pick.object))
-            .map(|i| geometry::top(&objs[i]))
-            .unwrap_or(self.scene.table.z);
-        checks::reach_place(self.scene, place.position, surface_z, m.place.span, &mut self.errors);
+        // `object` and `surface_z` are set by the state walk from the step's
+        // first run (or from the taught scene if no followed path runs it).
         let ir_pick = match element {
             Some(var) => ir::Pick::Element { var, span: m.pick.span.into() },
-            None => ir::Pick::At { position: pick.position, object: picked.id.clone(), via: pick.via, span: m.pick.span.into() },
+            None => ir::Pick::At {
+                position: pick.position,
+                object: String::new(),
+                pointed: pick.object.map(|i| objs[i].id.clone()),
+                via: pick.via,
+                span: m.pick.span.into(),
+            },
         };
         let ir_place = ir::Place {
             position: place.position,
             on: place.on.map(|i| objs[i].id.clone()),
-            surface_z,
+            surface_z: f64::NAN,
             via: place.via,
             span: m.place.span.into(),
         };
@@ -259,18 +298,26 @@ impl Ctx<'_> {
         let var = format!("e{}", self.next_var);
         self.next_var += 1;
         let Some((palm, via, gi)) = selected else {
-            // Check the body anyway (with no group) to report its errors too.
+            // Check the body anyway (with no group) to report its errors too:
+            // no walk runs it, so a pick where nothing stands is an error here.
+            let before: std::collections::HashSet<(u8, u64, u64)> = self.unseen.keys().copied().collect();
             let _ = self.block(&f.body);
+            let mut dropped: Vec<Diagnostic> = self.unseen.iter().filter(|(k, _)| !before.contains(k)).map(|(_, d)| d.clone()).collect();
+            self.errors.append(&mut dropped);
             return None;
         };
-        let objs = &self.scene.objects;
-        let mut members = self.clustering.groups[gi].clone();
+        let scene = self.scene;
+        let objs = &scene.objects;
+        let (clustering, points) = self.groups();
+        let mut members = clustering.groups[gi].clone();
+        let centre = clustering.centres[gi];
+        let _ = points;
         // Visiting order: topmost first (a pile is unstacked from the top), then scene order.
         members.sort_by(|&a, &b| geometry::top(&objs[b]).total_cmp(&geometry::top(&objs[a])).then(a.cmp(&b)));
         let group = ir::Group {
             palm,
-            centre: self.clustering.centres[gi].map(|v| (v * 1e6).round() / 1e6),
-            members: members.iter().map(|&i| ir::Member { id: objs[i].id.clone(), position: self.points[i] }).collect(),
+            centre: centre.map(|v| (v * 1e6).round() / 1e6),
+            members: members.iter().map(|&i| ir::Member { id: objs[i].id.clone(), position: [objs[i].center[0], objs[i].center[1]] }).collect(),
             via,
             span: IrSpan::from(f.group.span),
         };
@@ -284,10 +331,15 @@ impl Ctx<'_> {
     fn select(&mut self, r: PalmRes, d: &ast::Deictic) -> Option<([f64; 2], ir::Via, usize)> {
         match r {
             PalmRes::Object(i) => {
-                let g = self.clustering.groups.iter().position(|g| g.contains(&i))?;
-                Some((self.points[i], ir::Via::Object, g))
+                let (clustering, points) = self.groups();
+                let g = clustering.groups.iter().position(|g| g.contains(&i))?;
+                Some((points[i], ir::Via::Object, g))
             }
-            PalmRes::Point(p, via) => match groups::select(&self.clustering, &self.points, p, self.opts.palm_radius) {
+            PalmRes::Point(p, via) => match {
+                let radius = self.opts.palm_radius;
+                let (clustering, points) = self.groups();
+                groups::select(clustering, points, p, radius)
+            } {
                 groups::Selection::Group { index, .. } => Some((p, via, index)),
                 groups::Selection::Empty => {
                     self.err(
@@ -297,8 +349,10 @@ impl Ctx<'_> {
                     None
                 }
                 groups::Selection::TooFar { nearest, distance, radius } => {
-                    let c = self.clustering.centres[nearest];
-                    let ids: Vec<&str> = self.clustering.groups[nearest].iter().map(|&i| self.scene.objects[i].id.as_str()).collect();
+                    let scene = self.scene;
+                    let (clustering, _) = self.groups();
+                    let c = clustering.centres[nearest];
+                    let ids: Vec<&str> = clustering.groups[nearest].iter().map(|&i| scene.objects[i].id.as_str()).collect();
                     self.err(
                         Diagnostic::error(
                             "E0407",

@@ -15,17 +15,23 @@ use crate::language::ast::Deictic;
 use crate::diagnostics::Diagnostic;
 use crate::ir::Via;
 use crate::world::scene::Scene;
+use crate::world::state::World;
 use crate::language::token::{Deixis, Span};
 
 /// How far a ray is followed when measuring near misses, metres.
 const RAY_LENGTH: f64 = 20.0;
 
-/// A resolved pick: the object index, the table position to pick at, how.
+/// A resolved pick: the object designated (None: a table point, or a ray
+/// that meets the table where nothing stands in the taught scene), the table
+/// position to pick at, how, and for a position where nothing stands in the
+/// taught scene the diagnostic to give if nothing stands there when the step
+/// runs either (E0404, or E0401 for a ray; the state walk decides).
 #[derive(Clone, Debug, PartialEq)]
 pub struct PickRes {
-    pub object: usize,
+    pub object: Option<usize>,
     pub position: [f64; 2],
     pub via: Via,
+    pub unseen: Option<Diagnostic>,
 }
 
 /// A resolved target: the table position, the object to stack on (if the ray or `@ID` designates one), how.
@@ -46,20 +52,24 @@ pub fn lookup(scene: &Scene, id: &str, span: Span) -> Result<usize, Diagnostic> 
     if let Some(i) = scene.objects.iter().position(|o| o.id == id) {
         return Ok(i);
     }
+    Err(unknown(scene, id, span))
+}
+
+/// E0402 for an id the scene does not have, with a did-you-mean.
+pub fn unknown(scene: &Scene, id: &str, span: Span) -> Diagnostic {
     let best = scene
         .objects
         .iter()
         .map(|o| (crate::util::edit_distance(&o.id.to_lowercase(), &id.to_lowercase()), o.id.as_str()))
         .min();
-    let mut d = Diagnostic::error("E0402", format!("there is no object `{id}` in the scene"), span, "unknown object id");
+    let d = Diagnostic::error("E0402", format!("there is no object `{id}` in the scene"), span, "unknown object id");
     let ids: Vec<&str> = scene.objects.iter().map(|o| o.id.as_str()).collect();
     let help = match best {
         Some((dist, near)) if dist <= (id.chars().count() / 3).max(2) => format!("did you mean `@{near}`?"),
         _ if ids.is_empty() => "the scene has no objects".to_string(),
         _ => format!("the scene's objects are: {}", ids.iter().map(|i| format!("@{i}")).collect::<Vec<_>>().join(", ")),
     };
-    d = d.with_help(help);
-    Err(d)
+    d.with_help(help)
 }
 
 fn check_ray(origin: [f64; 3], direction: [f64; 3], span: Span) -> Result<[f64; 3], Diagnostic> {
@@ -85,18 +95,20 @@ fn centre2(scene: &Scene, i: usize) -> [f64; 2] {
     [c[0], c[1]]
 }
 
-/// Resolves the first `point` of a move: which object to pick.
-pub fn resolve_pick(scene: &Scene, d: &Deictic, opts: &Options, warnings: &mut Vec<Diagnostic>) -> Result<PickRes, Diagnostic> {
+/// Resolves the first `point` of a move against the taught scene (`taught` is
+/// it as a [`World`]): which object, at which table position.
+pub fn resolve_pick(scene: &Scene, taught: &World, d: &Deictic, opts: &Options, warnings: &mut Vec<Diagnostic>) -> Result<PickRes, Diagnostic> {
     match &d.deixis {
         None => Err(bare(d, "which object to pick")),
         Some(Deixis::Object { id }) => {
-            let i = lookup(scene, id, d.span)?;
-            Ok(PickRes { object: i, position: centre2(scene, i), via: Via::Object })
+            let i = taught.index_of(id).ok_or_else(|| unknown(scene, id, d.span))?;
+            Ok(PickRes { object: Some(i), position: centre2(scene, i), via: Via::Object, unseen: None })
         }
         Some(Deixis::Table { x, y }) => {
             check_point(*x, *y, d.span)?;
-            match geometry::topmost_at(&scene.objects, *x, *y, None) {
-                Some(i) => Ok(PickRes { object: i, position: [*x, *y], via: Via::Table }),
+            match taught.topmost_at(*x, *y, None) {
+                // A table point designates no object: whatever is there when the step runs.
+                Some(_) => Ok(PickRes { object: None, position: [*x, *y], via: Via::Table, unseen: None }),
                 None => {
                     let near = scene
                         .objects
@@ -107,14 +119,15 @@ pub fn resolve_pick(scene: &Scene, d: &Deictic, opts: &Options, warnings: &mut V
                         Some((o, dd)) => format!("the nearest object is `{}`, its centre {:.3} m away at ({:.3}, {:.3}); point at it, or write `point @{}`", o.id, dd, o.center[0], o.center[1], o.id),
                         None => "the scene has no objects".into(),
                     };
-                    Err(Diagnostic::error("E0404", format!("there is no object at ({x}, {y}) to pick"), d.span, "nothing stands here").with_help(help))
+                    let unseen = Diagnostic::error("E0404", format!("there is no object at ({x}, {y}) to pick"), d.span, "nothing stands here").with_help(help);
+                    Ok(PickRes { object: None, position: [*x, *y], via: Via::Table, unseen: Some(unseen) })
                 }
             }
         }
         Some(Deixis::Ray { origin, direction }) => {
             let dir = check_ray(*origin, *direction, d.span)?;
             if let Some((i, _)) = geometry::first_hit(&scene.objects, *origin, dir, None) {
-                return Ok(PickRes { object: i, position: centre2(scene, i), via: Via::Ray });
+                return Ok(PickRes { object: Some(i), position: centre2(scene, i), via: Via::Ray, unseen: None });
             }
             match geometry::closest_to_ray(&scene.objects, *origin, dir, RAY_LENGTH, None) {
                 Some((i, dist)) if dist <= opts.near_miss => {
@@ -128,17 +141,23 @@ pub fn resolve_pick(scene: &Scene, d: &Deictic, opts: &Options, warnings: &mut V
                         )
                         .with_help(format!("rays that pass within {:.1} cm of an object pick it; point more precisely to be sure", opts.near_miss * 100.0)),
                     );
-                    Ok(PickRes { object: i, position: centre2(scene, i), via: Via::NearMiss })
+                    Ok(PickRes { object: Some(i), position: centre2(scene, i), via: Via::NearMiss, unseen: None })
                 }
                 Some((i, dist)) => {
                     let id = &scene.objects[i].id;
-                    Err(Diagnostic::error(
+                    let miss = Diagnostic::error(
                         "E0401",
                         format!("the pointing ray hits no object: the closest is `{id}`, which it passes {dist:.3} m from"),
                         d.span,
                         "points at nothing",
                     )
-                    .with_help(format!("point at the object to pick (a ray within {:.1} cm of it is accepted), or write `point @{id}`", opts.near_miss * 100.0)))
+                    .with_help(format!("point at the object to pick (a ray within {:.1} cm of it is accepted), or write `point @{id}`", opts.near_miss * 100.0));
+                    // The ray may point where an object will be when the step
+                    // runs: the pick is at the table point it meets.
+                    match table_point(scene, *origin, dir) {
+                        Some(p) => Ok(PickRes { object: None, position: p, via: Via::Ray, unseen: Some(miss) }),
+                        None => Err(miss),
+                    }
                 }
                 None => Err(Diagnostic::error("E0401", "the pointing ray hits no object: the scene has no objects", d.span, "points at nothing")
                     .with_help("add the objects to the scene file")),
@@ -153,11 +172,11 @@ pub fn resolve_pick(scene: &Scene, d: &Deictic, opts: &Options, warnings: &mut V
 /// the near-miss tolerance of one before it meets the table places on top of that
 /// object, with warning W0405: set down where the ray meets the table, the held
 /// object would land against it.
-pub fn resolve_place(scene: &Scene, d: &Deictic, moving: Option<usize>, opts: &Options, warnings: &mut Vec<Diagnostic>) -> Result<PlaceRes, Diagnostic> {
+pub fn resolve_place(scene: &Scene, taught: &World, d: &Deictic, moving: Option<usize>, opts: &Options, warnings: &mut Vec<Diagnostic>) -> Result<PlaceRes, Diagnostic> {
     match &d.deixis {
         None => Err(bare(d, "where to place")),
         Some(Deixis::Object { id }) => {
-            let i = lookup(scene, id, d.span)?;
+            let i = taught.index_of(id).ok_or_else(|| unknown(scene, id, d.span))?;
             if Some(i) == moving {
                 return Err(Diagnostic::error("E0414", format!("`{id}` cannot be placed on itself"), d.span, "the target is the picked object")
                     .with_help("point at another object or at a free place on the table"));
@@ -251,8 +270,8 @@ mod tests {
     fn a_ray_picks_the_nearest_box_it_hits() {
         let s = scene();
         let mut w = vec![];
-        let p = resolve_pick(&s, &ray([0.4, 0.1, 0.5], [0.0, 0.0, -1.0]), &Options::default(), &mut w).unwrap();
-        assert_eq!(p.object, 0);
+        let p = resolve_pick(&s, &World::new(&s), &ray([0.4, 0.1, 0.5], [0.0, 0.0, -1.0]), &Options::default(), &mut w).unwrap();
+        assert_eq!(p.object, Some(0));
         assert_eq!(p.via, Via::Ray);
         assert!(w.is_empty());
     }
@@ -262,24 +281,31 @@ mod tests {
         let s = scene();
         let mut w = vec![];
         // 1 cm beside the cube's edge (the cube spans x 0.38..0.42)
-        let p = resolve_pick(&s, &ray([0.43, 0.1, 0.5], [0.0, 0.0, -1.0]), &Options::default(), &mut w).unwrap();
-        assert_eq!(p.object, 0);
+        let t = World::new(&s);
+        let p = resolve_pick(&s, &t, &ray([0.43, 0.1, 0.5], [0.0, 0.0, -1.0]), &Options::default(), &mut w).unwrap();
+        assert_eq!(p.object, Some(0));
         assert_eq!(w[0].code, "W0401");
-        let e = resolve_pick(&s, &ray([0.8, 0.5, 0.5], [0.0, 0.0, -1.0]), &Options::default(), &mut w).unwrap_err();
+        // a far miss that meets the table: a pick there, E0401 if nothing is there when it runs
+        let p = resolve_pick(&s, &t, &ray([0.8, 0.5, 0.5], [0.0, 0.0, -1.0]), &Options::default(), &mut w).unwrap();
+        assert_eq!((p.object, p.position), (None, [0.8, 0.5]));
+        let e = p.unseen.unwrap();
         assert_eq!(e.code, "E0401");
         assert!(e.message.contains("cube_small"), "{}", e.message);
+        // one that never meets the table: E0401 at once
+        let e = resolve_pick(&s, &t, &ray([0.8, 0.5, 0.5], [0.0, 0.0, 1.0]), &Options::default(), &mut w).unwrap_err();
+        assert_eq!(e.code, "E0401");
     }
 
     #[test]
     fn a_target_ray_meets_the_table_or_an_object() {
         let s = scene();
         let (o, mut w) = (Options::default(), vec![]);
-        let p = resolve_place(&s, &ray([0.6, 0.0, 0.5], [0.0, 0.2, -0.5]), None, &o, &mut w).unwrap();
+        let p = resolve_place(&s, &World::new(&s), &ray([0.6, 0.0, 0.5], [0.0, 0.2, -0.5]), None, &o, &mut w).unwrap();
         assert!((p.position[0] - 0.6).abs() < 1e-12 && (p.position[1] - 0.2).abs() < 1e-12);
         assert_eq!(p.on, None);
-        let p = resolve_place(&s, &ray([0.3, -0.35, 0.5], [0.0, 0.0, -1.0]), None, &o, &mut w).unwrap();
+        let p = resolve_place(&s, &World::new(&s), &ray([0.3, -0.35, 0.5], [0.0, 0.0, -1.0]), None, &o, &mut w).unwrap();
         assert_eq!(p.on, Some(1));
-        let e = resolve_place(&s, &ray([0.6, 0.0, 0.5], [0.0, 0.0, 1.0]), None, &o, &mut w).unwrap_err();
+        let e = resolve_place(&s, &World::new(&s), &ray([0.6, 0.0, 0.5], [0.0, 0.0, 1.0]), None, &o, &mut w).unwrap_err();
         assert_eq!(e.code, "E0405");
         assert!(w.is_empty(), "{w:?}");
     }
@@ -289,19 +315,19 @@ mod tests {
         let s = scene();
         let (o, mut w) = (Options::default(), vec![]);
         // Straight down 1 cm beside the cube (x 0.38..0.42): on the cube, with a warning.
-        let p = resolve_place(&s, &ray([0.43, 0.1, 0.5], [0.0, 0.0, -1.0]), None, &o, &mut w).unwrap();
+        let p = resolve_place(&s, &World::new(&s), &ray([0.43, 0.1, 0.5], [0.0, 0.0, -1.0]), None, &o, &mut w).unwrap();
         assert_eq!((p.on, p.via), (Some(0), Via::NearMiss));
         assert_eq!(w.len(), 1);
         assert_eq!(w[0].code, "W0405");
         assert!(w[0].message.contains("cube_small"), "{}", w[0].message);
         // 5 cm beside it: the table.
-        let p = resolve_place(&s, &ray([0.47, 0.1, 0.5], [0.0, 0.0, -1.0]), None, &o, &mut w).unwrap();
+        let p = resolve_place(&s, &World::new(&s), &ray([0.47, 0.1, 0.5], [0.0, 0.0, -1.0]), None, &o, &mut w).unwrap();
         assert_eq!(p.on, None);
         // Passing the cube only beyond the table (the ray would have to go through the table): the table.
-        let p = resolve_place(&s, &ray([0.6, 0.1, 0.5], [-0.1, 0.0, -1.0]), None, &o, &mut w).unwrap();
+        let p = resolve_place(&s, &World::new(&s), &ray([0.6, 0.1, 0.5], [-0.1, 0.0, -1.0]), None, &o, &mut w).unwrap();
         assert_eq!(p.on, None);
         // The picked object itself is ignored.
-        let p = resolve_place(&s, &ray([0.43, 0.1, 0.5], [0.0, 0.0, -1.0]), Some(0), &o, &mut w).unwrap();
+        let p = resolve_place(&s, &World::new(&s), &ray([0.43, 0.1, 0.5], [0.0, 0.0, -1.0]), Some(0), &o, &mut w).unwrap();
         assert_eq!(p.on, None);
         assert_eq!(w.len(), 1);
     }

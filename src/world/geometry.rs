@@ -17,6 +17,9 @@ use parry3d::shape::{Cuboid, Segment};
 
 /// Two boxes closer than this (metres) touch (one rests on the other).
 pub const TOUCH: f64 = 2e-3;
+/// Bounding-rectangle pre-tests are widened by this (metres): they only skip
+/// what parry would not hit anyway.
+const BOUNDS_SLACK: f64 = 1e-3;
 /// Footprints are shrunk by this (metres) in drop tests, so that boxes standing
 /// side by side do not count as being under one another.
 const FOOTPRINT_SLACK: f32 = 1e-3;
@@ -167,12 +170,23 @@ pub fn point_distance(o: &Object, p: [f64; 3]) -> f64 {
 /// the first box hit by a vertical ray coming down from above everything.
 pub fn topmost_at(objects: &[Object], x: f64, y: f64, skip: Option<usize>) -> Option<usize> {
     let high = objects.iter().map(top).fold(0.0_f64, f64::max) + 1.0;
+    topmost_among(objects, 0..objects.len(), x, y, high, skip)
+}
+
+/// [`topmost_at`] over the candidates only (ascending indices; ties go to the
+/// first), the vertical ray starting at `high` (above every candidate's top).
+pub fn topmost_among(objects: &[Object], candidates: impl IntoIterator<Item = usize>, x: f64, y: f64, high: f64, skip: Option<usize>) -> Option<usize> {
     let mut best: Option<(usize, f64)> = None;
-    for (i, o) in objects.iter().enumerate() {
+    for i in candidates {
         if Some(i) == skip {
             continue;
         }
-        if let Some(t) = ray_hit(o, [x, y, high], [0.0, 0.0, -1.0]) {
+        // a cheap test first: (x, y) must lie in the footprint's bounding rectangle
+        let b = footprint_bounds(&objects[i]);
+        if x < b[0] - BOUNDS_SLACK || x > b[2] + BOUNDS_SLACK || y < b[1] - BOUNDS_SLACK || y > b[3] + BOUNDS_SLACK {
+            continue;
+        }
+        if let Some(t) = ray_hit(&objects[i], [x, y, high], [0.0, 0.0, -1.0]) {
             if best.is_none_or(|(_, b)| t < b) {
                 best = Some((i, t));
             }
@@ -181,16 +195,42 @@ pub fn topmost_at(objects: &[Object], x: f64, y: f64, skip: Option<usize>) -> Op
     best.map(|(i, _)| i)
 }
 
+/// The object's footprint on the table as an axis-aligned rectangle
+/// `[min x, min y, max x, max y]` (of its rotated box).
+pub fn footprint_bounds(o: &Object) -> [f64; 4] {
+    let r = rot_matrix(o);
+    let hx: f64 = (0..3).map(|i| r[0][i].abs() * o.size[i] / 2.0).sum();
+    let hy: f64 = (0..3).map(|i| r[1][i].abs() * o.size[i] / 2.0).sum();
+    [o.center[0] - hx, o.center[1] - hy, o.center[0] + hx, o.center[1] + hy]
+}
+
 /// The z of the centre at which `moving` comes to rest when lowered with its
 /// orientation kept so that its centre is above (x, y): on the table at
 /// `table_z`, or on top of the highest object under its footprint. `skip` is
 /// the moving object's own index in `objects`. Also returns the index of the
 /// object it lands on (None: the table).
 pub fn landing(objects: &[Object], moving: &Object, x: f64, y: f64, table_z: f64, skip: Option<usize>) -> (f64, Option<usize>) {
+    let high_top = objects.iter().map(top).fold(table_z, f64::max);
+    landing_among(objects, 0..objects.len(), moving, x, y, table_z, high_top, skip)
+}
+
+/// [`landing`] over the candidates only (ascending indices), `high_top` at
+/// least the highest top of them and of the table.
+#[allow(clippy::too_many_arguments)]
+pub fn landing_among(
+    objects: &[Object],
+    candidates: impl IntoIterator<Item = usize>,
+    moving: &Object,
+    x: f64,
+    y: f64,
+    table_z: f64,
+    high_top: f64,
+    skip: Option<usize>,
+) -> (f64, Option<usize>) {
     let hz = half_height(moving);
     let mut rest = table_z + hz;
     let mut on = None;
-    let high = objects.iter().map(top).fold(table_z, f64::max) + hz + 1.0;
+    let high = high_top + hz + 1.0;
     let start = pose_at(moving, [x, y, high]);
     let h = moving.size;
     let shrunk = Cuboid::new(Vector::new(
@@ -199,8 +239,17 @@ pub fn landing(objects: &[Object], moving: &Object, x: f64, y: f64, table_z: f64
         h[2] as f32 / 2.0,
     ));
     let down = Vector::new(0.0, 0.0, -1.0);
-    for (i, o) in objects.iter().enumerate() {
+    let mb = footprint_bounds(moving);
+    let (dx, dy) = (x - moving.center[0], y - moving.center[1]);
+    let mb = [mb[0] + dx - BOUNDS_SLACK, mb[1] + dy - BOUNDS_SLACK, mb[2] + dx + BOUNDS_SLACK, mb[3] + dy + BOUNDS_SLACK];
+    for i in candidates {
         if Some(i) == skip {
+            continue;
+        }
+        let o = &objects[i];
+        // a cheap test first: the footprints' bounding rectangles must overlap
+        let b = footprint_bounds(o);
+        if b[2] < mb[0] || b[0] > mb[2] || b[3] < mb[1] || b[1] > mb[3] {
             continue;
         }
         let hit = query::cast_shapes(&start, down, &shrunk, &pose(o), Vector::ZERO, &cuboid(o), ShapeCastOptions::default());
@@ -220,19 +269,23 @@ pub fn landing(objects: &[Object], moving: &Object, x: f64, y: f64, table_z: f64
 /// Indices of the objects that rest on object `i`: above it (their bottom at
 /// least its top, within 0.1 mm) and touching it (within [`TOUCH`]).
 pub fn resting_on(objects: &[Object], i: usize) -> Vec<usize> {
+    resting_on_among(objects, 0..objects.len(), i)
+}
+
+/// [`resting_on`] over the candidates only (ascending indices).
+pub fn resting_on_among(objects: &[Object], candidates: impl IntoIterator<Item = usize>, i: usize) -> Vec<usize> {
     let Some(a) = objects.get(i) else { return vec![] };
     let a_top = top(a);
     let (pa, ca) = (pose(a), cuboid(a));
-    objects
-        .iter()
-        .enumerate()
-        .filter(|(j, b)| {
-            *j != i
+    candidates
+        .into_iter()
+        .filter(|&j| {
+            let b = &objects[j];
+            j != i
                 && b.center[2] > a.center[2]
                 && bottom(b) >= a_top - 1e-4
                 && query::distance(&pa, &ca, &pose(b), &cuboid(b)).map(|d| f64::from(d.distance) <= TOUCH).unwrap_or(false)
         })
-        .map(|(j, _)| j)
         .collect()
 }
 

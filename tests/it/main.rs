@@ -11,5 +11,6 @@ mod semantics_emit;
 mod semantics_errors;
 mod semantics_props;
 mod semantics_simulate;
+mod semantics_state;
 mod semantics_tasks;
 mod session_input;

@@ -29,6 +29,11 @@ fn programs() -> Vec<(String, String)> {
             .into(),
     ));
     v.push(("empty".into(), "# nothing\n".into()));
+    // issue 12: programs that point where an object will be, and a pile
+    v.push(("natural_move_then_take".into(), "point @red point (0.30, 0.45)\npoint (0.30, 0.45) point @tray\n".into()));
+    v.push(("natural_round_trip".into(), "loop\n  point @red point (0.30, 0.45)\n  point (0.30, 0.45) point (0.20, 0.30)\nend three yes\n".into()));
+    v.push(("natural_pick_after_branch".into(), "branch yes\n  point @blue point (0.30, 0.45)\nend\npoint (0.30, 0.45) point @tray\n".into()));
+    v.push(("pile".into(), "point @plate_1 point (0.60, 0.20)\npoint @plate_1 point (0.60, 0.20)\n".into()));
     v
 }
 
@@ -202,6 +207,11 @@ fn every_tree_loads_and_runs_in_behaviortree_cpp() {
         ("unstack", 3, "SUCCESS", 3),
         ("unstack", 1000, "FAILURE", 100),
         ("empty", 0, "SUCCESS", 0),
+        ("natural_move_then_take", 0, "SUCCESS", 2),
+        ("natural_round_trip", 0, "SUCCESS", 6),
+        ("natural_pick_after_branch", 1000, "SUCCESS", 2),
+        ("natural_pick_after_branch", 0, "SUCCESS", 1),
+        ("pile", 0, "SUCCESS", 2),
     ];
     for &(name, successes, status, n) in cases {
         let Some((got_status, acts)) = btcpp_actions(name, &src(name), successes) else { return };

@@ -47,10 +47,12 @@ fn warning(name: &str, scene: &Scene, src: &str, code: &str, text: &str) {
     golden(name, src, &ws);
 }
 
-/// Compiles fine, fails at run time with `code` whose span covers `text`.
+/// Fails at run time with `code` whose span covers `text` (the IR is taken
+/// even when the checker rejects the program for it: it must fail).
 fn runtime(name: &str, scene: &Scene, src: &str, opts: &SimOptions, code: &str, text: &str) {
     let program = gesturec::parse_script(src).unwrap();
-    let (ir, _) = gesturec::compile(&program, scene).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let (ir, ds) = gesturec::semantics::check(&program, scene, &Default::default());
+    let ir = ir.unwrap_or_else(|| panic!("{name}: {ds}"));
     let ds = simulate::run(&ir, scene, opts).expect_err(name);
     assert_eq!(ds.0[0].code, code, "{name}: {ds}");
     assert_eq!(covered(src, ds.0[0].span()), text, "{name}");
@@ -156,7 +158,7 @@ fn warnings() {
     warning(
         "w0402_while_width_of_element",
         &s,
-        "loop palm (0.25, 0.32)\n  loop pinch 0.04\n    point @cube_small point (0.6, 0.2)\n  end\nend",
+        "loop palm (0.25, 0.32)\n  loop pinch 0.04\n    point @cube_small point (0.40, 0.10)\n  end\nend",
         "W0402",
         "loop",
     );
@@ -188,4 +190,12 @@ fn runtime_errors() {
     runtime("e0504_stack_out_of_reach", &low, "point @a point (0.49, 0.0)\npoint @b point (0.49, 0.0)", &d, "E0504", "point (0.49, 0.0)");
     // the group's first element is red: "put the element on red" puts red on itself
     runtime("e0508_place_on_itself", &s, "loop palm (0.25, 0.32)\n  point @blue point @red\nend", &d, "E0508", "point @red");
+    // The checker walks the same programs over the world as they leave it: each
+    // of these must fail, so it rejects them with its own codes.
+    error("e0404_taken_by_an_earlier_step", &s, "point @red point (0.6, 0.3)\npoint @red point (0.6, 0.2)", "E0404", "point @red");
+    error("e0415_covered_at_its_step", &s, "loop palm (0.25, 0.32)\n  point @red point @green\nend", "E0415", "point @red");
+    error("e0406_stack_grows_out_of_reach", &low, "point @a point (0.49, 0.0)\npoint @b point (0.49, 0.0)", "E0406", "point (0.49, 0.0)");
+    error("e0414_element_placed_on_itself", &s, "loop palm (0.25, 0.32)\n  point @blue point @red\nend", "E0414", "point @red");
+    // the while loops reach the guard: not a pick or place failure, they compile
+    assert!(gesturec::compile(&gesturec::parse_script("loop yes\n  point (0.20, 0.30) point (0.20, 0.30)\nend").unwrap(), &s).is_ok());
 }

@@ -110,8 +110,13 @@ fn repeat_counts_ten_and_five() {
     }
     // palm as the digit 5, and ten + three = 13 (more than the pile: the 13th pick finds nothing)
     assert_eq!(sim(&s, "loop point (0.30, -0.20) point (0.50, 0.0) end palm yes").trace.len(), 5);
-    let (ir, _) = gesturec::compile(&gesturec::parse_script("loop point (0.30, -0.20) point (0.50, 0.0) end ten three yes").unwrap(), &s).unwrap();
-    let err = simulate::run(&ir, &s, &SimOptions::default()).unwrap_err();
+    // The checker walks the 13 iterations too: the 13th pick finds nothing on
+    // every path, so it rejects the program (E0404); the simulator agrees.
+    let program = gesturec::parse_script("loop point (0.30, -0.20) point (0.50, 0.0) end ten three yes").unwrap();
+    let rejected = gesturec::compile(&program, &s).unwrap_err();
+    assert_eq!(rejected.0[0].code, "E0404", "{rejected}");
+    let (ir, _) = gesturec::semantics::check(&program, &s, &Default::default());
+    let err = simulate::run(&ir.unwrap(), &s, &SimOptions::default()).unwrap_err();
     assert_eq!(err.0[0].code, "E0501");
     assert!(err.0[0].message.starts_with("step 13:"), "{}", err.0[0].message);
 }
