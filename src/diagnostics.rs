@@ -126,6 +126,45 @@ impl fmt::Display for Diagnostics {
 
 impl std::error::Error for Diagnostics {}
 
+/// Diagnostics kept up to a cap per code (the rest only counted), so bad input
+/// with a million mistakes costs memory and output for a few.
+#[derive(Clone, Debug, Default)]
+pub struct CappedSink {
+    kept: Diagnostics,
+    counts: std::collections::BTreeMap<&'static str, usize>,
+}
+
+/// Diagnostics kept per code by [`CappedSink`], as in the session reader.
+pub const MAX_PER_CODE: usize = 10;
+
+impl CappedSink {
+    pub fn push(&mut self, d: Diagnostic) {
+        let n = self.counts.entry(d.code).or_insert(0);
+        *n += 1;
+        if *n <= MAX_PER_CODE {
+            self.kept.push(d);
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.kept.is_empty()
+    }
+
+    /// The kept diagnostics plus, per code over the cap, a note (W0900) of how many were not kept.
+    pub fn finish(mut self) -> Diagnostics {
+        for (code, n) in &self.counts {
+            if *n > MAX_PER_CODE {
+                let more = n - MAX_PER_CODE;
+                self.kept.push(
+                    Diagnostic::unlocated("W0900", Severity::Warning, format!("{more} more {code} diagnostics not shown ({n} in all)"))
+                        .with_help("fix the ones shown above first"),
+                );
+            }
+        }
+        self.kept
+    }
+}
+
 /// The error of every stage that reads outside input: the input was rejected
 /// (exit 1), or it could not be read or written (exit 2). Both are coded
 /// diagnostics; codes live only in [`Diagnostic`], never in message strings.
@@ -217,12 +256,59 @@ pub fn render(d: &Diagnostic, source: Source<'_>) -> String {
     }
 }
 
-/// Renders every diagnostic, separated by blank lines.
+/// Renders every diagnostic, separated by blank lines. A script line is shown
+/// (as an excerpt) once: later diagnostics on the same line get the short form.
 pub fn render_all(ds: &Diagnostics, source: Source<'_>) -> String {
-    ds.iter().map(|d| render(d, source)).collect::<Vec<_>>().join("\n")
+    let mut shown = std::collections::HashSet::new();
+    ds.iter()
+        .map(|d| match (source, d.span()) {
+            (Source::Script { name, text }, Some(Span::Script { start, .. })) => {
+                let line = text.as_bytes()[..start.min(text.len())].iter().filter(|b| **b == b'\n').count();
+                if shown.insert(line) {
+                    render(d, source)
+                } else {
+                    render_short(d, name, text)
+                }
+            }
+            _ => render(d, source),
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// Lines longer than this are not quoted in an excerpt (the position is given):
+/// the excerpt renderer cannot go past column 65,535, and a minified file's
+/// one line would be printed once per diagnostic.
+pub const MAX_EXCERPT_LINE: usize = 400;
+
+/// `name:line:col: error[CODE]: message` and the plain labels, without an excerpt.
+fn render_short(d: &Diagnostic, name: &str, text: &str) -> String {
+    let mut out = String::new();
+    if let Some(Span::Script { start, .. }) = d.span() {
+        let (l, c) = line_col(text, start);
+        out = format!("{name}:{l}:{c}: {}[{}]: {}\n", sev_word(d.severity), d.code, d.message);
+    }
+    let plain = render_plain(d, name, Some(text));
+    // The plain form's first line repeats the message; keep its labels and help.
+    out.push_str(plain.split_once('\n').map_or("", |(_, rest)| rest));
+    out
 }
 
 fn render_miette(d: &Diagnostic, name: &str, text: &str) -> String {
+    // Long lines (and spans past column 65,535, where miette panics) get the short form.
+    let long = d.labels.iter().any(|l| match l.span {
+        Span::Script { start, end } => {
+            let s = floor_char_boundary(text, start.min(text.len()));
+            let e = floor_char_boundary(text, end.clamp(s, text.len()));
+            let line_start = text[..s].rfind('\n').map_or(0, |i| i + 1);
+            let line_end = text[e..].find('\n').map_or(text.len(), |i| e + i);
+            line_end - line_start > MAX_EXCERPT_LINE
+        }
+        Span::Session { .. } => false,
+    });
+    if long {
+        return render_short(d, name, text);
+    }
     use miette::{GraphicalReportHandler, GraphicalTheme, LabeledSpan, MietteDiagnostic, NamedSource};
     let len = text.len();
     let labels: Vec<LabeledSpan> = d

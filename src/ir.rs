@@ -235,14 +235,19 @@ impl Program {
         serde_json::to_value(self).map(|v| crate::world::scene::pretty_json(&v)).unwrap_or_default() + "\n"
     }
 
-    /// Reads IR JSON, checking the format and version.
+    /// Reads IR JSON, checking the format and version, repeat counts (at
+    /// least 1) and the nesting (at most the parser's `MAX_DEPTH`). Duplicate
+    /// keys are rejected as in every JSON reader; the compiler's deepest output
+    /// reads back (no serde_json recursion limit).
     pub fn from_json(text: &str) -> Result<Program, Diagnostics> {
-        let p: Program = serde_json::from_str(text).map_err(|e| {
+        let p: Program = crate::io::json_typed(text).map_err(|e| {
+            let at = crate::world::scene::offset_of(text, e.line(), e.column());
             Diagnostics::one(
-                Diagnostic::unlocated(
+                Diagnostic::error(
                     "E0506",
-                    Severity::Error,
                     format!("not valid gesturec-ir JSON at line {}, column {}: {e}", e.line(), e.column()),
+                    Span::Script { start: at, end: (at + 1).min(text.len()) },
+                    "here",
                 )
                 .with_help("see docs/ir.md and docs/ir.schema.json"),
             )
@@ -257,6 +262,29 @@ impl Program {
                 .with_help("recompile the program with this gesturec"),
             ));
         }
+        fn check(nodes: &[Node], depth: usize) -> Result<(), Diagnostic> {
+            let max = 2 * crate::language::parser::MAX_DEPTH;
+            for n in nodes {
+                let body = match n {
+                    Node::Move { .. } => continue,
+                    Node::Repeat { count: 0, span, .. } => {
+                        return Err(Diagnostic::error("E0506", "a repeat has count 0; docs/ir.md says at least 1", span.span, "this repeat")
+                            .with_help("recompile the program with gesturec, or write a count of at least 1"));
+                    }
+                    Node::Repeat { body, .. } | Node::While { body, .. } | Node::ForEach { body, .. } => vec![body.as_slice()],
+                    Node::If { arms, .. } => arms.iter().map(|a| a.body.as_slice()).collect(),
+                };
+                if depth + 1 > max {
+                    return Err(Diagnostic::error("E0506", format!("the program nests blocks deeper than {max}"), n.span().span, "too deep")
+                        .with_help("scripts may nest at most this deep; recompile the program with gesturec"));
+                }
+                for b in body {
+                    check(b, depth + 1)?;
+                }
+            }
+            Ok(())
+        }
+        check(&p.program, 0).map_err(Diagnostics::one)?;
         Ok(p)
     }
 

@@ -21,6 +21,7 @@
 pub mod diagnostics;
 pub mod emit;
 pub mod hands;
+pub mod io;
 pub mod ir;
 pub mod language;
 #[cfg(feature = "clap")]

@@ -37,6 +37,12 @@ impl Failure {
         Failure::Io(Diagnostic::unlocated("E0900", Severity::Error, msg))
     }
 
+    /// A library error that is not about a rendered source (I/O, caps, UTF-8):
+    /// a rejection is printed as it is (exit 1), an I/O error kept (exit 2).
+    pub fn from_plain(e: crate::Error, name: &str) -> Failure {
+        Failure::from_error(e, Source::Session { name })
+    }
+
     /// Maps a stage's error: rejected input is printed here against `source`.
     pub fn from_error(e: crate::Error, source: Source<'_>) -> Failure {
         match e {
@@ -82,6 +88,37 @@ pub struct ModelArgs {
     /// Hand rows per classifier call.
     #[arg(long, default_value_t = 256)]
     pub batch: usize,
+    #[command(flatten)]
+    pub limits: LimitArgs,
+}
+
+/// The caps on reading input (docs/errors.md, "Resource limits").
+#[derive(Args, Debug, Clone)]
+pub struct LimitArgs {
+    /// The largest whole-file input (script, scene, IR, calibration), bytes.
+    #[arg(long, value_name = "BYTES", default_value_t = crate::io::DEFAULT_MAX_INPUT_BYTES)]
+    pub max_input_bytes: u64,
+    /// The longest line of a landmark session, bytes (longer lines are skipped, E0208).
+    #[arg(long, value_name = "BYTES", default_value_t = crate::hands::session::MAX_LINE)]
+    pub max_line_bytes: usize,
+    /// The most bytes of skipped session lines before reading stops (E0213).
+    #[arg(long, value_name = "BYTES", default_value_t = crate::hands::session::MAX_SKIPPED_BYTES)]
+    pub max_skipped_bytes: u64,
+}
+
+impl LimitArgs {
+    /// The cap on whole-file inputs.
+    pub fn io(&self) -> crate::io::Limits {
+        crate::io::Limits { max_input_bytes: self.max_input_bytes }
+    }
+
+    /// The session reader's caps.
+    pub fn session(&self) -> crate::hands::session::SessionLimits {
+        crate::hands::session::SessionLimits {
+            max_line_bytes: self.max_line_bytes.max(1),
+            max_skipped_bytes: self.max_skipped_bytes,
+        }
+    }
 }
 
 impl ModelArgs {
@@ -89,18 +126,20 @@ impl ModelArgs {
     pub fn session_options(&self) -> Result<SessionOptions, Failure> {
         let calibration = match &self.calibration {
             Some(p) => {
-                let text = std::fs::read_to_string(p).map_err(|e| Failure::io(p, e))?;
+                let name = crate::io::display_name(p);
+                let text = crate::io::read_text(p, &self.limits.io()).map_err(|e| Failure::from_plain(e, &name))?;
                 match crate::hands::session::Calibration::from_json(&text) {
                     Ok(c) => Some(c),
-                    Err(d) => {
-                        report(&Diagnostics::one(d), &p.display().to_string());
+                    Err(mut d) => {
+                        d.message = format!("{name}: {}", d.message);
+                        report(&Diagnostics::one(d), &name);
                         return Err(Failure::Rejected);
                     }
                 }
             }
             None => None,
         };
-        Ok(SessionOptions { image_size: self.image_size, calibration })
+        Ok(SessionOptions { image_size: self.image_size, calibration, limits: self.limits.session() })
     }
 }
 
@@ -184,14 +223,15 @@ pub fn report(ds: &Diagnostics, name: &str) {
     }
 }
 
-/// Writes `text` to `-o PATH` or stdout.
+/// Writes `text` to `-o PATH` (through a temporary file renamed at the end, so a
+/// failed run leaves no half-written output) or stdout (no `-o`, or `-o -`).
 pub fn write_output(output: Option<&std::path::Path>, text: &str) -> Result<(), Failure> {
-    use std::io::Write;
-    match output {
-        Some(p) => std::fs::write(p, text).map_err(|e| Failure::io(p, e)),
-        None => {
-            let mut out = std::io::stdout().lock();
-            out.write_all(text.as_bytes()).map_err(|e| Failure::usage(format!("cannot write to stdout: {e}")))
-        }
-    }
+    let p = output.unwrap_or(Path::new("-"));
+    crate::io::write_atomic(p, text.as_bytes()).map_err(|e| Failure::from_plain(e, "gesturec"))
+}
+
+/// Refuses (E0903, exit 2) an `-o` that is the same file as one of the inputs;
+/// call before reading anything.
+pub fn refuse_same_file(output: Option<&Path>, inputs: &[&Path]) -> Result<(), Failure> {
+    crate::io::refuse_same_file(output, inputs).map_err(|e| Failure::from_plain(e, "gesturec"))
 }

@@ -136,16 +136,24 @@ impl Machine<'_> {
         })
     }
 
-    fn node(&mut self, n: &Node) -> Result<(), Diagnostic> {
+    /// Counts one executed node or loop iteration (an empty body's too) against
+    /// the run's guard, so no IR runs unbounded.
+    fn tick(&mut self, n: &Node) -> Result<(), Diagnostic> {
         self.nodes += 1;
         if self.nodes > self.opts.max_nodes {
             return Err(Diagnostic::error("E0507", format!("the run exceeds {} executed steps", self.opts.max_nodes), n.span().span, "stopped here")
                 .with_help("the program is too long to simulate; check its repeat counts"));
         }
+        Ok(())
+    }
+
+    fn node(&mut self, n: &Node) -> Result<(), Diagnostic> {
+        self.tick(n)?;
         match n {
             Node::Move { pick, place, span } => self.mv(pick, place, span),
             Node::Repeat { count, body, .. } => {
                 for _ in 0..*count {
+                    self.tick(n)?;
                     self.block(body)?;
                 }
                 Ok(())
@@ -163,6 +171,7 @@ impl Machine<'_> {
                         .with_help("its condition never became false; check that the body moves the subject (the guard is --max-iterations)"));
                     }
                     iterations += 1;
+                    self.tick(n)?;
                     self.block(body)?;
                 }
                 Ok(())
@@ -174,6 +183,7 @@ impl Machine<'_> {
                             .with_label(span.span, "in this for-each")
                             .with_help("simulate on the scene the program was compiled against"));
                     };
+                    self.tick(n)?;
                     let c = self.scene.objects[i].center;
                     let previous = self.vars.insert(var.clone(), (i, [c[0], c[1]]));
                     let r = self.block(body);

@@ -6,7 +6,7 @@
 //! Must never: apply UNDO or check structure (that is `parser`), or panic on
 //! any input.
 
-use crate::diagnostics::{Diagnostic, Diagnostics};
+use crate::diagnostics::{CappedSink, Diagnostic, Diagnostics};
 use crate::language::token::{Deixis, Payload, Span, Terminal, Token};
 use logos::Logos;
 
@@ -74,7 +74,8 @@ pub fn lex(src: &str) -> Result<Vec<Token>, Diagnostics> {
         .map(|(kind, r)| Raw { kind, text: &src[r.clone()], start: r.start, end: r.end })
         .collect();
     let mut out = Vec::with_capacity(raws.len());
-    let mut errs = Diagnostics::default();
+    // At most MAX_PER_CODE diagnostics per code are kept (the rest counted).
+    let mut errs = CappedSink::default();
     let mut i = 0;
     while i < raws.len() {
         let r = &raws[i];
@@ -134,7 +135,7 @@ pub fn lex(src: &str) -> Result<Vec<Token>, Diagnostics> {
     if errs.is_empty() {
         Ok(out)
     } else {
-        Err(errs)
+        Err(errs.finish())
     }
 }
 

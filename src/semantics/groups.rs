@@ -110,7 +110,24 @@ pub fn silhouette(points: &[[f64; 2]], groups: &[Vec<usize>]) -> f64 {
 }
 
 fn kmeans(points: &[[f64; 2]], k: usize) -> Option<Clustering> {
-    let flat: Vec<f64> = points.iter().flat_map(|p| [p[0], p[1]]).collect();
+    // k-means++ draws from ranges of squared distances: far-away (finite) points
+    // would overflow them, so such inputs are centred and scaled first (the
+    // labels do not change; scenes of ordinary size are clustered as they are).
+    if points.iter().flatten().any(|x| !x.is_finite()) {
+        return None;
+    }
+    let scale = points.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+    let (shift, scale) = if scale > 1e6 {
+        // The box's middle and half-side, computed without overflowing.
+        let lo = |c: usize| points.iter().fold(f64::INFINITY, |a, p| a.min(p[c]));
+        let hi = |c: usize| points.iter().fold(f64::NEG_INFINITY, |a, p| a.max(p[c]));
+        let m = [lo(0) / 2.0 + hi(0) / 2.0, lo(1) / 2.0 + hi(1) / 2.0];
+        let s = (hi(0) / 2.0 - lo(0) / 2.0).max(hi(1) / 2.0 - lo(1) / 2.0);
+        (m, if s > 0.0 { s } else { 1.0 })
+    } else {
+        ([0.0, 0.0], 1.0)
+    };
+    let flat: Vec<f64> = points.iter().flat_map(|p| [(p[0] - shift[0]) / scale, (p[1] - shift[1]) / scale]).collect();
     let data = Array2::from_shape_vec((points.len(), 2), flat).ok()?;
     let rng = Xoshiro256Plus::seed_from_u64(SEED);
     let model = KMeans::params_with_rng(k, rng)

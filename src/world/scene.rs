@@ -14,6 +14,22 @@ use std::collections::HashSet;
 
 pub const FORMAT: &str = "gesturec-scene";
 pub const VERSION: u32 = 1;
+/// Largest accepted length or coordinate, metres (a table top is a few metres):
+/// larger finite numbers overflow the geometry and the clustering.
+pub const MAX_METRES: f64 = 1e3;
+/// Longest accepted object id, characters.
+pub const MAX_ID_LEN: usize = 128;
+
+/// Whether `id` is a valid object id: what a script can write after `@`
+/// (`[A-Za-z0-9_][A-Za-z0-9_.-]*`, at most [`MAX_ID_LEN`] characters), so ids
+/// survive every emitter (BehaviorTree.CPP's `;`-separated queues included).
+pub fn valid_id(id: &str) -> bool {
+    let b = id.as_bytes();
+    !b.is_empty()
+        && b.len() <= MAX_ID_LEN
+        && (b[0].is_ascii_alphanumeric() || b[0] == b'_')
+        && b.iter().all(|c| c.is_ascii_alphanumeric() || matches!(c, b'_' | b'.' | b'-'))
+}
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Scene {
@@ -104,7 +120,8 @@ impl Scene {
     /// assert!(gesturec::world::scene::Scene::from_json(r#"{"format":"gesturec-scene","version":2,"robot":{"base":[0,0,0],"reach":1}}"#).is_err());
     /// ```
     pub fn from_json(text: &str) -> Result<Scene, Diagnostics> {
-        let scene: Scene = serde_json::from_str(text).map_err(|e| {
+        // One rule for every JSON reader: duplicate keys rejected, with line and column.
+        let scene: Scene = crate::io::json_typed(text).map_err(|e| {
             let at = offset_of(text, e.line(), e.column());
             Diagnostics::one(
                 Diagnostic::error(
@@ -158,11 +175,27 @@ impl Scene {
         if self.robot.reach.is_nan() || self.robot.reach <= 0.0 {
             ds.push((At::Top("robot"), bad(format!("robot.reach is {}, it must be positive", self.robot.reach), "give the robot's reach in metres, e.g. 0.85")));
         }
+        let huge = |xs: &[f64]| xs.iter().any(|v| v.abs() > MAX_METRES);
+        if huge(&[self.table.z]) {
+            ds.push((At::Top("table"), bad(format!("table.z is {:e} m, beyond {MAX_METRES} m", self.table.z), "give lengths in metres")));
+        }
+        if huge(&self.robot.base) || huge(&[self.robot.reach]) {
+            ds.push((At::Top("robot"), bad(format!("the robot's base or reach is beyond {MAX_METRES} m"), "give lengths in metres")));
+        }
         let mut seen = HashSet::new();
         for (i, o) in self.objects.iter().enumerate() {
             let at = format!("objects[{i}] (id \"{}\")", o.id);
             if o.id.is_empty() {
                 ds.push((At::Object(i, Some("id")), bad(format!("objects[{i}] has an empty id"), "give every object a unique id")));
+            } else if !valid_id(&o.id) {
+                let shown: String = o.id.chars().take(40).collect();
+                ds.push((
+                    At::Object(i, Some("id")),
+                    bad(
+                        format!("objects[{i}]: the id \"{}\" has a character a script cannot write after `@`", shown.escape_debug()),
+                        "ids are letters, digits, `_`, `.` and `-` (not first), at most 128 characters (docs/scene.md)",
+                    ),
+                ));
             } else if !seen.insert(o.id.as_str()) {
                 ds.push((At::Object(i, Some("id")), bad(format!("{at}: the id is used twice"), "give every object a unique id")));
             }
@@ -174,6 +207,15 @@ impl Scene {
             }
             if !finite(&nums) {
                 ds.push((At::Object(i, None), bad(format!("{at}: a number is NaN or infinite"), "use plain numbers in metres and radians")));
+                continue;
+            }
+            if huge(&o.center) || huge(&o.size) || nums.iter().any(|v| v.abs() > 1e6) {
+                let field = if huge(&o.center) { "center" } else if huge(&o.size) { "size" } else { "yaw" };
+                let field = if field == "yaw" && o.rotation.is_some() && o.yaw.abs() <= 1e6 { "rotation" } else { field };
+                ds.push((
+                    At::Object(i, Some(field)),
+                    bad(format!("{at}: `{field}` has a number beyond {MAX_METRES} m (or 1e6 for angles)"), "give lengths in metres"),
+                ));
                 continue;
             }
             if o.size.iter().any(|s| *s <= 0.0) {
@@ -253,7 +295,7 @@ pub fn pretty_json(v: &serde_json::Value) -> String {
 }
 
 /// Byte offset of a 1-based line and column.
-fn offset_of(text: &str, line: usize, column: usize) -> usize {
+pub(crate) fn offset_of(text: &str, line: usize, column: usize) -> usize {
     let mut off = 0;
     for (i, l) in text.split_inclusive('\n').enumerate() {
         if i + 1 == line {

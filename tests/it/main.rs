@@ -13,3 +13,4 @@ mod semantics_props;
 mod semantics_simulate;
 mod semantics_tasks;
 mod session_input;
+mod bad_inputs;

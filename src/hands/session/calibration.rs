@@ -35,7 +35,7 @@ impl Calibration {
                 "a calibration file is {\"camera_to_workspace\":[[..4]..4],\"fx\":…,\"fy\":…,\"cx\":…,\"cy\":…,\"image_width\":…,\"image_height\":…} (pixels)",
             )
         };
-        let v: Value = serde_json::from_str(text).map_err(|e| bad(format!("not JSON ({e})")))?;
+        let v: Value = crate::io::json_value(text.as_bytes()).map_err(|e| bad(format!("not JSON ({e})")))?;
         let m = parse_matrix(v.get("camera_to_workspace").unwrap_or(&Value::Null)).map_err(bad)?;
         let num = |k: &str| -> Result<f64, Diagnostic> {
             match v.get(k).and_then(Value::as_f64) {
@@ -43,7 +43,7 @@ impl Calibration {
                 _ => Err(bad(format!("`{k}` is missing or not a positive number"))),
             }
         };
-        Ok(Calibration {
+        let c = Calibration {
             camera_to_workspace: m,
             fx: num("fx")?,
             fy: num("fy")?,
@@ -51,7 +51,25 @@ impl Calibration {
             cy: num("cy")?,
             width: num("image_width")?,
             height: num("image_height")?,
-        })
+        };
+        // Finite but absurd values would make every hand "degenerate": refuse them here.
+        let side = super::MAX_IMAGE_SIDE;
+        for (k, x) in [("image_width", c.width), ("image_height", c.height)] {
+            if !(1.0..=side).contains(&x) {
+                return Err(bad(format!("`{k}` is {x:e} pixels; a camera image side is between 1 and {side} pixels")));
+            }
+        }
+        for (k, x) in [("fx", c.fx), ("fy", c.fy)] {
+            if !(1.0..=1e3 * side).contains(&x) {
+                return Err(bad(format!("`{k}` is {x:e} pixels; a focal length is between 1 and {:e} pixels", 1e3 * side)));
+            }
+        }
+        for (k, x) in [("cx", c.cx), ("cy", c.cy)] {
+            if x.abs() > 10.0 * side {
+                return Err(bad(format!("`{k}` is {x:e} pixels, far outside the image")));
+            }
+        }
+        Ok(c)
     }
 
     /// Camera-frame landmarks (metres) of one hand from its image-normalised
@@ -108,6 +126,9 @@ pub(crate) fn parse_matrix(v: &Value) -> Result<nalgebra::Matrix4<f64>, String> 
     };
     if nums.iter().any(|x| !x.is_finite()) {
         return Err("camera_to_workspace holds a non-finite number".into());
+    }
+    if [nums[3], nums[7], nums[11]].iter().any(|t| t.abs() > 1e4) {
+        return Err("the translation of camera_to_workspace is more than 10 km: it is in metres".into());
     }
     let m = nalgebra::Matrix4::from_row_slice(&nums);
     let bottom = [m[(3, 0)], m[(3, 1)], m[(3, 2)], m[(3, 3)]];

@@ -34,6 +34,31 @@ pub const VERSION: u64 = 1;
 pub const MAX_LINE: usize = 1 << 20;
 /// Located diagnostics kept per code; later ones are only counted.
 pub const MAX_DIAGNOSTICS_PER_CODE: usize = 10;
+/// Most bytes of skipped lines (too long, or not a frame) before reading stops (E0213).
+pub const MAX_SKIPPED_BYTES: u64 = 64 << 20;
+/// Largest accepted frame time, seconds (about 31,700 years): beyond, E0202.
+pub const MAX_ABS_TIME: f64 = 1e12;
+/// Largest accepted step forward between two accepted frames, seconds: a frame
+/// further ahead than this is skipped alone (E0212), later frames are compared
+/// with the last accepted one.
+pub const MAX_TIME_STEP: f64 = 3600.0;
+/// Largest accepted image side, pixels (header `image_width`/`image_height`, calibration).
+pub const MAX_IMAGE_SIDE: f64 = 1e5;
+
+/// The session reader's caps (`--max-line-bytes`, `--max-skipped-bytes`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SessionLimits {
+    /// Longest line, bytes (default [`MAX_LINE`]); longer lines are skipped (E0208).
+    pub max_line_bytes: usize,
+    /// Most bytes of skipped lines before reading stops (default [`MAX_SKIPPED_BYTES`], E0213).
+    pub max_skipped_bytes: u64,
+}
+
+impl Default for SessionLimits {
+    fn default() -> Self {
+        SessionLimits { max_line_bytes: MAX_LINE, max_skipped_bytes: MAX_SKIPPED_BYTES }
+    }
+}
 
 /// Which of the two accepted formats a session is in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -62,6 +87,8 @@ pub struct SessionOptions {
     /// Camera calibration for MediaPipe input: with it, hands are placed in the
     /// workspace from `landmarks` + `worldLandmarks` (see [`Calibration`]).
     pub calibration: Option<Calibration>,
+    /// The reader's caps.
+    pub limits: SessionLimits,
 }
 
 /// Why a frame was skipped.
@@ -85,10 +112,12 @@ pub enum SkipReason {
     LineTooLong,
     /// E0209: a second header in the middle of a session.
     ExtraHeader,
+    /// E0212: the time jumps further ahead of the last accepted frame than [`MAX_TIME_STEP`].
+    TimeJump,
 }
 
 impl SkipReason {
-    pub const ALL: [SkipReason; 9] = [
+    pub const ALL: [SkipReason; 10] = [
         SkipReason::BadJson,
         SkipReason::NonFinite,
         SkipReason::LandmarkCount,
@@ -98,6 +127,7 @@ impl SkipReason {
         SkipReason::BadField,
         SkipReason::LineTooLong,
         SkipReason::ExtraHeader,
+        SkipReason::TimeJump,
     ];
 
     /// The stable diagnostic code of this reason.
@@ -112,6 +142,7 @@ impl SkipReason {
             SkipReason::BadField => "E0207",
             SkipReason::LineTooLong => "E0208",
             SkipReason::ExtraHeader => "E0209",
+            SkipReason::TimeJump => "E0212",
         }
     }
 
@@ -127,6 +158,7 @@ impl SkipReason {
             SkipReason::BadField => "missing or mistyped field",
             SkipReason::LineTooLong => "line too long",
             SkipReason::ExtraHeader => "second header",
+            SkipReason::TimeJump => "time jumping far ahead",
         }
     }
 
@@ -141,6 +173,7 @@ impl SkipReason {
             SkipReason::BadField => "see docs/session.md for the fields of a frame",
             SkipReason::LineTooLong => "a frame line is a few KB; this line is not a frame",
             SkipReason::ExtraHeader => "a session has one header, on its first line; split concatenated sessions",
+            SkipReason::TimeJump => "the frame's time is implausibly far after the last good frame's; later frames are still read",
         }
     }
 
@@ -159,7 +192,7 @@ pub struct SessionReport {
     /// Hands in valid frames.
     pub hands_read: u64,
     /// Frames skipped, per [`SkipReason`] (index = `reason as usize`).
-    pub skipped: [u64; 9],
+    pub skipped: [u64; 10],
     /// Lines on which unknown fields were ignored (W0201).
     pub lines_with_unknown_fields: u64,
 }
@@ -328,6 +361,11 @@ pub struct SessionReader<R: BufRead> {
     eof: bool,
     fast: fast::FastFrame,
     calibration: Option<Calibration>,
+    limits: SessionLimits,
+    /// Bytes of skipped lines so far.
+    skipped_bytes: u64,
+    /// Why reading stopped early (E0213), if it did.
+    stopped: Option<Diagnostic>,
 }
 
 enum LineRead {
@@ -359,6 +397,9 @@ impl<R: BufRead> SessionReader<R> {
             eof: false,
             fast: fast::FastFrame::default(),
             calibration: None,
+            limits: opts.limits,
+            skipped_bytes: 0,
+            stopped: None,
         };
         // First non-blank line.
         let newline = loop {
@@ -371,7 +412,8 @@ impl<R: BufRead> SessionReader<R> {
                     )))
                 }
                 Ok(LineRead::TooLong) => {
-                    return Err(r.reject_first(format!("line {} is longer than {MAX_LINE} bytes", r.line_no)))
+                    let max = r.limits.max_line_bytes;
+                    return Err(r.reject_first(format!("line {} is longer than {max} bytes", r.line_no)));
                 }
                 Ok(LineRead::Line { newline }) => {
                     if !r.buf.iter().all(|b| b.is_ascii_whitespace()) {
@@ -382,7 +424,7 @@ impl<R: BufRead> SessionReader<R> {
         };
         let first = std::mem::take(&mut r.buf);
         let text = strip_bom(&first);
-        let value: Value = match serde_json::from_slice(text) {
+        let value: Value = match crate::io::json_value(text) {
             Ok(v) => v,
             Err(e) => {
                 return Err(r.reject_first(format!("line {} is not a JSON object ({e})", r.line_no)));
@@ -468,6 +510,12 @@ impl<R: BufRead> SessionReader<R> {
             if !(w.is_finite() && h.is_finite() && w > 0.0 && h > 0.0) {
                 return Err(self.header_error(format!("image size {w} x {h}"), "image_width and image_height are positive pixel counts"));
             }
+            if !((1.0..=MAX_IMAGE_SIDE).contains(&w) && (1.0..=MAX_IMAGE_SIDE).contains(&h)) {
+                return Err(self.header_error(
+                    format!("image size {w:e} x {h:e} pixels is not a camera image"),
+                    "image_width and image_height are pixel counts between 1 and 100000",
+                ));
+            }
             self.header.image_size = Some((w, h));
         } else if w.is_some() != h.is_some() {
             return Err(self.header_error("only one of image_width / image_height".into(), "give both image_width and image_height, or neither"));
@@ -518,7 +566,8 @@ impl<R: BufRead> SessionReader<R> {
 
     fn read_line(&mut self) -> io::Result<LineRead> {
         self.buf.clear();
-        let n = (&mut self.reader).take(MAX_LINE as u64).read_until(b'\n', &mut self.buf)?;
+        let max = self.limits.max_line_bytes;
+        let n = (&mut self.reader).take(max as u64).read_until(b'\n', &mut self.buf)?;
         if n == 0 {
             return Ok(LineRead::Eof);
         }
@@ -531,11 +580,16 @@ impl<R: BufRead> SessionReader<R> {
             }
             return Ok(LineRead::Line { newline: true });
         }
-        if self.buf.len() >= MAX_LINE {
-            // Discard the rest of the line in bounded pieces.
+        if self.buf.len() >= max {
+            // Discard the rest of the line in bounded pieces, up to the skipped-bytes cap.
+            self.skipped_bytes += self.buf.len() as u64;
             loop {
+                if self.over_skip_cap() {
+                    break;
+                }
                 self.buf.clear();
-                let n = (&mut self.reader).take(MAX_LINE as u64).read_until(b'\n', &mut self.buf)?;
+                let n = (&mut self.reader).take(max as u64).read_until(b'\n', &mut self.buf)?;
+                self.skipped_bytes += n as u64;
                 if n == 0 || self.buf.last() == Some(&b'\n') {
                     break;
                 }
@@ -544,6 +598,27 @@ impl<R: BufRead> SessionReader<R> {
             return Ok(LineRead::TooLong);
         }
         Ok(LineRead::Line { newline: false })
+    }
+
+    /// True (and reading stopped, E0213) once the skipped lines exceed the cap.
+    fn over_skip_cap(&mut self) -> bool {
+        let max = self.limits.max_skipped_bytes;
+        if self.skipped_bytes <= max {
+            return false;
+        }
+        if self.stopped.is_none() {
+            self.eof = true;
+            self.stopped = Some(
+                Diagnostic::error(
+                    "E0213",
+                    format!("{}: more than {max} bytes of skipped lines by line {}: reading stopped", self.name, self.line_no),
+                    self.span(),
+                    format!("line {}", self.line_no),
+                )
+                .with_help("this is not a landmark session (or a badly broken one); raise the cap with --max-skipped-bytes"),
+            );
+        }
+        true
     }
 
     /// The next valid frame, or `None` at the end of the input (or on an I/O
@@ -569,8 +644,12 @@ impl<R: BufRead> SessionReader<R> {
                         return None;
                     }
                     Ok(LineRead::TooLong) => {
-                        let s = skip(SkipReason::LineTooLong, format!("line longer than {MAX_LINE} bytes"));
+                        let max = self.limits.max_line_bytes;
+                        let s = skip(SkipReason::LineTooLong, format!("line longer than {max} bytes"));
                         self.skip_frame(s);
+                        if self.over_skip_cap() {
+                            return None;
+                        }
                         continue;
                     }
                     Ok(LineRead::Line { newline }) => newline,
@@ -584,7 +663,13 @@ impl<R: BufRead> SessionReader<R> {
             self.buf = buf;
             match result {
                 Ok(frame) => return Some(frame),
-                Err(s) => self.skip_frame(s),
+                Err(s) => {
+                    self.skipped_bytes += self.buf.len() as u64;
+                    self.skip_frame(s);
+                    if self.over_skip_cap() {
+                        return None;
+                    }
+                }
             }
         }
     }
@@ -636,7 +721,7 @@ impl<R: BufRead> SessionReader<R> {
             let t = self.fast.t;
             return self.accept(t, hands, false);
         }
-        let value: Value = match serde_json::from_slice(line) {
+        let value: Value = match crate::io::json_value(line) {
             Ok(v) => v,
             Err(e) => return Err(json_error(line, &e, newline)),
         };
@@ -655,9 +740,18 @@ impl<R: BufRead> SessionReader<R> {
     }
 
     fn accept(&mut self, t: f64, mut hands: Vec<HandObs>, had_unknown: bool) -> Result<Frame, Skip> {
+        if !(t.is_finite() && t.abs() <= MAX_ABS_TIME) {
+            return Err(skip(SkipReason::NonFinite, format!("the time {t:e} s is out of range (at most {MAX_ABS_TIME:e} s)")));
+        }
         if let Some(last) = self.last_t {
             if t < last {
                 return Err(skip(SkipReason::TimeBackwards, format!("time {t:.3} s is before the previous frame's {last:.3} s")));
+            }
+            if t - last > MAX_TIME_STEP {
+                return Err(skip(
+                    SkipReason::TimeJump,
+                    format!("time {t:.3} s is more than {MAX_TIME_STEP} s after the last accepted frame's {last:.3} s"),
+                ));
             }
         }
         match self.header.frame {
@@ -833,6 +927,9 @@ impl<R: BufRead> SessionReader<R> {
             };
             hands.push(HandObs { handedness, score, landmarks });
         }
+        if ms.abs() > MAX_ABS_TIME * 1000.0 {
+            return Err(skip(SkipReason::NonFinite, format!("`timestampMs` {ms:e} is out of range (at most {:e} ms)", MAX_ABS_TIME * 1000.0)));
+        }
         let t0 = *self.t0_ms.get_or_insert(ms);
         Ok(((ms - t0) / 1000.0, hands, unknown))
     }
@@ -846,6 +943,10 @@ impl<R: BufRead> SessionReader<R> {
         }
         let report = self.report;
         let mut diags = self.diags.finish();
+        if let Some(d) = self.stopped {
+            diags.push(d);
+            return Err(Error::Rejected(diags));
+        }
         if report.frames_read == 0 && report.frames_skipped() > 0 {
             diags.push(
                 Diagnostic::unlocated(

@@ -26,7 +26,7 @@ use std::path::PathBuf;
 pub struct CheckSessionArgs {
     /// The landmark session: gesturec-session or MediaPipe JSONL (`-` for stdin).
     pub session: PathBuf,
-    /// The `.gest` script the session was meant to perform.
+    /// The `.gest` script the session was meant to perform (`-` for stdin).
     pub script: PathBuf,
     /// The scene the script's `@ID`s refer to (needed to check pointing at objects).
     #[arg(long)]
@@ -45,8 +45,11 @@ fn describe_time(t: &Token) -> String {
 }
 
 pub fn run(a: CheckSessionArgs) -> Result<(), Failure> {
-    let text = std::fs::read_to_string(&a.script).map_err(|e| Failure::io(&a.script, e))?;
-    let name = a.script.display().to_string();
+    if gesturec::io::is_stdin(&a.session) && gesturec::io::is_stdin(&a.script) {
+        return Err(Failure::usage("only one input can be stdin (`-`): the session or the script"));
+    }
+    let name = gesturec::io::display_name(&a.script);
+    let text = gesturec::io::read_text(&a.script, &a.model.limits.io()).map_err(|e| Failure::from_plain(e, &name))?;
     let expected = gesturec::language::lexer::lex(&text).map_err(|ds| {
         report(&ds, Source::Script { name: &name, text: &text });
         Failure::Rejected
@@ -56,7 +59,8 @@ pub fn run(a: CheckSessionArgs) -> Result<(), Failure> {
         report(&ds, Source::Script { name: &name, text: &text });
         return Err(Failure::Rejected);
     }
-    let scene = a.scene.as_deref().map(read_scene).transpose()?;
+    let limits = a.model.limits.io();
+    let scene = a.scene.as_deref().map(|p| read_scene(p, &limits)).transpose()?;
     let got = session_tokens(&a.session, &a.model, &a.dwell, true)?.tokens;
     let tol = Tolerance::default();
     let terms = |v: &[Token]| v.iter().map(|t| t.terminal.keyword()).collect::<Vec<_>>().join(" ");

@@ -29,7 +29,7 @@ pub struct ClassifyArgs {
     /// Seconds after which an unseen hand's track ends.
     #[arg(long, default_value_t = gesturec::hands::track::TrackConfig::default().timeout)]
     pub track_timeout: f64,
-    /// Write the lines to this file instead of stdout.
+    /// Write the lines to this file instead of stdout (through a temporary file renamed at the end).
     #[arg(short, long)]
     pub output: Option<PathBuf>,
     /// Print no reading summary on stderr.
@@ -53,7 +53,10 @@ fn line(out: &mut String, t: f64, frame: u64, hand: usize, p: &[f32]) {
 }
 
 pub fn run(a: ClassifyArgs) -> Result<(), Failure> {
-    let name = a.session.display().to_string();
+    let mut inputs = vec![a.session.as_path()];
+    inputs.extend(a.model.calibration.as_deref());
+    gesturec::options::refuse_same_file(a.output.as_deref(), &inputs)?;
+    let name = gesturec::io::display_name(&a.session);
     let mut clf = load_classifier(a.model.model.as_deref())?;
     let reader = open_session(&a.session)?;
     let opts = PipelineOptions {
@@ -62,8 +65,13 @@ pub fn run(a: ClassifyArgs) -> Result<(), Failure> {
         batch: a.model.batch,
         ..PipelineOptions::default()
     };
-    let sink: Box<dyn Write> = match &a.output {
-        Some(p) => Box::new(std::fs::File::create(p).map_err(|e| Failure::io(p, e))?),
+    // A file output goes through a temporary file, renamed only when the run succeeds.
+    let mut file = match a.output.as_deref().filter(|p| !gesturec::io::is_stdin(p)) {
+        Some(p) => Some(gesturec::io::AtomicFile::create(p).map_err(|e| Failure::from_plain(e, &name))?),
+        None => None,
+    };
+    let sink: Box<dyn Write + '_> = match &mut file {
+        Some(f) => Box::new(f),
         None => Box::new(std::io::stdout().lock()),
     };
     let mut w = std::io::BufWriter::with_capacity(1 << 16, sink);
@@ -85,8 +93,12 @@ pub fn run(a: ClassifyArgs) -> Result<(), Failure> {
     if let Some(e) = write_err.or_else(|| w.flush().err()) {
         return Err(Failure::usage(format!("cannot write the output: {e}")));
     }
+    drop(w);
     match r {
         Ok((rep, degenerate, _kind, ds)) => {
+            if let Some(f) = file {
+                f.commit().map_err(|e| Failure::from_plain(e, &name))?;
+            }
             report(&ds, &name);
             if !a.quiet {
                 eprintln!("{}; {degenerate} degenerate hands taken as `none`", rep.summary(&name));

@@ -9,14 +9,14 @@ use clap::{Args, ValueEnum};
 use gesturec::diagnostics::{render_all, Diagnostics, Source};
 use gesturec::language::ast::Program;
 use gesturec::language::token::{tokens_to_gest, Token};
-use super::tokens::{is_session_file, session_tokens};
+use super::tokens::session_tokens_from;
 use gesturec::options::{DwellArgs, ModelArgs};
 use std::path::{Path, PathBuf};
 
 #[derive(Args, Debug)]
 pub struct CompileArgs {
     /// The input: a `.gest` script, or a landmark session (gesturec-session or MediaPipe JSONL),
-    /// told apart by content.
+    /// told apart by content (`-` for stdin).
     pub input: PathBuf,
     /// The scene (gesturec-scene JSON, see docs/scene.md) to resolve pointing and palm gestures
     /// against. Needed for `--emit ir|bt|listing`.
@@ -34,7 +34,8 @@ pub struct CompileArgs {
     /// The while-loop iteration guard written into `bt` output.
     #[arg(long, default_value_t = 100)]
     pub max_iterations: u64,
-    /// Write the output to this file instead of stdout.
+    /// Write the output to this file instead of stdout (through a temporary file renamed at the
+    /// end; an output that is one of the inputs is refused).
     #[arg(short, long)]
     pub output: Option<PathBuf>,
     #[command(flatten)]
@@ -112,16 +113,64 @@ pub struct SessionArgs {
     pub dwell: DwellArgs,
 }
 
-/// Reads an input: a landmark session (told by content) is streamed through
-/// the pipeline into tokens; anything else is read as a `.gest` script.
-pub fn read_input(path: &Path, session: &SessionArgs) -> Result<Input, Failure> {
-    let name = path.display().to_string();
-    if is_session_file(path)? {
-        let out = session_tokens(path, &session.model, &session.dwell, false)?;
-        return Ok(Input { name, kind: InputKind::Session { tokens: out.tokens } });
+/// What an input is, from its first bytes (read once; see [`read_input`]).
+pub enum Sniffed {
+    /// A `.gest` script (anything that does not start a JSON object).
+    Script,
+    /// A landmark session (a JSON object with no `format`, or format gesturec-session).
+    Session,
+    /// Another gesturec JSON file: its `format` value (e.g. gesturec-ir, gesturec-scene).
+    Other(String),
+}
+
+/// Tells a script, a session and another gesturec JSON file apart from the first bytes.
+pub fn sniff(head: &[u8]) -> Sniffed {
+    let text = String::from_utf8_lossy(head);
+    if !gesturec::hands::pipeline::looks_like_session(&text) {
+        return Sniffed::Script;
     }
-    let text = std::fs::read_to_string(path).map_err(|e| Failure::io(path, e))?;
-    Ok(Input { name, kind: InputKind::Script { text } })
+    match json_format(&text) {
+        Some(f) if f != gesturec::hands::session::FORMAT => Sniffed::Other(f),
+        _ => Sniffed::Session,
+    }
+}
+
+/// The string value of a top-level `"format"` key among the first bytes, if any.
+fn json_format(head: &str) -> Option<String> {
+    let i = head.find("\"format\"")?;
+    let rest = head[i + 8..].trim_start().strip_prefix(':')?.trim_start().strip_prefix('"')?;
+    Some(rest[..rest.find('"')?].to_string())
+}
+
+/// Reads an input once (a file, or stdin for `-`): a landmark session (told by
+/// content) is streamed through the pipeline into tokens; a `.gest` script is
+/// read whole (capped at `--max-input-bytes`, UTF-8 checked).
+pub fn read_input(path: &Path, session: &SessionArgs) -> Result<Input, Failure> {
+    let name = gesturec::io::display_name(path);
+    let (head, reader) = gesturec::io::open_sniffed(path).map_err(|e| Failure::from_plain(e, &name))?;
+    match sniff(&head) {
+        Sniffed::Session => {
+            let out = session_tokens_from(reader, &name, &session.model, &session.dwell, false)?;
+            Ok(Input { name, kind: InputKind::Session { tokens: out.tokens } })
+        }
+        Sniffed::Other(f) => {
+            let d = gesturec::Diagnostic::unlocated(
+                "E0200",
+                gesturec::diagnostics::Severity::Error,
+                format!("{name} is a {f} file (JSON with \"format\": \"{f}\"), not a .gest script or a landmark session"),
+            )
+            .with_help("give a .gest script or a gesturec-session / MediaPipe session; `gesturec simulate` runs gesturec-ir files");
+            report(&Diagnostics::one(d), Source::Session { name: &name });
+            Err(Failure::Rejected)
+        }
+        Sniffed::Script => {
+            let limits = session.model.limits.io();
+            let text = gesturec::io::read_capped(reader, &name, &limits)
+                .and_then(|b| gesturec::io::utf8(b, &name))
+                .map_err(|e| Failure::from_plain(e, &name))?;
+            Ok(Input { name, kind: InputKind::Script { text } })
+        }
+    }
 }
 
 /// Prints diagnostics to stderr.
@@ -131,11 +180,12 @@ pub fn report(ds: &Diagnostics, source: Source<'_>) {
     }
 }
 
-/// Reads a scene file: exit 2 if it cannot be read, 1 (diagnostics printed) if it is invalid.
-pub fn read_scene(path: &Path) -> Result<gesturec::world::scene::Scene, Failure> {
-    let text = std::fs::read_to_string(path).map_err(|e| Failure::io(path, e))?;
+/// Reads a scene file once (`-`: stdin), capped: exit 2 if it cannot be read,
+/// 1 (diagnostics printed) if it is too large, not UTF-8 or invalid.
+pub fn read_scene(path: &Path, limits: &gesturec::io::Limits) -> Result<gesturec::world::scene::Scene, Failure> {
+    let name = gesturec::io::display_name(path);
+    let text = gesturec::io::read_text(path, limits).map_err(|e| Failure::from_plain(e, &name))?;
     gesturec::world::scene::Scene::from_json(&text).map_err(|ds| {
-        let name = path.display().to_string();
         report(&ds, Source::Script { name: &name, text: &text });
         Failure::Rejected
     })
@@ -174,12 +224,19 @@ pub fn run(args: CompileArgs) -> Result<(), Failure> {
             "`--emit ir`, `bt` and `listing` need the scene the gestures point into: add `--scene SCENE.json`",
         ));
     }
+    let mut inputs = vec![args.input.as_path()];
+    inputs.extend(args.scene.as_deref());
+    inputs.extend(args.session.model.calibration.as_deref());
+    gesturec::options::refuse_same_file(args.output.as_deref(), &inputs)?;
+    if args.scene.as_deref().is_some_and(gesturec::io::is_stdin) && gesturec::io::is_stdin(&args.input) {
+        return Err(Failure::usage("only one input can be stdin (`-`): the script or the scene"));
+    }
     let input = read_input(&args.input, &args.session)?;
     if emit == Emit::Tokens {
         return write_output(args.output.as_deref(), &tokens_to_gest(&input.tokens()?, true));
     }
     let scene = match &args.scene {
-        Some(p) => Some(read_scene(p)?),
+        Some(p) => Some(read_scene(p, &args.session.model.limits.io())?),
         None => None,
     };
     let program = program_from_input(&input)?;

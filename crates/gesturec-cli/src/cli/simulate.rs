@@ -7,7 +7,7 @@
 //! Exit 1 on a compile or runtime error.
 //! Must never: implement a stage itself; it only chains library calls.
 
-use super::compile::{compile_input, program_from_input, read_input, read_scene, report, Input, SessionArgs};
+use super::compile::{compile_input, program_from_input, read_scene, report, sniff, Input, InputKind, SessionArgs, Sniffed};
 use gesturec::diagnostics::Source;
 use gesturec::options::{write_output, Failure};
 use clap::Args;
@@ -16,12 +16,14 @@ use std::path::PathBuf;
 
 #[derive(Args, Debug)]
 pub struct SimulateArgs {
-    /// The program: a `.gest` script, or a gesturec-ir JSON file (`gesturec compile --emit ir`).
+    /// The program: a `.gest` script, a gesturec-ir JSON file (`gesturec compile --emit ir`) or a
+    /// landmark session, told apart by content (`-` for stdin).
     pub input: PathBuf,
     /// The start scene (gesturec-scene JSON, see docs/scene.md).
     #[arg(long)]
     pub scene: PathBuf,
-    /// Write the final scene to this file instead of stdout.
+    /// Write the final scene to this file instead of stdout (through a temporary file renamed at
+    /// the end; an output that is one of the inputs is refused).
     #[arg(short, long)]
     pub output: Option<PathBuf>,
     /// Print every executed move (step, object, from, to, what it was set on) to stderr.
@@ -34,36 +36,62 @@ pub struct SimulateArgs {
     pub session: SessionArgs,
 }
 
-/// The text of `path` when it is a gesturec-ir file (run as it is), else None.
-fn read_ir_file(path: &std::path::Path) -> Result<Option<String>, Failure> {
-    use std::io::Read;
-    let mut f = std::fs::File::open(path).map_err(|e| Failure::io(path, e))?;
-    let mut head = [0u8; 256];
-    let n = f.read(&mut head).map_err(|e| Failure::io(path, e))?;
-    let head = String::from_utf8_lossy(&head[..n]);
-    if !(head.trim_start().starts_with('{') && head.contains("gesturec-ir")) {
-        return Ok(None);
-    }
-    std::fs::read_to_string(path).map(Some).map_err(|e| Failure::io(path, e))
-}
-
-pub fn run(args: SimulateArgs) -> Result<(), Failure> {
-    let scene = read_scene(&args.scene)?;
-    let name = args.input.display().to_string();
-    let (ir, input) = match read_ir_file(&args.input)? {
-        Some(text) => {
+/// The program to run, read once: IR JSON as it is, else a script or session compiled on the scene.
+fn read_program(args: &SimulateArgs, scene: &gesturec::world::scene::Scene) -> Result<(gesturec::ir::Program, Option<Input>), Failure> {
+    let path = args.input.as_path();
+    let name = gesturec::io::display_name(path);
+    let (head, reader) = gesturec::io::open_sniffed(path).map_err(|e| Failure::from_plain(e, &name))?;
+    let limits = args.session.model.limits.io();
+    let whole = |reader| {
+        gesturec::io::read_capped(reader, &name, &limits)
+            .and_then(|b| gesturec::io::utf8(b, &name))
+            .map_err(|e| Failure::from_plain(e, &name))
+    };
+    let input = match sniff(&head) {
+        Sniffed::Other(f) if f == gesturec::ir::FORMAT => {
+            let text = whole(reader)?;
             let ir = gesturec::ir::Program::from_json(&text).map_err(|ds| {
+                let ds = gesturec::Diagnostics(ds.0.into_iter().map(|mut d| {
+                    if d.labels.is_empty() {
+                        d.message = format!("{name}: {}", d.message);
+                    }
+                    d
+                }).collect());
                 report(&ds, Source::Script { name: &name, text: &text });
                 Failure::Rejected
             })?;
-            (ir, None)
+            return Ok((ir, None));
         }
-        None => {
-            let input = read_input(&args.input, &args.session)?;
-            let program = program_from_input(&input)?;
-            (compile_input(&input, &program, &scene)?, Some(input))
+        Sniffed::Other(f) => {
+            let d = gesturec::Diagnostic::unlocated(
+                "E0506",
+                gesturec::diagnostics::Severity::Error,
+                format!("{name} is a {f} file (JSON with \"format\": \"{f}\"), not a program: expected gesturec-ir, a .gest script or a landmark session"),
+            )
+            .with_help("the program comes first, the scene after --scene: `gesturec simulate PROGRAM --scene SCENE.json`");
+            report(&gesturec::Diagnostics::one(d), Source::Session { name: &name });
+            return Err(Failure::Rejected);
         }
+        Sniffed::Session => {
+            let out = super::tokens::session_tokens_from(reader, &name, &args.session.model, &args.session.dwell, false)?;
+            Input { name: name.clone(), kind: InputKind::Session { tokens: out.tokens } }
+        }
+        Sniffed::Script => Input { name: name.clone(), kind: InputKind::Script { text: whole(reader)? } },
     };
+    let program = program_from_input(&input)?;
+    Ok((compile_input(&input, &program, scene)?, Some(input)))
+}
+
+pub fn run(args: SimulateArgs) -> Result<(), Failure> {
+    let mut inputs = vec![args.input.as_path(), args.scene.as_path()];
+    inputs.extend(args.session.model.calibration.as_deref());
+    gesturec::options::refuse_same_file(args.output.as_deref(), &inputs)?;
+    if gesturec::io::is_stdin(&args.input) && gesturec::io::is_stdin(&args.scene) {
+        return Err(Failure::usage("only one input can be stdin (`-`): the program or the scene"));
+    }
+    let scene = read_scene(&args.scene, &args.session.model.limits.io())?;
+    let name = gesturec::io::display_name(&args.input);
+    let (ir, input) = read_program(&args, &scene)?;
     let opts = SimOptions { max_iterations: args.max_iterations, ..SimOptions::default() };
     match simulate::run(&ir, &scene, &opts) {
         Ok(out) => {

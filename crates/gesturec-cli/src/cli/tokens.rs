@@ -22,7 +22,7 @@ pub struct TokensArgs {
     pub model: ModelArgs,
     #[command(flatten)]
     pub dwell: DwellArgs,
-    /// Write the tokens to this file instead of stdout.
+    /// Write the tokens to this file instead of stdout (through a temporary file renamed at the end).
     #[arg(short, long)]
     pub output: Option<PathBuf>,
     /// Print no reading summary on stderr.
@@ -30,30 +30,37 @@ pub struct TokensArgs {
     pub quiet: bool,
 }
 
-/// Opens a session file (or stdin for `-`) for streaming.
+/// Opens a session file (or stdin for `-`) once, for streaming.
 pub fn open_session(path: &Path) -> Result<Box<dyn BufRead>, Failure> {
-    if path.as_os_str() == "-" {
-        return Ok(Box::new(std::io::BufReader::with_capacity(1 << 16, std::io::stdin())));
-    }
-    let f = std::fs::File::open(path).map_err(|e| Failure::io(path, e))?;
-    Ok(Box::new(std::io::BufReader::with_capacity(1 << 16, f)))
+    gesturec::io::open(path).map_err(|e| Failure::from_plain(e, &gesturec::io::display_name(path)))
 }
 
 /// Runs the pipeline on a session file; diagnostics of a rejected session are printed.
 pub fn session_tokens(path: &Path, model: &ModelArgs, dwell: &DwellArgs, quiet: bool) -> Result<SessionTokens, Failure> {
-    let name = path.display().to_string();
-    let mut clf = load_classifier(model.model.as_deref())?;
+    let name = gesturec::io::display_name(path);
     let reader = open_session(path)?;
-    match gesturec::hands::pipeline::tokens_from_reader(reader, &name, clf.as_mut(), &dwell.options(model)?) {
+    session_tokens_from(reader, &name, model, dwell, quiet)
+}
+
+/// Runs the pipeline on an opened session; diagnostics of a rejected session are printed.
+pub fn session_tokens_from(
+    reader: Box<dyn BufRead>,
+    name: &str,
+    model: &ModelArgs,
+    dwell: &DwellArgs,
+    quiet: bool,
+) -> Result<SessionTokens, Failure> {
+    let mut clf = load_classifier(model.model.as_deref())?;
+    match gesturec::hands::pipeline::tokens_from_reader(reader, name, clf.as_mut(), &dwell.options(model)?) {
         Ok(out) => {
-            report(&out.warnings, &name);
+            report(&out.warnings, name);
             if !quiet {
-                eprintln!("{}; {} tokens", out.report.summary(&name), out.tokens.len());
+                eprintln!("{}; {} tokens", out.report.summary(name), out.tokens.len());
             }
             Ok(out)
         }
         Err(Error::Rejected(ds)) => {
-            report(&ds, &name);
+            report(&ds, name);
             Err(Failure::Rejected)
         }
         Err(Error::Io(d)) => Err(Failure::Io(d)),
@@ -61,16 +68,9 @@ pub fn session_tokens(path: &Path, model: &ModelArgs, dwell: &DwellArgs, quiet: 
 }
 
 pub fn run(a: TokensArgs) -> Result<(), Failure> {
+    let mut inputs = vec![a.session.as_path()];
+    inputs.extend(a.model.calibration.as_deref());
+    gesturec::options::refuse_same_file(a.output.as_deref(), &inputs)?;
     let out = session_tokens(&a.session, &a.model, &a.dwell, a.quiet)?;
     write_output(a.output.as_deref(), &tokens_to_gest(&out.tokens, true))
-}
-
-/// For `gesturec compile`: true when the file at `path` is a landmark session
-/// (its first bytes start a JSON object), false for a `.gest` script.
-pub fn is_session_file(path: &Path) -> Result<bool, Failure> {
-    use std::io::Read;
-    let mut f = std::fs::File::open(path).map_err(|e| Failure::io(path, e))?;
-    let mut head = [0u8; 512];
-    let n = f.read(&mut head).map_err(|e| Failure::io(path, e))?;
-    Ok(gesturec::hands::pipeline::looks_like_session(&String::from_utf8_lossy(&head[..n])))
 }

@@ -2,7 +2,8 @@
 //! the Redis store with one process per robot (one of them killed mid-round).
 //!
 //! Needs `redis-server` on PATH (CI installs it: `apt-get install -y
-//! redis-server`); set GESTUREC_SKIP_REDIS=1 to skip the Redis parts.
+//! redis-server`); without it the Redis parts skip with a loud message, except
+//! under CI=true, where they fail. GESTUREC_SKIP_REDIS=1 skips them too.
 
 use serde_json::Value;
 use std::net::TcpListener;
@@ -47,7 +48,8 @@ impl Drop for Redis {
 }
 
 /// Start a private redis-server on a free loopback port, or None when the
-/// Redis tests are explicitly skipped.
+/// Redis tests are explicitly skipped or redis-server is not installed (not
+/// under CI=true, where a missing server fails the test).
 fn redis() -> Option<Redis> {
     if std::env::var("GESTUREC_SKIP_REDIS").as_deref() == Ok("1") {
         eprintln!("GESTUREC_SKIP_REDIS=1: skipping the Redis test");
@@ -58,10 +60,17 @@ fn redis() -> Option<Redis> {
         .stdout(Stdio::null())
         .status();
     if !matches!(found, Ok(s) if s.success()) {
-        panic!(
-            "redis-server is not on PATH: install it (apt-get install -y redis-server) \
-             or set GESTUREC_SKIP_REDIS=1 to skip the Redis tests"
+        // Under CI (CI=true) the Redis tests must run; elsewhere they skip loudly.
+        if std::env::var("CI").as_deref() == Ok("true") {
+            panic!(
+                "CI=true but redis-server is not on PATH: install it (apt-get install -y redis-server)"
+            );
+        }
+        eprintln!(
+            "\n*** SKIPPED: redis-server is not on PATH, so this Redis test did not run. \
+             Install it (apt-get install -y redis-server) to run it; under CI=true it is required. ***\n"
         );
+        return None;
     }
     let port = TcpListener::bind("127.0.0.1:0")
         .unwrap()

@@ -7,3 +7,4 @@ mod e2e_sessions;
 mod hands_classify;
 mod semantics_cli;
 mod session_cli;
+mod bad_inputs;
