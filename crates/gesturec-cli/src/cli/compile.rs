@@ -121,10 +121,16 @@ pub enum Sniffed {
     Session,
     /// Another gesturec JSON file: its `format` value (e.g. gesturec-ir, gesturec-scene).
     Other(String),
+    /// Not UTF-8 text: read it whole to report where (E0904).
+    NotUtf8,
 }
 
 /// Tells a script, a session and another gesturec JSON file apart from the first bytes.
 pub fn sniff(head: &[u8]) -> Sniffed {
+    // An invalid byte (not a character cut at the end of the head) is reported with its position.
+    if std::str::from_utf8(head).is_err_and(|e| e.error_len().is_some()) {
+        return Sniffed::NotUtf8;
+    }
     let text = String::from_utf8_lossy(head);
     if !gesturec::hands::pipeline::looks_like_session(&text) {
         return Sniffed::Script;
@@ -163,7 +169,7 @@ pub fn read_input(path: &Path, session: &SessionArgs) -> Result<Input, Failure> 
             report(&Diagnostics::one(d), Source::Session { name: &name });
             Err(Failure::Rejected)
         }
-        Sniffed::Script => {
+        Sniffed::Script | Sniffed::NotUtf8 => {
             let limits = session.model.limits.io();
             let text = gesturec::io::read_capped(reader, &name, &limits)
                 .and_then(|b| gesturec::io::utf8(b, &name))

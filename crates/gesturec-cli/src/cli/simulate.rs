@@ -76,7 +76,7 @@ fn read_program(args: &SimulateArgs, scene: &gesturec::world::scene::Scene) -> R
             let out = super::tokens::session_tokens_from(reader, &name, &args.session.model, &args.session.dwell, false)?;
             Input { name: name.clone(), kind: InputKind::Session { tokens: out.tokens } }
         }
-        Sniffed::Script => Input { name: name.clone(), kind: InputKind::Script { text: whole(reader)? } },
+        Sniffed::Script | Sniffed::NotUtf8 => Input { name: name.clone(), kind: InputKind::Script { text: whole(reader)? } },
     };
     let program = program_from_input(&input)?;
     Ok((compile_input(&input, &program, scene)?, Some(input)))
