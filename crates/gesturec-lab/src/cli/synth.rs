@@ -146,7 +146,7 @@ fn finish(r: Result<SynthReport, Error>, name: &str, text: &str, report: Option<
             );
             if let Some(p) = report {
                 let json = serde_json::to_string_pretty(&rep).map_err(|e| Failure::usage(e.to_string()))?;
-                std::fs::write(p, json).map_err(|e| Failure::io(p, e))?;
+                gesturec::io::write_atomic(p, json.as_bytes()).map_err(|e| Failure::from_plain(e, "synth"))?;
             }
             Ok(())
         }
