@@ -14,3 +14,4 @@ mod semantics_simulate;
 mod semantics_state;
 mod semantics_tasks;
 mod session_input;
+mod bad_inputs;
