@@ -7,6 +7,7 @@ mod docs_codes;
 mod golden_grammar;
 mod grammar_props;
 mod grammar_session_spans;
+mod live;
 mod semantics_emit;
 mod semantics_errors;
 mod semantics_props;

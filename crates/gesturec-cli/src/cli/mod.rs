@@ -9,6 +9,7 @@
 mod check_session;
 mod classify;
 mod compile;
+mod live;
 mod simulate;
 mod tokens;
 
@@ -41,6 +42,8 @@ pub enum Command {
     Classify(classify::ClassifyArgs),
     /// Check that a landmark session performs a known `.gest` script (same program: exit 0).
     CheckSession(check_session::CheckSessionArgs),
+    /// Live teaching: read a landmark stream as it arrives and write events (pose, token, expect, program, ...).
+    Live(live::LiveArgs),
 }
 
 pub fn main() -> ExitCode {
@@ -62,6 +65,7 @@ pub fn main() -> ExitCode {
         Command::Tokens(a) => tokens::run(a),
         Command::Classify(a) => classify::run(a),
         Command::CheckSession(a) => check_session::run(a),
+        Command::Live(a) => live::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -61,8 +61,56 @@ pub fn session_tokens(path: &Path, model: &ModelArgs, dwell: &DwellArgs, quiet: 
 }
 
 pub fn run(a: TokensArgs) -> Result<(), Failure> {
+    if a.session.as_os_str() == "-" && a.output.is_none() {
+        return stream_stdin(&a);
+    }
     let out = session_tokens(&a.session, &a.model, &a.dwell, a.quiet)?;
     write_output(a.output.as_deref(), &tokens_to_gest(&out.tokens, true))
+}
+
+/// `tokens -` to stdout: each token is written (and flushed) as soon as the
+/// frame that decides it was read; the same lines as the batch run.
+fn stream_stdin(a: &TokensArgs) -> Result<(), Failure> {
+    use gesturec::hands::pipeline::FramePipeline;
+    use gesturec::hands::session::SessionReader;
+    use std::io::Write;
+    let name = "-".to_string();
+    let opts = a.dwell.options(&a.model)?;
+    let mut clf = load_classifier(a.model.model.as_deref())?;
+    let rejected = |e: Error| match e {
+        Error::Rejected(ds) => {
+            report(&ds, &name);
+            Failure::Rejected
+        }
+        Error::Io(d) => Failure::Io(d),
+    };
+    let mut frames = FramePipeline::new(clf.as_ref(), &opts).map_err(rejected)?;
+    let mut reader = SessionReader::open(open_session(&a.session)?, &name, &opts.session).map_err(rejected)?;
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    let mut emitted = Vec::new();
+    let mut count = 0usize;
+    let mut write = |emitted: &mut Vec<gesturec::hands::dwell::Emitted>| -> Result<(), Failure> {
+        if emitted.is_empty() {
+            return Ok(());
+        }
+        let toks: Vec<_> = emitted.drain(..).map(|e| e.token).collect();
+        count += toks.len();
+        out.write_all(tokens_to_gest(&toks, true).as_bytes()).and_then(|_| out.flush()).map_err(|e| Failure::io(Path::new("stdout"), e))
+    };
+    while let Some(frame) = reader.next_frame() {
+        frames.push(clf.as_mut(), frame, &mut emitted, |_, _| {}).map_err(rejected)?;
+        write(&mut emitted)?;
+    }
+    let warnings = frames.finish(&mut emitted);
+    write(&mut emitted)?;
+    let (rep, mut diags) = reader.finish().map_err(rejected)?;
+    diags.extend(warnings);
+    report(&diags, &name);
+    if !a.quiet {
+        eprintln!("{}; {count} tokens", rep.summary(&name));
+    }
+    Ok(())
 }
 
 /// For `gesturec compile`: true when the file at `path` is a landmark session
