@@ -5,5 +5,6 @@ mod circle_redis;
 mod cli_compile;
 mod e2e_sessions;
 mod hands_classify;
+mod live_cli;
 mod semantics_cli;
 mod session_cli;
