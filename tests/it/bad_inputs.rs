@@ -179,7 +179,7 @@ fn study_scene() -> gesturec::world::scene::Scene {
 #[test]
 fn ir_of_128_nested_loops_reads_back() {
     let depth = gesturec::language::parser::MAX_DEPTH;
-    let script = format!("{}point @cube_small point (0.5, -0.2){}", "loop ".repeat(depth), " end two yes".repeat(depth));
+    let script = format!("{}point @cube_small point (0.3, 0.15) point (0.3, 0.15) point (0.4, 0.1){}", "loop ".repeat(depth), " end two yes".repeat(depth));
     let program = gesturec::parse_script(&script).expect("128 nested loops parse");
     let scene = study_scene();
     let (ir, _) = gesturec::compile(&program, &scene).expect("and compile");
@@ -193,7 +193,7 @@ fn ir_of_128_nested_loops_reads_back() {
 #[test]
 fn empty_and_nested_huge_repeats_end() {
     let scene = study_scene();
-    let script = "loop point @cube_small point (0.5, -0.2) end two yes";
+    let script = "loop point @cube_small point (0.3, 0.15) point (0.3, 0.15) point (0.4, 0.1) end two yes";
     let (ir, _) = gesturec::compile(&gesturec::parse_script(script).unwrap(), &scene).unwrap();
     let mut v: serde_json::Value = serde_json::from_str(&ir.to_json()).unwrap();
     let rep = &mut v["program"][0];

@@ -4,6 +4,7 @@
 //! (bless: `UPDATE_GOLDEN=1`, the one switch of `tests/it/golden.rs`); and the
 //! cases that need pipes, stdin or temporary files.
 
+#[allow(dead_code)] // the whole bless helper is shared; this module uses part of it
 #[path = "../../../../tests/it/golden.rs"]
 mod golden;
 
