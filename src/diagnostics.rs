@@ -38,24 +38,46 @@ pub struct Diagnostic {
 
 impl Diagnostic {
     /// A new error with a primary label.
-    pub fn error(code: &'static str, message: impl Into<String>, span: Span, label: impl Into<String>) -> Self {
+    pub fn error(
+        code: &'static str,
+        message: impl Into<String>,
+        span: Span,
+        label: impl Into<String>,
+    ) -> Self {
         Diagnostic {
             code,
             severity: Severity::Error,
             message: message.into(),
-            labels: vec![Label { span, message: label.into() }],
+            labels: vec![Label {
+                span,
+                message: label.into(),
+            }],
             help: None,
         }
     }
 
     /// A new warning with a primary label.
-    pub fn warning(code: &'static str, message: impl Into<String>, span: Span, label: impl Into<String>) -> Self {
-        Diagnostic { severity: Severity::Warning, ..Diagnostic::error(code, message, span, label) }
+    pub fn warning(
+        code: &'static str,
+        message: impl Into<String>,
+        span: Span,
+        label: impl Into<String>,
+    ) -> Self {
+        Diagnostic {
+            severity: Severity::Warning,
+            ..Diagnostic::error(code, message, span, label)
+        }
     }
 
     /// A diagnostic with no location (whole-input problems).
     pub fn unlocated(code: &'static str, severity: Severity, message: impl Into<String>) -> Self {
-        Diagnostic { code, severity, message: message.into(), labels: vec![], help: None }
+        Diagnostic {
+            code,
+            severity,
+            message: message.into(),
+            labels: vec![],
+            help: None,
+        }
     }
 
     /// Adds a hint saying how to fix the problem.
@@ -66,7 +88,10 @@ impl Diagnostic {
 
     /// Adds a secondary label.
     pub fn with_label(mut self, span: Span, message: impl Into<String>) -> Self {
-        self.labels.push(Label { span, message: message.into() });
+        self.labels.push(Label {
+            span,
+            message: message.into(),
+        });
         self
     }
 
@@ -156,8 +181,12 @@ impl CappedSink {
             if *n > MAX_PER_CODE {
                 let more = n - MAX_PER_CODE;
                 self.kept.push(
-                    Diagnostic::unlocated("W0900", Severity::Warning, format!("{more} more {code} diagnostics not shown ({n} in all)"))
-                        .with_help("fix the ones shown above first"),
+                    Diagnostic::unlocated(
+                        "W0900",
+                        Severity::Warning,
+                        format!("{more} more {code} diagnostics not shown ({n} in all)"),
+                    )
+                    .with_help("fix the ones shown above first"),
                 );
             }
         }
@@ -179,7 +208,11 @@ pub enum Error {
 impl Error {
     /// An I/O failure on `what` (a file name or "stdin").
     pub fn io(what: &str, e: &std::io::Error) -> Error {
-        Error::Io(Diagnostic::unlocated("E0901", Severity::Error, format!("cannot read or write {what}: {e}")))
+        Error::Io(Diagnostic::unlocated(
+            "E0901",
+            Severity::Error,
+            format!("cannot read or write {what}: {e}"),
+        ))
     }
 
     /// The diagnostics of the error.
@@ -201,7 +234,11 @@ impl Error {
 
 impl From<std::io::Error> for Error {
     fn from(e: std::io::Error) -> Self {
-        Error::Io(Diagnostic::unlocated("E0901", Severity::Error, format!("input/output error: {e}")))
+        Error::Io(Diagnostic::unlocated(
+            "E0901",
+            Severity::Error,
+            format!("input/output error: {e}"),
+        ))
     }
 }
 
@@ -236,7 +273,12 @@ pub fn line_col(text: &str, offset: usize) -> (usize, usize) {
     let offset = offset.min(text.len());
     let before = &text[..floor_char_boundary(text, offset)];
     let line = before.matches('\n').count() + 1;
-    let col = before.rsplit('\n').next().map(|l| l.chars().count()).unwrap_or(0) + 1;
+    let col = before
+        .rsplit('\n')
+        .next()
+        .map(|l| l.chars().count())
+        .unwrap_or(0)
+        + 1;
     (line, col)
 }
 
@@ -249,7 +291,10 @@ fn floor_char_boundary(text: &str, mut i: usize) -> usize {
 
 /// Renders one diagnostic as text without colours (stable, for golden files and logs).
 pub fn render(d: &Diagnostic, source: Source<'_>) -> String {
-    let script_labels = d.labels.iter().all(|l| matches!(l.span, Span::Script { .. }));
+    let script_labels = d
+        .labels
+        .iter()
+        .all(|l| matches!(l.span, Span::Script { .. }));
     match source {
         Source::Script { name, text } if script_labels => render_miette(d, name, text),
         Source::Script { name, .. } | Source::Session { name } => render_plain(d, name, None),
@@ -263,7 +308,10 @@ pub fn render_all(ds: &Diagnostics, source: Source<'_>) -> String {
     ds.iter()
         .map(|d| match (source, d.span()) {
             (Source::Script { name, text }, Some(Span::Script { start, .. })) => {
-                let line = text.as_bytes()[..start.min(text.len())].iter().filter(|b| **b == b'\n').count();
+                let line = text.as_bytes()[..start.min(text.len())]
+                    .iter()
+                    .filter(|b| **b == b'\n')
+                    .count();
                 if shown.insert(line) {
                     render(d, source)
                 } else {
@@ -286,7 +334,12 @@ fn render_short(d: &Diagnostic, name: &str, text: &str) -> String {
     let mut out = String::new();
     if let Some(Span::Script { start, .. }) = d.span() {
         let (l, c) = line_col(text, start);
-        out = format!("{name}:{l}:{c}: {}[{}]: {}\n", sev_word(d.severity), d.code, d.message);
+        out = format!(
+            "{name}:{l}:{c}: {}[{}]: {}\n",
+            sev_word(d.severity),
+            d.code,
+            d.message
+        );
     }
     let plain = render_plain(d, name, Some(text));
     // The plain form's first line repeats the message; keep its labels and help.
@@ -309,7 +362,9 @@ fn render_miette(d: &Diagnostic, name: &str, text: &str) -> String {
     if long {
         return render_short(d, name, text);
     }
-    use miette::{GraphicalReportHandler, GraphicalTheme, LabeledSpan, MietteDiagnostic, NamedSource};
+    use miette::{
+        GraphicalReportHandler, GraphicalTheme, LabeledSpan, MietteDiagnostic, NamedSource,
+    };
     let len = text.len();
     let labels: Vec<LabeledSpan> = d
         .labels
@@ -350,7 +405,12 @@ fn render_miette(d: &Diagnostic, name: &str, text: &str) -> String {
     // Position summary line that tools can grep: name:line:col.
     if let Some(Span::Script { start, .. }) = d.span() {
         let (l, c) = line_col(text, start);
-        out = format!("{name}:{l}:{c}: {}[{}]: {}\n{out}", sev_word(d.severity), d.code, d.message);
+        out = format!(
+            "{name}:{l}:{c}: {}[{}]: {}\n{out}",
+            sev_word(d.severity),
+            d.code,
+            d.message
+        );
     }
     out
 }

@@ -29,7 +29,9 @@ pub struct Limits {
 
 impl Default for Limits {
     fn default() -> Self {
-        Limits { max_input_bytes: DEFAULT_MAX_INPUT_BYTES }
+        Limits {
+            max_input_bytes: DEFAULT_MAX_INPUT_BYTES,
+        }
     }
 }
 
@@ -50,7 +52,10 @@ pub fn display_name(path: &Path) -> String {
 /// Opens an input once for streaming: a file, or stdin for `-`.
 pub fn open(path: &Path) -> Result<Box<dyn BufRead>, Error> {
     if is_stdin(path) {
-        return Ok(Box::new(std::io::BufReader::with_capacity(1 << 16, std::io::stdin())));
+        return Ok(Box::new(std::io::BufReader::with_capacity(
+            1 << 16,
+            std::io::stdin(),
+        )));
     }
     let f = std::fs::File::open(path).map_err(|e| Error::io(&display_name(path), &e))?;
     Ok(Box::new(std::io::BufReader::with_capacity(1 << 16, f)))
@@ -78,7 +83,10 @@ pub fn open_sniffed(path: &Path) -> Result<(Vec<u8>, Box<dyn BufRead>), Error> {
             break;
         }
     }
-    let rest: Box<dyn BufRead> = Box::new(std::io::BufReader::with_capacity(1 << 16, std::io::Cursor::new(head.clone()).chain(r)));
+    let rest: Box<dyn BufRead> = Box::new(std::io::BufReader::with_capacity(
+        1 << 16,
+        std::io::Cursor::new(head.clone()).chain(r),
+    ));
     Ok((head, rest))
 }
 
@@ -86,7 +94,10 @@ pub fn open_sniffed(path: &Path) -> Result<(Vec<u8>, Box<dyn BufRead>), Error> {
 pub fn read_capped(mut reader: impl Read, name: &str, limits: &Limits) -> Result<Vec<u8>, Error> {
     let mut out = Vec::new();
     let max = limits.max_input_bytes;
-    (&mut reader).take(max.saturating_add(1)).read_to_end(&mut out).map_err(|e| Error::io(name, &e))?;
+    (&mut reader)
+        .take(max.saturating_add(1))
+        .read_to_end(&mut out)
+        .map_err(|e| Error::io(name, &e))?;
     if out.len() as u64 > max {
         return Err(too_big(name, max));
     }
@@ -95,8 +106,12 @@ pub fn read_capped(mut reader: impl Read, name: &str, limits: &Limits) -> Result
 
 fn too_big(name: &str, max: u64) -> Error {
     Error::Rejected(crate::Diagnostics::one(
-        Diagnostic::unlocated("E0902", Severity::Error, format!("{name} is larger than {max} bytes, the input limit"))
-            .with_help("raise the limit with --max-input-bytes if the input really is this large"),
+        Diagnostic::unlocated(
+            "E0902",
+            Severity::Error,
+            format!("{name} is larger than {max} bytes, the input limit"),
+        )
+        .with_help("raise the limit with --max-input-bytes if the input really is this large"),
     ))
 }
 
@@ -141,16 +156,26 @@ pub fn utf8(bytes: Vec<u8>, name: &str) -> Result<String, Error> {
 /// Refuses (E0903, exit 2) an output that is the same file as one of the inputs
 /// (compared by device and inode, so links and other spellings are caught).
 pub fn refuse_same_file(output: Option<&Path>, inputs: &[&Path]) -> Result<(), Error> {
-    let Some(out) = output.filter(|p| !is_stdin(p)) else { return Ok(()) };
-    let Ok(o) = std::fs::metadata(out) else { return Ok(()) };
+    let Some(out) = output.filter(|p| !is_stdin(p)) else {
+        return Ok(());
+    };
+    let Ok(o) = std::fs::metadata(out) else {
+        return Ok(());
+    };
     for input in inputs.iter().filter(|p| !is_stdin(p)) {
-        let Ok(i) = std::fs::metadata(input) else { continue };
+        let Ok(i) = std::fs::metadata(input) else {
+            continue;
+        };
         if same(&o, &i) {
             return Err(Error::Io(
                 Diagnostic::unlocated(
                     "E0903",
                     Severity::Error,
-                    format!("the output {} is the input {}: writing it would destroy the input", out.display(), input.display()),
+                    format!(
+                        "the output {} is the input {}: writing it would destroy the input",
+                        out.display(),
+                        input.display()
+                    ),
                 )
                 .with_help("write the output to another file"),
             ));
@@ -167,7 +192,9 @@ fn same(a: &std::fs::Metadata, b: &std::fs::Metadata) -> bool {
 
 #[cfg(not(unix))]
 fn same(a: &std::fs::Metadata, b: &std::fs::Metadata) -> bool {
-    a.len() == b.len() && a.modified().ok() == b.modified().ok() && a.created().ok() == b.created().ok()
+    a.len() == b.len()
+        && a.modified().ok() == b.modified().ok()
+        && a.created().ok() == b.created().ok()
 }
 
 /// An output file written through a temporary file beside it, renamed over the
@@ -182,13 +209,23 @@ pub struct AtomicFile {
 impl AtomicFile {
     /// Creates the temporary file in the destination's folder.
     pub fn create(dest: &Path) -> Result<AtomicFile, Error> {
-        let dir = dest.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-        let base = dest.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "output".into());
+        let dir = dest
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        let base = dest
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "output".into());
         let name = display_name(dest);
         let mut k = 0u32;
         loop {
             let tmp = dir.join(format!(".{base}.{}.{k}.tmp", std::process::id()));
-            match std::fs::OpenOptions::new().write(true).create_new(true).open(&tmp) {
+            match std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&tmp)
+            {
                 Ok(f) => {
                     return Ok(AtomicFile {
                         dest: dest.to_path_buf(),
@@ -205,7 +242,9 @@ impl AtomicFile {
     /// Flushes, syncs and renames the temporary file over the destination.
     pub fn commit(mut self) -> Result<(), Error> {
         let name = display_name(&self.dest);
-        let Some(w) = self.file.take() else { return Ok(()) };
+        let Some(w) = self.file.take() else {
+            return Ok(());
+        };
         let f = w.into_inner().map_err(|e| Error::io(&name, e.error()))?;
         f.sync_all().map_err(|e| Error::io(&name, &e))?;
         drop(f);
@@ -241,10 +280,14 @@ impl Drop for AtomicFile {
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
     if is_stdin(path) {
         let mut out = std::io::stdout().lock();
-        return out.write_all(bytes).and_then(|_| out.flush()).map_err(|e| Error::io("stdout", &e));
+        return out
+            .write_all(bytes)
+            .and_then(|_| out.flush())
+            .map_err(|e| Error::io("stdout", &e));
     }
     let mut f = AtomicFile::create(path)?;
-    f.write_all(bytes).map_err(|e| Error::io(&display_name(path), &e))?;
+    f.write_all(bytes)
+        .map_err(|e| Error::io(&display_name(path), &e))?;
     f.commit()
 }
 
@@ -302,7 +345,9 @@ fn scan_depth(bytes: &[u8]) -> usize {
 }
 
 /// Runs `f` on a thread whose stack holds [`MAX_JSON_DEPTH`] levels of nesting.
-fn deep_stack<T: Send>(f: impl FnOnce() -> Result<T, serde_json::Error> + Send) -> Result<T, serde_json::Error> {
+fn deep_stack<T: Send>(
+    f: impl FnOnce() -> Result<T, serde_json::Error> + Send,
+) -> Result<T, serde_json::Error> {
     use serde::de::Error as _;
     std::thread::scope(|s| {
         std::thread::Builder::new()
@@ -317,7 +362,9 @@ fn deep_stack<T: Send>(f: impl FnOnce() -> Result<T, serde_json::Error> + Send) 
 /// Deserialises a typed value from JSON text after checking it with
 /// [`json_value`]'s rules (duplicate keys anywhere, depth), without serde_json's
 /// recursion limit of 128 (so the compiler's deepest IR reads back).
-pub fn json_typed<T: serde::de::DeserializeOwned + Send>(text: &str) -> Result<T, serde_json::Error> {
+pub fn json_typed<T: serde::de::DeserializeOwned + Send>(
+    text: &str,
+) -> Result<T, serde_json::Error> {
     let typed = || {
         json_value(text.as_bytes())?;
         let mut de = serde_json::Deserializer::from_str(text);
@@ -339,7 +386,9 @@ impl<'de> serde::de::DeserializeSeed<'de> for Strict {
     type Value = serde_json::Value;
     fn deserialize<D: serde::Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
         if self.0 > MAX_JSON_DEPTH {
-            return Err(serde::de::Error::custom(format!("nested deeper than {MAX_JSON_DEPTH} levels")));
+            return Err(serde::de::Error::custom(format!(
+                "nested deeper than {MAX_JSON_DEPTH} levels"
+            )));
         }
         d.deserialize_any(self)
     }
@@ -360,7 +409,8 @@ impl<'de> serde::de::Visitor<'de> for Strict {
         Ok(v.into())
     }
     fn visit_f64<E>(self, v: f64) -> Result<Self::Value, E> {
-        Ok(serde_json::Number::from_f64(v).map_or(serde_json::Value::Null, serde_json::Value::Number))
+        Ok(serde_json::Number::from_f64(v)
+            .map_or(serde_json::Value::Null, serde_json::Value::Number))
     }
     fn visit_str<E>(self, v: &str) -> Result<Self::Value, E> {
         Ok(v.into())

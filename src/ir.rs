@@ -69,7 +69,11 @@ pub struct IrSpan {
 
 impl From<Span> for IrSpan {
     fn from(span: Span) -> Self {
-        IrSpan { span, line: None, column: None }
+        IrSpan {
+            span,
+            line: None,
+            column: None,
+        }
     }
 }
 
@@ -86,7 +90,15 @@ impl IrSpan {
     pub fn short(&self) -> String {
         match (self.line, self.column, self.span) {
             (Some(l), Some(c), _) => format!("L{l}:{c}"),
-            (_, _, Span::Session { frame_start, frame_end, .. }) => format!("f{frame_start}-{frame_end}"),
+            (
+                _,
+                _,
+                Span::Session {
+                    frame_start,
+                    frame_end,
+                    ..
+                },
+            ) => format!("f{frame_start}-{frame_end}"),
             (_, _, Span::Script { start, end }) => format!("b{start}-{end}"),
         }
     }
@@ -97,13 +109,31 @@ impl IrSpan {
 #[serde(tag = "op", rename_all = "snake_case")]
 pub enum Node {
     /// Pick an object and place it.
-    Move { pick: Pick, place: Place, span: IrSpan },
+    Move {
+        pick: Pick,
+        place: Place,
+        span: IrSpan,
+    },
     /// Run the body `count` times.
-    Repeat { count: u64, body: Vec<Node>, span: IrSpan },
+    Repeat {
+        count: u64,
+        body: Vec<Node>,
+        span: IrSpan,
+    },
     /// While every condition holds for the subject, run the body.
-    While { conds: Vec<Cond>, subject: Subject, body: Vec<Node>, span: IrSpan },
+    While {
+        conds: Vec<Cond>,
+        subject: Subject,
+        body: Vec<Node>,
+        span: IrSpan,
+    },
     /// Run the body once for each member of the group, bound to `var`.
-    ForEach { var: String, group: Group, body: Vec<Node>, span: IrSpan },
+    ForEach {
+        var: String,
+        group: Group,
+        body: Vec<Node>,
+        span: IrSpan,
+    },
     /// An if / else-if chain: the first arm whose conditions all hold runs.
     If { arms: Vec<Arm>, span: IrSpan },
 }
@@ -199,7 +229,12 @@ pub enum Cond {
     Absent { span: IrSpan },
     /// Pinch: the subject is there and its width lies in `[min, max]`
     /// (`pinch` ± the tolerance).
-    WidthWithin { pinch: f64, min: f64, max: f64, span: IrSpan },
+    WidthWithin {
+        pinch: f64,
+        min: f64,
+        max: f64,
+        span: IrSpan,
+    },
 }
 
 impl Cond {
@@ -243,7 +278,10 @@ pub struct Arm {
 impl Program {
     /// Pretty JSON.
     pub fn to_json(&self) -> String {
-        serde_json::to_value(self).map(|v| crate::world::scene::pretty_json(&v)).unwrap_or_default() + "\n"
+        serde_json::to_value(self)
+            .map(|v| crate::world::scene::pretty_json(&v))
+            .unwrap_or_default()
+            + "\n"
     }
 
     /// Reads IR JSON, checking the format and version, repeat counts (at
@@ -256,8 +294,15 @@ impl Program {
             Diagnostics::one(
                 Diagnostic::error(
                     "E0506",
-                    format!("not valid gesturec-ir JSON at line {}, column {}: {e}", e.line(), e.column()),
-                    Span::Script { start: at, end: (at + 1).min(text.len()) },
+                    format!(
+                        "not valid gesturec-ir JSON at line {}, column {}: {e}",
+                        e.line(),
+                        e.column()
+                    ),
+                    Span::Script {
+                        start: at,
+                        end: (at + 1).min(text.len()),
+                    },
                     "here",
                 )
                 .with_help("see docs/ir.md and docs/ir.schema.json"),
@@ -268,7 +313,10 @@ impl Program {
                 Diagnostic::unlocated(
                     "E0506",
                     Severity::Error,
-                    format!("this is {} version {}; this gesturec runs {FORMAT} version {VERSION}", p.format, p.version),
+                    format!(
+                        "this is {} version {}; this gesturec runs {FORMAT} version {VERSION}",
+                        p.format, p.version
+                    ),
                 )
                 .with_help("recompile the program with this gesturec"),
             ));
@@ -279,15 +327,31 @@ impl Program {
                 let body = match n {
                     Node::Move { .. } => continue,
                     Node::Repeat { count: 0, span, .. } => {
-                        return Err(Diagnostic::error("E0506", "a repeat has count 0; docs/ir.md says at least 1", span.span, "this repeat")
-                            .with_help("recompile the program with gesturec, or write a count of at least 1"));
+                        return Err(Diagnostic::error(
+                            "E0506",
+                            "a repeat has count 0; docs/ir.md says at least 1",
+                            span.span,
+                            "this repeat",
+                        )
+                        .with_help(
+                            "recompile the program with gesturec, or write a count of at least 1",
+                        ));
                     }
-                    Node::Repeat { body, .. } | Node::While { body, .. } | Node::ForEach { body, .. } => vec![body.as_slice()],
+                    Node::Repeat { body, .. }
+                    | Node::While { body, .. }
+                    | Node::ForEach { body, .. } => vec![body.as_slice()],
                     Node::If { arms, .. } => arms.iter().map(|a| a.body.as_slice()).collect(),
                 };
                 if depth + 1 > max {
-                    return Err(Diagnostic::error("E0506", format!("the program nests blocks deeper than {max}"), n.span().span, "too deep")
-                        .with_help("scripts may nest at most this deep; recompile the program with gesturec"));
+                    return Err(Diagnostic::error(
+                        "E0506",
+                        format!("the program nests blocks deeper than {max}"),
+                        n.span().span,
+                        "too deep",
+                    )
+                    .with_help(
+                        "scripts may nest at most this deep; recompile the program with gesturec",
+                    ));
                 }
                 for b in body {
                     check(b, depth + 1)?;
@@ -314,7 +378,9 @@ impl Program {
         fn conds(cs: &mut [Cond], text: &LineIndex) {
             for c in cs {
                 match c {
-                    Cond::Present { span } | Cond::Absent { span } | Cond::WidthWithin { span, .. } => fix(span, text),
+                    Cond::Present { span }
+                    | Cond::Absent { span }
+                    | Cond::WidthWithin { span, .. } => fix(span, text),
                 }
             }
         }
@@ -332,12 +398,19 @@ impl Program {
                         fix(span, text);
                         block(body, text);
                     }
-                    Node::While { conds: cs, body, span, .. } => {
+                    Node::While {
+                        conds: cs,
+                        body,
+                        span,
+                        ..
+                    } => {
                         fix(span, text);
                         conds(cs, text);
                         block(body, text);
                     }
-                    Node::ForEach { group, body, span, .. } => {
+                    Node::ForEach {
+                        group, body, span, ..
+                    } => {
                         fix(span, text);
                         fix(&mut group.span, text);
                         block(body, text);
@@ -363,7 +436,9 @@ pub fn walk<'a>(nodes: &'a [Node], f: &mut dyn FnMut(&'a Node)) {
         f(n);
         match n {
             Node::Move { .. } => {}
-            Node::Repeat { body, .. } | Node::While { body, .. } | Node::ForEach { body, .. } => walk(body, f),
+            Node::Repeat { body, .. } | Node::While { body, .. } | Node::ForEach { body, .. } => {
+                walk(body, f)
+            }
             Node::If { arms, .. } => {
                 for a in arms {
                     walk(&a.body, f);

@@ -58,7 +58,9 @@ pub fn parse_script(src: &str) -> Result<language::ast::Program, Diagnostics> {
 ///     t(Terminal::End), t(Terminal::Two), t(Terminal::Yes)]).unwrap();
 /// assert_eq!(p.pretty(), "program\n  repeat 2 times\n    move pick <bare> place <bare>\n");
 /// ```
-pub fn parse_tokens(tokens: impl IntoIterator<Item = language::token::Token>) -> Result<language::ast::Program, Diagnostics> {
+pub fn parse_tokens(
+    tokens: impl IntoIterator<Item = language::token::Token>,
+) -> Result<language::ast::Program, Diagnostics> {
     language::parser::parse_tokens(tokens)
 }
 
@@ -73,7 +75,15 @@ pub fn parse_tokens(tokens: impl IntoIterator<Item = language::token::Token>) ->
 /// let program = gesturec::parse_tokens(out.tokens).unwrap();
 /// assert!(!program.body.is_empty());
 /// ```
-pub fn session_tokens(reader: impl std::io::BufRead, name: &str) -> Result<hands::pipeline::SessionTokens, Error> {
+pub fn session_tokens(
+    reader: impl std::io::BufRead,
+    name: &str,
+) -> Result<hands::pipeline::SessionTokens, Error> {
     let mut clf = hands::classify::OnnxClassifier::embedded()?;
-    hands::pipeline::tokens_from_reader(reader, name, &mut clf, &hands::pipeline::PipelineOptions::default())
+    hands::pipeline::tokens_from_reader(
+        reader,
+        name,
+        &mut clf,
+        &hands::pipeline::PipelineOptions::default(),
+    )
 }

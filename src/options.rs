@@ -29,7 +29,11 @@ pub enum Failure {
 impl Failure {
     /// A file could not be read or written (E0901).
     pub fn io(path: &Path, e: std::io::Error) -> Failure {
-        Failure::Io(Diagnostic::unlocated("E0901", Severity::Error, format!("cannot read or write {}: {e}", path.display())))
+        Failure::Io(Diagnostic::unlocated(
+            "E0901",
+            Severity::Error,
+            format!("cannot read or write {}: {e}", path.display()),
+        ))
     }
 
     /// The command was used wrongly, or output could not be produced (E0900).
@@ -65,7 +69,10 @@ impl Failure {
     /// Prints an I/O failure's diagnostic on stderr (rejections were printed already).
     pub fn print(&self) {
         if let Failure::Io(d) = self {
-            eprint!("{}", crate::diagnostics::render(d, Source::Session { name: "gesturec" }));
+            eprint!(
+                "{}",
+                crate::diagnostics::render(d, Source::Session { name: "gesturec" })
+            );
         }
     }
 }
@@ -113,7 +120,9 @@ pub struct LimitArgs {
 impl LimitArgs {
     /// The cap on whole-file inputs.
     pub fn io(&self) -> crate::io::Limits {
-        crate::io::Limits { max_input_bytes: self.max_input_bytes }
+        crate::io::Limits {
+            max_input_bytes: self.max_input_bytes,
+        }
     }
 
     /// The session reader's caps.
@@ -138,7 +147,8 @@ impl ModelArgs {
         let calibration = match &self.calibration {
             Some(p) => {
                 let name = crate::io::display_name(p);
-                let text = crate::io::read_text(p, &self.limits.io()).map_err(|e| Failure::from_plain(e, &name))?;
+                let text = crate::io::read_text(p, &self.limits.io())
+                    .map_err(|e| Failure::from_plain(e, &name))?;
                 match crate::hands::session::Calibration::from_json(&text) {
                     Ok(c) => Some(c),
                     Err(mut d) => {
@@ -150,7 +160,12 @@ impl ModelArgs {
             }
             None => None,
         };
-        Ok(SessionOptions { image_size: self.image_size, calibration, fps: self.fps, limits: self.limits.session() })
+        Ok(SessionOptions {
+            image_size: self.image_size,
+            calibration,
+            fps: self.fps,
+            limits: self.limits.session(),
+        })
     }
 }
 
@@ -190,7 +205,10 @@ impl DwellArgs {
     pub fn options(&self, m: &ModelArgs) -> Result<PipelineOptions, Failure> {
         Ok(PipelineOptions {
             session: m.session_options()?,
-            track: TrackConfig { gate: self.track_gate, timeout: self.track_timeout },
+            track: TrackConfig {
+                gate: self.track_gate,
+                timeout: self.track_timeout,
+            },
             dwell: DwellConfig {
                 window: self.window,
                 threshold: self.threshold,
@@ -206,9 +224,17 @@ impl DwellArgs {
 }
 
 pub fn parse_size(s: &str) -> Result<(f64, f64), String> {
-    let (w, h) = s.split_once(['x', 'X']).ok_or_else(|| format!("`{s}` is not WIDTHxHEIGHT, e.g. 1280x720"))?;
-    let w: f64 = w.trim().parse().map_err(|_| format!("bad width in `{s}`"))?;
-    let h: f64 = h.trim().parse().map_err(|_| format!("bad height in `{s}`"))?;
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("`{s}` is not WIDTHxHEIGHT, e.g. 1280x720"))?;
+    let w: f64 = w
+        .trim()
+        .parse()
+        .map_err(|_| format!("bad width in `{s}`"))?;
+    let h: f64 = h
+        .trim()
+        .parse()
+        .map_err(|_| format!("bad height in `{s}`"))?;
     if !(w.is_finite() && h.is_finite() && w > 0.0 && h > 0.0) {
         return Err(format!("`{s}`: width and height must be positive"));
     }
@@ -223,7 +249,12 @@ pub fn load_classifier(model: Option<&Path>) -> Result<Box<dyn PoseClassifier>, 
     };
     match r {
         Ok(c) => Ok(Box::new(c)),
-        Err(e) => Err(Failure::from_error(e.into(), Source::Session { name: "the pose model" })),
+        Err(e) => Err(Failure::from_error(
+            e.into(),
+            Source::Session {
+                name: "the pose model",
+            },
+        )),
     }
 }
 

@@ -44,7 +44,11 @@ pub struct SimOptions {
 
 impl Default for SimOptions {
     fn default() -> Self {
-        SimOptions { max_iterations: 100, max_moves: 100_000, max_nodes: 10_000_000 }
+        SimOptions {
+            max_iterations: 100,
+            max_moves: 100_000,
+            max_nodes: 10_000_000,
+        }
     }
 }
 
@@ -97,10 +101,23 @@ pub struct SimOutcome {
 /// assert_eq!(out.trace.len(), 1);
 /// assert_eq!(out.final_scene.objects[0].center, [0.5, -0.2, 0.02]);
 /// ```
-pub fn run(program: &ir::Program, scene: &Scene, opts: &SimOptions) -> Result<SimOutcome, Diagnostics> {
-    let mut m = Machine { world: World::new(scene), opts, trace: Vec::new(), vars: HashMap::new(), nodes: 0 };
+pub fn run(
+    program: &ir::Program,
+    scene: &Scene,
+    opts: &SimOptions,
+) -> Result<SimOutcome, Diagnostics> {
+    let mut m = Machine {
+        world: World::new(scene),
+        opts,
+        trace: Vec::new(),
+        vars: HashMap::new(),
+        nodes: 0,
+    };
     m.block(&program.program).map_err(Diagnostics::one)?;
-    Ok(SimOutcome { final_scene: m.world.to_scene(scene), trace: m.trace })
+    Ok(SimOutcome {
+        final_scene: m.world.to_scene(scene),
+        trace: m.trace,
+    })
 }
 
 /// The IR's conditions as the world's tests.
@@ -110,7 +127,10 @@ pub fn tests(conds: &[ir::Cond]) -> Vec<Test> {
         .map(|c| match c {
             ir::Cond::Present { .. } => Test::Present,
             ir::Cond::Absent { .. } => Test::Absent,
-            ir::Cond::WidthWithin { min, max, .. } => Test::WidthWithin { min: *min, max: *max },
+            ir::Cond::WidthWithin { min, max, .. } => Test::WidthWithin {
+                min: *min,
+                max: *max,
+            },
         })
         .collect()
 }
@@ -139,8 +159,13 @@ impl Machine<'_> {
 
     fn var(&self, var: &str, span: &IrSpan) -> Result<(usize, [f64; 2]), Diagnostic> {
         self.vars.get(var).copied().ok_or_else(|| {
-            Diagnostic::error("E0505", format!("the program uses the for-each element `{var}` outside its loop"), span.span, "unbound element")
-                .with_help("the IR is inconsistent; recompile it with gesturec")
+            Diagnostic::error(
+                "E0505",
+                format!("the program uses the for-each element `{var}` outside its loop"),
+                span.span,
+                "unbound element",
+            )
+            .with_help("the IR is inconsistent; recompile it with gesturec")
         })
     }
 
@@ -149,8 +174,13 @@ impl Machine<'_> {
     fn tick(&mut self, n: &Node) -> Result<(), Diagnostic> {
         self.nodes += 1;
         if self.nodes > self.opts.max_nodes {
-            return Err(Diagnostic::error("E0507", format!("the run exceeds {} executed steps", self.opts.max_nodes), n.span().span, "stopped here")
-                .with_help("the program is too long to simulate; check its repeat counts"));
+            return Err(Diagnostic::error(
+                "E0507",
+                format!("the run exceeds {} executed steps", self.opts.max_nodes),
+                n.span().span,
+                "stopped here",
+            )
+            .with_help("the program is too long to simulate; check its repeat counts"));
         }
         Ok(())
     }
@@ -166,7 +196,12 @@ impl Machine<'_> {
                 }
                 Ok(())
             }
-            Node::While { conds, subject, body, span } => {
+            Node::While {
+                conds,
+                subject,
+                body,
+                span,
+            } => {
                 let mut iterations = 0u64;
                 while self.holds(conds, Some(subject), span)? {
                     if iterations >= self.opts.max_iterations {
@@ -184,12 +219,22 @@ impl Machine<'_> {
                 }
                 Ok(())
             }
-            Node::ForEach { var, group, body, span } => {
+            Node::ForEach {
+                var,
+                group,
+                body,
+                span,
+            } => {
                 for member in &group.members {
                     let Some(i) = self.world.index_of(&member.id) else {
-                        return Err(Diagnostic::error("E0505", format!("the group's member `{}` is not in the scene", member.id), group.span.span, "unknown object")
-                            .with_label(span.span, "in this for-each")
-                            .with_help("simulate on the scene the program was compiled against"));
+                        return Err(Diagnostic::error(
+                            "E0505",
+                            format!("the group's member `{}` is not in the scene", member.id),
+                            group.span.span,
+                            "unknown object",
+                        )
+                        .with_label(span.span, "in this for-each")
+                        .with_help("simulate on the scene the program was compiled against"));
                     };
                     self.tick(n)?;
                     let previous = self.vars.insert(var.clone(), (i, self.world.spot(i)));
@@ -213,12 +258,23 @@ impl Machine<'_> {
         }
     }
 
-    fn holds(&self, conds: &[ir::Cond], subject: Option<&ir::Subject>, span: &IrSpan) -> Result<bool, Diagnostic> {
+    fn holds(
+        &self,
+        conds: &[ir::Cond],
+        subject: Option<&ir::Subject>,
+        span: &IrSpan,
+    ) -> Result<bool, Diagnostic> {
         if conds.is_empty() {
             return Ok(true);
         }
         let Some(s) = subject else {
-            return Err(Diagnostic::error("E0505", "these conditions have no subject", span.span, "no subject").with_help("the IR is inconsistent; recompile it"));
+            return Err(Diagnostic::error(
+                "E0505",
+                "these conditions have no subject",
+                span.span,
+                "no subject",
+            )
+            .with_help("the IR is inconsistent; recompile it"));
         };
         let who = match s {
             ir::Subject::At { position, .. } => Who::At(*position),
@@ -233,8 +289,13 @@ impl Machine<'_> {
     fn mv(&mut self, pick: &ir::Pick, place: &ir::Place, span: &IrSpan) -> Result<(), Diagnostic> {
         let step = self.step_no();
         if step > self.opts.max_moves {
-            return Err(Diagnostic::error("E0507", format!("the run exceeds {} moves", self.opts.max_moves), span.span, "stopped here")
-                .with_help("the program is too long to simulate; check its repeat counts"));
+            return Err(Diagnostic::error(
+                "E0507",
+                format!("the run exceeds {} moves", self.opts.max_moves),
+                span.span,
+                "stopped here",
+            )
+            .with_help("the program is too long to simulate; check its repeat counts"));
         }
         let take = match pick {
             ir::Pick::At { position, .. } => Take::At(*position),
@@ -246,8 +307,13 @@ impl Machine<'_> {
             Some(id) => match self.world.index_of(id) {
                 Some(j) => Target::On(j),
                 None => {
-                    return Err(Diagnostic::error("E0505", format!("step {step}: the target object `{id}` is not in the scene"), place.span.span, "unknown object")
-                        .with_help("simulate on the scene the program was compiled against"));
+                    return Err(Diagnostic::error(
+                        "E0505",
+                        format!("step {step}: the target object `{id}` is not in the scene"),
+                        place.span.span,
+                        "unknown object",
+                    )
+                    .with_help("simulate on the scene the program was compiled against"));
                 }
             },
         };
@@ -290,8 +356,20 @@ impl Machine<'_> {
             }
         })?;
         let objs = self.world.objects();
-        let (id, from, to, on) = (objs[moved.object].id.clone(), moved.from, moved.to, moved.on.map(|j| objs[j].id.clone()));
-        self.trace.push(TraceEvent { step, object: id, from, to, on, span: *span });
+        let (id, from, to, on) = (
+            objs[moved.object].id.clone(),
+            moved.from,
+            moved.to,
+            moved.on.map(|j| objs[j].id.clone()),
+        );
+        self.trace.push(TraceEvent {
+            step,
+            object: id,
+            from,
+            to,
+            on,
+            span: *span,
+        });
         Ok(())
     }
 }

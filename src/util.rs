@@ -78,7 +78,10 @@ mod tests {
         assert_eq!(median(&mut []), 0.0);
         assert_eq!(median(&mut [3.0, 1.0, 2.0]), 2.0);
         assert_eq!(median(&mut [4.0, 1.0, 2.0, 3.0]), 2.5);
-        assert_eq!(trimmed_mean(&mut [100.0, 1.0, 2.0, 3.0, 2.0, -50.0, 2.0, 2.0]), 2.0);
+        assert_eq!(
+            trimmed_mean(&mut [100.0, 1.0, 2.0, 3.0, 2.0, -50.0, 2.0, 2.0]),
+            2.0
+        );
         let s = [1.0, 2.0, 3.0, 4.0, 5.0];
         assert_eq!(percentile(&s, 0.5), 3.0);
         assert_eq!(percentile(&s, 0.9), 5.0);
@@ -92,6 +95,9 @@ mod tests {
         assert_eq!(edit_distance("lop", "loop"), 1);
         assert_eq!(edit_distance("kitten", "sitting"), 3);
         assert_eq!(edit_distance("", "abc"), 3);
-        assert_eq!(edit_distance_of(&["point", "yes"], &["point", "point", "yes"]), 1);
+        assert_eq!(
+            edit_distance_of(&["point", "yes"], &["point", "point", "yes"]),
+            1
+        );
     }
 }

@@ -25,7 +25,10 @@ pub struct BtOptions {
 
 impl Default for BtOptions {
     fn default() -> Self {
-        BtOptions { tree_id: "GestureProgram".into(), max_iterations: 100 }
+        BtOptions {
+            tree_id: "GestureProgram".into(),
+            max_iterations: 100,
+        }
     }
 }
 
@@ -73,7 +76,12 @@ impl W {
 
     fn subject_ports(s: &Subject) -> String {
         match s {
-            Subject::At { position, object } => format!("x=\"{}\" y=\"{}\" expected=\"{}\"", m(position[0]), m(position[1]), esc(object)),
+            Subject::At { position, object } => format!(
+                "x=\"{}\" y=\"{}\" expected=\"{}\"",
+                m(position[0]),
+                m(position[1]),
+                esc(object)
+            ),
             Subject::Element { var } => format!("object=\"{{{}}}\"", esc(var)),
         }
     }
@@ -84,8 +92,14 @@ impl W {
         let text = match c {
             Cond::Present { .. } => format!("<ObjectPresent name=\"yes {at}\" {ports}/>"),
             Cond::Absent { .. } => format!("<ObjectAbsent name=\"no {at}\" {ports}/>"),
-            Cond::WidthWithin { pinch, min, max, .. } => {
-                format!("<WidthWithin name=\"pinch {pinch} {at}\" {ports} min=\"{}\" max=\"{}\"/>", m(*min), m(*max))
+            Cond::WidthWithin {
+                pinch, min, max, ..
+            } => {
+                format!(
+                    "<WidthWithin name=\"pinch {pinch} {at}\" {ports} min=\"{}\" max=\"{}\"/>",
+                    m(*min),
+                    m(*max)
+                )
             }
         };
         self.line(depth, &text);
@@ -109,29 +123,52 @@ impl W {
             Node::Move { pick, place, .. } => {
                 self.line(depth, &format!("<Sequence name=\"move {at}\">"));
                 let p = match pick {
-                    Pick::At { position, object, span, .. } => format!(
+                    Pick::At {
+                        position,
+                        object,
+                        span,
+                        ..
+                    } => format!(
                         "<Pick name=\"pick {}\" x=\"{}\" y=\"{}\" expected=\"{}\"/>",
                         span.short(),
                         m(position[0]),
                         m(position[1]),
                         esc(object)
                     ),
-                    Pick::Element { var, span } => format!("<Pick name=\"pick {}\" object=\"{{{}}}\"/>", span.short(), esc(var)),
+                    Pick::Element { var, span } => format!(
+                        "<Pick name=\"pick {}\" object=\"{{{}}}\"/>",
+                        span.short(),
+                        esc(var)
+                    ),
                 };
                 self.line(depth + 1, &p);
-                let on = place.on.as_deref().map(|o| format!(" on=\"{}\"", esc(o))).unwrap_or_default();
+                let on = place
+                    .on
+                    .as_deref()
+                    .map(|o| format!(" on=\"{}\"", esc(o)))
+                    .unwrap_or_default();
                 self.line(
                     depth + 1,
-                    &format!("<Place name=\"place {}\" x=\"{}\" y=\"{}\"{on}/>", place.span.short(), m(place.position[0]), m(place.position[1])),
+                    &format!(
+                        "<Place name=\"place {}\" x=\"{}\" y=\"{}\"{on}/>",
+                        place.span.short(),
+                        m(place.position[0]),
+                        m(place.position[1])
+                    ),
                 );
                 self.line(depth, "</Sequence>");
             }
             Node::Repeat { count, body, .. } => {
-                self.line(depth, &format!("<Repeat name=\"repeat {at}\" num_cycles=\"{count}\">"));
+                self.line(
+                    depth,
+                    &format!("<Repeat name=\"repeat {at}\" num_cycles=\"{count}\">"),
+                );
                 self.block(body, depth + 1, "body");
                 self.line(depth, "</Repeat>");
             }
-            Node::ForEach { var, group, body, .. } => {
+            Node::ForEach {
+                var, group, body, ..
+            } => {
                 let queue: Vec<&str> = group.members.iter().map(|mm| mm.id.as_str()).collect();
                 self.line(
                     depth,
@@ -140,7 +177,12 @@ impl W {
                 self.block(body, depth + 1, "body");
                 self.line(depth, "</LoopString>");
             }
-            Node::While { conds, subject, body, .. } => {
+            Node::While {
+                conds,
+                subject,
+                body,
+                ..
+            } => {
                 self.whiles += 1;
                 let counter = format!("while_{}_iterations", self.whiles);
                 let max = self.opts.max_iterations;
@@ -151,11 +193,17 @@ impl W {
                 self.line(depth + 3, "<Sequence name=\"iteration\">");
                 self.conds(conds, subject, depth + 4);
                 self.line(depth + 4, &format!("<Script code=\"{counter} += 1\"/>"));
-                self.line(depth + 4, &format!("<ScriptCondition name=\"guard\" code=\"{counter} &lt;= {max}\"/>"));
+                self.line(
+                    depth + 4,
+                    &format!("<ScriptCondition name=\"guard\" code=\"{counter} &lt;= {max}\"/>"),
+                );
                 self.block(body, depth + 4, "body");
                 self.line(depth + 3, "</Sequence>");
                 self.line(depth + 2, "</KeepRunningUntilFailure>");
-                self.line(depth + 2, "<Inverter name=\"done when the condition fails\">");
+                self.line(
+                    depth + 2,
+                    "<Inverter name=\"done when the condition fails\">",
+                );
                 self.conds(conds, subject, depth + 3);
                 self.line(depth + 2, "</Inverter>");
                 self.line(depth + 1, "</Fallback>");
@@ -172,7 +220,10 @@ impl W {
         };
         match (&first.subject, first.conds.is_empty()) {
             (Some(s), false) => {
-                self.line(depth, &format!("<IfThenElse name=\"if {}\">", first.span.short()));
+                self.line(
+                    depth,
+                    &format!("<IfThenElse name=\"if {}\">", first.span.short()),
+                );
                 self.conds(&first.conds, s, depth + 1);
                 self.block(&first.body, depth + 1, "then");
                 if rest.is_empty() {
@@ -235,10 +286,17 @@ const MODEL: &str = r#"  <TreeNodesModel>
 /// assert!(xml.contains(r#"<Pick name="pick b0-8" x="0.400" y="0.100" expected="a"/>"#));
 /// ```
 pub fn emit(program: &ir::Program, opts: &BtOptions) -> String {
-    let mut w = W { out: String::new(), opts: opts.clone(), whiles: 0 };
+    let mut w = W {
+        out: String::new(),
+        opts: opts.clone(),
+        whiles: 0,
+    };
     let id = esc(&opts.tree_id);
     w.line(0, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
-    w.line(0, &format!("<root BTCPP_format=\"4\" main_tree_to_execute=\"{id}\">"));
+    w.line(
+        0,
+        &format!("<root BTCPP_format=\"4\" main_tree_to_execute=\"{id}\">"),
+    );
     w.line(1, &format!("<BehaviorTree ID=\"{id}\">"));
     w.block(&program.program, 2, "program");
     w.line(1, "</BehaviorTree>");

@@ -25,8 +25,12 @@ fn via(v: Via) -> &'static str {
 
 fn subject(s: &Subject) -> String {
     match s {
-        Subject::At { position, object } if object.is_empty() => format!("the object at {} (now nothing)", p2(*position)),
-        Subject::At { position, object } => format!("the object at {} (now {object})", p2(*position)),
+        Subject::At { position, object } if object.is_empty() => {
+            format!("the object at {} (now nothing)", p2(*position))
+        }
+        Subject::At { position, object } => {
+            format!("the object at {} (now {object})", p2(*position))
+        }
         Subject::Element { var } => var.clone(),
     }
 }
@@ -35,13 +39,18 @@ fn cond(c: &Cond) -> String {
     match c {
         Cond::Present { .. } => "is there".into(),
         Cond::Absent { .. } => "is not there".into(),
-        Cond::WidthWithin { pinch, min, max, .. } => format!("is {}-{} m wide (pinch {pinch})", m(*min), m(*max)),
+        Cond::WidthWithin {
+            pinch, min, max, ..
+        } => format!("is {}-{} m wide (pinch {pinch})", m(*min), m(*max)),
     }
 }
 
 fn conds(cs: &[Cond], s: Option<&Subject>) -> String {
     let s = s.map(subject).unwrap_or_else(|| "it".into());
-    format!("{s} {}", cs.iter().map(cond).collect::<Vec<_>>().join(" and "))
+    format!(
+        "{s} {}",
+        cs.iter().map(cond).collect::<Vec<_>>().join(" and ")
+    )
 }
 
 struct L {
@@ -51,7 +60,8 @@ struct L {
 
 impl L {
     fn push(&mut self, depth: usize, text: String, span: &ir::IrSpan) {
-        self.lines.push((format!("{}{}", "    ".repeat(depth), text), span.describe()));
+        self.lines
+            .push((format!("{}{}", "    ".repeat(depth), text), span.describe()));
     }
 
     fn block(&mut self, nodes: &[Node], depth: usize) {
@@ -64,10 +74,25 @@ impl L {
         match n {
             Node::Move { pick, place, span } => {
                 let what = match pick {
-                    Pick::At { position, object, pointed: Some(p), via: v, .. } => {
-                        format!("pick {object}, the top of the pile at {p}, at {} ({})", p2(*position), via(*v))
+                    Pick::At {
+                        position,
+                        object,
+                        pointed: Some(p),
+                        via: v,
+                        ..
+                    } => {
+                        format!(
+                            "pick {object}, the top of the pile at {p}, at {} ({})",
+                            p2(*position),
+                            via(*v)
+                        )
                     }
-                    Pick::At { position, object, via: v, .. } => format!("pick {object} at {} ({})", p2(*position), via(*v)),
+                    Pick::At {
+                        position,
+                        object,
+                        via: v,
+                        ..
+                    } => format!("pick {object} at {} ({})", p2(*position), via(*v)),
                     Pick::Element { var, .. } => format!("pick {var}"),
                 };
                 let to = match &place.on {
@@ -84,15 +109,34 @@ impl L {
                 self.push(depth, format!("repeat {count} times:"), span);
                 self.block(body, depth + 1);
             }
-            Node::While { conds: cs, subject: s, body, span } => {
+            Node::While {
+                conds: cs,
+                subject: s,
+                body,
+                span,
+            } => {
                 self.push(depth, format!("while {}:", conds(cs, Some(s))), span);
                 self.block(body, depth + 1);
             }
-            Node::ForEach { var, group, body, span } => {
-                let members: Vec<String> = group.members.iter().map(|mm| format!("{} {}", mm.id, p2(mm.position))).collect();
+            Node::ForEach {
+                var,
+                group,
+                body,
+                span,
+            } => {
+                let members: Vec<String> = group
+                    .members
+                    .iter()
+                    .map(|mm| format!("{} {}", mm.id, p2(mm.position)))
+                    .collect();
                 self.push(
                     depth,
-                    format!("for each {var} of the group under the palm at {} ({} objects: {}):", p2(group.palm), group.members.len(), members.join(", ")),
+                    format!(
+                        "for each {var} of the group under the palm at {} ({} objects: {}):",
+                        p2(group.palm),
+                        group.members.len(),
+                        members.join(", ")
+                    ),
                     span,
                 );
                 self.block(body, depth + 1);
@@ -117,7 +161,10 @@ impl L {
 pub fn emit(program: &ir::Program) -> String {
     let s = &program.scene;
     let mut out = String::new();
-    let _ = writeln!(out, "# gesturec listing: check what the robot will do before it runs");
+    let _ = writeln!(
+        out,
+        "# gesturec listing: check what the robot will do before it runs"
+    );
     let _ = writeln!(
         out,
         "# scene: {} objects, table at z = {}, robot base ({}, {}, {}) reaching {} m",
@@ -128,12 +175,20 @@ pub fn emit(program: &ir::Program) -> String {
         m(s.robot.base[2]),
         s.robot.reach
     );
-    let mut l = L { lines: vec![], table_z: s.table_z };
+    let mut l = L {
+        lines: vec![],
+        table_z: s.table_z,
+    };
     l.block(&program.program, 0);
     if l.lines.is_empty() {
         let _ = writeln!(out, "(the program does nothing)");
     }
-    let width = l.lines.iter().map(|(t, _)| t.chars().count()).max().unwrap_or(0);
+    let width = l
+        .lines
+        .iter()
+        .map(|(t, _)| t.chars().count())
+        .max()
+        .unwrap_or(0);
     for (i, (text, at)) in l.lines.iter().enumerate() {
         let pad = width - text.chars().count();
         let _ = writeln!(out, "{:>3}  {text}{}   # {at}", i + 1, " ".repeat(pad));

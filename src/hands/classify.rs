@@ -59,7 +59,10 @@ pub fn read_onnx_metadata(bytes: &[u8]) -> Result<ModelMeta, String> {
                 5 => i += 4,
                 2 => {
                     let len = varint(b, &mut i)? as usize;
-                    let end = i.checked_add(len).filter(|&e| e <= b.len()).ok_or("field runs past the end")?;
+                    let end = i
+                        .checked_add(len)
+                        .filter(|&e| e <= b.len())
+                        .ok_or("field runs past the end")?;
                     f(field, &b[i..end])?;
                     i = end;
                 }
@@ -89,7 +92,9 @@ pub fn read_onnx_metadata(bytes: &[u8]) -> Result<ModelMeta, String> {
             })?;
             match k.as_str() {
                 "feature_version" => meta.feature_version = v.trim().parse().ok(),
-                "labels" => meta.labels = Some(v.split(',').map(|s| s.trim().to_string()).collect()),
+                "labels" => {
+                    meta.labels = Some(v.split(',').map(|s| s.trim().to_string()).collect())
+                }
                 _ => {}
             }
         }
@@ -107,14 +112,30 @@ fn environment() -> Result<&'static (Environment, &'static str), ClassifyError> 
     ENV.get_or_init(|| {
         #[cfg(feature = "onnxruntime")]
         if let Some(p) = std::env::var_os("ORT_DYLIB_PATH") {
-            native::load(Path::new(&p)).map_err(|e| format!("cannot load ONNX Runtime from ORT_DYLIB_PATH={}: {e}", Path::new(&p).display()))?;
-            return ort::init().with_name("gesturec").build().map(|e| (e, "onnxruntime")).map_err(|e| e.to_string());
+            native::load(Path::new(&p)).map_err(|e| {
+                format!(
+                    "cannot load ONNX Runtime from ORT_DYLIB_PATH={}: {e}",
+                    Path::new(&p).display()
+                )
+            })?;
+            return ort::init()
+                .with_name("gesturec")
+                .build()
+                .map(|e| (e, "onnxruntime"))
+                .map_err(|e| e.to_string());
         }
         ort::set_api(ort_tract::api());
-        ort::init().with_name("gesturec").build().map(|e| (e, "tract")).map_err(|e| e.to_string())
+        ort::init()
+            .with_name("gesturec")
+            .build()
+            .map(|e| (e, "tract"))
+            .map_err(|e| e.to_string())
     })
     .as_ref()
-    .map_err(|e| ClassifyError::Read { path: "<runtime>".into(), reason: e.clone() })
+    .map_err(|e| ClassifyError::Read {
+        path: "<runtime>".into(),
+        reason: e.clone(),
+    })
 }
 
 /// Native ONNX Runtime (cargo feature `onnxruntime`). `ort` is built with its
@@ -134,8 +155,11 @@ mod native {
         let lib = unsafe { libloading::Library::new(path) }.map_err(|e| e.to_string())?;
         // SAFETY: OrtGetApiBase has this signature in every ONNX Runtime release.
         let base = unsafe {
-            let get: libloading::Symbol<unsafe extern "system" fn() -> *const ort::sys::OrtApiBase> =
-                lib.get(b"OrtGetApiBase").map_err(|_| "no `OrtGetApiBase` symbol: not an ONNX Runtime library".to_string())?;
+            let get: libloading::Symbol<
+                unsafe extern "system" fn() -> *const ort::sys::OrtApiBase,
+            > = lib.get(b"OrtGetApiBase").map_err(|_| {
+                "no `OrtGetApiBase` symbol: not an ONNX Runtime library".to_string()
+            })?;
             get()
         };
         if base.is_null() {
@@ -145,7 +169,9 @@ mod native {
         let api = unsafe { ((*base).GetApi)(ort::sys::ORT_API_VERSION) };
         if api.is_null() {
             // SAFETY: GetVersionString returns a static NUL-terminated string.
-            let v = unsafe { std::ffi::CStr::from_ptr(((*base).GetVersionString)()) }.to_string_lossy().into_owned();
+            let v = unsafe { std::ffi::CStr::from_ptr(((*base).GetVersionString)()) }
+                .to_string_lossy()
+                .into_owned();
             return Err(format!("ONNX Runtime {v} does not offer C API version {} (ort 2.0.0-rc.14 needs ONNX Runtime 1.{} or newer)", ort::sys::ORT_API_VERSION, ort::sys::ORT_API_VERSION));
         }
         // SAFETY: api points to the library's static OrtApi table, valid while LIB is loaded.
@@ -166,7 +192,10 @@ pub struct OnnxClassifier {
 
 impl std::fmt::Debug for OnnxClassifier {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("OnnxClassifier").field("source", &self.source).field("backend", &self.backend).finish()
+        f.debug_struct("OnnxClassifier")
+            .field("source", &self.source)
+            .field("backend", &self.backend)
+            .finish()
     }
 }
 
@@ -174,7 +203,10 @@ impl OnnxClassifier {
     /// Loads a model file; its metadata must match this build's feature layout and labels.
     pub fn load(path: impl AsRef<Path>) -> Result<OnnxClassifier, ClassifyError> {
         let path = path.as_ref();
-        let bytes = std::fs::read(path).map_err(|e| ClassifyError::Read { path: path.display().to_string(), reason: e.to_string() })?;
+        let bytes = std::fs::read(path).map_err(|e| ClassifyError::Read {
+            path: path.display().to_string(),
+            reason: e.to_string(),
+        })?;
         OnnxClassifier::from_bytes(&bytes, &path.display().to_string())
     }
 
@@ -185,8 +217,13 @@ impl OnnxClassifier {
 
     /// A model from its bytes; `name` is used in messages.
     pub fn from_bytes(bytes: &[u8], name: &str) -> Result<OnnxClassifier, ClassifyError> {
-        let fail = |code: &'static str, reason: String| ClassifyError::Model { code, path: name.to_string(), reason };
-        let meta = read_onnx_metadata(bytes).map_err(|e| fail("E0605", format!("not a readable ONNX model: {e}")))?;
+        let fail = |code: &'static str, reason: String| ClassifyError::Model {
+            code,
+            path: name.to_string(),
+            reason,
+        };
+        let meta = read_onnx_metadata(bytes)
+            .map_err(|e| fail("E0605", format!("not a readable ONNX model: {e}")))?;
         match meta.feature_version {
             Some(v) if v == FEATURE_VERSION => {}
             Some(v) => {
@@ -203,15 +240,30 @@ impl OnnxClassifier {
         }
         let (env, backend) = environment()?;
         let session = Session::builder(env)
-            .and_then(|b| b.with_optimization_level(GraphOptimizationLevel::Level3).map_err(ort::Error::from))
+            .and_then(|b| {
+                b.with_optimization_level(GraphOptimizationLevel::Level3)
+                    .map_err(ort::Error::from)
+            })
             .and_then(|mut b| b.commit_from_memory(bytes))
             .map_err(|e| fail("E0605", format!("the runtime rejected the model: {e}")))?;
         let ins = session.inputs();
         let outs = session.outputs();
         if ins.len() != 1 || outs.len() != 1 {
-            return Err(fail("E0604", format!("the model must have one input and one output, it has {} and {}", ins.len(), outs.len())));
+            return Err(fail(
+                "E0604",
+                format!(
+                    "the model must have one input and one output, it has {} and {}",
+                    ins.len(),
+                    outs.len()
+                ),
+            ));
         }
-        Ok(OnnxClassifier { session, feature_len: FEATURE_LEN, backend, source: name.to_string() })
+        Ok(OnnxClassifier {
+            session,
+            feature_len: FEATURE_LEN,
+            backend,
+            source: name.to_string(),
+        })
     }
 
     /// `tract` or `onnxruntime`.
@@ -225,19 +277,36 @@ impl OnnxClassifier {
     }
 
     /// Classifies `n` rows and writes the probabilities into `out` (`n * PoseLabel::COUNT`).
-    pub fn classify_into(&mut self, features: &[f32], n: usize, out: &mut Vec<f32>) -> Result<(), ClassifyError> {
+    pub fn classify_into(
+        &mut self,
+        features: &[f32],
+        n: usize,
+        out: &mut Vec<f32>,
+    ) -> Result<(), ClassifyError> {
         if features.len() != n * self.feature_len {
-            return Err(ClassifyError::Shape { got: features.len().checked_div(n).unwrap_or(features.len()), expected: self.feature_len });
+            return Err(ClassifyError::Shape {
+                got: features.len().checked_div(n).unwrap_or(features.len()),
+                expected: self.feature_len,
+            });
         }
         out.clear();
         if n == 0 {
             return Ok(());
         }
-        let input = TensorRef::from_array_view(([n, self.feature_len], features)).map_err(|e| ClassifyError::Inference(e.to_string()))?;
-        let outputs = self.session.run(ort::inputs![input]).map_err(|e| ClassifyError::Inference(e.to_string()))?;
-        let (shape, probs) = outputs[0].try_extract_tensor::<f32>().map_err(|e| ClassifyError::Inference(e.to_string()))?;
+        let input = TensorRef::from_array_view(([n, self.feature_len], features))
+            .map_err(|e| ClassifyError::Inference(e.to_string()))?;
+        let outputs = self
+            .session
+            .run(ort::inputs![input])
+            .map_err(|e| ClassifyError::Inference(e.to_string()))?;
+        let (shape, probs) = outputs[0]
+            .try_extract_tensor::<f32>()
+            .map_err(|e| ClassifyError::Inference(e.to_string()))?;
         if probs.len() != n * PoseLabel::COUNT {
-            return Err(ClassifyError::Inference(format!("the model returned shape {shape:?}, expected [{n}, {}]", PoseLabel::COUNT)));
+            return Err(ClassifyError::Inference(format!(
+                "the model returned shape {shape:?}, expected [{n}, {}]",
+                PoseLabel::COUNT
+            )));
         }
         out.extend_from_slice(probs);
         Ok(())
@@ -275,12 +344,23 @@ mod tests {
     fn embedded_metadata_matches_the_build() {
         let m = read_onnx_metadata(EMBEDDED_MODEL).unwrap();
         assert_eq!(m.feature_version, Some(FEATURE_VERSION));
-        let want: Vec<String> = PoseLabel::ALL.iter().map(|l| l.name().to_string()).collect();
+        let want: Vec<String> = PoseLabel::ALL
+            .iter()
+            .map(|l| l.name().to_string())
+            .collect();
         assert_eq!(m.labels, Some(want.clone()));
         let json: serde_json::Value = serde_json::from_str(EMBEDDED_METADATA).unwrap();
-        let labels: Vec<String> = json["labels"].as_array().unwrap().iter().map(|v| v.as_str().unwrap().to_string()).collect();
+        let labels: Vec<String> = json["labels"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_str().unwrap().to_string())
+            .collect();
         assert_eq!(labels, want);
-        assert_eq!(json["feature_version"].as_u64(), Some(FEATURE_VERSION as u64));
+        assert_eq!(
+            json["feature_version"].as_u64(),
+            Some(FEATURE_VERSION as u64)
+        );
         assert_eq!(json["feature_len"].as_u64(), Some(FEATURE_LEN as u64));
     }
 

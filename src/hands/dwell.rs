@@ -17,11 +17,11 @@
 //! (their tokens carry no payload, warned once, W0701), or grow its memory with
 //! the session's length (windows are bounded by time and by [`MAX_SAMPLES`]).
 
-use crate::util::trimmed_mean;
 use crate::diagnostics::{Diagnostic, Diagnostics};
 use crate::hands::landmarks::{FrameKind, Landmarks, INDEX_DIP, INDEX_MCP, INDEX_TIP, THUMB_TIP};
 use crate::hands::pose::PoseLabel;
 use crate::language::token::{Deixis, Payload, Span, Terminal, Token};
+use crate::util::trimmed_mean;
 use std::collections::VecDeque;
 
 /// Most payload samples kept per stable window (a window longer than this
@@ -54,7 +54,15 @@ pub struct DwellConfig {
 
 impl Default for DwellConfig {
     fn default() -> Self {
-        DwellConfig { window: 0.2, threshold: 0.65, dwell: 0.3, release: 0.3, min_frames: 3, two_hand: true, pair_wait: 0.3 }
+        DwellConfig {
+            window: 0.2,
+            threshold: 0.65,
+            dwell: 0.3,
+            release: 0.3,
+            min_frames: 3,
+            two_hand: true,
+            pair_wait: 0.3,
+        }
     }
 }
 
@@ -62,20 +70,30 @@ impl DwellConfig {
     /// Checks the options; the error says which one is wrong (E0700).
     pub fn validate(&self) -> Result<(), Diagnostic> {
         let bad = |what: String| {
-            Err(Diagnostic::unlocated("E0700", crate::diagnostics::Severity::Error, format!("invalid dwell option: {what}"))
-                .with_help("see `gesturec tokens --help` and docs/session.md for the ranges"))
+            Err(Diagnostic::unlocated(
+                "E0700",
+                crate::diagnostics::Severity::Error,
+                format!("invalid dwell option: {what}"),
+            )
+            .with_help("see `gesturec tokens --help` and docs/session.md for the ranges"))
         };
         if !(self.window.is_finite() && self.window >= 0.0) {
             return bad(format!("window {} s (must be >= 0)", self.window));
         }
         if !(self.threshold > 0.5 && self.threshold <= 1.0) {
-            return bad(format!("threshold {} (must be in (0.5, 1], so that one label at most is stable)", self.threshold));
+            return bad(format!(
+                "threshold {} (must be in (0.5, 1], so that one label at most is stable)",
+                self.threshold
+            ));
         }
         if !(self.dwell.is_finite() && self.dwell >= 0.0) {
             return bad(format!("dwell {} s (must be >= 0)", self.dwell));
         }
         if !(self.release >= 0.0 && self.release <= self.threshold) {
-            return bad(format!("release {} (must be in [0, threshold])", self.release));
+            return bad(format!(
+                "release {} (must be in [0, threshold])",
+                self.release
+            ));
         }
         if !(self.pair_wait.is_finite() && self.pair_wait >= 0.0) {
             return bad(format!("pair wait {} s (must be >= 0)", self.pair_wait));
@@ -114,10 +132,22 @@ struct Sample {
 #[derive(Clone, Debug)]
 enum State {
     Armed,
-    Holding { label: PoseLabel, since_t: f64, since_frame: u64 },
+    Holding {
+        label: PoseLabel,
+        since_t: f64,
+        since_frame: u64,
+    },
     /// Stable palm/fist waiting for a second hand.
-    Pending { label: PoseLabel, token: Token, deadline: f64, at_t: f64, at_frame: u64 },
-    Fired { label: PoseLabel },
+    Pending {
+        label: PoseLabel,
+        token: Token,
+        deadline: f64,
+        at_t: f64,
+        at_frame: u64,
+    },
+    Fired {
+        label: PoseLabel,
+    },
 }
 
 #[derive(Clone, Debug)]
@@ -233,9 +263,17 @@ fn round(x: f64, digits: i32) -> f64 {
 
 fn sample(lm: &Landmarks) -> Sample {
     let o = lm[INDEX_MCP];
-    let d = [lm[INDEX_DIP][0] - o[0], lm[INDEX_DIP][1] - o[1], lm[INDEX_DIP][2] - o[2]];
+    let d = [
+        lm[INDEX_DIP][0] - o[0],
+        lm[INDEX_DIP][1] - o[1],
+        lm[INDEX_DIP][2] - o[2],
+    ];
     let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-    let dir = if n > 0.0 { [d[0] / n, d[1] / n, d[2] / n] } else { [0.0; 3] };
+    let dir = if n > 0.0 {
+        [d[0] / n, d[1] / n, d[2] / n]
+    } else {
+        [0.0; 3]
+    };
     let mut c = [0.0; 2];
     for p in lm {
         c[0] += p[0] / 21.0;
@@ -244,7 +282,12 @@ fn sample(lm: &Landmarks) -> Sample {
     let w = lm[THUMB_TIP];
     let i = lm[INDEX_TIP];
     let width = ((w[0] - i[0]).powi(2) + (w[1] - i[1]).powi(2) + (w[2] - i[2]).powi(2)).sqrt();
-    Sample { origin: o, dir, centre: c, width }
+    Sample {
+        origin: o,
+        dir,
+        centre: c,
+        width,
+    }
 }
 
 /// The trimmed mean of one measured quantity over `samples`.
@@ -258,7 +301,11 @@ fn payload(label: PoseLabel, samples: &[Sample]) -> Payload {
     let col = |f: &dyn Fn(&Sample) -> f64| column(samples, f);
     match label {
         PoseLabel::Point => {
-            let origin = [col(&|s| s.origin[0]), col(&|s| s.origin[1]), col(&|s| s.origin[2])];
+            let origin = [
+                col(&|s| s.origin[0]),
+                col(&|s| s.origin[1]),
+                col(&|s| s.origin[2]),
+            ];
             let d = [col(&|s| s.dir[0]), col(&|s| s.dir[1]), col(&|s| s.dir[2])];
             let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
             if n <= 1e-12 {
@@ -276,10 +323,20 @@ fn payload(label: PoseLabel, samples: &[Sample]) -> Payload {
             // the hand may still be moving in when the label becomes stable, so the
             // settled later half of the window is used.
             let settled = &samples[samples.len() / 2..];
-            let (x, y) = (column(settled, |s| s.centre[0]), column(settled, |s| s.centre[1]));
-            Payload::Deixis { deixis: Deixis::Table { x: round(x, 4), y: round(y, 4) } }
+            let (x, y) = (
+                column(settled, |s| s.centre[0]),
+                column(settled, |s| s.centre[1]),
+            );
+            Payload::Deixis {
+                deixis: Deixis::Table {
+                    x: round(x, 4),
+                    y: round(y, 4),
+                },
+            }
         }
-        PoseLabel::Pinch => Payload::Width { metres: round(col(&|s| s.width), 4) },
+        PoseLabel::Pinch => Payload::Width {
+            metres: round(col(&|s| s.width), 4),
+        },
         _ => Payload::None,
     }
 }
@@ -295,7 +352,14 @@ fn pair_terminal(label: PoseLabel) -> Option<Terminal> {
 impl DwellFilter {
     /// A filter for a session whose frames are of `kind` (image frames: no payloads).
     pub fn new(cfg: DwellConfig, kind: FrameKind) -> DwellFilter {
-        DwellFilter { cfg, kind, hands: Vec::new(), held: Vec::new(), warnings: Diagnostics::default(), warned_image: false }
+        DwellFilter {
+            cfg,
+            kind,
+            hands: Vec::new(),
+            held: Vec::new(),
+            warnings: Diagnostics::default(),
+            warned_image: false,
+        }
     }
 
     pub fn config(&self) -> &DwellConfig {
@@ -315,27 +379,72 @@ impl DwellFilter {
         let h = self.hands.iter().find(|h| h.uid == uid)?;
         let (best, p) = h.best();
         Some(match h.state {
-            State::Armed => HandProgress { phase: Phase::Armed, label: None, progress: 0.0, windowed: p, best },
+            State::Armed => HandProgress {
+                phase: Phase::Armed,
+                label: None,
+                progress: 0.0,
+                windowed: p,
+                best,
+            },
             State::Holding { label, since_t, .. } => {
                 let held = h.last_seen - since_t;
-                let progress = if self.cfg.dwell > 0.0 { (held / self.cfg.dwell).clamp(0.0, 1.0) } else { 1.0 };
-                HandProgress { phase: Phase::Holding, label: Some(label), progress, windowed: p, best }
+                let progress = if self.cfg.dwell > 0.0 {
+                    (held / self.cfg.dwell).clamp(0.0, 1.0)
+                } else {
+                    1.0
+                };
+                HandProgress {
+                    phase: Phase::Holding,
+                    label: Some(label),
+                    progress,
+                    windowed: p,
+                    best,
+                }
             }
-            State::Pending { label, .. } => HandProgress { phase: Phase::Pending, label: Some(label), progress: 1.0, windowed: p, best },
-            State::Fired { label } => HandProgress { phase: Phase::Fired, label: Some(label), progress: 1.0, windowed: p, best },
+            State::Pending { label, .. } => HandProgress {
+                phase: Phase::Pending,
+                label: Some(label),
+                progress: 1.0,
+                windowed: p,
+                best,
+            },
+            State::Fired { label } => HandProgress {
+                phase: Phase::Fired,
+                label: Some(label),
+                progress: 1.0,
+                windowed: p,
+                best,
+            },
         })
     }
 
     /// Feeds one frame: `ended` are track uids that ended before this frame,
     /// `hands` the hands seen in it. Appends decided tokens to `out`, in the
     /// order in which their poses became stable.
-    pub fn push_frame(&mut self, frame: u64, t: f64, ended: &[u64], hands: &[HandInput<'_>], out: &mut Vec<Emitted>) {
+    pub fn push_frame(
+        &mut self,
+        frame: u64,
+        t: f64,
+        ended: &[u64],
+        hands: &[HandInput<'_>],
+        out: &mut Vec<Emitted>,
+    ) {
         // Ended tracks: a pending palm/fist is emitted alone; other state is dropped.
         for uid in ended {
             if let Some(i) = self.hands.iter().position(|h| h.uid == *uid) {
                 let h = self.hands.remove(i);
-                if let State::Pending { token, at_t, at_frame, .. } = h.state {
-                    self.held.push(Emitted { token, at_t, at_frame });
+                if let State::Pending {
+                    token,
+                    at_t,
+                    at_frame,
+                    ..
+                } = h.state
+                {
+                    self.held.push(Emitted {
+                        token,
+                        at_t,
+                        at_frame,
+                    });
                 }
             }
         }
@@ -375,10 +484,18 @@ impl DwellFilter {
             return;
         }
         let (since_t, since_frame) = match h.state {
-            State::Holding { label, since_t, since_frame } if label == best => (since_t, since_frame),
+            State::Holding {
+                label,
+                since_t,
+                since_frame,
+            } if label == best => (since_t, since_frame),
             _ => {
                 h.samples.clear();
-                h.state = State::Holding { label: best, since_t: t, since_frame: frame };
+                h.state = State::Holding {
+                    label: best,
+                    since_t: t,
+                    since_frame: frame,
+                };
                 (t, frame)
             }
         };
@@ -389,11 +506,15 @@ impl DwellFilter {
             return;
         }
         // Stable for the dwell time: decide.
-        let Some(terminal) = best.terminal() else { return };
+        let Some(terminal) = best.terminal() else {
+            return;
+        };
         let payload = if self.kind == FrameKind::Workspace {
             payload(best, &h.samples)
         } else {
-            if !self.warned_image && matches!(best, PoseLabel::Point | PoseLabel::Palm | PoseLabel::Pinch) {
+            if !self.warned_image
+                && matches!(best, PoseLabel::Point | PoseLabel::Palm | PoseLabel::Pinch)
+            {
                 self.warned_image = true;
                 self.warnings.push(
                     Diagnostic::warning(
@@ -408,17 +529,32 @@ impl DwellFilter {
             Payload::None
         };
         let h = &mut self.hands[i];
-        let span = Span::Session { frame_start: since_frame, frame_end: frame, t_start: since_t, t_end: t };
+        let span = Span::Session {
+            frame_start: since_frame,
+            frame_end: frame,
+            t_start: since_t,
+            t_end: t,
+        };
         let token = Token::with_payload(terminal, payload, span);
         h.samples.clear();
         let uid = h.uid;
         let wait = cfg.two_hand && pair_terminal(best).is_some() && self.partner(uid, best, t);
         let h = &mut self.hands[i];
         if wait {
-            h.state = State::Pending { label: best, token, deadline: t + cfg.pair_wait, at_t: t, at_frame: frame };
+            h.state = State::Pending {
+                label: best,
+                token,
+                deadline: t + cfg.pair_wait,
+                at_t: t,
+                at_frame: frame,
+            };
         } else {
             h.state = State::Fired { label: best };
-            self.held.push(Emitted { token, at_t: t, at_frame: frame });
+            self.held.push(Emitted {
+                token,
+                at_t: t,
+                at_frame: frame,
+            });
         }
     }
 
@@ -426,7 +562,9 @@ impl DwellFilter {
     /// with `label`, could still join hand `uid` in a two-hand pose.
     fn partner(&self, uid: u64, label: PoseLabel, t: f64) -> bool {
         self.hands.iter().any(|o| {
-            o.uid != uid && t - o.last_seen <= PARTNER_GAP && !matches!(o.state, State::Fired { label: l } if l == label)
+            o.uid != uid
+                && t - o.last_seen <= PARTNER_GAP
+                && !matches!(o.state, State::Fired { label: l } if l == label)
         })
     }
 
@@ -447,33 +585,52 @@ impl DwellFilter {
                 }
             }
             let Some((a, b, label)) = found else { break };
-            let (ta, at_a) = match std::mem::replace(&mut self.hands[a].state, State::Fired { label }) {
-                State::Pending { token, at_t, .. } => (token, at_t),
-                _ => break,
-            };
-            let (tb, at_b) = match std::mem::replace(&mut self.hands[b].state, State::Fired { label }) {
-                State::Pending { token, at_t, .. } => (token, at_t),
-                _ => break,
-            };
+            let (ta, at_a) =
+                match std::mem::replace(&mut self.hands[a].state, State::Fired { label }) {
+                    State::Pending { token, at_t, .. } => (token, at_t),
+                    _ => break,
+                };
+            let (tb, at_b) =
+                match std::mem::replace(&mut self.hands[b].state, State::Fired { label }) {
+                    State::Pending { token, at_t, .. } => (token, at_t),
+                    _ => break,
+                };
             let (at_t, at_frame) = match (ta.span, tb.span) {
                 (_, Span::Session { frame_end, .. }) if at_b >= at_a => (at_b, frame_end),
                 (Span::Session { frame_end, .. }, _) => (at_a, frame_end),
                 _ => (at_a.max(at_b), 0),
             };
             if let Some(term) = pair_terminal(label) {
-                self.held.push(Emitted { token: Token::new(term, ta.span.to(tb.span)), at_t, at_frame });
+                self.held.push(Emitted {
+                    token: Token::new(term, ta.span.to(tb.span)),
+                    at_t,
+                    at_frame,
+                });
             }
         }
         // Pending ones that waited long enough, or have no partner left: alone.
         let n = self.hands.len();
         for a in 0..n {
-            let State::Pending { label, deadline, .. } = self.hands[a].state else { continue };
+            let State::Pending {
+                label, deadline, ..
+            } = self.hands[a].state
+            else {
+                continue;
+            };
             let uid = self.hands[a].uid;
             if t >= deadline - 1e-9 || !self.partner(uid, label, t) {
-                if let State::Pending { token, at_t, at_frame, .. } =
-                    std::mem::replace(&mut self.hands[a].state, State::Fired { label })
+                if let State::Pending {
+                    token,
+                    at_t,
+                    at_frame,
+                    ..
+                } = std::mem::replace(&mut self.hands[a].state, State::Fired { label })
                 {
-                    self.held.push(Emitted { token, at_t, at_frame });
+                    self.held.push(Emitted {
+                        token,
+                        at_t,
+                        at_frame,
+                    });
                 }
             }
         }
@@ -493,8 +650,13 @@ impl DwellFilter {
                 _ => None,
             })
             .fold(f64::INFINITY, f64::min);
-        self.held.sort_by(|a, b| span_end(&a.token.span).total_cmp(&span_end(&b.token.span)));
-        let k = self.held.iter().take_while(|e| span_end(&e.token.span) <= first_pending).count();
+        self.held
+            .sort_by(|a, b| span_end(&a.token.span).total_cmp(&span_end(&b.token.span)));
+        let k = self
+            .held
+            .iter()
+            .take_while(|e| span_end(&e.token.span) <= first_pending)
+            .count();
         out.extend(self.held.drain(..k));
     }
 
@@ -502,8 +664,18 @@ impl DwellFilter {
     pub fn finish(&mut self, out: &mut Vec<Emitted>) -> Diagnostics {
         for h in &mut self.hands {
             if let State::Pending { label, .. } = h.state {
-                if let State::Pending { token, at_t, at_frame, .. } = std::mem::replace(&mut h.state, State::Fired { label }) {
-                    self.held.push(Emitted { token, at_t, at_frame });
+                if let State::Pending {
+                    token,
+                    at_t,
+                    at_frame,
+                    ..
+                } = std::mem::replace(&mut h.state, State::Fired { label })
+                {
+                    self.held.push(Emitted {
+                        token,
+                        at_t,
+                        at_frame,
+                    });
                 }
             }
         }
@@ -549,7 +721,17 @@ mod tests {
         for (label, n) in labels {
             for _ in 0..*n {
                 let p = onehot(*label, 0.95);
-                f.push_frame(frame, frame as f64 * DT, &[], &[HandInput { uid: 0, landmarks: &l, probs: &p }], &mut out);
+                f.push_frame(
+                    frame,
+                    frame as f64 * DT,
+                    &[],
+                    &[HandInput {
+                        uid: 0,
+                        landmarks: &l,
+                        probs: &p,
+                    }],
+                    &mut out,
+                );
                 frame += 1;
             }
         }
@@ -570,8 +752,14 @@ mod tests {
 
     #[test]
     fn stable_pose_gives_one_token_and_longer_hold_still_one() {
-        assert_eq!(terms(&run(&[(L::None, 5), (L::Two, 20), (L::None, 5)])), vec![Terminal::Two]);
-        assert_eq!(terms(&run(&[(L::None, 5), (L::Two, 200), (L::None, 5)])), vec![Terminal::Two]);
+        assert_eq!(
+            terms(&run(&[(L::None, 5), (L::Two, 20), (L::None, 5)])),
+            vec![Terminal::Two]
+        );
+        assert_eq!(
+            terms(&run(&[(L::None, 5), (L::Two, 200), (L::None, 5)])),
+            vec![Terminal::Two]
+        );
     }
 
     #[test]
@@ -585,7 +773,10 @@ mod tests {
 
     #[test]
     fn direct_change_of_pose_gives_both() {
-        assert_eq!(terms(&run(&[(L::ThumbUp, 20), (L::ThumbDown, 20)])), vec![Terminal::Yes, Terminal::No]);
+        assert_eq!(
+            terms(&run(&[(L::ThumbUp, 20), (L::ThumbDown, 20)])),
+            vec![Terminal::Yes, Terminal::No]
+        );
     }
 
     #[test]
@@ -599,7 +790,17 @@ mod tests {
             p[L::Three.index()] = 0.45;
             p[L::Four.index()] = 0.45;
             p[L::None.index()] = 0.1;
-            f.push_frame(i, i as f64 * DT, &[], &[HandInput { uid: 0, landmarks: &l, probs: &p }], &mut out);
+            f.push_frame(
+                i,
+                i as f64 * DT,
+                &[],
+                &[HandInput {
+                    uid: 0,
+                    landmarks: &l,
+                    probs: &p,
+                }],
+                &mut out,
+            );
         }
         f.finish(&mut out);
         assert!(out.is_empty());
@@ -609,12 +810,24 @@ mod tests {
     fn span_and_latency_of_a_token() {
         let e = run(&[(L::None, 10), (L::Four, 30)]);
         assert_eq!(e.len(), 1);
-        let Span::Session { frame_start, frame_end, t_start, t_end } = e[0].token.span else { panic!("session span") };
+        let Span::Session {
+            frame_start,
+            frame_end,
+            t_start,
+            t_end,
+        } = e[0].token.span
+        else {
+            panic!("session span")
+        };
         assert!(frame_start >= 10 && frame_end > frame_start);
         assert!(t_end - t_start >= DwellConfig::default().dwell - 1e-9);
         // Latency from onset (frame 10): the dwell time plus the few frames the window needs.
         let cfg = DwellConfig::default();
-        assert!(e[0].at_t - 10.0 * DT < cfg.dwell + cfg.window + 2.0 * DT, "latency {}", e[0].at_t - 10.0 * DT);
+        assert!(
+            e[0].at_t - 10.0 * DT < cfg.dwell + cfg.window + 2.0 * DT,
+            "latency {}",
+            e[0].at_t - 10.0 * DT
+        );
     }
 
     fn two_hands(la: PoseLabel, lb: PoseLabel, offset: usize, n: usize) -> Vec<Emitted> {
@@ -622,9 +835,28 @@ mod tests {
         let mut out = vec![];
         let l = lm();
         for i in 0..(n + offset + 10) {
-            let pa = if i < n { onehot(la, 0.9) } else { onehot(L::None, 0.9) };
-            let pb = if i >= offset && i < offset + n { onehot(lb, 0.9) } else { onehot(L::None, 0.9) };
-            let hs = [HandInput { uid: 3, landmarks: &l, probs: &pa }, HandInput { uid: 7, landmarks: &l, probs: &pb }];
+            let pa = if i < n {
+                onehot(la, 0.9)
+            } else {
+                onehot(L::None, 0.9)
+            };
+            let pb = if i >= offset && i < offset + n {
+                onehot(lb, 0.9)
+            } else {
+                onehot(L::None, 0.9)
+            };
+            let hs = [
+                HandInput {
+                    uid: 3,
+                    landmarks: &l,
+                    probs: &pa,
+                },
+                HandInput {
+                    uid: 7,
+                    landmarks: &l,
+                    probs: &pb,
+                },
+            ];
             f.push_frame(i as u64, i as f64 * DT, &[], &hs, &mut out);
         }
         f.finish(&mut out);
@@ -633,10 +865,23 @@ mod tests {
 
     #[test]
     fn two_palms_give_ten_and_two_fists_undo() {
-        assert_eq!(terms(&two_hands(L::Palm, L::Palm, 0, 20)), vec![Terminal::Ten]);
-        assert_eq!(terms(&two_hands(L::Palm, L::Palm, 4, 20)), vec![Terminal::Ten], "slightly offset hands");
-        assert_eq!(terms(&two_hands(L::Fist, L::Fist, 2, 20)), vec![Terminal::Undo]);
-        assert_eq!(terms(&two_hands(L::Palm, L::Fist, 0, 20)), vec![Terminal::Palm, Terminal::End]);
+        assert_eq!(
+            terms(&two_hands(L::Palm, L::Palm, 0, 20)),
+            vec![Terminal::Ten]
+        );
+        assert_eq!(
+            terms(&two_hands(L::Palm, L::Palm, 4, 20)),
+            vec![Terminal::Ten],
+            "slightly offset hands"
+        );
+        assert_eq!(
+            terms(&two_hands(L::Fist, L::Fist, 2, 20)),
+            vec![Terminal::Undo]
+        );
+        assert_eq!(
+            terms(&two_hands(L::Palm, L::Fist, 0, 20)),
+            vec![Terminal::Palm, Terminal::End]
+        );
     }
 
     #[test]
@@ -647,9 +892,26 @@ mod tests {
         let palm = onehot(L::Palm, 0.9);
         for i in 0..30u64 {
             let t = i as f64 * DT;
-            let hs = [HandInput { uid: 1, landmarks: &l, probs: &palm }, HandInput { uid: 2, landmarks: &l, probs: &palm }];
+            let hs = [
+                HandInput {
+                    uid: 1,
+                    landmarks: &l,
+                    probs: &palm,
+                },
+                HandInput {
+                    uid: 2,
+                    landmarks: &l,
+                    probs: &palm,
+                },
+            ];
             // Hand 2 arrives 3 frames late and both are lost in frames 9-10.
-            let seen: &[HandInput<'_>] = if (9..11).contains(&i) { &[] } else if i < 3 { &hs[..1] } else { &hs };
+            let seen: &[HandInput<'_>] = if (9..11).contains(&i) {
+                &[]
+            } else if i < 3 {
+                &hs[..1]
+            } else {
+                &hs
+            };
             f.push_frame(i, t, &[], seen, &mut out);
         }
         f.finish(&mut out);
@@ -665,8 +927,16 @@ mod tests {
         let palm = onehot(L::Palm, 0.9);
         for i in 0..40u64 {
             let t = i as f64 * DT;
-            let a = HandInput { uid: 1, landmarks: &l, probs: if i >= 10 { &palm } else { &none } };
-            let b = HandInput { uid: 2, landmarks: &l, probs: &none };
+            let a = HandInput {
+                uid: 1,
+                landmarks: &l,
+                probs: if i >= 10 { &palm } else { &none },
+            };
+            let b = HandInput {
+                uid: 2,
+                landmarks: &l,
+                probs: &none,
+            };
             // Hand 2 was seen until frame 3 (its track has not timed out yet).
             let hs = [a, b];
             f.push_frame(i, t, &[], if i < 4 { &hs } else { &hs[..1] }, &mut out);
@@ -674,12 +944,19 @@ mod tests {
         f.finish(&mut out);
         assert_eq!(terms(&out), vec![Terminal::Palm]);
         let cfg = DwellConfig::default();
-        assert!(out[0].at_t - 10.0 * DT < cfg.dwell + cfg.window + 2.0 * DT, "no pair wait: latency {}", out[0].at_t - 10.0 * DT);
+        assert!(
+            out[0].at_t - 10.0 * DT < cfg.dwell + cfg.window + 2.0 * DT,
+            "no pair wait: latency {}",
+            out[0].at_t - 10.0 * DT
+        );
     }
 
     #[test]
     fn one_palm_with_another_hand_visible_is_palm() {
-        assert_eq!(terms(&two_hands(L::Palm, L::None, 0, 30)), vec![Terminal::Palm]);
+        assert_eq!(
+            terms(&two_hands(L::Palm, L::None, 0, 30)),
+            vec![Terminal::Palm]
+        );
     }
 
     #[test]
@@ -694,21 +971,37 @@ mod tests {
                 l[INDEX_TIP] = [3.0, 0.0, 0.0];
             }
             let p = onehot(L::Point, 0.95);
-            f.push_frame(i, i as f64 * DT, &[], &[HandInput { uid: 0, landmarks: &l, probs: &p }], &mut out);
+            f.push_frame(
+                i,
+                i as f64 * DT,
+                &[],
+                &[HandInput {
+                    uid: 0,
+                    landmarks: &l,
+                    probs: &p,
+                }],
+                &mut out,
+            );
         }
         f.finish(&mut out);
         assert_eq!(out.len(), 1);
         match out[0].token.payload.deixis() {
             Some(Deixis::Ray { origin, direction }) => {
                 assert_eq!(*origin, [0.1, 0.2, 0.3]);
-                assert!((direction[1] - 0.8).abs() < 1e-3 && (direction[2] + 0.6).abs() < 1e-3, "{direction:?}");
+                assert!(
+                    (direction[1] - 0.8).abs() < 1e-3 && (direction[2] + 0.6).abs() < 1e-3,
+                    "{direction:?}"
+                );
             }
             other => panic!("expected a ray, got {other:?}"),
         }
         let e = run(&[(L::Pinch, 20)]);
         assert_eq!(e[0].token.payload, Payload::Width { metres: 0.05 });
         let e = run(&[(L::Palm, 20)]);
-        assert!(matches!(e[0].token.payload.deixis(), Some(Deixis::Table { .. })));
+        assert!(matches!(
+            e[0].token.payload.deixis(),
+            Some(Deixis::Table { .. })
+        ));
     }
 
     #[test]
@@ -717,9 +1010,25 @@ mod tests {
         let mut out = vec![];
         let l = lm();
         for i in 0..60u64 {
-            let label = if i < 20 { L::Point } else if i < 30 { L::None } else { L::Pinch };
+            let label = if i < 20 {
+                L::Point
+            } else if i < 30 {
+                L::None
+            } else {
+                L::Pinch
+            };
             let p = onehot(label, 0.95);
-            f.push_frame(i, i as f64 * DT, &[], &[HandInput { uid: 0, landmarks: &l, probs: &p }], &mut out);
+            f.push_frame(
+                i,
+                i as f64 * DT,
+                &[],
+                &[HandInput {
+                    uid: 0,
+                    landmarks: &l,
+                    probs: &p,
+                }],
+                &mut out,
+            );
         }
         let w = f.finish(&mut out);
         assert_eq!(terms(&out), vec![Terminal::Point, Terminal::Pinch]);
@@ -731,7 +1040,17 @@ mod tests {
     #[test]
     fn config_is_validated() {
         assert!(DwellConfig::default().validate().is_ok());
-        assert!(DwellConfig { threshold: 0.4, ..Default::default() }.validate().is_err());
-        assert!(DwellConfig { release: 0.9, ..Default::default() }.validate().is_err());
+        assert!(DwellConfig {
+            threshold: 0.4,
+            ..Default::default()
+        }
+        .validate()
+        .is_err());
+        assert!(DwellConfig {
+            release: 0.9,
+            ..Default::default()
+        }
+        .validate()
+        .is_err());
     }
 }

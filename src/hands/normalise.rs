@@ -45,7 +45,13 @@ pub mod layout {
 }
 
 /// The five fingers' chains (thumb, index, middle, ring, pinky), base joint first.
-pub const FINGERS: [[usize; 4]; 5] = [[1, 2, 3, 4], [5, 6, 7, 8], [9, 10, 11, 12], [13, 14, 15, 16], [17, 18, 19, 20]];
+pub const FINGERS: [[usize; 4]; 5] = [
+    [1, 2, 3, 4],
+    [5, 6, 7, 8],
+    [9, 10, 11, 12],
+    [13, 14, 15, 16],
+    [17, 18, 19, 20],
+];
 
 #[inline]
 fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
@@ -57,7 +63,11 @@ fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
 }
 #[inline]
 fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 #[inline]
 fn norm(a: [f64; 3]) -> f64 {
@@ -95,7 +105,9 @@ pub fn hand_frame(lm: &Landmarks) -> Option<HandFrame> {
         }
     }
     let w = lm[0];
-    let palm = (norm(sub(lm[5], w)) + norm(sub(lm[9], w)) + norm(sub(lm[13], w)) + norm(sub(lm[17], w))) / 4.0;
+    let palm =
+        (norm(sub(lm[5], w)) + norm(sub(lm[9], w)) + norm(sub(lm[13], w)) + norm(sub(lm[17], w)))
+            / 4.0;
     if palm.is_nan() || palm <= 1e-9 || !palm.is_finite() {
         return None;
     }
@@ -134,7 +146,11 @@ pub fn hand_frame(lm: &Landmarks) -> Option<HandFrame> {
         // of its mirror image, a right hand.
         z = scale(z, -1.0);
     }
-    Some(HandFrame { axes: [x, y, z], palm, mirrored })
+    Some(HandFrame {
+        axes: [x, y, z],
+        palm,
+        mirrored,
+    })
 }
 
 /// Writes the feature row of one hand into `out` (at least [`FEATURE_LEN`] values).
@@ -149,7 +165,9 @@ pub fn features_into(lm: &Landmarks, up: [f64; 3], out: &mut [f32]) -> bool {
     if upn.is_nan() || upn <= 1e-12 || !upn.is_finite() {
         return false;
     }
-    let Some(fr) = hand_frame(lm) else { return false };
+    let Some(fr) = hand_frame(lm) else {
+        return false;
+    };
     let [x, y, z] = fr.axes;
     let inv = 1.0 / fr.palm;
     let w = lm[0];
@@ -179,11 +197,19 @@ pub fn features_into(lm: &Landmarks, up: [f64; 3], out: &mut [f32]) -> bool {
             len += norm(*b);
         }
         let reach = norm(sub(chain[4], chain[1]));
-        out[layout::STRAIGHTNESS + k] = if len > 1e-9 { (reach / len) as f32 } else { 0.0 };
+        out[layout::STRAIGHTNESS + k] = if len > 1e-9 {
+            (reach / len) as f32
+        } else {
+            0.0
+        };
         for j in 0..3 {
             let (a, b) = (bones[j], bones[j + 1]);
             let n = norm(a) * norm(b);
-            out[layout::BEND + 3 * k + j] = if n > 1e-12 { (dot(a, b) / n) as f32 } else { 1.0 };
+            out[layout::BEND + 3 * k + j] = if n > 1e-12 {
+                (dot(a, b) / n) as f32
+            } else {
+                1.0
+            };
         }
     }
     let tips = [4usize, 8, 12, 16, 20];
@@ -218,7 +244,12 @@ mod tests {
         lm[2] = [0.045, 0.04, 0.02];
         lm[3] = [0.06, 0.06, 0.03];
         lm[4] = [0.07, 0.075, 0.035];
-        let bases = [[0.025, 0.09, 0.0], [0.0, 0.095, 0.0], [-0.02, 0.09, 0.0], [-0.04, 0.08, 0.0]];
+        let bases = [
+            [0.025, 0.09, 0.0],
+            [0.0, 0.095, 0.0],
+            [-0.02, 0.09, 0.0],
+            [-0.04, 0.08, 0.0],
+        ];
         for (k, b) in bases.iter().enumerate() {
             let i = 5 + 4 * k;
             lm[i] = *b;
@@ -227,7 +258,11 @@ mod tests {
             for j in 1..4 {
                 let prev = lm[i + j - 1];
                 lm[i + j] = if curled {
-                    [prev[0], prev[1] + 0.02 * (1.0 - j as f64 * 0.45), prev[2] + 0.02]
+                    [
+                        prev[0],
+                        prev[1] + 0.02 * (1.0 - j as f64 * 0.45),
+                        prev[2] + 0.02,
+                    ]
                 } else {
                     [prev[0], prev[1] + 0.025, prev[2]]
                 };
@@ -259,7 +294,12 @@ mod tests {
         assert_ne!(fr.mirrored, hand_frame(&lm).unwrap().mirrored);
         let b = features(&m, [0.0, 0.0, 1.0]).unwrap();
         for i in 0..FEATURE_LEN {
-            assert!((a[i] - b[i]).abs() < 1e-5, "feature {i}: {} vs {}", a[i], b[i]);
+            assert!(
+                (a[i] - b[i]).abs() < 1e-5,
+                "feature {i}: {} vs {}",
+                a[i],
+                b[i]
+            );
         }
     }
 }

@@ -18,12 +18,11 @@ use crate::hands::landmarks::{Frame, FrameKind};
 use crate::hands::normalise::{features_into, FEATURE_LEN};
 use crate::hands::pose::{PoseClassifier, PoseLabel};
 use crate::hands::session::{SessionOptions, SessionReader, SessionReport};
-use crate::language::token::Token;
 use crate::hands::track::{Assigned, TrackConfig, Tracker};
+use crate::language::token::Token;
 use std::io::BufRead;
 
 pub use crate::hands::session::looks_like_session;
-
 
 /// Options of the whole pipeline.
 #[derive(Clone, Debug)]
@@ -37,7 +36,12 @@ pub struct PipelineOptions {
 
 impl Default for PipelineOptions {
     fn default() -> Self {
-        PipelineOptions { session: SessionOptions::default(), track: TrackConfig::default(), dwell: DwellConfig::default(), batch: 256 }
+        PipelineOptions {
+            session: SessionOptions::default(),
+            track: TrackConfig::default(),
+            dwell: DwellConfig::default(),
+            batch: 256,
+        }
     }
 }
 
@@ -87,8 +91,12 @@ struct Driver {
 
 fn model_error(e: crate::hands::pose::ClassifyError) -> Error {
     Error::Rejected(Diagnostics::one(
-        Diagnostic::unlocated("E0701", Severity::Error, format!("the pose classifier failed: {e}"))
-            .with_help("check the model with `gesturec classify`; pass another with --model PATH"),
+        Diagnostic::unlocated(
+            "E0701",
+            Severity::Error,
+            format!("the pose classifier failed: {e}"),
+        )
+        .with_help("check the model with `gesturec classify`; pass another with --model PATH"),
     ))
 }
 
@@ -116,9 +124,16 @@ impl Driver {
         })
     }
 
-    fn push(&mut self, clf: &mut dyn PoseClassifier, frame: Frame, f: &mut dyn FnMut(Classified<'_>)) -> Result<(), Error> {
+    fn push(
+        &mut self,
+        clf: &mut dyn PoseClassifier,
+        frame: Frame,
+        f: &mut dyn FnMut(Classified<'_>),
+    ) -> Result<(), Error> {
         let mut ended = Vec::new();
-        let tracks = self.tracker.assign(frame.t, frame.kind, &frame.hands, &mut ended);
+        let tracks = self
+            .tracker
+            .assign(frame.t, frame.kind, &frame.hands, &mut ended);
         let up = frame.kind.up();
         let mut rows = Vec::with_capacity(frame.hands.len());
         for h in &frame.hands {
@@ -133,18 +148,32 @@ impl Driver {
                 rows.push(None);
             }
         }
-        self.pending.push(Pending { frame, tracks, ended, rows });
+        self.pending.push(Pending {
+            frame,
+            tracks,
+            ended,
+            rows,
+        });
         if self.rows >= self.batch {
             self.flush(clf, f)?;
         }
         Ok(())
     }
 
-    fn flush(&mut self, clf: &mut dyn PoseClassifier, f: &mut dyn FnMut(Classified<'_>)) -> Result<(), Error> {
+    fn flush(
+        &mut self,
+        clf: &mut dyn PoseClassifier,
+        f: &mut dyn FnMut(Classified<'_>),
+    ) -> Result<(), Error> {
         let probs = if self.rows > 0 {
-            let p = clf.classify_batch(&self.features, self.rows).map_err(model_error)?;
+            let p = clf
+                .classify_batch(&self.features, self.rows)
+                .map_err(model_error)?;
             if p.len() != self.rows * PoseLabel::COUNT {
-                return Err(model_error(crate::hands::pose::ClassifyError::Shape { got: p.len(), expected: self.rows * PoseLabel::COUNT }));
+                return Err(model_error(crate::hands::pose::ClassifyError::Shape {
+                    got: p.len(),
+                    expected: self.rows * PoseLabel::COUNT,
+                }));
             }
             p
         } else {
@@ -165,7 +194,12 @@ impl Driver {
                 };
                 self.probs_buf.push(row);
             }
-            f(Classified { frame: &p.frame, tracks: &p.tracks, ended: &p.ended, probs: &self.probs_buf });
+            f(Classified {
+                frame: &p.frame,
+                tracks: &p.tracks,
+                ended: &p.ended,
+                probs: &self.probs_buf,
+            });
         }
         self.features.clear();
         self.rows = 0;
@@ -209,7 +243,9 @@ pub fn tokens_from_reader<R: BufRead>(
     clf: &mut dyn PoseClassifier,
     opts: &PipelineOptions,
 ) -> Result<SessionTokens, Error> {
-    opts.dwell.validate().map_err(|d| Error::Rejected(Diagnostics::one(d)))?;
+    opts.dwell
+        .validate()
+        .map_err(|d| Error::Rejected(Diagnostics::one(d)))?;
     let mut dwell: Option<DwellFilter> = None;
     let mut emitted: Vec<Emitted> = Vec::new();
     let cfg = opts.dwell.clone();
@@ -226,7 +262,14 @@ pub fn tokens_from_reader<R: BufRead>(
     }
     let emitted_at = emitted.iter().map(|e| e.at_t).collect();
     let tokens = emitted.into_iter().map(|e| e.token).collect();
-    Ok(SessionTokens { tokens, emitted_at, report, degenerate_hands: degenerate, kind, warnings: diags })
+    Ok(SessionTokens {
+        tokens,
+        emitted_at,
+        report,
+        degenerate_hands: degenerate,
+        kind,
+        warnings: diags,
+    })
 }
 
 /// Feeds one classified frame to the dwell filter.
@@ -237,7 +280,11 @@ fn dwell_step(filter: &mut DwellFilter, c: &Classified<'_>, out: &mut Vec<Emitte
         .iter()
         .zip(c.tracks)
         .zip(c.probs)
-        .map(|((h, a), p)| HandInput { uid: a.uid, landmarks: &h.landmarks, probs: p })
+        .map(|((h, a), p)| HandInput {
+            uid: a.uid,
+            landmarks: &h.landmarks,
+            probs: p,
+        })
         .collect();
     filter.push_frame(c.frame.index, c.frame.t, c.ended, &inputs, out);
 }
@@ -268,9 +315,19 @@ pub struct FramePipeline {
 impl FramePipeline {
     /// Checks the options and the classifier's feature layout (E0700, E0702).
     pub fn new(clf: &dyn PoseClassifier, opts: &PipelineOptions) -> Result<FramePipeline, Error> {
-        opts.dwell.validate().map_err(|d| Error::Rejected(Diagnostics::one(d)))?;
-        let opts = PipelineOptions { batch: 1, ..opts.clone() };
-        Ok(FramePipeline { driver: Driver::new(clf, &opts)?, cfg: opts.dwell.clone(), track: opts.track.clone(), dwell: None })
+        opts.dwell
+            .validate()
+            .map_err(|d| Error::Rejected(Diagnostics::one(d)))?;
+        let opts = PipelineOptions {
+            batch: 1,
+            ..opts.clone()
+        };
+        Ok(FramePipeline {
+            driver: Driver::new(clf, &opts)?,
+            cfg: opts.dwell.clone(),
+            track: opts.track.clone(),
+            dwell: None,
+        })
     }
 
     /// Feeds one frame: `on_frame` sees it classified, with the dwell filter

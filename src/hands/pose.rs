@@ -102,7 +102,11 @@ pub enum ClassifyError {
     /// The model file was read but is not a usable pose model: E0603 (feature
     /// layout), E0604 (labels or shape), E0605 (not ONNX / refused by the runtime): exit 1.
     #[error("the pose model {path} is not usable: {reason}")]
-    Model { code: &'static str, path: String, reason: String },
+    Model {
+        code: &'static str,
+        path: String,
+        reason: String,
+    },
     /// E0601.
     #[error("pose model inference failed: {0}")]
     Inference(String),
@@ -124,7 +128,11 @@ impl ClassifyError {
 
     /// The error as a coded diagnostic with a hint.
     pub fn diagnostic(&self) -> crate::Diagnostic {
-        let d = crate::Diagnostic::unlocated(self.code(), crate::diagnostics::Severity::Error, self.to_string());
+        let d = crate::Diagnostic::unlocated(
+            self.code(),
+            crate::diagnostics::Severity::Error,
+            self.to_string(),
+        );
         match self {
             ClassifyError::Read { .. } => d.with_help("check the path given to --model (or ORT_DYLIB_PATH for native ONNX Runtime)"),
             ClassifyError::Model { .. } => d.with_help("train and export a model with training/train_mlp.py, or omit --model to use the built-in one"),

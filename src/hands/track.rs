@@ -24,7 +24,10 @@ pub struct TrackConfig {
 
 impl Default for TrackConfig {
     fn default() -> Self {
-        TrackConfig { gate: 2.0, timeout: 0.5 }
+        TrackConfig {
+            gate: 2.0,
+            timeout: 0.5,
+        }
     }
 }
 
@@ -69,7 +72,11 @@ pub fn centre_and_scale(lm: &Landmarks, kind: FrameKind) -> ([f64; 3], f64) {
         c[2] = 0.0;
     }
     let d = |a: usize, b: usize| {
-        let dz = if kind == FrameKind::Image { 0.0 } else { lm[a][2] - lm[b][2] };
+        let dz = if kind == FrameKind::Image {
+            0.0
+        } else {
+            lm[a][2] - lm[b][2]
+        };
         ((lm[a][0] - lm[b][0]).powi(2) + (lm[a][1] - lm[b][1]).powi(2) + dz * dz).sqrt()
     };
     (c, d(WRIST, MIDDLE_MCP))
@@ -81,7 +88,11 @@ fn dist(a: &[f64; 3], b: &[f64; 3]) -> f64 {
 
 impl Tracker {
     pub fn new(cfg: TrackConfig) -> Tracker {
-        Tracker { cfg, tracks: Vec::new(), next_uid: 0 }
+        Tracker {
+            cfg,
+            tracks: Vec::new(),
+            next_uid: 0,
+        }
     }
 
     /// Live tracks.
@@ -91,7 +102,13 @@ impl Tracker {
 
     /// Assigns the hands of one frame at time `t`. Returns one [`Assigned`]
     /// per hand (same order) and appends the uids of tracks that ended to `ended`.
-    pub fn assign(&mut self, t: f64, kind: FrameKind, hands: &[HandObs], ended: &mut Vec<u64>) -> Vec<Assigned> {
+    pub fn assign(
+        &mut self,
+        t: f64,
+        kind: FrameKind,
+        hands: &[HandObs],
+        ended: &mut Vec<u64>,
+    ) -> Vec<Assigned> {
         let timeout = self.cfg.timeout;
         self.tracks.retain(|tr| {
             let keep = t - tr.last_t <= timeout;
@@ -100,7 +117,10 @@ impl Tracker {
             }
             keep
         });
-        let obs: Vec<([f64; 3], f64)> = hands.iter().map(|h| centre_and_scale(&h.landmarks, kind)).collect();
+        let obs: Vec<([f64; 3], f64)> = hands
+            .iter()
+            .map(|h| centre_and_scale(&h.landmarks, kind))
+            .collect();
         let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
         for (ti, tr) in self.tracks.iter().enumerate() {
             for (hi, (c, s)) in obs.iter().enumerate() {
@@ -123,7 +143,11 @@ impl Tracker {
             tr.centre = obs[hi].0;
             tr.scale = obs[hi].1;
             tr.last_t = t;
-            out[hi] = Some(Assigned { id: tr.id, uid: tr.uid, new: false });
+            out[hi] = Some(Assigned {
+                id: tr.id,
+                uid: tr.uid,
+                new: false,
+            });
         }
         for hi in 0..hands.len() {
             if out[hi].is_some() {
@@ -135,10 +159,24 @@ impl Tracker {
             }
             let uid = self.next_uid;
             self.next_uid += 1;
-            self.tracks.push(Track { id, uid, centre: obs[hi].0, scale: obs[hi].1, last_t: t });
+            self.tracks.push(Track {
+                id,
+                uid,
+                centre: obs[hi].0,
+                scale: obs[hi].1,
+                last_t: t,
+            });
             out[hi] = Some(Assigned { id, uid, new: true });
         }
-        out.into_iter().map(|a| a.unwrap_or(Assigned { id: usize::MAX, uid: u64::MAX, new: true })).collect()
+        out.into_iter()
+            .map(|a| {
+                a.unwrap_or(Assigned {
+                    id: usize::MAX,
+                    uid: u64::MAX,
+                    new: true,
+                })
+            })
+            .collect()
     }
 
     /// Ends every track (end of the session); their uids are appended to `ended`.
@@ -157,17 +195,31 @@ mod tests {
         for (i, p) in lm.iter_mut().enumerate() {
             p[0] += i as f64 * 1e-3;
         }
-        HandObs { handedness: Some("Left".into()), score: None, landmarks: lm }
+        HandObs {
+            handedness: Some("Left".into()),
+            score: None,
+            landmarks: lm,
+        }
     }
 
     #[test]
     fn order_swaps_keep_tracks() {
         let mut tr = Tracker::new(TrackConfig::default());
         let mut ended = vec![];
-        let a = tr.assign(0.0, FrameKind::Workspace, &[hand_at(0.0, 0.0), hand_at(0.5, 0.0)], &mut ended);
+        let a = tr.assign(
+            0.0,
+            FrameKind::Workspace,
+            &[hand_at(0.0, 0.0), hand_at(0.5, 0.0)],
+            &mut ended,
+        );
         assert_eq!((a[0].id, a[1].id), (0, 1));
         // MediaPipe swapped the order and the hands moved a little.
-        let b = tr.assign(0.033, FrameKind::Workspace, &[hand_at(0.51, 0.01), hand_at(0.01, 0.0)], &mut ended);
+        let b = tr.assign(
+            0.033,
+            FrameKind::Workspace,
+            &[hand_at(0.51, 0.01), hand_at(0.01, 0.0)],
+            &mut ended,
+        );
         assert_eq!((b[0].id, b[1].id), (1, 0));
         assert!(!b[0].new && !b[1].new);
         assert!(ended.is_empty());

@@ -216,7 +216,11 @@ fn pretty_stmt(s: &Stmt, depth: usize, out: &mut String) {
             );
         }
         Stmt::ForEach(f) => {
-            let _ = writeln!(out, "{pad}for-each group {}", deictic_text("palm", &f.group));
+            let _ = writeln!(
+                out,
+                "{pad}for-each group {}",
+                deictic_text("palm", &f.group)
+            );
             pretty_block(&f.body, depth + 1, out);
         }
         Stmt::While(w) => {
@@ -261,7 +265,12 @@ fn gest_stmt(s: &Stmt, depth: usize, out: &mut String) {
     let pad = "  ".repeat(depth);
     match s {
         Stmt::Move(m) => {
-            let _ = writeln!(out, "{pad}{} {}", deictic_text("point", &m.pick), deictic_text("point", &m.place));
+            let _ = writeln!(
+                out,
+                "{pad}{} {}",
+                deictic_text("point", &m.pick),
+                deictic_text("point", &m.place)
+            );
         }
         Stmt::ForEach(f) => {
             let _ = writeln!(out, "{pad}loop {}", deictic_text("palm", &f.group));

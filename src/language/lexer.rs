@@ -42,8 +42,24 @@ fn span(start: usize, end: usize) -> Span {
 }
 
 const KEYWORDS: [&str; 18] = [
-    "point", "two", "three", "four", "palm", "ten", "yes", "no", "pinch", "branch", "loop", "end",
-    "undo", "thumb_up", "thumb_down", "ok", "ily", "fist",
+    "point",
+    "two",
+    "three",
+    "four",
+    "palm",
+    "ten",
+    "yes",
+    "no",
+    "pinch",
+    "branch",
+    "loop",
+    "end",
+    "undo",
+    "thumb_up",
+    "thumb_down",
+    "ok",
+    "ily",
+    "fist",
 ];
 
 fn suggest(word: &str) -> String {
@@ -51,7 +67,10 @@ fn suggest(word: &str) -> String {
     if Terminal::from_keyword(&lower).is_some() {
         return format!("gesture words are lower case: write `{lower}`");
     }
-    let best = KEYWORDS.iter().map(|k| (crate::util::edit_distance(&lower, k), *k)).min();
+    let best = KEYWORDS
+        .iter()
+        .map(|k| (crate::util::edit_distance(&lower, k), *k))
+        .min();
     match best {
         Some((d, k)) if d <= 2 => format!("did you mean `{k}`?"),
         _ => format!("gesture words are: {}", KEYWORDS.join(", ")),
@@ -71,7 +90,12 @@ fn suggest(word: &str) -> String {
 pub fn lex(src: &str) -> Result<Vec<Token>, Diagnostics> {
     let raws: Vec<Raw> = Lex::lexer(src)
         .spanned()
-        .map(|(kind, r)| Raw { kind, text: &src[r.clone()], start: r.start, end: r.end })
+        .map(|(kind, r)| Raw {
+            kind,
+            text: &src[r.clone()],
+            start: r.start,
+            end: r.end,
+        })
         .collect();
     let mut out = Vec::with_capacity(raws.len());
     // At most MAX_PER_CODE diagnostics per code are kept (the rest counted).
@@ -150,19 +174,39 @@ fn skip_payload(raws: &[Raw], mut i: usize) -> usize {
 
 /// Parses the payload after keyword `term`, starting at raw index `i`.
 /// Returns the payload, the end byte of the token, and the next raw index.
-fn lex_payload(term: Terminal, raws: &[Raw], i: usize, kw_end: usize) -> Result<(Payload, usize, usize), Diagnostic> {
+fn lex_payload(
+    term: Terminal,
+    raws: &[Raw],
+    i: usize,
+    kw_end: usize,
+) -> Result<(Payload, usize, usize), Diagnostic> {
     let next = raws.get(i);
     match term {
         Terminal::Point | Terminal::Palm => match next.map(|r| r.kind) {
             Some(Ok(Lex::ObjRef)) => {
                 let r = &raws[i];
                 let id = r.text[1..].to_string();
-                Ok((Payload::Deixis { deixis: Deixis::Object { id } }, r.end, i + 1))
+                Ok((
+                    Payload::Deixis {
+                        deixis: Deixis::Object { id },
+                    },
+                    r.end,
+                    i + 1,
+                ))
             }
             Some(Ok(Lex::LParen)) => {
                 let (nums, end, j) = tuple(raws, i)?;
                 match nums.len() {
-                    2 => Ok((Payload::Deixis { deixis: Deixis::Table { x: nums[0], y: nums[1] } }, end, j)),
+                    2 => Ok((
+                        Payload::Deixis {
+                            deixis: Deixis::Table {
+                                x: nums[0],
+                                y: nums[1],
+                            },
+                        },
+                        end,
+                        j,
+                    )),
                     3 if term == Terminal::Point => {
                         if !matches!(raws.get(j).map(|r| r.kind), Some(Ok(Lex::Arrow))) {
                             return Err(Diagnostic::error(
@@ -194,7 +238,10 @@ fn lex_payload(term: Terminal, raws: &[Raw], i: usize, kw_end: usize) -> Result<
                         }
                         Ok((
                             Payload::Deixis {
-                                deixis: Deixis::Ray { origin: [nums[0], nums[1], nums[2]], direction: [dir[0], dir[1], dir[2]] },
+                                deixis: Deixis::Ray {
+                                    origin: [nums[0], nums[1], nums[2]],
+                                    direction: [dir[0], dir[1], dir[2]],
+                                },
                             },
                             end2,
                             k,
@@ -202,7 +249,16 @@ fn lex_payload(term: Terminal, raws: &[Raw], i: usize, kw_end: usize) -> Result<
                     }
                     n => Err(Diagnostic::error(
                         "E0004",
-                        format!("`{}` takes a table point (x, y){}, found {n} number{}", term.keyword(), if term == Terminal::Point { " or a ray (x, y, z) -> (dx, dy, dz)" } else { "" }, if n == 1 { "" } else { "s" }),
+                        format!(
+                            "`{}` takes a table point (x, y){}, found {n} number{}",
+                            term.keyword(),
+                            if term == Terminal::Point {
+                                " or a ray (x, y, z) -> (dx, dy, dz)"
+                            } else {
+                                ""
+                            },
+                            if n == 1 { "" } else { "s" }
+                        ),
                         span(raws[i].start, end),
                         "malformed payload",
                     )
@@ -211,7 +267,10 @@ fn lex_payload(term: Terminal, raws: &[Raw], i: usize, kw_end: usize) -> Result<
             }
             Some(Ok(Lex::Number)) => Err(Diagnostic::error(
                 "E0004",
-                format!("`{}` takes a point in parentheses, not a bare number", term.keyword()),
+                format!(
+                    "`{}` takes a point in parentheses, not a bare number",
+                    term.keyword()
+                ),
                 span(raws[i].start, raws[i].end),
                 "bare number",
             )
@@ -250,8 +309,13 @@ fn lex_payload(term: Terminal, raws: &[Raw], i: usize, kw_end: usize) -> Result<
 fn number(r: &Raw) -> Result<f64, Diagnostic> {
     match r.text.parse::<f64>() {
         Ok(v) if v.is_finite() => Ok(v),
-        _ => Err(Diagnostic::error("E0004", format!("`{}` is not a finite number", r.text), span(r.start, r.end), "bad number")
-            .with_help("numbers are metres, such as 0.04 or -1.5e-2")),
+        _ => Err(Diagnostic::error(
+            "E0004",
+            format!("`{}` is not a finite number", r.text),
+            span(r.start, r.end),
+            "bad number",
+        )
+        .with_help("numbers are metres, such as 0.04 or -1.5e-2")),
     }
 }
 
@@ -260,12 +324,20 @@ fn tuple(raws: &[Raw], i: usize) -> Result<(Vec<f64>, usize, usize), Diagnostic>
     let open = match raws.get(i) {
         Some(r) if r.kind == Ok(Lex::LParen) => r,
         Some(r) => {
-            return Err(Diagnostic::error("E0004", "expected `(`", span(r.start, r.end), "here").with_help("write `(dx, dy, dz)`"))
+            return Err(
+                Diagnostic::error("E0004", "expected `(`", span(r.start, r.end), "here")
+                    .with_help("write `(dx, dy, dz)`"),
+            )
         }
         None => {
             let end = raws.last().map_or(0, |r| r.end);
-            return Err(Diagnostic::error("E0004", "the script ends where `(` was expected", span(end, end), "here")
-                .with_help("write `(dx, dy, dz)`"));
+            return Err(Diagnostic::error(
+                "E0004",
+                "the script ends where `(` was expected",
+                span(end, end),
+                "here",
+            )
+            .with_help("write `(dx, dy, dz)`"));
         }
     };
     let mut nums = Vec::new();
@@ -277,26 +349,46 @@ fn tuple(raws: &[Raw], i: usize) -> Result<(Vec<f64>, usize, usize), Diagnostic>
                 j += 1;
             }
             Some(r) => {
-                return Err(Diagnostic::error("E0004", format!("expected a number, found `{}`", r.text), span(r.start, r.end), "expected a number")
-                    .with_label(span(open.start, open.end), "in this point")
-                    .with_help("points are written `(x, y)` or `(x, y, z)` with numbers in metres"))
+                return Err(Diagnostic::error(
+                    "E0004",
+                    format!("expected a number, found `{}`", r.text),
+                    span(r.start, r.end),
+                    "expected a number",
+                )
+                .with_label(span(open.start, open.end), "in this point")
+                .with_help("points are written `(x, y)` or `(x, y, z)` with numbers in metres"))
             }
             None => {
-                return Err(Diagnostic::error("E0004", "unclosed `(`: the script ends inside a point", span(open.start, open.end), "opened here")
-                    .with_help("close the point with `)`"))
+                return Err(Diagnostic::error(
+                    "E0004",
+                    "unclosed `(`: the script ends inside a point",
+                    span(open.start, open.end),
+                    "opened here",
+                )
+                .with_help("close the point with `)`"))
             }
         }
         match raws.get(j) {
             Some(r) if r.kind == Ok(Lex::Comma) => j += 1,
             Some(r) if r.kind == Ok(Lex::RParen) => return Ok((nums, r.end, j + 1)),
             Some(r) => {
-                return Err(Diagnostic::error("E0004", format!("expected `,` or `)`, found `{}`", r.text), span(r.start, r.end), "here")
-                    .with_label(span(open.start, open.end), "in this point")
-                    .with_help("separate coordinates with commas and close with `)`"))
+                return Err(Diagnostic::error(
+                    "E0004",
+                    format!("expected `,` or `)`, found `{}`", r.text),
+                    span(r.start, r.end),
+                    "here",
+                )
+                .with_label(span(open.start, open.end), "in this point")
+                .with_help("separate coordinates with commas and close with `)`"))
             }
             None => {
-                return Err(Diagnostic::error("E0004", "unclosed `(`: the script ends inside a point", span(open.start, open.end), "opened here")
-                    .with_help("close the point with `)`"))
+                return Err(Diagnostic::error(
+                    "E0004",
+                    "unclosed `(`: the script ends inside a point",
+                    span(open.start, open.end),
+                    "opened here",
+                )
+                .with_help("close the point with `)`"))
             }
         }
     }

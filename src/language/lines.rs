@@ -25,7 +25,11 @@ impl<'a> LineIndex<'a> {
                 *ascii.last_mut().unwrap_or(&mut true) = false;
             }
         }
-        LineIndex { text, starts, ascii }
+        LineIndex {
+            text,
+            starts,
+            ascii,
+        }
     }
 
     /// 1-based line and column of a byte offset (clamped to the text).
@@ -36,7 +40,11 @@ impl<'a> LineIndex<'a> {
         }
         let line = self.starts.partition_point(|&s| s <= offset) - 1;
         let start = self.starts[line];
-        let col = if self.ascii[line] { offset - start } else { self.text[start..offset].chars().count() };
+        let col = if self.ascii[line] {
+            offset - start
+        } else {
+            self.text[start..offset].chars().count()
+        };
         (line + 1, col + 1)
     }
 }
@@ -50,7 +58,11 @@ mod tests {
         let text = "point @a\n  point (0.5, 0.1)   # é ünïcode\nend\n\nloop";
         let idx = LineIndex::new(text);
         for off in 0..=text.len() + 2 {
-            assert_eq!(idx.line_col(off), crate::diagnostics::line_col(text, off), "offset {off}");
+            assert_eq!(
+                idx.line_col(off),
+                crate::diagnostics::line_col(text, off),
+                "offset {off}"
+            );
         }
     }
 }

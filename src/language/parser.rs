@@ -9,8 +9,8 @@
 //! Must never: look at a scene, panic on any token sequence, or drop a token
 //! without saying so.
 
-use crate::language::ast::Program;
 use crate::diagnostics::{Diagnostic, Diagnostics};
+use crate::language::ast::Program;
 use crate::language::token::{Span, Terminal, Token};
 use lalrpop_util::{lalrpop_mod, ParseError};
 
@@ -49,7 +49,9 @@ pub fn apply_undo(tokens: impl IntoIterator<Item = Token>) -> (Vec<Token>, Diagn
             if kept.pop().is_none() {
                 warnings.push(
                     Diagnostic::warning("W0001", "undo with nothing to undo", t.span, "ignored")
-                        .with_help("undo (both fists) removes the gesture before it; here there is none"),
+                        .with_help(
+                            "undo (both fists) removes the gesture before it; here there is none",
+                        ),
                 );
             }
         } else {
@@ -64,14 +66,26 @@ pub fn parse(tokens: impl IntoIterator<Item = Token>) -> Parsed {
     let (tokens, mut diagnostics) = apply_undo(tokens);
     if let Some((_, d)) = check_depth(&tokens) {
         diagnostics.push(d);
-        return Parsed { program: None, diagnostics };
+        return Parsed {
+            program: None,
+            diagnostics,
+        };
     }
-    let input = tokens.iter().enumerate().map(|(i, t)| Ok::<_, std::convert::Infallible>((i, t.clone(), i + 1)));
+    let input = tokens
+        .iter()
+        .enumerate()
+        .map(|(i, t)| Ok::<_, std::convert::Infallible>((i, t.clone(), i + 1)));
     match grammar::ProgramParser::new().parse(input) {
-        Ok(program) => Parsed { program: Some(program), diagnostics },
+        Ok(program) => Parsed {
+            program: Some(program),
+            diagnostics,
+        },
         Err(e) => {
             diagnostics.push(convert_error(e, &tokens));
-            Parsed { program: None, diagnostics }
+            Parsed {
+                program: None,
+                diagnostics,
+            }
         }
     }
 }
@@ -124,11 +138,18 @@ pub enum Prefix {
     Incomplete { expected: Vec<Terminal> },
     /// Token `at` cannot come where it is: the parser's diagnostic (E0101, E0103,
     /// or E0104 for nesting too deep) and the terminals it expected there.
-    Rejected { at: usize, expected: Vec<Terminal>, diagnostic: Diagnostic },
+    Rejected {
+        at: usize,
+        expected: Vec<Terminal>,
+        diagnostic: Diagnostic,
+    },
 }
 
 fn terminals_of(expected: &[String]) -> Vec<Terminal> {
-    let mut v: Vec<Terminal> = expected.iter().filter_map(|s| Terminal::from_keyword(s.trim_matches('"'))).collect();
+    let mut v: Vec<Terminal> = expected
+        .iter()
+        .filter_map(|s| Terminal::from_keyword(s.trim_matches('"')))
+        .collect();
     v.sort();
     v.dedup();
     v
@@ -149,25 +170,50 @@ fn terminals_of(expected: &[String]) -> Vec<Terminal> {
 /// ```
 pub fn parse_prefix(tokens: &[Token]) -> Prefix {
     if let Some((at, diagnostic)) = check_depth(tokens) {
-        return Prefix::Rejected { at, expected: vec![], diagnostic };
+        return Prefix::Rejected {
+            at,
+            expected: vec![],
+            diagnostic,
+        };
     }
     if let Some(at) = tokens.iter().position(|t| t.terminal == Terminal::Undo) {
-        let diagnostic = Diagnostic::error("E0101", "undo must be applied before parsing a prefix", tokens[at].span, "undo")
-            .with_help("apply UNDO first (language::parser::apply_undo)");
-        return Prefix::Rejected { at, expected: vec![], diagnostic };
+        let diagnostic = Diagnostic::error(
+            "E0101",
+            "undo must be applied before parsing a prefix",
+            tokens[at].span,
+            "undo",
+        )
+        .with_help("apply UNDO first (language::parser::apply_undo)");
+        return Prefix::Rejected {
+            at,
+            expected: vec![],
+            diagnostic,
+        };
     }
-    let input = tokens.iter().enumerate().map(|(i, t)| Ok::<_, std::convert::Infallible>((i, t.clone(), i + 1)));
+    let input = tokens
+        .iter()
+        .enumerate()
+        .map(|(i, t)| Ok::<_, std::convert::Infallible>((i, t.clone(), i + 1)));
     match grammar::ProgramParser::new().parse(input) {
         Ok(p) => Prefix::Complete(p),
-        Err(ParseError::UnrecognizedEof { expected, .. }) => Prefix::Incomplete { expected: terminals_of(&expected) },
+        Err(ParseError::UnrecognizedEof { expected, .. }) => Prefix::Incomplete {
+            expected: terminals_of(&expected),
+        },
         Err(e) => {
             let (at, expected) = match &e {
-                ParseError::UnrecognizedToken { token: (l, _, _), expected } => (*l, terminals_of(expected)),
+                ParseError::UnrecognizedToken {
+                    token: (l, _, _),
+                    expected,
+                } => (*l, terminals_of(expected)),
                 ParseError::ExtraToken { token: (l, _, _) } => (*l, vec![]),
                 ParseError::InvalidToken { location } => (*location, vec![]),
                 _ => (tokens.len().saturating_sub(1), vec![]),
             };
-            Prefix::Rejected { at, expected, diagnostic: convert_error(e, tokens) }
+            Prefix::Rejected {
+                at,
+                expected,
+                diagnostic: convert_error(e, tokens),
+            }
         }
     }
 }
@@ -202,7 +248,11 @@ pub(crate) fn describe_expected(expected: &[String]) -> String {
     }
     if has(&set, &["two", "three", "four"]) {
         let tens = set.contains(&"ten");
-        parts.push(if tens { "a count (ten, or a digit: point, two, three, four, palm)".into() } else { "a digit (point, two, three, four, palm)".into() });
+        parts.push(if tens {
+            "a count (ten, or a digit: point, two, three, four, palm)".into()
+        } else {
+            "a digit (point, two, three, four, palm)".into()
+        });
         take(&mut set, &["ten", "point", "two", "three", "four", "palm"]);
         if set.contains(&"yes") {
             parts.push("thumb-up to close the count".into());
@@ -258,15 +308,30 @@ fn hint_for(found: &Token, prev: Option<&Token>, open: &[&Token], expected: &[St
     }
     if found.terminal == Terminal::End {
         if let Some(p) = prev {
-            if matches!(p.terminal, Terminal::Loop | Terminal::Branch | Terminal::Palm | Terminal::Yes | Terminal::No | Terminal::Pinch) {
-                return "a loop or branch needs at least one statement in its body before `end`".into();
+            if matches!(
+                p.terminal,
+                Terminal::Loop
+                    | Terminal::Branch
+                    | Terminal::Palm
+                    | Terminal::Yes
+                    | Terminal::No
+                    | Terminal::Pinch
+            ) {
+                return "a loop or branch needs at least one statement in its body before `end`"
+                    .into();
             }
         }
     }
-    if matches!(found.terminal, Terminal::Two | Terminal::Three | Terminal::Four | Terminal::Ten) {
+    if matches!(
+        found.terminal,
+        Terminal::Two | Terminal::Three | Terminal::Four | Terminal::Ten
+    ) {
         return "numbers only appear in the count after the `end` of a repeat loop".into();
     }
-    if matches!(found.terminal, Terminal::Yes | Terminal::No | Terminal::Pinch) {
+    if matches!(
+        found.terminal,
+        Terminal::Yes | Terminal::No | Terminal::Pinch
+    ) {
         return "conditions come right after `loop` or `branch`, before the body".into();
     }
     if found.terminal == Terminal::Palm {
@@ -275,25 +340,45 @@ fn hint_for(found: &Token, prev: Option<&Token>, open: &[&Token], expected: &[St
     "check the order of gestures against docs/language.md".into()
 }
 
-fn convert_error(e: ParseError<usize, Token, std::convert::Infallible>, tokens: &[Token]) -> Diagnostic {
+fn convert_error(
+    e: ParseError<usize, Token, std::convert::Infallible>,
+    tokens: &[Token],
+) -> Diagnostic {
     match e {
-        ParseError::UnrecognizedToken { token: (l, tok, _), expected } => {
+        ParseError::UnrecognizedToken {
+            token: (l, tok, _),
+            expected,
+        } => {
             let open = open_blocks(tokens, l);
             let prev = l.checked_sub(1).and_then(|i| tokens.get(i));
             if tok.terminal == Terminal::End && open.is_empty() {
-                return Diagnostic::error("E0103", "this `end` closes nothing", tok.span, "no loop or branch is open here")
-                    .with_help(hint_for(&tok, prev, &open, &expected));
+                return Diagnostic::error(
+                    "E0103",
+                    "this `end` closes nothing",
+                    tok.span,
+                    "no loop or branch is open here",
+                )
+                .with_help(hint_for(&tok, prev, &open, &expected));
             }
-            let after = prev.map(|p| format!(" after {}", quoted(p))).unwrap_or_default();
+            let after = prev
+                .map(|p| format!(" after {}", quoted(p)))
+                .unwrap_or_default();
             let mut d = Diagnostic::error(
                 "E0101",
-                format!("expected {}{after}, found {}", describe_expected(&expected), quoted(&tok)),
+                format!(
+                    "expected {}{after}, found {}",
+                    describe_expected(&expected),
+                    quoted(&tok)
+                ),
                 tok.span,
                 format!("unexpected {}", tok.terminal.gesture_name()),
             )
             .with_help(hint_for(&tok, prev, &open, &expected));
             if let Some(o) = open.last() {
-                d = d.with_label(o.span, format!("inside the `{}` opened here", o.terminal.keyword()));
+                d = d.with_label(
+                    o.span,
+                    format!("inside the `{}` opened here", o.terminal.keyword()),
+                );
             }
             d
         }
@@ -304,13 +389,19 @@ fn convert_error(e: ParseError<usize, Token, std::convert::Infallible>, tokens: 
             if let Some(o) = open.last() {
                 let mut d = Diagnostic::error(
                     "E0102",
-                    format!("this `{}` is never closed: the gestures end while expecting {desc}", o.terminal.keyword()),
+                    format!(
+                        "this `{}` is never closed: the gestures end while expecting {desc}",
+                        o.terminal.keyword()
+                    ),
                     o.span,
                     "opened here",
                 )
                 .with_help("close the loop or branch with `end` (fist)");
                 if open.len() > 1 {
-                    d = d.with_help(format!("{} loops or branches are open; close each with `end` (fist)", open.len()));
+                    d = d.with_help(format!(
+                        "{} loops or branches are open; close each with `end` (fist)",
+                        open.len()
+                    ));
                 }
                 d
             } else {
@@ -333,9 +424,12 @@ fn convert_error(e: ParseError<usize, Token, std::convert::Infallible>, tokens: 
             tokens.get(location).map(|t| t.span).unwrap_or_default(),
             "here",
         ),
-        ParseError::ExtraToken { token: (_, tok, _) } => {
-            Diagnostic::error("E0101", format!("unexpected {}", quoted(&tok)), tok.span, "extra gesture")
-        }
+        ParseError::ExtraToken { token: (_, tok, _) } => Diagnostic::error(
+            "E0101",
+            format!("unexpected {}", quoted(&tok)),
+            tok.span,
+            "extra gesture",
+        ),
         ParseError::User { error } => match error {},
     }
 }
@@ -343,7 +437,9 @@ fn convert_error(e: ParseError<usize, Token, std::convert::Infallible>, tokens: 
 /// AST construction helpers used by the grammar's actions.
 pub(crate) mod build {
     use super::*;
-    use crate::language::ast::{Arm, Cond, CondKind, Count, Deictic, ForEach, IfChain, Move, Repeat, Stmt, While};
+    use crate::language::ast::{
+        Arm, Cond, CondKind, Count, Deictic, ForEach, IfChain, Move, Repeat, Stmt, While,
+    };
     use crate::language::token::Payload;
 
     /// A statement, or one arm of a branch chain still to be grouped.
@@ -353,7 +449,10 @@ pub(crate) mod build {
     }
 
     fn deictic(t: &Token) -> Deictic {
-        Deictic { deixis: t.payload.deixis().cloned(), span: t.span }
+        Deictic {
+            deixis: t.payload.deixis().cloned(),
+            span: t.span,
+        }
     }
 
     fn body_span(opener: &Token, end: &Token) -> Span {
@@ -368,7 +467,10 @@ pub(crate) mod build {
         let flush = |chain: &mut Vec<Arm>, out: &mut Vec<Stmt>| {
             if let (Some(first), Some(last)) = (chain.first(), chain.last()) {
                 let span = first.span.to(last.span);
-                out.push(Stmt::If(IfChain { arms: std::mem::take(chain), span }));
+                out.push(Stmt::If(IfChain {
+                    arms: std::mem::take(chain),
+                    span,
+                }));
             }
         };
         for item in items {
@@ -391,24 +493,48 @@ pub(crate) mod build {
     }
 
     pub fn mk_move(p: Token, q: Token) -> Stmt {
-        Stmt::Move(Move { pick: deictic(&p), place: deictic(&q), span: p.span.to(q.span) })
+        Stmt::Move(Move {
+            pick: deictic(&p),
+            place: deictic(&q),
+            span: p.span.to(q.span),
+        })
     }
 
     pub fn mk_for_each(l: Token, g: Token, body: Vec<Stmt>, e: Token) -> Stmt {
-        Stmt::ForEach(ForEach { group: deictic(&g), body, opener: l.span, span: body_span(&l, &e) })
+        Stmt::ForEach(ForEach {
+            group: deictic(&g),
+            body,
+            opener: l.span,
+            span: body_span(&l, &e),
+        })
     }
 
     pub fn mk_while(l: Token, conds: Vec<Cond>, body: Vec<Stmt>, e: Token) -> Stmt {
-        Stmt::While(While { conds, body, opener: l.span, span: body_span(&l, &e) })
+        Stmt::While(While {
+            conds,
+            body,
+            opener: l.span,
+            span: body_span(&l, &e),
+        })
     }
 
     pub fn mk_repeat(l: Token, body: Vec<Stmt>, _e: Token, count: Count) -> Stmt {
         let span = l.span.to(count.span);
-        Stmt::Repeat(Repeat { body, count, opener: l.span, span })
+        Stmt::Repeat(Repeat {
+            body,
+            count,
+            opener: l.span,
+            span,
+        })
     }
 
     pub fn mk_arm(o: Token, conds: Vec<Cond>, body: Vec<Stmt>, e: Token) -> Arm {
-        Arm { conds, body, opener: o.span, span: body_span(&o, &e) }
+        Arm {
+            conds,
+            body,
+            opener: o.span,
+            span: body_span(&o, &e),
+        }
     }
 
     pub fn mk_cond(t: Token) -> Cond {
@@ -424,7 +550,15 @@ pub(crate) mod build {
     }
 
     pub fn mk_count(tens: Vec<Token>, digit: Option<(u8, Token)>, yes: Token) -> Count {
-        let start = tens.first().map(|t| t.span).or(digit.as_ref().map(|d| d.1.span)).unwrap_or(yes.span);
-        Count { tens: tens.len() as u32, digit: digit.map(|d| d.0), span: start.to(yes.span) }
+        let start = tens
+            .first()
+            .map(|t| t.span)
+            .or(digit.as_ref().map(|d| d.1.span))
+            .unwrap_or(yes.span);
+        Count {
+            tens: tens.len() as u32,
+            digit: digit.map(|d| d.0),
+            span: start.to(yes.span),
+        }
     }
 }

@@ -136,7 +136,10 @@ pub enum Deixis {
     Table { x: f64, y: f64 },
     /// A raw ray in workspace metres (script form `(x, y, z) -> (dx, dy, dz)`):
     /// what a pointing hand gives, landmark 5 through landmark 7.
-    Ray { origin: [f64; 3], direction: [f64; 3] },
+    Ray {
+        origin: [f64; 3],
+        direction: [f64; 3],
+    },
 }
 
 impl fmt::Display for Deixis {
@@ -144,8 +147,15 @@ impl fmt::Display for Deixis {
         match self {
             Deixis::Object { id } => write!(f, "@{id}"),
             Deixis::Table { x, y } => write!(f, "({x}, {y})"),
-            Deixis::Ray { origin: o, direction: d } => {
-                write!(f, "({}, {}, {}) -> ({}, {}, {})", o[0], o[1], o[2], d[0], d[1], d[2])
+            Deixis::Ray {
+                origin: o,
+                direction: d,
+            } => {
+                write!(
+                    f,
+                    "({}, {}, {}) -> ({}, {}, {})",
+                    o[0], o[1], o[2], d[0], d[1], d[2]
+                )
             }
         }
     }
@@ -181,7 +191,12 @@ pub enum Span {
     /// A byte range `start..end` in a `.gest` script.
     Script { start: usize, end: usize },
     /// A frame range (inclusive) with times in seconds in a landmark session.
-    Session { frame_start: u64, frame_end: u64, t_start: f64, t_end: f64 },
+    Session {
+        frame_start: u64,
+        frame_end: u64,
+        t_start: f64,
+        t_end: f64,
+    },
 }
 
 impl Default for Span {
@@ -195,11 +210,24 @@ impl Span {
     pub fn to(self, other: Span) -> Span {
         match (self, other) {
             (Span::Script { start: a, end: b }, Span::Script { start: c, end: d }) => {
-                Span::Script { start: a.min(c), end: b.max(d) }
+                Span::Script {
+                    start: a.min(c),
+                    end: b.max(d),
+                }
             }
             (
-                Span::Session { frame_start: f0, frame_end: f1, t_start: t0, t_end: t1 },
-                Span::Session { frame_start: g0, frame_end: g1, t_start: s0, t_end: s1 },
+                Span::Session {
+                    frame_start: f0,
+                    frame_end: f1,
+                    t_start: t0,
+                    t_end: t1,
+                },
+                Span::Session {
+                    frame_start: g0,
+                    frame_end: g1,
+                    t_start: s0,
+                    t_end: s1,
+                },
             ) => Span::Session {
                 frame_start: f0.min(g0),
                 frame_end: f1.max(g1),
@@ -215,7 +243,12 @@ impl Span {
     pub fn describe(&self) -> String {
         match self {
             Span::Script { start, end } => format!("bytes {start}..{end}"),
-            Span::Session { frame_start, frame_end, t_start, t_end } => {
+            Span::Session {
+                frame_start,
+                frame_end,
+                t_start,
+                t_end,
+            } => {
                 format!("frames {frame_start}-{frame_end} (t {t_start:.2}-{t_end:.2} s)")
             }
         }
@@ -238,12 +271,20 @@ fn is_none_payload(p: &Payload) -> bool {
 impl Token {
     /// A token without payload.
     pub fn new(terminal: Terminal, span: Span) -> Token {
-        Token { terminal, payload: Payload::None, span }
+        Token {
+            terminal,
+            payload: Payload::None,
+            span,
+        }
     }
 
     /// A token with a payload.
     pub fn with_payload(terminal: Terminal, payload: Payload, span: Span) -> Token {
-        Token { terminal, payload, span }
+        Token {
+            terminal,
+            payload,
+            span,
+        }
     }
 
     /// The token in `.gest` syntax, e.g. `point @box` or `pinch 0.04`.
@@ -269,7 +310,13 @@ pub fn tokens_to_gest(tokens: &[Token], times: bool) -> String {
     for t in tokens {
         out.push_str(&t.to_gest());
         if times {
-            if let Span::Session { frame_start, frame_end, t_start, t_end } = t.span {
+            if let Span::Session {
+                frame_start,
+                frame_end,
+                t_start,
+                t_end,
+            } = t.span
+            {
                 out.push_str(&format!(
                     "    # t {t_start:.3}-{t_end:.3} s, frames {frame_start}-{frame_end}"
                 ));

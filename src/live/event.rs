@@ -228,7 +228,12 @@ pub struct CountSoFar {
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Node {
     /// `point point`: pick, then place (`place` is `None` until the second point).
-    Move { pick: Deictic, place: Option<Deictic>, complete: bool, span: Span },
+    Move {
+        pick: Deictic,
+        place: Option<Deictic>,
+        complete: bool,
+        span: Span,
+    },
     /// A loop of any form.
     Loop {
         form: LoopForm,
@@ -242,7 +247,12 @@ pub enum Node {
         span: Span,
     },
     /// One `branch cond* stmt+ end` arm (consecutive arms form an if / else-if chain).
-    Branch { conds: Vec<Cond>, body: Vec<Node>, complete: bool, span: Span },
+    Branch {
+        conds: Vec<Cond>,
+        body: Vec<Node>,
+        complete: bool,
+        span: Span,
+    },
 }
 
 /// `resolved`: the check against the scene.
@@ -311,6 +321,7 @@ impl Event {
 
     /// One JSON line (no newline).
     pub fn to_json(&self) -> String {
-        serde_json::to_string(self).unwrap_or_else(|e| format!("{{\"event\":\"error\",\"message\":\"{e}\"}}"))
+        serde_json::to_string(self)
+            .unwrap_or_else(|e| format!("{{\"event\":\"error\",\"message\":\"{e}\"}}"))
     }
 }

@@ -43,7 +43,10 @@ pub struct LiveOptions {
 
 impl Default for LiveOptions {
     fn default() -> Self {
-        LiveOptions { pipeline: PipelineOptions::default(), pose_interval: 0.1 }
+        LiveOptions {
+            pipeline: PipelineOptions::default(),
+            pose_interval: 0.1,
+        }
     }
 }
 
@@ -86,7 +89,11 @@ pub struct Live {
 impl Live {
     /// A live compiler; with a scene, `resolved` events are given. Fails on
     /// invalid dwell options (E0700) or a model of another feature layout (E0702).
-    pub fn new(clf: Box<dyn PoseClassifier>, opts: &LiveOptions, scene: Option<Scene>) -> Result<Live, Error> {
+    pub fn new(
+        clf: Box<dyn PoseClassifier>,
+        opts: &LiveOptions,
+        scene: Option<Scene>,
+    ) -> Result<Live, Error> {
         let frames = FramePipeline::new(clf.as_ref(), &opts.pipeline)?;
         let has_scene = scene.is_some();
         Ok(Live {
@@ -108,7 +115,12 @@ impl Live {
 
     /// The `started` event and the empty program's `expect` and `program`.
     pub fn start(&mut self, input: &str, frame_kind: Option<FrameKind>) -> Vec<Event> {
-        let mut out = vec![Event::Started(Started { version: EVENTS_VERSION, input: input.to_string(), frame_kind, scene: self.scene })];
+        let mut out = vec![Event::Started(Started {
+            version: EVENTS_VERSION,
+            input: input.to_string(),
+            frame_kind,
+            scene: self.scene,
+        })];
         out.extend(self.teacher.state_events());
         out
     }
@@ -119,57 +131,79 @@ impl Live {
         let mut out = Vec::new();
         self.frames_pushed += 1;
         let (hands, interval) = (&mut self.hands, self.opts.pose_interval);
-        self.frames.push(self.clf.as_mut(), frame, &mut self.emitted, |c, dwell| {
-            for uid in c.ended {
-                if let Some(i) = hands.iter().position(|h| h.uid == *uid) {
-                    let h = hands.remove(i);
-                    out.push(Event::HandLost(HandLost { hand: h.id, t: c.frame.t }));
+        self.frames
+            .push(self.clf.as_mut(), frame, &mut self.emitted, |c, dwell| {
+                for uid in c.ended {
+                    if let Some(i) = hands.iter().position(|h| h.uid == *uid) {
+                        let h = hands.remove(i);
+                        out.push(Event::HandLost(HandLost {
+                            hand: h.id,
+                            t: c.frame.t,
+                        }));
+                    }
                 }
-            }
-            for (a, probs) in c.tracks.iter().zip(c.probs) {
-                let label = argmax(probs);
-                let p = dwell.progress(a.uid);
-                let phase = p.map(|p| p.phase).unwrap_or(Phase::Armed);
-                let dwell_label = p.and_then(|p| p.label);
-                let t = c.frame.t;
-                let slot = hands.iter().position(|h| h.uid == a.uid);
-                let due = match slot.map(|i| &hands[i]) {
-                    None => true,
-                    Some(h) => h.label != label || h.phase != phase || h.dwell_label != dwell_label || t - h.last_t >= interval - 1e-9,
-                };
-                if !due {
-                    continue;
+                for (a, probs) in c.tracks.iter().zip(c.probs) {
+                    let label = argmax(probs);
+                    let p = dwell.progress(a.uid);
+                    let phase = p.map(|p| p.phase).unwrap_or(Phase::Armed);
+                    let dwell_label = p.and_then(|p| p.label);
+                    let t = c.frame.t;
+                    let slot = hands.iter().position(|h| h.uid == a.uid);
+                    let due = match slot.map(|i| &hands[i]) {
+                        None => true,
+                        Some(h) => {
+                            h.label != label
+                                || h.phase != phase
+                                || h.dwell_label != dwell_label
+                                || t - h.last_t >= interval - 1e-9
+                        }
+                    };
+                    if !due {
+                        continue;
+                    }
+                    let seen = HandSeen {
+                        uid: a.uid,
+                        id: a.id as u64,
+                        last_t: t,
+                        label,
+                        phase,
+                        dwell_label,
+                    };
+                    match slot {
+                        Some(i) => hands[i] = seen,
+                        None => hands.push(seen),
+                    }
+                    out.push(Event::Pose(Pose {
+                        hand: a.id as u64,
+                        frame: c.frame.index,
+                        t,
+                        label: label.name().to_string(),
+                        probability: probs[label.index()],
+                        terminal: label.terminal(),
+                        dwell: match phase {
+                            Phase::Armed => DwellState::Armed,
+                            Phase::Holding => DwellState::Holding,
+                            Phase::Pending => DwellState::Pending,
+                            Phase::Fired => DwellState::Fired,
+                        },
+                        dwell_label: dwell_label.map(|l| l.name().to_string()),
+                        progress: p.map(|p| p.progress).unwrap_or(0.0),
+                    }));
                 }
-                let seen = HandSeen { uid: a.uid, id: a.id as u64, last_t: t, label, phase, dwell_label };
-                match slot {
-                    Some(i) => hands[i] = seen,
-                    None => hands.push(seen),
-                }
-                out.push(Event::Pose(Pose {
-                    hand: a.id as u64,
-                    frame: c.frame.index,
-                    t,
-                    label: label.name().to_string(),
-                    probability: probs[label.index()],
-                    terminal: label.terminal(),
-                    dwell: match phase {
-                        Phase::Armed => DwellState::Armed,
-                        Phase::Holding => DwellState::Holding,
-                        Phase::Pending => DwellState::Pending,
-                        Phase::Fired => DwellState::Fired,
-                    },
-                    dwell_label: dwell_label.map(|l| l.name().to_string()),
-                    progress: p.map(|p| p.progress).unwrap_or(0.0),
-                }));
-            }
-        })?;
+            })?;
         self.decided(&mut out);
         Ok(out)
     }
 
     fn decided(&mut self, out: &mut Vec<Event>) {
         for e in std::mem::take(&mut self.emitted) {
-            out.extend(self.teacher.push(e.token, Some(Decided { frame: e.at_frame, t: e.at_t })));
+            out.extend(self.teacher.push(
+                e.token,
+                Some(Decided {
+                    frame: e.at_frame,
+                    t: e.at_t,
+                }),
+            ));
         }
     }
 
@@ -192,7 +226,11 @@ impl Live {
         self.end_with(None, Diagnostics::default())
     }
 
-    fn end_with(&mut self, report: Option<&SessionReport>, reader_diags: Diagnostics) -> Vec<Event> {
+    fn end_with(
+        &mut self,
+        report: Option<&SessionReport>,
+        reader_diags: Diagnostics,
+    ) -> Vec<Event> {
         let mut out = Vec::new();
         let warnings = self.frames.finish(&mut self.emitted);
         self.decided(&mut out);

@@ -57,12 +57,21 @@ struct Context {
 impl Teacher {
     /// A teacher with no tokens; with a scene, `resolved` events are given.
     pub fn new(scene: Option<Scene>) -> Teacher {
-        Teacher { stack: Vec::new(), scene, sem: semantics::Options::default(), last_checked: None }
+        Teacher {
+            stack: Vec::new(),
+            scene,
+            sem: semantics::Options::default(),
+            last_checked: None,
+        }
     }
 
     /// The program's tokens (dropped ones left out).
     pub fn tokens(&self) -> Vec<Token> {
-        self.stack.iter().filter(|e| !e.dropped).map(|e| e.token.clone()).collect()
+        self.stack
+            .iter()
+            .filter(|e| !e.dropped)
+            .map(|e| e.token.clone())
+            .collect()
     }
 
     /// Tokens dropped as unexpected and not undone.
@@ -106,8 +115,15 @@ impl Teacher {
             }));
             if nothing {
                 out.push(Event::Diagnostic(DiagnosticEvent {
-                    diagnostic: Diagnostic::warning("W0001", "undo with nothing to undo", span, "ignored")
-                        .with_help("undo (both fists) removes the gesture before it; here there is none"),
+                    diagnostic: Diagnostic::warning(
+                        "W0001",
+                        "undo with nothing to undo",
+                        span,
+                        "ignored",
+                    )
+                    .with_help(
+                        "undo (both fists) removes the gesture before it; here there is none",
+                    ),
                 }));
             }
             self.changed(&mut out);
@@ -120,14 +136,30 @@ impl Teacher {
             Prefix::Rejected { at, diagnostic, .. } if at + 1 >= n => {
                 trial.pop();
                 let expected = self.expect(&trial);
-                self.stack.push(Entry { token: token.clone(), dropped: true });
-                out.push(Event::Unexpected(Unexpected { token, decided, diagnostic, expected, dropped: true }));
+                self.stack.push(Entry {
+                    token: token.clone(),
+                    dropped: true,
+                });
+                out.push(Event::Unexpected(Unexpected {
+                    token,
+                    decided,
+                    diagnostic,
+                    expected,
+                    dropped: true,
+                }));
                 return out;
             }
             _ => {}
         }
-        self.stack.push(Entry { token: token.clone(), dropped: false });
-        out.push(Event::Token(TokenEvent { index: n - 1, token, decided }));
+        self.stack.push(Entry {
+            token: token.clone(),
+            dropped: false,
+        });
+        out.push(Event::Token(TokenEvent {
+            index: n - 1,
+            token,
+            decided,
+        }));
         self.changed(&mut out);
         out
     }
@@ -153,7 +185,13 @@ impl Teacher {
             _ => (false, None),
         };
         let text = outline_text(&outline);
-        out.push(Event::Program(ProgramEvent { tokens: tokens.len(), complete, ast: ast.clone(), outline, text }));
+        out.push(Event::Program(ProgramEvent {
+            tokens: tokens.len(),
+            complete,
+            ast: ast.clone(),
+            outline,
+            text,
+        }));
         let Some(scene) = &self.scene else { return };
         // The whole program when complete, else its complete top-level statements.
         let (checked, program) = match ast {
@@ -176,9 +214,23 @@ impl Teacher {
         let ev = match semantics::compile_with(&program, scene, &self.sem) {
             Ok((ir, warnings)) => {
                 let listing = complete.then(|| emit::listing::emit(&ir));
-                Resolved { complete, checked_tokens: checked, ok: true, ir: complete.then_some(ir), listing, diagnostics: warnings.0 }
+                Resolved {
+                    complete,
+                    checked_tokens: checked,
+                    ok: true,
+                    ir: complete.then_some(ir),
+                    listing,
+                    diagnostics: warnings.0,
+                }
             }
-            Err(ds) => Resolved { complete, checked_tokens: checked, ok: false, ir: None, listing: None, diagnostics: ds.0 },
+            Err(ds) => Resolved {
+                complete,
+                checked_tokens: checked,
+                ok: false,
+                ir: None,
+                listing: None,
+                diagnostics: ds.0,
+            },
         };
         out.push(Event::Resolved(ev));
     }
@@ -213,12 +265,21 @@ impl Teacher {
             parts.push("stop here (the program is complete)".into());
         }
         let text = join_or(&parts);
-        Expect { after: tokens.len(), terminals, choices, complete, text }
+        Expect {
+            after: tokens.len(),
+            terminals,
+            choices,
+            complete,
+            text,
+        }
     }
 }
 
 fn names(ts: &[Terminal]) -> String {
-    ts.iter().map(|t| t.keyword().to_uppercase()).collect::<Vec<_>>().join(", ")
+    ts.iter()
+        .map(|t| t.keyword().to_uppercase())
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 fn join_or(parts: &[String]) -> String {
@@ -229,7 +290,13 @@ fn join_or(parts: &[String]) -> String {
     }
 }
 
-const DIGITS: [Terminal; 5] = [Terminal::Point, Terminal::Two, Terminal::Three, Terminal::Four, Terminal::Palm];
+const DIGITS: [Terminal; 5] = [
+    Terminal::Point,
+    Terminal::Two,
+    Terminal::Three,
+    Terminal::Four,
+    Terminal::Palm,
+];
 const CONDS: [Terminal; 3] = [Terminal::Yes, Terminal::No, Terminal::Pinch];
 const STMTS: [Terminal; 3] = [Terminal::Point, Terminal::Loop, Terminal::Branch];
 
@@ -243,7 +310,11 @@ fn choices(expected: &[Terminal], cx: &Context, last: Option<Terminal>) -> Vec<C
         rest.retain(|t| !ts.contains(t));
         got
     };
-    let choice = |role: &str, text: String, terminals: Vec<Terminal>| Choice { role: role.into(), text, terminals };
+    let choice = |role: &str, text: String, terminals: Vec<Terminal>| Choice {
+        role: role.into(),
+        text,
+        terminals,
+    };
     let body = match cx.innermost {
         Some(Terminal::Branch) => "the branch body",
         Some(_) => "the loop body",
@@ -264,30 +335,53 @@ fn choices(expected: &[Terminal], cx: &Context, last: Option<Terminal>) -> Vec<C
         out.push(choice("count", text, all));
     } else if expected == [Terminal::Yes] {
         rest.clear();
-        out.push(choice("count_close", "YES to close the count".into(), vec![Terminal::Yes]));
+        out.push(choice(
+            "count_close",
+            "YES to close the count".into(),
+            vec![Terminal::Yes],
+        ));
     } else if expected == [Terminal::Point] && last == Some(Terminal::Point) {
         rest.clear();
-        out.push(choice("place", "the place to put it (POINT)".into(), vec![Terminal::Point]));
+        out.push(choice(
+            "place",
+            "the place to put it (POINT)".into(),
+            vec![Terminal::Point],
+        ));
     } else {
         if has(Terminal::End) {
             let what = match cx.innermost {
                 Some(Terminal::Branch) => "END (closes the branch)",
                 _ => "END (closes the loop)",
             };
-            out.push(choice("end", what.into(), take(&mut rest, &[Terminal::End])));
+            out.push(choice(
+                "end",
+                what.into(),
+                take(&mut rest, &[Terminal::End]),
+            ));
         }
         if has(Terminal::Palm) {
-            out.push(choice("group", "the group to repeat for (PALM over it)".into(), take(&mut rest, &[Terminal::Palm])));
+            out.push(choice(
+                "group",
+                "the group to repeat for (PALM over it)".into(),
+                take(&mut rest, &[Terminal::Palm]),
+            ));
         }
         if CONDS.iter().any(|t| has(*t)) {
             let ts = take(&mut rest, &CONDS);
-            let text = if cx.last_is_cond { format!("another condition ({})", names(&ts)) } else { format!("a condition ({})", names(&ts)) };
+            let text = if cx.last_is_cond {
+                format!("another condition ({})", names(&ts))
+            } else {
+                format!("a condition ({})", names(&ts))
+            };
             out.push(choice("condition", text, ts));
         }
         if STMTS.iter().any(|t| has(*t)) {
             let ts = take(&mut rest, &STMTS);
             let (role, text) = if cx.body_empty && cx.innermost.is_some() {
-                ("first_statement", format!("the first statement of {body} ({})", names(&ts)))
+                (
+                    "first_statement",
+                    format!("the first statement of {body} ({})", names(&ts)),
+                )
             } else if cx.body_empty {
                 ("statement", format!("a statement ({})", names(&ts)))
             } else {
@@ -303,8 +397,20 @@ fn choices(expected: &[Terminal], cx: &Context, last: Option<Terminal>) -> Vec<C
 }
 
 enum Open {
-    Loop { form: LoopForm, group: Option<Deictic>, conds: Vec<Cond>, body: Vec<Node>, ended: bool, count: Option<CountSoFar>, span: Span },
-    Branch { conds: Vec<Cond>, body: Vec<Node>, span: Span },
+    Loop {
+        form: LoopForm,
+        group: Option<Deictic>,
+        conds: Vec<Cond>,
+        body: Vec<Node>,
+        ended: bool,
+        count: Option<CountSoFar>,
+        span: Span,
+    },
+    Branch {
+        conds: Vec<Cond>,
+        body: Vec<Node>,
+        span: Span,
+    },
 }
 
 impl Open {
@@ -320,14 +426,39 @@ impl Open {
     }
     fn into_node(self, complete: bool) -> Node {
         match self {
-            Open::Loop { form, group, conds, body, ended, count, span } => Node::Loop { form, group, conds, body, ended, count, complete, span },
-            Open::Branch { conds, body, span } => Node::Branch { conds, body, complete, span },
+            Open::Loop {
+                form,
+                group,
+                conds,
+                body,
+                ended,
+                count,
+                span,
+            } => Node::Loop {
+                form,
+                group,
+                conds,
+                body,
+                ended,
+                count,
+                complete,
+                span,
+            },
+            Open::Branch { conds, body, span } => Node::Branch {
+                conds,
+                body,
+                complete,
+                span,
+            },
         }
     }
 }
 
 fn deictic(t: &Token) -> Deictic {
-    Deictic { deixis: t.payload.deixis().cloned(), span: t.span }
+    Deictic {
+        deixis: t.payload.deixis().cloned(),
+        span: t.span,
+    }
 }
 
 fn digit(t: Terminal) -> Option<u8> {
@@ -346,8 +477,15 @@ fn outline(tokens: &[Token]) -> (Vec<Node>, Context) {
             o.extend(t.span);
         }
         // A repeat loop after its `end`: the count.
-        if let Some(Open::Loop { ended: true, count, .. }) = stack.last_mut() {
-            let c = count.get_or_insert(CountSoFar { tens: 0, digit: None, closed: false });
+        if let Some(Open::Loop {
+            ended: true, count, ..
+        }) = stack.last_mut()
+        {
+            let c = count.get_or_insert(CountSoFar {
+                tens: 0,
+                digit: None,
+                closed: false,
+            });
             match t.terminal {
                 Terminal::Ten => c.tens += 1,
                 Terminal::Yes => c.closed = true,
@@ -365,7 +503,12 @@ fn outline(tokens: &[Token]) -> (Vec<Node>, Context) {
                         None => &mut top,
                     };
                     match body.last_mut() {
-                        Some(Node::Move { place: place @ None, complete, span, .. }) => {
+                        Some(Node::Move {
+                            place: place @ None,
+                            complete,
+                            span,
+                            ..
+                        }) => {
                             *place = Some(deictic(t));
                             *complete = true;
                             *span = span.to(t.span);
@@ -376,16 +519,33 @@ fn outline(tokens: &[Token]) -> (Vec<Node>, Context) {
                                 Some(o) => o.body(),
                                 None => &mut top,
                             };
-                            body.push(Node::Move { pick: deictic(t), place: None, complete: false, span: t.span });
+                            body.push(Node::Move {
+                                pick: deictic(t),
+                                place: None,
+                                complete: false,
+                                span: t.span,
+                            });
                         }
                     }
                 }
                 Terminal::Loop | Terminal::Branch => {
                     mark_repeat(&mut stack);
                     stack.push(if t.terminal == Terminal::Loop {
-                        Open::Loop { form: LoopForm::Open, group: None, conds: vec![], body: vec![], ended: false, count: None, span: t.span }
+                        Open::Loop {
+                            form: LoopForm::Open,
+                            group: None,
+                            conds: vec![],
+                            body: vec![],
+                            ended: false,
+                            count: None,
+                            span: t.span,
+                        }
                     } else {
-                        Open::Branch { conds: vec![], body: vec![], span: t.span }
+                        Open::Branch {
+                            conds: vec![],
+                            body: vec![],
+                            span: t.span,
+                        }
                     });
                 }
                 Terminal::Palm => {
@@ -403,11 +563,42 @@ fn outline(tokens: &[Token]) -> (Vec<Node>, Context) {
                     None => {}
                 },
                 Terminal::End => match stack.pop() {
-                    Some(Open::Loop { form: LoopForm::Repeat | LoopForm::Open, group, conds, body, span, .. }) => {
-                        stack.push(Open::Loop { form: LoopForm::Repeat, group, conds, body, ended: true, count: None, span });
+                    Some(Open::Loop {
+                        form: LoopForm::Repeat | LoopForm::Open,
+                        group,
+                        conds,
+                        body,
+                        span,
+                        ..
+                    }) => {
+                        stack.push(Open::Loop {
+                            form: LoopForm::Repeat,
+                            group,
+                            conds,
+                            body,
+                            ended: true,
+                            count: None,
+                            span,
+                        });
                     }
-                    Some(Open::Loop { form, group, conds, body, span, .. }) => {
-                        let node = Some(Node::Loop { form, group, conds, body, ended: true, count: None, complete: true, span });
+                    Some(Open::Loop {
+                        form,
+                        group,
+                        conds,
+                        body,
+                        span,
+                        ..
+                    }) => {
+                        let node = Some(Node::Loop {
+                            form,
+                            group,
+                            conds,
+                            body,
+                            ended: true,
+                            count: None,
+                            complete: true,
+                            span,
+                        });
                         push_node(&mut stack, &mut top, node);
                     }
                     Some(b @ Open::Branch { .. }) => {
@@ -419,7 +610,15 @@ fn outline(tokens: &[Token]) -> (Vec<Node>, Context) {
                 _ => {}
             }
         }
-        if stack.is_empty() && !matches!(top.last(), Some(Node::Move { complete: false, .. })) {
+        if stack.is_empty()
+            && !matches!(
+                top.last(),
+                Some(Node::Move {
+                    complete: false,
+                    ..
+                })
+            )
+        {
             complete_prefix = i + 1;
         }
     }
@@ -428,17 +627,30 @@ fn outline(tokens: &[Token]) -> (Vec<Node>, Context) {
         Some(Open::Branch { body, .. }) => (Some(Terminal::Branch), body.is_empty()),
         None => (None, top.is_empty()),
     };
-    let last_is_cond = tokens.last().is_some_and(|t| CONDS.contains(&t.terminal)) && !matches!(stack.last(), Some(Open::Loop { ended: true, .. }));
+    let last_is_cond = tokens.last().is_some_and(|t| CONDS.contains(&t.terminal))
+        && !matches!(stack.last(), Some(Open::Loop { ended: true, .. }));
     while let Some(o) = stack.pop() {
         let node = Some(o.into_node(false));
         push_node(&mut stack, &mut top, node);
     }
-    (top, Context { innermost, body_empty, last_is_cond, complete_prefix })
+    (
+        top,
+        Context {
+            innermost,
+            body_empty,
+            last_is_cond,
+            complete_prefix,
+        },
+    )
 }
 
 /// The first statement of a loop with no group and no conditions makes it a repeat loop.
 fn mark_repeat(stack: &mut [Open]) {
-    if let Some(Open::Loop { form: form @ LoopForm::Open, .. }) = stack.last_mut() {
+    if let Some(Open::Loop {
+        form: form @ LoopForm::Open,
+        ..
+    }) = stack.last_mut()
+    {
         *form = LoopForm::Repeat;
     }
 }
@@ -485,13 +697,28 @@ fn write_nodes(nodes: &[Node], depth: usize, s: &mut String) {
     for n in nodes {
         match n {
             Node::Move { pick, place, .. } => {
-                let place = place.as_ref().map(deixis_text).unwrap_or_else(|| "…".into());
+                let place = place
+                    .as_ref()
+                    .map(deixis_text)
+                    .unwrap_or_else(|| "…".into());
                 s.push_str(&format!("{pad}move {} -> {place}\n", deixis_text(pick)));
             }
-            Node::Loop { form, group, conds, body, ended, count, complete, .. } => {
+            Node::Loop {
+                form,
+                group,
+                conds,
+                body,
+                ended,
+                count,
+                complete,
+                ..
+            } => {
                 let head = match form {
                     LoopForm::Open => "loop …".to_string(),
-                    LoopForm::ForEach => format!("for each in group {}", group.as_ref().map(deixis_text).unwrap_or_default()),
+                    LoopForm::ForEach => format!(
+                        "for each in group {}",
+                        group.as_ref().map(deixis_text).unwrap_or_default()
+                    ),
                     LoopForm::While => format!("while {}", conds_text(conds)),
                     LoopForm::Repeat => match count {
                         Some(c) => {
@@ -507,8 +734,17 @@ fn write_nodes(nodes: &[Node], depth: usize, s: &mut String) {
                     s.push_str(&format!("{pad}  …\n"));
                 }
             }
-            Node::Branch { conds, body, complete, .. } => {
-                let head = if conds.is_empty() { "if (else)".to_string() } else { format!("if {}", conds_text(conds)) };
+            Node::Branch {
+                conds,
+                body,
+                complete,
+                ..
+            } => {
+                let head = if conds.is_empty() {
+                    "if (else)".to_string()
+                } else {
+                    format!("if {}", conds_text(conds))
+                };
                 s.push_str(&format!("{pad}{head}\n"));
                 write_nodes(body, depth + 1, s);
                 if !complete {
@@ -544,7 +780,10 @@ mod tests {
 
     #[test]
     fn phrases_follow_the_grammar_position() {
-        assert_eq!(expect_after(&[T::Point]).text, "the place to put it (POINT)");
+        assert_eq!(
+            expect_after(&[T::Point]).text,
+            "the place to put it (POINT)"
+        );
         assert_eq!(
             expect_after(&[T::Loop]).text,
             "the group to repeat for (PALM over it), a condition (YES, NO, PINCH), or the first statement of the loop body (POINT, LOOP, BRANCH)"
@@ -553,14 +792,32 @@ mod tests {
             expect_after(&[T::Branch, T::Yes]).text,
             "another condition (YES, NO, PINCH), or the first statement of the branch body (POINT, LOOP, BRANCH)"
         );
-        assert_eq!(expect_after(&[T::Loop, T::Palm, T::Point, T::Point]).text, "END (closes the loop), or another statement (POINT, LOOP, BRANCH)");
-        assert_eq!(expect_after(&[T::Loop, T::Point, T::Point, T::End]).text, "the count: TEN, or a digit (POINT = 1, TWO, THREE, FOUR, PALM = 5)");
-        assert_eq!(expect_after(&[T::Loop, T::Point, T::Point, T::End, T::Ten]).text, "the count: TEN, a digit, or YES");
-        assert_eq!(expect_after(&[T::Loop, T::Point, T::Point, T::End, T::Three]).text, "YES to close the count");
+        assert_eq!(
+            expect_after(&[T::Loop, T::Palm, T::Point, T::Point]).text,
+            "END (closes the loop), or another statement (POINT, LOOP, BRANCH)"
+        );
+        assert_eq!(
+            expect_after(&[T::Loop, T::Point, T::Point, T::End]).text,
+            "the count: TEN, or a digit (POINT = 1, TWO, THREE, FOUR, PALM = 5)"
+        );
+        assert_eq!(
+            expect_after(&[T::Loop, T::Point, T::Point, T::End, T::Ten]).text,
+            "the count: TEN, a digit, or YES"
+        );
+        assert_eq!(
+            expect_after(&[T::Loop, T::Point, T::Point, T::End, T::Three]).text,
+            "YES to close the count"
+        );
         let e = expect_after(&[T::Point, T::Point]);
         assert!(e.complete);
-        assert_eq!(e.text, "another statement (POINT, LOOP, BRANCH), or stop here (the program is complete)");
-        assert_eq!(expect_after(&[]).text, "a statement (POINT, LOOP, BRANCH), or stop here (the program is complete)");
+        assert_eq!(
+            e.text,
+            "another statement (POINT, LOOP, BRANCH), or stop here (the program is complete)"
+        );
+        assert_eq!(
+            expect_after(&[]).text,
+            "a statement (POINT, LOOP, BRANCH), or stop here (the program is complete)"
+        );
     }
 
     #[test]
@@ -569,11 +826,26 @@ mod tests {
         let (o, cx) = outline(&ts);
         assert_eq!(cx.complete_prefix, 0);
         match &o[..] {
-            [Node::Loop { form: LoopForm::ForEach, body, complete: false, .. }] => {
-                assert!(matches!(&body[..], [Node::Move { place: None, complete: false, .. }]))
+            [Node::Loop {
+                form: LoopForm::ForEach,
+                body,
+                complete: false,
+                ..
+            }] => {
+                assert!(matches!(
+                    &body[..],
+                    [Node::Move {
+                        place: None,
+                        complete: false,
+                        ..
+                    }]
+                ))
             }
             other => panic!("{other:?}"),
         }
-        assert_eq!(outline_text(&o), "for each in group <bare>\n  move <bare> -> …\n  …\n");
+        assert_eq!(
+            outline_text(&o),
+            "for each in group <bare>\n  move <bare> -> …\n  …\n"
+        );
     }
 }

@@ -7,13 +7,13 @@
 //! change its condition), W0404 (conditions that can never all hold).
 //! Must never: resolve deixis (that is `pointing`) or reject a program for a warning.
 
-use crate::world::geometry::{self, dist2, dist3};
 use super::Options;
-use crate::language::ast::{Cond, CondKind};
 use crate::diagnostics::Diagnostic;
 use crate::ir::{self, Node};
-use crate::world::scene::Scene;
+use crate::language::ast::{Cond, CondKind};
 use crate::language::token::Span;
+use crate::world::geometry::{self, dist2, dist3};
+use crate::world::scene::Scene;
 
 /// The IR form of the conditions, or None if one is invalid (errors pushed).
 pub fn conds(cs: &[Cond], opts: &Options, errors: &mut Vec<Diagnostic>) -> Option<Vec<ir::Cond>> {
@@ -41,7 +41,12 @@ pub fn conds(cs: &[Cond], opts: &Options, errors: &mut Vec<Diagnostic>) -> Optio
                     );
                 } else {
                     let t = opts.width_tolerance;
-                    out.push(ir::Cond::WidthWithin { pinch: metres, min: (metres - t).max(0.0), max: metres + t, span });
+                    out.push(ir::Cond::WidthWithin {
+                        pinch: metres,
+                        min: (metres - t).max(0.0),
+                        max: metres + t,
+                        span,
+                    });
                 }
             }
         }
@@ -62,14 +67,26 @@ pub fn contradictions(cs: &[ir::Cond], opener: Span, what: &str, warnings: &mut 
         .collect();
     let mut why: Option<(String, Span, Span)> = None;
     if let (Some(p), Some(a)) = (present, absent) {
-        why = Some(("the subject cannot be there and not there at once".into(), p.span().span, a.span().span));
+        why = Some((
+            "the subject cannot be there and not there at once".into(),
+            p.span().span,
+            a.span().span,
+        ));
     } else if let (Some(a), Some(w)) = (absent, widths.first()) {
-        why = Some(("a subject that is not there has no width".into(), a.span().span, w.2));
+        why = Some((
+            "a subject that is not there has no width".into(),
+            a.span().span,
+            w.2,
+        ));
     } else {
         let lo = widths.iter().map(|w| w.0).fold(f64::NEG_INFINITY, f64::max);
         let hi = widths.iter().map(|w| w.1).fold(f64::INFINITY, f64::min);
         if widths.len() > 1 && lo > hi {
-            why = Some(("the pinch widths' intervals do not overlap".into(), widths[0].2, widths[widths.len() - 1].2));
+            why = Some((
+                "the pinch widths' intervals do not overlap".into(),
+                widths[0].2,
+                widths[widths.len() - 1].2,
+            ));
         }
     }
     if let Some((reason, a, b)) = why {
@@ -83,16 +100,28 @@ pub fn contradictions(cs: &[ir::Cond], opener: Span, what: &str, warnings: &mut 
 }
 
 /// W0402 when nothing in the body can change the while loop's condition.
-pub fn while_can_change(cs: &[ir::Cond], subject: &ir::Subject, body: &[Node], opener: Span, warnings: &mut Vec<Diagnostic>) {
+pub fn while_can_change(
+    cs: &[ir::Cond],
+    subject: &ir::Subject,
+    body: &[Node],
+    opener: Span,
+    warnings: &mut Vec<Diagnostic>,
+) {
     let mut can_change = false;
     match subject {
         ir::Subject::Element { var } => {
             // Only presence can change (an element's width never does), and
             // only by moving the element itself.
-            let presence = cs.iter().any(|c| !matches!(c, ir::Cond::WidthWithin { .. }));
+            let presence = cs
+                .iter()
+                .any(|c| !matches!(c, ir::Cond::WidthWithin { .. }));
             if presence {
                 ir::walk(body, &mut |n| {
-                    if let Node::Move { pick: ir::Pick::Element { var: v, .. }, .. } = n {
+                    if let Node::Move {
+                        pick: ir::Pick::Element { var: v, .. },
+                        ..
+                    } = n
+                    {
                         can_change |= v == var;
                     }
                 });
@@ -106,7 +135,11 @@ pub fn while_can_change(cs: &[ir::Cond], subject: &ir::Subject, body: &[Node], o
                 if let Node::Move { pick, place, .. } = n {
                     let places_here = dist2(place.position, *position) < SAME;
                     let picks_here = match pick {
-                        ir::Pick::At { position: p, object: o, .. } => dist2(*p, *position) < SAME || o == object,
+                        ir::Pick::At {
+                            position: p,
+                            object: o,
+                            ..
+                        } => dist2(*p, *position) < SAME || o == object,
                         ir::Pick::Element { .. } => true,
                     };
                     can_change |= picks_here != places_here;
@@ -129,14 +162,28 @@ pub fn reach_pick(scene: &Scene, i: usize, span: Span, errors: &mut Vec<Diagnost
     let d = dist3(scene.robot.base, p);
     if d > scene.robot.reach {
         errors.push(
-            Diagnostic::error("E0406", format!("`{}` is out of reach: {d:.3} m from the robot's base, which reaches {} m", o.id, scene.robot.reach), span, "out of reach")
-                .with_help("move the object closer to the robot, or pick another"),
+            Diagnostic::error(
+                "E0406",
+                format!(
+                    "`{}` is out of reach: {d:.3} m from the robot's base, which reaches {} m",
+                    o.id, scene.robot.reach
+                ),
+                span,
+                "out of reach",
+            )
+            .with_help("move the object closer to the robot, or pick another"),
         );
     }
 }
 
 /// E0406 when the target is out of the robot's reach.
-pub fn reach_place(scene: &Scene, pos: [f64; 2], surface_z: f64, span: Span, errors: &mut Vec<Diagnostic>) {
+pub fn reach_place(
+    scene: &Scene,
+    pos: [f64; 2],
+    surface_z: f64,
+    span: Span,
+    errors: &mut Vec<Diagnostic>,
+) {
     let d = dist3(scene.robot.base, [pos[0], pos[1], surface_z]);
     if d > scene.robot.reach {
         errors.push(

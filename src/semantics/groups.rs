@@ -51,7 +51,10 @@ pub struct Clustering {
 impl Clustering {
     /// The largest distance of a member from its group's centre.
     pub fn spread(&self, g: usize, points: &[[f64; 2]]) -> f64 {
-        self.groups[g].iter().map(|&i| dist(points[i], self.centres[g])).fold(0.0, f64::max)
+        self.groups[g]
+            .iter()
+            .map(|&i| dist(points[i], self.centres[g]))
+            .fold(0.0, f64::max)
     }
 }
 
@@ -61,13 +64,19 @@ fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
 
 fn mean(points: &[[f64; 2]], idx: &[usize]) -> [f64; 2] {
     let n = idx.len().max(1) as f64;
-    let (sx, sy) = idx.iter().fold((0.0, 0.0), |(x, y), &i| (x + points[i][0], y + points[i][1]));
+    let (sx, sy) = idx.iter().fold((0.0, 0.0), |(x, y), &i| {
+        (x + points[i][0], y + points[i][1])
+    });
     [sx / n, sy / n]
 }
 
 fn one_group(points: &[[f64; 2]]) -> Clustering {
     let all: Vec<usize> = (0..points.len()).collect();
-    Clustering { centres: vec![mean(points, &all)], groups: vec![all], silhouette: None }
+    Clustering {
+        centres: vec![mean(points, &all)],
+        groups: vec![all],
+        silhouette: None,
+    }
 }
 
 /// From labels to groups (empty clusters dropped) and their centres.
@@ -80,7 +89,11 @@ fn from_labels(points: &[[f64; 2]], labels: &[usize], k: usize) -> Clustering {
     }
     groups.retain(|g| !g.is_empty());
     let centres = groups.iter().map(|g| mean(points, g)).collect();
-    Clustering { groups, centres, silhouette: None }
+    Clustering {
+        groups,
+        centres,
+        silhouette: None,
+    }
 }
 
 /// The mean silhouette of a partition (a singleton's silhouette is 0): exact
@@ -99,7 +112,9 @@ pub fn silhouette(points: &[[f64; 2]], groups: &[Vec<usize>]) -> f64 {
     let sample: Vec<usize> = if n <= SILHOUETTE_SAMPLE {
         (0..n).collect()
     } else {
-        (0..SILHOUETTE_SAMPLE).map(|k| k * n / SILHOUETTE_SAMPLE).collect()
+        (0..SILHOUETTE_SAMPLE)
+            .map(|k| k * n / SILHOUETTE_SAMPLE)
+            .collect()
     };
     let mut total = 0.0;
     for &i in &sample {
@@ -107,14 +122,25 @@ pub fn silhouette(points: &[[f64; 2]], groups: &[Vec<usize>]) -> f64 {
         if own.len() < 2 {
             continue;
         }
-        let a = own.iter().filter(|&&j| j != i).map(|&j| dist(points[i], points[j])).sum::<f64>() / (own.len() - 1) as f64;
+        let a = own
+            .iter()
+            .filter(|&&j| j != i)
+            .map(|&j| dist(points[i], points[j]))
+            .sum::<f64>()
+            / (own.len() - 1) as f64;
         let b = groups
             .iter()
             .enumerate()
             .filter(|(g, m)| *g != label[i] && !m.is_empty())
-            .map(|(_, m)| m.iter().map(|&j| dist(points[i], points[j])).sum::<f64>() / m.len() as f64)
+            .map(|(_, m)| {
+                m.iter().map(|&j| dist(points[i], points[j])).sum::<f64>() / m.len() as f64
+            })
             .fold(f64::INFINITY, f64::min);
-        let s = if a.max(b) > 0.0 { (b - a) / a.max(b) } else { 0.0 };
+        let s = if a.max(b) > 0.0 {
+            (b - a) / a.max(b)
+        } else {
+            0.0
+        };
         total += s;
     }
     total / sample.len() as f64
@@ -138,7 +164,10 @@ fn kmeans(points: &[[f64; 2]], k: usize) -> Option<Clustering> {
     } else {
         ([0.0, 0.0], 1.0)
     };
-    let flat: Vec<f64> = points.iter().flat_map(|p| [(p[0] - shift[0]) / scale, (p[1] - shift[1]) / scale]).collect();
+    let flat: Vec<f64> = points
+        .iter()
+        .flat_map(|p| [(p[0] - shift[0]) / scale, (p[1] - shift[1]) / scale])
+        .collect();
     let data = Array2::from_shape_vec((points.len(), 2), flat).ok()?;
     let rng = Xoshiro256Plus::seed_from_u64(SEED);
     let model = KMeans::params_with_rng(k, rng)
@@ -156,7 +185,11 @@ fn kmeans(points: &[[f64; 2]], k: usize) -> Option<Clustering> {
 pub fn cluster(points: &[[f64; 2]]) -> Clustering {
     let n = points.len();
     if n == 0 {
-        return Clustering { groups: vec![], centres: vec![], silhouette: None };
+        return Clustering {
+            groups: vec![],
+            centres: vec![],
+            silhouette: None,
+        };
     }
     if n == 1 {
         return one_group(points);
@@ -175,14 +208,24 @@ pub fn cluster(points: &[[f64; 2]]) -> Clustering {
     }
     let mut best: Option<Clustering> = None;
     for k in 2..=MAX_GROUPS.min(n - 1) {
-        let Some(mut c) = kmeans(points, k) else { continue };
-        let close = c.centres.iter().enumerate().any(|(i, a)| c.centres[i + 1..].iter().any(|b| dist(*a, *b) < MIN_SEPARATION));
+        let Some(mut c) = kmeans(points, k) else {
+            continue;
+        };
+        let close = c.centres.iter().enumerate().any(|(i, a)| {
+            c.centres[i + 1..]
+                .iter()
+                .any(|b| dist(*a, *b) < MIN_SEPARATION)
+        });
         if close {
             continue;
         }
         let s = silhouette(points, &c.groups);
         c.silhouette = Some(s);
-        if best.as_ref().and_then(|b| b.silhouette).is_none_or(|bs| s > bs + 1e-12) {
+        if best
+            .as_ref()
+            .and_then(|b| b.silhouette)
+            .is_none_or(|bs| s > bs + 1e-12)
+        {
             best = Some(c);
         }
     }
@@ -198,7 +241,11 @@ pub enum Selection {
     /// The group index, its centre's distance from the palm point.
     Group { index: usize, distance: f64 },
     /// No group close enough: the nearest one, its distance, the radius it had to be within.
-    TooFar { nearest: usize, distance: f64, radius: f64 },
+    TooFar {
+        nearest: usize,
+        distance: f64,
+        radius: f64,
+    },
     /// The scene has no objects.
     Empty,
 }
@@ -219,13 +266,24 @@ pub fn select(c: &Clustering, points: &[[f64; 2]], palm: [f64; 2], radius: f64) 
         .min_by(|a, b| a.1.total_cmp(&b.1));
     match nearest {
         None => Selection::Empty,
-        Some((i, d)) if c.groups[i].is_empty() => Selection::TooFar { nearest: i, distance: d, radius },
+        Some((i, d)) if c.groups[i].is_empty() => Selection::TooFar {
+            nearest: i,
+            distance: d,
+            radius,
+        },
         Some((i, d)) => {
             let r = acceptance(c, i, points, radius);
             if d <= r {
-                Selection::Group { index: i, distance: d }
+                Selection::Group {
+                    index: i,
+                    distance: d,
+                }
             } else {
-                Selection::TooFar { nearest: i, distance: d, radius: r }
+                Selection::TooFar {
+                    nearest: i,
+                    distance: d,
+                    radius: r,
+                }
             }
         }
     }
@@ -236,10 +294,12 @@ mod tests {
     use super::*;
 
     fn blob(cx: f64, cy: f64, n: usize) -> Vec<[f64; 2]> {
-        (0..n).map(|i| {
-            let a = i as f64 * 2.1;
-            [cx + 0.03 * a.cos(), cy + 0.03 * a.sin()]
-        }).collect()
+        (0..n)
+            .map(|i| {
+                let a = i as f64 * 2.1;
+                [cx + 0.03 * a.cos(), cy + 0.03 * a.sin()]
+            })
+            .collect()
     }
 
     fn sizes(c: &Clustering) -> Vec<usize> {
@@ -277,13 +337,19 @@ mod tests {
             Selection::TooFar { distance, .. } => assert!(distance > 1.0),
             other => panic!("{other:?}"),
         }
-        assert_eq!(select(&cluster(&[]), &[], [0.0, 0.0], 0.15), Selection::Empty);
+        assert_eq!(
+            select(&cluster(&[]), &[], [0.0, 0.0], 0.15),
+            Selection::Empty
+        );
     }
 
     #[test]
     fn piles_and_duplicates_do_not_break_k_means() {
         // a pile of 4 at one spot and 2 objects at another: two groups
-        let pts = vec![[0.3, 0.3]; 4].into_iter().chain(vec![[0.6, -0.2]; 2]).collect::<Vec<_>>();
+        let pts = vec![[0.3, 0.3]; 4]
+            .into_iter()
+            .chain(vec![[0.6, -0.2]; 2])
+            .collect::<Vec<_>>();
         let c = cluster(&pts);
         assert_eq!(sizes(&c), vec![2, 4]);
         // everything at one spot: one group
@@ -298,7 +364,10 @@ mod tests {
             pts.extend((0..1000).map(|i| {
                 let a = i as f64 * 0.61803;
                 let r = 0.04 * ((i % 97) as f64 / 97.0);
-                [c[0] + r * (a * 6.283).cos(), c[1] + r * (a * 6.283).sin()]
+                [
+                    c[0] + r * (a * std::f64::consts::TAU).cos(),
+                    c[1] + r * (a * std::f64::consts::TAU).sin(),
+                ]
             }));
         }
         let c = cluster(&pts);

@@ -14,10 +14,10 @@ pub mod groups;
 pub mod pointing;
 pub mod walk;
 
-use crate::world::geometry;
-use crate::language::ast::{self, Stmt};
 use crate::diagnostics::{Diagnostic, Diagnostics};
 use crate::ir::{self, IrSpan, Node};
+use crate::language::ast::{self, Stmt};
+use crate::world::geometry;
 use crate::world::scene::Scene;
 use crate::world::state::World;
 use pointing::PalmRes;
@@ -42,7 +42,13 @@ pub struct Options {
 
 impl Default for Options {
     fn default() -> Self {
-        Options { near_miss: 0.03, palm_radius: 0.15, width_tolerance: 0.01, pinch_range: (0.005, 0.15), max_iterations: 100 }
+        Options {
+            near_miss: 0.03,
+            palm_radius: 0.15,
+            width_tolerance: 0.01,
+            pinch_range: (0.005, 0.15),
+            max_iterations: 100,
+        }
     }
 }
 
@@ -58,12 +64,19 @@ impl Default for Options {
 /// assert!(warnings.is_empty());
 /// assert_eq!(ir.program.len(), 1);
 /// ```
-pub fn compile(program: &ast::Program, scene: &Scene) -> Result<(ir::Program, Diagnostics), Diagnostics> {
+pub fn compile(
+    program: &ast::Program,
+    scene: &Scene,
+) -> Result<(ir::Program, Diagnostics), Diagnostics> {
     compile_with(program, scene, &Options::default())
 }
 
 /// [`compile`] with explicit options.
-pub fn compile_with(program: &ast::Program, scene: &Scene, opts: &Options) -> Result<(ir::Program, Diagnostics), Diagnostics> {
+pub fn compile_with(
+    program: &ast::Program,
+    scene: &Scene,
+    opts: &Options,
+) -> Result<(ir::Program, Diagnostics), Diagnostics> {
     match check(program, scene, opts) {
         (Some(ir), ds) if !ds.has_errors() => Ok((ir, ds)),
         (_, ds) => Err(ds),
@@ -74,9 +87,24 @@ pub fn compile_with(program: &ast::Program, scene: &Scene, opts: &Options) -> Re
 /// errors (every deixis resolved; a check fails on every path), for tools
 /// and tests that want to run it anyway: the IR (None when a deixis could not
 /// be resolved) and every diagnostic, errors first.
-pub fn check(program: &ast::Program, scene: &Scene, opts: &Options) -> (Option<ir::Program>, Diagnostics) {
+pub fn check(
+    program: &ast::Program,
+    scene: &Scene,
+    opts: &Options,
+) -> (Option<ir::Program>, Diagnostics) {
     let taught = World::new(scene);
-    let mut cx = Ctx { scene, opts, taught: &taught, points: None, clustering: None, errors: vec![], warnings: vec![], groups: vec![], next_var: 1, unseen: HashMap::new() };
+    let mut cx = Ctx {
+        scene,
+        opts,
+        taught: &taught,
+        points: None,
+        clustering: None,
+        errors: vec![],
+        warnings: vec![],
+        groups: vec![],
+        next_var: 1,
+        unseen: HashMap::new(),
+    };
     // Resolve every deixis against the taught scene, then walk the program
     // over the world as it leaves it (`walk`).
     let mut body = cx.block(&program.body);
@@ -93,7 +121,12 @@ pub fn check(program: &ast::Program, scene: &Scene, opts: &Options) -> (Option<i
     cx.warnings.sort_by_key(by_place);
     let mut all = Diagnostics(cx.errors);
     all.extend(Diagnostics(cx.warnings));
-    let ir = resolved.then(|| ir::Program { format: ir::FORMAT.into(), version: ir::VERSION, scene: summary(scene), program: body });
+    let ir = resolved.then(|| ir::Program {
+        format: ir::FORMAT.into(),
+        version: ir::VERSION,
+        scene: summary(scene),
+        program: body,
+    });
     (ir, all)
 }
 
@@ -101,7 +134,10 @@ pub fn check(program: &ast::Program, scene: &Scene, opts: &Options) -> (Option<i
 pub fn summary(scene: &Scene) -> ir::SceneSummary {
     ir::SceneSummary {
         table_z: scene.table.z,
-        robot: ir::RobotSummary { base: scene.robot.base, reach: scene.robot.reach },
+        robot: ir::RobotSummary {
+            base: scene.robot.base,
+            reach: scene.robot.reach,
+        },
         objects: scene
             .objects
             .iter()
@@ -142,7 +178,12 @@ impl Ctx<'_> {
     /// The palm groups (K-means over the table positions), computed once, on first use.
     fn groups(&mut self) -> (&groups::Clustering, &[[f64; 2]]) {
         if self.clustering.is_none() {
-            let points: Vec<[f64; 2]> = self.scene.objects.iter().map(|o| [o.center[0], o.center[1]]).collect();
+            let points: Vec<[f64; 2]> = self
+                .scene
+                .objects
+                .iter()
+                .map(|o| [o.center[0], o.center[1]])
+                .collect();
             self.clustering = Some(groups::cluster(&points));
             self.points = Some(points);
         }
@@ -173,17 +214,31 @@ impl Ctx<'_> {
                     );
                 }
                 let body = self.block(&r.body);
-                Some(Node::Repeat { count, body, span: r.span.into() })
+                Some(Node::Repeat {
+                    count,
+                    body,
+                    span: r.span.into(),
+                })
             }
             Stmt::While(w) => {
                 let conds = checks::conds(&w.conds, self.opts, &mut self.errors);
                 let body = self.block(&w.body);
                 let subject = self.subject(&body);
                 if let (Some(conds), Some(subject)) = (&conds, &subject) {
-                    checks::contradictions(conds, w.opener, "this while loop never runs", &mut self.warnings);
+                    checks::contradictions(
+                        conds,
+                        w.opener,
+                        "this while loop never runs",
+                        &mut self.warnings,
+                    );
                     checks::while_can_change(conds, subject, &body, w.opener, &mut self.warnings);
                 }
-                Some(Node::While { conds: conds?, subject: subject?, body, span: w.span.into() })
+                Some(Node::While {
+                    conds: conds?,
+                    subject: subject?,
+                    body,
+                    span: w.span.into(),
+                })
             }
             Stmt::If(chain) => {
                 if let Some(first) = chain.arms.first().filter(|a| a.conds.is_empty()) {
@@ -196,13 +251,30 @@ impl Ctx<'_> {
                 for a in &chain.arms {
                     let conds = checks::conds(&a.conds, self.opts, &mut self.errors);
                     let body = self.block(&a.body);
-                    let subject = if a.conds.is_empty() { None } else { self.subject(&body) };
+                    let subject = if a.conds.is_empty() {
+                        None
+                    } else {
+                        self.subject(&body)
+                    };
                     if let Some(c) = &conds {
-                        checks::contradictions(c, a.opener, "this branch never runs", &mut self.warnings);
+                        checks::contradictions(
+                            c,
+                            a.opener,
+                            "this branch never runs",
+                            &mut self.warnings,
+                        );
                     }
-                    arms.push(ir::Arm { conds: conds.unwrap_or_default(), subject, body, span: a.span.into() });
+                    arms.push(ir::Arm {
+                        conds: conds.unwrap_or_default(),
+                        subject,
+                        body,
+                        span: a.span.into(),
+                    });
                 }
-                Some(Node::If { arms, span: chain.span.into() })
+                Some(Node::If {
+                    arms,
+                    span: chain.span.into(),
+                })
             }
             Stmt::ForEach(f) => self.for_each(f),
         }
@@ -225,20 +297,29 @@ impl Ctx<'_> {
             // "now": what stands there in the taught scene
             ir::Pick::At { position, .. } => {
                 let there = self.taught.topmost_at(position[0], position[1], None);
-                Some(ir::Subject::At { position: *position, object: there.map(|i| self.scene.objects[i].id.clone()).unwrap_or_default() })
+                Some(ir::Subject::At {
+                    position: *position,
+                    object: there
+                        .map(|i| self.scene.objects[i].id.clone())
+                        .unwrap_or_default(),
+                })
             }
             // The first move picks the element of a for-each nested in the
             // body: the subject is that group's first member, where it stands.
             ir::Pick::Element { .. } => {
                 let m = groups.last()?.members.first()?;
-                Some(ir::Subject::At { position: m.position, object: m.id.clone() })
+                Some(ir::Subject::At {
+                    position: m.position,
+                    object: m.id.clone(),
+                })
             }
         }
     }
 
     fn mv(&mut self, m: &ast::Move) -> Option<Node> {
         let mut warnings = Vec::new();
-        let pick = pointing::resolve_pick(self.scene, self.taught, &m.pick, self.opts, &mut warnings);
+        let pick =
+            pointing::resolve_pick(self.scene, self.taught, &m.pick, self.opts, &mut warnings);
         self.warnings.extend(warnings);
         let pick = match pick {
             Ok(p) => Some(p),
@@ -248,7 +329,14 @@ impl Ctx<'_> {
             }
         };
         let mut warnings = Vec::new();
-        let place = pointing::resolve_place(self.scene, self.taught, &m.place, pick.as_ref().and_then(|p| p.object), self.opts, &mut warnings);
+        let place = pointing::resolve_place(
+            self.scene,
+            self.taught,
+            &m.place,
+            pick.as_ref().and_then(|p| p.object),
+            self.opts,
+            &mut warnings,
+        );
         self.warnings.extend(warnings);
         let place = match place {
             Ok(p) => Some(p),
@@ -260,14 +348,23 @@ impl Ctx<'_> {
         let (pick, place) = (pick?, place?);
         let objs = &self.scene.objects;
         // Inside a for-each, a pick of a member of the group is the current element.
-        let element = pick.object.and_then(|o| self.groups.iter().rev().find(|g| g.members.contains(&o)).map(|g| g.var.clone()));
+        let element = pick.object.and_then(|o| {
+            self.groups
+                .iter()
+                .rev()
+                .find(|g| g.members.contains(&o))
+                .map(|g| g.var.clone())
+        });
         if let Some(d) = pick.unseen {
             self.unseen.insert(walk::span_key(&m.pick.span), d);
         }
         // `object` and `surface_z` are set by the state walk from the step's
         // first run (or from the taught scene if no followed path runs it).
         let ir_pick = match element {
-            Some(var) => ir::Pick::Element { var, span: m.pick.span.into() },
+            Some(var) => ir::Pick::Element {
+                var,
+                span: m.pick.span.into(),
+            },
             None => ir::Pick::At {
                 position: pick.position,
                 object: String::new(),
@@ -283,7 +380,11 @@ impl Ctx<'_> {
             via: place.via,
             span: m.place.span.into(),
         };
-        Some(Node::Move { pick: ir_pick, place: ir_place, span: m.span.into() })
+        Some(Node::Move {
+            pick: ir_pick,
+            place: ir_place,
+            span: m.span.into(),
+        })
     }
 
     fn for_each(&mut self, f: &ast::ForEach) -> Option<Node> {
@@ -300,9 +401,15 @@ impl Ctx<'_> {
         let Some((palm, via, gi)) = selected else {
             // Check the body anyway (with no group) to report its errors too:
             // no walk runs it, so a pick where nothing stands is an error here.
-            let before: std::collections::HashSet<(u8, u64, u64)> = self.unseen.keys().copied().collect();
+            let before: std::collections::HashSet<(u8, u64, u64)> =
+                self.unseen.keys().copied().collect();
             let _ = self.block(&f.body);
-            let mut dropped: Vec<Diagnostic> = self.unseen.iter().filter(|(k, _)| !before.contains(k)).map(|(_, d)| d.clone()).collect();
+            let mut dropped: Vec<Diagnostic> = self
+                .unseen
+                .iter()
+                .filter(|(k, _)| !before.contains(k))
+                .map(|(_, d)| d.clone())
+                .collect();
             self.errors.append(&mut dropped);
             return None;
         };
@@ -313,18 +420,36 @@ impl Ctx<'_> {
         let centre = clustering.centres[gi];
         let _ = points;
         // Visiting order: topmost first (a pile is unstacked from the top), then scene order.
-        members.sort_by(|&a, &b| geometry::top(&objs[b]).total_cmp(&geometry::top(&objs[a])).then(a.cmp(&b)));
+        members.sort_by(|&a, &b| {
+            geometry::top(&objs[b])
+                .total_cmp(&geometry::top(&objs[a]))
+                .then(a.cmp(&b))
+        });
         let group = ir::Group {
             palm,
             centre: centre.map(|v| (v * 1e6).round() / 1e6),
-            members: members.iter().map(|&i| ir::Member { id: objs[i].id.clone(), position: [objs[i].center[0], objs[i].center[1]] }).collect(),
+            members: members
+                .iter()
+                .map(|&i| ir::Member {
+                    id: objs[i].id.clone(),
+                    position: [objs[i].center[0], objs[i].center[1]],
+                })
+                .collect(),
             via,
             span: IrSpan::from(f.group.span),
         };
-        self.groups.push(GroupCtx { var: var.clone(), members });
+        self.groups.push(GroupCtx {
+            var: var.clone(),
+            members,
+        });
         let body = self.block(&f.body);
         self.groups.pop();
-        Some(Node::ForEach { var, group, body, span: f.span.into() })
+        Some(Node::ForEach {
+            var,
+            group,
+            body,
+            span: f.span.into(),
+        })
     }
 
     /// The group under the palm: (palm point, how given, group index).
@@ -335,25 +460,39 @@ impl Ctx<'_> {
                 let g = clustering.groups.iter().position(|g| g.contains(&i))?;
                 Some((points[i], ir::Via::Object, g))
             }
-            PalmRes::Point(p, via) => match {
+            PalmRes::Point(p, via) => {
                 let radius = self.opts.palm_radius;
                 let (clustering, points) = self.groups();
-                groups::select(clustering, points, p, radius)
-            } {
-                groups::Selection::Group { index, .. } => Some((p, via, index)),
-                groups::Selection::Empty => {
-                    self.err(
-                        Diagnostic::error("E0408", "the palm selects a group, but the scene has no objects", d.span, "empty group")
-                            .with_help("a for-each needs objects on the table; check the scene file"),
-                    );
-                    None
-                }
-                groups::Selection::TooFar { nearest, distance, radius } => {
-                    let scene = self.scene;
-                    let (clustering, _) = self.groups();
-                    let c = clustering.centres[nearest];
-                    let ids: Vec<&str> = clustering.groups[nearest].iter().map(|&i| scene.objects[i].id.as_str()).collect();
-                    self.err(
+                let selection = groups::select(clustering, points, p, radius);
+                match selection {
+                    groups::Selection::Group { index, .. } => Some((p, via, index)),
+                    groups::Selection::Empty => {
+                        self.err(
+                            Diagnostic::error(
+                                "E0408",
+                                "the palm selects a group, but the scene has no objects",
+                                d.span,
+                                "empty group",
+                            )
+                            .with_help(
+                                "a for-each needs objects on the table; check the scene file",
+                            ),
+                        );
+                        None
+                    }
+                    groups::Selection::TooFar {
+                        nearest,
+                        distance,
+                        radius,
+                    } => {
+                        let scene = self.scene;
+                        let (clustering, _) = self.groups();
+                        let c = clustering.centres[nearest];
+                        let ids: Vec<&str> = clustering.groups[nearest]
+                            .iter()
+                            .map(|&i| scene.objects[i].id.as_str())
+                            .collect();
+                        self.err(
                         Diagnostic::error(
                             "E0407",
                             format!(
@@ -365,9 +504,10 @@ impl Ctx<'_> {
                         )
                         .with_help(format!("hold the palm within {radius:.2} m of a group's centre, or select it with `palm @ID`")),
                     );
-                    None
+                        None
+                    }
                 }
-            },
+            }
         }
     }
 }

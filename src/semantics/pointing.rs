@@ -9,14 +9,14 @@
 //! passed; an unknown id with a did-you-mean; a ray that never reaches the table).
 //! Must never: guess an object for a ray that passes far from everything.
 
-use crate::world::geometry::{self, dist2};
 use super::Options;
-use crate::language::ast::Deictic;
 use crate::diagnostics::Diagnostic;
 use crate::ir::Via;
+use crate::language::ast::Deictic;
+use crate::language::token::{Deixis, Span};
+use crate::world::geometry::{self, dist2};
 use crate::world::scene::Scene;
 use crate::world::state::World;
-use crate::language::token::{Deixis, Span};
 
 /// How far a ray is followed when measuring near misses, metres.
 const RAY_LENGTH: f64 = 20.0;
@@ -60,14 +60,32 @@ pub fn unknown(scene: &Scene, id: &str, span: Span) -> Diagnostic {
     let best = scene
         .objects
         .iter()
-        .map(|o| (crate::util::edit_distance(&o.id.to_lowercase(), &id.to_lowercase()), o.id.as_str()))
+        .map(|o| {
+            (
+                crate::util::edit_distance(&o.id.to_lowercase(), &id.to_lowercase()),
+                o.id.as_str(),
+            )
+        })
         .min();
-    let d = Diagnostic::error("E0402", format!("there is no object `{id}` in the scene"), span, "unknown object id");
+    let d = Diagnostic::error(
+        "E0402",
+        format!("there is no object `{id}` in the scene"),
+        span,
+        "unknown object id",
+    );
     let ids: Vec<&str> = scene.objects.iter().map(|o| o.id.as_str()).collect();
     let help = match best {
-        Some((dist, near)) if dist <= (id.chars().count() / 3).max(2) => format!("did you mean `@{near}`?"),
+        Some((dist, near)) if dist <= (id.chars().count() / 3).max(2) => {
+            format!("did you mean `@{near}`?")
+        }
         _ if ids.is_empty() => "the scene has no objects".to_string(),
-        _ => format!("the scene's objects are: {}", ids.iter().map(|i| format!("@{i}")).collect::<Vec<_>>().join(", ")),
+        _ => format!(
+            "the scene's objects are: {}",
+            ids.iter()
+                .map(|i| format!("@{i}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
     };
     d.with_help(help)
 }
@@ -76,8 +94,13 @@ fn check_ray(origin: [f64; 3], direction: [f64; 3], span: Span) -> Result<[f64; 
     let finite = origin.iter().chain(direction.iter()).all(|v| v.is_finite());
     match geometry::normalise(direction) {
         Some(d) if finite => Ok(d),
-        _ => Err(Diagnostic::error("E0412", "this pointing ray has no direction", span, "zero or non-finite direction")
-            .with_help("a ray is (x, y, z) -> (dx, dy, dz) with a non-zero direction, in metres")),
+        _ => Err(Diagnostic::error(
+            "E0412",
+            "this pointing ray has no direction",
+            span,
+            "zero or non-finite direction",
+        )
+        .with_help("a ray is (x, y, z) -> (dx, dy, dz) with a non-zero direction, in metres")),
     }
 }
 
@@ -85,7 +108,13 @@ fn check_point(x: f64, y: f64, span: Span) -> Result<(), Diagnostic> {
     if x.is_finite() && y.is_finite() {
         Ok(())
     } else {
-        Err(Diagnostic::error("E0412", "this table point is not a finite number", span, "not finite").with_help("give (x, y) in metres"))
+        Err(Diagnostic::error(
+            "E0412",
+            "this table point is not a finite number",
+            span,
+            "not finite",
+        )
+        .with_help("give (x, y) in metres"))
     }
 }
 
@@ -97,18 +126,36 @@ fn centre2(scene: &Scene, i: usize) -> [f64; 2] {
 
 /// Resolves the first `point` of a move against the taught scene (`taught` is
 /// it as a [`World`]): which object, at which table position.
-pub fn resolve_pick(scene: &Scene, taught: &World, d: &Deictic, opts: &Options, warnings: &mut Vec<Diagnostic>) -> Result<PickRes, Diagnostic> {
+pub fn resolve_pick(
+    scene: &Scene,
+    taught: &World,
+    d: &Deictic,
+    opts: &Options,
+    warnings: &mut Vec<Diagnostic>,
+) -> Result<PickRes, Diagnostic> {
     match &d.deixis {
         None => Err(bare(d, "which object to pick")),
         Some(Deixis::Object { id }) => {
-            let i = taught.index_of(id).ok_or_else(|| unknown(scene, id, d.span))?;
-            Ok(PickRes { object: Some(i), position: centre2(scene, i), via: Via::Object, unseen: None })
+            let i = taught
+                .index_of(id)
+                .ok_or_else(|| unknown(scene, id, d.span))?;
+            Ok(PickRes {
+                object: Some(i),
+                position: centre2(scene, i),
+                via: Via::Object,
+                unseen: None,
+            })
         }
         Some(Deixis::Table { x, y }) => {
             check_point(*x, *y, d.span)?;
             match taught.topmost_at(*x, *y, None) {
                 // A table point designates no object: whatever is there when the step runs.
-                Some(_) => Ok(PickRes { object: None, position: [*x, *y], via: Via::Table, unseen: None }),
+                Some(_) => Ok(PickRes {
+                    object: None,
+                    position: [*x, *y],
+                    via: Via::Table,
+                    unseen: None,
+                }),
                 None => {
                     let near = scene
                         .objects
@@ -119,15 +166,31 @@ pub fn resolve_pick(scene: &Scene, taught: &World, d: &Deictic, opts: &Options, 
                         Some((o, dd)) => format!("the nearest object is `{}`, its centre {:.3} m away at ({:.3}, {:.3}); point at it, or write `point @{}`", o.id, dd, o.center[0], o.center[1], o.id),
                         None => "the scene has no objects".into(),
                     };
-                    let unseen = Diagnostic::error("E0404", format!("there is no object at ({x}, {y}) to pick"), d.span, "nothing stands here").with_help(help);
-                    Ok(PickRes { object: None, position: [*x, *y], via: Via::Table, unseen: Some(unseen) })
+                    let unseen = Diagnostic::error(
+                        "E0404",
+                        format!("there is no object at ({x}, {y}) to pick"),
+                        d.span,
+                        "nothing stands here",
+                    )
+                    .with_help(help);
+                    Ok(PickRes {
+                        object: None,
+                        position: [*x, *y],
+                        via: Via::Table,
+                        unseen: Some(unseen),
+                    })
                 }
             }
         }
         Some(Deixis::Ray { origin, direction }) => {
             let dir = check_ray(*origin, *direction, d.span)?;
             if let Some((i, _)) = geometry::first_hit(&scene.objects, *origin, dir, None) {
-                return Ok(PickRes { object: Some(i), position: centre2(scene, i), via: Via::Ray, unseen: None });
+                return Ok(PickRes {
+                    object: Some(i),
+                    position: centre2(scene, i),
+                    via: Via::Ray,
+                    unseen: None,
+                });
             }
             match geometry::closest_to_ray(&scene.objects, *origin, dir, RAY_LENGTH, None) {
                 Some((i, dist)) if dist <= opts.near_miss => {
@@ -141,7 +204,12 @@ pub fn resolve_pick(scene: &Scene, taught: &World, d: &Deictic, opts: &Options, 
                         )
                         .with_help(format!("rays that pass within {:.1} cm of an object pick it; point more precisely to be sure", opts.near_miss * 100.0)),
                     );
-                    Ok(PickRes { object: Some(i), position: centre2(scene, i), via: Via::NearMiss, unseen: None })
+                    Ok(PickRes {
+                        object: Some(i),
+                        position: centre2(scene, i),
+                        via: Via::NearMiss,
+                        unseen: None,
+                    })
                 }
                 Some((i, dist)) => {
                     let id = &scene.objects[i].id;
@@ -155,12 +223,22 @@ pub fn resolve_pick(scene: &Scene, taught: &World, d: &Deictic, opts: &Options, 
                     // The ray may point where an object will be when the step
                     // runs: the pick is at the table point it meets.
                     match table_point(scene, *origin, dir) {
-                        Some(p) => Ok(PickRes { object: None, position: p, via: Via::Ray, unseen: Some(miss) }),
+                        Some(p) => Ok(PickRes {
+                            object: None,
+                            position: p,
+                            via: Via::Ray,
+                            unseen: Some(miss),
+                        }),
                         None => Err(miss),
                     }
                 }
-                None => Err(Diagnostic::error("E0401", "the pointing ray hits no object: the scene has no objects", d.span, "points at nothing")
-                    .with_help("add the objects to the scene file")),
+                None => Err(Diagnostic::error(
+                    "E0401",
+                    "the pointing ray hits no object: the scene has no objects",
+                    d.span,
+                    "points at nothing",
+                )
+                .with_help("add the objects to the scene file")),
             }
         }
     }
@@ -172,32 +250,72 @@ pub fn resolve_pick(scene: &Scene, taught: &World, d: &Deictic, opts: &Options, 
 /// the near-miss tolerance of one before it meets the table places on top of that
 /// object, with warning W0405: set down where the ray meets the table, the held
 /// object would land against it.
-pub fn resolve_place(scene: &Scene, taught: &World, d: &Deictic, moving: Option<usize>, opts: &Options, warnings: &mut Vec<Diagnostic>) -> Result<PlaceRes, Diagnostic> {
+pub fn resolve_place(
+    scene: &Scene,
+    taught: &World,
+    d: &Deictic,
+    moving: Option<usize>,
+    opts: &Options,
+    warnings: &mut Vec<Diagnostic>,
+) -> Result<PlaceRes, Diagnostic> {
     match &d.deixis {
         None => Err(bare(d, "where to place")),
         Some(Deixis::Object { id }) => {
-            let i = taught.index_of(id).ok_or_else(|| unknown(scene, id, d.span))?;
+            let i = taught
+                .index_of(id)
+                .ok_or_else(|| unknown(scene, id, d.span))?;
             if Some(i) == moving {
-                return Err(Diagnostic::error("E0414", format!("`{id}` cannot be placed on itself"), d.span, "the target is the picked object")
-                    .with_help("point at another object or at a free place on the table"));
+                return Err(Diagnostic::error(
+                    "E0414",
+                    format!("`{id}` cannot be placed on itself"),
+                    d.span,
+                    "the target is the picked object",
+                )
+                .with_help("point at another object or at a free place on the table"));
             }
-            Ok(PlaceRes { position: centre2(scene, i), on: Some(i), via: Via::Object })
+            Ok(PlaceRes {
+                position: centre2(scene, i),
+                on: Some(i),
+                via: Via::Object,
+            })
         }
         Some(Deixis::Table { x, y }) => {
             check_point(*x, *y, d.span)?;
-            Ok(PlaceRes { position: [*x, *y], on: None, via: Via::Table })
+            Ok(PlaceRes {
+                position: [*x, *y],
+                on: None,
+                via: Via::Table,
+            })
         }
         Some(Deixis::Ray { origin, direction }) => {
             let dir = check_ray(*origin, *direction, d.span)?;
             if let Some((i, _)) = geometry::first_hit(&scene.objects, *origin, dir, moving) {
-                return Ok(PlaceRes { position: centre2(scene, i), on: Some(i), via: Via::Ray });
+                return Ok(PlaceRes {
+                    position: centre2(scene, i),
+                    on: Some(i),
+                    via: Via::Ray,
+                });
             }
             let [x, y] = table_point(scene, *origin, dir).ok_or_else(|| {
-                Diagnostic::error("E0405", "the target ray hits no object and never reaches the table", d.span, "points away from the table")
-                    .with_help(format!("the table is the plane z = {}; point down at it, or at an object to stack on", scene.table.z))
+                Diagnostic::error(
+                    "E0405",
+                    "the target ray hits no object and never reaches the table",
+                    d.span,
+                    "points away from the table",
+                )
+                .with_help(format!(
+                    "the table is the plane z = {}; point down at it, or at an object to stack on",
+                    scene.table.z
+                ))
             })?;
-            let to_table = ((x - origin[0]).powi(2) + (y - origin[1]).powi(2) + (scene.table.z - origin[2]).powi(2)).sqrt();
-            if let Some((i, dist)) = geometry::closest_to_ray(&scene.objects, *origin, dir, to_table, moving).filter(|(_, dist)| *dist <= opts.near_miss) {
+            let to_table = ((x - origin[0]).powi(2)
+                + (y - origin[1]).powi(2)
+                + (scene.table.z - origin[2]).powi(2))
+            .sqrt();
+            if let Some((i, dist)) =
+                geometry::closest_to_ray(&scene.objects, *origin, dir, to_table, moving)
+                    .filter(|(_, dist)| *dist <= opts.near_miss)
+            {
                 let id = &scene.objects[i].id;
                 warnings.push(
                     Diagnostic::warning(
@@ -211,9 +329,17 @@ pub fn resolve_place(scene: &Scene, taught: &World, d: &Deictic, moving: Option<
                         opts.near_miss * 100.0
                     )),
                 );
-                return Ok(PlaceRes { position: centre2(scene, i), on: Some(i), via: Via::NearMiss });
+                return Ok(PlaceRes {
+                    position: centre2(scene, i),
+                    on: Some(i),
+                    via: Via::NearMiss,
+                });
             }
-            Ok(PlaceRes { position: [x, y], on: None, via: Via::Ray })
+            Ok(PlaceRes {
+                position: [x, y],
+                on: None,
+                via: Via::Ray,
+            })
         }
     }
 }
@@ -256,21 +382,36 @@ mod tests {
     use crate::world::scene::Scene;
 
     fn scene() -> Scene {
-        Scene::from_json(r#"{"format":"gesturec-scene","version":1,"robot":{"base":[0,0,0],"reach":0.85},
+        Scene::from_json(
+            r#"{"format":"gesturec-scene","version":1,"robot":{"base":[0,0,0],"reach":0.85},
           "objects":[{"id":"cube_small","center":[0.4,0.1,0.02],"size":[0.04,0.04,0.04]},
-                     {"id":"box","center":[0.3,-0.35,0.05],"size":[0.2,0.15,0.1],"yaw":0.3}]}"#)
+                     {"id":"box","center":[0.3,-0.35,0.05],"size":[0.2,0.15,0.1],"yaw":0.3}]}"#,
+        )
         .unwrap()
     }
 
     fn ray(o: [f64; 3], d: [f64; 3]) -> Deictic {
-        Deictic { deixis: Some(Deixis::Ray { origin: o, direction: d }), span: Span::Script { start: 0, end: 5 } }
+        Deictic {
+            deixis: Some(Deixis::Ray {
+                origin: o,
+                direction: d,
+            }),
+            span: Span::Script { start: 0, end: 5 },
+        }
     }
 
     #[test]
     fn a_ray_picks_the_nearest_box_it_hits() {
         let s = scene();
         let mut w = vec![];
-        let p = resolve_pick(&s, &World::new(&s), &ray([0.4, 0.1, 0.5], [0.0, 0.0, -1.0]), &Options::default(), &mut w).unwrap();
+        let p = resolve_pick(
+            &s,
+            &World::new(&s),
+            &ray([0.4, 0.1, 0.5], [0.0, 0.0, -1.0]),
+            &Options::default(),
+            &mut w,
+        )
+        .unwrap();
         assert_eq!(p.object, Some(0));
         assert_eq!(p.via, Via::Ray);
         assert!(w.is_empty());
@@ -282,17 +423,38 @@ mod tests {
         let mut w = vec![];
         // 1 cm beside the cube's edge (the cube spans x 0.38..0.42)
         let t = World::new(&s);
-        let p = resolve_pick(&s, &t, &ray([0.43, 0.1, 0.5], [0.0, 0.0, -1.0]), &Options::default(), &mut w).unwrap();
+        let p = resolve_pick(
+            &s,
+            &t,
+            &ray([0.43, 0.1, 0.5], [0.0, 0.0, -1.0]),
+            &Options::default(),
+            &mut w,
+        )
+        .unwrap();
         assert_eq!(p.object, Some(0));
         assert_eq!(w[0].code, "W0401");
         // a far miss that meets the table: a pick there, E0401 if nothing is there when it runs
-        let p = resolve_pick(&s, &t, &ray([0.8, 0.5, 0.5], [0.0, 0.0, -1.0]), &Options::default(), &mut w).unwrap();
+        let p = resolve_pick(
+            &s,
+            &t,
+            &ray([0.8, 0.5, 0.5], [0.0, 0.0, -1.0]),
+            &Options::default(),
+            &mut w,
+        )
+        .unwrap();
         assert_eq!((p.object, p.position), (None, [0.8, 0.5]));
         let e = p.unseen.unwrap();
         assert_eq!(e.code, "E0401");
         assert!(e.message.contains("cube_small"), "{}", e.message);
         // one that never meets the table: E0401 at once
-        let e = resolve_pick(&s, &t, &ray([0.8, 0.5, 0.5], [0.0, 0.0, 1.0]), &Options::default(), &mut w).unwrap_err();
+        let e = resolve_pick(
+            &s,
+            &t,
+            &ray([0.8, 0.5, 0.5], [0.0, 0.0, 1.0]),
+            &Options::default(),
+            &mut w,
+        )
+        .unwrap_err();
         assert_eq!(e.code, "E0401");
     }
 
@@ -300,12 +462,36 @@ mod tests {
     fn a_target_ray_meets_the_table_or_an_object() {
         let s = scene();
         let (o, mut w) = (Options::default(), vec![]);
-        let p = resolve_place(&s, &World::new(&s), &ray([0.6, 0.0, 0.5], [0.0, 0.2, -0.5]), None, &o, &mut w).unwrap();
+        let p = resolve_place(
+            &s,
+            &World::new(&s),
+            &ray([0.6, 0.0, 0.5], [0.0, 0.2, -0.5]),
+            None,
+            &o,
+            &mut w,
+        )
+        .unwrap();
         assert!((p.position[0] - 0.6).abs() < 1e-12 && (p.position[1] - 0.2).abs() < 1e-12);
         assert_eq!(p.on, None);
-        let p = resolve_place(&s, &World::new(&s), &ray([0.3, -0.35, 0.5], [0.0, 0.0, -1.0]), None, &o, &mut w).unwrap();
+        let p = resolve_place(
+            &s,
+            &World::new(&s),
+            &ray([0.3, -0.35, 0.5], [0.0, 0.0, -1.0]),
+            None,
+            &o,
+            &mut w,
+        )
+        .unwrap();
         assert_eq!(p.on, Some(1));
-        let e = resolve_place(&s, &World::new(&s), &ray([0.6, 0.0, 0.5], [0.0, 0.0, 1.0]), None, &o, &mut w).unwrap_err();
+        let e = resolve_place(
+            &s,
+            &World::new(&s),
+            &ray([0.6, 0.0, 0.5], [0.0, 0.0, 1.0]),
+            None,
+            &o,
+            &mut w,
+        )
+        .unwrap_err();
         assert_eq!(e.code, "E0405");
         assert!(w.is_empty(), "{w:?}");
     }
@@ -315,19 +501,51 @@ mod tests {
         let s = scene();
         let (o, mut w) = (Options::default(), vec![]);
         // Straight down 1 cm beside the cube (x 0.38..0.42): on the cube, with a warning.
-        let p = resolve_place(&s, &World::new(&s), &ray([0.43, 0.1, 0.5], [0.0, 0.0, -1.0]), None, &o, &mut w).unwrap();
+        let p = resolve_place(
+            &s,
+            &World::new(&s),
+            &ray([0.43, 0.1, 0.5], [0.0, 0.0, -1.0]),
+            None,
+            &o,
+            &mut w,
+        )
+        .unwrap();
         assert_eq!((p.on, p.via), (Some(0), Via::NearMiss));
         assert_eq!(w.len(), 1);
         assert_eq!(w[0].code, "W0405");
         assert!(w[0].message.contains("cube_small"), "{}", w[0].message);
         // 5 cm beside it: the table.
-        let p = resolve_place(&s, &World::new(&s), &ray([0.47, 0.1, 0.5], [0.0, 0.0, -1.0]), None, &o, &mut w).unwrap();
+        let p = resolve_place(
+            &s,
+            &World::new(&s),
+            &ray([0.47, 0.1, 0.5], [0.0, 0.0, -1.0]),
+            None,
+            &o,
+            &mut w,
+        )
+        .unwrap();
         assert_eq!(p.on, None);
         // Passing the cube only beyond the table (the ray would have to go through the table): the table.
-        let p = resolve_place(&s, &World::new(&s), &ray([0.6, 0.1, 0.5], [-0.1, 0.0, -1.0]), None, &o, &mut w).unwrap();
+        let p = resolve_place(
+            &s,
+            &World::new(&s),
+            &ray([0.6, 0.1, 0.5], [-0.1, 0.0, -1.0]),
+            None,
+            &o,
+            &mut w,
+        )
+        .unwrap();
         assert_eq!(p.on, None);
         // The picked object itself is ignored.
-        let p = resolve_place(&s, &World::new(&s), &ray([0.43, 0.1, 0.5], [0.0, 0.0, -1.0]), Some(0), &o, &mut w).unwrap();
+        let p = resolve_place(
+            &s,
+            &World::new(&s),
+            &ray([0.43, 0.1, 0.5], [0.0, 0.0, -1.0]),
+            Some(0),
+            &o,
+            &mut w,
+        )
+        .unwrap();
         assert_eq!(p.on, None);
         assert_eq!(w.len(), 1);
     }

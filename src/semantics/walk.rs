@@ -43,7 +43,11 @@ pub const MAX_STEPS: u64 = 400_000;
 pub fn span_key(s: &Span) -> (u8, u64, u64) {
     match *s {
         Span::Script { start, end } => (0, start as u64, end as u64),
-        Span::Session { frame_start, frame_end, .. } => (1, frame_start, frame_end),
+        Span::Session {
+            frame_start,
+            frame_end,
+            ..
+        } => (1, frame_start, frame_end),
     }
 }
 
@@ -60,13 +64,29 @@ struct Path {
 
 impl Path {
     fn same(&self, o: &Path) -> bool {
-        self.failed == o.failed && self.vars.len() == o.vars.len() && self.vars.iter().zip(&o.vars).all(|(a, b)| a.1 == b.1 && a.2 == b.2 && a.0 == b.0) && self.world == o.world
+        self.failed == o.failed
+            && self.vars.len() == o.vars.len()
+            && self
+                .vars
+                .iter()
+                .zip(&o.vars)
+                .all(|(a, b)| a.1 == b.1 && a.2 == b.2 && a.0 == b.0)
+            && self.world == o.world
     }
 
     fn who(&self, s: &ir::Subject) -> Option<Who> {
         match s {
             ir::Subject::At { position, .. } => Some(Who::At(*position)),
-            ir::Subject::Element { var } => self.vars.iter().rev().find(|v| &v.0 == var).map(|v| Who::Element { object: v.1, home: v.2 }),
+            ir::Subject::Element { var } => {
+                self.vars
+                    .iter()
+                    .rev()
+                    .find(|v| &v.0 == var)
+                    .map(|v| Who::Element {
+                        object: v.1,
+                        home: v.2,
+                    })
+            }
         }
     }
 }
@@ -106,8 +126,17 @@ pub struct Walk<'a> {
 }
 
 impl<'a> Walk<'a> {
-    pub fn new(taught: &'a World, deferred: &'a HashMap<(u8, u64, u64), Diagnostic>, max_iterations: u64) -> Walk<'a> {
-        let start = Path { world: taught.clone(), vars: vec![], concrete: true, failed: false };
+    pub fn new(
+        taught: &'a World,
+        deferred: &'a HashMap<(u8, u64, u64), Diagnostic>,
+        max_iterations: u64,
+    ) -> Walk<'a> {
+        let start = Path {
+            world: taught.clone(),
+            vars: vec![],
+            concrete: true,
+            failed: false,
+        };
         Walk {
             taught,
             deferred,
@@ -136,19 +165,29 @@ impl<'a> Walk<'a> {
         never_run(program, &self.reached, self.deferred, &mut unseen);
         unnamed(program, &self.named, self.taught);
         for mut d in unseen {
-            d.message = format!("this step may fail at run time (no path the checker follows runs it): {}", d.message);
+            d.message = format!(
+                "this step may fail at run time (no path the checker follows runs it): {}",
+                d.message
+            );
             d.code = "W0406";
             d.severity = Severity::Warning;
             warnings.push(d);
         }
-        let all_fail = !self.truncated && !self.exhausted && !self.guarded && self.paths.iter().all(|p| p.failed);
+        let all_fail = !self.truncated
+            && !self.exhausted
+            && !self.guarded
+            && self.paths.iter().all(|p| p.failed);
         let total = self.paths.len() as u64;
         for f in self.failures {
             if all_fail {
                 errors.push(f.diagnostic);
             } else {
                 let mut d = f.diagnostic;
-                let on_taught = if f.concrete { "; on the taught scene it does" } else { "" };
+                let on_taught = if f.concrete {
+                    "; on the taught scene it does"
+                } else {
+                    ""
+                };
                 d.message = format!("this step may fail at run time ({} of the paths the checker follows{on_taught}): {}", plural(f.paths, total), d.message);
                 d.code = "W0406";
                 d.severity = Severity::Warning;
@@ -173,22 +212,37 @@ impl<'a> Walk<'a> {
             Node::Move { pick, place, span } => self.mv(key, pick, place, *span),
             Node::Repeat { count, body, .. } => {
                 for _ in 0..*count {
-                    let before: Vec<(u64, bool)> = self.paths.iter().map(|p| (p.world.fingerprint(), p.failed)).collect();
+                    let before: Vec<(u64, bool)> = self
+                        .paths
+                        .iter()
+                        .map(|p| (p.world.fingerprint(), p.failed))
+                        .collect();
                     self.block(body);
                     self.merge();
-                    let after: Vec<(u64, bool)> = self.paths.iter().map(|p| (p.world.fingerprint(), p.failed)).collect();
+                    let after: Vec<(u64, bool)> = self
+                        .paths
+                        .iter()
+                        .map(|p| (p.world.fingerprint(), p.failed))
+                        .collect();
                     if before == after || self.paths.is_empty() {
                         break; // a fixpoint: the remaining iterations change nothing
                     }
                 }
             }
-            Node::While { conds, subject, body, .. } => {
+            Node::While {
+                conds,
+                subject,
+                body,
+                ..
+            } => {
                 let tests = tests(conds);
                 let mut exits = vec![];
                 let mut running = std::mem::take(&mut self.paths);
                 let mut iterations = 0;
                 loop {
-                    let (hold, not): (Vec<Path>, Vec<Path>) = running.into_iter().partition(|p| p.who(subject).is_some_and(|w| p.world.holds(&tests, w)));
+                    let (hold, not): (Vec<Path>, Vec<Path>) = running
+                        .into_iter()
+                        .partition(|p| p.who(subject).is_some_and(|w| p.world.holds(&tests, w)));
                     exits.extend(not);
                     if hold.is_empty() || self.exhausted {
                         break;
@@ -199,12 +253,18 @@ impl<'a> Walk<'a> {
                         break;
                     }
                     iterations += 1;
-                    let before: Vec<(u64, bool)> = hold.iter().map(|p| (p.world.fingerprint(), p.failed)).collect();
+                    let before: Vec<(u64, bool)> = hold
+                        .iter()
+                        .map(|p| (p.world.fingerprint(), p.failed))
+                        .collect();
                     self.paths = hold;
                     self.block(body);
                     self.merge();
                     running = std::mem::take(&mut self.paths);
-                    let after: Vec<(u64, bool)> = running.iter().map(|p| (p.world.fingerprint(), p.failed)).collect();
+                    let after: Vec<(u64, bool)> = running
+                        .iter()
+                        .map(|p| (p.world.fingerprint(), p.failed))
+                        .collect();
                     if before == after {
                         // nothing changed: these paths would run to the guard (E0502)
                         self.guarded |= running.iter().any(|p| !p.failed);
@@ -214,9 +274,13 @@ impl<'a> Walk<'a> {
                 self.paths = exits;
                 self.merge();
             }
-            Node::ForEach { var, group, body, .. } => {
+            Node::ForEach {
+                var, group, body, ..
+            } => {
                 for m in &group.members {
-                    let Some(i) = self.taught.index_of(&m.id) else { continue };
+                    let Some(i) = self.taught.index_of(&m.id) else {
+                        continue;
+                    };
                     for p in &mut self.paths {
                         let home = p.world.spot(i);
                         p.vars.push((var.clone(), i, home));
@@ -237,7 +301,15 @@ impl<'a> Walk<'a> {
                 // the arm the simulator would take on each path
                 let taken: Vec<Option<usize>> = incoming
                     .iter()
-                    .map(|p| arms.iter().position(|a| a.conds.is_empty() || a.subject.as_ref().and_then(|s| p.who(s)).is_some_and(|w| p.world.holds(&tests(&a.conds), w))))
+                    .map(|p| {
+                        arms.iter().position(|a| {
+                            a.conds.is_empty()
+                                || a.subject
+                                    .as_ref()
+                                    .and_then(|s| p.who(s))
+                                    .is_some_and(|w| p.world.holds(&tests(&a.conds), w))
+                        })
+                    })
                     .collect();
                 let mut out: Vec<Path> = vec![];
                 for (ai, a) in arms.iter_mut().enumerate() {
@@ -245,8 +317,17 @@ impl<'a> Walk<'a> {
                     self.paths = incoming
                         .iter()
                         .zip(&taken)
-                        .filter(|(p, _)| a.conds.is_empty() || a.subject.as_ref().and_then(|s| p.who(s)).is_some_and(|w| p.world.holds(&t, w)))
-                        .map(|(p, tk)| Path { concrete: p.concrete && *tk == Some(ai), ..p.clone() })
+                        .filter(|(p, _)| {
+                            a.conds.is_empty()
+                                || a.subject
+                                    .as_ref()
+                                    .and_then(|s| p.who(s))
+                                    .is_some_and(|w| p.world.holds(&t, w))
+                        })
+                        .map(|(p, tk)| Path {
+                            concrete: p.concrete && *tk == Some(ai),
+                            ..p.clone()
+                        })
                         .collect();
                     if !self.paths.is_empty() {
                         self.block(&mut a.body);
@@ -257,7 +338,10 @@ impl<'a> Walk<'a> {
                     }
                 }
                 if !has_else {
-                    out.extend(incoming.into_iter().zip(&taken).map(|(p, tk)| Path { concrete: p.concrete && tk.is_none(), ..p }));
+                    out.extend(incoming.into_iter().zip(&taken).map(|(p, tk)| Path {
+                        concrete: p.concrete && tk.is_none(),
+                        ..p
+                    }));
                 }
                 self.paths = out;
                 self.merge();
@@ -294,7 +378,11 @@ impl<'a> Walk<'a> {
             }
             None => {
                 self.failure_at.insert((key, kind), self.failures.len());
-                self.failures.push(Failure { diagnostic: make(), paths: 1, concrete });
+                self.failures.push(Failure {
+                    diagnostic: make(),
+                    paths: 1,
+                    concrete,
+                });
             }
         }
     }
@@ -350,27 +438,50 @@ impl<'a> Walk<'a> {
     }
 
     /// Sets the IR's object, pointed and surface_z from the move's first run.
-    fn name(&mut self, pick: &mut ir::Pick, place: &mut ir::Place, w: &World, taken: usize, take: Take, target: Target) {
+    fn name(
+        &mut self,
+        pick: &mut ir::Pick,
+        place: &mut ir::Place,
+        w: &World,
+        taken: usize,
+        take: Take,
+        target: Target,
+    ) {
         let objs = w.objects();
         let [x, y] = match target {
             Target::At(p) => p,
             Target::On(j) => w.spot(j),
         };
         place.surface_z = w.surface_at(x, y, Some(taken));
-        let ir::Pick::At { object, pointed, position, span, .. } = pick else { return };
+        let ir::Pick::At {
+            object,
+            pointed,
+            position,
+            span,
+            ..
+        } = pick
+        else {
+            return;
+        };
         let _ = take;
         let designated = pointed.take();
         let now = objs[taken].id.clone();
         if let Some(d) = designated.filter(|d| *d != now) {
             let (msg, pile) = match w.index_of(&d) {
-                Some(di) if geometry::footprint_contains(&objs[di], position[0], position[1]) => {
-                    (format!("`{now}` lies on `{d}`: the robot takes the topmost object here, `{now}`"), true)
-                }
+                Some(di) if geometry::footprint_contains(&objs[di], position[0], position[1]) => (
+                    format!(
+                        "`{now}` lies on `{d}`: the robot takes the topmost object here, `{now}`"
+                    ),
+                    true,
+                ),
                 Some(di) => {
                     let s = w.spot(di);
                     (format!("`{d}` is not here when this step runs (it is at ({:.3}, {:.3}) then): the robot takes `{now}`, the topmost object here", s[0], s[1]), false)
                 }
-                None => (format!("the robot takes the topmost object here, `{now}`"), false),
+                None => (
+                    format!("the robot takes the topmost object here, `{now}`"),
+                    false,
+                ),
             };
             self.warnings.push(
                 Diagnostic::warning("W0403", msg, span.span, format!("points at `{d}`"))
@@ -382,7 +493,14 @@ impl<'a> Walk<'a> {
         *object = now;
     }
 
-    fn describe(&self, e: &MoveError, pick: &ir::Pick, place: &ir::Place, span: &ir::IrSpan, w: &World) -> Diagnostic {
+    fn describe(
+        &self,
+        e: &MoveError,
+        pick: &ir::Pick,
+        place: &ir::Place,
+        span: &ir::IrSpan,
+        w: &World,
+    ) -> Diagnostic {
         let objs = w.objects();
         let reach = w.reach();
         let ps = pick.span().span;
@@ -461,7 +579,12 @@ fn unnamed(nodes: &mut [Node], named: &std::collections::HashSet<usize>, taught:
                     continue;
                 }
                 let skip = match pick {
-                    ir::Pick::At { position, object, pointed, .. } => {
+                    ir::Pick::At {
+                        position,
+                        object,
+                        pointed,
+                        ..
+                    } => {
                         let there = taught.topmost_at(position[0], position[1], None);
                         if let Some(i) = there {
                             *object = taught.objects()[i].id.clone();
@@ -471,13 +594,18 @@ fn unnamed(nodes: &mut [Node], named: &std::collections::HashSet<usize>, taught:
                         if pointed.as_deref() == Some(object.as_str()) {
                             *pointed = None;
                         }
-                        pointed.as_deref().and_then(|p| taught.index_of(p)).or(there)
+                        pointed
+                            .as_deref()
+                            .and_then(|p| taught.index_of(p))
+                            .or(there)
                     }
                     ir::Pick::Element { .. } => None,
                 };
                 place.surface_z = taught.surface_at(place.position[0], place.position[1], skip);
             }
-            Node::Repeat { body, .. } | Node::While { body, .. } | Node::ForEach { body, .. } => unnamed(body, named, taught),
+            Node::Repeat { body, .. } | Node::While { body, .. } | Node::ForEach { body, .. } => {
+                unnamed(body, named, taught)
+            }
             Node::If { arms, .. } => {
                 for a in arms {
                     unnamed(&mut a.body, named, taught);
@@ -487,17 +615,27 @@ fn unnamed(nodes: &mut [Node], named: &std::collections::HashSet<usize>, taught:
     }
 }
 
-fn never_run(nodes: &[Node], reached: &std::collections::HashSet<usize>, deferred: &HashMap<(u8, u64, u64), Diagnostic>, errors: &mut Vec<Diagnostic>) {
+fn never_run(
+    nodes: &[Node],
+    reached: &std::collections::HashSet<usize>,
+    deferred: &HashMap<(u8, u64, u64), Diagnostic>,
+    errors: &mut Vec<Diagnostic>,
+) {
     for n in nodes {
         let key = n as *const Node as usize;
         match n {
-            Node::Move { pick: ir::Pick::At { span, object, .. }, .. } if object.is_empty() && !reached.contains(&key) => {
+            Node::Move {
+                pick: ir::Pick::At { span, object, .. },
+                ..
+            } if object.is_empty() && !reached.contains(&key) => {
                 if let Some(d) = deferred.get(&span_key(&span.span)) {
                     errors.push(d.clone());
                 }
             }
             Node::Move { .. } => {}
-            Node::Repeat { body, .. } | Node::While { body, .. } | Node::ForEach { body, .. } => never_run(body, reached, deferred, errors),
+            Node::Repeat { body, .. } | Node::While { body, .. } | Node::ForEach { body, .. } => {
+                never_run(body, reached, deferred, errors)
+            }
             Node::If { arms, .. } => {
                 for a in arms {
                     never_run(&a.body, reached, deferred, errors);

@@ -51,9 +51,21 @@ fn cuboid(o: &Object) -> Cuboid {
 fn rot_matrix(o: &Object) -> [[f64; 3]; 3] {
     let [w, x, y, z] = o.quaternion();
     [
-        [1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - w * z), 2.0 * (x * z + w * y)],
-        [2.0 * (x * y + w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - w * x)],
-        [2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y)],
+        [
+            1.0 - 2.0 * (y * y + z * z),
+            2.0 * (x * y - w * z),
+            2.0 * (x * z + w * y),
+        ],
+        [
+            2.0 * (x * y + w * z),
+            1.0 - 2.0 * (x * x + z * z),
+            2.0 * (y * z - w * x),
+        ],
+        [
+            2.0 * (x * z - w * y),
+            2.0 * (y * z + w * x),
+            1.0 - 2.0 * (x * x + y * y),
+        ],
     ]
 }
 
@@ -84,8 +96,13 @@ pub fn bottom(o: &Object) -> f64 {
 /// its own axes that are most horizontal (for a yaw-only box, `min(size.x, size.y)`).
 pub fn width(o: &Object) -> f64 {
     let r = rot_matrix(o);
-    let up = (0..3).max_by(|&a, &b| r[2][a].abs().total_cmp(&r[2][b].abs())).unwrap_or(2);
-    (0..3).filter(|&i| i != up).map(|i| o.size[i]).fold(f64::INFINITY, f64::min)
+    let up = (0..3)
+        .max_by(|&a, &b| r[2][a].abs().total_cmp(&r[2][b].abs()))
+        .unwrap_or(2);
+    (0..3)
+        .filter(|&i| i != up)
+        .map(|i| o.size[i])
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// The direction normalised, or None when it is zero or not finite.
@@ -100,13 +117,19 @@ pub fn normalise(d: [f64; 3]) -> Option<[f64; 3]> {
 /// Where the ray `origin + λ·dir` (λ ≥ 0, `dir` unit) first enters the object's box.
 pub fn ray_hit(o: &Object, origin: [f64; 3], dir: [f64; 3]) -> Option<f64> {
     let ray = Ray::new(v(origin), v(dir));
-    cuboid(o).cast_ray(&pose(o), &ray, f32::MAX, true).map(f64::from)
+    cuboid(o)
+        .cast_ray(&pose(o), &ray, f32::MAX, true)
+        .map(f64::from)
 }
 
 /// How far the ray `origin + λ·dir` (λ ≥ 0, `dir` unit) passes from the box
 /// (0 when it hits). The half-line is taken as a segment of `reach` metres.
 pub fn ray_distance(o: &Object, origin: [f64; 3], dir: [f64; 3], reach: f64) -> f64 {
-    let end = [origin[0] + dir[0] * reach, origin[1] + dir[1] * reach, origin[2] + dir[2] * reach];
+    let end = [
+        origin[0] + dir[0] * reach,
+        origin[1] + dir[1] * reach,
+        origin[2] + dir[2] * reach,
+    ];
     let seg = Segment::new(v(origin), v(end));
     match query::distance(&Pose::IDENTITY, &seg, &pose(o), &cuboid(o)) {
         Ok(d) => f64::from(d.distance),
@@ -140,7 +163,12 @@ pub const MAX_REACH: f64 = 10.0;
 
 /// The nearest object whose box the ray hits (index and distance along the unit
 /// direction), excluding `skip`.
-pub fn first_hit(objects: &[Object], origin: [f64; 3], dir: [f64; 3], skip: Option<usize>) -> Option<(usize, f64)> {
+pub fn first_hit(
+    objects: &[Object],
+    origin: [f64; 3],
+    dir: [f64; 3],
+    skip: Option<usize>,
+) -> Option<(usize, f64)> {
     objects
         .iter()
         .enumerate()
@@ -151,7 +179,13 @@ pub fn first_hit(objects: &[Object], origin: [f64; 3], dir: [f64; 3], skip: Opti
 
 /// The object (excluding `skip`) whose box the ray segment of length `reach` passes
 /// closest, and how close (metres).
-pub fn closest_to_ray(objects: &[Object], origin: [f64; 3], dir: [f64; 3], reach: f64, skip: Option<usize>) -> Option<(usize, f64)> {
+pub fn closest_to_ray(
+    objects: &[Object],
+    origin: [f64; 3],
+    dir: [f64; 3],
+    reach: f64,
+    skip: Option<usize>,
+) -> Option<(usize, f64)> {
     objects
         .iter()
         .enumerate()
@@ -175,7 +209,14 @@ pub fn topmost_at(objects: &[Object], x: f64, y: f64, skip: Option<usize>) -> Op
 
 /// [`topmost_at`] over the candidates only (ascending indices; ties go to the
 /// first), the vertical ray starting at `high` (above every candidate's top).
-pub fn topmost_among(objects: &[Object], candidates: impl IntoIterator<Item = usize>, x: f64, y: f64, high: f64, skip: Option<usize>) -> Option<usize> {
+pub fn topmost_among(
+    objects: &[Object],
+    candidates: impl IntoIterator<Item = usize>,
+    x: f64,
+    y: f64,
+    high: f64,
+    skip: Option<usize>,
+) -> Option<usize> {
     let mut best: Option<(usize, f64)> = None;
     for i in candidates {
         if Some(i) == skip {
@@ -183,7 +224,11 @@ pub fn topmost_among(objects: &[Object], candidates: impl IntoIterator<Item = us
         }
         // a cheap test first: (x, y) must lie in the footprint's bounding rectangle
         let b = footprint_bounds(&objects[i]);
-        if x < b[0] - BOUNDS_SLACK || x > b[2] + BOUNDS_SLACK || y < b[1] - BOUNDS_SLACK || y > b[3] + BOUNDS_SLACK {
+        if x < b[0] - BOUNDS_SLACK
+            || x > b[2] + BOUNDS_SLACK
+            || y < b[1] - BOUNDS_SLACK
+            || y > b[3] + BOUNDS_SLACK
+        {
             continue;
         }
         if let Some(t) = ray_hit(&objects[i], [x, y, high], [0.0, 0.0, -1.0]) {
@@ -201,7 +246,12 @@ pub fn footprint_bounds(o: &Object) -> [f64; 4] {
     let r = rot_matrix(o);
     let hx: f64 = (0..3).map(|i| r[0][i].abs() * o.size[i] / 2.0).sum();
     let hy: f64 = (0..3).map(|i| r[1][i].abs() * o.size[i] / 2.0).sum();
-    [o.center[0] - hx, o.center[1] - hy, o.center[0] + hx, o.center[1] + hy]
+    [
+        o.center[0] - hx,
+        o.center[1] - hy,
+        o.center[0] + hx,
+        o.center[1] + hy,
+    ]
 }
 
 /// The z of the centre at which `moving` comes to rest when lowered with its
@@ -209,9 +259,25 @@ pub fn footprint_bounds(o: &Object) -> [f64; 4] {
 /// `table_z`, or on top of the highest object under its footprint. `skip` is
 /// the moving object's own index in `objects`. Also returns the index of the
 /// object it lands on (None: the table).
-pub fn landing(objects: &[Object], moving: &Object, x: f64, y: f64, table_z: f64, skip: Option<usize>) -> (f64, Option<usize>) {
+pub fn landing(
+    objects: &[Object],
+    moving: &Object,
+    x: f64,
+    y: f64,
+    table_z: f64,
+    skip: Option<usize>,
+) -> (f64, Option<usize>) {
     let high_top = objects.iter().map(top).fold(table_z, f64::max);
-    landing_among(objects, 0..objects.len(), moving, x, y, table_z, high_top, skip)
+    landing_among(
+        objects,
+        0..objects.len(),
+        moving,
+        x,
+        y,
+        table_z,
+        high_top,
+        skip,
+    )
 }
 
 /// [`landing`] over the candidates only (ascending indices), `high_top` at
@@ -241,7 +307,12 @@ pub fn landing_among(
     let down = Vector::new(0.0, 0.0, -1.0);
     let mb = footprint_bounds(moving);
     let (dx, dy) = (x - moving.center[0], y - moving.center[1]);
-    let mb = [mb[0] + dx - BOUNDS_SLACK, mb[1] + dy - BOUNDS_SLACK, mb[2] + dx + BOUNDS_SLACK, mb[3] + dy + BOUNDS_SLACK];
+    let mb = [
+        mb[0] + dx - BOUNDS_SLACK,
+        mb[1] + dy - BOUNDS_SLACK,
+        mb[2] + dx + BOUNDS_SLACK,
+        mb[3] + dy + BOUNDS_SLACK,
+    ];
     for i in candidates {
         if Some(i) == skip {
             continue;
@@ -252,11 +323,23 @@ pub fn landing_among(
         if b[2] < mb[0] || b[0] > mb[2] || b[3] < mb[1] || b[1] > mb[3] {
             continue;
         }
-        let hit = query::cast_shapes(&start, down, &shrunk, &pose(o), Vector::ZERO, &cuboid(o), ShapeCastOptions::default());
+        let hit = query::cast_shapes(
+            &start,
+            down,
+            &shrunk,
+            &pose(o),
+            Vector::ZERO,
+            &cuboid(o),
+            ShapeCastOptions::default(),
+        );
         if let Ok(Some(hit)) = hit {
             // Boxes with horizontal faces rest flat on each other: use the
             // exact height rather than parry's f32 time of impact.
-            let z = if upright(o) && upright(moving) { top(o) + hz } else { high - f64::from(hit.time_of_impact) };
+            let z = if upright(o) && upright(moving) {
+                top(o) + hz
+            } else {
+                high - f64::from(hit.time_of_impact)
+            };
             if z > rest + 1e-9 {
                 rest = z;
                 on = Some(i);
@@ -273,8 +356,14 @@ pub fn resting_on(objects: &[Object], i: usize) -> Vec<usize> {
 }
 
 /// [`resting_on`] over the candidates only (ascending indices).
-pub fn resting_on_among(objects: &[Object], candidates: impl IntoIterator<Item = usize>, i: usize) -> Vec<usize> {
-    let Some(a) = objects.get(i) else { return vec![] };
+pub fn resting_on_among(
+    objects: &[Object],
+    candidates: impl IntoIterator<Item = usize>,
+    i: usize,
+) -> Vec<usize> {
+    let Some(a) = objects.get(i) else {
+        return vec![];
+    };
     let a_top = top(a);
     let (pa, ca) = (pose(a), cuboid(a));
     candidates
@@ -284,7 +373,9 @@ pub fn resting_on_among(objects: &[Object], candidates: impl IntoIterator<Item =
             j != i
                 && b.center[2] > a.center[2]
                 && bottom(b) >= a_top - 1e-4
-                && query::distance(&pa, &ca, &pose(b), &cuboid(b)).map(|d| f64::from(d.distance) <= TOUCH).unwrap_or(false)
+                && query::distance(&pa, &ca, &pose(b), &cuboid(b))
+                    .map(|d| f64::from(d.distance) <= TOUCH)
+                    .unwrap_or(false)
         })
         .collect()
 }
@@ -310,7 +401,14 @@ mod tests {
     use super::*;
 
     fn obj(id: &str, c: [f64; 3], s: [f64; 3], yaw: f64) -> Object {
-        Object { id: id.into(), label: String::new(), center: c, size: s, yaw, rotation: None }
+        Object {
+            id: id.into(),
+            label: String::new(),
+            center: c,
+            size: s,
+            yaw,
+            rotation: None,
+        }
     }
 
     #[test]
@@ -318,25 +416,48 @@ mod tests {
         // A long thin box turned 45°: a ray down at a point inside the unrotated
         // footprint but outside the turned one misses, and its miss distance is
         // measured against the turned box.
-        let b = obj("bar", [0.5, 0.0, 0.02], [0.30, 0.02, 0.04], std::f64::consts::FRAC_PI_4);
+        let b = obj(
+            "bar",
+            [0.5, 0.0, 0.02],
+            [0.30, 0.02, 0.04],
+            std::f64::consts::FRAC_PI_4,
+        );
         assert!(ray_hit(&b, [0.5, 0.0, 0.5], [0.0, 0.0, -1.0]).is_some());
-        assert!(ray_hit(&b, [0.6, 0.0, 0.5], [0.0, 0.0, -1.0]).is_none(), "inside the unrotated footprint only");
-        assert!(ray_hit(&b, [0.6, 0.1, 0.5], [0.0, 0.0, -1.0]).is_some(), "on the turned diagonal");
+        assert!(
+            ray_hit(&b, [0.6, 0.0, 0.5], [0.0, 0.0, -1.0]).is_none(),
+            "inside the unrotated footprint only"
+        );
+        assert!(
+            ray_hit(&b, [0.6, 0.1, 0.5], [0.0, 0.0, -1.0]).is_some(),
+            "on the turned diagonal"
+        );
         let miss = ray_distance(&b, [0.6, 0.0, 0.5], [0.0, 0.0, -1.0], 1.0);
-        assert!((miss - (0.1 * std::f64::consts::FRAC_1_SQRT_2 - 0.01)).abs() < 1e-3, "{miss}");
+        assert!(
+            (miss - (0.1 * std::f64::consts::FRAC_1_SQRT_2 - 0.01)).abs() < 1e-3,
+            "{miss}"
+        );
         assert!((point_distance(&b, [0.6, 0.0, 0.02]) - miss).abs() < 1e-3);
         assert_eq!(point_distance(&b, [0.5, 0.0, 0.02]), 0.0);
     }
 
     #[test]
     fn the_table_plane_is_met_going_forward_only() {
-        assert_eq!(table_point(0.0, [0.0, 0.0, 1.0], [0.0, 0.6, -0.8]), Some([0.0, 0.75]));
+        assert_eq!(
+            table_point(0.0, [0.0, 0.0, 1.0], [0.0, 0.6, -0.8]),
+            Some([0.0, 0.75])
+        );
         assert_eq!(table_point(0.0, [0.0, 0.0, 1.0], [0.0, 0.6, 0.8]), None);
         assert_eq!(table_point(0.0, [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]), None);
         // A ray starting on the plane meets it where it starts (λ = 0).
-        assert_eq!(table_point(0.0, [0.2, 0.3, 0.0], [0.0, 0.6, -0.8]), Some([0.2, 0.3]));
+        assert_eq!(
+            table_point(0.0, [0.2, 0.3, 0.0], [0.0, 0.6, -0.8]),
+            Some([0.2, 0.3])
+        );
         assert!((reach_to_table(0.0, [0.0, 0.0, 1.0], [0.0, 0.6, -0.8]) - 1.25).abs() < 1e-12);
-        assert_eq!(reach_to_table(0.0, [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]), MAX_REACH);
+        assert_eq!(
+            reach_to_table(0.0, [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]),
+            MAX_REACH
+        );
     }
 
     #[test]
@@ -352,7 +473,12 @@ mod tests {
     #[test]
     fn yaw_rotates_the_footprint() {
         // a long thin box rotated 90 degrees: its long side runs along y
-        let b = obj("a", [0.0, 0.0, 0.01], [0.2, 0.02, 0.02], std::f64::consts::FRAC_PI_2);
+        let b = obj(
+            "a",
+            [0.0, 0.0, 0.01],
+            [0.2, 0.02, 0.02],
+            std::f64::consts::FRAC_PI_2,
+        );
         assert!(footprint_contains(&b, 0.0, 0.08));
         assert!(!footprint_contains(&b, 0.08, 0.0));
         assert!((width(&b) - 0.02).abs() < 1e-12);
@@ -402,7 +528,10 @@ mod tests {
         // the tilted plate's surface above (0.3, 0) is at its centre height plus
         // half its thickness / cos(30°); a 0.04 cube resting on a slope touches it
         // with a bottom corner, so it rests a little higher than the surface point.
-        assert!(z > 0.05 + 0.01 / (30f64.to_radians().cos()) && z < top(&tilt) + 0.02 + 1e-6, "{z}");
+        assert!(
+            z > 0.05 + 0.01 / (30f64.to_radians().cos()) && z < top(&tilt) + 0.02 + 1e-6,
+            "{z}"
+        );
     }
 
     #[test]

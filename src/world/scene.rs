@@ -28,7 +28,8 @@ pub fn valid_id(id: &str) -> bool {
     !b.is_empty()
         && b.len() <= MAX_ID_LEN
         && (b[0].is_ascii_alphanumeric() || b[0] == b'_')
-        && b.iter().all(|c| c.is_ascii_alphanumeric() || matches!(c, b'_' | b'.' | b'-'))
+        && b.iter()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, b'_' | b'.' | b'-'))
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -107,7 +108,16 @@ impl Scene {
     /// A bare table at z = 0 with no objects (robot at the origin, reach 1 m): for
     /// measurements that need only the table plane.
     pub fn empty_table() -> Scene {
-        Scene { format: FORMAT.into(), version: VERSION, table: Table::default(), robot: Robot { base: [0.0; 3], reach: 1.0 }, objects: vec![] }
+        Scene {
+            format: FORMAT.into(),
+            version: VERSION,
+            table: Table::default(),
+            robot: Robot {
+                base: [0.0; 3],
+                reach: 1.0,
+            },
+            objects: vec![],
+        }
     }
 
     /// Parses and validates scene JSON.
@@ -142,7 +152,13 @@ impl Scene {
             problems
                 .into_iter()
                 .map(|(at, d)| match map.span(at) {
-                    Some(span) => Diagnostic { labels: vec![crate::diagnostics::Label { span, message: "here".into() }], ..d },
+                    Some(span) => Diagnostic {
+                        labels: vec![crate::diagnostics::Label {
+                            span,
+                            message: "here".into(),
+                        }],
+                        ..d
+                    },
                     None => d,
                 })
                 .collect(),
@@ -163,30 +179,78 @@ impl Scene {
     fn problems(&self) -> Vec<(At, Diagnostic)> {
         let mut ds: Vec<(At, Diagnostic)> = Vec::new();
         if self.format != FORMAT {
-            ds.push((At::Top("format"), bad(format!("the scene's format is \"{}\", expected \"{FORMAT}\"", self.format), "set \"format\": \"gesturec-scene\"")));
+            ds.push((
+                At::Top("format"),
+                bad(
+                    format!(
+                        "the scene's format is \"{}\", expected \"{FORMAT}\"",
+                        self.format
+                    ),
+                    "set \"format\": \"gesturec-scene\"",
+                ),
+            ));
         }
         if self.version != VERSION {
-            ds.push((At::Top("version"), bad(format!("unknown scene version {} (this gesturec reads version {VERSION})", self.version), "set \"version\": 1")));
+            ds.push((
+                At::Top("version"),
+                bad(
+                    format!(
+                        "unknown scene version {} (this gesturec reads version {VERSION})",
+                        self.version
+                    ),
+                    "set \"version\": 1",
+                ),
+            ));
         }
         let finite = |xs: &[f64]| xs.iter().all(|v| v.is_finite());
         if !finite(&[self.table.z]) || !finite(&self.robot.base) || !finite(&[self.robot.reach]) {
-            ds.push((At::Top("robot"), bad("the table or robot has a number that is not finite".into(), "use plain numbers in metres")));
+            ds.push((
+                At::Top("robot"),
+                bad(
+                    "the table or robot has a number that is not finite".into(),
+                    "use plain numbers in metres",
+                ),
+            ));
         }
         if self.robot.reach.is_nan() || self.robot.reach <= 0.0 {
-            ds.push((At::Top("robot"), bad(format!("robot.reach is {}, it must be positive", self.robot.reach), "give the robot's reach in metres, e.g. 0.85")));
+            ds.push((
+                At::Top("robot"),
+                bad(
+                    format!("robot.reach is {}, it must be positive", self.robot.reach),
+                    "give the robot's reach in metres, e.g. 0.85",
+                ),
+            ));
         }
         let huge = |xs: &[f64]| xs.iter().any(|v| v.abs() > MAX_METRES);
         if huge(&[self.table.z]) {
-            ds.push((At::Top("table"), bad(format!("table.z is {:e} m, beyond {MAX_METRES} m", self.table.z), "give lengths in metres")));
+            ds.push((
+                At::Top("table"),
+                bad(
+                    format!("table.z is {:e} m, beyond {MAX_METRES} m", self.table.z),
+                    "give lengths in metres",
+                ),
+            ));
         }
         if huge(&self.robot.base) || huge(&[self.robot.reach]) {
-            ds.push((At::Top("robot"), bad(format!("the robot's base or reach is beyond {MAX_METRES} m"), "give lengths in metres")));
+            ds.push((
+                At::Top("robot"),
+                bad(
+                    format!("the robot's base or reach is beyond {MAX_METRES} m"),
+                    "give lengths in metres",
+                ),
+            ));
         }
         let mut seen = HashSet::new();
         for (i, o) in self.objects.iter().enumerate() {
             let at = format!("objects[{i}] (id \"{}\")", o.id);
             if o.id.is_empty() {
-                ds.push((At::Object(i, Some("id")), bad(format!("objects[{i}] has an empty id"), "give every object a unique id")));
+                ds.push((
+                    At::Object(i, Some("id")),
+                    bad(
+                        format!("objects[{i}] has an empty id"),
+                        "give every object a unique id",
+                    ),
+                ));
             } else if !valid_id(&o.id) {
                 let shown: String = o.id.chars().take(40).collect();
                 ds.push((
@@ -197,7 +261,13 @@ impl Scene {
                     ),
                 ));
             } else if !seen.insert(o.id.as_str()) {
-                ds.push((At::Object(i, Some("id")), bad(format!("{at}: the id is used twice"), "give every object a unique id")));
+                ds.push((
+                    At::Object(i, Some("id")),
+                    bad(
+                        format!("{at}: the id is used twice"),
+                        "give every object a unique id",
+                    ),
+                ));
             }
             let mut nums: Vec<f64> = o.center.to_vec();
             nums.extend(o.size);
@@ -206,12 +276,28 @@ impl Scene {
                 nums.extend(q);
             }
             if !finite(&nums) {
-                ds.push((At::Object(i, None), bad(format!("{at}: a number is NaN or infinite"), "use plain numbers in metres and radians")));
+                ds.push((
+                    At::Object(i, None),
+                    bad(
+                        format!("{at}: a number is NaN or infinite"),
+                        "use plain numbers in metres and radians",
+                    ),
+                ));
                 continue;
             }
             if huge(&o.center) || huge(&o.size) || nums.iter().any(|v| v.abs() > 1e6) {
-                let field = if huge(&o.center) { "center" } else if huge(&o.size) { "size" } else { "yaw" };
-                let field = if field == "yaw" && o.rotation.is_some() && o.yaw.abs() <= 1e6 { "rotation" } else { field };
+                let field = if huge(&o.center) {
+                    "center"
+                } else if huge(&o.size) {
+                    "size"
+                } else {
+                    "yaw"
+                };
+                let field = if field == "yaw" && o.rotation.is_some() && o.yaw.abs() <= 1e6 {
+                    "rotation"
+                } else {
+                    field
+                };
                 ds.push((
                     At::Object(i, Some(field)),
                     bad(format!("{at}: `{field}` has a number beyond {MAX_METRES} m (or 1e6 for angles)"), "give lengths in metres"),
@@ -219,12 +305,24 @@ impl Scene {
                 continue;
             }
             if o.size.iter().any(|s| *s <= 0.0) {
-                ds.push((At::Object(i, Some("size")), bad(format!("{at}: size {:?} has a negative or zero extent", o.size), "size is the full extent along the object's axes, all positive")));
+                ds.push((
+                    At::Object(i, Some("size")),
+                    bad(
+                        format!("{at}: size {:?} has a negative or zero extent", o.size),
+                        "size is the full extent along the object's axes, all positive",
+                    ),
+                ));
             }
             if let Some(q) = o.rotation {
                 let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
                 if n < 1e-9 {
-                    ds.push((At::Object(i, Some("rotation")), bad(format!("{at}: the rotation quaternion is zero"), "give a unit quaternion [w, x, y, z]")));
+                    ds.push((
+                        At::Object(i, Some("rotation")),
+                        bad(
+                            format!("{at}: the rotation quaternion is zero"),
+                            "give a unit quaternion [w, x, y, z]",
+                        ),
+                    ));
                 }
             }
         }
@@ -238,7 +336,9 @@ impl Scene {
 
     /// Pretty JSON in the same format (one object per line where it fits).
     pub fn to_json(&self) -> String {
-        serde_json::to_value(self).map(|v| pretty_json(&v)).unwrap_or_default()
+        serde_json::to_value(self)
+            .map(|v| pretty_json(&v))
+            .unwrap_or_default()
     }
 }
 
@@ -248,10 +348,20 @@ pub fn pretty_json(v: &serde_json::Value) -> String {
     use serde_json::Value;
     fn flat(v: &Value) -> String {
         match v {
-            Value::Array(items) => format!("[{}]", items.iter().map(flat).collect::<Vec<_>>().join(", ")),
+            Value::Array(items) => format!(
+                "[{}]",
+                items.iter().map(flat).collect::<Vec<_>>().join(", ")
+            ),
             Value::Object(map) => format!(
                 "{{{}}}",
-                map.iter().map(|(k, x)| format!("{}: {}", serde_json::to_string(k).unwrap_or_default(), flat(x))).collect::<Vec<_>>().join(", ")
+                map.iter()
+                    .map(|(k, x)| format!(
+                        "{}: {}",
+                        serde_json::to_string(k).unwrap_or_default(),
+                        flat(x)
+                    ))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             ),
             scalar => serde_json::to_string(scalar).unwrap_or_default(),
         }
@@ -319,12 +429,18 @@ struct SourceMap {
 
 impl SourceMap {
     fn span(&self, at: At) -> Option<Span> {
-        let key = |keys: &[(String, usize, usize)], k: &str| keys.iter().find(|(n, _, _)| n == k).map(|(_, s, e)| Span::Script { start: *s, end: *e });
+        let key = |keys: &[(String, usize, usize)], k: &str| {
+            keys.iter()
+                .find(|(n, _, _)| n == k)
+                .map(|(_, s, e)| Span::Script { start: *s, end: *e })
+        };
         match at {
             At::Top(k) => key(&self.top, k),
             At::Object(i, field) => {
                 let (s, e, keys) = self.objects.get(i)?;
-                field.and_then(|f| key(keys, f)).or(Some(Span::Script { start: *s, end: *e }))
+                field
+                    .and_then(|f| key(keys, f))
+                    .or(Some(Span::Script { start: *s, end: *e }))
             }
         }
     }
@@ -353,7 +469,10 @@ fn locate(text: &str) -> SourceMap {
                     }
                     i += 1;
                 }
-                let s = text.get(start + 1..i.min(text.len())).unwrap_or("").to_string();
+                let s = text
+                    .get(start + 1..i.min(text.len()))
+                    .unwrap_or("")
+                    .to_string();
                 // a key if the next non-space is ':'
                 let mut j = i + 1;
                 while j < b.len() && (b[j] as char).is_whitespace() {
@@ -361,7 +480,10 @@ fn locate(text: &str) -> SourceMap {
                 }
                 if j < b.len() && b[j] == b':' {
                     // the key's span runs to the end of its line
-                    let end = text[start..].find('\n').map(|n| start + n).unwrap_or(text.len());
+                    let end = text[start..]
+                        .find('\n')
+                        .map(|n| start + n)
+                        .unwrap_or(text.len());
                     let end = text[start..end].trim_end().trim_end_matches(',').len() + start;
                     if depth == 1 {
                         map.top.push((s.clone(), start, end));
@@ -373,7 +495,11 @@ fn locate(text: &str) -> SourceMap {
             }
             b'{' | b'[' => {
                 depth += 1;
-                if b[i] == b'[' && !in_objects && matches!(&last_key, Some((k, 1)) if k == "objects") && depth == 2 {
+                if b[i] == b'['
+                    && !in_objects
+                    && matches!(&last_key, Some((k, 1)) if k == "objects")
+                    && depth == 2
+                {
                     in_objects = true;
                     objects_depth = depth;
                 } else if b[i] == b'{' && in_objects && depth == objects_depth + 1 {
@@ -435,9 +561,16 @@ mod tests {
         let text = "{\"format\": \"gesturec-scene\",\n \"version\": 3,\n \"robot\": {\"base\": [0,0,0], \"reach\": 1}}";
         let ds = Scene::from_json(text).unwrap_err();
         assert_eq!(line_of(&ds.0[0], text), 2);
-        let ds = Scene::from_json("{\"format\": \"gesturec-scene\",\n \"version\": 1,,}").unwrap_err();
+        let ds =
+            Scene::from_json("{\"format\": \"gesturec-scene\",\n \"version\": 1,,}").unwrap_err();
         assert_eq!(ds.0[0].code, "E0300");
-        assert_eq!(line_of(&ds.0[0], "{\"format\": \"gesturec-scene\",\n \"version\": 1,,}"), 2);
+        assert_eq!(
+            line_of(
+                &ds.0[0],
+                "{\"format\": \"gesturec-scene\",\n \"version\": 1,,}"
+            ),
+            2
+        );
     }
 
     #[test]

@@ -52,7 +52,11 @@ pub enum MoveError {
     /// The target object is the held one.
     OnItself { object: usize },
     /// The target point, at the height it would be set down on, is `distance` from the base.
-    PlaceOutOfReach { object: usize, target: [f64; 2], distance: f64 },
+    PlaceOutOfReach {
+        object: usize,
+        target: [f64; 2],
+        distance: f64,
+    },
 }
 
 /// One move that ran.
@@ -100,7 +104,8 @@ impl Grid {
     }
 
     fn range(&self, b: [f64; 4]) -> Option<(i64, i64, i64, i64)> {
-        if !(self.span(b) <= MAX_CELLS as f64) {
+        let span = self.span(b);
+        if span.is_nan() || span > MAX_CELLS as f64 {
             return None;
         }
         let c = |v: f64| (v / self.cell).floor() as i64;
@@ -192,14 +197,25 @@ fn spot_hash(i: usize, c: [f64; 3]) -> u64 {
 
 impl PartialEq for World {
     fn eq(&self, other: &World) -> bool {
-        self.fingerprint == other.fingerprint && self.objects.iter().zip(&other.objects).all(|(a, b)| a.center == b.center)
+        self.fingerprint == other.fingerprint
+            && self
+                .objects
+                .iter()
+                .zip(&other.objects)
+                .all(|(a, b)| a.center == b.center)
     }
 }
 
 impl World {
     /// The scene as it is before the program runs.
     pub fn new(scene: &Scene) -> World {
-        let ids: HashMap<String, usize> = scene.objects.iter().enumerate().rev().map(|(i, o)| (o.id.clone(), i)).collect();
+        let ids: HashMap<String, usize> = scene
+            .objects
+            .iter()
+            .enumerate()
+            .rev()
+            .map(|(i, o)| (o.id.clone(), i))
+            .collect();
         let grid = (scene.objects.len() > GRID_MIN).then(|| {
             let mut sizes: Vec<f64> = scene
                 .objects
@@ -211,13 +227,22 @@ impl World {
                 .collect();
             sizes.sort_by(f64::total_cmp);
             let cell = sizes[sizes.len() / 2].clamp(0.005, 1.0);
-            let mut g = Grid { cell, cells: HashMap::new(), big: vec![], high_top: scene.table.z };
+            let mut g = Grid {
+                cell,
+                cells: HashMap::new(),
+                big: vec![],
+                high_top: scene.table.z,
+            };
             for (i, o) in scene.objects.iter().enumerate() {
                 g.insert(i, o);
             }
             g
         });
-        let fingerprint = scene.objects.iter().enumerate().fold(0, |h, (i, o)| h ^ spot_hash(i, o.center));
+        let fingerprint = scene
+            .objects
+            .iter()
+            .enumerate()
+            .fold(0, |h, (i, o)| h ^ spot_hash(i, o.center));
         World {
             objects: scene.objects.clone(),
             table_z: scene.table.z,
@@ -267,14 +292,24 @@ impl World {
 
     /// The scene with the objects where they stand now.
     pub fn to_scene(&self, start: &Scene) -> Scene {
-        Scene { objects: self.objects.clone(), ..start.clone() }
+        Scene {
+            objects: self.objects.clone(),
+            ..start.clone()
+        }
     }
 
     /// The topmost object whose footprint contains (x, y), not counting `skip`.
     pub fn topmost_at(&self, x: f64, y: f64, skip: Option<usize>) -> Option<usize> {
         match &self.grid {
             None => geometry::topmost_at(&self.objects, x, y, skip),
-            Some(g) => geometry::topmost_among(&self.objects, g.candidates([x, y, x, y]), x, y, g.high_top.max(0.0) + 1.0, skip),
+            Some(g) => geometry::topmost_among(
+                &self.objects,
+                g.candidates([x, y, x, y]),
+                x,
+                y,
+                g.high_top.max(0.0) + 1.0,
+                skip,
+            ),
         }
     }
 
@@ -285,7 +320,13 @@ impl World {
             Some(g) => {
                 let m = geometry::TOUCH + 1e-3;
                 let b = geometry::footprint_bounds(&self.objects[i]);
-                geometry::resting_on_among(&self.objects, g.candidates([b[0] - m, b[1] - m, b[2] + m, b[3] + m]), i).first().copied()
+                geometry::resting_on_among(
+                    &self.objects,
+                    g.candidates([b[0] - m, b[1] - m, b[2] + m, b[3] + m]),
+                    i,
+                )
+                .first()
+                .copied()
             }
         }
     }
@@ -299,8 +340,22 @@ impl World {
             Some(g) => {
                 let b = geometry::footprint_bounds(o);
                 let (dx, dy) = (x - o.center[0], y - o.center[1]);
-                let cand = g.candidates([b[0] + dx - 1e-3, b[1] + dy - 1e-3, b[2] + dx + 1e-3, b[3] + dy + 1e-3]);
-                geometry::landing_among(&self.objects, cand, o, x, y, self.table_z, g.high_top.max(self.table_z), Some(i))
+                let cand = g.candidates([
+                    b[0] + dx - 1e-3,
+                    b[1] + dy - 1e-3,
+                    b[2] + dx + 1e-3,
+                    b[3] + dy + 1e-3,
+                ]);
+                geometry::landing_among(
+                    &self.objects,
+                    cand,
+                    o,
+                    x,
+                    y,
+                    self.table_z,
+                    g.high_top.max(self.table_z),
+                    Some(i),
+                )
             }
         }
     }
@@ -308,7 +363,9 @@ impl World {
     /// The height of the surface under (x, y) for an object set down there
     /// (the top of the topmost object there, else the table), not counting `skip`.
     pub fn surface_at(&self, x: f64, y: f64, skip: Option<usize>) -> f64 {
-        self.topmost_at(x, y, skip).map(|i| geometry::top(&self.objects[i])).unwrap_or(self.table_z)
+        self.topmost_at(x, y, skip)
+            .map(|i| geometry::top(&self.objects[i]))
+            .unwrap_or(self.table_z)
     }
 
     /// Whether the conditions all hold for the subject (no conditions: true).
@@ -318,7 +375,11 @@ impl World {
                 let i = self.topmost_at(x, y, None);
                 (i, i.is_some(), false)
             }
-            Who::Element { object, home } => (Some(object), geometry::footprint_contains(&self.objects[object], home[0], home[1]), true),
+            Who::Element { object, home } => (
+                Some(object),
+                geometry::footprint_contains(&self.objects[object], home[0], home[1]),
+                true,
+            ),
         };
         tests.iter().all(|t| match *t {
             Test::Present => present,
@@ -337,7 +398,9 @@ impl World {
     /// out of reach), without moving it.
     pub fn take(&self, take: Take) -> Result<usize, MoveError> {
         let i = match take {
-            Take::At([x, y]) => self.topmost_at(x, y, None).ok_or(MoveError::NothingAt([x, y]))?,
+            Take::At([x, y]) => self
+                .topmost_at(x, y, None)
+                .ok_or(MoveError::NothingAt([x, y]))?,
             Take::Object(i) => i,
         };
         if let Some(by) = self.covered_by(i) {
@@ -346,7 +409,10 @@ impl World {
         let o = &self.objects[i];
         let distance = dist3(self.base, [o.center[0], o.center[1], geometry::top(o)]);
         if distance > self.reach {
-            return Err(MoveError::PickOutOfReach { object: i, distance });
+            return Err(MoveError::PickOutOfReach {
+                object: i,
+                distance,
+            });
         }
         Ok(i)
     }
@@ -366,12 +432,21 @@ impl World {
         let surface = z - geometry::half_height(o);
         let distance = dist3(self.base, [x, y, surface]);
         if distance > self.reach {
-            return Err(MoveError::PlaceOutOfReach { object: i, target: [x, y], distance });
+            return Err(MoveError::PlaceOutOfReach {
+                object: i,
+                target: [x, y],
+                distance,
+            });
         }
         let from = o.center;
         let to = [x, y, (z * 1e6).round() / 1e6];
         self.set_center(i, to);
-        Ok(Moved { object: i, from, to, on })
+        Ok(Moved {
+            object: i,
+            from,
+            to,
+            on,
+        })
     }
 
     fn set_center(&mut self, i: usize, to: [f64; 3]) {
@@ -414,10 +489,20 @@ mod tests {
         assert!(w.grid.is_some());
         let mut plain = s.objects.clone();
         for k in 0..60usize {
-            let (x, y) = (0.1 + 0.013 * (k % 29) as f64, -0.3 + 0.011 * (k % 37) as f64);
-            assert_eq!(w.topmost_at(x, y, None), geometry::topmost_at(&plain, x, y, None), "topmost at ({x}, {y})");
+            let (x, y) = (
+                0.1 + 0.013 * (k % 29) as f64,
+                -0.3 + 0.011 * (k % 37) as f64,
+            );
+            assert_eq!(
+                w.topmost_at(x, y, None),
+                geometry::topmost_at(&plain, x, y, None),
+                "topmost at ({x}, {y})"
+            );
             let i = (k * 7) % plain.len();
-            assert_eq!(w.covered_by(i), geometry::resting_on(&plain, i).first().copied());
+            assert_eq!(
+                w.covered_by(i),
+                geometry::resting_on(&plain, i).first().copied()
+            );
             let (z, on) = w.landing(i, x, y);
             let (pz, pon) = geometry::landing(&plain, &plain[i], x, y, 0.0, Some(i));
             assert_eq!(on, pon);
@@ -434,17 +519,38 @@ mod tests {
         let s = scene(3);
         let mut w = World::new(&s);
         assert_eq!(w.take(Take::At([0.1, -0.3])), Ok(2));
-        assert_eq!(w.take(Take::Object(0)), Err(MoveError::Covered { object: 0, by: 1 }));
-        assert_eq!(w.take(Take::At([0.5, 0.5])), Err(MoveError::NothingAt([0.5, 0.5])));
-        assert_eq!(w.apply(Take::At([0.1, -0.3]), Target::On(2)), Err(MoveError::OnItself { object: 2 }));
-        let m = w.apply(Take::At([0.1, -0.3]), Target::At([0.3, 0.2])).unwrap();
+        assert_eq!(
+            w.take(Take::Object(0)),
+            Err(MoveError::Covered { object: 0, by: 1 })
+        );
+        assert_eq!(
+            w.take(Take::At([0.5, 0.5])),
+            Err(MoveError::NothingAt([0.5, 0.5]))
+        );
+        assert_eq!(
+            w.apply(Take::At([0.1, -0.3]), Target::On(2)),
+            Err(MoveError::OnItself { object: 2 })
+        );
+        let m = w
+            .apply(Take::At([0.1, -0.3]), Target::At([0.3, 0.2]))
+            .unwrap();
         assert_eq!((m.object, m.on, m.to), (2, None, [0.3, 0.2, 0.005]));
         assert!(w.holds(&[Test::Present], Who::At([0.3, 0.2])));
-        assert!(w.holds(&[Test::Absent], Who::Element { object: 2, home: [0.1, -0.3] }));
-        assert!(matches!(w.apply(Take::At([0.3, 0.2]), Target::At([0.95, 0.0])), Err(MoveError::PlaceOutOfReach { .. })));
+        assert!(w.holds(
+            &[Test::Absent],
+            Who::Element {
+                object: 2,
+                home: [0.1, -0.3]
+            }
+        ));
+        assert!(matches!(
+            w.apply(Take::At([0.3, 0.2]), Target::At([0.95, 0.0])),
+            Err(MoveError::PlaceOutOfReach { .. })
+        ));
         let before = World::new(&s);
         assert!(w != before);
-        w.apply(Take::At([0.3, 0.2]), Target::At([0.1, -0.3])).unwrap();
+        w.apply(Take::At([0.3, 0.2]), Target::At([0.1, -0.3]))
+            .unwrap();
         assert!(w == before, "the same positions again: the same world");
     }
 }

@@ -17,18 +17,28 @@ fn dir() -> std::path::PathBuf {
 
 /// "exit N" and the first line of the rendered diagnostics.
 fn outcome(code: u8, rendered: &str) -> String {
-    let first = rendered.lines().find(|l| !l.trim().is_empty()).unwrap_or("(no diagnostic)");
+    let first = rendered
+        .lines()
+        .find(|l| !l.trim().is_empty())
+        .unwrap_or("(no diagnostic)");
     format!("exit {code}\n{first}\n")
 }
 
 fn rejected(ds: &Diagnostics, name: &str, text: &str) -> String {
     let located = ds.0.first().and_then(|d| d.span()).is_some();
-    let source = if located { Source::Script { name, text } } else { Source::Session { name } };
+    let source = if located {
+        Source::Script { name, text }
+    } else {
+        Source::Session { name }
+    };
     outcome(1, &render_all(ds, source))
 }
 
 fn from_error(e: &Error, name: &str) -> String {
-    outcome(e.exit_code(), &render_all(&Diagnostics(e.diagnostics()), Source::Session { name }))
+    outcome(
+        e.exit_code(),
+        &render_all(&Diagnostics(e.diagnostics()), Source::Session { name }),
+    )
 }
 
 fn session(bytes: &[u8], name: &str, opts: &SessionOptions) -> String {
@@ -37,7 +47,10 @@ fn session(bytes: &[u8], name: &str, opts: &SessionOptions) -> String {
         Err(e) => return from_error(&e, name),
     };
     while let Some(f) = r.next_frame() {
-        assert!(f.t.is_finite(), "{name}: a non-finite frame time was accepted");
+        assert!(
+            f.t.is_finite(),
+            "{name}: a non-finite frame time was accepted"
+        );
     }
     match r.finish() {
         Ok((_, ds)) => outcome(0, &render_all(&ds, Source::Session { name })),
@@ -96,16 +109,38 @@ fn check(name: &str, actual: &str, failures: &mut Vec<String>) {
 
 #[test]
 fn every_corpus_file_gives_its_golden_outcome() {
-    let mut files: Vec<_> = std::fs::read_dir(dir()).unwrap().flatten().map(|e| e.path()).filter(|p| p.is_file()).collect();
+    let mut files: Vec<_> = std::fs::read_dir(dir())
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.is_file())
+        .collect();
     files.sort();
-    assert!(files.len() >= 20, "the corpus has only {} files", files.len());
+    assert!(
+        files.len() >= 20,
+        "the corpus has only {} files",
+        files.len()
+    );
     let mut failures = Vec::new();
     for f in &files {
         let t = Instant::now();
         let out = run_file(f);
-        assert!(t.elapsed() < Duration::from_secs(5), "{}: took {:?}", f.display(), t.elapsed());
-        assert!(!out.starts_with("exit 0\n(no"), "{}: a bad input was accepted without a word", f.display());
-        check(&f.file_name().unwrap().to_string_lossy(), &out, &mut failures);
+        assert!(
+            t.elapsed() < Duration::from_secs(5),
+            "{}: took {:?}",
+            f.display(),
+            t.elapsed()
+        );
+        assert!(
+            !out.starts_with("exit 0\n(no"),
+            "{}: a bad input was accepted without a word",
+            f.display()
+        );
+        check(
+            &f.file_name().unwrap().to_string_lossy(),
+            &out,
+            &mut failures,
+        );
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
@@ -116,23 +151,53 @@ fn generated() -> Vec<(&'static str, String)> {
     // A script line past column 65,535 (the excerpt renderer used to panic).
     let long = format!("point @a {} bogus\n", "(0.1, 0.2) ".repeat(7000));
     let ds = gesturec::parse_script(&long).unwrap_err();
-    let r = render_all(&ds, Source::Script { name: "long.gest", text: &long });
-    assert!(r.len() < 10_000, "the long line was quoted: {} bytes", r.len());
+    let r = render_all(
+        &ds,
+        Source::Script {
+            name: "long.gest",
+            text: &long,
+        },
+    );
+    assert!(
+        r.len() < 10_000,
+        "the long line was quoted: {} bytes",
+        r.len()
+    );
     out.push(("gen_long_gest_line", rejected(&ds, "long.gest", &long)));
 
     // A minified one-line scene with a duplicate id far along its only line.
     let objs: Vec<String> = (0..2000)
-        .map(|i| format!(r#"{{"id":"o{}","center":[0.4,0.1,0.02],"size":[0.04,0.04,0.04]}}"#, if i == 1999 { 0 } else { i }))
+        .map(|i| {
+            format!(
+                r#"{{"id":"o{}","center":[0.4,0.1,0.02],"size":[0.04,0.04,0.04]}}"#,
+                if i == 1999 { 0 } else { i }
+            )
+        })
         .collect();
-    let scene = format!(r#"{{"format":"gesturec-scene","version":1,"robot":{{"base":[0,0,0],"reach":0.85}},"objects":[{}]}}"#, objs.join(","));
+    let scene = format!(
+        r#"{{"format":"gesturec-scene","version":1,"robot":{{"base":[0,0,0],"reach":0.85}},"objects":[{}]}}"#,
+        objs.join(",")
+    );
     let ds = gesturec::world::scene::Scene::from_json(&scene).unwrap_err();
-    out.push(("gen_minified_scene_dup_id", rejected(&ds, "min.json", &scene)));
+    out.push((
+        "gen_minified_scene_dup_id",
+        rejected(&ds, "min.json", &scene),
+    ));
 
     // 80,000 lexer errors (one per line) and 10,000 on one line: capped, linear.
-    for (name, text) in [("gen_lexer_80000_lines", "bogus\n".repeat(80_000)), ("gen_lexer_10000_one_line", "bogus ".repeat(10_000))] {
+    for (name, text) in [
+        ("gen_lexer_80000_lines", "bogus\n".repeat(80_000)),
+        ("gen_lexer_10000_one_line", "bogus ".repeat(10_000)),
+    ] {
         let ds = gesturec::parse_script(&text).unwrap_err();
         assert!(ds.0.len() <= 12, "{name}: {} diagnostics kept", ds.0.len());
-        let r = render_all(&ds, Source::Script { name: "many.gest", text: &text });
+        let r = render_all(
+            &ds,
+            Source::Script {
+                name: "many.gest",
+                text: &text,
+            },
+        );
         assert!(r.len() < 20_000, "{name}: {} bytes of diagnostics", r.len());
         assert!(r.contains("W0900"), "{name}: the rest are not counted");
         out.push((name, rejected(&ds, "many.gest", &text)));
@@ -145,14 +210,19 @@ fn generated() -> Vec<(&'static str, String)> {
         Ok(_) => panic!("an endless line was read as a session"),
     }
     // ... and an endless line after a valid header: reading stops at the skip cap.
-    let header = std::io::Cursor::new(b"{\"format\":\"gesturec-session\",\"version\":1,\"frame\":\"workspace\"}\n".to_vec());
+    let header = std::io::Cursor::new(
+        b"{\"format\":\"gesturec-session\",\"version\":1,\"frame\":\"workspace\"}\n".to_vec(),
+    );
     let endless = std::io::BufReader::new(header.chain(std::io::repeat(b'x')));
     let mut r = SessionReader::open(endless, "endless", &opts).unwrap();
     while r.next_frame().is_some() {}
-    out.push(("gen_session_endless_line", match r.finish() {
-        Err(e) => from_error(&e, "endless"),
-        Ok(_) => panic!("an endless line was not stopped"),
-    }));
+    out.push((
+        "gen_session_endless_line",
+        match r.finish() {
+            Err(e) => from_error(&e, "endless"),
+            Ok(_) => panic!("an endless line was not stopped"),
+        },
+    ));
     out
 }
 
@@ -162,7 +232,11 @@ use std::io::Read as _;
 fn generated_cases_are_quick_and_give_their_golden_outcome() {
     let t = Instant::now();
     let cases = generated();
-    assert!(t.elapsed() < Duration::from_secs(20), "the generated cases took {:?}", t.elapsed());
+    assert!(
+        t.elapsed() < Duration::from_secs(20),
+        "the generated cases took {:?}",
+        t.elapsed()
+    );
     let mut failures = Vec::new();
     for (name, out) in &cases {
         check(name, out, &mut failures);
@@ -171,7 +245,10 @@ fn generated_cases_are_quick_and_give_their_golden_outcome() {
 }
 
 fn study_scene() -> gesturec::world::scene::Scene {
-    let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/scenes/study.json")).unwrap();
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/scenes/study.json"),
+    )
+    .unwrap();
     gesturec::world::scene::Scene::from_json(&text).unwrap()
 }
 
@@ -179,7 +256,11 @@ fn study_scene() -> gesturec::world::scene::Scene {
 #[test]
 fn ir_of_128_nested_loops_reads_back() {
     let depth = gesturec::language::parser::MAX_DEPTH;
-    let script = format!("{}point @cube_small point (0.3, 0.15) point (0.3, 0.15) point (0.4, 0.1){}", "loop ".repeat(depth), " end two yes".repeat(depth));
+    let script = format!(
+        "{}point @cube_small point (0.3, 0.15) point (0.3, 0.15) point (0.4, 0.1){}",
+        "loop ".repeat(depth),
+        " end two yes".repeat(depth)
+    );
     let program = gesturec::parse_script(&script).expect("128 nested loops parse");
     let scene = study_scene();
     let (ir, _) = gesturec::compile(&program, &scene).expect("and compile");
@@ -193,7 +274,8 @@ fn ir_of_128_nested_loops_reads_back() {
 #[test]
 fn empty_and_nested_huge_repeats_end() {
     let scene = study_scene();
-    let script = "loop point @cube_small point (0.3, 0.15) point (0.3, 0.15) point (0.4, 0.1) end two yes";
+    let script =
+        "loop point @cube_small point (0.3, 0.15) point (0.3, 0.15) point (0.4, 0.1) end two yes";
     let (ir, _) = gesturec::compile(&gesturec::parse_script(script).unwrap(), &scene).unwrap();
     let mut v: serde_json::Value = serde_json::from_str(&ir.to_json()).unwrap();
     let rep = &mut v["program"][0];
@@ -210,6 +292,10 @@ fn empty_and_nested_huge_repeats_end() {
         let t = Instant::now();
         let e = gesturec::simulate::run(&p, &scene, &Default::default()).unwrap_err();
         assert_eq!(e.0[0].code, "E0507");
-        assert!(t.elapsed() < Duration::from_secs(10), "took {:?}", t.elapsed());
+        assert!(
+            t.elapsed() < Duration::from_secs(10),
+            "took {:?}",
+            t.elapsed()
+        );
     }
 }

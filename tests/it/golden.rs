@@ -20,8 +20,14 @@ pub fn compare(path: &Path, actual: &str) -> Option<String> {
     }
     match std::fs::read_to_string(path) {
         Ok(expected) if expected == actual => None,
-        Ok(expected) => Some(format!("{} differs\n--- expected\n{expected}\n--- actual\n{actual}", path.display())),
-        Err(_) => Some(format!("{} is missing (bless with UPDATE_GOLDEN=1)", path.display())),
+        Ok(expected) => Some(format!(
+            "{} differs\n--- expected\n{expected}\n--- actual\n{actual}",
+            path.display()
+        )),
+        Err(_) => Some(format!(
+            "{} is missing (bless with UPDATE_GOLDEN=1)",
+            path.display()
+        )),
     }
 }
 

@@ -9,7 +9,9 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 fn cases(dir: &str) -> Vec<PathBuf> {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/golden").join(dir);
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/golden")
+        .join(dir);
     let mut v: Vec<PathBuf> = fs::read_dir(&root)
         .unwrap_or_else(|e| panic!("{}: {e}", root.display()))
         .filter_map(|e| e.ok().map(|e| e.path()))
@@ -33,14 +35,28 @@ fn ok_scripts_parse_to_their_golden_ast_and_round_trip() {
     let mut failures = Vec::new();
     for path in cases("ok") {
         let src = fs::read_to_string(&path).unwrap();
-        let parsed = parser::parse(gesturec::language::lexer::lex(&src).unwrap_or_else(|d| panic!("{}: {d}", path.display())));
-        assert!(parsed.diagnostics.is_empty(), "{}: unexpected diagnostics {}", path.display(), parsed.diagnostics);
+        let parsed = parser::parse(
+            gesturec::language::lexer::lex(&src)
+                .unwrap_or_else(|d| panic!("{}: {d}", path.display())),
+        );
+        assert!(
+            parsed.diagnostics.is_empty(),
+            "{}: unexpected diagnostics {}",
+            path.display(),
+            parsed.diagnostics
+        );
         let program = parsed.program.expect("program");
         let pretty = program.pretty();
         check(&path, "ast", &pretty, &mut failures);
         // The printed .gest form parses back to the same AST.
-        let again = gesturec::parse_script(&program.to_gest()).unwrap_or_else(|d| panic!("{}: reprint does not parse: {d}", path.display()));
-        assert_eq!(again.pretty(), pretty, "{}: round trip changed the AST", path.display());
+        let again = gesturec::parse_script(&program.to_gest())
+            .unwrap_or_else(|d| panic!("{}: reprint does not parse: {d}", path.display()));
+        assert_eq!(
+            again.pretty(),
+            pretty,
+            "{}: round trip changed the AST",
+            path.display()
+        );
     }
     assert!(failures.is_empty(), "{}", failures.join("\n\n"));
 }
@@ -52,15 +68,34 @@ fn err_scripts_give_their_golden_diagnostics() {
         let src = fs::read_to_string(&path).unwrap();
         let name = name_of(&path, "err");
         let ds = match gesturec::parse_script(&src) {
-            Ok(p) => panic!("{}: expected an error, parsed to\n{}", path.display(), p.pretty()),
+            Ok(p) => panic!(
+                "{}: expected an error, parsed to\n{}",
+                path.display(),
+                p.pretty()
+            ),
             Err(ds) => ds,
         };
         for d in ds.iter() {
-            assert!(d.code.starts_with('E') || d.code.starts_with('W'), "{name}: bad code {}", d.code);
+            assert!(
+                d.code.starts_with('E') || d.code.starts_with('W'),
+                "{name}: bad code {}",
+                d.code
+            );
             assert!(d.span().is_some(), "{name}: diagnostic {d} has no location");
             assert!(d.help.is_some(), "{name}: diagnostic {d} has no hint");
         }
-        check(&path, "err", &render_all(&ds, Source::Script { name: &name, text: &src }), &mut failures);
+        check(
+            &path,
+            "err",
+            &render_all(
+                &ds,
+                Source::Script {
+                    name: &name,
+                    text: &src,
+                },
+            ),
+            &mut failures,
+        );
     }
     assert!(failures.is_empty(), "{}", failures.join("\n\n"));
 }
@@ -72,10 +107,25 @@ fn warn_scripts_parse_with_their_golden_warnings() {
         let src = fs::read_to_string(&path).unwrap();
         let name = name_of(&path, "warn");
         let parsed = parser::parse(gesturec::language::lexer::lex(&src).unwrap());
-        let program = parsed.program.unwrap_or_else(|| panic!("{name}: {}", parsed.diagnostics));
+        let program = parsed
+            .program
+            .unwrap_or_else(|| panic!("{name}: {}", parsed.diagnostics));
         assert!(!parsed.diagnostics.is_empty(), "{name}: expected warnings");
-        assert!(!parsed.diagnostics.has_errors(), "{name}: expected only warnings");
-        let out = format!("{}\n{}", render_all(&parsed.diagnostics, Source::Script { name: &name, text: &src }), program.pretty());
+        assert!(
+            !parsed.diagnostics.has_errors(),
+            "{name}: expected only warnings"
+        );
+        let out = format!(
+            "{}\n{}",
+            render_all(
+                &parsed.diagnostics,
+                Source::Script {
+                    name: &name,
+                    text: &src
+                }
+            ),
+            program.pretty()
+        );
         check(&path, "out", &out, &mut failures);
     }
     assert!(failures.is_empty(), "{}", failures.join("\n\n"));

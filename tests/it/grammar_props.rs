@@ -2,23 +2,30 @@
 //! back to the same AST; arbitrary text and token sequences never panic;
 //! very deep nesting is rejected with a diagnostic, not a stack overflow.
 
-use gesturec::language::ast::{Arm, Cond, CondKind, Count, Deictic, ForEach, IfChain, Move, Program, Repeat, Stmt, While};
+use gesturec::language::ast::{
+    Arm, Cond, CondKind, Count, Deictic, ForEach, IfChain, Move, Program, Repeat, Stmt, While,
+};
 use gesturec::language::token::{Deixis, Span, Terminal, Token};
 use proptest::prelude::*;
 
 fn coord() -> impl Strategy<Value = f64> {
     // Values with a short decimal form, like what people type, plus arbitrary finite floats.
-    prop_oneof![(-2000i32..2000).prop_map(|v| f64::from(v) / 1000.0), -10.0f64..10.0]
+    prop_oneof![
+        (-2000i32..2000).prop_map(|v| f64::from(v) / 1000.0),
+        -10.0f64..10.0
+    ]
 }
 
 fn deixis() -> impl Strategy<Value = Deixis> {
     prop_oneof![
         "[a-z][a-z0-9_]{0,6}".prop_map(|id| Deixis::Object { id }),
         (coord(), coord()).prop_map(|(x, y)| Deixis::Table { x, y }),
-        (coord(), coord(), coord(), coord(), coord(), 0.1f64..1.0).prop_map(|(a, b, c, d, e, f)| Deixis::Ray {
-            origin: [a, b, c],
-            direction: [d, e, -f],
-        }),
+        (coord(), coord(), coord(), coord(), coord(), 0.1f64..1.0).prop_map(
+            |(a, b, c, d, e, f)| Deixis::Ray {
+                origin: [a, b, c],
+                direction: [d, e, -f],
+            }
+        ),
     ]
 }
 
@@ -26,45 +33,108 @@ fn deictic(allow_table_ray: bool) -> impl Strategy<Value = Deictic> {
     let d = if allow_table_ray {
         deixis().boxed()
     } else {
-        prop_oneof!["[a-z][a-z0-9_]{0,6}".prop_map(|id| Deixis::Object { id }), (coord(), coord()).prop_map(|(x, y)| Deixis::Table { x, y })].boxed()
+        prop_oneof![
+            "[a-z][a-z0-9_]{0,6}".prop_map(|id| Deixis::Object { id }),
+            (coord(), coord()).prop_map(|(x, y)| Deixis::Table { x, y })
+        ]
+        .boxed()
     };
-    proptest::option::weighted(0.9, d).prop_map(|deixis| Deictic { deixis, span: Span::default() })
+    proptest::option::weighted(0.9, d).prop_map(|deixis| Deictic {
+        deixis,
+        span: Span::default(),
+    })
 }
 
 fn cond() -> impl Strategy<Value = Cond> {
     prop_oneof![
         Just(CondKind::Present),
         Just(CondKind::Absent),
-        (1u32..200).prop_map(|w| CondKind::Width { metres: f64::from(w) / 1000.0 }),
+        (1u32..200).prop_map(|w| CondKind::Width {
+            metres: f64::from(w) / 1000.0
+        }),
     ]
-    .prop_map(|kind| Cond { kind, span: Span::default() })
+    .prop_map(|kind| Cond {
+        kind,
+        span: Span::default(),
+    })
 }
 
 fn count() -> impl Strategy<Value = Count> {
     (0u32..6, proptest::option::of(1u8..=5))
-        .prop_filter("a count needs a ten or a digit", |(t, d)| *t > 0 || d.is_some())
-        .prop_map(|(tens, digit)| Count { tens, digit, span: Span::default() })
+        .prop_filter("a count needs a ten or a digit", |(t, d)| {
+            *t > 0 || d.is_some()
+        })
+        .prop_map(|(tens, digit)| Count {
+            tens,
+            digit,
+            span: Span::default(),
+        })
 }
 
 fn mv() -> impl Strategy<Value = Stmt> {
-    (deictic(true), deictic(true)).prop_map(|(pick, place)| Stmt::Move(Move { pick, place, span: Span::default() }))
+    (deictic(true), deictic(true)).prop_map(|(pick, place)| {
+        Stmt::Move(Move {
+            pick,
+            place,
+            span: Span::default(),
+        })
+    })
 }
 
 fn stmt() -> impl Strategy<Value = Stmt> {
     mv().prop_recursive(5, 48, 4, |inner| {
         let body = proptest::collection::vec(inner, 1..4);
         prop_oneof![
-            (deictic(false), body.clone()).prop_map(|(group, body)| Stmt::ForEach(ForEach { group, body, opener: Span::default(), span: Span::default() })),
-            (proptest::collection::vec(cond(), 1..3), body.clone())
-                .prop_map(|(conds, body)| Stmt::While(While { conds, body, opener: Span::default(), span: Span::default() })),
-            (body.clone(), count()).prop_map(|(body, count)| Stmt::Repeat(Repeat { body, count, opener: Span::default(), span: Span::default() })),
-            (proptest::collection::vec((proptest::collection::vec(cond(), 1..3), body.clone()), 1..3), proptest::option::of(body)).prop_map(|(arms, els)| {
-                let mut arms: Vec<Arm> = arms.into_iter().map(|(conds, body)| Arm { conds, body, opener: Span::default(), span: Span::default() }).collect();
-                if let Some(body) = els {
-                    arms.push(Arm { conds: vec![], body, opener: Span::default(), span: Span::default() });
-                }
-                Stmt::If(IfChain { arms, span: Span::default() })
+            (deictic(false), body.clone()).prop_map(|(group, body)| Stmt::ForEach(ForEach {
+                group,
+                body,
+                opener: Span::default(),
+                span: Span::default()
+            })),
+            (proptest::collection::vec(cond(), 1..3), body.clone()).prop_map(|(conds, body)| {
+                Stmt::While(While {
+                    conds,
+                    body,
+                    opener: Span::default(),
+                    span: Span::default(),
+                })
             }),
+            (body.clone(), count()).prop_map(|(body, count)| Stmt::Repeat(Repeat {
+                body,
+                count,
+                opener: Span::default(),
+                span: Span::default()
+            })),
+            (
+                proptest::collection::vec(
+                    (proptest::collection::vec(cond(), 1..3), body.clone()),
+                    1..3
+                ),
+                proptest::option::of(body)
+            )
+                .prop_map(|(arms, els)| {
+                    let mut arms: Vec<Arm> = arms
+                        .into_iter()
+                        .map(|(conds, body)| Arm {
+                            conds,
+                            body,
+                            opener: Span::default(),
+                            span: Span::default(),
+                        })
+                        .collect();
+                    if let Some(body) = els {
+                        arms.push(Arm {
+                            conds: vec![],
+                            body,
+                            opener: Span::default(),
+                            span: Span::default(),
+                        });
+                    }
+                    Stmt::If(IfChain {
+                        arms,
+                        span: Span::default(),
+                    })
+                }),
         ]
     })
 }
@@ -72,7 +142,9 @@ fn stmt() -> impl Strategy<Value = Stmt> {
 /// Programs whose `.gest` form is unambiguous: two if-chains are never adjacent
 /// unless the first ends with an else (adjacent branches always form one chain).
 fn program() -> impl Strategy<Value = Program> {
-    proptest::collection::vec(stmt(), 0..5).prop_map(|body| Program { body: normalise(body) })
+    proptest::collection::vec(stmt(), 0..5).prop_map(|body| Program {
+        body: normalise(body),
+    })
 }
 
 fn normalise(body: Vec<Stmt>) -> Vec<Stmt> {
@@ -103,8 +175,14 @@ fn normalise(body: Vec<Stmt>) -> Vec<Stmt> {
             if prev.arms.last().is_some_and(|a| !a.conds.is_empty()) {
                 // Separate the chains with a move so they stay two chains.
                 out.push(Stmt::Move(Move {
-                    pick: Deictic { deixis: Some(Deixis::Object { id: "sep".into() }), span: Span::default() },
-                    place: Deictic { deixis: Some(Deixis::Object { id: "sep".into() }), span: Span::default() },
+                    pick: Deictic {
+                        deixis: Some(Deixis::Object { id: "sep".into() }),
+                        span: Span::default(),
+                    },
+                    place: Deictic {
+                        deixis: Some(Deixis::Object { id: "sep".into() }),
+                        span: Span::default(),
+                    },
                     span: Span::default(),
                 }));
             }
@@ -141,7 +219,12 @@ proptest! {
 fn strip(v: serde_json::Value) -> serde_json::Value {
     use serde_json::Value;
     match v {
-        Value::Object(m) => Value::Object(m.into_iter().filter(|(k, _)| k != "span" && k != "opener").map(|(k, v)| (k, strip(v))).collect()),
+        Value::Object(m) => Value::Object(
+            m.into_iter()
+                .filter(|(k, _)| k != "span" && k != "opener")
+                .map(|(k, v)| (k, strip(v)))
+                .collect(),
+        ),
         Value::Array(a) => Value::Array(a.into_iter().map(strip).collect()),
         x => x,
     }

@@ -15,7 +15,8 @@ fn root() -> PathBuf {
 }
 
 fn scene() -> Scene {
-    Scene::from_json(&std::fs::read_to_string(root().join("examples/scenes/study.json")).unwrap()).unwrap()
+    Scene::from_json(&std::fs::read_to_string(root().join("examples/scenes/study.json")).unwrap())
+        .unwrap()
 }
 
 fn session(n: u32) -> String {
@@ -44,7 +45,10 @@ fn render(events: &[Event]) -> String {
                 poses += 1;
                 continue;
             }
-            Event::Started(x) => s.push_str(&format!("started {} {:?} scene={}\n", x.input, x.frame_kind, x.scene)),
+            Event::Started(x) => s.push_str(&format!(
+                "started {} {:?} scene={}\n",
+                x.input, x.frame_kind, x.scene
+            )),
             Event::HandLost(h) => s.push_str(&format!("hand_lost {} t={:.3}\n", h.hand, h.t)),
             Event::Token(t) => s.push_str(&format!(
                 "token #{} {} {} decided@{}\n",
@@ -53,18 +57,30 @@ fn render(events: &[Event]) -> String {
                 t.token.span.describe(),
                 t.decided.map(|d| d.frame).unwrap_or(0)
             )),
-            Event::Undo(u) => s.push_str(&format!("undo removed={:?}\n", u.removed.as_ref().map(|t| t.terminal))),
-            Event::Unexpected(u) => s.push_str(&format!("unexpected {} {} expected: {}\n", u.token.terminal, u.diagnostic.code, u.expected.text)),
+            Event::Undo(u) => s.push_str(&format!(
+                "undo removed={:?}\n",
+                u.removed.as_ref().map(|t| t.terminal)
+            )),
+            Event::Unexpected(u) => s.push_str(&format!(
+                "unexpected {} {} expected: {}\n",
+                u.token.terminal, u.diagnostic.code, u.expected.text
+            )),
             Event::Expect(x) => s.push_str(&format!("  expect after {}: {}\n", x.after, x.text)),
             Event::Program(p) => {
-                s.push_str(&format!("  program tokens={} complete={}\n", p.tokens, p.complete));
+                s.push_str(&format!(
+                    "  program tokens={} complete={}\n",
+                    p.tokens, p.complete
+                ));
                 for l in p.text.lines() {
                     s.push_str(&format!("    | {l}\n"));
                 }
             }
             Event::Resolved(r) => {
                 let codes: Vec<&str> = r.diagnostics.iter().map(|d| d.code).collect();
-                s.push_str(&format!("  resolved complete={} checked={} ok={} {:?}\n", r.complete, r.checked_tokens, r.ok, codes));
+                s.push_str(&format!(
+                    "  resolved complete={} checked={} ok={} {:?}\n",
+                    r.complete, r.checked_tokens, r.ok, codes
+                ));
             }
             Event::Diagnostic(d) => s.push_str(&format!("diagnostic {}\n", d.diagnostic.code)),
             Event::Reset(r) => s.push_str(&format!("reset {}\n", r.discarded)),
@@ -83,7 +99,10 @@ fn event_sequences_of_the_bundled_sessions_are_golden() {
     let scene = scene();
     for n in 1..=4 {
         let events = live_events(n, Some(scene.clone()));
-        assert_golden(&root().join(format!("tests/data/golden/live/task{n}.events")), &render(&events));
+        assert_golden(
+            &root().join(format!("tests/data/golden/live/task{n}.events")),
+            &render(&events),
+        );
     }
 }
 
@@ -96,33 +115,93 @@ fn the_final_program_equals_the_batch_compilers() {
         let ast = gesturec::parse_tokens(batch.tokens.clone()).unwrap();
         let (ir, _) = gesturec::compile(&ast, &scene).unwrap();
         let events = live_events(n, Some(scene.clone()));
-        let live_tokens: Vec<Token> =
-            events.iter().filter_map(|e| if let Event::Token(t) = e { Some(t.token.clone()) } else { None }).collect();
-        assert_eq!(live_tokens, batch.tokens, "task {n}: the same tokens, in the same order, with the same payloads");
-        let last_program = events.iter().rev().find_map(|e| if let Event::Program(p) = e { Some(p) } else { None }).unwrap();
+        let live_tokens: Vec<Token> = events
+            .iter()
+            .filter_map(|e| {
+                if let Event::Token(t) = e {
+                    Some(t.token.clone())
+                } else {
+                    None
+                }
+            })
+            .collect();
+        assert_eq!(
+            live_tokens, batch.tokens,
+            "task {n}: the same tokens, in the same order, with the same payloads"
+        );
+        let last_program = events
+            .iter()
+            .rev()
+            .find_map(|e| {
+                if let Event::Program(p) = e {
+                    Some(p)
+                } else {
+                    None
+                }
+            })
+            .unwrap();
         assert!(last_program.complete, "task {n}");
         assert_eq!(last_program.ast.as_ref(), Some(&ast), "task {n}");
-        let last_resolved = events.iter().rev().find_map(|e| if let Event::Resolved(r) = e { Some(r) } else { None }).unwrap();
+        let last_resolved = events
+            .iter()
+            .rev()
+            .find_map(|e| {
+                if let Event::Resolved(r) = e {
+                    Some(r)
+                } else {
+                    None
+                }
+            })
+            .unwrap();
         assert!(last_resolved.complete && last_resolved.ok, "task {n}");
         assert_eq!(last_resolved.ir.as_ref(), Some(&ir), "task {n}");
-        assert_eq!(last_resolved.listing.as_deref(), Some(gesturec::emit::listing::emit(&ir).as_str()));
+        assert_eq!(
+            last_resolved.listing.as_deref(),
+            Some(gesturec::emit::listing::emit(&ir).as_str())
+        );
         // Every token's expect and program follow right after it.
         for (i, e) in events.iter().enumerate() {
             if let Event::Token(t) = e {
-                assert!(matches!(&events[i + 1], Event::Expect(x) if x.after == t.index + 1), "task {n}: expect after token {i}");
-                assert!(matches!(&events[i + 2], Event::Program(p) if p.tokens == t.index + 1), "task {n}: program after token {i}");
+                assert!(
+                    matches!(&events[i + 1], Event::Expect(x) if x.after == t.index + 1),
+                    "task {n}: expect after token {i}"
+                );
+                assert!(
+                    matches!(&events[i + 2], Event::Program(p) if p.tokens == t.index + 1),
+                    "task {n}: program after token {i}"
+                );
             }
         }
         // Token decisions come while the frames are read, not at the end.
-        let finished = events.iter().position(|e| matches!(e, Event::Finished(_))).unwrap();
-        let first_token = events.iter().position(|e| matches!(e, Event::Token(_))).unwrap();
-        let poses_after = events[first_token..finished].iter().filter(|e| matches!(e, Event::Pose(_))).count();
-        assert!(poses_after > 0, "task {n}: tokens are interleaved with frames");
+        let finished = events
+            .iter()
+            .position(|e| matches!(e, Event::Finished(_)))
+            .unwrap();
+        let first_token = events
+            .iter()
+            .position(|e| matches!(e, Event::Token(_)))
+            .unwrap();
+        let poses_after = events[first_token..finished]
+            .iter()
+            .filter(|e| matches!(e, Event::Pose(_)))
+            .count();
+        assert!(
+            poses_after > 0,
+            "task {n}: tokens are interleaved with frames"
+        );
     }
 }
 
 fn tok(t: Terminal, frame: u64) -> Token {
-    Token::new(t, Span::Session { frame_start: frame, frame_end: frame + 9, t_start: frame as f64 / 30.0, t_end: (frame + 9) as f64 / 30.0 })
+    Token::new(
+        t,
+        Span::Session {
+            frame_start: frame,
+            frame_end: frame + 9,
+            t_start: frame as f64 / 30.0,
+            t_end: (frame + 9) as f64 / 30.0,
+        },
+    )
 }
 
 fn kinds(events: &[Event]) -> Vec<&'static str> {
@@ -130,11 +209,31 @@ fn kinds(events: &[Event]) -> Vec<&'static str> {
 }
 
 fn last_expect(events: &[Event]) -> &gesturec::live::Expect {
-    events.iter().rev().find_map(|e| if let Event::Expect(x) = e { Some(x) } else { None }).unwrap()
+    events
+        .iter()
+        .rev()
+        .find_map(|e| {
+            if let Event::Expect(x) = e {
+                Some(x)
+            } else {
+                None
+            }
+        })
+        .unwrap()
 }
 
 fn last_program(events: &[Event]) -> &gesturec::live::ProgramEvent {
-    events.iter().rev().find_map(|e| if let Event::Program(p) = e { Some(p) } else { None }).unwrap()
+    events
+        .iter()
+        .rev()
+        .find_map(|e| {
+            if let Event::Program(p) = e {
+                Some(p)
+            } else {
+                None
+            }
+        })
+        .unwrap()
 }
 
 #[test]
@@ -164,12 +263,25 @@ fn undo_removes_the_token_before_it() {
     assert_eq!(kinds(&e), ["undo", "diagnostic", "expect", "program"]);
     assert!(matches!(&e[1], Event::Diagnostic(d) if d.diagnostic.code == "W0001"));
     // Live undo gives the same program as the batch compiler's UNDO.
-    let stream = [Terminal::Point, Terminal::Point, Terminal::Loop, Terminal::Undo, Terminal::Point, Terminal::Point];
+    let stream = [
+        Terminal::Point,
+        Terminal::Point,
+        Terminal::Loop,
+        Terminal::Undo,
+        Terminal::Point,
+        Terminal::Point,
+    ];
     let mut t = Teacher::new(None);
     for (i, x) in stream.iter().enumerate() {
         t.push(tok(*x, 10 * i as u64), None);
     }
-    let batch = gesturec::parse_tokens(stream.iter().enumerate().map(|(i, x)| tok(*x, 10 * i as u64))).unwrap();
+    let batch = gesturec::parse_tokens(
+        stream
+            .iter()
+            .enumerate()
+            .map(|(i, x)| tok(*x, 10 * i as u64)),
+    )
+    .unwrap();
     assert_eq!(gesturec::parse_tokens(t.tokens()).unwrap(), batch);
 }
 
@@ -178,28 +290,58 @@ fn an_impossible_token_is_reported_at_once_and_dropped() {
     let mut t = Teacher::new(None);
     let e = t.push(tok(Terminal::End, 0), None);
     assert_eq!(kinds(&e), ["unexpected"]);
-    let Event::Unexpected(u) = &e[0] else { unreachable!() };
+    let Event::Unexpected(u) = &e[0] else {
+        unreachable!()
+    };
     assert_eq!(u.diagnostic.code, "E0103");
     assert!(u.dropped);
-    assert_eq!(u.expected.terminals, vec![Terminal::Point, Terminal::Branch, Terminal::Loop]);
-    assert!(u.expected.text.starts_with("a statement (POINT, LOOP, BRANCH)"), "{}", u.expected.text);
-    assert_eq!(u.diagnostic.span(), Some(tok(Terminal::End, 0).span), "located at the gesture");
+    assert_eq!(
+        u.expected.terminals,
+        vec![Terminal::Point, Terminal::Branch, Terminal::Loop]
+    );
+    assert!(
+        u.expected
+            .text
+            .starts_with("a statement (POINT, LOOP, BRANCH)"),
+        "{}",
+        u.expected.text
+    );
+    assert_eq!(
+        u.diagnostic.span(),
+        Some(tok(Terminal::End, 0).span),
+        "located at the gesture"
+    );
     assert!(t.tokens().is_empty());
     assert_eq!(t.dropped(), 1);
     // Teaching goes on as if it had not been made.
     t.push(tok(Terminal::Loop, 10), None);
     let e = t.push(tok(Terminal::Ten, 20), None);
-    let Event::Unexpected(u) = &e[0] else { panic!("{e:?}") };
+    let Event::Unexpected(u) = &e[0] else {
+        panic!("{e:?}")
+    };
     assert_eq!(u.diagnostic.code, "E0101");
     assert_eq!(
         u.expected.text,
         "the group to repeat for (PALM over it), a condition (YES, NO, PINCH), or the first statement of the loop body (POINT, LOOP, BRANCH)"
     );
-    for (i, x) in [Terminal::Palm, Terminal::Point, Terminal::Point, Terminal::End].iter().enumerate() {
+    for (i, x) in [
+        Terminal::Palm,
+        Terminal::Point,
+        Terminal::Point,
+        Terminal::End,
+    ]
+    .iter()
+    .enumerate()
+    {
         t.push(tok(*x, 30 + 10 * i as u64), None);
     }
     assert!(t.complete());
-    assert_eq!(t.gest().unwrap(), gesturec::parse_script("loop palm point point end").unwrap().to_gest());
+    assert_eq!(
+        t.gest().unwrap(),
+        gesturec::parse_script("loop palm point point end")
+            .unwrap()
+            .to_gest()
+    );
 }
 
 #[test]
@@ -218,7 +360,12 @@ fn expect_and_program_mark_the_open_parts() {
     let p = last_program(&e);
     assert!(p.complete);
     assert_eq!(p.text, "repeat 3 times\n  move <bare> -> <bare>\n");
-    assert_eq!(p.ast.as_ref().unwrap().pretty(), gesturec::parse_script("loop point point end three yes").unwrap().pretty());
+    assert_eq!(
+        p.ast.as_ref().unwrap().pretty(),
+        gesturec::parse_script("loop point point end three yes")
+            .unwrap()
+            .pretty()
+    );
 }
 
 #[test]
@@ -245,19 +392,45 @@ fn a_statement_is_checked_against_the_scene_as_soon_as_it_is_complete() {
     let ray = |o: [f64; 3], d: [f64; 3], f| {
         Token::with_payload(
             Terminal::Point,
-            gesturec::language::token::Payload::Deixis { deixis: gesturec::language::token::Deixis::Ray { origin: o, direction: d } },
+            gesturec::language::token::Payload::Deixis {
+                deixis: gesturec::language::token::Deixis::Ray {
+                    origin: o,
+                    direction: d,
+                },
+            },
             tok(Terminal::Point, f).span,
         )
     };
     let mut t = Teacher::new(Some(scene()));
     t.push(ray([0.0, 0.0, 0.5], [0.0, 0.0, 1.0], 0), None);
     let e = t.push(ray([0.3, 0.0, 0.3], [0.0, 0.0, -1.0], 10), None);
-    let r = e.iter().find_map(|e| if let Event::Resolved(r) = e { Some(r) } else { None }).expect("a resolved event");
+    let r = e
+        .iter()
+        .find_map(|e| {
+            if let Event::Resolved(r) = e {
+                Some(r)
+            } else {
+                None
+            }
+        })
+        .expect("a resolved event");
     assert!(!r.ok && r.complete);
-    assert!(r.diagnostics.iter().any(|d| d.is_error() && d.span().is_some()), "{:?}", r.diagnostics);
+    assert!(
+        r.diagnostics
+            .iter()
+            .any(|d| d.is_error() && d.span().is_some()),
+        "{:?}",
+        r.diagnostics
+    );
     // Inside an open loop nothing is checked yet; the earlier statements are.
     let e = t.push(tok(Terminal::Loop, 20), None);
-    let r = e.iter().find_map(|e| if let Event::Resolved(r) = e { Some(r) } else { None });
+    let r = e.iter().find_map(|e| {
+        if let Event::Resolved(r) = e {
+            Some(r)
+        } else {
+            None
+        }
+    });
     assert!(r.is_none(), "the same complete prefix is not checked twice");
 }
 
@@ -272,24 +445,53 @@ fn pose_events_are_rate_limited_per_hand() {
             let key = (p.label.clone(), format!("{:?}{:?}", p.dwell, p.dwell_label));
             if let Some((t, l, d)) = last.get(&p.hand) {
                 let changed = *l != key.0 || *d != key.1;
-                assert!(changed || p.t - t >= 0.1 - 1e-6, "hand {} at {}: {} s after the last unchanged pose event", p.hand, p.t, p.t - t);
+                assert!(
+                    changed || p.t - t >= 0.1 - 1e-6,
+                    "hand {} at {}: {} s after the last unchanged pose event",
+                    p.hand,
+                    p.t,
+                    p.t - t
+                );
             }
             last.insert(p.hand, (p.t, key.0, key.1));
         }
     }
-    let frames = events.iter().find_map(|e| if let Event::Finished(f) = e { Some(f.frames) } else { None }).unwrap();
-    assert!(n > 0 && (n as u64) < frames, "{n} pose events for {frames} frames");
+    let frames = events
+        .iter()
+        .find_map(|e| {
+            if let Event::Finished(f) = e {
+                Some(f.frames)
+            } else {
+                None
+            }
+        })
+        .unwrap();
+    assert!(
+        n > 0 && (n as u64) < frames,
+        "{n} pose events for {frames} frames"
+    );
 }
 
 #[test]
 fn every_event_is_valid_against_the_schema() {
-    let schema: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(root().join("docs/live.schema.json")).unwrap()).unwrap();
+    let schema: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(root().join("docs/live.schema.json")).unwrap(),
+    )
+    .unwrap();
     let validator = jsonschema::validator_for(&schema).unwrap();
     let mut all = live_events(2, Some(scene()));
     all.extend(live_events(4, None));
     let mut t = Teacher::new(Some(scene()));
     // The last UNDO has nothing left to undo: a W0001 diagnostic event.
-    for x in [Terminal::End, Terminal::Branch, Terminal::Pinch, Terminal::Undo, Terminal::Undo, Terminal::Undo, Terminal::Undo] {
+    for x in [
+        Terminal::End,
+        Terminal::Branch,
+        Terminal::Pinch,
+        Terminal::Undo,
+        Terminal::Undo,
+        Terminal::Undo,
+        Terminal::Undo,
+    ] {
         all.extend(t.push(tok(x, 0), None));
     }
     all.extend(t.reset());
@@ -300,7 +502,19 @@ fn every_event_is_valid_against_the_schema() {
         assert!(errors.is_empty(), "{}: {errors:?}\n{v}", e.kind());
         seen.insert(e.kind());
     }
-    for k in ["started", "pose", "token", "undo", "unexpected", "expect", "program", "resolved", "diagnostic", "reset", "finished"] {
+    for k in [
+        "started",
+        "pose",
+        "token",
+        "undo",
+        "unexpected",
+        "expect",
+        "program",
+        "resolved",
+        "diagnostic",
+        "reset",
+        "finished",
+    ] {
         assert!(seen.contains(k), "no {k} event was checked");
     }
 }

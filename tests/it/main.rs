@@ -3,6 +3,7 @@
 
 mod golden;
 
+mod bad_inputs;
 mod docs_codes;
 mod golden_grammar;
 mod grammar_props;
@@ -15,4 +16,3 @@ mod semantics_simulate;
 mod semantics_state;
 mod semantics_tasks;
 mod session_input;
-mod bad_inputs;

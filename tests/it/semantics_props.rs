@@ -2,9 +2,9 @@
 //! panicking, whatever its payloads (NaN, infinities, rays pointing anywhere),
 //! and every compiled program's IR validates and reads back the same.
 
-use gesturec::world::scene::Scene;
-use gesturec::simulate::{self, SimOptions};
 use gesturec::language::token::{Deixis, Payload, Span, Terminal, Token};
+use gesturec::simulate::{self, SimOptions};
+use gesturec::world::scene::Scene;
 use proptest::prelude::*;
 use std::path::Path;
 
@@ -22,7 +22,19 @@ fn num() -> impl Strategy<Value = f64> {
     ]
 }
 
-const IDS: &[&str] = &["red", "blue", "green", "cube_small", "cube_mid", "block_large", "plate_1", "plate_3", "box", "tray", "nope"];
+const IDS: &[&str] = &[
+    "red",
+    "blue",
+    "green",
+    "cube_small",
+    "cube_mid",
+    "block_large",
+    "plate_1",
+    "plate_3",
+    "box",
+    "tray",
+    "nope",
+];
 
 fn deixis() -> impl Strategy<Value = Payload> {
     prop_oneof![
@@ -76,7 +88,10 @@ fn program() -> impl Strategy<Value = Vec<Token>> {
         let body = proptest::collection::vec(inner, 1..3).prop_map(|v| v.concat());
         prop_oneof![
             (deixis(), body.clone()).prop_map(|(p, b)| {
-                let mut v = vec![tok(Terminal::Loop), Token::with_payload(Terminal::Palm, p, Span::default())];
+                let mut v = vec![
+                    tok(Terminal::Loop),
+                    Token::with_payload(Terminal::Palm, p, Span::default()),
+                ];
                 v.extend(b);
                 v.push(tok(Terminal::End));
                 v
@@ -88,12 +103,20 @@ fn program() -> impl Strategy<Value = Vec<Token>> {
                 v.push(tok(Terminal::End));
                 v
             }),
-            (body.clone(), prop_oneof![Just(Terminal::Two), Just(Terminal::Three), Just(Terminal::Palm)]).prop_map(|(b, d)| {
-                let mut v = vec![tok(Terminal::Loop)];
-                v.extend(b);
-                v.extend([tok(Terminal::End), tok(d), tok(Terminal::Yes)]);
-                v
-            }),
+            (
+                body.clone(),
+                prop_oneof![
+                    Just(Terminal::Two),
+                    Just(Terminal::Three),
+                    Just(Terminal::Palm)
+                ]
+            )
+                .prop_map(|(b, d)| {
+                    let mut v = vec![tok(Terminal::Loop)];
+                    v.extend(b);
+                    v.extend([tok(Terminal::End), tok(d), tok(Terminal::Yes)]);
+                    v
+                }),
             (proptest::collection::vec(cond(), 0..3), body).prop_map(|(c, b)| {
                 let mut v = vec![tok(Terminal::Branch)];
                 v.extend(c);
@@ -113,19 +136,30 @@ fn program() -> impl Strategy<Value = Vec<Token>> {
 fn never_panics() {
     use std::cell::Cell;
     let (parsed, compiled, ran) = (Cell::new(0u32), Cell::new(0u32), Cell::new(0u32));
-    let mut runner = proptest::test_runner::TestRunner::new(ProptestConfig { cases: 120, ..ProptestConfig::default() });
+    let mut runner = proptest::test_runner::TestRunner::new(ProptestConfig {
+        cases: 120,
+        ..ProptestConfig::default()
+    });
     let scene = study();
     runner
         .run(&program(), |tokens| {
-            let Ok(program) = gesturec::parse_tokens(tokens) else { return Ok(()) };
+            let Ok(program) = gesturec::parse_tokens(tokens) else {
+                return Ok(());
+            };
             parsed.set(parsed.get() + 1);
-            let Ok((ir, _)) = gesturec::compile(&program, &scene) else { return Ok(()) };
+            let Ok((ir, _)) = gesturec::compile(&program, &scene) else {
+                return Ok(());
+            };
             compiled.set(compiled.get() + 1);
             let back = gesturec::ir::Program::from_json(&ir.to_json()).unwrap();
             prop_assert_eq!(&back, &ir);
             let _ = gesturec::emit::bt::emit(&ir, &Default::default());
             let _ = gesturec::emit::listing::emit(&ir);
-            let opts = SimOptions { max_iterations: 20, max_moves: 2_000, ..SimOptions::default() };
+            let opts = SimOptions {
+                max_iterations: 20,
+                max_moves: 2_000,
+                ..SimOptions::default()
+            };
             if let Ok(out) = simulate::run(&ir, &scene, &opts) {
                 ran.set(ran.get() + 1);
                 // the final scene is a valid scene with the same objects
@@ -136,6 +170,17 @@ fn never_panics() {
         })
         .unwrap();
     // the generator must reach every stage often enough to mean something
-    eprintln!("parsed {}, compiled {}, ran {}", parsed.get(), compiled.get(), ran.get());
-    assert!(parsed.get() >= 60 && compiled.get() >= 12 && ran.get() >= 6, "parsed {}, compiled {}, ran {}", parsed.get(), compiled.get(), ran.get());
+    eprintln!(
+        "parsed {}, compiled {}, ran {}",
+        parsed.get(),
+        compiled.get(),
+        ran.get()
+    );
+    assert!(
+        parsed.get() >= 60 && compiled.get() >= 12 && ran.get() >= 6,
+        "parsed {}, compiled {}, ran {}",
+        parsed.get(),
+        compiled.get(),
+        ran.get()
+    );
 }

@@ -1,15 +1,16 @@
 //! The simulator on fresh ("held-out" style) scenes and scripts written here in
 //! the contract formats, with final positions computed by hand in comments.
 
-use gesturec::world::scene::Scene;
 use gesturec::simulate::{self, SimOptions};
+use gesturec::world::scene::Scene;
 
 fn scene(json: &str) -> Scene {
     Scene::from_json(json).unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn sim(scene: &Scene, src: &str) -> simulate::SimOutcome {
-    let (ir, _) = gesturec::compile(&gesturec::parse_script(src).unwrap(), scene).unwrap_or_else(|e| panic!("{e}"));
+    let (ir, _) = gesturec::compile(&gesturec::parse_script(src).unwrap(), scene)
+        .unwrap_or_else(|e| panic!("{e}"));
     // the IR read back from JSON runs the same
     let back = gesturec::ir::Program::from_json(&ir.to_json()).unwrap();
     let a = simulate::run(&ir, scene, &SimOptions::default()).unwrap_or_else(|e| panic!("{e}"));
@@ -20,7 +21,10 @@ fn sim(scene: &Scene, src: &str) -> simulate::SimOutcome {
 
 fn assert_at(s: &Scene, id: &str, want: [f64; 3]) {
     let got = s.object(id).unwrap().center;
-    assert!(got.iter().zip(want).all(|(g, w)| (g - w).abs() < 1e-6), "{id} at {got:?}, expected {want:?}");
+    assert!(
+        got.iter().zip(want).all(|(g, w)| (g - w).abs() < 1e-6),
+        "{id} at {got:?}, expected {want:?}"
+    );
 }
 
 /// A raised table (z = 0.75), the robot off the origin, a rotated brick.
@@ -60,10 +64,19 @@ end";
     // peg_b: width 0.035 in [0.025, 0.045]: onto the base plate (top 0.77): z = 0.79.
     assert_at(&out.final_scene, "peg_b", [-0.30, 0.20, 0.79]);
     assert_eq!(out.trace.len(), 3);
-    assert_eq!(out.trace.iter().map(|e| e.object.as_str()).collect::<Vec<_>>(), ["brick", "peg_a", "peg_b"]);
+    assert_eq!(
+        out.trace
+            .iter()
+            .map(|e| e.object.as_str())
+            .collect::<Vec<_>>(),
+        ["brick", "peg_a", "peg_b"]
+    );
     // the final scene is a valid scene in the same format, orientation kept
     let again = scene(&out.final_scene.to_json());
-    assert_eq!(again.object("brick").unwrap().yaw, s.object("brick").unwrap().yaw);
+    assert_eq!(
+        again.object("brick").unwrap().yaw,
+        s.object("brick").unwrap().yaw
+    );
 }
 
 #[test]
@@ -71,7 +84,10 @@ fn a_ray_target_meets_the_raised_table() {
     let s = scene(WORKBENCH);
     // pick peg_b with a ray from above-front; target ray from (0.2, 0.3, 1.05)
     // along (0, 0.1, -1): meets z = 0.75 at λ = 0.3, (0.20, 0.33).
-    let out = sim(&s, "point (0.45, 0.10, 1.0) -> (0, 0.48, -0.92) point (0.2, 0.3, 1.05) -> (0, 0.1, -1)");
+    let out = sim(
+        &s,
+        "point (0.45, 0.10, 1.0) -> (0, 0.48, -0.92) point (0.2, 0.3, 1.05) -> (0, 0.1, -1)",
+    );
     assert_eq!(out.trace[0].object, "peg_b");
     assert_at(&out.final_scene, "peg_b", [0.20, 0.33, 0.77]);
 }
@@ -105,20 +121,38 @@ fn repeat_counts_ten_and_five() {
             assert_at(&out.final_scene, &id, s.object(&id).unwrap().center);
         } else {
             // d11 moved first (z 0.005), d02 last (z 0.095)
-            assert_at(&out.final_scene, &id, [0.50, 0.0, 0.005 + 0.01 * (11 - i) as f64]);
+            assert_at(
+                &out.final_scene,
+                &id,
+                [0.50, 0.0, 0.005 + 0.01 * (11 - i) as f64],
+            );
         }
     }
     // palm as the digit 5, and ten + three = 13 (more than the pile: the 13th pick finds nothing)
-    assert_eq!(sim(&s, "loop point (0.30, -0.20) point (0.50, 0.0) end palm yes").trace.len(), 5);
+    assert_eq!(
+        sim(
+            &s,
+            "loop point (0.30, -0.20) point (0.50, 0.0) end palm yes"
+        )
+        .trace
+        .len(),
+        5
+    );
     // The checker walks the 13 iterations too: the 13th pick finds nothing on
     // every path, so it rejects the program (E0404); the simulator agrees.
-    let program = gesturec::parse_script("loop point (0.30, -0.20) point (0.50, 0.0) end ten three yes").unwrap();
+    let program =
+        gesturec::parse_script("loop point (0.30, -0.20) point (0.50, 0.0) end ten three yes")
+            .unwrap();
     let rejected = gesturec::compile(&program, &s).unwrap_err();
     assert_eq!(rejected.0[0].code, "E0404", "{rejected}");
     let (ir, _) = gesturec::semantics::check(&program, &s, &Default::default());
     let err = simulate::run(&ir.unwrap(), &s, &SimOptions::default()).unwrap_err();
     assert_eq!(err.0[0].code, "E0501");
-    assert!(err.0[0].message.starts_with("step 13:"), "{}", err.0[0].message);
+    assert!(
+        err.0[0].message.starts_with("step 13:"),
+        "{}",
+        err.0[0].message
+    );
 }
 
 #[test]
@@ -128,10 +162,30 @@ fn while_unstacks_the_whole_pile_then_stops() {
     assert_eq!(out.trace.len(), 12);
     assert_at(&out.final_scene, "d00", [0.50, 0.0, 0.115]);
     // the guard: 11 iterations are not enough for 12 discs
-    let (ir, _) = gesturec::compile(&gesturec::parse_script("loop yes point (0.30, -0.20) point (0.50, 0.0) end").unwrap(), &s).unwrap();
-    let err = simulate::run(&ir, &s, &SimOptions { max_iterations: 11, ..SimOptions::default() }).unwrap_err();
+    let (ir, _) = gesturec::compile(
+        &gesturec::parse_script("loop yes point (0.30, -0.20) point (0.50, 0.0) end").unwrap(),
+        &s,
+    )
+    .unwrap();
+    let err = simulate::run(
+        &ir,
+        &s,
+        &SimOptions {
+            max_iterations: 11,
+            ..SimOptions::default()
+        },
+    )
+    .unwrap_err();
     assert_eq!(err.0[0].code, "E0502");
-    let ok = simulate::run(&ir, &s, &SimOptions { max_iterations: 12, ..SimOptions::default() }).unwrap();
+    let ok = simulate::run(
+        &ir,
+        &s,
+        &SimOptions {
+            max_iterations: 12,
+            ..SimOptions::default()
+        },
+    )
+    .unwrap();
     assert_eq!(ok.trace.len(), 12);
 }
 
@@ -188,19 +242,41 @@ end";
 fn trace_describes_each_move() {
     let s = discs();
     let out = sim(&s, "point @a point @b");
-    assert_eq!(out.trace[0].describe(), "step 1 (bytes 0..17): a (0.200, 0.300, 0.030) -> (0.400, 0.300, 0.070) on b");
+    assert_eq!(
+        out.trace[0].describe(),
+        "step 1 (bytes 0..17): a (0.200, 0.300, 0.030) -> (0.400, 0.300, 0.070) on b"
+    );
 }
 
 #[test]
 fn a_hand_written_ir_cannot_run_forever() {
     let s = discs();
-    let (ir, _) = gesturec::compile(&gesturec::parse_script("loop branch no point @a point (0.6, 0.0) end end two yes").unwrap(), &s).unwrap();
+    let (ir, _) = gesturec::compile(
+        &gesturec::parse_script("loop branch no point @a point (0.6, 0.0) end end two yes")
+            .unwrap(),
+        &s,
+    )
+    .unwrap();
     let mut v: serde_json::Value = serde_json::from_str(&ir.to_json()).unwrap();
     v["program"][0]["count"] = serde_json::json!(1_000_000_000_000u64);
     let ir = gesturec::ir::Program::from_json(&v.to_string()).unwrap();
-    let err = simulate::run(&ir, &s, &SimOptions { max_nodes: 10_000, ..SimOptions::default() }).unwrap_err();
+    let err = simulate::run(
+        &ir,
+        &s,
+        &SimOptions {
+            max_nodes: 10_000,
+            ..SimOptions::default()
+        },
+    )
+    .unwrap_err();
     assert_eq!(err.0[0].code, "E0507");
     // and an IR of another version is refused
     v["version"] = serde_json::json!(2);
-    assert_eq!(gesturec::ir::Program::from_json(&v.to_string()).unwrap_err().0[0].code, "E0506");
+    assert_eq!(
+        gesturec::ir::Program::from_json(&v.to_string())
+            .unwrap_err()
+            .0[0]
+            .code,
+        "E0506"
+    );
 }

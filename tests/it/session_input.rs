@@ -2,27 +2,35 @@
 //! the image aspect ratio, and arbitrary lines never panicking.
 
 use gesturec::diagnostics::Diagnostics;
-use gesturec::hands::landmarks::{Frame, FrameKind};
 use gesturec::diagnostics::Error as SessionError;
+use gesturec::hands::landmarks::{Frame, FrameKind};
 use gesturec::hands::session::{SessionOptions, SessionReader, SessionReport, SkipReason};
 use proptest::prelude::*;
 
 const WS: &str = r#"{"format":"gesturec-session","version":1,"frame":"workspace"}"#;
 
 fn lms_json(x0: f64) -> String {
-    let pts: Vec<String> = (0..21).map(|i| format!("[{},{},{}]", x0 + i as f64 * 0.01, 0.02 * i as f64, 0.1)).collect();
+    let pts: Vec<String> = (0..21)
+        .map(|i| format!("[{},{},{}]", x0 + i as f64 * 0.01, 0.02 * i as f64, 0.1))
+        .collect();
     format!("[{}]", pts.join(","))
 }
 
 fn frame_line(t: f64, x0: f64) -> String {
-    format!(r#"{{"t":{t},"hands":[{{"handedness":"Left","score":0.97,"landmarks":{}}}]}}"#, lms_json(x0))
+    format!(
+        r#"{{"t":{t},"hands":[{{"handedness":"Left","score":0.97,"landmarks":{}}}]}}"#,
+        lms_json(x0)
+    )
 }
 
 fn read(text: &str) -> Result<(Vec<Frame>, SessionReport, Diagnostics), SessionError> {
     read_opts(text, &SessionOptions::default())
 }
 
-fn read_opts(text: &str, opts: &SessionOptions) -> Result<(Vec<Frame>, SessionReport, Diagnostics), SessionError> {
+fn read_opts(
+    text: &str,
+    opts: &SessionOptions,
+) -> Result<(Vec<Frame>, SessionReport, Diagnostics), SessionError> {
     let mut r = SessionReader::open(text.as_bytes(), "test.jsonl", opts)?;
     let mut frames = vec![];
     while let Some(f) = r.next_frame() {
@@ -35,7 +43,11 @@ fn read_opts(text: &str, opts: &SessionOptions) -> Result<(Vec<Frame>, SessionRe
 /// A session with one bad line (line 3) between good ones: checks the code,
 /// the line number in the message, the skip count, and the good frames.
 fn one_bad(bad: &str, reason: SkipReason) {
-    let text = format!("{WS}\n{}\n{bad}\n{}\n", frame_line(0.0, 0.0), frame_line(0.1, 0.0));
+    let text = format!(
+        "{WS}\n{}\n{bad}\n{}\n",
+        frame_line(0.0, 0.0),
+        frame_line(0.1, 0.0)
+    );
     let (frames, rep, d) = read(&text).expect("session accepted");
     assert_eq!(frames.len(), 2, "{bad}");
     assert_eq!(rep.frames_read, 2);
@@ -44,7 +56,11 @@ fn one_bad(bad: &str, reason: SkipReason) {
     let errs: Vec<_> = d.iter().filter(|d| d.is_error()).collect();
     assert_eq!(errs.len(), 1, "{d:?}");
     assert_eq!(errs[0].code, reason.code(), "{bad}: {}", errs[0].message);
-    assert!(errs[0].message.starts_with("line 3:"), "{}", errs[0].message);
+    assert!(
+        errs[0].message.starts_with("line 3:"),
+        "{}",
+        errs[0].message
+    );
     assert!(errs[0].help.is_some());
     assert!(rep.summary("s").contains(reason.code()));
     // Frame indices count the skipped frame.
@@ -53,7 +69,11 @@ fn one_bad(bad: &str, reason: SkipReason) {
 
 #[test]
 fn good_workspace_session() {
-    let text = format!("{WS}\n{}\n{}\n", frame_line(0.0, 0.0), frame_line(0.033, 0.001));
+    let text = format!(
+        "{WS}\n{}\n{}\n",
+        frame_line(0.0, 0.0),
+        frame_line(0.033, 0.001)
+    );
     let (frames, rep, d) = read(&text).unwrap();
     assert_eq!(frames.len(), 2);
     assert!(d.is_empty(), "{d:?}");
@@ -86,8 +106,14 @@ fn time_going_backwards_is_skipped() {
 
 #[test]
 fn empty_hand_is_skipped() {
-    one_bad(r#"{"t":0.05,"hands":[{"handedness":"Right","landmarks":[]}]}"#, SkipReason::EmptyHand);
-    one_bad(r#"{"t":0.05,"hands":[{"handedness":"Right"}]}"#, SkipReason::EmptyHand);
+    one_bad(
+        r#"{"t":0.05,"hands":[{"handedness":"Right","landmarks":[]}]}"#,
+        SkipReason::EmptyHand,
+    );
+    one_bad(
+        r#"{"t":0.05,"hands":[{"handedness":"Right"}]}"#,
+        SkipReason::EmptyHand,
+    );
 }
 
 #[test]
@@ -102,12 +128,20 @@ fn bad_json_and_bad_fields_are_skipped() {
 #[test]
 fn truncated_last_line_is_skipped_and_counted() {
     let full = frame_line(0.1, 0.0);
-    let text = format!("{WS}\n{}\n{}", frame_line(0.0, 0.0), &full[..full.len() / 2]);
+    let text = format!(
+        "{WS}\n{}\n{}",
+        frame_line(0.0, 0.0),
+        &full[..full.len() / 2]
+    );
     let (frames, rep, d) = read(&text).unwrap();
     assert_eq!(frames.len(), 1);
     assert_eq!(rep.skipped_for(SkipReason::Truncated), 1);
     let e = d.iter().find(|d| d.code == "E0205").expect("E0205");
-    assert!(e.message.starts_with("line 3:") && e.message.contains("last line"), "{}", e.message);
+    assert!(
+        e.message.starts_with("line 3:") && e.message.contains("last line"),
+        "{}",
+        e.message
+    );
 }
 
 #[test]
@@ -126,7 +160,14 @@ fn unknown_fields_are_warned_once_and_ignored() {
 
 #[test]
 fn wholly_malformed_files_are_rejected() {
-    for text in ["", "\n\n", "hello\n", "[1,2]\n", "{\"x\":1}\n", "{\"format\":\"other\",\"version\":1,\"frame\":\"image\"}\n"] {
+    for text in [
+        "",
+        "\n\n",
+        "hello\n",
+        "[1,2]\n",
+        "{\"x\":1}\n",
+        "{\"format\":\"other\",\"version\":1,\"frame\":\"image\"}\n",
+    ] {
         match read(text) {
             Err(SessionError::Rejected(d)) => assert!(d.has_errors(), "{text:?}"),
             other => panic!("{text:?} accepted: {:?}", other.map(|x| x.1)),
@@ -170,7 +211,10 @@ fn camera_extrinsic_is_applied() {
     assert!(d.is_empty(), "{d:?}");
     assert_eq!(frames[0].kind, FrameKind::Workspace);
     let p = frames[0].hands[0].landmarks[2]; // camera (0.02, 0.04, 0.1)
-    assert!((p[0] - 0.52).abs() < 1e-12 && (p[1] + 0.04).abs() < 1e-12 && (p[2] - 0.9).abs() < 1e-12, "{p:?}");
+    assert!(
+        (p[0] - 0.52).abs() < 1e-12 && (p[1] + 0.04).abs() < 1e-12 && (p[2] - 0.9).abs() < 1e-12,
+        "{p:?}"
+    );
 }
 
 #[test]
@@ -181,26 +225,45 @@ fn image_aspect_ratio_scales_x() {
     let p = frames[0].hands[0].landmarks[2];
     assert!((p[0] - 0.02 * 1280.0 / 720.0).abs() < 1e-12 && (p[1] - 0.04).abs() < 1e-12);
     // The option overrides the header.
-    let opts = SessionOptions { image_size: Some((100.0, 100.0)), ..Default::default() };
+    let opts = SessionOptions {
+        image_size: Some((100.0, 100.0)),
+        ..Default::default()
+    };
     let (frames, _, _) = read_opts(&format!("{h}\n{}\n", frame_line(0.0, 0.0)), &opts).unwrap();
     assert!((frames[0].hands[0].landmarks[2][0] - 0.02).abs() < 1e-12);
 }
 
 fn mp_hand_objs(x0: f64) -> String {
-    let pts: Vec<String> =
-        (0..21).map(|i| format!(r#"{{"x":{},"y":{},"z":{},"visibility":0}}"#, x0 + i as f64 * 0.01, 0.5 + 0.01 * i as f64, -0.01)).collect();
+    let pts: Vec<String> = (0..21)
+        .map(|i| {
+            format!(
+                r#"{{"x":{},"y":{},"z":{},"visibility":0}}"#,
+                x0 + i as f64 * 0.01,
+                0.5 + 0.01 * i as f64,
+                -0.01
+            )
+        })
+        .collect();
     format!("[{}]", pts.join(","))
 }
 
 #[test]
 fn mediapipe_js_field_names() {
-    let line = |ms: f64, hands: &str, cats: &str| format!(r#"{{"timestampMs":{ms},"landmarks":{hands},"worldLandmarks":[],"handedness":{cats}}}"#);
+    let line = |ms: f64, hands: &str, cats: &str| {
+        format!(
+            r#"{{"timestampMs":{ms},"landmarks":{hands},"worldLandmarks":[],"handedness":{cats}}}"#
+        )
+    };
     let cat = r#"[[{"score":0.98,"index":0,"categoryName":"Right","displayName":"Right"}]]"#;
     let text = format!(
         "{}\n{}\n{}\n",
         line(1000.0, &format!("[{}]", mp_hand_objs(0.3)), cat),
         line(1033.0, "[]", "[]"),
-        line(1066.0, &format!("[{},{}]", mp_hand_objs(0.3), mp_hand_objs(0.6)), "[]")
+        line(
+            1066.0,
+            &format!("[{},{}]", mp_hand_objs(0.3), mp_hand_objs(0.6)),
+            "[]"
+        )
     );
     let (frames, rep, d) = read(&text).unwrap();
     assert!(d.is_empty(), "{d:?}");
@@ -214,7 +277,10 @@ fn mediapipe_js_field_names() {
     assert_eq!(frames[2].hands.len(), 2);
     assert_eq!(frames[2].hands[1].landmarks[1], [0.61, 0.51, -0.01]);
     // The deprecated `handednesses`.
-    let text = format!(r#"{{"timestampMs":5,"landmarks":[{}],"handednesses":{cat}}}"#, mp_hand_objs(0.0));
+    let text = format!(
+        r#"{{"timestampMs":5,"landmarks":[{}],"handednesses":{cat}}}"#,
+        mp_hand_objs(0.0)
+    );
     let (frames, _, _) = read(&text).unwrap();
     assert_eq!(frames[0].hands[0].handedness.as_deref(), Some("Right"));
 }
@@ -222,7 +288,12 @@ fn mediapipe_js_field_names() {
 #[test]
 fn mediapipe_python_field_names_and_bad_lines() {
     let cat = r#"[[{"score":0.9,"index":1,"category_name":"Left","display_name":"Left"}]]"#;
-    let good = |ms: u32| format!(r#"{{"timestamp_ms":{ms},"hand_landmarks":[{}],"hand_world_landmarks":[],"handedness":{cat}}}"#, mp_hand_objs(0.1));
+    let good = |ms: u32| {
+        format!(
+            r#"{{"timestamp_ms":{ms},"hand_landmarks":[{}],"hand_world_landmarks":[],"handedness":{cat}}}"#,
+            mp_hand_objs(0.1)
+        )
+    };
     let short = r#"{"timestamp_ms":40,"hand_landmarks":[[{"x":0,"y":0,"z":0}]]}"#.to_string();
     let back = good(10);
     let nan = good(60).replacen("\"z\":-0.01", "\"z\":NaN", 1);
@@ -233,9 +304,15 @@ fn mediapipe_python_field_names_and_bad_lines() {
     assert_eq!(rep.skipped_for(SkipReason::LandmarkCount), 1);
     assert_eq!(rep.skipped_for(SkipReason::TimeBackwards), 1);
     assert_eq!(rep.skipped_for(SkipReason::NonFinite), 1);
-    let lines: Vec<&str> = d.iter().map(|d| d.message.split(':').next().unwrap_or("")).collect();
+    let lines: Vec<&str> = d
+        .iter()
+        .map(|d| d.message.split(':').next().unwrap_or(""))
+        .collect();
     assert_eq!(lines, vec!["line 2", "line 3", "line 4"]);
-    assert!((frames[1].t - 0.06).abs() < 1e-9, "time is relative to the first frame");
+    assert!(
+        (frames[1].t - 0.06).abs() < 1e-9,
+        "time is relative to the first frame"
+    );
 }
 
 #[test]
@@ -246,13 +323,21 @@ fn too_many_errors_are_capped_but_counted() {
     }
     let (_, rep, d) = read(&text).unwrap();
     assert_eq!(rep.skipped_for(SkipReason::BadJson), 50);
-    assert_eq!(d.iter().filter(|d| d.code == "E0201").count(), gesturec::hands::session::MAX_DIAGNOSTICS_PER_CODE);
-    assert!(d.iter().any(|d| d.code == "W0209" && d.message.contains("40 more")));
+    assert_eq!(
+        d.iter().filter(|d| d.code == "E0201").count(),
+        gesturec::hands::session::MAX_DIAGNOSTICS_PER_CODE
+    );
+    assert!(d
+        .iter()
+        .any(|d| d.code == "W0209" && d.message.contains("40 more")));
 }
 
 #[test]
 fn overlong_line_is_skipped() {
-    let long = format!("{{\"t\":0.05,\"hands\":[],\"pad\":\"{}\"}}", "x".repeat(gesturec::hands::session::MAX_LINE + 10));
+    let long = format!(
+        "{{\"t\":0.05,\"hands\":[],\"pad\":\"{}\"}}",
+        "x".repeat(gesturec::hands::session::MAX_LINE + 10)
+    );
     one_bad(&long, SkipReason::LineTooLong);
 }
 
@@ -270,7 +355,12 @@ fn fast_path_and_serde_path_agree() {
     let (frames, _, _) = read(&format!("{WS}\n{slow}\n")).unwrap();
     assert_eq!(frames[0].t, ff.t);
     assert_eq!(frames[0].hands[0].landmarks, ff.hands[0].landmarks);
-    for bad in ["{\"t\":01,\"hands\":[]}", "{\"t\":1.,\"hands\":[]}", "{\"t\":1,\"hands\":[]} x", "{\"t\":-,\"hands\":[]}"] {
+    for bad in [
+        "{\"t\":01,\"hands\":[]}",
+        "{\"t\":1.,\"hands\":[]}",
+        "{\"t\":1,\"hands\":[]} x",
+        "{\"t\":-,\"hands\":[]}",
+    ] {
         assert!(!parse_frame(bad.as_bytes(), &mut ff), "{bad}");
     }
 }
@@ -310,21 +400,60 @@ proptest! {
 fn mediapipe_with_calibration_gives_workspace_frames() {
     use gesturec::hands::session::Calibration;
     // A hand in camera coordinates (metres), 0.5 m in front of the camera.
-    let world: Vec<[f64; 3]> = (0..21).map(|i| [0.004 * i as f64 - 0.04, 0.003 * (i % 5) as f64 - 0.006, 0.001 * (i % 3) as f64]).collect();
+    let world: Vec<[f64; 3]> = (0..21)
+        .map(|i| {
+            [
+                0.004 * i as f64 - 0.04,
+                0.003 * (i % 5) as f64 - 0.006,
+                0.001 * (i % 3) as f64,
+            ]
+        })
+        .collect();
     let centre = [0.05, -0.02, 0.5];
     let (fx, fy, cx, cy, w, h) = (600.0, 600.0, 320.0, 240.0, 640.0, 480.0);
-    let wm = world.iter().fold([0.0; 3], |a, p| [a[0] + p[0] / 21.0, a[1] + p[1] / 21.0, a[2] + p[2] / 21.0]);
-    let cam: Vec<[f64; 3]> = world.iter().map(|p| [centre[0] + p[0] - wm[0], centre[1] + p[1] - wm[1], centre[2] + p[2] - wm[2]]).collect();
+    let wm = world.iter().fold([0.0; 3], |a, p| {
+        [a[0] + p[0] / 21.0, a[1] + p[1] / 21.0, a[2] + p[2] / 21.0]
+    });
+    let cam: Vec<[f64; 3]> = world
+        .iter()
+        .map(|p| {
+            [
+                centre[0] + p[0] - wm[0],
+                centre[1] + p[1] - wm[1],
+                centre[2] + p[2] - wm[2],
+            ]
+        })
+        .collect();
     // Weak-perspective image of the hand (all points at the centre's depth).
-    let img: Vec<[f64; 2]> = cam.iter().map(|p| [(fx * p[0] / centre[2] + cx) / w, (fy * p[1] / centre[2] + cy) / h]).collect();
-    let obj = |v: &[[f64; 3]]| v.iter().map(|p| format!(r#"{{"x":{},"y":{},"z":{}}}"#, p[0], p[1], p[2])).collect::<Vec<_>>().join(",");
+    let img: Vec<[f64; 2]> = cam
+        .iter()
+        .map(|p| {
+            [
+                (fx * p[0] / centre[2] + cx) / w,
+                (fy * p[1] / centre[2] + cy) / h,
+            ]
+        })
+        .collect();
+    let obj = |v: &[[f64; 3]]| {
+        v.iter()
+            .map(|p| format!(r#"{{"x":{},"y":{},"z":{}}}"#, p[0], p[1], p[2]))
+            .collect::<Vec<_>>()
+            .join(",")
+    };
     let img3: Vec<[f64; 3]> = img.iter().map(|p| [p[0], p[1], 0.0]).collect();
-    let line = format!(r#"{{"timestampMs":0,"landmarks":[[{}]],"worldLandmarks":[[{}]]}}"#, obj(&img3), obj(&world));
+    let line = format!(
+        r#"{{"timestampMs":0,"landmarks":[[{}]],"worldLandmarks":[[{}]]}}"#,
+        obj(&img3),
+        obj(&world)
+    );
     let cal = Calibration::from_json(
         r#"{"camera_to_workspace":[[1,0,0,0.4],[0,-1,0,0],[0,0,-1,0.8],[0,0,0,1]],"fx":600,"fy":600,"cx":320,"cy":240,"image_width":640,"image_height":480}"#,
     )
     .unwrap();
-    let opts = SessionOptions { calibration: Some(cal), ..Default::default() };
+    let opts = SessionOptions {
+        calibration: Some(cal),
+        ..Default::default()
+    };
     let (frames, _, d) = read_opts(&format!("{line}\n"), &opts).unwrap();
     assert!(d.is_empty(), "{d:?}");
     assert_eq!(frames[0].kind, FrameKind::Workspace);
@@ -336,7 +465,12 @@ fn mediapipe_with_calibration_gives_workspace_frames() {
     }
     // Without worldLandmarks a calibrated session skips the frame (E0207).
     let bare = format!(r#"{{"timestampMs":0,"landmarks":[[{}]]}}"#, obj(&img3));
-    let opts2 = SessionOptions { calibration: opts.calibration.clone(), ..Default::default() };
-    assert!(matches!(read_opts(&format!("{bare}\n"), &opts2), Err(SessionError::Rejected(d)) if d.iter().any(|d| d.code == "E0207")));
+    let opts2 = SessionOptions {
+        calibration: opts.calibration.clone(),
+        ..Default::default()
+    };
+    assert!(
+        matches!(read_opts(&format!("{bare}\n"), &opts2), Err(SessionError::Rejected(d)) if d.iter().any(|d| d.code == "E0207"))
+    );
     assert_eq!(Calibration::from_json("{}").unwrap_err().code, "E0211");
 }

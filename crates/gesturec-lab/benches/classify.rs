@@ -11,7 +11,11 @@ fn rows(n: usize) -> (Vec<gesturec_lab::synth::PoseSample>, Vec<f32>) {
     let samples: Vec<_> = (0..n as u64).map(|i| sample_pose(&cfg, i)).collect();
     let mut f = vec![0.0f32; n * FEATURE_LEN];
     for (i, s) in samples.iter().enumerate() {
-        features_into(&s.landmarks, s.up, &mut f[i * FEATURE_LEN..(i + 1) * FEATURE_LEN]);
+        features_into(
+            &s.landmarks,
+            s.up,
+            &mut f[i * FEATURE_LEN..(i + 1) * FEATURE_LEN],
+        );
     }
     (samples, f)
 }
@@ -34,7 +38,12 @@ fn bench(c: &mut Criterion) {
     for &n in &[1usize, 32, 1024, 4096] {
         g.throughput(Throughput::Elements(n as u64));
         g.bench_with_input(BenchmarkId::new(clf.backend(), n), &n, |b, &n| {
-            b.iter(|| black_box(clf.classify_batch(&feats[..n * FEATURE_LEN], n).expect("classifies")))
+            b.iter(|| {
+                black_box(
+                    clf.classify_batch(&feats[..n * FEATURE_LEN], n)
+                        .expect("classifies"),
+                )
+            })
         });
     }
     g.finish();

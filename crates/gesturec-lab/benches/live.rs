@@ -28,7 +28,8 @@ fn root() -> std::path::PathBuf {
 }
 
 fn frames(n: u32) -> Vec<Frame> {
-    let text = std::fs::read_to_string(root().join(format!("examples/sessions/task{n}.jsonl"))).unwrap();
+    let text =
+        std::fs::read_to_string(root().join(format!("examples/sessions/task{n}.jsonl"))).unwrap();
     let mut r = SessionReader::open(text.as_bytes(), "s", &SessionOptions::default()).unwrap();
     let mut v = Vec::new();
     while let Some(f) = r.next_frame() {
@@ -50,7 +51,10 @@ fn row(what: &str, mut v: Vec<f64>, unit: &str, scale: f64) {
 
 fn main() {
     // `cargo bench` passes `--bench`; a filter argument is ignored.
-    let scene = Scene::from_json(&std::fs::read_to_string(root().join("examples/scenes/study.json")).unwrap()).unwrap();
+    let scene = Scene::from_json(
+        &std::fs::read_to_string(root().join("examples/scenes/study.json")).unwrap(),
+    )
+    .unwrap();
     let sessions: Vec<Vec<Frame>> = (1..=4).map(frames).collect();
     let mut per_frame: [Vec<f64>; 3] = [vec![], vec![], vec![]];
     let mut pose_to_token = Vec::new();
@@ -59,7 +63,8 @@ fn main() {
     for round in 0..ROUNDS {
         for s in &sessions {
             let clf = OnnxClassifier::embedded().unwrap();
-            let mut live = Live::new(Box::new(clf), &LiveOptions::default(), Some(scene.clone())).unwrap();
+            let mut live =
+                Live::new(Box::new(clf), &LiveOptions::default(), Some(scene.clone())).unwrap();
             let _ = live.start("bench", None);
             let mut tokens = Vec::new();
             for f in s {
@@ -94,7 +99,10 @@ fn main() {
     let mut push_scene = Vec::new();
     for _ in 0..20 * ROUNDS {
         for toks in &streams {
-            for (out, sc) in [(&mut push_plain, None), (&mut push_scene, Some(scene.clone()))] {
+            for (out, sc) in [
+                (&mut push_plain, None),
+                (&mut push_scene, Some(scene.clone())),
+            ] {
                 let mut t = Teacher::new(sc);
                 for tok in toks {
                     let t0 = Instant::now();
@@ -106,11 +114,46 @@ fn main() {
         }
     }
     println!("live teaching latencies: examples/sessions/task1-4.jsonl x {ROUNDS}, built-in model (tract), one thread");
-    row("per frame, no hand (push_frame + JSON)", per_frame[0].clone(), "ms", 1e3);
-    row("per frame, one hand (push_frame + JSON)", per_frame[1].clone(), "ms", 1e3);
-    row("per frame, two hands (push_frame + JSON)", per_frame[2].clone(), "ms", 1e3);
-    row("stable pose -> token event (session time + push)", pose_to_token, "ms", 1e3);
-    row("  of which: the push of the deciding frame", token_push_wall, "ms", 1e3);
-    row("token -> expect + program (Teacher::push, no scene)", push_plain, "ms", 1e3);
-    row("token -> expect + program + resolved (with the scene)", push_scene, "ms", 1e3);
+    row(
+        "per frame, no hand (push_frame + JSON)",
+        per_frame[0].clone(),
+        "ms",
+        1e3,
+    );
+    row(
+        "per frame, one hand (push_frame + JSON)",
+        per_frame[1].clone(),
+        "ms",
+        1e3,
+    );
+    row(
+        "per frame, two hands (push_frame + JSON)",
+        per_frame[2].clone(),
+        "ms",
+        1e3,
+    );
+    row(
+        "stable pose -> token event (session time + push)",
+        pose_to_token,
+        "ms",
+        1e3,
+    );
+    row(
+        "  of which: the push of the deciding frame",
+        token_push_wall,
+        "ms",
+        1e3,
+    );
+    row(
+        "token -> expect + program (Teacher::push, no scene)",
+        push_plain,
+        "ms",
+        1e3,
+    );
+    row(
+        "token -> expect + program + resolved (with the scene)",
+        push_scene,
+        "ms",
+        1e3,
+    );
 }

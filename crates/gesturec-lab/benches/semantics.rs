@@ -10,8 +10,8 @@
 //!   testing a branch on each of them).
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use gesturec::world::scene::Scene;
 use gesturec::simulate::{self, SimOptions};
+use gesturec::world::scene::Scene;
 
 fn study() -> Scene {
     Scene::from_json(include_str!("../../../examples/scenes/study.json")).expect("study scene")
@@ -19,7 +19,12 @@ fn study() -> Scene {
 
 fn pile(n: usize) -> Scene {
     let objs: Vec<String> = (0..n)
-        .map(|i| format!(r#"{{"id": "d{i}", "center": [0.30, -0.20, {}], "size": [0.05, 0.05, 0.001]}}"#, 0.0005 + 0.001 * i as f64))
+        .map(|i| {
+            format!(
+                r#"{{"id": "d{i}", "center": [0.30, -0.20, {}], "size": [0.05, 0.05, 0.001]}}"#,
+                0.0005 + 0.001 * i as f64
+            )
+        })
         .collect();
     Scene::from_json(&format!(
         r#"{{"format": "gesturec-scene", "version": 1, "robot": {{"base": [0, 0, 0], "reach": 0.9}}, "objects": [{}]}}"#,
@@ -37,7 +42,9 @@ fn many(n: usize) -> Scene {
             // 10 x 10 clumps separated by gaps, so K-means finds groups
             let x = -5.0 + gx as f64 * 0.05 + (gx / 10) as f64 * 0.3;
             let y = -5.0 + gy as f64 * 0.05 + (gy / 10) as f64 * 0.3;
-            format!(r#"{{"id": "c{i}", "center": [{x:.3}, {y:.3}, 0.01], "size": [0.02, 0.02, 0.02]}}"#)
+            format!(
+                r#"{{"id": "c{i}", "center": [{x:.3}, {y:.3}, 0.01], "size": [0.02, 0.02, 0.02]}}"#
+            )
         })
         .collect();
     Scene::from_json(&format!(
@@ -59,28 +66,51 @@ fn targets(c: &mut Criterion) {
     let mut g = c.benchmark_group("issue 12");
     g.sample_size(10);
     let study = study();
-    let long: String = (0..20_000).map(|_| "point @red point (0.30, 0.45)\npoint (0.30, 0.45) point (0.20, 0.30)\n").collect();
-    g.bench_function("compile a 40,000-move script (study scene)", |b| b.iter(|| compile_text(&long, &study)));
+    let long: String = (0..20_000)
+        .map(|_| "point @red point (0.30, 0.45)\npoint (0.30, 0.45) point (0.20, 0.30)\n")
+        .collect();
+    g.bench_function("compile a 40,000-move script (study scene)", |b| {
+        b.iter(|| compile_text(&long, &study))
+    });
     let big = many(40_000);
-    let moves: String = (0..50).map(|i| format!("point @c{} point (0.5, 0.5)\npoint (0.5, 0.5) point @c{}\n", i * 700, i * 700 + 1)).collect();
-    g.bench_function("compile 100 moves against 40,000 objects", |b| b.iter(|| compile_text(&moves, &big)));
+    let moves: String = (0..50)
+        .map(|i| {
+            format!(
+                "point @c{} point (0.5, 0.5)\npoint (0.5, 0.5) point @c{}\n",
+                i * 700,
+                i * 700 + 1
+            )
+        })
+        .collect();
+    g.bench_function("compile 100 moves against 40,000 objects", |b| {
+        b.iter(|| compile_text(&moves, &big))
+    });
     let ten = many(10_000);
     // the walk visits every element and tests the branch on it (thumb-down:
     // the element is there, so the arm never runs and nothing piles up)
     let palm = "loop palm @c0\n  branch no\n    point @c0 point (12.0, 12.0)\n  end\nend\n";
-    g.bench_function("compile a loop palm over 10,000 objects", |b| b.iter(|| compile_text(palm, &ten)));
+    g.bench_function("compile a loop palm over 10,000 objects", |b| {
+        b.iter(|| compile_text(palm, &ten))
+    });
     g.finish();
 }
 
 fn bench(c: &mut Criterion) {
     let scene = study();
-    let task4 = gesturec::parse_script(include_str!("../../../examples/tasks/task4.gest")).expect("task4");
-    c.bench_function("compile task4 on the study scene", |b| b.iter(|| gesturec::compile(&task4, &scene).expect("compiles")));
+    let task4 =
+        gesturec::parse_script(include_str!("../../../examples/tasks/task4.gest")).expect("task4");
+    c.bench_function("compile task4 on the study scene", |b| {
+        b.iter(|| gesturec::compile(&task4, &scene).expect("compiles"))
+    });
 
     let pile = pile(200);
-    let unstack = gesturec::parse_script("loop yes point (0.30, -0.20) point (0.55, 0.10) end").expect("unstack");
+    let unstack = gesturec::parse_script("loop yes point (0.30, -0.20) point (0.55, 0.10) end")
+        .expect("unstack");
     let (ir, _) = gesturec::compile(&unstack, &pile).expect("compiles");
-    let opts = SimOptions { max_iterations: 1000, ..SimOptions::default() };
+    let opts = SimOptions {
+        max_iterations: 1000,
+        ..SimOptions::default()
+    };
     c.bench_function("simulate unstacking 200 discs", |b| {
         b.iter(|| {
             let out = simulate::run(&ir, &pile, &opts).expect("runs");

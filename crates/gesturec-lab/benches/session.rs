@@ -16,8 +16,13 @@ fn session_bytes() -> Vec<u8> {
         script.push_str(&gesturec_lab::eval::random_script(1, i));
     }
     let mut buf = Vec::new();
-    gesturec_lab::synth::synth_session_from_script(&script, Some(&scene), &gesturec_lab::synth::SessionConfig::new(1), &mut buf)
-        .expect("synthesis");
+    gesturec_lab::synth::synth_session_from_script(
+        &script,
+        Some(&scene),
+        &gesturec_lab::synth::SessionConfig::new(1),
+        &mut buf,
+    )
+    .expect("synthesis");
     buf
 }
 
@@ -43,7 +48,8 @@ fn bench(c: &mut Criterion) {
     g.throughput(Throughput::Elements(frames));
     g.bench_function("read_frames", |b| {
         b.iter(|| {
-            let mut r = SessionReader::open(&bytes[..], "bench", &SessionOptions::default()).expect("header");
+            let mut r = SessionReader::open(&bytes[..], "bench", &SessionOptions::default())
+                .expect("header");
             let mut n = 0u64;
             while let Some(f) = r.next_frame() {
                 n += f.hands.len() as u64;
@@ -51,7 +57,8 @@ fn bench(c: &mut Criterion) {
             n
         })
     });
-    let mut r = SessionReader::open(&bytes[..], "bench", &SessionOptions::default()).expect("header");
+    let mut r =
+        SessionReader::open(&bytes[..], "bench", &SessionOptions::default()).expect("header");
     let mut hands = Vec::new();
     while let Some(f) = r.next_frame() {
         hands.extend(f.hands.into_iter().map(|h| h.landmarks));
@@ -59,11 +66,25 @@ fn bench(c: &mut Criterion) {
     g.throughput(Throughput::Elements(hands.len() as u64));
     g.bench_function("features", |b| {
         let mut out = [0.0f32; FEATURE_LEN];
-        b.iter(|| hands.iter().filter(|lm| features_into(lm, [0.0, 0.0, 1.0], &mut out)).count())
+        b.iter(|| {
+            hands
+                .iter()
+                .filter(|lm| features_into(lm, [0.0, 0.0, 1.0], &mut out))
+                .count()
+        })
     });
     g.throughput(Throughput::Elements(frames));
     g.bench_function("pipeline_constant_classifier", |b| {
-        b.iter(|| tokens_from_reader(&bytes[..], "bench", &mut Constant, &PipelineOptions::default()).map(|o| o.tokens.len()).unwrap_or(0))
+        b.iter(|| {
+            tokens_from_reader(
+                &bytes[..],
+                "bench",
+                &mut Constant,
+                &PipelineOptions::default(),
+            )
+            .map(|o| o.tokens.len())
+            .unwrap_or(0)
+        })
     });
     g.finish();
 }

@@ -25,10 +25,19 @@ pub struct EvalReport {
 }
 
 /// Classifies `n` hands of a synthetic pose set (see [`sample_pose`]) in batches.
-pub fn evaluate(clf: &mut dyn PoseClassifier, cfg: &PoseSetConfig, n: usize, batch: usize) -> Result<EvalReport, ClassifyError> {
+pub fn evaluate(
+    clf: &mut dyn PoseClassifier,
+    cfg: &PoseSetConfig,
+    n: usize,
+    batch: usize,
+) -> Result<EvalReport, ClassifyError> {
     let batch = batch.max(1);
     let variants = [Variant::Workspace, Variant::Image, Variant::ImageMirrored];
-    let mut rep = EvalReport { n, confusion: vec![vec![0; PoseLabel::COUNT]; PoseLabel::COUNT], ..Default::default() };
+    let mut rep = EvalReport {
+        n,
+        confusion: vec![vec![0; PoseLabel::COUNT]; PoseLabel::COUNT],
+        ..Default::default()
+    };
     let mut vc = [(0usize, 0usize); 3];
     let mut feats = vec![0.0f32; batch * FEATURE_LEN];
     let mut meta: Vec<(PoseLabel, usize)> = Vec::with_capacity(batch);
@@ -40,8 +49,15 @@ pub fn evaluate(clf: &mut dyn PoseClassifier, cfg: &PoseSetConfig, n: usize, bat
         while rows < batch && i < n {
             let s = sample_pose(cfg, i as u64);
             i += 1;
-            if gesturec::hands::normalise::features_into(&s.landmarks, s.up, &mut feats[rows * FEATURE_LEN..(rows + 1) * FEATURE_LEN]) {
-                meta.push((s.label, variants.iter().position(|v| *v == s.variant).unwrap_or(0)));
+            if gesturec::hands::normalise::features_into(
+                &s.landmarks,
+                s.up,
+                &mut feats[rows * FEATURE_LEN..(rows + 1) * FEATURE_LEN],
+            ) {
+                meta.push((
+                    s.label,
+                    variants.iter().position(|v| *v == s.variant).unwrap_or(0),
+                ));
                 rows += 1;
             } else {
                 rep.degenerate += 1;
@@ -60,13 +76,21 @@ pub fn evaluate(clf: &mut dyn PoseClassifier, cfg: &PoseSetConfig, n: usize, bat
     }
     let total = n - rep.degenerate;
     rep.accuracy = correct as f64 / total.max(1) as f64;
-    rep.per_variant = variants.iter().zip(vc).map(|(v, (c, t))| (v.name().to_string(), c as f64 / t.max(1) as f64, t)).collect();
+    rep.per_variant = variants
+        .iter()
+        .zip(vc)
+        .map(|(v, (c, t))| (v.name().to_string(), c as f64 / t.max(1) as f64, t))
+        .collect();
     rep.per_label = PoseLabel::ALL
         .iter()
         .map(|l| {
             let row = &rep.confusion[l.index()];
             let t: usize = row.iter().sum();
-            (l.name().to_string(), row[l.index()] as f64 / t.max(1) as f64, t)
+            (
+                l.name().to_string(),
+                row[l.index()] as f64 / t.max(1) as f64,
+                t,
+            )
         })
         .collect();
     Ok(rep)

@@ -9,15 +9,18 @@
 //! Must never: be used by compilation (evaluation only) or hide a failure
 //! (every mismatching session is listed).
 
+use crate::handmodel::Rng;
+use crate::synth::{
+    pose_of, synth_idle, synth_session_from_script, HeldToken, Phase, PhaseSpan, SessionConfig,
+    Webcam,
+};
 use gesturec::diagnostics::Error;
 use gesturec::hands::check::{payload_deviations, payload_mismatch, PayloadKind, Tolerance};
 use gesturec::hands::pipeline::{tokens_from_reader, PipelineOptions};
-use crate::handmodel::Rng;
 use gesturec::hands::pose::PoseClassifier;
-use gesturec::world::scene::Scene;
-use crate::synth::{pose_of, synth_idle, synth_session_from_script, HeldToken, Phase, PhaseSpan, SessionConfig, Webcam};
 use gesturec::language::token::Span;
 use gesturec::language::token::{Payload, Terminal, Token};
+use gesturec::world::scene::Scene;
 
 /// The evaluation scene: a table with six objects in front of the user.
 pub const EVAL_SCENE: &str = r#"{"format":"gesturec-scene","version":1,"table":{"z":0.0},
@@ -49,7 +52,11 @@ impl Gen<'_> {
         self.out.push(s.into());
     }
     fn table_point(&mut self) -> String {
-        format!("({:.2}, {:.2})", self.rng.range(0.25, 0.65), self.rng.range(-0.15, 0.2))
+        format!(
+            "({:.2}, {:.2})",
+            self.rng.range(0.25, 0.65),
+            self.rng.range(-0.15, 0.2)
+        )
     }
     fn target(&mut self) -> String {
         if self.rng.chance(0.7) {
@@ -70,7 +77,11 @@ impl Gen<'_> {
         }
     }
     fn count(&mut self) {
-        let tens = if self.rng.chance(0.3) { 1 + self.rng.below(2) } else { 0 };
+        let tens = if self.rng.chance(0.3) {
+            1 + self.rng.below(2)
+        } else {
+            0
+        };
         for _ in 0..tens {
             self.tok("ten");
         }
@@ -153,7 +164,10 @@ impl Gen<'_> {
 pub fn random_script(seed: u64, i: u64) -> String {
     let mut rng = Rng::derive(seed, 0xE7A1_0000 + i);
     for _ in 0..100 {
-        let mut g = Gen { rng: &mut rng, out: Vec::new() };
+        let mut g = Gen {
+            rng: &mut rng,
+            out: Vec::new(),
+        };
         g.stmt((i % 6) as usize, 0);
         if g.rng.chance(0.5) {
             let k = g.rng.below(6);
@@ -170,7 +184,9 @@ pub fn random_script(seed: u64, i: u64) -> String {
 /// What the synthesized person was doing during most of a token's stable window
 /// (`None` for a token without a session span).
 pub fn phase_of(span: &Span, phases: &[PhaseSpan]) -> Option<Phase> {
-    let Span::Session { t_start, t_end, .. } = *span else { return None };
+    let Span::Session { t_start, t_end, .. } = *span else {
+        return None;
+    };
     let first = phases.partition_point(|p| p.t_end < t_start);
     phases[first..]
         .iter()
@@ -183,15 +199,28 @@ pub fn phase_of(span: &Span, phases: &[PhaseSpan]) -> Option<Phase> {
 /// Describes what the person was doing around a token: the phase it came from and,
 /// for a transition, the phases before and after it.
 pub fn describe_context(span: &Span, phases: &[PhaseSpan]) -> String {
-    let Some(ph) = phase_of(span, phases) else { return "no recorded phase".into() };
+    let Some(ph) = phase_of(span, phases) else {
+        return "no recorded phase".into();
+    };
     let mut text = describe_phase(ph);
     if ph == Phase::Transition {
-        let Span::Session { t_start, t_end, .. } = *span else { return text };
+        let Span::Session { t_start, t_end, .. } = *span else {
+            return text;
+        };
         let mid = (t_start + t_end) / 2.0;
-        let before = phases.iter().rev().find(|p| p.t_end < mid && p.phase != Phase::Transition);
-        let after = phases.iter().find(|p| p.t_start > mid && p.phase != Phase::Transition);
+        let before = phases
+            .iter()
+            .rev()
+            .find(|p| p.t_end < mid && p.phase != Phase::Transition);
+        let after = phases
+            .iter()
+            .find(|p| p.t_start > mid && p.phase != Phase::Transition);
         if let (Some(b), Some(a)) = (before, after) {
-            text = format!("{text} from {} to {}", describe_phase(b.phase), describe_phase(a.phase));
+            text = format!(
+                "{text} from {} to {}",
+                describe_phase(b.phase),
+                describe_phase(a.phase)
+            );
         }
     }
     text
@@ -218,13 +247,17 @@ pub fn spurious(got: &[Token], phases: &[PhaseSpan]) -> Vec<(usize, Phase)> {
     got.iter()
         .enumerate()
         .filter_map(|(k, t)| {
-            let Span::Session { t_start, t_end, .. } = t.span else { return None };
+            let Span::Session { t_start, t_end, .. } = t.span else {
+                return None;
+            };
             // A token is decided a dwell time into its stable window, which may begin
             // while the hand is still moving into the pose: it is genuine when a hold of
             // its pose overlaps the window or follows it closely.
             let want = Phase::Hold(pose_of(t.terminal));
             let near = t_end + SPURIOUS_SLACK;
-            let genuine = phases.iter().any(|p| p.phase == want && p.t_start <= near && p.t_end >= t_start);
+            let genuine = phases
+                .iter()
+                .any(|p| p.phase == want && p.t_start <= near && p.t_end >= t_start);
             (!genuine).then(|| (k, phase_of(&t.span, phases).unwrap_or(Phase::Away)))
         })
         .collect()
@@ -272,8 +305,16 @@ pub fn compare(
     if exp_t != got_t {
         problems.push(format!(
             "terminals differ: scripted [{}], got [{}]",
-            exp_t.iter().map(|t| t.keyword()).collect::<Vec<_>>().join(" "),
-            got_t.iter().map(|t| t.keyword()).collect::<Vec<_>>().join(" ")
+            exp_t
+                .iter()
+                .map(|t| t.keyword())
+                .collect::<Vec<_>>()
+                .join(" "),
+            got_t
+                .iter()
+                .map(|t| t.keyword())
+                .collect::<Vec<_>>()
+                .join(" ")
         ));
     } else {
         for (k, (e, g)) in expected.iter().zip(got).enumerate() {
@@ -286,7 +327,16 @@ pub fn compare(
             }
         }
     }
-    SessionOutcome { index, script: script.to_string(), expected: exp_t, got: got_t, problems, latencies, deviations, frames: 0 }
+    SessionOutcome {
+        index,
+        script: script.to_string(),
+        expected: exp_t,
+        got: got_t,
+        problems,
+        latencies,
+        deviations,
+        frames: 0,
+    }
 }
 
 /// Synthesizes session `i` of the token-accuracy evaluation and runs the pipeline on it.
@@ -313,11 +363,25 @@ pub fn eval_session(
     cfg.webcam = webcam;
     let rep = synth_session_from_script(&script, Some(scene), &cfg, &mut buf)?;
     let out = tokens_from_reader(&buf[..], &format!("session {i}"), clf, opts)?;
-    let mut o = compare(i, &script, &expected, &rep.tokens, &out.tokens, &out.emitted_at, scene, tol);
+    let mut o = compare(
+        i,
+        &script,
+        &expected,
+        &rep.tokens,
+        &out.tokens,
+        &out.emitted_at,
+        scene,
+        tol,
+    );
     if !o.exact() {
         for (k, _) in spurious(&out.tokens, &rep.phases) {
             let t = &out.tokens[k];
-            o.problems.push(format!("token {k} `{}` at {} came from {}", t.terminal.keyword(), t.span.describe(), describe_context(&t.span, &rep.phases)));
+            o.problems.push(format!(
+                "token {k} `{}` at {} came from {}",
+                t.terminal.keyword(),
+                t.span.describe(),
+                describe_context(&t.span, &rep.phases)
+            ));
         }
     }
     o.frames = out.report.frames_read;
@@ -355,8 +419,19 @@ mod tests {
     #[test]
     fn spurious_tokens_are_traced_to_what_the_person_did() {
         use gesturec::hands::pose::PoseLabel;
-        let span = |a: f64, b: f64| Span::Session { frame_start: (a * 30.0) as u64, frame_end: (b * 30.0) as u64, t_start: a, t_end: b };
-        let ph = |phase, a: f64, b: f64| PhaseSpan { phase, frame_start: (a * 30.0) as u64, frame_end: (b * 30.0) as u64, t_start: a, t_end: b };
+        let span = |a: f64, b: f64| Span::Session {
+            frame_start: (a * 30.0) as u64,
+            frame_end: (b * 30.0) as u64,
+            t_start: a,
+            t_end: b,
+        };
+        let ph = |phase, a: f64, b: f64| PhaseSpan {
+            phase,
+            frame_start: (a * 30.0) as u64,
+            frame_end: (b * 30.0) as u64,
+            t_start: a,
+            t_end: b,
+        };
         let phases = vec![
             ph(Phase::Rest, 0.0, 1.0),
             ph(Phase::Transition, 1.03, 1.4),
@@ -375,7 +450,10 @@ mod tests {
         ];
         let s = spurious(&got, &phases);
         assert_eq!(s, vec![(1, Phase::Thinking), (2, Phase::Transition)]);
-        assert_eq!(describe_context(&got[2].span, &phases), "a transition from a held point pose to a thinking hand");
+        assert_eq!(
+            describe_context(&got[2].span, &phases),
+            "a transition from a held point pose to a thinking hand"
+        );
         assert_eq!(phase_of(&span(0.2, 0.5), &phases), Some(Phase::Rest));
         assert_eq!(phase_of(&Span::Script { start: 0, end: 1 }, &phases), None);
     }
@@ -394,7 +472,9 @@ mod tests {
             assert!(gesturec::parse_script(&s).is_ok(), "{s}");
             all.push_str(&s);
         }
-        for kw in ["loop", "palm", "branch", "pinch", "yes", "no", "undo", "end", "point @", "point ("] {
+        for kw in [
+            "loop", "palm", "branch", "pinch", "yes", "no", "undo", "end", "point @", "point (",
+        ] {
             assert!(all.contains(kw), "{kw} missing");
         }
     }

@@ -32,11 +32,16 @@ pub struct Rng {
 
 impl Rng {
     pub fn new(seed: u64) -> Rng {
-        Rng { inner: Xoshiro256StarStar::seed_from_u64(seed) }
+        Rng {
+            inner: Xoshiro256StarStar::seed_from_u64(seed),
+        }
     }
     /// A generator for a sub-stream (e.g. one sample of a data set), independent of call order.
     pub fn derive(seed: u64, stream: u64) -> Rng {
-        Rng::new(seed.wrapping_mul(0x2545_F491_4F6C_DD1D) ^ stream.wrapping_mul(0x9E37_79B9_7F4A_7C15).rotate_left(17))
+        Rng::new(
+            seed.wrapping_mul(0x2545_F491_4F6C_DD1D)
+                ^ stream.wrapping_mul(0x9E37_79B9_7F4A_7C15).rotate_left(17),
+        )
     }
     pub fn next_u64(&mut self) -> u64 {
         self.inner.next_u64()
@@ -105,7 +110,11 @@ pub fn dot(a: V3, b: V3) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 pub fn cross(a: V3, b: V3) -> V3 {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 pub fn norm(a: V3) -> f64 {
     dot(a, a).sqrt()
@@ -127,7 +136,11 @@ pub fn lerp(a: V3, b: V3, t: f64) -> V3 {
 }
 /// Any unit vector orthogonal to the unit vector `u`.
 pub fn orthogonal(u: V3) -> V3 {
-    let t = if u[0].abs() < 0.8 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
+    let t = if u[0].abs() < 0.8 {
+        [1.0, 0.0, 0.0]
+    } else {
+        [0.0, 1.0, 0.0]
+    };
     normalize(reject(t, u))
 }
 
@@ -144,7 +157,11 @@ pub fn mat_mul(a: &M3, b: &M3) -> M3 {
     r
 }
 pub fn transpose(a: &M3) -> M3 {
-    [[a[0][0], a[1][0], a[2][0]], [a[0][1], a[1][1], a[2][1]], [a[0][2], a[1][2], a[2][2]]]
+    [
+        [a[0][0], a[1][0], a[2][0]],
+        [a[0][1], a[1][1], a[2][1]],
+        [a[0][2], a[1][2], a[2][2]],
+    ]
 }
 /// Rotation by `angle` about the unit `axis` (Rodrigues).
 pub fn axis_angle(axis: V3, angle: f64) -> M3 {
@@ -180,16 +197,36 @@ pub fn mat_to_quat(m: &M3) -> [f64; 4] {
     let tr = m[0][0] + m[1][1] + m[2][2];
     let q = if tr > 0.0 {
         let s = (tr + 1.0).sqrt() * 2.0;
-        [0.25 * s, (m[2][1] - m[1][2]) / s, (m[0][2] - m[2][0]) / s, (m[1][0] - m[0][1]) / s]
+        [
+            0.25 * s,
+            (m[2][1] - m[1][2]) / s,
+            (m[0][2] - m[2][0]) / s,
+            (m[1][0] - m[0][1]) / s,
+        ]
     } else if m[0][0] > m[1][1] && m[0][0] > m[2][2] {
         let s = (1.0 + m[0][0] - m[1][1] - m[2][2]).sqrt() * 2.0;
-        [(m[2][1] - m[1][2]) / s, 0.25 * s, (m[0][1] + m[1][0]) / s, (m[0][2] + m[2][0]) / s]
+        [
+            (m[2][1] - m[1][2]) / s,
+            0.25 * s,
+            (m[0][1] + m[1][0]) / s,
+            (m[0][2] + m[2][0]) / s,
+        ]
     } else if m[1][1] > m[2][2] {
         let s = (1.0 + m[1][1] - m[0][0] - m[2][2]).sqrt() * 2.0;
-        [(m[0][2] - m[2][0]) / s, (m[0][1] + m[1][0]) / s, 0.25 * s, (m[1][2] + m[2][1]) / s]
+        [
+            (m[0][2] - m[2][0]) / s,
+            (m[0][1] + m[1][0]) / s,
+            0.25 * s,
+            (m[1][2] + m[2][1]) / s,
+        ]
     } else {
         let s = (1.0 + m[2][2] - m[0][0] - m[1][1]).sqrt() * 2.0;
-        [(m[1][0] - m[0][1]) / s, (m[0][2] + m[2][0]) / s, (m[1][2] + m[2][1]) / s, 0.25 * s]
+        [
+            (m[1][0] - m[0][1]) / s,
+            (m[0][2] + m[2][0]) / s,
+            (m[1][2] + m[2][1]) / s,
+            0.25 * s,
+        ]
     };
     let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
     [q[0] / n, q[1] / n, q[2] / n, q[3] / n]
@@ -197,9 +234,21 @@ pub fn mat_to_quat(m: &M3) -> [f64; 4] {
 pub fn quat_to_mat(q: [f64; 4]) -> M3 {
     let [w, x, y, z] = q;
     [
-        [1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - w * z), 2.0 * (x * z + w * y)],
-        [2.0 * (x * y + w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - w * x)],
-        [2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y)],
+        [
+            1.0 - 2.0 * (y * y + z * z),
+            2.0 * (x * y - w * z),
+            2.0 * (x * z + w * y),
+        ],
+        [
+            2.0 * (x * y + w * z),
+            1.0 - 2.0 * (x * x + z * z),
+            2.0 * (y * z - w * x),
+        ],
+        [
+            2.0 * (x * z - w * y),
+            2.0 * (y * z + w * x),
+            1.0 - 2.0 * (x * x + y * y),
+        ],
     ]
 }
 /// Spherical interpolation of rotations.
@@ -236,7 +285,10 @@ pub fn slerp_dir(a: V3, b: V3, t: f64) -> V3 {
     }
     let th = c.acos();
     let s = th.sin();
-    normalize(add(scale(a, ((1.0 - t) * th).sin() / s), scale(b, (t * th).sin() / s)))
+    normalize(add(
+        scale(a, ((1.0 - t) * th).sin() / s),
+        scale(b, (t * th).sin() / s),
+    ))
 }
 
 // ---------------------------------------------------------------------------
@@ -257,7 +309,12 @@ pub struct Anatomy {
 }
 
 /// Mean proportions, in palm lengths (adult hands; after Buryanov & Kotiuk 2010 and MediaPipe topology).
-const KNUCKLES: [V3; 4] = [[0.27, 0.95, 0.02], [0.0, 1.0, 0.0], [-0.22, 0.93, 0.01], [-0.42, 0.83, 0.04]];
+const KNUCKLES: [V3; 4] = [
+    [0.27, 0.95, 0.02],
+    [0.0, 1.0, 0.0],
+    [-0.22, 0.93, 0.01],
+    [-0.42, 0.83, 0.04],
+];
 /// The thumb's CMC lies well in front of the palm plane: MediaPipe puts landmark 1 at 0.17–0.23
 /// palm lengths palmar on real hands of every pose.
 const THUMB_BASE: V3 = [0.24, 0.26, 0.19];
@@ -336,7 +393,12 @@ impl Finger {
     }
     fn lerp(a: Finger, b: Finger, t: f64) -> Finger {
         let l = |x: f64, y: f64| x + (y - x) * t;
-        Finger { mcp: l(a.mcp, b.mcp), abd: l(a.abd, b.abd), pip: l(a.pip, b.pip), dip: l(a.dip, b.dip) }
+        Finger {
+            mcp: l(a.mcp, b.mcp),
+            abd: l(a.abd, b.abd),
+            pip: l(a.pip, b.pip),
+            dip: l(a.dip, b.dip),
+        }
     }
 }
 
@@ -354,10 +416,14 @@ impl Thumb {
         let b = normalize(reject(normalize([-1.0, -0.15, -0.35]), m));
         let d2 = add(scale(m, mcp.cos()), scale(b, mcp.sin()));
         let d3 = add(scale(m, (mcp + ip).cos()), scale(b, (mcp + ip).sin()));
-        Thumb { dirs: [m, normalize(d2), normalize(d3)] }
+        Thumb {
+            dirs: [m, normalize(d2), normalize(d3)],
+        }
     }
     fn lerp(a: Thumb, b: Thumb, t: f64) -> Thumb {
-        Thumb { dirs: [0, 1, 2].map(|i| slerp_dir(a.dirs[i], b.dirs[i], t)) }
+        Thumb {
+            dirs: [0, 1, 2].map(|i| slerp_dir(a.dirs[i], b.dirs[i], t)),
+        }
     }
 }
 
@@ -442,15 +508,30 @@ pub fn sample_finger(rng: &mut Rng, state: FingerState, k: usize, spread: f64) -
             // Real fists through MediaPipe: the proximal joints 30–85°, the last joints often
             // nearly straight in the image.
             let pip = rng.deg(85.0, 115.0);
-            Finger { mcp: rng.deg(30.0, 85.0), abd: rng.deg(-5.0, 5.0), pip, dip: pip * rng.range(0.15, 0.65) }
+            Finger {
+                mcp: rng.deg(30.0, 85.0),
+                abd: rng.deg(-5.0, 5.0),
+                pip,
+                dip: pip * rng.range(0.15, 0.65),
+            }
         }
         FingerState::Loose => {
             let pip = rng.deg(65.0, 115.0);
-            Finger { mcp: rng.deg(35.0, 90.0), abd: rng.deg(-6.0, 6.0), pip, dip: pip * rng.range(0.4, 0.75) }
+            Finger {
+                mcp: rng.deg(35.0, 90.0),
+                abd: rng.deg(-6.0, 6.0),
+                pip,
+                dip: pip * rng.range(0.4, 0.75),
+            }
         }
         FingerState::Half => {
             let pip = rng.deg(30.0, 70.0);
-            Finger { mcp: rng.deg(22.0, 52.0), abd: (abd_mean * 0.5 + rng.range(-5.0, 5.0)).to_radians(), pip, dip: pip * rng.range(0.4, 0.8) }
+            Finger {
+                mcp: rng.deg(22.0, 52.0),
+                abd: (abd_mean * 0.5 + rng.range(-5.0, 5.0)).to_radians(),
+                pip,
+                dip: pip * rng.range(0.4, 0.8),
+            }
         }
     };
     f.clamp()
@@ -479,13 +560,48 @@ pub enum ThumbState {
 
 pub fn sample_thumb(rng: &mut Rng, state: ThumbState) -> Thumb {
     match state {
-        ThumbState::Out => Thumb::from_angles(rng.deg(48.0, 75.0), rng.deg(5.0, 28.0), rng.deg(-5.0, 15.0), rng.deg(-10.0, 15.0)),
-        ThumbState::Along => Thumb::from_angles(rng.deg(22.0, 60.0), rng.deg(-10.0, 30.0), rng.deg(-8.0, 12.0), rng.deg(-12.0, 10.0)),
-        ThumbState::OverFingers => Thumb::from_angles(rng.deg(2.0, 32.0), rng.deg(8.0, 40.0), rng.deg(25.0, 50.0), rng.deg(15.0, 50.0)),
-        ThumbState::Across => Thumb::from_angles(rng.deg(5.0, 20.0), rng.deg(20.0, 38.0), rng.deg(40.0, 60.0), rng.deg(25.0, 50.0)),
-        ThumbState::Relaxed => Thumb::from_angles(rng.deg(25.0, 50.0), rng.deg(15.0, 40.0), rng.deg(10.0, 35.0), rng.deg(5.0, 30.0)),
-        ThumbState::Adducted => Thumb::from_angles(rng.deg(8.0, 35.0), rng.deg(-8.0, 12.0), rng.deg(-5.0, 12.0), rng.deg(-10.0, 10.0)),
-        ThumbState::Upright => Thumb::from_angles(rng.deg(-12.0, 15.0), rng.deg(15.0, 38.0), rng.deg(-5.0, 10.0), rng.deg(-10.0, 10.0)),
+        ThumbState::Out => Thumb::from_angles(
+            rng.deg(48.0, 75.0),
+            rng.deg(5.0, 28.0),
+            rng.deg(-5.0, 15.0),
+            rng.deg(-10.0, 15.0),
+        ),
+        ThumbState::Along => Thumb::from_angles(
+            rng.deg(22.0, 60.0),
+            rng.deg(-10.0, 30.0),
+            rng.deg(-8.0, 12.0),
+            rng.deg(-12.0, 10.0),
+        ),
+        ThumbState::OverFingers => Thumb::from_angles(
+            rng.deg(2.0, 32.0),
+            rng.deg(8.0, 40.0),
+            rng.deg(25.0, 50.0),
+            rng.deg(15.0, 50.0),
+        ),
+        ThumbState::Across => Thumb::from_angles(
+            rng.deg(5.0, 20.0),
+            rng.deg(20.0, 38.0),
+            rng.deg(40.0, 60.0),
+            rng.deg(25.0, 50.0),
+        ),
+        ThumbState::Relaxed => Thumb::from_angles(
+            rng.deg(25.0, 50.0),
+            rng.deg(15.0, 40.0),
+            rng.deg(10.0, 35.0),
+            rng.deg(5.0, 30.0),
+        ),
+        ThumbState::Adducted => Thumb::from_angles(
+            rng.deg(8.0, 35.0),
+            rng.deg(-8.0, 12.0),
+            rng.deg(-5.0, 12.0),
+            rng.deg(-10.0, 10.0),
+        ),
+        ThumbState::Upright => Thumb::from_angles(
+            rng.deg(-12.0, 15.0),
+            rng.deg(15.0, 38.0),
+            rng.deg(-5.0, 10.0),
+            rng.deg(-10.0, 10.0),
+        ),
     }
 }
 
@@ -511,7 +627,11 @@ pub fn thumb_reaching_with(an: &Anatomy, target: V3, prefer: V3, reach: f64) -> 
     let lo = (l2 - l3).abs() * 1.05 + 1e-6;
     let hi = (l2 + l3) * 0.985;
     let mut dt = (l2 + l3) * reach;
-    dt = dt.max(r - l1 + 1e-6).max(l1 - r + 1e-6).min(l1 + r - 1e-6).clamp(lo, hi);
+    dt = dt
+        .max(r - l1 + 1e-6)
+        .max(l1 - r + 1e-6)
+        .min(l1 + r - 1e-6)
+        .clamp(lo, hi);
     // MCP on the circle of the two spheres |M - C| = l1, |T - M| = dt.
     let x = ((l1 * l1 - dt * dt + r * r) / (2.0 * r)).clamp(-l1, l1);
     let rad = (l1 * l1 - x * x).max(0.0).sqrt();
@@ -528,7 +648,9 @@ pub fn thumb_reaching_with(an: &Anatomy, target: V3, prefer: V3, reach: f64) -> 
     let d2 = normalize(add(scale(u, cos_a), scale(hint, sin_a)));
     let ip = add(m_pt, scale(d2, l2));
     let d3 = normalize(sub(target, ip));
-    Thumb { dirs: [m_dir, d2, d3] }
+    Thumb {
+        dirs: [m_dir, d2, d3],
+    }
 }
 
 /// The index-finger flexion that brings its tip to distance `want` from the thumb base.
@@ -539,9 +661,17 @@ fn index_for_reach(an: &Anatomy, abd: f64, want: f64) -> Finger {
 /// The flexion of long finger `k` (0 index .. 3 pinky) that brings its tip to distance
 /// `want` from the thumb base.
 fn finger_for_reach(an: &Anatomy, k: usize, abd: f64, want: f64) -> Finger {
-    let f = |g: f64| Finger { mcp: (5.0 + 45.0 * g).to_radians(), abd, pip: (5.0 + 75.0 * g).to_radians(), dip: (3.0 + 45.0 * g).to_radians() };
+    let f = |g: f64| Finger {
+        mcp: (5.0 + 45.0 * g).to_radians(),
+        abd,
+        pip: (5.0 + 75.0 * g).to_radians(),
+        dip: (3.0 + 45.0 * g).to_radians(),
+    };
     let reach = |g: f64| {
-        let art = Articulation { thumb: Thumb::from_angles(0.5, 0.3, 0.0, 0.0), fingers: [f(g), f(g), f(g), f(g)] };
+        let art = Articulation {
+            thumb: Thumb::from_angles(0.5, 0.3, 0.0, 0.0),
+            fingers: [f(g), f(g), f(g), f(g)],
+        };
         norm(sub(art.local_landmarks(an)[8 + 4 * k], an.thumb_base))
     };
     let (mut a, mut b) = (0.0, 1.0);
@@ -565,29 +695,59 @@ fn finger_for_reach(an: &Anatomy, k: usize, abd: f64, want: f64) -> Finger {
 /// An articulation whose thumb tip (4) and index tip (8) are exactly `width` metres apart
 /// (pinch when `others_curled`; the OK sign when the others are extended: then the thumb
 /// is nearly straight and the other three fingers relaxed and splayed, as people make it).
-pub fn pinch_articulation(rng: &mut Rng, an: &Anatomy, width: f64, others_curled: bool) -> Articulation {
+pub fn pinch_articulation(
+    rng: &mut Rng,
+    an: &Anatomy,
+    width: f64,
+    others_curled: bool,
+) -> Articulation {
     let thumb_len: f64 = an.bones[0].iter().sum();
     let abd = rng.deg(-2.0, 8.0);
     let want = (width + thumb_len * rng.range(0.72, 0.85)).max(0.4 * thumb_len);
     let index = index_for_reach(an, abd, want);
     let mut fingers = if others_curled {
         let spread = rng.range(0.3, 1.0);
-        fingers_of(rng, [FingerState::Extended, FingerState::Curled, FingerState::Curled, FingerState::Curled], spread)
+        fingers_of(
+            rng,
+            [
+                FingerState::Extended,
+                FingerState::Curled,
+                FingerState::Curled,
+                FingerState::Curled,
+            ],
+            spread,
+        )
     } else {
         let spread = rng.range(0.5, 1.6);
         [0, 1, 2, 3].map(|k| {
             let pip = rng.deg(0.0, 30.0);
-            Finger { mcp: rng.deg(-18.0, 28.0), abd: ([9.0, 0.0, -8.0, -16.0][k] * spread + rng.range(-5.0, 5.0)).to_radians(), pip, dip: pip * rng.range(0.3, 0.8) }.clamp()
+            Finger {
+                mcp: rng.deg(-18.0, 28.0),
+                abd: ([9.0, 0.0, -8.0, -16.0][k] * spread + rng.range(-5.0, 5.0)).to_radians(),
+                pip,
+                dip: pip * rng.range(0.3, 0.8),
+            }
+            .clamp()
         })
     };
     fingers[0] = index;
-    let tmp = Articulation { thumb: Thumb::from_angles(0.6, 0.4, 0.0, 0.0), fingers };
+    let tmp = Articulation {
+        thumb: Thumb::from_angles(0.6, 0.4, 0.0, 0.0),
+        fingers,
+    };
     let tip8 = tmp.local_landmarks(an)[8];
     // The thumb tip sits towards the thumb side of the index tip (radial, proximal, a bit palmar).
-    let towards = normalize(add(normalize(sub(an.thumb_base, tip8)), [rng.range(0.1, 0.5), 0.0, rng.range(0.0, 0.4)]));
+    let towards = normalize(add(
+        normalize(sub(an.thumb_base, tip8)),
+        [rng.range(0.1, 0.5), 0.0, rng.range(0.0, 0.4)],
+    ));
     let target = add(tip8, scale(towards, width));
     let prefer = normalize([0.8, 0.2, 0.6]);
-    let reach = if others_curled { rng.range(0.78, 0.93) } else { rng.range(0.92, 0.99) };
+    let reach = if others_curled {
+        rng.range(0.78, 0.93)
+    } else {
+        rng.range(0.92, 0.99)
+    };
     let thumb = thumb_reaching_with(an, target, prefer, reach);
     Articulation { thumb, fingers }
 }
@@ -595,15 +755,27 @@ pub fn pinch_articulation(rng: &mut Rng, an: &Anatomy, width: f64, others_curled
 /// The thumb tip `width` metres from the tip of long finger `k` (0 index .. 3 pinky), that
 /// finger flexed to meet it, the other fingers in `others` (`none` shapes: an o-shape,
 /// the thumb holding the middle or ring finger with the rest up).
-pub fn touching_articulation(rng: &mut Rng, an: &Anatomy, k: usize, width: f64, others: [FingerState; 4]) -> Articulation {
+pub fn touching_articulation(
+    rng: &mut Rng,
+    an: &Anatomy,
+    k: usize,
+    width: f64,
+    others: [FingerState; 4],
+) -> Articulation {
     let thumb_len: f64 = an.bones[0].iter().sum();
     let want = (width + thumb_len * rng.range(0.7, 0.88)).max(0.4 * thumb_len);
     let spread = rng.range(0.3, 1.2);
     let mut fingers = fingers_of(rng, others, spread);
     fingers[k] = finger_for_reach(an, k, rng.deg(-6.0, 6.0), want);
-    let tmp = Articulation { thumb: Thumb::from_angles(0.6, 0.4, 0.0, 0.0), fingers };
+    let tmp = Articulation {
+        thumb: Thumb::from_angles(0.6, 0.4, 0.0, 0.0),
+        fingers,
+    };
     let tip = tmp.local_landmarks(an)[8 + 4 * k];
-    let towards = normalize(add(normalize(sub(an.thumb_base, tip)), [rng.range(0.0, 0.4), 0.0, rng.range(0.0, 0.4)]));
+    let towards = normalize(add(
+        normalize(sub(an.thumb_base, tip)),
+        [rng.range(0.0, 0.4), 0.0, rng.range(0.0, 0.4)],
+    ));
     let target = add(tip, scale(towards, width));
     let thumb = thumb_reaching_with(an, target, normalize([0.8, 0.2, 0.6]), rng.range(0.8, 0.98));
     Articulation { thumb, fingers }
@@ -615,13 +787,20 @@ pub fn touching_articulation(rng: &mut Rng, an: &Anatomy, k: usize, width: f64, 
 pub fn sample_articulation(rng: &mut Rng, an: &Anatomy, label: PoseLabel) -> (Articulation, bool) {
     use FingerState::{Curled as C, Extended as E, Loose as L};
     let spread = rng.range(0.2, 1.2);
-    let art = |rng: &mut Rng, t: ThumbState, s: [FingerState; 4]| Articulation { thumb: sample_thumb(rng, t), fingers: fingers_of(rng, s, spread) };
+    let art = |rng: &mut Rng, t: ThumbState, s: [FingerState; 4]| Articulation {
+        thumb: sample_thumb(rng, t),
+        fingers: fingers_of(rng, s, spread),
+    };
     let a = match label {
         PoseLabel::Point => art(rng, ThumbState::OverFingers, [E, C, C, C]),
         // Two: a V, the middle finger spread away from the index.
         PoseLabel::Two => {
             let mut a = art(rng, ThumbState::OverFingers, [E, E, C, C]);
-            a.fingers[1] = Finger { abd: a.fingers[1].abd - rng.deg(0.0, 12.0), ..a.fingers[1] }.clamp();
+            a.fingers[1] = Finger {
+                abd: a.fingers[1].abd - rng.deg(0.0, 12.0),
+                ..a.fingers[1]
+            }
+            .clamp();
             a
         }
         // Three: the thumb holds the pinky (its tip on the pinky's) or lies across the palm.
@@ -636,7 +815,11 @@ pub fn sample_articulation(rng: &mut Rng, an: &Anatomy, label: PoseLabel) -> (Ar
         PoseLabel::Four => art(rng, ThumbState::Across, [E, E, E, E]),
         // An open palm with the thumb out, or with the fingers together and the thumb beside them.
         PoseLabel::Palm => {
-            let t = if rng.chance(0.6) { ThumbState::Out } else { ThumbState::Adducted };
+            let t = if rng.chance(0.6) {
+                ThumbState::Out
+            } else {
+                ThumbState::Adducted
+            };
             art(rng, t, [E, E, E, E])
         }
         PoseLabel::ThumbUp | PoseLabel::ThumbDown => art(rng, ThumbState::Along, [L, L, L, L]),
@@ -670,7 +853,7 @@ fn sample_none(rng: &mut Rng, an: &Anatomy) -> (Articulation, bool) {
 /// (index up, a straight thumb raised in front), and the combinations no pose uses.
 const OOV_SHAPES: [([FingerState; 4], &[ThumbState], usize); 12] = {
     use FingerState::{Curled as C, Extended as E};
-    use ThumbState::{Across, OverFingers, Out, Relaxed};
+    use ThumbState::{Across, Out, OverFingers, Relaxed};
     const ANY: &[ThumbState] = &[Out, OverFingers, Across, Relaxed];
     [
         ([C, C, C, E], &[Out, Out, OverFingers, Across], 3),
@@ -705,18 +888,47 @@ fn sample_none_kind(rng: &mut Rng, an: &Anatomy, kind: usize) -> (Articulation, 
             let fingers = [0, 1, 2, 3].map(|k| {
                 let m = base + 6.0 * k as f64 + rng.range(-5.0, 5.0);
                 let pip = (base + 15.0 + 8.0 * k as f64 + rng.range(-8.0, 8.0)).to_radians();
-                Finger { mcp: m.to_radians(), abd: rng.deg(-6.0, 6.0), pip, dip: pip * rng.range(0.4, 0.8) }.clamp()
+                Finger {
+                    mcp: m.to_radians(),
+                    abd: rng.deg(-6.0, 6.0),
+                    pip,
+                    dip: pip * rng.range(0.4, 0.8),
+                }
+                .clamp()
             });
-            (Articulation { thumb: sample_thumb(rng, ThumbState::Relaxed), fingers }, false)
+            (
+                Articulation {
+                    thumb: sample_thumb(rng, ThumbState::Relaxed),
+                    fingers,
+                },
+                false,
+            )
         }
         // Half-open: every finger half flexed.
-        1 => (Articulation { thumb: sample_thumb(rng, ThumbState::Relaxed), fingers: fingers_of(rng, [H, H, H, H], spread) }, false),
+        1 => (
+            Articulation {
+                thumb: sample_thumb(rng, ThumbState::Relaxed),
+                fingers: fingers_of(rng, [H, H, H, H], spread),
+            },
+            false,
+        ),
         // A random mix with at least one half-flexed finger.
         2 => {
             let mut s = [0, 1, 2, 3].map(|_| [E, C, H][rng.below(3)]);
             s[rng.below(4)] = H;
-            let t = [ThumbState::Relaxed, ThumbState::Out, ThumbState::OverFingers, ThumbState::Across][rng.below(4)];
-            (Articulation { thumb: sample_thumb(rng, t), fingers: fingers_of(rng, s, spread) }, false)
+            let t = [
+                ThumbState::Relaxed,
+                ThumbState::Out,
+                ThumbState::OverFingers,
+                ThumbState::Across,
+            ][rng.below(4)];
+            (
+                Articulation {
+                    thumb: sample_thumb(rng, t),
+                    fingers: fingers_of(rng, s, spread),
+                },
+                false,
+            )
         }
         // In-between two poses (a transition caught mid-way).
         3 => {
@@ -737,7 +949,13 @@ fn sample_none_kind(rng: &mut Rng, an: &Anatomy, kind: usize) -> (Articulation, 
             }
         }
         // A thumb-up shape held sideways.
-        4 => (Articulation { thumb: sample_thumb(rng, ThumbState::Along), fingers: fingers_of(rng, [FingerState::Loose; 4], spread) }, true),
+        4 => (
+            Articulation {
+                thumb: sample_thumb(rng, ThumbState::Along),
+                fingers: fingers_of(rng, [FingerState::Loose; 4], spread),
+            },
+            true,
+        ),
         // An out-of-vocabulary finger combination.
         6 => {
             let total: usize = OOV_SHAPES.iter().map(|s| s.2).sum();
@@ -751,7 +969,13 @@ fn sample_none_kind(rng: &mut Rng, an: &Anatomy, kind: usize) -> (Articulation, 
                 r -= s.2;
             }
             let t = pick.1[rng.below(pick.1.len())];
-            (Articulation { thumb: sample_thumb(rng, t), fingers: fingers_of(rng, pick.0, spread) }, false)
+            (
+                Articulation {
+                    thumb: sample_thumb(rng, t),
+                    fingers: fingers_of(rng, pick.0, spread),
+                },
+                false,
+            )
         }
         // The thumb touching another fingertip: an o-shape (every finger curved, the thumb
         // meeting the index or middle finger), or the thumb holding the middle or ring tip
@@ -775,9 +999,21 @@ fn sample_none_kind(rng: &mut Rng, an: &Anatomy, kind: usize) -> (Articulation, 
         _ => {
             let fingers = [0, 1, 2, 3].map(|k| {
                 let pip = rng.deg(28.0, 55.0);
-                Finger { mcp: rng.deg(15.0, 40.0), abd: ([6.0, 0.0, -6.0, -12.0][k] * spread + rng.range(-3.0, 3.0)).to_radians(), pip, dip: pip * rng.range(0.4, 0.8) }.clamp()
+                Finger {
+                    mcp: rng.deg(15.0, 40.0),
+                    abd: ([6.0, 0.0, -6.0, -12.0][k] * spread + rng.range(-3.0, 3.0)).to_radians(),
+                    pip,
+                    dip: pip * rng.range(0.4, 0.8),
+                }
+                .clamp()
             });
-            (Articulation { thumb: sample_thumb(rng, ThumbState::Relaxed), fingers }, false)
+            (
+                Articulation {
+                    thumb: sample_thumb(rng, ThumbState::Relaxed),
+                    fingers,
+                },
+                false,
+            )
         }
     }
 }
@@ -836,7 +1072,10 @@ pub fn ray_direction(an: &Anatomy, art: &Articulation) -> V3 {
 
 /// A random direction within `max_angle` of the unit vector `axis`.
 pub fn cone(rng: &mut Rng, axis: V3, min_angle: f64, max_angle: f64) -> V3 {
-    let th = rng.range(min_angle.cos(), max_angle.cos()).clamp(-1.0, 1.0).acos();
+    let th = rng
+        .range(min_angle.cos(), max_angle.cos())
+        .clamp(-1.0, 1.0)
+        .acos();
     let o = orthogonal(axis);
     let phi = rng.range(0.0, 2.0 * PI);
     let side = mat_vec(&axis_angle(axis, phi), o);
@@ -866,7 +1105,13 @@ pub const THUMB_MAX_LEAN: f64 = 50.0 * PI / 180.0;
 /// [`THUMB_DOWN_AXIS`] in the hand frame, the thumb at most [`THUMB_MAX_LEAN`] from
 /// vertical), otherwise the thumb itself within 25° of up /
 /// down with any roll.
-pub fn thumb_orientation(rng: &mut Rng, an: &Anatomy, art: &Articulation, up: bool, left: bool) -> M3 {
+pub fn thumb_orientation(
+    rng: &mut Rng,
+    an: &Anatomy,
+    art: &Articulation,
+    up: bool,
+    left: bool,
+) -> M3 {
     let mirror = |v: V3| if left { [-v[0], v[1], v[2]] } else { v };
     let world_up = [0.0, 0.0, 1.0];
     let tdir = thumb_direction(an, art);
@@ -892,10 +1137,17 @@ pub fn thumb_orientation(rng: &mut Rng, an: &Anatomy, art: &Articulation, up: bo
 /// point: the index anywhere from 80° below the horizon to straight up (a digit 1), a third
 /// of them 55–90° up; palm: held up (35 %), facing down or towards the camera; the rest:
 /// fingers within 30° of up (40 %) or anywhere in the upper half-space, any roll.
-pub fn sample_orientation(rng: &mut Rng, an: &Anatomy, art: &Articulation, label: PoseLabel, sideways: bool, left: bool) -> M3 {
+pub fn sample_orientation(
+    rng: &mut Rng,
+    an: &Anatomy,
+    art: &Articulation,
+    label: PoseLabel,
+    sideways: bool,
+    left: bool,
+) -> M3 {
     let up = [0.0, 0.0, 1.0];
     let mirror = |v: V3| if left { [-v[0], v[1], v[2]] } else { v };
-    let r = match label {
+    match label {
         PoseLabel::ThumbUp if !sideways => thumb_orientation(rng, an, art, true, left),
         PoseLabel::ThumbDown => thumb_orientation(rng, an, art, false, left),
         PoseLabel::None if sideways => {
@@ -915,7 +1167,11 @@ pub fn sample_orientation(rng: &mut Rng, an: &Anatomy, art: &Articulation, label
         PoseLabel::Point => {
             let dir = mirror(ray_direction(an, art));
             // A third of the pointing hands shown upright (a digit 1 held up to a camera).
-            let el = if rng.chance(0.3) { rng.deg(55.0, 90.0) } else { rng.deg(-80.0, 90.0) };
+            let el = if rng.chance(0.3) {
+                rng.deg(55.0, 90.0)
+            } else {
+                rng.deg(-80.0, 90.0)
+            };
             let az = rng.range(0.0, 2.0 * PI);
             let w = [el.cos() * az.cos(), el.cos() * az.sin(), el.sin()];
             aim(rng, dir, w, PI)
@@ -941,8 +1197,7 @@ pub fn sample_orientation(rng: &mut Rng, an: &Anatomy, art: &Articulation, label
             let d = cone(rng, up, 0.0, f64::to_radians(max));
             aim(rng, [0.0, 1.0, 0.0], d, PI)
         }
-    };
-    r
+    }
 }
 
 /// Where the camera is, seen from a hand shown to it (a unit direction in the hand frame:
@@ -1001,9 +1256,17 @@ pub struct Noise {
 }
 
 impl Noise {
-    pub const NONE: Noise = Noise { jitter: 0.0, outlier_p: 0.0, outlier: 0.0 };
+    pub const NONE: Noise = Noise {
+        jitter: 0.0,
+        outlier_p: 0.0,
+        outlier: 0.0,
+    };
     /// Typical of MediaPipe on an RGB-D workspace camera.
-    pub const TYPICAL: Noise = Noise { jitter: 0.002, outlier_p: 0.02, outlier: 0.015 };
+    pub const TYPICAL: Noise = Noise {
+        jitter: 0.002,
+        outlier_p: 0.02,
+        outlier: 0.015,
+    };
 
     pub fn apply(&self, rng: &mut Rng, lm: &mut Landmarks) {
         if self.jitter > 0.0 {
@@ -1080,7 +1343,11 @@ impl Camera {
             raw_aspect: rng.chance(0.5),
             // Real MediaPipe image z follows the depth at 0.23–0.7 of x's scale (median 0.45,
             // from its world landmarks), and barely (≈ 0.07) for a thumbs-up seen from the front.
-            z_scale: if rng.chance(0.25) { rng.range(0.03, 0.25) } else { rng.range(0.2, 0.9) },
+            z_scale: if rng.chance(0.25) {
+                rng.range(0.03, 0.25)
+            } else {
+                rng.range(0.2, 0.9)
+            },
             mirror: rng.chance(0.5),
         }
     }
@@ -1089,7 +1356,10 @@ impl Camera {
     /// point is behind the camera.
     pub fn project(&self, lm: &Landmarks, rng: &mut Rng, z_noise: f64) -> Option<Landmarks> {
         let rt = transpose(&self.rot);
-        let cam: Vec<V3> = lm.iter().map(|p| mat_vec(&rt, sub(*p, self.position))).collect();
+        let cam: Vec<V3> = lm
+            .iter()
+            .map(|p| mat_vec(&rt, sub(*p, self.position)))
+            .collect();
         let zw = cam[0][2];
         if cam.iter().any(|c| c[2] < 0.05) {
             return None;
@@ -1101,7 +1371,13 @@ impl Camera {
         // 1 below 40° to 0.5 beyond 80°.
         let d = sub(cam[9], cam[0]);
         let tilt = d[0].abs().atan2(-d[1]).to_degrees();
-        let z_factor = if tilt <= 40.0 { 1.0 } else if tilt >= 80.0 { 0.5 } else { 1.0 - 0.5 * (tilt - 40.0) / 40.0 };
+        let z_factor = if tilt <= 40.0 {
+            1.0
+        } else if tilt >= 80.0 {
+            0.5
+        } else {
+            1.0 - 0.5 * (tilt - 40.0) / 40.0
+        };
         let mut out = [[0.0; 3]; 21];
         for (i, c) in cam.iter().enumerate() {
             let mut x = 0.5 + self.fx * c[0] / c[2];
@@ -1166,7 +1442,14 @@ mod tests {
         // The first outputs of the hand-written SplitMix64-seeded xoshiro256** this crate
         // used before `rand_xoshiro` (computed from its algorithm): the same seeds give the same data.
         let mut r = Rng::new(42);
-        assert_eq!([r.next_u64(), r.next_u64(), r.next_u64()], [0x1578_0b2e_0c2e_c716, 0x6104_d986_6d11_3a7e, 0xae17_5332_39e4_99a1]);
+        assert_eq!(
+            [r.next_u64(), r.next_u64(), r.next_u64()],
+            [
+                0x1578_0b2e_0c2e_c716,
+                0x6104_d986_6d11_3a7e,
+                0xae17_5332_39e4_99a1
+            ]
+        );
     }
 
     #[test]

@@ -62,7 +62,11 @@ fn point(v: &Value) -> Option<[f64; 3]> {
             let z = a.get(2).and_then(|z| z.as_f64()).unwrap_or(0.0);
             Some([x, y, z])
         }
-        Value::Object(o) => Some([o.get("x")?.as_f64()?, o.get("y")?.as_f64()?, o.get("z").and_then(|z| z.as_f64()).unwrap_or(0.0)]),
+        Value::Object(o) => Some([
+            o.get("x")?.as_f64()?,
+            o.get("y")?.as_f64()?,
+            o.get("z").and_then(|z| z.as_f64()).unwrap_or(0.0),
+        ]),
         _ => None,
     }
 }
@@ -87,15 +91,33 @@ pub fn landmark_list(v: &Value) -> Option<Landmarks> {
 pub fn parse_hand(line: &str) -> Result<RealHand, String> {
     let v: Value = serde_json::from_str(line).map_err(|e| format!("not JSON: {e}"))?;
     let o = v.as_object().ok_or("not a JSON object")?;
-    let label = o.get("label").and_then(|l| l.as_str()).ok_or("no `label`")?;
-    let label = Expected::parse(label).ok_or_else(|| format!("unknown label `{label}` (a pose name, `oov:NAME` or `mixed:NAME`)"))?;
-    let landmarks = o.get("landmarks").and_then(landmark_list).ok_or("`landmarks` is not a list of 21 [x, y, z]")?;
-    let w = o.get("image_width").and_then(|v| v.as_f64()).ok_or("no `image_width`")?;
-    let h = o.get("image_height").and_then(|v| v.as_f64()).ok_or("no `image_height`")?;
+    let label = o
+        .get("label")
+        .and_then(|l| l.as_str())
+        .ok_or("no `label`")?;
+    let label = Expected::parse(label).ok_or_else(|| {
+        format!("unknown label `{label}` (a pose name, `oov:NAME` or `mixed:NAME`)")
+    })?;
+    let landmarks = o
+        .get("landmarks")
+        .and_then(landmark_list)
+        .ok_or("`landmarks` is not a list of 21 [x, y, z]")?;
+    let w = o
+        .get("image_width")
+        .and_then(|v| v.as_f64())
+        .ok_or("no `image_width`")?;
+    let h = o
+        .get("image_height")
+        .and_then(|v| v.as_f64())
+        .ok_or("no `image_height`")?;
     if !(w > 0.0 && h > 0.0) {
         return Err("`image_width` and `image_height` must be positive".into());
     }
-    Ok(RealHand { label, landmarks, image_size: (w, h) })
+    Ok(RealHand {
+        label,
+        landmarks,
+        image_size: (w, h),
+    })
 }
 
 /// The feature row of a real hand as the session reader makes it: x and z times
@@ -191,21 +213,39 @@ pub fn expected_calibration_error(c: &[(f32, bool)], bins: usize) -> Option<f64>
         acc[b].2 += 1;
     }
     let n = c.len() as f64;
-    Some(acc.iter().filter(|b| b.2 > 0).map(|b| (b.2 as f64 / n) * (b.1 / b.2 as f64 - b.0 / b.2 as f64).abs()).sum())
+    Some(
+        acc.iter()
+            .filter(|b| b.2 > 0)
+            .map(|b| (b.2 as f64 / n) * (b.1 / b.2 as f64 - b.0 / b.2 as f64).abs())
+            .sum(),
+    )
 }
 
 /// Classifies every labelled hand of `r` (batches of `batch`).
-pub fn evaluate_hands<R: BufRead>(r: R, name: &str, clf: &mut dyn PoseClassifier, batch: usize) -> Result<RealReport, String> {
+pub fn evaluate_hands<R: BufRead>(
+    r: R,
+    name: &str,
+    clf: &mut dyn PoseClassifier,
+    batch: usize,
+) -> Result<RealReport, String> {
     let batch = batch.max(1);
-    let mut rep = RealReport { name: name.to_string(), ..Default::default() };
+    let mut rep = RealReport {
+        name: name.to_string(),
+        ..Default::default()
+    };
     let mut feats: Vec<f32> = Vec::with_capacity(batch * FEATURE_LEN);
     let mut labels: Vec<Expected> = Vec::with_capacity(batch);
     let mut row = [0.0f32; FEATURE_LEN];
-    let mut flush = |feats: &mut Vec<f32>, labels: &mut Vec<Expected>, rep: &mut RealReport| -> Result<(), String> {
+    let mut flush = |feats: &mut Vec<f32>,
+                     labels: &mut Vec<Expected>,
+                     rep: &mut RealReport|
+     -> Result<(), String> {
         if labels.is_empty() {
             return Ok(());
         }
-        let p = clf.classify_batch(feats, labels.len()).map_err(|e| e.to_string())?;
+        let p = clf
+            .classify_batch(feats, labels.len())
+            .map_err(|e| e.to_string())?;
         for (k, l) in labels.drain(..).enumerate() {
             let pr = &p[k * PoseLabel::COUNT..(k + 1) * PoseLabel::COUNT];
             let best = gesturec::hands::classify::argmax(pr);
@@ -281,9 +321,16 @@ pub fn parse_session_spec(text: &str, base: &std::path::Path) -> Result<SessionS
     if o.get("format").and_then(|f| f.as_str()) != Some(SESSION_MANIFEST) {
         return Err(format!("`format` is not \"{SESSION_MANIFEST}\""));
     }
-    let s = o.get("session").and_then(|s| s.as_str()).ok_or("no `session` path")?;
+    let s = o
+        .get("session")
+        .and_then(|s| s.as_str())
+        .ok_or("no `session` path")?;
     let p = std::path::Path::new(s);
-    let session = if p.is_absolute() { p.to_path_buf() } else { base.join(p) };
+    let session = if p.is_absolute() {
+        p.to_path_buf()
+    } else {
+        base.join(p)
+    };
     let image_size = match o.get("image_size") {
         None | Some(Value::Null) => None,
         Some(Value::Array(a)) if a.len() == 2 => match (a[0].as_f64(), a[1].as_f64()) {
@@ -298,9 +345,18 @@ pub fn parse_session_spec(text: &str, base: &std::path::Path) -> Result<SessionS
         .and_then(|e| e.as_array())
         .ok_or("no `expect` list of token names")?
         .iter()
-        .map(|t| t.as_str().map(str::to_string).ok_or("`expect` holds a non-string"))
+        .map(|t| {
+            t.as_str()
+                .map(str::to_string)
+                .ok_or("`expect` holds a non-string")
+        })
         .collect::<Result<Vec<_>, _>>()?;
-    Ok(SessionSpec { session, image_size, fps, expect })
+    Ok(SessionSpec {
+        session,
+        image_size,
+        fps,
+        expect,
+    })
 }
 
 /// What a session gave against what was expected.
@@ -315,12 +371,17 @@ pub struct SessionCheck {
 impl SessionCheck {
     /// Exactly the expected tokens, in order.
     pub fn exact(&self) -> bool {
-        self.got.len() == self.expect.len() && self.got.iter().zip(&self.expect).all(|(g, e)| &g.0 == e)
+        self.got.len() == self.expect.len()
+            && self.got.iter().zip(&self.expect).all(|(g, e)| &g.0 == e)
     }
 }
 
 /// Runs the session of `spec` through the pipeline (default tracking and dwell).
-pub fn check_session(spec: &SessionSpec, name: &str, clf: &mut dyn PoseClassifier) -> Result<SessionCheck, gesturec::Error> {
+pub fn check_session(
+    spec: &SessionSpec,
+    name: &str,
+    clf: &mut dyn PoseClassifier,
+) -> Result<SessionCheck, gesturec::Error> {
     use gesturec::hands::pipeline::{tokens_from_reader, PipelineOptions};
     let file = std::fs::File::open(&spec.session).map_err(|e| {
         gesturec::Error::Io(gesturec::diagnostics::Diagnostic::unlocated(
@@ -333,6 +394,15 @@ pub fn check_session(spec: &SessionSpec, name: &str, clf: &mut dyn PoseClassifie
     opts.session.image_size = spec.image_size;
     opts.session.fps = spec.fps;
     let out = tokens_from_reader(std::io::BufReader::new(file), name, clf, &opts)?;
-    let got = out.tokens.iter().zip(&out.emitted_at).map(|(t, at)| (t.terminal.keyword().to_string(), *at)).collect();
-    Ok(SessionCheck { name: name.to_string(), expect: spec.expect.clone(), got })
+    let got = out
+        .tokens
+        .iter()
+        .zip(&out.emitted_at)
+        .map(|(t, at)| (t.terminal.keyword().to_string(), *at))
+        .collect();
+    Ok(SessionCheck {
+        name: name.to_string(),
+        expect: spec.expect.clone(),
+        got,
+    })
 }

@@ -9,19 +9,19 @@
 //! Must never: hold a whole session in memory (a one-hour session streams in constant
 //! memory), read handedness labels back, or write non-finite numbers.
 
-use gesturec::diagnostics::{Diagnostic, Diagnostics, Error, Severity};
 use crate::handmodel::{
-    add, axis_angle, cone, dot, lerp, mat_vec, norm, normalize, orthogonal, pinch_articulation, ray_direction,
-    reject, rotation_between, mat_mul, sample_articulation, sample_orientation, scale, slerp, sub,
-    presented_view, thumb_orientation,
-    Anatomy, Articulation, Camera, Hand, Noise, Rng, M3, TRAIN_PALM, V3,
+    add, axis_angle, cone, dot, lerp, mat_mul, mat_vec, norm, normalize, orthogonal,
+    pinch_articulation, presented_view, ray_direction, reject, rotation_between,
+    sample_articulation, sample_orientation, scale, slerp, sub, thumb_orientation, Anatomy,
+    Articulation, Camera, Hand, Noise, Rng, M3, TRAIN_PALM, V3,
 };
+use gesturec::diagnostics::{Diagnostic, Diagnostics, Error, Severity};
 use gesturec::hands::landmarks::{FrameKind, Landmarks};
 use gesturec::hands::normalise::{features_into, FEATURE_LEN, FEATURE_VERSION};
 use gesturec::hands::pose::PoseLabel;
+use gesturec::language::token::{Deixis, Payload, Terminal, Token};
 use gesturec::world::geometry;
 use gesturec::world::scene::{Object, Scene};
-use gesturec::language::token::{Deixis, Payload, Terminal, Token};
 use std::f64::consts::PI;
 use std::io::Write;
 
@@ -87,7 +87,12 @@ pub struct PoseSetConfig {
 
 impl PoseSetConfig {
     pub fn new(seed: u64) -> PoseSetConfig {
-        PoseSetConfig { seed, sizes: Sizes::Train, image_fraction: 0.5, only: None }
+        PoseSetConfig {
+            seed,
+            sizes: Sizes::Train,
+            image_fraction: 0.5,
+            only: None,
+        }
     }
 }
 
@@ -138,19 +143,36 @@ pub fn sample_pose(cfg: &PoseSetConfig, index: u64) -> PoseSample {
     let (art, rot) = match (label, rng.below(20)) {
         // A resting hand (fingers forward, palm down) or a thinking one (at the chin).
         (PoseLabel::None, 0..=6) => (rest_shape(&mut rng, &anatomy), rest_orientation(&mut rng)),
-        (PoseLabel::None, 7..=11) => (rest_shape(&mut rng, &anatomy), thinking_orientation(&mut rng)),
+        (PoseLabel::None, 7..=11) => (
+            rest_shape(&mut rng, &anatomy),
+            thinking_orientation(&mut rng),
+        ),
         _ => {
             let (art, sideways) = sample_articulation(&mut rng, &anatomy, label);
             let rot = sample_orientation(&mut rng, &anatomy, &art, label, sideways, left);
             (art, rot)
         }
     };
-    let wrist = [rng.range(0.1, 0.7), rng.range(-0.4, 0.4), rng.range(0.05, 0.5)];
-    let hand = Hand { anatomy, art, wrist, rot, left };
+    let wrist = [
+        rng.range(0.1, 0.7),
+        rng.range(-0.4, 0.4),
+        rng.range(0.05, 0.5),
+    ];
+    let hand = Hand {
+        anatomy,
+        art,
+        wrist,
+        rot,
+        left,
+    };
     let mut lm = hand.landmarks();
     // MediaPipe's landmarks are smooth (an extended finger's joints bend 2–8° on real
     // photographs): jitter up to 2.5 mm, and outliers.
-    let noise = Noise { jitter: rng.range(0.0, 0.0025), outlier_p: 0.04, outlier: 0.02 };
+    let noise = Noise {
+        jitter: rng.range(0.0, 0.0025),
+        outlier_p: 0.04,
+        outlier: 0.02,
+    };
     noise.apply(&mut rng, &mut lm);
     let (landmarks, up) = match variant {
         Variant::Workspace => (lm, FrameKind::Workspace.up()),
@@ -161,7 +183,11 @@ pub fn sample_pose(cfg: &PoseSetConfig, index: u64) -> PoseSample {
             let presented = rng.chance(0.5);
             for _ in 0..20 {
                 let view = presented_view(&mut rng, label);
-                let shown = if presented { Camera::facing(&mut rng, lm[9], hand.dir_to_world(view)) } else { None };
+                let shown = if presented {
+                    Camera::facing(&mut rng, lm[9], hand.dir_to_world(view))
+                } else {
+                    None
+                };
                 let mut cam = match shown {
                     Some(c) => c,
                     None => Camera::sample(&mut rng, lm[9]),
@@ -177,7 +203,14 @@ pub fn sample_pose(cfg: &PoseSetConfig, index: u64) -> PoseSample {
             (out.unwrap_or(lm), FrameKind::Image.up())
         }
     };
-    PoseSample { label, variant, palm, left, landmarks, up }
+    PoseSample {
+        label,
+        variant,
+        palm,
+        left,
+        landmarks,
+        up,
+    }
 }
 
 /// Output format of a pose set.
@@ -191,7 +224,13 @@ pub enum SetFormat {
 
 /// Writes `n` samples; returns how many were written and how many were degenerate
 /// (none in practice; counted, never silently dropped).
-pub fn write_pose_set<W: Write>(cfg: &PoseSetConfig, n: u64, format: SetFormat, with_landmarks: bool, mut out: W) -> std::io::Result<(u64, u64)> {
+pub fn write_pose_set<W: Write>(
+    cfg: &PoseSetConfig,
+    n: u64,
+    format: SetFormat,
+    with_landmarks: bool,
+    mut out: W,
+) -> std::io::Result<(u64, u64)> {
     let mut f = [0.0f32; FEATURE_LEN];
     let (mut written, mut skipped) = (0, 0);
     if format == SetFormat::Csv {
@@ -217,7 +256,13 @@ pub fn write_pose_set<W: Write>(cfg: &PoseSetConfig, n: u64, format: SetFormat, 
         use std::fmt::Write as _;
         match format {
             SetFormat::Csv => {
-                let _ = write!(line, "{},{},{:.4}", s.label.name(), s.variant.name(), s.palm);
+                let _ = write!(
+                    line,
+                    "{},{},{:.4}",
+                    s.label.name(),
+                    s.variant.name(),
+                    s.palm
+                );
                 for v in f.iter() {
                     let _ = write!(line, ",{v:.5}");
                 }
@@ -252,7 +297,14 @@ fn write_landmarks(line: &mut String, lm: &Landmarks) {
     use std::fmt::Write as _;
     line.push('[');
     for (i, p) in lm.iter().enumerate() {
-        let _ = write!(line, "{}[{:.5},{:.5},{:.5}]", if i > 0 { "," } else { "" }, p[0], p[1], p[2]);
+        let _ = write!(
+            line,
+            "{}[{:.5},{:.5},{:.5}]",
+            if i > 0 { "," } else { "" },
+            p[0],
+            p[1],
+            p[2]
+        );
     }
     line.push(']');
 }
@@ -277,7 +329,8 @@ pub const POINT_CLEARANCE: f64 = 0.025;
 
 /// The nearest object the ray hits: its id and the distance along the unit direction.
 pub fn first_hit(scene: &Scene, origin: V3, dir: V3) -> Option<(&str, f64)> {
-    geometry::first_hit(&scene.objects, origin, dir, None).map(|(i, t)| (scene.objects[i].id.as_str(), t))
+    geometry::first_hit(&scene.objects, origin, dir, None)
+        .map(|(i, t)| (scene.objects[i].id.as_str(), t))
 }
 
 // ---------------------------------------------------------------------------
@@ -323,17 +376,38 @@ pub struct Webcam {
 
 impl Default for Webcam {
     fn default() -> Self {
-        Webcam { mirror: false, width: 1280, height: 720 }
+        Webcam {
+            mirror: false,
+            width: 1280,
+            height: 720,
+        }
     }
 }
 
 impl SessionConfig {
     pub fn new(seed: u64) -> SessionConfig {
-        SessionConfig { seed, fps: 30.0, noise: Noise::TYPICAL, tremor: 0.0015, drop_p: 0.01, lost_p: 0.003, natural: 1.0, palm: None, webcam: None, mediapipe: false }
+        SessionConfig {
+            seed,
+            fps: 30.0,
+            noise: Noise::TYPICAL,
+            tremor: 0.0015,
+            drop_p: 0.01,
+            lost_p: 0.003,
+            natural: 1.0,
+            palm: None,
+            webcam: None,
+            mediapipe: false,
+        }
     }
     /// No noise, no drops, no tremor: exact geometry (for tests of the placement).
     pub fn clean(seed: u64) -> SessionConfig {
-        SessionConfig { noise: Noise::NONE, tremor: 0.0, drop_p: 0.0, lost_p: 0.0, ..SessionConfig::new(seed) }
+        SessionConfig {
+            noise: Noise::NONE,
+            tremor: 0.0,
+            drop_p: 0.0,
+            lost_p: 0.0,
+            ..SessionConfig::new(seed)
+        }
     }
 }
 
@@ -411,7 +485,11 @@ fn smooth(t: f64) -> f64 {
 
 fn interp(a: &HandState, b: &HandState, t: f64) -> HandState {
     let s = smooth(t);
-    HandState { art: Articulation::lerp(&a.art, &b.art, s), wrist: lerp(a.wrist, b.wrist, s), rot: slerp(&a.rot, &b.rot, s) }
+    HandState {
+        art: Articulation::lerp(&a.art, &b.art, s),
+        wrist: lerp(a.wrist, b.wrist, s),
+        rot: slerp(&a.rot, &b.rot, s),
+    }
 }
 
 /// A rotation taking local `a` to world `wa` and, as far as possible, local `b` towards world `wb`.
@@ -455,30 +533,63 @@ impl<'w, W: Write> Writer<'w, W> {
                 p.frame_end = last;
                 p.t_end = t1;
             }
-            _ => self.report.phases.push(PhaseSpan { phase, frame_start: first, frame_end: last, t_start: t0, t_end: t1 }),
+            _ => self.report.phases.push(PhaseSpan {
+                phase,
+                frame_start: first,
+                frame_end: last,
+                t_start: t0,
+                t_end: t1,
+            }),
         }
     }
 
     /// Writes frames for `dur` seconds; `right`/`left` give each hand's state at a phase in [0, 1].
-    fn segment(&mut self, dur: f64, right: &dyn Fn(f64) -> Option<HandState>, left: &dyn Fn(f64) -> Option<HandState>, tremor: bool) -> std::io::Result<(u64, u64)> {
+    fn segment(
+        &mut self,
+        dur: f64,
+        right: &dyn Fn(f64) -> Option<HandState>,
+        left: &dyn Fn(f64) -> Option<HandState>,
+        tremor: bool,
+    ) -> std::io::Result<(u64, u64)> {
         let n = ((dur * self.cfg.fps).round() as u64).max(1);
         let first = self.frame;
-        let ph = [self.rng.range(0.0, 6.3), self.rng.range(0.0, 6.3), self.rng.range(0.0, 6.3)];
+        let ph = [
+            self.rng.range(0.0, 6.3),
+            self.rng.range(0.0, 6.3),
+            self.rng.range(0.0, 6.3),
+        ];
         let fr = self.rng.range(1.0, 3.0);
         for k in 0..n {
-            let u = if n > 1 { k as f64 / (n - 1) as f64 } else { 1.0 };
+            let u = if n > 1 {
+                k as f64 / (n - 1) as f64
+            } else {
+                1.0
+            };
             let t = self.t();
             let wob = |i: usize| (2.0 * PI * fr * t + ph[i]).sin();
             let mut hands: [Option<(Landmarks, bool)>; 2] = [None, None];
             let anatomies = [self.right_anatomy.clone(), self.left_anatomy.clone()];
-            for (slot, (f, an, is_left)) in [(right, &anatomies[0], false), (left, &anatomies[1], true)].into_iter().enumerate() {
+            for (slot, (f, an, is_left)) in
+                [(right, &anatomies[0], false), (left, &anatomies[1], true)]
+                    .into_iter()
+                    .enumerate()
+            {
                 if let Some(mut st) = f(u) {
                     if tremor && self.cfg.tremor > 0.0 {
                         st.wrist = add(st.wrist, scale([wob(0), wob(1), wob(2)], self.cfg.tremor));
-                        let r = axis_angle([wob(1), wob(2), wob(0)], 0.6 * self.cfg.tremor / an.palm * wob(0));
+                        let r = axis_angle(
+                            [wob(1), wob(2), wob(0)],
+                            0.6 * self.cfg.tremor / an.palm * wob(0),
+                        );
                         st.rot = mat_mul(&r, &st.rot);
                     }
-                    let hand = Hand { anatomy: an.clone(), art: st.art, wrist: st.wrist, rot: st.rot, left: is_left };
+                    let hand = Hand {
+                        anatomy: an.clone(),
+                        art: st.art,
+                        wrist: st.wrist,
+                        rot: st.rot,
+                        left: is_left,
+                    };
                     let mut lm = hand.landmarks();
                     self.cfg.noise.apply(&mut self.rng, &mut lm);
                     hands[slot] = Some((lm, is_left));
@@ -493,21 +604,39 @@ impl<'w, W: Write> Writer<'w, W> {
     /// The landmarks as the webcam reports them; `None` when the hand is (partly)
     /// outside the image, which a tracker does not report.
     fn in_image(&mut self, cam: &Camera, lm: &Landmarks) -> Option<Landmarks> {
-        cam.project(lm, &mut self.rng, 0.004).filter(|p| p.iter().all(|q| (0.0..=1.0).contains(&q[0]) && (0.0..=1.0).contains(&q[1])))
+        cam.project(lm, &mut self.rng, 0.004).filter(|p| {
+            p.iter()
+                .all(|q| (0.0..=1.0).contains(&q[0]) && (0.0..=1.0).contains(&q[1]))
+        })
     }
 
     /// One MediaPipe Tasks API result line for frame `idx` into `self.line`; returns how
     /// many hands are in it.
-    fn emit_mediapipe(&mut self, idx: u64, hands: &[Option<(Landmarks, bool)>; 2], cam: &Camera) -> usize {
+    fn emit_mediapipe(
+        &mut self,
+        idx: u64,
+        hands: &[Option<(Landmarks, bool)>; 2],
+        cam: &Camera,
+    ) -> usize {
         use std::fmt::Write as _;
         let rt = crate::handmodel::transpose(&cam.rot);
         let (mut img, mut world, mut cats) = (Vec::new(), Vec::new(), Vec::new());
         for (lm, is_left) in hands.iter().flatten() {
-            let Some(p) = self.in_image(cam, lm) else { continue };
+            let Some(p) = self.in_image(cam, lm) else {
+                continue;
+            };
             let centre = scale(lm.iter().fold([0.0; 3], |a, q| add(a, *q)), 1.0 / 21.0);
             let w: Vec<V3> = lm.iter().map(|q| mat_vec(&rt, sub(*q, centre))).collect();
             let pts = |v: &[V3], digits: usize| {
-                let items: Vec<String> = v.iter().map(|q| format!("{{\"x\":{:.*},\"y\":{:.*},\"z\":{:.*}}}", digits, q[0], digits, q[1], digits, q[2])).collect();
+                let items: Vec<String> = v
+                    .iter()
+                    .map(|q| {
+                        format!(
+                            "{{\"x\":{:.*},\"y\":{:.*},\"z\":{:.*}}}",
+                            digits, q[0], digits, q[1], digits, q[2]
+                        )
+                    })
+                    .collect();
                 format!("[{}]", items.join(","))
             };
             img.push(pts(&p, 6));
@@ -551,7 +680,11 @@ impl<'w, W: Write> Writer<'w, W> {
                 return self.out.write_all(self.line.as_bytes());
             }
         }
-        let _ = write!(self.line, "{{\"t\":{:.4},\"hands\":[", idx as f64 / self.cfg.fps);
+        let _ = write!(
+            self.line,
+            "{{\"t\":{:.4},\"hands\":[",
+            idx as f64 / self.cfg.fps
+        );
         let mut any = false;
         if !lost {
             for (lm, is_left) in hands.iter().flatten() {
@@ -570,9 +703,16 @@ impl<'w, W: Write> Writer<'w, W> {
                     self.line.push(',');
                 }
                 any = true;
-                let name = if *is_left != self.labels_flipped { "Left" } else { "Right" };
+                let name = if *is_left != self.labels_flipped {
+                    "Left"
+                } else {
+                    "Right"
+                };
                 let score = self.rng.range(0.85, 0.99);
-                let _ = write!(self.line, "{{\"handedness\":\"{name}\",\"score\":{score:.3},\"landmarks\":");
+                let _ = write!(
+                    self.line,
+                    "{{\"handedness\":\"{name}\",\"score\":{score:.3},\"landmarks\":"
+                );
                 write_landmarks(&mut self.line, lm);
                 self.line.push('}');
             }
@@ -631,7 +771,14 @@ impl<'w, W: Write> Synth<'w, W> {
     fn rest_state(&mut self) -> HandState {
         let an = self.w.right_anatomy.clone();
         let art = rest_shape(self.rng(), &an);
-        let wrist = add(self.lay.user, [self.rng().range(0.12, 0.3), self.rng().range(0.15, 0.35), self.rng().range(0.08, 0.2)]);
+        let wrist = add(
+            self.lay.user,
+            [
+                self.rng().range(0.12, 0.3),
+                self.rng().range(0.15, 0.35),
+                self.rng().range(0.08, 0.2),
+            ],
+        );
         let rot = rest_orientation(self.rng());
         HandState { art, wrist, rot }
     }
@@ -639,15 +786,30 @@ impl<'w, W: Write> Synth<'w, W> {
     /// A generic "showing" placement in front of the user: fingers up-forward, palm forward.
     fn show_state(&mut self, art: Articulation, left: bool) -> HandState {
         let x = if left { -0.12 } else { 0.14 };
-        let wrist = add(self.lay.user, [x + self.rng().range(-0.05, 0.05), self.rng().range(0.2, 0.35), self.rng().range(0.2, 0.35)]);
+        let wrist = add(
+            self.lay.user,
+            [
+                x + self.rng().range(-0.05, 0.05),
+                self.rng().range(0.2, 0.35),
+                self.rng().range(0.2, 0.35),
+            ],
+        );
         let dist = cone(self.rng(), normalize([0.0, 0.35, 1.0]), 0.0, 0.45);
-        let palmar = normalize([self.rng().range(-0.3, 0.3), 1.0, self.rng().range(-0.2, 0.2)]);
+        let palmar = normalize([
+            self.rng().range(-0.3, 0.3),
+            1.0,
+            self.rng().range(-0.2, 0.2),
+        ]);
         let rot = orient([0.0, 1.0, 0.0], dist, [0.0, 0.0, 1.0], palmar);
         HandState { art, wrist, rot }
     }
 
     fn generic(&mut self, label: PoseLabel, left: bool) -> HandState {
-        let an = if left { self.w.left_anatomy.clone() } else { self.w.right_anatomy.clone() };
+        let an = if left {
+            self.w.left_anatomy.clone()
+        } else {
+            self.w.right_anatomy.clone()
+        };
         let (art, _) = sample_articulation(self.rng(), &an, label);
         let mut st = self.show_state(art, left);
         if matches!(label, PoseLabel::ThumbUp | PoseLabel::ThumbDown) {
@@ -660,14 +822,27 @@ impl<'w, W: Write> Synth<'w, W> {
     }
 
     /// A pointing hand whose ray (landmark 5 → 7) passes through `target`, or along the given ray.
-    fn pointing(&mut self, target: Option<(V3, Option<String>)>, ray: Option<(V3, V3)>) -> HandState {
+    fn pointing(
+        &mut self,
+        target: Option<(V3, Option<String>)>,
+        ray: Option<(V3, V3)>,
+    ) -> HandState {
         let an = self.w.right_anatomy.clone();
         let (art, _) = sample_articulation(self.rng(), &an, PoseLabel::Point);
         let v = ray_direction(&an, &art);
         let local5 = art.local_landmarks(&an)[5];
         let build = |g: V3, k5: V3, roll: f64| {
             let down = [0.0, 0.0, -1.0];
-            let base = orient(v, g, [0.0, 0.0, 1.0], if dot(normalize(reject(down, g)), down).abs() > 1e-6 { down } else { orthogonal(g) });
+            let base = orient(
+                v,
+                g,
+                [0.0, 0.0, 1.0],
+                if dot(normalize(reject(down, g)), down).abs() > 1e-6 {
+                    down
+                } else {
+                    orthogonal(g)
+                },
+            );
             let rot = mat_mul(&axis_angle(g, roll), &base);
             let wrist = sub(k5, mat_vec(&rot, local5));
             HandState { art, wrist, rot }
@@ -684,7 +859,14 @@ impl<'w, W: Write> Synth<'w, W> {
         // the one with the best clearance.
         let mut best: Option<(f64, HandState)> = None;
         for attempt in 0..60 {
-            let s = add(self.lay.shoulder_r, [self.rng().range(-0.15, 0.15), self.rng().range(-0.1, 0.15), self.rng().range(-0.1, 0.15)]);
+            let s = add(
+                self.lay.shoulder_r,
+                [
+                    self.rng().range(-0.15, 0.15),
+                    self.rng().range(-0.1, 0.15),
+                    self.rng().range(-0.1, 0.15),
+                ],
+            );
             let mut g = normalize(sub(tp, s));
             if attempt >= 20 {
                 // From higher above the table.
@@ -694,7 +876,13 @@ impl<'w, W: Write> Synth<'w, W> {
             let k5 = sub(tp, scale(g, reach.max(0.12)));
             let roll = self.rng().range(-0.4, 0.4);
             let st = build(g, k5, roll);
-            let hand = Hand { anatomy: an.clone(), art: st.art, wrist: st.wrist, rot: st.rot, left: false };
+            let hand = Hand {
+                anatomy: an.clone(),
+                art: st.art,
+                wrist: st.wrist,
+                rot: st.rot,
+                left: false,
+            };
             let lm = hand.landmarks();
             if lm.iter().any(|p| p[2] < self.lay.table_z + 0.01) {
                 continue;
@@ -707,29 +895,38 @@ impl<'w, W: Write> Synth<'w, W> {
                 },
                 (Some(sc), None) => {
                     let t_table = (self.lay.table_z - lm[5][2]) / dir[2];
-                    let free = t_table > 0.0 && first_hit(sc, lm[5], dir).map_or(true, |(_, t)| t > t_table);
+                    let free =
+                        t_table > 0.0 && first_hit(sc, lm[5], dir).is_none_or(|(_, t)| t > t_table);
                     free.then(|| ray_clearance(sc, lm[5], dir, t_table, None))
                 }
                 (None, _) => Some(f64::INFINITY),
             };
             match clearance {
                 Some(c) if c >= POINT_CLEARANCE => return st,
-                Some(c) if best.as_ref().map_or(true, |(b, _)| c > *b) => best = Some((c, st)),
+                Some(c) if best.as_ref().is_none_or(|(b, _)| c > *b) => best = Some((c, st)),
                 None if best.is_none() => best = Some((f64::NEG_INFINITY, st)),
                 _ => {}
             }
         }
-        best.map(|(_, st)| st).unwrap_or_else(|| self.generic(PoseLabel::Point, false))
+        best.map(|(_, st)| st)
+            .unwrap_or_else(|| self.generic(PoseLabel::Point, false))
     }
 
     /// A palm facing down whose landmark mean projects onto `(x, y)`.
     fn palm_over(&mut self, x: f64, y: f64, above: f64, left: bool) -> HandState {
-        let an = if left { self.w.left_anatomy.clone() } else { self.w.right_anatomy.clone() };
+        let an = if left {
+            self.w.left_anatomy.clone()
+        } else {
+            self.w.right_anatomy.clone()
+        };
         let (art, _) = sample_articulation(self.rng(), &an, PoseLabel::Palm);
         let local = art.local_landmarks(&an);
         let mut mean = [0.0; 3];
         for p in local.iter() {
-            mean = add(mean, scale(if left { [-p[0], p[1], p[2]] } else { *p }, 1.0 / 21.0));
+            mean = add(
+                mean,
+                scale(if left { [-p[0], p[1], p[2]] } else { *p }, 1.0 / 21.0),
+            );
         }
         let n = cone(self.rng(), [0.0, 0.0, -1.0], 0.0, 0.2);
         let target = [x, y, 0.0];
@@ -744,7 +941,12 @@ impl<'w, W: Write> Synth<'w, W> {
     }
 
     fn object(&self, id: &str) -> Option<Object> {
-        self.scene.as_ref()?.objects.iter().find(|o| o.id == id).cloned()
+        self.scene
+            .as_ref()?
+            .objects
+            .iter()
+            .find(|o| o.id == id)
+            .cloned()
     }
 
     /// The hand state(s) for a token: right, and left for two-hand tokens.
@@ -764,7 +966,9 @@ impl<'w, W: Write> Synth<'w, W> {
                     let tz = self.lay.table_z;
                     (self.pointing(Some(([*x, *y, tz], None)), None), None)
                 }
-                Deixis::Ray { origin, direction } => (self.pointing(None, Some((*origin, *direction))), None),
+                Deixis::Ray { origin, direction } => {
+                    (self.pointing(None, Some((*origin, *direction))), None)
+                }
             },
             (Terminal::Palm, Payload::Deixis { deixis }) => match deixis {
                 Deixis::Object { id } => {
@@ -776,7 +980,11 @@ impl<'w, W: Write> Synth<'w, W> {
                 Deixis::Ray { origin, direction } => {
                     // Over the point where the ray meets the table.
                     let tz = self.lay.table_z;
-                    let t = if direction[2].abs() > 1e-9 { (tz - origin[2]) / direction[2] } else { 0.0 };
+                    let t = if direction[2].abs() > 1e-9 {
+                        (tz - origin[2]) / direction[2]
+                    } else {
+                        0.0
+                    };
                     let p = add(*origin, scale(*direction, t.max(0.0)));
                     (self.palm_over(p[0], p[1], 0.0, false), None)
                 }
@@ -801,7 +1009,11 @@ impl<'w, W: Write> Synth<'w, W> {
                 (r, Some(l))
             }
             (t, _) => {
-                let label = PoseLabel::ALL.iter().copied().find(|l| l.terminal() == Some(t)).unwrap_or(PoseLabel::None);
+                let label = PoseLabel::ALL
+                    .iter()
+                    .copied()
+                    .find(|l| l.terminal() == Some(t))
+                    .unwrap_or(PoseLabel::None);
                 (self.generic(label, false), None)
             }
         })
@@ -815,7 +1027,8 @@ impl<'w, W: Write> Synth<'w, W> {
         let from = self.right.clone();
         let dur = self.rng().range(0.2, 0.6);
         self.w.phase = Phase::Transition;
-        self.w.segment(dur, &|u| Some(interp(&from, &rest, u)), &|_| None, false)?;
+        self.w
+            .segment(dur, &|u| Some(interp(&from, &rest, u)), &|_| None, false)?;
         self.right = rest.clone();
         self.w.phase = Phase::Rest;
         let r = self.rng().f64();
@@ -823,7 +1036,8 @@ impl<'w, W: Write> Synth<'w, W> {
             // Resting, with the shape drifting among relaxed shapes.
             let next = self.rest_state();
             let dur = self.rng().range(0.3, 1.5);
-            self.w.segment(dur, &|u| Some(interp(&rest, &next, u)), &|_| None, true)?;
+            self.w
+                .segment(dur, &|u| Some(interp(&rest, &next, u)), &|_| None, true)?;
             self.right = next;
         } else if r < 0.6 * nat {
             self.thinking()?;
@@ -831,7 +1045,8 @@ impl<'w, W: Write> Synth<'w, W> {
             self.accidental()?;
         } else {
             let dur = self.rng().range(0.05, 0.3);
-            self.w.segment(dur, &|_| Some(rest.clone()), &|_| None, true)?;
+            self.w
+                .segment(dur, &|_| Some(rest.clone()), &|_| None, true)?;
         }
         Ok(())
     }
@@ -841,15 +1056,28 @@ impl<'w, W: Write> Synth<'w, W> {
         let chin = add(self.lay.user, [0.02, 0.08, 0.55]);
         let an = self.w.right_anatomy.clone();
         let art = rest_shape(self.rng(), &an);
-        let wrist = add(chin, [self.rng().range(-0.03, 0.03), self.rng().range(-0.02, 0.04), self.rng().range(-0.12, -0.06)]);
-        let st = HandState { art, wrist, rot: thinking_orientation(self.rng()) };
+        let wrist = add(
+            chin,
+            [
+                self.rng().range(-0.03, 0.03),
+                self.rng().range(-0.02, 0.04),
+                self.rng().range(-0.12, -0.06),
+            ],
+        );
+        let st = HandState {
+            art,
+            wrist,
+            rot: thinking_orientation(self.rng()),
+        };
         let from = self.right.clone();
         let dur = self.rng().range(0.3, 0.7);
         self.w.phase = Phase::Transition;
-        self.w.segment(dur, &|u| Some(interp(&from, &st, u)), &|_| None, false)?;
+        self.w
+            .segment(dur, &|u| Some(interp(&from, &st, u)), &|_| None, false)?;
         let hold = self.rng().range(0.5, 2.0);
         self.w.phase = Phase::Thinking;
-        self.w.segment(hold, &|_| Some(st.clone()), &|_| None, true)?;
+        self.w
+            .segment(hold, &|_| Some(st.clone()), &|_| None, true)?;
         self.right = st;
         if self.rng().chance(0.4) {
             self.accidental()?;
@@ -859,25 +1087,41 @@ impl<'w, W: Write> Synth<'w, W> {
 
     /// A brief pose (0.07–0.2 s) that must not become a token.
     fn accidental(&mut self) -> std::io::Result<()> {
-        let labels = [PoseLabel::Point, PoseLabel::Fist, PoseLabel::Two, PoseLabel::Palm, PoseLabel::ThumbUp, PoseLabel::Ily];
+        let labels = [
+            PoseLabel::Point,
+            PoseLabel::Fist,
+            PoseLabel::Two,
+            PoseLabel::Palm,
+            PoseLabel::ThumbUp,
+            PoseLabel::Ily,
+        ];
         let label = labels[self.rng().below(labels.len())];
         let an = self.w.right_anatomy.clone();
         let (art, _) = sample_articulation(self.rng(), &an, label);
         let base = self.right.clone();
         let mut pose = base.clone();
         pose.art = art;
-        let (a, h, b) = (self.rng().range(0.1, 0.2), self.rng().range(0.03, 0.12), self.rng().range(0.1, 0.2));
+        let (a, h, b) = (
+            self.rng().range(0.1, 0.2),
+            self.rng().range(0.03, 0.12),
+            self.rng().range(0.1, 0.2),
+        );
         let back = self.w.phase;
         self.w.phase = Phase::Accidental(label);
-        self.w.segment(a, &|u| Some(interp(&base, &pose, u)), &|_| None, false)?;
-        self.w.segment(h, &|_| Some(pose.clone()), &|_| None, true)?;
-        self.w.segment(b, &|u| Some(interp(&pose, &base, u)), &|_| None, false)?;
+        self.w
+            .segment(a, &|u| Some(interp(&base, &pose, u)), &|_| None, false)?;
+        self.w
+            .segment(h, &|_| Some(pose.clone()), &|_| None, true)?;
+        self.w
+            .segment(b, &|u| Some(interp(&pose, &base, u)), &|_| None, false)?;
         self.w.phase = back;
         Ok(())
     }
 
     fn token(&mut self, tok: &Token) -> Result<(), Error> {
-        let (target, left) = self.token_state(tok).map_err(|d| Error::Rejected(Diagnostics::one(d)))?;
+        let (target, left) = self
+            .token_state(tok)
+            .map_err(|d| Error::Rejected(Diagnostics::one(d)))?;
         let from = self.right.clone();
         let dur = self.rng().range(0.2, 0.6);
         let hold = self.rng().range(0.4, 1.5);
@@ -885,23 +1129,36 @@ impl<'w, W: Write> Synth<'w, W> {
         match &left {
             None => {
                 let tgt = target.clone();
-                self.w.segment(dur, &|u| Some(interp(&from, &tgt, u)), &|_| None, false)?;
+                self.w
+                    .segment(dur, &|u| Some(interp(&from, &tgt, u)), &|_| None, false)?;
             }
             Some(l) => {
                 // The left hand comes into view relaxed, then both hands form the pose together.
                 let an = self.w.left_anatomy.clone();
                 let relax = rest_shape(self.rng(), &an);
-                let l_from = HandState { art: relax, wrist: add(l.wrist, [-0.1, -0.1, -0.1]), rot: l.rot };
+                let l_from = HandState {
+                    art: relax,
+                    wrist: add(l.wrist, [-0.1, -0.1, -0.1]),
+                    rot: l.rot,
+                };
                 let pre = self.rng().range(0.2, 0.5);
                 let (f2, lf) = (from.clone(), l_from.clone());
-                self.w.segment(pre, &|_| Some(f2.clone()), &|_| Some(lf.clone()), false)?;
+                self.w
+                    .segment(pre, &|_| Some(f2.clone()), &|_| Some(lf.clone()), false)?;
                 let (tgt, lt) = (target.clone(), l.clone());
-                self.w.segment(dur, &|u| Some(interp(&from, &tgt, u)), &|u| Some(interp(&l_from, &lt, u)), false)?;
+                self.w.segment(
+                    dur,
+                    &|u| Some(interp(&from, &tgt, u)),
+                    &|u| Some(interp(&l_from, &lt, u)),
+                    false,
+                )?;
             }
         }
         let (tgt, lt) = (target.clone(), left.clone());
         self.w.phase = Phase::Hold(pose_of(tok.terminal));
-        let (f0, f1) = self.w.segment(hold, &|_| Some(tgt.clone()), &|_| lt.clone(), true)?;
+        let (f0, f1) = self
+            .w
+            .segment(hold, &|_| Some(tgt.clone()), &|_| lt.clone(), true)?;
         self.w.phase = Phase::Transition;
         self.w.report.tokens.push(HeldToken {
             token: tok.to_gest(),
@@ -915,11 +1172,20 @@ impl<'w, W: Write> Synth<'w, W> {
             // The left hand relaxes and leaves.
             let an = self.w.left_anatomy.clone();
             let relax = rest_shape(self.rng(), &an);
-            let away = HandState { art: relax, wrist: add(l.wrist, [-0.15, -0.1, -0.12]), rot: l.rot };
+            let away = HandState {
+                art: relax,
+                wrist: add(l.wrist, [-0.15, -0.1, -0.12]),
+                rot: l.rot,
+            };
             let rest = self.rest_state();
             let dur = self.rng().range(0.25, 0.5);
             let tgt = target.clone();
-            self.w.segment(dur, &|u| Some(interp(&tgt, &rest, u)), &|u| Some(interp(&l, &away, u)), false)?;
+            self.w.segment(
+                dur,
+                &|u| Some(interp(&tgt, &rest, u)),
+                &|u| Some(interp(&l, &away, u)),
+                false,
+            )?;
             self.right = rest;
         } else {
             self.right = target;
@@ -933,7 +1199,11 @@ pub fn pose_of(terminal: Terminal) -> PoseLabel {
     match terminal {
         Terminal::Ten => PoseLabel::Palm,
         Terminal::Undo => PoseLabel::Fist,
-        t => PoseLabel::ALL.iter().copied().find(|l| l.terminal() == Some(t)).unwrap_or(PoseLabel::None),
+        t => PoseLabel::ALL
+            .iter()
+            .copied()
+            .find(|l| l.terminal() == Some(t))
+            .unwrap_or(PoseLabel::None),
     }
 }
 
@@ -960,16 +1230,30 @@ pub fn rest_orientation(rng: &mut Rng) -> M3 {
 /// A thinking hand's orientation at the chin: fingers up within 29°, palm facing inwards.
 pub fn thinking_orientation(rng: &mut Rng) -> M3 {
     let d = cone(rng, [0.0, 0.2, 1.0], 0.0, 0.5);
-    orient([0.0, 1.0, 0.0], normalize(d), [0.0, 0.0, 1.0], [-1.0, 0.3, 0.0])
+    orient(
+        [0.0, 1.0, 0.0],
+        normalize(d),
+        [0.0, 0.0, 1.0],
+        [-1.0, 0.3, 0.0],
+    )
 }
 
 fn relaxed(rng: &mut Rng) -> Articulation {
     let base = rng.range(15.0, 35.0);
     let fingers = [0, 1, 2, 3].map(|k| {
         let pip = (base + 15.0 + 8.0 * k as f64 + rng.range(-6.0, 6.0)).to_radians();
-        crate::handmodel::Finger { mcp: (base + 6.0 * k as f64).to_radians(), abd: rng.deg(-5.0, 5.0), pip, dip: pip * 0.6 }.clamp()
+        crate::handmodel::Finger {
+            mcp: (base + 6.0 * k as f64).to_radians(),
+            abd: rng.deg(-5.0, 5.0),
+            pip,
+            dip: pip * 0.6,
+        }
+        .clamp()
     });
-    Articulation { thumb: crate::handmodel::sample_thumb(rng, crate::handmodel::ThumbState::Relaxed), fingers }
+    Articulation {
+        thumb: crate::handmodel::sample_thumb(rng, crate::handmodel::ThumbState::Relaxed),
+        fingers,
+    }
 }
 
 fn new_writer<'w, W: Write>(out: &'w mut W, cfg: &SessionConfig) -> Writer<'w, W> {
@@ -979,7 +1263,20 @@ fn new_writer<'w, W: Write>(out: &'w mut W, cfg: &SessionConfig) -> Writer<'w, W
     let lpalm = palm * rng.range(0.97, 1.03);
     let left_anatomy = Anatomy::sample(&mut rng, lpalm);
     let labels_flipped = rng.chance(0.2);
-    Writer { out, cfg: cfg.clone(), rng, frame: 0, report: SynthReport::default(), lost_left: 0, line: String::with_capacity(4096), right_anatomy, left_anatomy, labels_flipped, phase: Phase::Rest, camera: None }
+    Writer {
+        out,
+        cfg: cfg.clone(),
+        rng,
+        frame: 0,
+        report: SynthReport::default(),
+        lost_left: 0,
+        line: String::with_capacity(4096),
+        right_anatomy,
+        left_anatomy,
+        labels_flipped,
+        phase: Phase::Rest,
+        camera: None,
+    }
 }
 
 fn header<W: Write>(out: &mut W, cfg: &SessionConfig, what: &str) -> std::io::Result<()> {
@@ -990,7 +1287,10 @@ fn header<W: Write>(out: &mut W, cfg: &SessionConfig, what: &str) -> std::io::Re
     let (frame, cam) = match cfg.webcam {
         None => ("\"frame\":\"workspace\"".to_string(), String::new()),
         Some(w) => (
-            format!("\"frame\":\"image\",\"image_width\":{},\"image_height\":{}", w.width, w.height),
+            format!(
+                "\"frame\":\"image\",\"image_width\":{},\"image_height\":{}",
+                w.width, w.height
+            ),
             format!(",\"webcam\":{{\"mirror\":{}}}", w.mirror),
         ),
     };
@@ -1014,12 +1314,25 @@ fn webcam_camera(lay: &Layout, w: Webcam) -> Camera {
     let down = normalize(reject([0.0, 0.0, -1.0], fwd));
     let right = cross(down, fwd);
     // fx = 0.5 / tan(35°) image widths.
-    Camera { rot: from_columns(right, down, fwd), position, fx: 0.714, aspect: w.height as f64 / w.width as f64, raw_aspect: true, z_scale: 0.6, mirror: w.mirror }
+    Camera {
+        rot: from_columns(right, down, fwd),
+        position,
+        fx: 0.714,
+        aspect: w.height as f64 / w.width as f64,
+        raw_aspect: true,
+        z_scale: 0.6,
+        mirror: w.mirror,
+    }
 }
 
 /// Synthesizes a session performing `tokens` in `scene` (needed for `@ID` payloads),
 /// streaming `gesturec-session` JSONL to `out`.
-pub fn synth_session<W: Write>(tokens: &[Token], scene: Option<&Scene>, cfg: &SessionConfig, out: &mut W) -> Result<SynthReport, Error> {
+pub fn synth_session<W: Write>(
+    tokens: &[Token],
+    scene: Option<&Scene>,
+    cfg: &SessionConfig,
+    out: &mut W,
+) -> Result<SynthReport, Error> {
     // Check every object reference first, so nothing is written for a bad script.
     let mut ds = Diagnostics::default();
     for t in tokens {
@@ -1038,7 +1351,16 @@ pub fn synth_session<W: Write>(tokens: &[Token], scene: Option<&Scene>, cfg: &Se
     header(out, cfg, "script")?;
     let w = new_writer(out, cfg);
     let lay = Layout::of(scene);
-    let mut s = Synth { w, lay, scene: scene.cloned(), right: HandState { art: relaxed(&mut Rng::new(cfg.seed)), wrist: [0.0; 3], rot: axis_angle([0.0, 0.0, 1.0], 0.0) } };
+    let mut s = Synth {
+        w,
+        lay,
+        scene: scene.cloned(),
+        right: HandState {
+            art: relaxed(&mut Rng::new(cfg.seed)),
+            wrist: [0.0; 3],
+            rot: axis_angle([0.0, 0.0, 1.0], 0.0),
+        },
+    };
     s.w.camera = cfg.webcam.map(|v| webcam_camera(&s.lay, v));
     s.right = s.rest_state();
     let start = s.right.clone();
@@ -1058,22 +1380,45 @@ pub fn synth_session<W: Write>(tokens: &[Token], scene: Option<&Scene>, cfg: &Se
 }
 
 /// Lexes a `.gest` script and synthesizes its session (see [`synth_session`]).
-pub fn synth_session_from_script<W: Write>(script: &str, scene: Option<&Scene>, cfg: &SessionConfig, out: &mut W) -> Result<SynthReport, Error> {
+pub fn synth_session_from_script<W: Write>(
+    script: &str,
+    scene: Option<&Scene>,
+    cfg: &SessionConfig,
+    out: &mut W,
+) -> Result<SynthReport, Error> {
     let tokens = gesturec::language::lexer::lex(script).map_err(Error::Rejected)?;
     synth_session(&tokens, scene, cfg, out)
 }
 
 /// `seconds` of idle and thinking motion with no intended token (brief accidental poses
 /// included), for the false-token figure.
-pub fn synth_idle<W: Write>(seconds: f64, cfg: &SessionConfig, out: &mut W) -> Result<SynthReport, Error> {
+pub fn synth_idle<W: Write>(
+    seconds: f64,
+    cfg: &SessionConfig,
+    out: &mut W,
+) -> Result<SynthReport, Error> {
     if !(seconds.is_finite() && seconds >= 0.0) {
         return Err(Error::Rejected(Diagnostics::one(
-            Diagnostic::unlocated("E0621", Severity::Error, format!("an idle session of {seconds} seconds cannot be made")).with_help("give a positive number of seconds"),
+            Diagnostic::unlocated(
+                "E0621",
+                Severity::Error,
+                format!("an idle session of {seconds} seconds cannot be made"),
+            )
+            .with_help("give a positive number of seconds"),
         )));
     }
     header(out, cfg, "idle")?;
     let w = new_writer(out, cfg);
-    let mut s = Synth { w, lay: Layout::of(None), scene: None, right: HandState { art: relaxed(&mut Rng::new(cfg.seed)), wrist: [0.0; 3], rot: axis_angle([0.0, 0.0, 1.0], 0.0) } };
+    let mut s = Synth {
+        w,
+        lay: Layout::of(None),
+        scene: None,
+        right: HandState {
+            art: relaxed(&mut Rng::new(cfg.seed)),
+            wrist: [0.0; 3],
+            rot: axis_angle([0.0, 0.0, 1.0], 0.0),
+        },
+    };
     s.w.camera = cfg.webcam.map(|v| webcam_camera(&s.lay, v));
     s.right = s.rest_state();
     let frames = (seconds * cfg.fps).round() as u64;

@@ -339,6 +339,6 @@ pub fn html(d: &ReportData) -> String {
     for dg in d.diagnostics.iter() {
         s.push_str(&diagnostic_item(dg));
     }
-    let _ = write!(s, "</ul><script>{SCRIPT}</script></body></html>\n");
+    let _ = writeln!(s, "</ul><script>{SCRIPT}</script></body></html>");
     s
 }

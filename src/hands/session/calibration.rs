@@ -35,7 +35,8 @@ impl Calibration {
                 "a calibration file is {\"camera_to_workspace\":[[..4]..4],\"fx\":…,\"fy\":…,\"cx\":…,\"cy\":…,\"image_width\":…,\"image_height\":…} (pixels)",
             )
         };
-        let v: Value = crate::io::json_value(text.as_bytes()).map_err(|e| bad(format!("not JSON ({e})")))?;
+        let v: Value =
+            crate::io::json_value(text.as_bytes()).map_err(|e| bad(format!("not JSON ({e})")))?;
         let m = parse_matrix(v.get("camera_to_workspace").unwrap_or(&Value::Null)).map_err(bad)?;
         let num = |k: &str| -> Result<f64, Diagnostic> {
             match v.get(k).and_then(Value::as_f64) {
@@ -56,12 +57,17 @@ impl Calibration {
         let side = super::MAX_IMAGE_SIDE;
         for (k, x) in [("image_width", c.width), ("image_height", c.height)] {
             if !(1.0..=side).contains(&x) {
-                return Err(bad(format!("`{k}` is {x:e} pixels; a camera image side is between 1 and {side} pixels")));
+                return Err(bad(format!(
+                    "`{k}` is {x:e} pixels; a camera image side is between 1 and {side} pixels"
+                )));
             }
         }
         for (k, x) in [("fx", c.fx), ("fy", c.fy)] {
             if !(1.0..=1e3 * side).contains(&x) {
-                return Err(bad(format!("`{k}` is {x:e} pixels; a focal length is between 1 and {:e} pixels", 1e3 * side)));
+                return Err(bad(format!(
+                    "`{k}` is {x:e} pixels; a focal length is between 1 and {:e} pixels",
+                    1e3 * side
+                )));
             }
         }
         for (k, x) in [("cx", c.cx), ("cy", c.cy)] {
@@ -75,16 +81,28 @@ impl Calibration {
     /// Camera-frame landmarks (metres) of one hand from its image-normalised
     /// and its world landmarks; None when the hand has no extent.
     pub fn place(&self, image: &Landmarks, world: &Landmarks) -> Option<Landmarks> {
-        let q: Vec<[f64; 2]> =
-            image.iter().map(|p| [(p[0] * self.width - self.cx) / self.fx, (p[1] * self.height - self.cy) / self.fy]).collect();
+        let q: Vec<[f64; 2]> = image
+            .iter()
+            .map(|p| {
+                [
+                    (p[0] * self.width - self.cx) / self.fx,
+                    (p[1] * self.height - self.cy) / self.fy,
+                ]
+            })
+            .collect();
         let mean2 = |v: &[[f64; 2]]| {
             let n = v.len() as f64;
-            v.iter().fold([0.0, 0.0], |a, p| [a[0] + p[0] / n, a[1] + p[1] / n])
+            v.iter()
+                .fold([0.0, 0.0], |a, p| [a[0] + p[0] / n, a[1] + p[1] / n])
         };
         let qm = mean2(&q);
         let wxy: Vec<[f64; 2]> = world.iter().map(|p| [p[0], p[1]]).collect();
         let wm = mean2(&wxy);
-        let spread = |v: &[[f64; 2]], m: [f64; 2]| v.iter().map(|p| ((p[0] - m[0]).powi(2) + (p[1] - m[1]).powi(2)).sqrt()).sum::<f64>();
+        let spread = |v: &[[f64; 2]], m: [f64; 2]| {
+            v.iter()
+                .map(|p| ((p[0] - m[0]).powi(2) + (p[1] - m[1]).powi(2)).sqrt())
+                .sum::<f64>()
+        };
         let (sq, sw) = (spread(&q, qm), spread(&wxy, wm));
         if !(sq > 1e-12 && sw > 1e-12) {
             return None;
@@ -97,7 +115,11 @@ impl Calibration {
         let centre = [qm[0] * d, qm[1] * d, d];
         let mut out = [[0.0; 3]; 21];
         for (o, p) in out.iter_mut().zip(world) {
-            *o = [centre[0] + p[0] - wm[0], centre[1] + p[1] - wm[1], centre[2] + p[2] - wz];
+            *o = [
+                centre[0] + p[0] - wm[0],
+                centre[1] + p[1] - wm[1],
+                centre[2] + p[2] - wz,
+            ];
         }
         out.iter().flatten().all(|x| x.is_finite()).then_some(out)
     }
@@ -119,16 +141,26 @@ pub(crate) fn parse_matrix(v: &Value) -> Result<nalgebra::Matrix4<f64>, String> 
             }
             out
         }
-        Value::Array(flat) if flat.len() == 16 => {
-            flat.iter().map(|x| x.as_f64().ok_or("camera_to_workspace holds a non-number".to_string())).collect::<Result<_, _>>()?
+        Value::Array(flat) if flat.len() == 16 => flat
+            .iter()
+            .map(|x| {
+                x.as_f64()
+                    .ok_or("camera_to_workspace holds a non-number".to_string())
+            })
+            .collect::<Result<_, _>>()?,
+        _ => {
+            return Err(
+                "camera_to_workspace must be a 4x4 list of rows (or 16 numbers, row-major)".into(),
+            )
         }
-        _ => return Err("camera_to_workspace must be a 4x4 list of rows (or 16 numbers, row-major)".into()),
     };
     if nums.iter().any(|x| !x.is_finite()) {
         return Err("camera_to_workspace holds a non-finite number".into());
     }
     if [nums[3], nums[7], nums[11]].iter().any(|t| t.abs() > 1e4) {
-        return Err("the translation of camera_to_workspace is more than 10 km: it is in metres".into());
+        return Err(
+            "the translation of camera_to_workspace is more than 10 km: it is in metres".into(),
+        );
     }
     let m = nalgebra::Matrix4::from_row_slice(&nums);
     let bottom = [m[(3, 0)], m[(3, 1)], m[(3, 2)], m[(3, 3)]];
@@ -136,10 +168,14 @@ pub(crate) fn parse_matrix(v: &Value) -> Result<nalgebra::Matrix4<f64>, String> 
         return Err(format!("the last row is {bottom:?}, expected [0, 0, 0, 1]"));
     }
     let r = m.fixed_view::<3, 3>(0, 0).into_owned();
-    let err = (r.transpose() * r - nalgebra::Matrix3::identity()).abs().max();
+    let err = (r.transpose() * r - nalgebra::Matrix3::identity())
+        .abs()
+        .max();
     if err > 1e-3 || r.determinant() < 0.0 {
-        return Err("the rotation part is not a rotation (it must be orthonormal with determinant +1)".into());
+        return Err(
+            "the rotation part is not a rotation (it must be orthonormal with determinant +1)"
+                .into(),
+        );
     }
     Ok(m)
 }
-

@@ -142,18 +142,25 @@ impl<'a> P<'a> {
         let v = if !has_e && ndig < 19 && mant <= (1u64 << 53) && (-22..=22).contains(&exp) {
             // Clinger's fast path: exact mantissa, exact power of ten, one rounding.
             const P10: [f64; 23] = [
-                1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16, 1e17,
-                1e18, 1e19, 1e20, 1e21, 1e22,
+                1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14,
+                1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
             ];
             let m = mant as f64;
-            let v = if exp >= 0 { m * P10[exp as usize] } else { m / P10[(-exp) as usize] };
+            let v = if exp >= 0 {
+                m * P10[exp as usize]
+            } else {
+                m / P10[(-exp) as usize]
+            };
             if neg {
                 -v
             } else {
                 v
             }
         } else {
-            std::str::from_utf8(&s[start..i]).ok()?.parse::<f64>().ok()?
+            std::str::from_utf8(&s[start..i])
+                .ok()?
+                .parse::<f64>()
+                .ok()?
         };
         if v.is_finite() {
             Some(v)
@@ -179,7 +186,8 @@ impl<'a> P<'a> {
                 let bit = match key {
                     b"handedness" => {
                         if !self.null() {
-                            handedness = Some(std::str::from_utf8(self.string()?).ok()?.to_string());
+                            handedness =
+                                Some(std::str::from_utf8(self.string()?).ok()?.to_string());
                         }
                         1
                     }
@@ -237,7 +245,11 @@ impl<'a> P<'a> {
                 return None;
             }
         }
-        out.push(HandObs { handedness, score, landmarks: lms? });
+        out.push(HandObs {
+            handedness,
+            score,
+            landmarks: lms?,
+        });
         Some(())
     }
 }

@@ -16,8 +16,8 @@
 pub mod calibration;
 pub mod fast;
 
-pub use calibration::Calibration;
 use calibration::parse_matrix;
+pub use calibration::Calibration;
 
 use crate::diagnostics::{Diagnostic, Diagnostics, Error, Severity};
 use crate::hands::landmarks::{Frame, FrameKind, HandObs, Landmarks};
@@ -56,7 +56,10 @@ pub struct SessionLimits {
 
 impl Default for SessionLimits {
     fn default() -> Self {
-        SessionLimits { max_line_bytes: MAX_LINE, max_skipped_bytes: MAX_SKIPPED_BYTES }
+        SessionLimits {
+            max_line_bytes: MAX_LINE,
+            max_skipped_bytes: MAX_SKIPPED_BYTES,
+        }
     }
 }
 
@@ -102,7 +105,13 @@ pub const DUPLICATE_HAND: f64 = 0.35;
 
 /// Indices of the hands to keep: a hand nearly coinciding with an earlier one is dropped.
 pub fn distinct_hands(hands: &[HandObs]) -> Vec<usize> {
-    let size = |lm: &Landmarks| [5usize, 9, 13, 17].iter().map(|&i| dist(lm[i], lm[0])).sum::<f64>() / 4.0;
+    let size = |lm: &Landmarks| {
+        [5usize, 9, 13, 17]
+            .iter()
+            .map(|&i| dist(lm[i], lm[0]))
+            .sum::<f64>()
+            / 4.0
+    };
     let mut keep: Vec<usize> = Vec::with_capacity(hands.len());
     for (i, h) in hands.iter().enumerate() {
         let dup = keep.iter().any(|&k| {
@@ -260,10 +269,16 @@ impl SessionReport {
             s.push_str(&parts.join(", "));
         }
         if self.lines_with_unknown_fields > 0 {
-            s.push_str(&format!("; unknown fields ignored on {} lines", self.lines_with_unknown_fields));
+            s.push_str(&format!(
+                "; unknown fields ignored on {} lines",
+                self.lines_with_unknown_fields
+            ));
         }
         if self.duplicate_hands > 0 {
-            s.push_str(&format!("; {} duplicate hands merged", self.duplicate_hands));
+            s.push_str(&format!(
+                "; {} duplicate hands merged",
+                self.duplicate_hands
+            ));
         }
         s
     }
@@ -296,7 +311,9 @@ impl DiagSink {
                         Severity::Warning,
                         format!("{more} more {code} diagnostics not shown ({n} in all)"),
                     )
-                    .with_help("the first ones are shown above; the summary counts all skipped frames"),
+                    .with_help(
+                        "the first ones are shown above; the summary counts all skipped frames",
+                    ),
                 );
             }
         }
@@ -366,7 +383,15 @@ const MP_KEYS: &[&str] = &[
     "multi_handedness",
 ];
 const MP_LANDMARK_KEYS: &[&str] = &["x", "y", "z", "visibility", "presence", "name"];
-const MP_CATEGORY_KEYS: &[&str] = &["score", "index", "categoryName", "displayName", "category_name", "display_name", "label"];
+const MP_CATEGORY_KEYS: &[&str] = &[
+    "score",
+    "index",
+    "categoryName",
+    "displayName",
+    "category_name",
+    "display_name",
+    "label",
+];
 const FRAME_KEYS: &[&str] = &["t", "hands", "meta"];
 const HAND_KEYS: &[&str] = &["handedness", "score", "landmarks"];
 
@@ -377,7 +402,10 @@ struct Skip {
 }
 
 fn skip(reason: SkipReason, message: impl Into<String>) -> Skip {
-    Skip { reason, message: message.into() }
+    Skip {
+        reason,
+        message: message.into(),
+    }
 }
 
 /// Reads a session line by line. Create with [`SessionReader::open`], pull
@@ -423,7 +451,12 @@ impl<R: BufRead> SessionReader<R> {
         let mut r = SessionReader {
             reader,
             name: name.to_string(),
-            header: Header { format: InputFormat::Gesturec, frame: HeaderFrame::Workspace, camera_to_workspace: None, image_size: None },
+            header: Header {
+                format: InputFormat::Gesturec,
+                frame: HeaderFrame::Workspace,
+                camera_to_workspace: None,
+                image_size: None,
+            },
             aspect: 1.0,
             buf: Vec::with_capacity(4096),
             pending_line: None,
@@ -469,7 +502,9 @@ impl<R: BufRead> SessionReader<R> {
         let value: Value = match crate::io::json_value(text) {
             Ok(v) => v,
             Err(e) => {
-                return Err(r.reject_first(format!("line {} is not a JSON object ({e})", r.line_no)));
+                return Err(
+                    r.reject_first(format!("line {} is not a JSON object ({e})", r.line_no))
+                );
             }
         };
         let Value::Object(obj) = value else {
@@ -511,12 +546,23 @@ impl<R: BufRead> SessionReader<R> {
 
     fn header_error(&self, msg: String, help: &str) -> Error {
         Error::Rejected(Diagnostics::one(
-            Diagnostic::unlocated("E0210", Severity::Error, format!("{} line {}: invalid session header: {msg}", self.name, self.line_no))
-                .with_help(help.to_string()),
+            Diagnostic::unlocated(
+                "E0210",
+                Severity::Error,
+                format!(
+                    "{} line {}: invalid session header: {msg}",
+                    self.name, self.line_no
+                ),
+            )
+            .with_help(help.to_string()),
         ))
     }
 
-    fn read_header(&mut self, obj: &Map<String, Value>, opts: &SessionOptions) -> Result<(), Error> {
+    fn read_header(
+        &mut self,
+        obj: &Map<String, Value>,
+        opts: &SessionOptions,
+    ) -> Result<(), Error> {
         match obj.get("format").and_then(Value::as_str) {
             Some(FORMAT) => {}
             other => {
@@ -530,7 +576,12 @@ impl<R: BufRead> SessionReader<R> {
             Some(VERSION) => {}
             _ => {
                 return Err(self.header_error(
-                    format!("`version` is {}, expected {VERSION}", obj.get("version").map(|v| v.to_string()).unwrap_or("missing".into())),
+                    format!(
+                        "`version` is {}, expected {VERSION}",
+                        obj.get("version")
+                            .map(|v| v.to_string())
+                            .unwrap_or("missing".into())
+                    ),
                     "this gesturec reads gesturec-session version 1",
                 ))
             }
@@ -550,7 +601,10 @@ impl<R: BufRead> SessionReader<R> {
         let h = obj.get("image_height").and_then(Value::as_f64);
         if let (Some(w), Some(h)) = (w, h) {
             if !(w.is_finite() && h.is_finite() && w > 0.0 && h > 0.0) {
-                return Err(self.header_error(format!("image size {w} x {h}"), "image_width and image_height are positive pixel counts"));
+                return Err(self.header_error(
+                    format!("image size {w} x {h}"),
+                    "image_width and image_height are positive pixel counts",
+                ));
             }
             if !((1.0..=MAX_IMAGE_SIDE).contains(&w) && (1.0..=MAX_IMAGE_SIDE).contains(&h)) {
                 return Err(self.header_error(
@@ -560,7 +614,10 @@ impl<R: BufRead> SessionReader<R> {
             }
             self.header.image_size = Some((w, h));
         } else if w.is_some() != h.is_some() {
-            return Err(self.header_error("only one of image_width / image_height".into(), "give both image_width and image_height, or neither"));
+            return Err(self.header_error(
+                "only one of image_width / image_height".into(),
+                "give both image_width and image_height, or neither",
+            ));
         }
         if opts.image_size.is_some() {
             self.header.image_size = opts.image_size;
@@ -579,7 +636,11 @@ impl<R: BufRead> SessionReader<R> {
             };
             self.header.camera_to_workspace = Some(m);
         }
-        let unknown: Vec<String> = obj.keys().filter(|k| !HEADER_KEYS.contains(&k.as_str())).cloned().collect();
+        let unknown: Vec<String> = obj
+            .keys()
+            .filter(|k| !HEADER_KEYS.contains(&k.as_str()))
+            .cloned()
+            .collect();
         for k in unknown {
             self.unknown_field(&k, None);
         }
@@ -609,7 +670,9 @@ impl<R: BufRead> SessionReader<R> {
     fn read_line(&mut self) -> io::Result<LineRead> {
         self.buf.clear();
         let max = self.limits.max_line_bytes;
-        let n = (&mut self.reader).take(max as u64).read_until(b'\n', &mut self.buf)?;
+        let n = (&mut self.reader)
+            .take(max as u64)
+            .read_until(b'\n', &mut self.buf)?;
         if n == 0 {
             return Ok(LineRead::Eof);
         }
@@ -630,7 +693,9 @@ impl<R: BufRead> SessionReader<R> {
                     break;
                 }
                 self.buf.clear();
-                let n = (&mut self.reader).take(max as u64).read_until(b'\n', &mut self.buf)?;
+                let n = (&mut self.reader)
+                    .take(max as u64)
+                    .read_until(b'\n', &mut self.buf)?;
                 self.skipped_bytes += n as u64;
                 if n == 0 || self.buf.last() == Some(&b'\n') {
                     break;
@@ -677,7 +742,10 @@ impl<R: BufRead> SessionReader<R> {
                 }
                 match self.read_line() {
                     Err(e) => {
-                        self.io_error = Some(format!("cannot read {} after line {}: {e}", self.name, self.line_no));
+                        self.io_error = Some(format!(
+                            "cannot read {} after line {}: {e}",
+                            self.name, self.line_no
+                        ));
                         self.eof = true;
                         return None;
                     }
@@ -687,7 +755,10 @@ impl<R: BufRead> SessionReader<R> {
                     }
                     Ok(LineRead::TooLong) => {
                         let max = self.limits.max_line_bytes;
-                        let s = skip(SkipReason::LineTooLong, format!("line longer than {max} bytes"));
+                        let s = skip(
+                            SkipReason::LineTooLong,
+                            format!("line longer than {max} bytes"),
+                        );
                         self.skip_frame(s);
                         if self.over_skip_cap() {
                             return None;
@@ -718,7 +789,12 @@ impl<R: BufRead> SessionReader<R> {
 
     fn span(&self) -> Span {
         let t = self.last_t.unwrap_or(0.0);
-        Span::Session { frame_start: self.frame_index, frame_end: self.frame_index, t_start: t, t_end: t }
+        Span::Session {
+            frame_start: self.frame_index,
+            frame_end: self.frame_index,
+            t_start: t,
+            t_end: t,
+        }
     }
 
     fn skip_frame(&mut self, s: Skip) {
@@ -729,7 +805,10 @@ impl<R: BufRead> SessionReader<R> {
         };
         let d = Diagnostic::error(
             s.reason.code(),
-            format!("line {}: {}; frame {} skipped", self.line_no, s.message, self.frame_index),
+            format!(
+                "line {}: {}; frame {} skipped",
+                self.line_no, s.message, self.frame_index
+            ),
             self.span(),
             format!("line {} ({at})", self.line_no),
         )
@@ -744,7 +823,12 @@ impl<R: BufRead> SessionReader<R> {
         }
         self.unknown_seen.insert(path.to_string());
         let t = t.or(self.last_t).unwrap_or(0.0);
-        let span = Span::Session { frame_start: self.frame_index, frame_end: self.frame_index, t_start: t, t_end: t };
+        let span = Span::Session {
+            frame_start: self.frame_index,
+            frame_end: self.frame_index,
+            t_start: t,
+            t_end: t,
+        };
         self.diags.push(
             Diagnostic::warning(
                 "W0201",
@@ -768,7 +852,10 @@ impl<R: BufRead> SessionReader<R> {
             Err(e) => return Err(json_error(line, &e, newline)),
         };
         let Value::Object(obj) = value else {
-            return Err(skip(SkipReason::BadJson, "the line is JSON but not an object"));
+            return Err(skip(
+                SkipReason::BadJson,
+                "the line is JSON but not an object",
+            ));
         };
         let (t, hands, unknown) = match self.header.format {
             InputFormat::Gesturec => self.gesturec_frame(&obj)?,
@@ -781,13 +868,24 @@ impl<R: BufRead> SessionReader<R> {
         self.accept(t, hands, had_unknown)
     }
 
-    fn accept(&mut self, t: f64, mut hands: Vec<HandObs>, had_unknown: bool) -> Result<Frame, Skip> {
+    fn accept(
+        &mut self,
+        t: f64,
+        mut hands: Vec<HandObs>,
+        had_unknown: bool,
+    ) -> Result<Frame, Skip> {
         if !(t.is_finite() && t.abs() <= MAX_ABS_TIME) {
-            return Err(skip(SkipReason::NonFinite, format!("the time {t:e} s is out of range (at most {MAX_ABS_TIME:e} s)")));
+            return Err(skip(
+                SkipReason::NonFinite,
+                format!("the time {t:e} s is out of range (at most {MAX_ABS_TIME:e} s)"),
+            ));
         }
         if let Some(last) = self.last_t {
             if t < last {
-                return Err(skip(SkipReason::TimeBackwards, format!("time {t:.3} s is before the previous frame's {last:.3} s")));
+                return Err(skip(
+                    SkipReason::TimeBackwards,
+                    format!("time {t:.3} s is before the previous frame's {last:.3} s"),
+                ));
             }
             if t - last > MAX_TIME_STEP {
                 return Err(skip(
@@ -835,14 +933,26 @@ impl<R: BufRead> SessionReader<R> {
         self.last_t = Some(t);
         self.report.frames_read += 1;
         self.report.hands_read += hands.len() as u64;
-        let frame = Frame { index: self.frame_index, t, kind: self.header.kind(), hands, input_index };
+        let frame = Frame {
+            index: self.frame_index,
+            t,
+            kind: self.header.kind(),
+            hands,
+            input_index,
+        };
         self.frame_index += 1;
         Ok(frame)
     }
 
-    fn gesturec_frame(&self, obj: &Map<String, Value>) -> Result<(f64, Vec<HandObs>, Vec<String>), Skip> {
+    fn gesturec_frame(
+        &self,
+        obj: &Map<String, Value>,
+    ) -> Result<(f64, Vec<HandObs>, Vec<String>), Skip> {
         if obj.contains_key("format") {
-            return Err(skip(SkipReason::ExtraHeader, "a session header in the middle of the session"));
+            return Err(skip(
+                SkipReason::ExtraHeader,
+                "a session header in the middle of the session",
+            ));
         }
         let mut unknown = Vec::new();
         for k in obj.keys() {
@@ -853,43 +963,82 @@ impl<R: BufRead> SessionReader<R> {
         let t = match obj.get("t") {
             Some(Value::Number(n)) => finite(n.as_f64(), "t")?,
             Some(Value::Null) => return Err(skip(SkipReason::NonFinite, "`t` is null (NaN?)")),
-            Some(other) => return Err(skip(SkipReason::BadField, format!("`t` is {}, expected seconds", type_name(other)))),
+            Some(other) => {
+                return Err(skip(
+                    SkipReason::BadField,
+                    format!("`t` is {}, expected seconds", type_name(other)),
+                ))
+            }
             None => return Err(skip(SkipReason::BadField, "missing `t` (seconds)")),
         };
         let hands_v = match obj.get("hands") {
             Some(Value::Array(a)) => a,
-            Some(other) => return Err(skip(SkipReason::BadField, format!("`hands` is {}, expected a list", type_name(other)))),
-            None => return Err(skip(SkipReason::BadField, "missing `hands` (write [] when no hand is seen)")),
+            Some(other) => {
+                return Err(skip(
+                    SkipReason::BadField,
+                    format!("`hands` is {}, expected a list", type_name(other)),
+                ))
+            }
+            None => {
+                return Err(skip(
+                    SkipReason::BadField,
+                    "missing `hands` (write [] when no hand is seen)",
+                ))
+            }
         };
         let mut hands = Vec::with_capacity(hands_v.len());
         for (i, h) in hands_v.iter().enumerate() {
             let Value::Object(h) = h else {
-                return Err(skip(SkipReason::BadField, format!("hand {i} is {}, expected an object", type_name(h))));
+                return Err(skip(
+                    SkipReason::BadField,
+                    format!("hand {i} is {}, expected an object", type_name(h)),
+                ));
             };
             for k in h.keys() {
                 if !HAND_KEYS.contains(&k.as_str()) {
                     unknown.push(format!("hands[].{k}"));
                 }
             }
-            let handedness = h.get("handedness").and_then(Value::as_str).map(str::to_string);
+            let handedness = h
+                .get("handedness")
+                .and_then(Value::as_str)
+                .map(str::to_string);
             let score = match h.get("score") {
                 Some(Value::Number(n)) => Some(finite(n.as_f64(), "score")?),
                 _ => None,
             };
             let lms = match h.get("landmarks") {
                 Some(Value::Array(a)) => a,
-                Some(Value::Null) | None => return Err(skip(SkipReason::EmptyHand, format!("hand {i} has no `landmarks`"))),
+                Some(Value::Null) | None => {
+                    return Err(skip(
+                        SkipReason::EmptyHand,
+                        format!("hand {i} has no `landmarks`"),
+                    ))
+                }
                 Some(other) => {
-                    return Err(skip(SkipReason::BadField, format!("hand {i}: `landmarks` is {}, expected a list", type_name(other))))
+                    return Err(skip(
+                        SkipReason::BadField,
+                        format!(
+                            "hand {i}: `landmarks` is {}, expected a list",
+                            type_name(other)
+                        ),
+                    ))
                 }
             };
             let landmarks = landmark_list(lms, i, false)?;
-            hands.push(HandObs { handedness, score, landmarks });
+            hands.push(HandObs {
+                handedness,
+                score,
+                landmarks,
+            });
         }
         Ok((t, hands, unknown))
     }
 
-    fn mediapipe_frame(&mut self, obj: &Map<String, Value>) -> Result<(f64, Vec<HandObs>, Vec<String>), Skip> {
+    fn mediapipe_frame(
+        &mut self,
+        obj: &Map<String, Value>,
+    ) -> Result<(f64, Vec<HandObs>, Vec<String>), Skip> {
         let mut unknown = Vec::new();
         for k in obj.keys() {
             if !MP_KEYS.contains(&k.as_str()) {
@@ -912,16 +1061,36 @@ impl<R: BufRead> SessionReader<R> {
                 }
             },
         };
-        let hands_v = match obj.get("landmarks").or_else(|| obj.get("hand_landmarks")).or_else(|| obj.get("multi_hand_landmarks")) {
+        let hands_v = match obj
+            .get("landmarks")
+            .or_else(|| obj.get("hand_landmarks"))
+            .or_else(|| obj.get("multi_hand_landmarks"))
+        {
             Some(Value::Array(a)) => a.as_slice(),
             Some(Value::Null) | None => &[],
-            Some(other) => return Err(skip(SkipReason::BadField, format!("`landmarks` is {}, expected a list of hands", type_name(other)))),
+            Some(other) => {
+                return Err(skip(
+                    SkipReason::BadField,
+                    format!(
+                        "`landmarks` is {}, expected a list of hands",
+                        type_name(other)
+                    ),
+                ))
+            }
         };
-        let cats = match obj.get("handedness").or_else(|| obj.get("handednesses")).or_else(|| obj.get("multi_handedness")) {
+        let cats = match obj
+            .get("handedness")
+            .or_else(|| obj.get("handednesses"))
+            .or_else(|| obj.get("multi_handedness"))
+        {
             Some(Value::Array(a)) => a.as_slice(),
             _ => &[],
         };
-        let worlds = match obj.get("worldLandmarks").or_else(|| obj.get("hand_world_landmarks")).or_else(|| obj.get("multi_hand_world_landmarks")) {
+        let worlds = match obj
+            .get("worldLandmarks")
+            .or_else(|| obj.get("hand_world_landmarks"))
+            .or_else(|| obj.get("multi_hand_world_landmarks"))
+        {
             Some(Value::Array(a)) => a.as_slice(),
             _ => &[],
         };
@@ -931,10 +1100,28 @@ impl<R: BufRead> SessionReader<R> {
                 Value::Array(a) => a,
                 Value::Object(o) if o.contains_key("landmark") => match o.get("landmark") {
                     Some(Value::Array(a)) => a,
-                    _ => return Err(skip(SkipReason::EmptyHand, format!("hand {i} has no landmarks"))),
+                    _ => {
+                        return Err(skip(
+                            SkipReason::EmptyHand,
+                            format!("hand {i} has no landmarks"),
+                        ))
+                    }
                 },
-                Value::Null => return Err(skip(SkipReason::EmptyHand, format!("hand {i} has no landmarks"))),
-                other => return Err(skip(SkipReason::BadField, format!("hand {i} is {}, expected a list of 21 landmarks", type_name(other)))),
+                Value::Null => {
+                    return Err(skip(
+                        SkipReason::EmptyHand,
+                        format!("hand {i} has no landmarks"),
+                    ))
+                }
+                other => {
+                    return Err(skip(
+                        SkipReason::BadField,
+                        format!(
+                            "hand {i} is {}, expected a list of 21 landmarks",
+                            type_name(other)
+                        ),
+                    ))
+                }
             };
             let mut landmarks = landmark_list(lms, i, true)?;
             if let Some(cal) = &self.calibration {
@@ -951,9 +1138,12 @@ impl<R: BufRead> SessionReader<R> {
                         ))
                     }
                 };
-                landmarks = cal
-                    .place(&landmarks, &world)
-                    .ok_or_else(|| skip(SkipReason::NonFinite, format!("hand {i} cannot be placed (no extent)")))?;
+                landmarks = cal.place(&landmarks, &world).ok_or_else(|| {
+                    skip(
+                        SkipReason::NonFinite,
+                        format!("hand {i} cannot be placed (no extent)"),
+                    )
+                })?;
             }
             for p in lms {
                 if let Value::Object(o) = p {
@@ -985,17 +1175,30 @@ impl<R: BufRead> SessionReader<R> {
                             .or_else(|| c.get("label"))
                             .and_then(Value::as_str)
                             .map(str::to_string);
-                        let score = c.get("score").and_then(Value::as_f64).filter(|s| s.is_finite());
+                        let score = c
+                            .get("score")
+                            .and_then(Value::as_f64)
+                            .filter(|s| s.is_finite());
                         (name, score)
                     }
                     _ => (None, None),
                 },
                 _ => (None, None),
             };
-            hands.push(HandObs { handedness, score, landmarks });
+            hands.push(HandObs {
+                handedness,
+                score,
+                landmarks,
+            });
         }
         if ms.abs() > MAX_ABS_TIME * 1000.0 {
-            return Err(skip(SkipReason::NonFinite, format!("`timestampMs` {ms:e} is out of range (at most {:e} ms)", MAX_ABS_TIME * 1000.0)));
+            return Err(skip(
+                SkipReason::NonFinite,
+                format!(
+                    "`timestampMs` {ms:e} is out of range (at most {:e} ms)",
+                    MAX_ABS_TIME * 1000.0
+                ),
+            ));
         }
         let t0 = *self.t0_ms.get_or_insert(ms);
         Ok(((ms - t0) / 1000.0, hands, unknown))
@@ -1006,7 +1209,11 @@ impl<R: BufRead> SessionReader<R> {
     /// (E0200); an I/O error gives [`Error::Io`].
     pub fn finish(self) -> Result<(SessionReport, Diagnostics), Error> {
         if let Some(e) = self.io_error {
-            return Err(Error::Io(Diagnostic::unlocated("E0901", Severity::Error, e)));
+            return Err(Error::Io(Diagnostic::unlocated(
+                "E0901",
+                Severity::Error,
+                e,
+            )));
         }
         let report = self.report;
         let mut diags = self.diags.finish();
@@ -1019,7 +1226,11 @@ impl<R: BufRead> SessionReader<R> {
                 Diagnostic::unlocated(
                     "E0200",
                     Severity::Error,
-                    format!("{}: no valid frame: all {} frame lines were skipped", self.name, report.frames_skipped()),
+                    format!(
+                        "{}: no valid frame: all {} frame lines were skipped",
+                        self.name,
+                        report.frames_skipped()
+                    ),
                 )
                 .with_help("see the diagnostics above; docs/session.md describes the frame lines"),
             );
@@ -1047,7 +1258,10 @@ fn type_name(v: &Value) -> &'static str {
 fn finite(x: Option<f64>, what: &str) -> Result<f64, Skip> {
     match x {
         Some(v) if v.is_finite() => Ok(v),
-        _ => Err(skip(SkipReason::NonFinite, format!("`{what}` is not a finite number"))),
+        _ => Err(skip(
+            SkipReason::NonFinite,
+            format!("`{what}` is not a finite number"),
+        )),
     }
 }
 
@@ -1055,11 +1269,21 @@ fn json_error(line: &[u8], e: &serde_json::Error, newline: bool) -> Skip {
     use serde_json::error::Category;
     let text = String::from_utf8_lossy(line);
     if matches!(e.classify(), Category::Eof) {
-        let where_ = if newline { "" } else { " (the last line, without a newline)" };
-        return skip(SkipReason::Truncated, format!("the line ends before its JSON object does{where_}"));
+        let where_ = if newline {
+            ""
+        } else {
+            " (the last line, without a newline)"
+        };
+        return skip(
+            SkipReason::Truncated,
+            format!("the line ends before its JSON object does{where_}"),
+        );
     }
     if text.contains("NaN") || text.contains("Infinity") || e.to_string().contains("out of range") {
-        return skip(SkipReason::NonFinite, format!("a NaN, infinite or out-of-range number ({e})"));
+        return skip(
+            SkipReason::NonFinite,
+            format!("a NaN, infinite or out-of-range number ({e})"),
+        );
     }
     skip(SkipReason::BadJson, format!("invalid JSON: {e}"))
 }
@@ -1067,10 +1291,16 @@ fn json_error(line: &[u8], e: &serde_json::Error, newline: bool) -> Skip {
 /// 21 landmarks from a list of `[x,y,z]` (or, with `objects`, also `{x,y,z}`).
 fn landmark_list(lms: &[Value], hand: usize, objects: bool) -> Result<Landmarks, Skip> {
     if lms.is_empty() {
-        return Err(skip(SkipReason::EmptyHand, format!("hand {hand} has an empty landmark list")));
+        return Err(skip(
+            SkipReason::EmptyHand,
+            format!("hand {hand} has an empty landmark list"),
+        ));
     }
     if lms.len() != 21 {
-        return Err(skip(SkipReason::LandmarkCount, format!("hand {hand} has {} landmarks, expected 21", lms.len())));
+        return Err(skip(
+            SkipReason::LandmarkCount,
+            format!("hand {hand} has {} landmarks, expected 21", lms.len()),
+        ));
     }
     let mut out: Landmarks = [[0.0; 3]; 21];
     for (j, p) in lms.iter().enumerate() {
@@ -1078,23 +1308,55 @@ fn landmark_list(lms: &[Value], hand: usize, objects: bool) -> Result<Landmarks,
             Value::Array(a) if a.len() == 3 => [a.first(), a.get(1), a.get(2)],
             Value::Object(o) if objects => [o.get("x"), o.get("y"), o.get("z")],
             other => {
-                let want = if objects { "{x, y, z} or [x, y, z]" } else { "[x, y, z]" };
-                return Err(skip(SkipReason::BadField, format!("hand {hand} landmark {j} is {}, expected {want}", type_name(other))));
+                let want = if objects {
+                    "{x, y, z} or [x, y, z]"
+                } else {
+                    "[x, y, z]"
+                };
+                return Err(skip(
+                    SkipReason::BadField,
+                    format!(
+                        "hand {hand} landmark {j} is {}, expected {want}",
+                        type_name(other)
+                    ),
+                ));
             }
         };
         for (c, v) in xyz.iter().enumerate() {
             out[j][c] = match v {
                 Some(Value::Number(n)) => match n.as_f64() {
                     Some(x) if x.is_finite() => x,
-                    _ => return Err(skip(SkipReason::NonFinite, format!("hand {hand} landmark {j} has a non-finite coordinate"))),
+                    _ => {
+                        return Err(skip(
+                            SkipReason::NonFinite,
+                            format!("hand {hand} landmark {j} has a non-finite coordinate"),
+                        ))
+                    }
                 },
                 Some(Value::Null) => {
-                    return Err(skip(SkipReason::NonFinite, format!("hand {hand} landmark {j} has a null (NaN) coordinate")))
+                    return Err(skip(
+                        SkipReason::NonFinite,
+                        format!("hand {hand} landmark {j} has a null (NaN) coordinate"),
+                    ))
                 }
                 Some(other) => {
-                    return Err(skip(SkipReason::BadField, format!("hand {hand} landmark {j} coordinate {c} is {}", type_name(other))))
+                    return Err(skip(
+                        SkipReason::BadField,
+                        format!(
+                            "hand {hand} landmark {j} coordinate {c} is {}",
+                            type_name(other)
+                        ),
+                    ))
                 }
-                None => return Err(skip(SkipReason::BadField, format!("hand {hand} landmark {j} lacks coordinate {}", ["x", "y", "z"][c]))),
+                None => {
+                    return Err(skip(
+                        SkipReason::BadField,
+                        format!(
+                            "hand {hand} landmark {j} lacks coordinate {}",
+                            ["x", "y", "z"][c]
+                        ),
+                    ))
+                }
             };
         }
     }

@@ -14,12 +14,12 @@
 
 use super::compile::{read_scene, report};
 use super::tokens::session_tokens;
-use gesturec::options::{DwellArgs, ModelArgs};
-use gesturec::options::Failure;
 use clap::Args;
 use gesturec::diagnostics::Source;
 use gesturec::hands::check::{payload_deviation, payload_mismatch, Tolerance};
 use gesturec::language::token::{Payload, Token};
+use gesturec::options::Failure;
+use gesturec::options::{DwellArgs, ModelArgs};
 use std::path::PathBuf;
 
 #[derive(Args, Debug)]
@@ -39,38 +39,81 @@ pub struct CheckSessionArgs {
 
 fn describe_time(t: &Token) -> String {
     match t.span {
-        gesturec::language::token::Span::Session { t_start, t_end, .. } => format!("t {t_start:.2}-{t_end:.2} s"),
+        gesturec::language::token::Span::Session { t_start, t_end, .. } => {
+            format!("t {t_start:.2}-{t_end:.2} s")
+        }
         s => s.describe(),
     }
 }
 
 pub fn run(a: CheckSessionArgs) -> Result<(), Failure> {
     if gesturec::io::is_stdin(&a.session) && gesturec::io::is_stdin(&a.script) {
-        return Err(Failure::usage("only one input can be stdin (`-`): the session or the script"));
+        return Err(Failure::usage(
+            "only one input can be stdin (`-`): the session or the script",
+        ));
     }
     let name = gesturec::io::display_name(&a.script);
-    let text = gesturec::io::read_text(&a.script, &a.model.limits.io()).map_err(|e| Failure::from_plain(e, &name))?;
+    let text = gesturec::io::read_text(&a.script, &a.model.limits.io())
+        .map_err(|e| Failure::from_plain(e, &name))?;
     let expected = gesturec::language::lexer::lex(&text).map_err(|ds| {
-        report(&ds, Source::Script { name: &name, text: &text });
+        report(
+            &ds,
+            Source::Script {
+                name: &name,
+                text: &text,
+            },
+        );
         Failure::Rejected
     })?;
     // The script must itself be a program (so "the same program" means something).
     if let Err(ds) = gesturec::language::parser::parse_tokens(expected.clone()) {
-        report(&ds, Source::Script { name: &name, text: &text });
+        report(
+            &ds,
+            Source::Script {
+                name: &name,
+                text: &text,
+            },
+        );
         return Err(Failure::Rejected);
     }
     let limits = a.model.limits.io();
-    let scene = a.scene.as_deref().map(|p| read_scene(p, &limits)).transpose()?;
+    let scene = a
+        .scene
+        .as_deref()
+        .map(|p| read_scene(p, &limits))
+        .transpose()?;
     let got = session_tokens(&a.session, &a.model, &a.dwell, true)?.tokens;
     let tol = Tolerance::default();
-    let terms = |v: &[Token]| v.iter().map(|t| t.terminal.keyword()).collect::<Vec<_>>().join(" ");
+    let terms = |v: &[Token]| {
+        v.iter()
+            .map(|t| t.terminal.keyword())
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
     println!("script  ({} tokens): {}", expected.len(), terms(&expected));
     println!("session ({} tokens): {}", got.len(), terms(&got));
-    if expected.iter().map(|t| t.terminal).ne(got.iter().map(|t| t.terminal)) {
-        let k = expected.iter().zip(&got).position(|(e, g)| e.terminal != g.terminal).unwrap_or(expected.len().min(got.len()));
-        let at = got.get(k).map(|t| format!(" at {}", describe_time(t))).unwrap_or_default();
-        let want = expected.get(k).map(|t| format!("`{}`", t.terminal.keyword())).unwrap_or_else(|| "the end".into());
-        let seen = got.get(k).map(|t| format!("`{}`", t.terminal.keyword())).unwrap_or_else(|| "the end".into());
+    if expected
+        .iter()
+        .map(|t| t.terminal)
+        .ne(got.iter().map(|t| t.terminal))
+    {
+        let k = expected
+            .iter()
+            .zip(&got)
+            .position(|(e, g)| e.terminal != g.terminal)
+            .unwrap_or(expected.len().min(got.len()));
+        let at = got
+            .get(k)
+            .map(|t| format!(" at {}", describe_time(t)))
+            .unwrap_or_default();
+        let want = expected
+            .get(k)
+            .map(|t| format!("`{}`", t.terminal.keyword()))
+            .unwrap_or_else(|| "the end".into());
+        let seen = got
+            .get(k)
+            .map(|t| format!("`{}`", t.terminal.keyword()))
+            .unwrap_or_else(|| "the end".into());
         println!("DIFFERENT: token {k}: the script has {want}, the session gives {seen}{at}");
         println!("help: `gesturec tokens {}` shows the session's tokens with times; hold each pose still for about half a second", a.session.display());
         return Err(Failure::Rejected);
@@ -84,14 +127,23 @@ pub fn run(a: CheckSessionArgs) -> Result<(), Failure> {
                 unchecked += 1;
                 "not checked (the session carries no payloads: image frame)".to_string()
             }
-            (Payload::Deixis { deixis: gesturec::language::token::Deixis::Object { .. } }, None) => {
+            (
+                Payload::Deixis {
+                    deixis: gesturec::language::token::Deixis::Object { .. },
+                },
+                None,
+            ) => {
                 unchecked += 1;
                 "not checked (give --scene)".to_string()
             }
             (_, sc) => {
                 // Without a scene, table points and widths are still checked (table z = 0).
-                let sc = sc.clone().unwrap_or_else(gesturec::world::scene::Scene::empty_table);
-                let dev = payload_deviation(e, g, &sc).map(|(kind, d)| format!(", {} {:.1} mm", kind.name(), d * 1000.0)).unwrap_or_default();
+                let sc = sc
+                    .clone()
+                    .unwrap_or_else(gesturec::world::scene::Scene::empty_table);
+                let dev = payload_deviation(e, g, &sc)
+                    .map(|(kind, d)| format!(", {} {:.1} mm", kind.name(), d * 1000.0))
+                    .unwrap_or_default();
                 match payload_mismatch(e, g, &sc, &tol) {
                     None => format!("ok{dev}"),
                     Some(why) => {
@@ -101,7 +153,11 @@ pub fn run(a: CheckSessionArgs) -> Result<(), Failure> {
                 }
             }
         };
-        println!("{k:>4}  {:<28} {:<10} {verdict}", e.to_gest(), describe_time(g));
+        println!(
+            "{k:>4}  {:<28} {:<10} {verdict}",
+            e.to_gest(),
+            describe_time(g)
+        );
     }
     if bad > 0 {
         println!("DIFFERENT: {bad} payloads outside tolerance");

@@ -9,12 +9,12 @@
 //! Must never: buffer the session or its output beyond one classifier batch.
 
 use super::tokens::open_session;
-use gesturec::options::{load_classifier, report, ModelArgs};
-use gesturec::options::Failure;
 use clap::Args;
 use gesturec::diagnostics::Error;
 use gesturec::hands::pipeline::{classify_reader, PipelineOptions};
 use gesturec::hands::pose::PoseLabel;
+use gesturec::options::Failure;
+use gesturec::options::{load_classifier, report, ModelArgs};
 use std::io::Write;
 use std::path::PathBuf;
 
@@ -40,7 +40,11 @@ pub struct ClassifyArgs {
 
 fn line(out: &mut String, t: f64, frame: u64, hand: usize, index: usize, p: &[f32]) {
     use std::fmt::Write as _;
-    let best = PoseLabel::ALL.iter().copied().max_by(|a, b| p[a.index()].total_cmp(&p[b.index()])).unwrap_or(PoseLabel::None);
+    let best = PoseLabel::ALL
+        .iter()
+        .copied()
+        .max_by(|a, b| p[a.index()].total_cmp(&p[b.index()]))
+        .unwrap_or(PoseLabel::None);
     let _ = write!(out, "{{\"t\":{t:.4},\"frame\":{frame},\"hand\":{hand},\"index\":{index},\"label\":\"{}\",\"p\":{{", best.name());
     for (k, l) in PoseLabel::ALL.iter().enumerate() {
         if k > 0 {
@@ -62,13 +66,18 @@ pub fn run(a: ClassifyArgs) -> Result<(), Failure> {
     let reader = open_session(&a.session)?;
     let opts = PipelineOptions {
         session: a.model.session_options()?,
-        track: gesturec::hands::track::TrackConfig { gate: a.track_gate, timeout: a.track_timeout },
+        track: gesturec::hands::track::TrackConfig {
+            gate: a.track_gate,
+            timeout: a.track_timeout,
+        },
         batch: a.model.batch,
         ..PipelineOptions::default()
     };
     // A file output goes through a temporary file, renamed only when the run succeeds.
     let mut file = match a.output.as_deref().filter(|p| !gesturec::io::is_stdin(p)) {
-        Some(p) => Some(gesturec::io::AtomicFile::create(p).map_err(|e| Failure::from_plain(e, &name))?),
+        Some(p) => {
+            Some(gesturec::io::AtomicFile::create(p).map_err(|e| Failure::from_plain(e, &name))?)
+        }
         None => None,
     };
     let sink: Box<dyn Write + '_> = match &mut file {
@@ -84,7 +93,14 @@ pub fn run(a: ClassifyArgs) -> Result<(), Failure> {
         }
         for (k, tr) in c.tracks.iter().enumerate() {
             buf.clear();
-            line(&mut buf, c.frame.t, c.frame.index, tr.id, c.frame.input_index(k), &c.probs[k]);
+            line(
+                &mut buf,
+                c.frame.t,
+                c.frame.index,
+                tr.id,
+                c.frame.input_index(k),
+                &c.probs[k],
+            );
             if let Err(e) = w.write_all(buf.as_bytes()) {
                 write_err = Some(e);
                 return;
@@ -102,7 +118,10 @@ pub fn run(a: ClassifyArgs) -> Result<(), Failure> {
             }
             report(&ds, &name);
             if !a.quiet {
-                eprintln!("{}; {degenerate} degenerate hands taken as `none`", rep.summary(&name));
+                eprintln!(
+                    "{}; {degenerate} degenerate hands taken as `none`",
+                    rep.summary(&name)
+                );
             }
             Ok(())
         }

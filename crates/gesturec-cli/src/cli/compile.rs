@@ -4,12 +4,12 @@
 //! Gives: the chosen form on stdout or `-o`, diagnostics on stderr.
 //! Must never: implement a stage itself; it only chains library calls.
 
-use gesturec::options::{write_output, Failure};
+use super::tokens::session_tokens_from;
 use clap::{Args, ValueEnum};
 use gesturec::diagnostics::{render_all, Diagnostics, Source};
 use gesturec::language::ast::Program;
 use gesturec::language::token::{tokens_to_gest, Token};
-use super::tokens::session_tokens_from;
+use gesturec::options::{write_output, Failure};
 use gesturec::options::{DwellArgs, ModelArgs};
 use std::path::{Path, PathBuf};
 
@@ -78,7 +78,10 @@ impl Input {
     /// How to render diagnostics about this input (line and column, or frames and times).
     pub fn source(&self) -> Source<'_> {
         match &self.kind {
-            InputKind::Script { text } => Source::Script { name: &self.name, text },
+            InputKind::Script { text } => Source::Script {
+                name: &self.name,
+                text,
+            },
             InputKind::Session { .. } => Source::Session { name: &self.name },
         }
     }
@@ -144,7 +147,11 @@ pub fn sniff(head: &[u8]) -> Sniffed {
 /// The string value of a top-level `"format"` key among the first bytes, if any.
 fn json_format(head: &str) -> Option<String> {
     let i = head.find("\"format\"")?;
-    let rest = head[i + 8..].trim_start().strip_prefix(':')?.trim_start().strip_prefix('"')?;
+    let rest = head[i + 8..]
+        .trim_start()
+        .strip_prefix(':')?
+        .trim_start()
+        .strip_prefix('"')?;
     Some(rest[..rest.find('"')?].to_string())
 }
 
@@ -153,11 +160,15 @@ fn json_format(head: &str) -> Option<String> {
 /// read whole (capped at `--max-input-bytes`, UTF-8 checked).
 pub fn read_input(path: &Path, session: &SessionArgs) -> Result<Input, Failure> {
     let name = gesturec::io::display_name(path);
-    let (head, reader) = gesturec::io::open_sniffed(path).map_err(|e| Failure::from_plain(e, &name))?;
+    let (head, reader) =
+        gesturec::io::open_sniffed(path).map_err(|e| Failure::from_plain(e, &name))?;
     match sniff(&head) {
         Sniffed::Session => {
             let out = session_tokens_from(reader, &name, &session.model, &session.dwell, false)?;
-            Ok(Input { name, kind: InputKind::Session { tokens: out.tokens } })
+            Ok(Input {
+                name,
+                kind: InputKind::Session { tokens: out.tokens },
+            })
         }
         Sniffed::Other(f) => {
             let d = gesturec::Diagnostic::unlocated(
@@ -174,7 +185,10 @@ pub fn read_input(path: &Path, session: &SessionArgs) -> Result<Input, Failure> 
             let text = gesturec::io::read_capped(reader, &name, &limits)
                 .and_then(|b| gesturec::io::utf8(b, &name))
                 .map_err(|e| Failure::from_plain(e, &name))?;
-            Ok(Input { name, kind: InputKind::Script { text } })
+            Ok(Input {
+                name,
+                kind: InputKind::Script { text },
+            })
         }
     }
 }
@@ -188,11 +202,20 @@ pub fn report(ds: &Diagnostics, source: Source<'_>) {
 
 /// Reads a scene file once (`-`: stdin), capped: exit 2 if it cannot be read,
 /// 1 (diagnostics printed) if it is too large, not UTF-8 or invalid.
-pub fn read_scene(path: &Path, limits: &gesturec::io::Limits) -> Result<gesturec::world::scene::Scene, Failure> {
+pub fn read_scene(
+    path: &Path,
+    limits: &gesturec::io::Limits,
+) -> Result<gesturec::world::scene::Scene, Failure> {
     let name = gesturec::io::display_name(path);
     let text = gesturec::io::read_text(path, limits).map_err(|e| Failure::from_plain(e, &name))?;
     gesturec::world::scene::Scene::from_json(&text).map_err(|ds| {
-        report(&ds, Source::Script { name: &name, text: &text });
+        report(
+            &ds,
+            Source::Script {
+                name: &name,
+                text: &text,
+            },
+        );
         Failure::Rejected
     })
 }
@@ -209,7 +232,11 @@ pub fn program_from_input(input: &Input) -> Result<Program, Failure> {
 }
 
 /// Compiles against the scene, printing warnings; the IR has line numbers for scripts.
-pub fn compile_input(input: &Input, program: &Program, scene: &gesturec::world::scene::Scene) -> Result<gesturec::ir::Program, Failure> {
+pub fn compile_input(
+    input: &Input,
+    program: &Program,
+    scene: &gesturec::world::scene::Scene,
+) -> Result<gesturec::ir::Program, Failure> {
     match gesturec::compile(program, scene) {
         Ok((mut ir, warnings)) => {
             report(&warnings, input.source());
@@ -224,7 +251,11 @@ pub fn compile_input(input: &Input, program: &Program, scene: &gesturec::world::
 }
 
 pub fn run(args: CompileArgs) -> Result<(), Failure> {
-    let emit = args.emit.unwrap_or(if args.scene.is_some() { Emit::Ir } else { Emit::Ast });
+    let emit = args.emit.unwrap_or(if args.scene.is_some() {
+        Emit::Ir
+    } else {
+        Emit::Ast
+    });
     if matches!(emit, Emit::Ir | Emit::Bt | Emit::Listing) && args.scene.is_none() {
         return Err(Failure::usage(
             "`--emit ir`, `bt` and `listing` need the scene the gestures point into: add `--scene SCENE.json`",
@@ -234,12 +265,19 @@ pub fn run(args: CompileArgs) -> Result<(), Failure> {
     inputs.extend(args.scene.as_deref());
     inputs.extend(args.session.model.calibration.as_deref());
     gesturec::options::refuse_same_file(args.output.as_deref(), &inputs)?;
-    if args.scene.as_deref().is_some_and(gesturec::io::is_stdin) && gesturec::io::is_stdin(&args.input) {
-        return Err(Failure::usage("only one input can be stdin (`-`): the script or the scene"));
+    if args.scene.as_deref().is_some_and(gesturec::io::is_stdin)
+        && gesturec::io::is_stdin(&args.input)
+    {
+        return Err(Failure::usage(
+            "only one input can be stdin (`-`): the script or the scene",
+        ));
     }
     let input = read_input(&args.input, &args.session)?;
     if emit == Emit::Tokens {
-        return write_output(args.output.as_deref(), &tokens_to_gest(&input.tokens()?, true));
+        return write_output(
+            args.output.as_deref(),
+            &tokens_to_gest(&input.tokens()?, true),
+        );
     }
     let scene = match &args.scene {
         Some(p) => Some(read_scene(p, &args.session.model.limits.io())?),
@@ -249,13 +287,22 @@ pub fn run(args: CompileArgs) -> Result<(), Failure> {
     let text = match (emit, &scene) {
         (Emit::Ast, _) | (Emit::Tokens, _) => match args.format {
             Format::Text => program.pretty(),
-            Format::Json => serde_json::to_string_pretty(&program).map_err(|e| Failure::usage(e.to_string()))? + "\n",
+            Format::Json => {
+                serde_json::to_string_pretty(&program).map_err(|e| Failure::usage(e.to_string()))?
+                    + "\n"
+            }
         },
         (_, None) => return Err(Failure::usage("this output needs --scene")),
         (e, Some(scene)) => {
             let ir = compile_input(&input, &program, scene)?;
             match e {
-                Emit::Bt => gesturec::emit::bt::emit(&ir, &gesturec::emit::bt::BtOptions { max_iterations: args.max_iterations, ..Default::default() }),
+                Emit::Bt => gesturec::emit::bt::emit(
+                    &ir,
+                    &gesturec::emit::bt::BtOptions {
+                        max_iterations: args.max_iterations,
+                        ..Default::default()
+                    },
+                ),
                 Emit::Listing => gesturec::emit::listing::emit(&ir),
                 _ => ir.to_json(),
             }

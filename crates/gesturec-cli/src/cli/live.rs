@@ -60,7 +60,14 @@ pub fn run(a: LiveArgs) -> Result<(), Failure> {
     let pipeline = a.dwell.options(&a.model)?;
     let clf = load_classifier(a.model.model.as_deref())?;
     let name = a.input.display().to_string();
-    let mut live = match Live::new(clf, &LiveOptions { pipeline, pose_interval: a.pose_interval }, scene) {
+    let mut live = match Live::new(
+        clf,
+        &LiveOptions {
+            pipeline,
+            pose_interval: a.pose_interval,
+        },
+        scene,
+    ) {
         Ok(l) => l,
         Err(e) => return Err(fail(e, &name)),
     };
@@ -109,7 +116,14 @@ struct View {
 
 impl View {
     fn new(terminal: bool) -> View {
-        View { terminal, poses: vec![], tokens: vec![], expect: String::new(), program: String::new(), notes: vec![] }
+        View {
+            terminal,
+            poses: vec![],
+            tokens: vec![],
+            expect: String::new(),
+            program: String::new(),
+            notes: vec![],
+        }
     }
 
     fn note(&mut self, s: String) {
@@ -130,7 +144,10 @@ impl View {
                     p.label,
                     p.probability,
                     p.dwell,
-                    p.dwell_label.as_ref().map(|l| format!(" {l}")).unwrap_or_default(),
+                    p.dwell_label
+                        .as_ref()
+                        .map(|l| format!(" {l}"))
+                        .unwrap_or_default(),
                     100.0 * p.progress
                 )
                 .to_lowercase();
@@ -146,10 +163,18 @@ impl View {
             }
             Event::Token(t) => {
                 self.tokens.push(t.token.terminal.keyword().to_string());
-                Some(format!("token {}  ({})", t.token.to_gest(), t.token.span.describe()))
+                Some(format!(
+                    "token {}  ({})",
+                    t.token.to_gest(),
+                    t.token.span.describe()
+                ))
             }
             Event::Undo(u) => {
-                let what = u.removed.as_ref().map(|t| t.to_gest()).unwrap_or_else(|| "nothing".into());
+                let what = u
+                    .removed
+                    .as_ref()
+                    .map(|t| t.to_gest())
+                    .unwrap_or_else(|| "nothing".into());
                 if u.removed.is_some() && !u.removed_was_unexpected {
                     self.tokens.pop();
                 }
@@ -158,7 +183,11 @@ impl View {
                 Some(s)
             }
             Event::Unexpected(u) => {
-                let s = format!("not here: {} (dropped); expected {}", u.token.terminal.keyword(), u.expected.text);
+                let s = format!(
+                    "not here: {} (dropped); expected {}",
+                    u.token.terminal.keyword(),
+                    u.expected.text
+                );
                 self.note(s.clone());
                 Some(s)
             }
@@ -168,13 +197,26 @@ impl View {
             }
             Event::Program(p) => {
                 self.program = p.text.clone();
-                let head = if p.complete { "program (complete):" } else { "program so far:" };
+                let head = if p.complete {
+                    "program (complete):"
+                } else {
+                    "program so far:"
+                };
                 Some(format!("{head}\n{}", indent(&p.text)))
             }
             Event::Resolved(r) => {
-                let mut s = format!("checked {} tokens: {}", r.checked_tokens, if r.ok { "ok" } else { "errors" });
+                let mut s = format!(
+                    "checked {} tokens: {}",
+                    r.checked_tokens,
+                    if r.ok { "ok" } else { "errors" }
+                );
                 for d in &r.diagnostics {
-                    s.push_str(&format!("\n  {} {}: {}", d.code, d.span().map(|s| s.describe()).unwrap_or_default(), d.message));
+                    s.push_str(&format!(
+                        "\n  {} {}: {}",
+                        d.code,
+                        d.span().map(|s| s.describe()).unwrap_or_default(),
+                        d.message
+                    ));
                 }
                 if let Some(l) = &r.listing {
                     s.push_str(&format!("\n{}", indent(l)));
@@ -198,7 +240,10 @@ impl View {
                 "finished: {} tokens, {}{}",
                 f.tokens,
                 if f.complete { "complete" } else { "incomplete" },
-                f.gest.as_ref().map(|g| format!("\n{}", indent(g))).unwrap_or_default()
+                f.gest
+                    .as_ref()
+                    .map(|g| format!("\n{}", indent(g)))
+                    .unwrap_or_default()
             )),
         }
     }
@@ -226,8 +271,19 @@ impl View {
         for (_, p) in &self.poses {
             s.push_str(&format!("pose:    {p}\n"));
         }
-        s.push_str(&format!("tokens:  {}\n", if self.tokens.is_empty() { "(none)".to_string() } else { self.tokens.join(" ") }));
-        s.push_str(&format!("next:    {}\n\nprogram:\n{}", self.expect, indent(&self.program)));
+        s.push_str(&format!(
+            "tokens:  {}\n",
+            if self.tokens.is_empty() {
+                "(none)".to_string()
+            } else {
+                self.tokens.join(" ")
+            }
+        ));
+        s.push_str(&format!(
+            "next:    {}\n\nprogram:\n{}",
+            self.expect,
+            indent(&self.program)
+        ));
         if !self.notes.is_empty() {
             s.push('\n');
             for n in &self.notes {

@@ -7,10 +7,13 @@
 //! Exit 1 on a compile or runtime error.
 //! Must never: implement a stage itself; it only chains library calls.
 
-use super::compile::{compile_input, program_from_input, read_scene, report, sniff, Input, InputKind, SessionArgs, Sniffed};
+use super::compile::{
+    compile_input, program_from_input, read_scene, report, sniff, Input, InputKind, SessionArgs,
+    Sniffed,
+};
+use clap::Args;
 use gesturec::diagnostics::Source;
 use gesturec::options::{write_output, Failure};
-use clap::Args;
 use gesturec::simulate::{self, SimOptions};
 use std::path::PathBuf;
 
@@ -37,10 +40,14 @@ pub struct SimulateArgs {
 }
 
 /// The program to run, read once: IR JSON as it is, else a script or session compiled on the scene.
-fn read_program(args: &SimulateArgs, scene: &gesturec::world::scene::Scene) -> Result<(gesturec::ir::Program, Option<Input>), Failure> {
+fn read_program(
+    args: &SimulateArgs,
+    scene: &gesturec::world::scene::Scene,
+) -> Result<(gesturec::ir::Program, Option<Input>), Failure> {
     let path = args.input.as_path();
     let name = gesturec::io::display_name(path);
-    let (head, reader) = gesturec::io::open_sniffed(path).map_err(|e| Failure::from_plain(e, &name))?;
+    let (head, reader) =
+        gesturec::io::open_sniffed(path).map_err(|e| Failure::from_plain(e, &name))?;
     let limits = args.session.model.limits.io();
     let whole = |reader| {
         gesturec::io::read_capped(reader, &name, &limits)
@@ -51,13 +58,23 @@ fn read_program(args: &SimulateArgs, scene: &gesturec::world::scene::Scene) -> R
         Sniffed::Other(f) if f == gesturec::ir::FORMAT => {
             let text = whole(reader)?;
             let ir = gesturec::ir::Program::from_json(&text).map_err(|ds| {
-                let ds = gesturec::Diagnostics(ds.0.into_iter().map(|mut d| {
-                    if d.labels.is_empty() {
-                        d.message = format!("{name}: {}", d.message);
-                    }
-                    d
-                }).collect());
-                report(&ds, Source::Script { name: &name, text: &text });
+                let ds = gesturec::Diagnostics(
+                    ds.0.into_iter()
+                        .map(|mut d| {
+                            if d.labels.is_empty() {
+                                d.message = format!("{name}: {}", d.message);
+                            }
+                            d
+                        })
+                        .collect(),
+                );
+                report(
+                    &ds,
+                    Source::Script {
+                        name: &name,
+                        text: &text,
+                    },
+                );
                 Failure::Rejected
             })?;
             return Ok((ir, None));
@@ -69,14 +86,31 @@ fn read_program(args: &SimulateArgs, scene: &gesturec::world::scene::Scene) -> R
                 format!("{name} is a {f} file (JSON with \"format\": \"{f}\"), not a program: expected gesturec-ir, a .gest script or a landmark session"),
             )
             .with_help("the program comes first, the scene after --scene: `gesturec simulate PROGRAM --scene SCENE.json`");
-            report(&gesturec::Diagnostics::one(d), Source::Session { name: &name });
+            report(
+                &gesturec::Diagnostics::one(d),
+                Source::Session { name: &name },
+            );
             return Err(Failure::Rejected);
         }
         Sniffed::Session => {
-            let out = super::tokens::session_tokens_from(reader, &name, &args.session.model, &args.session.dwell, false)?;
-            Input { name: name.clone(), kind: InputKind::Session { tokens: out.tokens } }
+            let out = super::tokens::session_tokens_from(
+                reader,
+                &name,
+                &args.session.model,
+                &args.session.dwell,
+                false,
+            )?;
+            Input {
+                name: name.clone(),
+                kind: InputKind::Session { tokens: out.tokens },
+            }
         }
-        Sniffed::Script | Sniffed::NotUtf8 => Input { name: name.clone(), kind: InputKind::Script { text: whole(reader)? } },
+        Sniffed::Script | Sniffed::NotUtf8 => Input {
+            name: name.clone(),
+            kind: InputKind::Script {
+                text: whole(reader)?,
+            },
+        },
     };
     let program = program_from_input(&input)?;
     Ok((compile_input(&input, &program, scene)?, Some(input)))
@@ -87,12 +121,17 @@ pub fn run(args: SimulateArgs) -> Result<(), Failure> {
     inputs.extend(args.session.model.calibration.as_deref());
     gesturec::options::refuse_same_file(args.output.as_deref(), &inputs)?;
     if gesturec::io::is_stdin(&args.input) && gesturec::io::is_stdin(&args.scene) {
-        return Err(Failure::usage("only one input can be stdin (`-`): the program or the scene"));
+        return Err(Failure::usage(
+            "only one input can be stdin (`-`): the program or the scene",
+        ));
     }
     let scene = read_scene(&args.scene, &args.session.model.limits.io())?;
     let name = gesturec::io::display_name(&args.input);
     let (ir, input) = read_program(&args, &scene)?;
-    let opts = SimOptions { max_iterations: args.max_iterations, ..SimOptions::default() };
+    let opts = SimOptions {
+        max_iterations: args.max_iterations,
+        ..SimOptions::default()
+    };
     match simulate::run(&ir, &scene, &opts) {
         Ok(out) => {
             if args.trace {
@@ -104,7 +143,9 @@ pub fn run(args: SimulateArgs) -> Result<(), Failure> {
         }
         Err(ds) => {
             // Spans of an IR file point into the script it was compiled from, which is not here.
-            let source = input.as_ref().map_or(Source::Session { name: &name }, Input::source);
+            let source = input
+                .as_ref()
+                .map_or(Source::Session { name: &name }, Input::source);
             report(&ds, source);
             Err(Failure::Rejected)
         }

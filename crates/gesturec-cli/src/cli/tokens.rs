@@ -6,11 +6,11 @@
 //! Must never: implement a stage (it chains `pipeline` calls), or read the
 //! session into memory.
 
-use gesturec::options::{load_classifier, report, write_output, DwellArgs, Failure, ModelArgs};
 use clap::Args;
 use gesturec::diagnostics::Error;
 use gesturec::hands::pipeline::SessionTokens;
 use gesturec::language::token::tokens_to_gest;
+use gesturec::options::{load_classifier, report, write_output, DwellArgs, Failure, ModelArgs};
 use std::io::BufRead;
 use std::path::{Path, PathBuf};
 
@@ -36,7 +36,12 @@ pub fn open_session(path: &Path) -> Result<Box<dyn BufRead>, Failure> {
 }
 
 /// Runs the pipeline on a session file; diagnostics of a rejected session are printed.
-pub fn session_tokens(path: &Path, model: &ModelArgs, dwell: &DwellArgs, quiet: bool) -> Result<SessionTokens, Failure> {
+pub fn session_tokens(
+    path: &Path,
+    model: &ModelArgs,
+    dwell: &DwellArgs,
+    quiet: bool,
+) -> Result<SessionTokens, Failure> {
     let name = gesturec::io::display_name(path);
     let reader = open_session(path)?;
     session_tokens_from(reader, &name, model, dwell, quiet)
@@ -51,7 +56,12 @@ pub fn session_tokens_from(
     quiet: bool,
 ) -> Result<SessionTokens, Failure> {
     let mut clf = load_classifier(model.model.as_deref())?;
-    match gesturec::hands::pipeline::tokens_from_reader(reader, name, clf.as_mut(), &dwell.options(model)?) {
+    match gesturec::hands::pipeline::tokens_from_reader(
+        reader,
+        name,
+        clf.as_mut(),
+        &dwell.options(model)?,
+    ) {
         Ok(out) => {
             report(&out.warnings, name);
             if !quiet {
@@ -95,7 +105,8 @@ fn stream_stdin(a: &TokensArgs) -> Result<(), Failure> {
         Error::Io(d) => Failure::Io(d),
     };
     let mut frames = FramePipeline::new(clf.as_ref(), &opts).map_err(rejected)?;
-    let mut reader = SessionReader::open(open_session(&a.session)?, &name, &opts.session).map_err(rejected)?;
+    let mut reader =
+        SessionReader::open(open_session(&a.session)?, &name, &opts.session).map_err(rejected)?;
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
     let mut emitted = Vec::new();
@@ -106,10 +117,14 @@ fn stream_stdin(a: &TokensArgs) -> Result<(), Failure> {
         }
         let toks: Vec<_> = emitted.drain(..).map(|e| e.token).collect();
         count += toks.len();
-        out.write_all(tokens_to_gest(&toks, true).as_bytes()).and_then(|_| out.flush()).map_err(|e| Failure::io(Path::new("stdout"), e))
+        out.write_all(tokens_to_gest(&toks, true).as_bytes())
+            .and_then(|_| out.flush())
+            .map_err(|e| Failure::io(Path::new("stdout"), e))
     };
     while let Some(frame) = reader.next_frame() {
-        frames.push(clf.as_mut(), frame, &mut emitted, |_, _| {}).map_err(rejected)?;
+        frames
+            .push(clf.as_mut(), frame, &mut emitted, |_, _| {})
+            .map_err(rejected)?;
         write(&mut emitted)?;
     }
     let warnings = frames.finish(&mut emitted);

@@ -21,7 +21,11 @@ fn gesturec(args: &[&str], stdin: Option<&[u8]>) -> Output {
     let mut child = Command::new(env!("CARGO_BIN_EXE_gesturec"))
         .args(args)
         .current_dir(root())
-        .stdin(if stdin.is_some() { Stdio::piped() } else { Stdio::null() })
+        .stdin(if stdin.is_some() {
+            Stdio::piped()
+        } else {
+            Stdio::null()
+        })
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -38,8 +42,16 @@ fn gesturec(args: &[&str], stdin: Option<&[u8]>) -> Output {
 
 fn outcome(out: &Output) -> String {
     let err = String::from_utf8_lossy(&out.stderr);
-    let first = err.lines().find(|l| !l.trim().is_empty()).unwrap_or("(no diagnostic)");
-    format!("exit {}\n{first}\n", out.status.code().map_or("signal".to_string(), |c| c.to_string()))
+    let first = err
+        .lines()
+        .find(|l| !l.trim().is_empty())
+        .unwrap_or("(no diagnostic)");
+    format!(
+        "exit {}\n{first}\n",
+        out.status
+            .code()
+            .map_or("signal".to_string(), |c| c.to_string())
+    )
 }
 
 #[test]
@@ -49,25 +61,51 @@ fn every_command_case_gives_its_golden_outcome() {
     let scene_before = std::fs::read(root().join("examples/scenes/study.json")).unwrap();
     let mut failures = Vec::new();
     let mut n = 0;
-    for line in cases.lines().filter(|l| !l.trim().is_empty() && !l.starts_with('#')) {
+    for line in cases
+        .lines()
+        .filter(|l| !l.trim().is_empty() && !l.starts_with('#'))
+    {
         let (name, args) = line.split_once('|').expect("NAME | ARGS");
         let (name, args) = (name.trim(), args.split_whitespace().collect::<Vec<_>>());
         let t = Instant::now();
         let out = gesturec(&args, None);
-        assert!(t.elapsed() < Duration::from_secs(20), "{name}: took {:?}", t.elapsed());
+        assert!(
+            t.elapsed() < Duration::from_secs(20),
+            "{name}: took {:?}",
+            t.elapsed()
+        );
         let got = outcome(&out);
-        assert!(!got.starts_with("exit signal"), "{name}: killed by a signal");
-        assert!(!String::from_utf8_lossy(&out.stderr).contains("panicked"), "{name}: panicked");
-        assert!(!String::from_utf8_lossy(&out.stdout).contains("inf"), "{name}: a non-finite number in the output");
-        let path = root().join("tests/data/bad/cli/golden").join(format!("{name}.txt"));
+        assert!(
+            !got.starts_with("exit signal"),
+            "{name}: killed by a signal"
+        );
+        assert!(
+            !String::from_utf8_lossy(&out.stderr).contains("panicked"),
+            "{name}: panicked"
+        );
+        assert!(
+            !String::from_utf8_lossy(&out.stdout).contains("inf"),
+            "{name}: a non-finite number in the output"
+        );
+        let path = root()
+            .join("tests/data/bad/cli/golden")
+            .join(format!("{name}.txt"));
         if let Some(d) = golden::compare(&path, &got) {
             failures.push(d);
         }
         n += 1;
     }
     assert!(n >= 15, "only {n} cases");
-    assert_eq!(std::fs::read(root().join("examples/tasks/task4.gest")).unwrap(), before, "an input was overwritten");
-    assert_eq!(std::fs::read(root().join("examples/scenes/study.json")).unwrap(), scene_before, "the scene was overwritten");
+    assert_eq!(
+        std::fs::read(root().join("examples/tasks/task4.gest")).unwrap(),
+        before,
+        "an input was overwritten"
+    );
+    assert_eq!(
+        std::fs::read(root().join("examples/scenes/study.json")).unwrap(),
+        scene_before,
+        "the scene was overwritten"
+    );
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
@@ -81,21 +119,53 @@ fn tempdir(tag: &str) -> PathBuf {
 #[test]
 fn stdin_is_read_once_by_dash_and_dev_stdin() {
     let script = std::fs::read(root().join("examples/tasks/task1.gest")).unwrap();
-    let want = gesturec(&["compile", "examples/tasks/task1.gest", "--scene", "examples/scenes/study.json"], None);
+    let want = gesturec(
+        &[
+            "compile",
+            "examples/tasks/task1.gest",
+            "--scene",
+            "examples/scenes/study.json",
+        ],
+        None,
+    );
     assert_eq!(want.status.code(), Some(0));
     for input in ["-", "/dev/stdin"] {
-        let out = gesturec(&["compile", input, "--scene", "examples/scenes/study.json"], Some(&script));
-        assert_eq!(out.status.code(), Some(0), "{input}: {}", String::from_utf8_lossy(&out.stderr));
-        assert_eq!(out.stdout, want.stdout, "{input}: the piped script gave another program");
+        let out = gesturec(
+            &["compile", input, "--scene", "examples/scenes/study.json"],
+            Some(&script),
+        );
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{input}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert_eq!(
+            out.stdout, want.stdout,
+            "{input}: the piped script gave another program"
+        );
     }
     // A session on stdin, and a scene on stdin.
     let session = std::fs::read(root().join("examples/sessions/task1.jsonl")).unwrap();
     let out = gesturec(&["compile", "-", "--emit", "tokens"], Some(&session));
-    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert!(!out.stdout.is_empty());
     let scene = std::fs::read(root().join("examples/scenes/study.json")).unwrap();
-    let out = gesturec(&["simulate", "examples/tasks/task1.gest", "--scene", "-"], Some(&scene));
-    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = gesturec(
+        &["simulate", "examples/tasks/task1.gest", "--scene", "-"],
+        Some(&scene),
+    );
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let out = gesturec(&["simulate", "-", "--scene", "-"], Some(&scene));
     assert_eq!(out.status.code(), Some(2));
 }
@@ -105,7 +175,11 @@ fn stdin_is_read_once_by_dash_and_dev_stdin() {
 fn a_named_pipe_is_read_once_and_does_not_block() {
     let d = tempdir("fifo");
     let fifo = d.join("script.fifo");
-    let ok = Command::new("mkfifo").arg(&fifo).status().map(|s| s.success()).unwrap_or(false);
+    let ok = Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .map(|s| s.success())
+        .unwrap_or(false);
     if !ok {
         eprintln!("mkfifo is not available: skipping the named-pipe case");
         return;
@@ -118,8 +192,21 @@ fn a_named_pipe_is_read_once_and_does_not_block() {
             let _ = w.write_all(&s);
         });
         let t = Instant::now();
-        let out = gesturec(&[cmd, fifo.to_str().unwrap(), "--scene", "examples/scenes/study.json"], None);
-        assert_eq!(out.status.code(), Some(0), "{cmd}: {}", String::from_utf8_lossy(&out.stderr));
+        let out = gesturec(
+            &[
+                cmd,
+                fifo.to_str().unwrap(),
+                "--scene",
+                "examples/scenes/study.json",
+            ],
+            None,
+        );
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{cmd}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         assert!(t.elapsed() < Duration::from_secs(20));
         writer.join().unwrap();
     }
@@ -135,8 +222,21 @@ fn an_output_that_is_an_input_is_refused_even_through_a_link() {
     let hard = d.join("other-name.gest");
     std::fs::hard_link(&script, &hard).unwrap();
     for out_path in [&script, &hard] {
-        let out = gesturec(&["compile", script.to_str().unwrap(), "-o", out_path.to_str().unwrap()], None);
-        assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+        let out = gesturec(
+            &[
+                "compile",
+                script.to_str().unwrap(),
+                "-o",
+                out_path.to_str().unwrap(),
+            ],
+            None,
+        );
+        assert_eq!(
+            out.status.code(),
+            Some(2),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         assert!(String::from_utf8_lossy(&out.stderr).contains("E0903"));
         assert_eq!(std::fs::read(&script).unwrap(), before);
     }
@@ -144,22 +244,53 @@ fn an_output_that_is_an_input_is_refused_even_through_a_link() {
     let target = d.join("out.json");
     std::fs::write(&target, "keep me").unwrap();
     let out = gesturec(
-        &["compile", "tests/data/bad/lib/gest_bad_utf8.gest", "--scene", "examples/scenes/study.json", "-o", target.to_str().unwrap()],
+        &[
+            "compile",
+            "tests/data/bad/lib/gest_bad_utf8.gest",
+            "--scene",
+            "examples/scenes/study.json",
+            "-o",
+            target.to_str().unwrap(),
+        ],
         None,
     );
     assert_eq!(out.status.code(), Some(1));
     assert_eq!(std::fs::read_to_string(&target).unwrap(), "keep me");
-    let ok = gesturec(&["compile", script.to_str().unwrap(), "--scene", "examples/scenes/study.json", "-o", target.to_str().unwrap()], None);
-    assert_eq!(ok.status.code(), Some(0), "{}", String::from_utf8_lossy(&ok.stderr));
-    assert!(std::fs::read_to_string(&target).unwrap().contains("gesturec-ir"));
-    let names: Vec<_> = std::fs::read_dir(&d).unwrap().flatten().map(|e| e.file_name()).collect();
+    let ok = gesturec(
+        &[
+            "compile",
+            script.to_str().unwrap(),
+            "--scene",
+            "examples/scenes/study.json",
+            "-o",
+            target.to_str().unwrap(),
+        ],
+        None,
+    );
+    assert_eq!(
+        ok.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+    assert!(std::fs::read_to_string(&target)
+        .unwrap()
+        .contains("gesturec-ir"));
+    let names: Vec<_> = std::fs::read_dir(&d)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name())
+        .collect();
     assert_eq!(names.len(), 3, "a temporary file was left: {names:?}");
     std::fs::remove_dir_all(&d).unwrap();
 }
 
 #[test]
 fn classify_never_prints_non_finite_times() {
-    let out = gesturec(&["classify", "tests/data/bad/lib/mp_inf_time.mp.jsonl"], None);
+    let out = gesturec(
+        &["classify", "tests/data/bad/lib/mp_inf_time.mp.jsonl"],
+        None,
+    );
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(!text.contains("inf") && !text.contains("NaN"), "{text}");
     for l in text.lines() {

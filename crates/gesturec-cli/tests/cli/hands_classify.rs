@@ -4,18 +4,32 @@ use gesturec::hands::normalise::{features_into, FEATURE_LEN};
 use gesturec::hands::pose::{PoseClassifier, PoseLabel};
 use gesturec_lab::synth::{sample_pose, PoseSetConfig, Sizes, Variant};
 
-fn accuracy_per_label(clf: &mut OnnxClassifier, only: Option<Variant>, seed: u64) -> Vec<(PoseLabel, usize, usize)> {
-    let cfg = PoseSetConfig { seed, sizes: Sizes::HeldOut, image_fraction: 0.5, only };
+fn accuracy_per_label(
+    clf: &mut OnnxClassifier,
+    only: Option<Variant>,
+    seed: u64,
+) -> Vec<(PoseLabel, usize, usize)> {
+    let cfg = PoseSetConfig {
+        seed,
+        sizes: Sizes::HeldOut,
+        image_fraction: 0.5,
+        only,
+    };
     let n = 13 * 20;
     let mut f = vec![0.0f32; n * FEATURE_LEN];
     let mut labels = Vec::new();
     for i in 0..n {
         let s = sample_pose(&cfg, i as u64);
-        assert!(features_into(&s.landmarks, s.up, &mut f[i * FEATURE_LEN..(i + 1) * FEATURE_LEN]));
+        assert!(features_into(
+            &s.landmarks,
+            s.up,
+            &mut f[i * FEATURE_LEN..(i + 1) * FEATURE_LEN]
+        ));
         labels.push(s.label);
     }
     let p = clf.classify_batch(&f, n).unwrap();
-    let mut out: Vec<(PoseLabel, usize, usize)> = PoseLabel::ALL.iter().map(|l| (*l, 0, 0)).collect();
+    let mut out: Vec<(PoseLabel, usize, usize)> =
+        PoseLabel::ALL.iter().map(|l| (*l, 0, 0)).collect();
     for (i, l) in labels.iter().enumerate() {
         let row = &p[i * PoseLabel::COUNT..(i + 1) * PoseLabel::COUNT];
         let s: f32 = row.iter().sum();
@@ -50,7 +64,10 @@ fn image_frame_and_mirrored_hands_classify_too() {
 
 #[test]
 fn model_file_loads_and_shapes_are_checked() {
-    let path = concat!(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."), "/models/gesture_mlp.onnx");
+    let path = concat!(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/../.."),
+        "/models/gesture_mlp.onnx"
+    );
     let mut clf = OnnxClassifier::load(path).unwrap();
     assert!(clf.classify_batch(&[0.0; 5], 1).is_err());
     assert_eq!(clf.classify_batch(&[], 0).unwrap().len(), 0);
@@ -60,13 +77,23 @@ fn model_file_loads_and_shapes_are_checked() {
 #[test]
 fn a_model_for_another_feature_version_is_refused() {
     let needle = b"feature_version\x12\x011";
-    let pos = EMBEDDED_MODEL.windows(needle.len()).position(|w| w == needle).expect("metadata entry present");
+    let pos = EMBEDDED_MODEL
+        .windows(needle.len())
+        .position(|w| w == needle)
+        .expect("metadata entry present");
     let mut bytes = EMBEDDED_MODEL.to_vec();
     bytes[pos + needle.len() - 1] = b'9';
     let err = OnnxClassifier::from_bytes(&bytes, "patched").unwrap_err();
     assert_eq!(err.code(), "E0603", "{err}");
-    assert!(!err.to_string().contains("[E0"), "codes live in the diagnostic, not the message: {err}");
-    assert_eq!(gesturec::Error::from(err).exit_code(), 1, "a bad model file is rejected input");
+    assert!(
+        !err.to_string().contains("[E0"),
+        "codes live in the diagnostic, not the message: {err}"
+    );
+    assert_eq!(
+        gesturec::Error::from(err).exit_code(),
+        1,
+        "a bad model file is rejected input"
+    );
 }
 
 #[test]
@@ -86,7 +113,10 @@ fn a_bad_model_file_is_rejected_input_and_a_missing_one_an_io_error() {
     let out = run(&bad);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
-    assert!(err.contains("E0605") && !err.contains("E0600"), "one code, not nested: {err}");
+    assert!(
+        err.contains("E0605") && !err.contains("E0600"),
+        "one code, not nested: {err}"
+    );
     let out = run(&dir.join("missing.onnx"));
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
@@ -108,18 +138,27 @@ fn native_onnx_runtime_agrees_with_tract() {
     };
     let run = |native: bool| {
         let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_gesturec"));
-        c.current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../..")).args(["classify", "examples/sessions/task4.jsonl"]);
+        c.current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+            .args(["classify", "examples/sessions/task4.jsonl"]);
         if native {
             c.env("ORT_DYLIB_PATH", &lib);
         } else {
             c.env_remove("ORT_DYLIB_PATH");
         }
         let out = c.output().expect("run gesturec");
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         String::from_utf8(out.stdout).unwrap()
     };
     let (tract, native) = (run(false), run(true));
-    let rows = |s: &str| s.lines().map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap()).collect::<Vec<_>>();
+    let rows = |s: &str| {
+        s.lines()
+            .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+            .collect::<Vec<_>>()
+    };
     let (a, b) = (rows(&tract), rows(&native));
     assert_eq!(a.len(), b.len());
     assert!(a.len() > 100);

@@ -26,7 +26,13 @@ struct Run {
 /// Runs `gesturec ARGS` with `input` written into its stdin line by line,
 /// `pause` after each line.
 fn run_slowly(args: &[&str], input: &str, pause: Duration) -> Run {
-    let mut child = Command::new(bin()).args(args).stdin(Stdio::piped()).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
+    let mut child = Command::new(bin())
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
     let mut stdin = child.stdin.take().unwrap();
     let lines: Vec<String> = input.lines().map(|l| format!("{l}\n")).collect();
     let writer = std::thread::spawn(move || {
@@ -46,8 +52,16 @@ fn run_slowly(args: &[&str], input: &str, pause: Duration) -> Run {
     }
     let writer_done = writer.join().unwrap();
     let out = child.wait_with_output().unwrap();
-    assert!(out.status.success(), "gesturec {args:?}: {}", String::from_utf8_lossy(&out.stderr));
-    Run { lines: got, writer_done, status: out.status }
+    assert!(
+        out.status.success(),
+        "gesturec {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    Run {
+        lines: got,
+        writer_done,
+        status: out.status,
+    }
 }
 
 fn session(n: u32) -> String {
@@ -57,36 +71,78 @@ fn session(n: u32) -> String {
 #[test]
 fn live_writes_events_while_the_stream_is_still_being_written() {
     let scene = root().join("examples/scenes/study.json");
-    let run = run_slowly(&["live", "--scene", scene.to_str().unwrap(), "-"], &session(1), Duration::from_millis(4));
+    let run = run_slowly(
+        &["live", "--scene", scene.to_str().unwrap(), "-"],
+        &session(1),
+        Duration::from_millis(4),
+    );
     assert!(run.status.success());
-    let events: Vec<(Instant, serde_json::Value)> =
-        run.lines.iter().map(|(t, l)| (*t, serde_json::from_str(l).unwrap_or_else(|e| panic!("not JSON ({e}): {l}")))).collect();
-    let first_token = events.iter().find(|(_, v)| v["event"] == "token").expect("a token event");
+    let events: Vec<(Instant, serde_json::Value)> = run
+        .lines
+        .iter()
+        .map(|(t, l)| {
+            (
+                *t,
+                serde_json::from_str(l).unwrap_or_else(|e| panic!("not JSON ({e}): {l}")),
+            )
+        })
+        .collect();
+    let first_token = events
+        .iter()
+        .find(|(_, v)| v["event"] == "token")
+        .expect("a token event");
     assert!(
         first_token.0 < run.writer_done,
         "the first token event came {:?} after the writer finished",
         first_token.0.duration_since(run.writer_done)
     );
-    let expects = events.iter().filter(|(t, v)| v["event"] == "expect" && *t < run.writer_done).count();
+    let expects = events
+        .iter()
+        .filter(|(t, v)| v["event"] == "expect" && *t < run.writer_done)
+        .count();
     assert!(expects > 1, "expect events while streaming");
     // Valid against the schema, and the last events: a complete, checked program.
-    let schema: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(root().join("docs/live.schema.json")).unwrap()).unwrap();
+    let schema: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(root().join("docs/live.schema.json")).unwrap(),
+    )
+    .unwrap();
     let validator = jsonschema::validator_for(&schema).unwrap();
     for (_, v) in &events {
-        let errors: Vec<String> = validator.iter_errors(v).map(|e| format!("{e} at {}", e.instance_path())).collect();
+        let errors: Vec<String> = validator
+            .iter_errors(v)
+            .map(|e| format!("{e} at {}", e.instance_path()))
+            .collect();
         assert!(errors.is_empty(), "{errors:?}\n{v}");
     }
     assert_eq!(events[0].1["event"], "started");
     let last = &events.last().unwrap().1;
     assert_eq!(last["event"], "finished");
     assert_eq!(last["complete"], true);
-    let program = events.iter().rev().find(|(_, v)| v["event"] == "program").unwrap();
+    let program = events
+        .iter()
+        .rev()
+        .find(|(_, v)| v["event"] == "program")
+        .unwrap();
     assert_eq!(program.1["complete"], true);
-    let resolved = events.iter().rev().find(|(_, v)| v["event"] == "resolved").unwrap();
+    let resolved = events
+        .iter()
+        .rev()
+        .find(|(_, v)| v["event"] == "resolved")
+        .unwrap();
     assert_eq!(resolved.1["ok"], true);
     // The same program as `gesturec compile`.
     let file = root().join("examples/sessions/task1.jsonl");
-    let out = Command::new(bin()).args(["compile", file.to_str().unwrap(), "--emit", "ast", "--format", "json"]).output().unwrap();
+    let out = Command::new(bin())
+        .args([
+            "compile",
+            file.to_str().unwrap(),
+            "--emit",
+            "ast",
+            "--format",
+            "json",
+        ])
+        .output()
+        .unwrap();
     assert!(out.status.success());
     let ast: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(program.1["ast"], ast);
@@ -98,17 +154,34 @@ fn live_text_shows_tokens_and_what_comes_next() {
     let text: Vec<&str> = run.lines.iter().map(|(_, l)| l.as_str()).collect();
     assert!(text.iter().any(|l| l.starts_with("token loop")), "{text:?}");
     assert!(text.iter().any(|l| l.starts_with("next: ")), "{text:?}");
-    assert!(text.iter().any(|l| l.starts_with("pose  hand 0:")), "{text:?}");
-    assert!(text.iter().any(|l| l.starts_with("finished: ") && l.contains("complete")), "{text:?}");
+    assert!(
+        text.iter().any(|l| l.starts_with("pose  hand 0:")),
+        "{text:?}"
+    );
+    assert!(
+        text.iter()
+            .any(|l| l.starts_with("finished: ") && l.contains("complete")),
+        "{text:?}"
+    );
 }
 
 #[test]
 fn tokens_from_stdin_are_written_as_they_are_decided() {
-    let run = run_slowly(&["tokens", "--quiet", "-"], &session(3), Duration::from_millis(4));
+    let run = run_slowly(
+        &["tokens", "--quiet", "-"],
+        &session(3),
+        Duration::from_millis(4),
+    );
     let first = run.lines.first().expect("a token line");
-    assert!(first.0 < run.writer_done, "the first token came after the writer finished");
+    assert!(
+        first.0 < run.writer_done,
+        "the first token came after the writer finished"
+    );
     let file = root().join("examples/sessions/task3.jsonl");
-    let out = Command::new(bin()).args(["tokens", "--quiet", file.to_str().unwrap()]).output().unwrap();
+    let out = Command::new(bin())
+        .args(["tokens", "--quiet", file.to_str().unwrap()])
+        .output()
+        .unwrap();
     let batch = String::from_utf8(out.stdout).unwrap();
     let streamed: String = run.lines.iter().map(|(_, l)| format!("{l}\n")).collect();
     assert_eq!(streamed, batch, "the same lines as the batch run");
@@ -118,12 +191,18 @@ fn tokens_from_stdin_are_written_as_they_are_decided() {
 /// skip) when mediapipe is missing, except under CI=true, where it must be there.
 fn mediapipe_python() -> Option<String> {
     let py = std::env::var("GESTUREC_PYTHON").unwrap_or_else(|_| "python3".into());
-    let ok = Command::new(&py).args(["-c", "import mediapipe, cv2, numpy"]).output().map(|o| o.status.success()).unwrap_or(false);
+    let ok = Command::new(&py)
+        .args(["-c", "import mediapipe, cv2, numpy"])
+        .output()
+        .map(|o| o.status.success())
+        .unwrap_or(false);
     if ok {
         return Some(py);
     }
     if std::env::var("CI").as_deref() == Ok("true") {
-        panic!("mediapipe is not installed for {py} (CI=true): pip install -r tools/requirements.txt");
+        panic!(
+            "mediapipe is not installed for {py} (CI=true): pip install -r tools/requirements.txt"
+        );
     }
     eprintln!("\n*** SKIPPED bridge test: mediapipe is not installed for {py}; pip install -r tools/requirements.txt, or set GESTUREC_PYTHON ***\n");
     None
@@ -142,25 +221,62 @@ fn the_mediapipe_bridge_output_reads_in_live() {
         video.to_str().unwrap()
     );
     let out = Command::new(&py).args(["-c", &gen]).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     for format in ["mediapipe", "session"] {
-        let bridge = Command::new(&py)
-            .args([root().join("tools/mediapipe_bridge.py").to_str().unwrap(), "--video", video.to_str().unwrap(), "--format", format])
+        let mut bridge = Command::new(&py)
+            .args([
+                root().join("tools/mediapipe_bridge.py").to_str().unwrap(),
+                "--video",
+                video.to_str().unwrap(),
+                "--format",
+                format,
+            ])
             .stdout(Stdio::piped())
             .stderr(Stdio::null())
             .spawn()
             .unwrap();
-        let live = Command::new(bin()).args(["live", "-"]).stdin(bridge.stdout.unwrap()).output().unwrap();
-        assert!(live.status.success(), "{format}: {}", String::from_utf8_lossy(&live.stderr));
-        let events: Vec<serde_json::Value> = String::from_utf8(live.stdout).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+        let live = Command::new(bin())
+            .args(["live", "-"])
+            .stdin(bridge.stdout.take().unwrap())
+            .output()
+            .unwrap();
+        assert!(
+            bridge.wait().unwrap().success(),
+            "{format}: the bridge failed"
+        );
+        assert!(
+            live.status.success(),
+            "{format}: {}",
+            String::from_utf8_lossy(&live.stderr)
+        );
+        let events: Vec<serde_json::Value> = String::from_utf8(live.stdout)
+            .unwrap()
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect();
         assert_eq!(events[0]["event"], "started", "{format}");
         assert_eq!(events[0]["frame_kind"], "image", "{format}");
         let last = events.last().unwrap();
         assert_eq!(last["event"], "finished", "{format}");
-        assert_eq!(last["frames"], 12, "{format}: one empty frame per video frame");
+        assert_eq!(
+            last["frames"], 12,
+            "{format}: one empty frame per video frame"
+        );
         assert_eq!(last["frames_skipped"], 0, "{format}");
-        assert!(!events.iter().any(|e| e["event"] == "token" || e["event"] == "pose"), "{format}: no hand, no pose");
-        assert!(!events.iter().any(|e| e["event"] == "diagnostic"), "{format}: no errors or warnings: {events:?}");
+        assert!(
+            !events
+                .iter()
+                .any(|e| e["event"] == "token" || e["event"] == "pose"),
+            "{format}: no hand, no pose"
+        );
+        assert!(
+            !events.iter().any(|e| e["event"] == "diagnostic"),
+            "{format}: no errors or warnings: {events:?}"
+        );
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -7,12 +7,12 @@
 //! along the way (flat memory shows as equal samples), on stdout.
 //! Must never: load the session into memory (it streams from the file).
 
-use gesturec::options::{load_classifier, DwellArgs, ModelArgs};
-use gesturec::options::Failure;
-use clap::Args;
 use crate::eval::{eval_scene, random_script};
-use gesturec::diagnostics::Error;
 use crate::synth::{synth_session, SessionConfig};
+use clap::Args;
+use gesturec::diagnostics::Error;
+use gesturec::options::Failure;
+use gesturec::options::{load_classifier, DwellArgs, ModelArgs};
 use std::io::{BufRead, Read};
 use std::path::PathBuf;
 
@@ -70,7 +70,14 @@ pub fn run(a: BenchSessionArgs) -> Result<(), Failure> {
     }
     let (path, temp) = match &a.session {
         Some(p) => (p.clone(), false),
-        None => (std::env::temp_dir().join(format!("gesturec-bench-{}-{}.jsonl", a.seed, std::process::id())), true),
+        None => (
+            std::env::temp_dir().join(format!(
+                "gesturec-bench-{}-{}.jsonl",
+                a.seed,
+                std::process::id()
+            )),
+            true,
+        ),
     };
     if !path.exists() {
         let scene = eval_scene();
@@ -81,12 +88,15 @@ pub fn run(a: BenchSessionArgs) -> Result<(), Failure> {
         while tokens.len() < want {
             let s = random_script(a.seed, i);
             i += 1;
-            tokens.extend(gesturec::language::lexer::lex(&s).map_err(|d| Failure::usage(d.to_string()))?);
+            tokens.extend(
+                gesturec::language::lexer::lex(&s).map_err(|d| Failure::usage(d.to_string()))?,
+            );
         }
         let f = std::fs::File::create(&path).map_err(|e| Failure::io(&path, e))?;
         let mut w = std::io::BufWriter::with_capacity(1 << 20, f);
         let t0 = std::time::Instant::now();
-        let rep = synth_session(&tokens, Some(&scene), &SessionConfig::new(a.seed), &mut w).map_err(|e| Failure::usage(e.to_string()))?;
+        let rep = synth_session(&tokens, Some(&scene), &SessionConfig::new(a.seed), &mut w)
+            .map_err(|e| Failure::usage(e.to_string()))?;
         std::io::Write::flush(&mut w).map_err(|e| Failure::io(&path, e))?;
         println!(
             "synthesized {} ({:.2} h, {} frames written, {} tokens) in {:.1} s",
@@ -97,15 +107,28 @@ pub fn run(a: BenchSessionArgs) -> Result<(), Failure> {
             t0.elapsed().as_secs_f64()
         );
     }
-    let size = std::fs::metadata(&path).map_err(|e| Failure::io(&path, e))?.len();
+    let size = std::fs::metadata(&path)
+        .map_err(|e| Failure::io(&path, e))?
+        .len();
     let mut clf = load_classifier(a.model.model.as_deref())?;
     let opts = a.dwell.options(&a.model)?;
     let f = std::fs::File::open(&path).map_err(|e| Failure::io(&path, e))?;
-    let probe = Probe { inner: f, bytes: 0, next: 0, every: (size / 10).max(1), samples: Vec::new() };
+    let probe = Probe {
+        inner: f,
+        bytes: 0,
+        next: 0,
+        every: (size / 10).max(1),
+        samples: Vec::new(),
+    };
     let mut reader = std::io::BufReader::with_capacity(1 << 16, probe);
     let _ = reader.fill_buf();
     let t0 = std::time::Instant::now();
-    let out = gesturec::hands::pipeline::tokens_from_reader(&mut reader, &path.display().to_string(), clf.as_mut(), &opts);
+    let out = gesturec::hands::pipeline::tokens_from_reader(
+        &mut reader,
+        &path.display().to_string(),
+        clf.as_mut(),
+        &opts,
+    );
     let secs = t0.elapsed().as_secs_f64();
     let samples = std::mem::take(&mut reader.get_mut().samples);
     if temp {
@@ -114,10 +137,18 @@ pub fn run(a: BenchSessionArgs) -> Result<(), Failure> {
     let out = match out {
         Ok(o) => o,
         Err(Error::Io(d)) => return Err(Failure::Io(d)),
-        Err(Error::Rejected(d)) => return Err(Failure::usage(format!("the session was rejected: {d}"))),
+        Err(Error::Rejected(d)) => {
+            return Err(Failure::usage(format!("the session was rejected: {d}")))
+        }
     };
     let frames = out.report.frames_read;
-    println!("session: {:.1} MB, {} frames, {} hands, {} tokens", size as f64 / 1e6, frames, out.report.hands_read, out.tokens.len());
+    println!(
+        "session: {:.1} MB, {} frames, {} hands, {} tokens",
+        size as f64 / 1e6,
+        frames,
+        out.report.hands_read,
+        out.tokens.len()
+    );
     println!(
         "throughput (JSONL bytes -> tokens, single thread, batch {}): {:.0} frames/s, {:.1} MB/s, {:.2} s",
         opts.batch,
@@ -127,7 +158,11 @@ pub fn run(a: BenchSessionArgs) -> Result<(), Failure> {
     );
     println!(
         "resident memory along the input (MB read: RSS MiB): {}",
-        samples.iter().map(|(b, r)| format!("{:.0}: {:.1}", *b as f64 / 1e6, *r as f64 / 1024.0)).collect::<Vec<_>>().join(", ")
+        samples
+            .iter()
+            .map(|(b, r)| format!("{:.0}: {:.1}", *b as f64 / 1e6, *r as f64 / 1024.0))
+            .collect::<Vec<_>>()
+            .join(", ")
     );
     Ok(())
 }

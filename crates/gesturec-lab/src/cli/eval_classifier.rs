@@ -6,13 +6,13 @@
 //! the feature computation, as text or JSON on stdout.
 //! Must never: hold evaluation logic (that is `gesturec::hands::classify::evaluate`).
 
-use gesturec::options::Failure;
-use clap::{Args, ValueEnum};
 use crate::classifier_eval::evaluate;
+use crate::synth::{sample_pose, PoseSetConfig, Sizes};
+use clap::{Args, ValueEnum};
 use gesturec::hands::classify::OnnxClassifier;
 use gesturec::hands::normalise::{features_into, FEATURE_LEN};
 use gesturec::hands::pose::{PoseClassifier, PoseLabel};
-use crate::synth::{sample_pose, PoseSetConfig, Sizes};
+use gesturec::options::Failure;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -60,7 +60,12 @@ pub fn run(a: EvalClassifierArgs) -> Result<(), Failure> {
         SizesArg::Train => Sizes::Train,
         SizesArg::HeldOut => Sizes::HeldOut,
     };
-    let cfg = PoseSetConfig { seed: a.seed, sizes, image_fraction: 0.5, only: None };
+    let cfg = PoseSetConfig {
+        seed: a.seed,
+        sizes,
+        image_fraction: 0.5,
+        only: None,
+    };
     let infer = |e: gesturec::hands::pose::ClassifyError| Failure::Io(e.diagnostic());
     let t0 = Instant::now();
     let rep = evaluate(&mut clf, &cfg, a.n, a.batch).map_err(infer)?;
@@ -72,7 +77,11 @@ pub fn run(a: EvalClassifierArgs) -> Result<(), Failure> {
     let mut feats = vec![0.0f32; m * FEATURE_LEN];
     let t = Instant::now();
     for (i, s) in samples.iter().enumerate() {
-        features_into(&s.landmarks, s.up, &mut feats[i * FEATURE_LEN..(i + 1) * FEATURE_LEN]);
+        features_into(
+            &s.landmarks,
+            s.up,
+            &mut feats[i * FEATURE_LEN..(i + 1) * FEATURE_LEN],
+        );
     }
     let feat_per_s = m as f64 / t.elapsed().as_secs_f64();
     // Batch = 1 latency.
@@ -90,7 +99,8 @@ pub fn run(a: EvalClassifierArgs) -> Result<(), Failure> {
     let reps = 20;
     let t = Instant::now();
     for _ in 0..reps {
-        clf.classify_batch(&feats[..b * FEATURE_LEN], b).map_err(infer)?;
+        clf.classify_batch(&feats[..b * FEATURE_LEN], b)
+            .map_err(infer)?;
     }
     let rows_per_s = (reps * b) as f64 / t.elapsed().as_secs_f64();
 
@@ -105,8 +115,18 @@ pub fn run(a: EvalClassifierArgs) -> Result<(), Failure> {
         println!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
         return Ok(());
     }
-    println!("model {} (backend {}), {} held-out hands, seed {}, sizes {:?}", clf.source(), clf.backend(), rep.n, a.seed, a.sizes);
-    println!("accuracy {:.4} ({} degenerate hands skipped)", rep.accuracy, rep.degenerate);
+    println!(
+        "model {} (backend {}), {} held-out hands, seed {}, sizes {:?}",
+        clf.source(),
+        clf.backend(),
+        rep.n,
+        a.seed,
+        a.sizes
+    );
+    println!(
+        "accuracy {:.4} ({} degenerate hands skipped)",
+        rep.accuracy, rep.degenerate
+    );
     for (v, acc, n) in &rep.per_variant {
         println!("  {v:<15} {acc:.4}  (n={n})");
     }
@@ -127,7 +147,13 @@ pub fn run(a: EvalClassifierArgs) -> Result<(), Failure> {
         }
         println!();
     }
-    println!("latency batch=1: median {:.1} us, p90 {:.1} us, p99 {:.1} us ({} calls)", pct(0.5), pct(0.9), pct(0.99), a.latency_calls);
+    println!(
+        "latency batch=1: median {:.1} us, p90 {:.1} us, p99 {:.1} us ({} calls)",
+        pct(0.5),
+        pct(0.9),
+        pct(0.99),
+        a.latency_calls
+    );
     println!("throughput batch={b}: {rows_per_s:.0} rows/s");
     println!("features: {feat_per_s:.0} hands/s (single thread)");
     Ok(())

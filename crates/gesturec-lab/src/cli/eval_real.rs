@@ -9,7 +9,10 @@
 //! Must never: hold evaluation logic (that is `crate::real_eval`), or look for data
 //! anywhere but the files it is given.
 
-use crate::real_eval::{check_session, evaluate_hands, parse_session_spec, Expected, RealReport, SessionCheck, SESSION_MANIFEST};
+use crate::real_eval::{
+    check_session, evaluate_hands, parse_session_spec, Expected, RealReport, SessionCheck,
+    SESSION_MANIFEST,
+};
 use clap::{Args, ValueEnum};
 use gesturec::diagnostics::Source;
 use gesturec::hands::pose::PoseLabel;
@@ -48,9 +51,13 @@ enum Outcome {
 fn is_manifest(path: &std::path::Path) -> Result<Option<String>, Failure> {
     let f = std::fs::File::open(path).map_err(|e| Failure::io(path, e))?;
     let mut first = String::new();
-    std::io::BufReader::new(f).read_line(&mut first).map_err(|e| Failure::io(path, e))?;
+    std::io::BufReader::new(f)
+        .read_line(&mut first)
+        .map_err(|e| Failure::io(path, e))?;
     if first.contains(SESSION_MANIFEST) {
-        Ok(Some(std::fs::read_to_string(path).map_err(|e| Failure::io(path, e))?))
+        Ok(Some(
+            std::fs::read_to_string(path).map_err(|e| Failure::io(path, e))?,
+        ))
     } else {
         Ok(None)
     }
@@ -63,15 +70,28 @@ pub fn run(a: EvalRealArgs) -> Result<(), Failure> {
         let name = path.display().to_string();
         if let Some(text) = is_manifest(path)? {
             let base = path.parent().map(|p| p.to_path_buf()).unwrap_or_default();
-            let spec = parse_session_spec(&text, &base).map_err(|e| Failure::usage(format!("{name}: {e}")))?;
+            let spec = parse_session_spec(&text, &base)
+                .map_err(|e| Failure::usage(format!("{name}: {e}")))?;
             let session_name = spec.session.display().to_string();
-            let check = check_session(&spec, &session_name, clf.as_mut()).map_err(|e| Failure::from_error(e, Source::Session { name: &session_name }))?;
+            let check = check_session(&spec, &session_name, clf.as_mut()).map_err(|e| {
+                Failure::from_error(
+                    e,
+                    Source::Session {
+                        name: &session_name,
+                    },
+                )
+            })?;
             outcomes.push(Outcome::Session(SessionCheck { name, ..check }));
         } else {
             let f = std::fs::File::open(path).map_err(|e| Failure::io(path, e))?;
-            let rep = evaluate_hands(std::io::BufReader::new(f), &name, clf.as_mut(), a.batch).map_err(Failure::usage)?;
+            let rep = evaluate_hands(std::io::BufReader::new(f), &name, clf.as_mut(), a.batch)
+                .map_err(Failure::usage)?;
             if rep.rows.is_empty() {
-                let why = rep.skipped.first().map(|(l, e)| format!("line {l}: {e}")).unwrap_or_else(|| "no lines".into());
+                let why = rep
+                    .skipped
+                    .first()
+                    .map(|(l, e)| format!("line {l}: {e}"))
+                    .unwrap_or_else(|| "no lines".into());
                 return Err(Failure::usage(format!("{name}: no labelled hand could be read ({why}); docs/model.md describes the format")));
             }
             outcomes.push(Outcome::Hands(rep));
@@ -80,7 +100,10 @@ pub fn run(a: EvalRealArgs) -> Result<(), Failure> {
     match a.format {
         Format::Json => {
             let files: Vec<Value> = outcomes.iter().map(to_json).collect();
-            println!("{}", serde_json::to_string_pretty(&json!({ "files": files })).unwrap_or_default());
+            println!(
+                "{}",
+                serde_json::to_string_pretty(&json!({ "files": files })).unwrap_or_default()
+            );
         }
         Format::Text => {
             for o in &outcomes {
@@ -143,7 +166,11 @@ fn to_text(o: &Outcome) -> String {
         Outcome::Hands(r) => {
             let n: u64 = r.rows.values().map(|x| x.n).sum();
             let _ = writeln!(s, "{}: {n} hands", r.name);
-            let cols: Vec<PoseLabel> = PoseLabel::ALL.iter().copied().filter(|p| r.rows.values().any(|x| x.predicted[p.index()] > 0)).collect();
+            let cols: Vec<PoseLabel> = PoseLabel::ALL
+                .iter()
+                .copied()
+                .filter(|p| r.rows.values().any(|x| x.predicted[p.index()] > 0))
+                .collect();
             let _ = write!(s, "  {:<34} {:>5} {:>8}  |", "label", "n", "accuracy");
             for c in &cols {
                 let _ = write!(s, " {:>6}", short(c.name()));
@@ -161,21 +188,44 @@ fn to_text(o: &Outcome) -> String {
                 s.push('\n');
             }
             let (oc, on) = r.oov_called_pose();
-            let m = r.macro_accuracy().map(|m| format!("{m:.3}")).unwrap_or("-".into());
-            let oov = if on > 0 { format!("{oc}/{on} = {:.3}", oc as f64 / on as f64) } else { "-".into() };
+            let m = r
+                .macro_accuracy()
+                .map(|m| format!("{m:.3}"))
+                .unwrap_or("-".into());
+            let oov = if on > 0 {
+                format!("{oc}/{on} = {:.3}", oc as f64 / on as f64)
+            } else {
+                "-".into()
+            };
             let ece = r.ece().map(|e| format!("{e:.3}")).unwrap_or("-".into());
-            let _ = writeln!(s, "  macro accuracy {m}; oov called a pose {oov}; ECE {ece}");
+            let _ = writeln!(
+                s,
+                "  macro accuracy {m}; oov called a pose {oov}; ECE {ece}"
+            );
             if r.degenerate > 0 || !r.skipped.is_empty() {
-                let _ = writeln!(s, "  {} degenerate hands (as none), {} unreadable lines", r.degenerate, r.skipped.len());
+                let _ = writeln!(
+                    s,
+                    "  {} degenerate hands (as none), {} unreadable lines",
+                    r.degenerate,
+                    r.skipped.len()
+                );
             }
         }
         Outcome::Session(c) => {
-            let got: Vec<String> = c.got.iter().map(|(k, t)| format!("{k} ({t:.2} s)")).collect();
+            let got: Vec<String> = c
+                .got
+                .iter()
+                .map(|(k, t)| format!("{k} ({t:.2} s)"))
+                .collect();
             let _ = writeln!(
                 s,
                 "{}: tokens {} — expected {}: {}",
                 c.name,
-                if got.is_empty() { "(none)".into() } else { got.join(", ") },
+                if got.is_empty() {
+                    "(none)".into()
+                } else {
+                    got.join(", ")
+                },
                 c.expect.join(", "),
                 if c.exact() { "exact" } else { "DIFFERENT" }
             );

@@ -6,12 +6,12 @@
 //! both token streams with `--show-failures`).
 //! Must never: change a figure after the fact (it prints what the run measured).
 
-use gesturec::options::{load_classifier, DwellArgs, ModelArgs};
-use gesturec::options::Failure;
-use clap::Args;
 use crate::eval::{describe_phase, eval_idle, eval_scene, eval_session};
+use clap::Args;
 use gesturec::diagnostics::Error;
 use gesturec::hands::check::{PayloadKind, Tolerance};
+use gesturec::options::Failure;
+use gesturec::options::{load_classifier, DwellArgs, ModelArgs};
 use gesturec::util::{median_of as median, percentile};
 
 #[derive(Args, Debug)]
@@ -60,7 +60,16 @@ pub fn run(a: EvalTokensArgs) -> Result<(), Failure> {
     let mut failures = Vec::new();
     let started = std::time::Instant::now();
     for i in 0..a.sessions {
-        let o = eval_session(a.seed, i, clf.as_mut(), &opts, &scene, &tol, a.webcam.map(|w| w.webcam())).map_err(fail)?;
+        let o = eval_session(
+            a.seed,
+            i,
+            clf.as_mut(),
+            &opts,
+            &scene,
+            &tol,
+            a.webcam.map(|w| w.webcam()),
+        )
+        .map_err(fail)?;
         tokens += o.expected.len();
         frames += o.frames;
         lat.extend(&o.latencies);
@@ -92,9 +101,23 @@ pub fn run(a: EvalTokensArgs) -> Result<(), Failure> {
         "dwell: window {} s, threshold {}, dwell {} s, release {}, min frames {}, pair wait {} s, two-hand {}",
         opts.dwell.window, opts.dwell.threshold, opts.dwell.dwell, opts.dwell.release, opts.dwell.min_frames, opts.dwell.pair_wait, opts.dwell.two_hand
     );
-    println!("sessions: {} ({} scripted tokens, {} frames, {:.1} min of landmarks)", a.sessions, tokens, frames, frames as f64 / 30.0 / 60.0);
-    println!("token accuracy (exact scripted sequence, payloads within tolerance): {exact}/{} = {:.1}%", a.sessions, 100.0 * exact as f64 / n);
-    println!("terminal accuracy (same terminals, payloads not checked): {terminals_ok}/{} = {:.1}%", a.sessions, 100.0 * terminals_ok as f64 / n);
+    println!(
+        "sessions: {} ({} scripted tokens, {} frames, {:.1} min of landmarks)",
+        a.sessions,
+        tokens,
+        frames,
+        frames as f64 / 30.0 / 60.0
+    );
+    println!(
+        "token accuracy (exact scripted sequence, payloads within tolerance): {exact}/{} = {:.1}%",
+        a.sessions,
+        100.0 * exact as f64 / n
+    );
+    println!(
+        "terminal accuracy (same terminals, payloads not checked): {terminals_ok}/{} = {:.1}%",
+        a.sessions,
+        100.0 * terminals_ok as f64 / n
+    );
     let mut sorted = lat.clone();
     sorted.sort_by(|x, y| x.total_cmp(y));
     let pct = |p: f64| percentile(&sorted, p);
@@ -121,7 +144,14 @@ pub fn run(a: EvalTokensArgs) -> Result<(), Failure> {
         );
     }
     if a.idle_minutes > 0.0 {
-        let (toks, f) = eval_idle(a.seed, a.idle_minutes * 60.0, clf.as_mut(), &opts, a.webcam.map(|w| w.webcam())).map_err(fail)?;
+        let (toks, f) = eval_idle(
+            a.seed,
+            a.idle_minutes * 60.0,
+            clf.as_mut(),
+            &opts,
+            a.webcam.map(|w| w.webcam()),
+        )
+        .map_err(fail)?;
         println!(
             "false tokens on {:.1} min of idle/thinking motion ({} frames): {} ({:.2} per minute){}",
             a.idle_minutes,
@@ -133,7 +163,14 @@ pub fn run(a: EvalTokensArgs) -> Result<(), Failure> {
     }
     println!("evaluation time: {:.1} s", started.elapsed().as_secs_f64());
     if !failures.is_empty() {
-        println!("failing sessions: {}", failures.iter().map(|o| o.index.to_string()).collect::<Vec<_>>().join(", "));
+        println!(
+            "failing sessions: {}",
+            failures
+                .iter()
+                .map(|o| o.index.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
     }
     if a.show_failures {
         for o in &failures {

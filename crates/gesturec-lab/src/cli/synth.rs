@@ -5,12 +5,12 @@
 //! a one-line summary on stderr (frames written, dropped, empty).
 //! Must never: hold pipeline logic (that is `crate::synth`), or panic on bad input.
 
-use gesturec::options::Failure;
-use clap::{Args, ValueEnum};
-use gesturec::diagnostics::{render_all, Source};
-use gesturec::world::scene::Scene;
 use crate::synth::{self, PoseSetConfig, SessionConfig, SetFormat, Sizes, SynthReport};
+use clap::{Args, ValueEnum};
 use gesturec::diagnostics::Error;
+use gesturec::diagnostics::{render_all, Source};
+use gesturec::options::Failure;
+use gesturec::world::scene::Scene;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
@@ -89,7 +89,10 @@ pub enum WebcamView {
 
 impl WebcamView {
     pub fn webcam(self) -> synth::Webcam {
-        synth::Webcam { mirror: self == WebcamView::Mirrored, ..Default::default() }
+        synth::Webcam {
+            mirror: self == WebcamView::Mirrored,
+            ..Default::default()
+        }
     }
 }
 
@@ -109,14 +112,19 @@ pub struct SynthIdleArgs {
 
 fn open_out(output: Option<&Path>) -> Result<Box<dyn Write>, Failure> {
     Ok(match output {
-        Some(p) => Box::new(BufWriter::new(std::fs::File::create(p).map_err(|e| Failure::io(p, e))?)),
+        Some(p) => Box::new(BufWriter::new(
+            std::fs::File::create(p).map_err(|e| Failure::io(p, e))?,
+        )),
         None => Box::new(BufWriter::new(std::io::stdout())),
     })
 }
 
 pub fn run_poses(a: SynthPosesArgs) -> Result<(), Failure> {
     if !(0.0..=1.0).contains(&a.image_fraction) {
-        return Err(Failure::usage(format!("--image-fraction {} is not within 0..1", a.image_fraction)));
+        return Err(Failure::usage(format!(
+            "--image-fraction {} is not within 0..1",
+            a.image_fraction
+        )));
     }
     let cfg = PoseSetConfig {
         seed: a.seed,
@@ -132,12 +140,21 @@ pub fn run_poses(a: SynthPosesArgs) -> Result<(), Failure> {
         FormatArg::Jsonl => SetFormat::Jsonl,
     };
     let out = open_out(a.output.as_deref())?;
-    let (w, skipped) = synth::write_pose_set(&cfg, a.n, fmt, a.landmarks, out).map_err(|e| Failure::usage(format!("cannot write the pose set: {e}")))?;
-    eprintln!("synth-poses: {w} hands written, {skipped} degenerate hands skipped (seed {})", a.seed);
+    let (w, skipped) = synth::write_pose_set(&cfg, a.n, fmt, a.landmarks, out)
+        .map_err(|e| Failure::usage(format!("cannot write the pose set: {e}")))?;
+    eprintln!(
+        "synth-poses: {w} hands written, {skipped} degenerate hands skipped (seed {})",
+        a.seed
+    );
     Ok(())
 }
 
-fn finish(r: Result<SynthReport, Error>, name: &str, text: &str, report: Option<&Path>) -> Result<(), Failure> {
+fn finish(
+    r: Result<SynthReport, Error>,
+    name: &str,
+    text: &str,
+    report: Option<&Path>,
+) -> Result<(), Failure> {
     match r {
         Ok(rep) => {
             eprintln!(
@@ -145,8 +162,10 @@ fn finish(r: Result<SynthReport, Error>, name: &str, text: &str, report: Option<
                 rep.frames, rep.duration, rep.written, rep.dropped, rep.empty, rep.tokens.len()
             );
             if let Some(p) = report {
-                let json = serde_json::to_string_pretty(&rep).map_err(|e| Failure::usage(e.to_string()))?;
-                gesturec::io::write_atomic(p, json.as_bytes()).map_err(|e| Failure::from_plain(e, "synth"))?;
+                let json = serde_json::to_string_pretty(&rep)
+                    .map_err(|e| Failure::usage(e.to_string()))?;
+                gesturec::io::write_atomic(p, json.as_bytes())
+                    .map_err(|e| Failure::from_plain(e, "synth"))?;
             }
             Ok(())
         }
@@ -166,19 +185,37 @@ pub fn run_session(a: SynthArgs) -> Result<(), Failure> {
             match Scene::from_json(&st) {
                 Ok(s) => Some(s),
                 Err(ds) => {
-                    eprint!("{}", render_all(&ds, Source::Script { name: &p.display().to_string(), text: &st }));
+                    eprint!(
+                        "{}",
+                        render_all(
+                            &ds,
+                            Source::Script {
+                                name: &p.display().to_string(),
+                                text: &st
+                            }
+                        )
+                    );
                     return Err(Failure::Rejected);
                 }
             }
         }
         None => None,
     };
-    let mut cfg = if a.clean { SessionConfig::clean(a.seed) } else { SessionConfig::new(a.seed) };
+    let mut cfg = if a.clean {
+        SessionConfig::clean(a.seed)
+    } else {
+        SessionConfig::new(a.seed)
+    };
     cfg.webcam = a.webcam.map(WebcamView::webcam);
     cfg.mediapipe = a.mediapipe;
     let mut out = open_out(a.output.as_deref())?;
     let r = synth::synth_session_from_script(&text, scene.as_ref(), &cfg, &mut out);
-    finish(r, &a.script.display().to_string(), &text, a.report.as_deref())
+    finish(
+        r,
+        &a.script.display().to_string(),
+        &text,
+        a.report.as_deref(),
+    )
 }
 
 pub fn run_idle(a: SynthIdleArgs) -> Result<(), Failure> {

@@ -1,6 +1,6 @@
 //! Plausibility of the kinematic hand model (src/handmodel.rs).
-use gesturec_lab::handmodel::*;
 use gesturec::hands::pose::PoseLabel;
+use gesturec_lab::handmodel::*;
 
 #[test]
 fn bones_scale_with_hand_size_and_stay_anatomical() {
@@ -33,7 +33,13 @@ fn every_label_gives_finite_hands_within_joint_limits() {
             }
             let left = rng.chance(0.5);
             let rot = sample_orientation(&mut rng, &an, &art, label, side, left);
-            let h = Hand { anatomy: an.clone(), art, wrist: [0.4, 0.0, 0.2], rot, left: false };
+            let h = Hand {
+                anatomy: an.clone(),
+                art,
+                wrist: [0.4, 0.0, 0.2],
+                rot,
+                left: false,
+            };
             let lm = h.landmarks();
             assert!(lm.iter().flatten().all(|v| v.is_finite()));
             // bone lengths are kept by posing
@@ -41,7 +47,10 @@ fn every_label_gives_finite_hands_within_joint_limits() {
             assert!((d - an.bones[1][0]).abs() < 1e-9);
             // no fingertip further from the wrist than a hand length
             for tip in [4, 8, 12, 16, 20] {
-                assert!(norm(sub(lm[tip], lm[0])) < 2.2 * an.palm, "{label:?}: tip {tip} too far");
+                assert!(
+                    norm(sub(lm[tip], lm[0])) < 2.2 * an.palm,
+                    "{label:?}: tip {tip} too far"
+                );
             }
         }
     }
@@ -56,7 +65,13 @@ fn orientation_ranges_hold() {
             let (art, side) = sample_articulation(&mut rng, &an, label);
             let left = rng.chance(0.5);
             let rot = sample_orientation(&mut rng, &an, &art, label, side, left);
-            let h = Hand { anatomy: an.clone(), art, wrist: [0.0; 3], rot, left };
+            let h = Hand {
+                anatomy: an.clone(),
+                art,
+                wrist: [0.0; 3],
+                rot,
+                left,
+            };
             let lm = h.landmarks();
             let t = normalize(sub(lm[4], lm[2]));
             // Either the fist held as real people do (the world's up near the recipe's axis in
@@ -64,12 +79,24 @@ fn orientation_ranges_hold() {
             let f = gesturec::hands::normalise::features(&lm, [0.0, 0.0, 1.0]).unwrap();
             let o = gesturec::hands::normalise::layout::UP;
             let up_in_hand = [f[o] as f64, f[o + 1] as f64, f[o + 2] as f64];
-            let axis = normalize(if sign > 0.0 { THUMB_UP_AXIS } else { THUMB_DOWN_AXIS });
+            let axis = normalize(if sign > 0.0 {
+                THUMB_UP_AXIS
+            } else {
+                THUMB_DOWN_AXIS
+            });
             let level = dot(up_in_hand, axis) > 31f64.to_radians().cos();
             let vertical = sign * t[2] > 25f64.to_radians().cos() - 1e-9;
-            assert!(level || vertical, "{label:?}: up in the hand frame {up_in_hand:?}, thumb at z {}", t[2]);
+            assert!(
+                level || vertical,
+                "{label:?}: up in the hand frame {up_in_hand:?}, thumb at z {}",
+                t[2]
+            );
             // Either way the thumb points up (down), never sideways.
-            assert!(sign * t[2] > THUMB_MAX_LEAN.cos() - 1e-9, "{label:?}: thumb at z {}", t[2]);
+            assert!(
+                sign * t[2] > THUMB_MAX_LEAN.cos() - 1e-9,
+                "{label:?}: thumb at z {}",
+                t[2]
+            );
         }
     }
 }
@@ -79,10 +106,21 @@ fn noise_is_millimetres_and_projection_is_image_normalised() {
     let mut rng = Rng::new(2);
     let an = Anatomy::average(0.09);
     let (art, _) = sample_articulation(&mut rng, &an, PoseLabel::Palm);
-    let h = Hand { anatomy: an, art, wrist: [0.4, 0.0, 0.2], rot: axis_angle([0.0, 0.0, 1.0], 0.3), left: false };
+    let h = Hand {
+        anatomy: an,
+        art,
+        wrist: [0.4, 0.0, 0.2],
+        rot: axis_angle([0.0, 0.0, 1.0], 0.3),
+        left: false,
+    };
     let clean = h.landmarks();
     let mut noisy = clean;
-    Noise { jitter: 0.002, outlier_p: 0.0, outlier: 0.0 }.apply(&mut rng, &mut noisy);
+    Noise {
+        jitter: 0.002,
+        outlier_p: 0.0,
+        outlier: 0.0,
+    }
+    .apply(&mut rng, &mut noisy);
     let mean: f64 = (0..21).map(|i| norm(sub(noisy[i], clean[i]))).sum::<f64>() / 21.0;
     assert!(mean > 0.001 && mean < 0.006, "mean jitter {mean}");
     let cam = Camera::sample(&mut rng, clean[9]);
@@ -109,17 +147,32 @@ fn ok_and_thumbs_are_made_as_people_make_them() {
         let lm = ok.local_landmarks(&an);
         let gap = norm(sub(lm[4], lm[8]));
         assert!(gap < 0.036, "ok: tips {gap} m apart");
-        assert!(straightness(&lm) > 0.6, "ok: thumb straightness {}", straightness(&lm));
+        assert!(
+            straightness(&lm) > 0.6,
+            "ok: thumb straightness {}",
+            straightness(&lm)
+        );
         for f in &ok.fingers[1..] {
-            assert!(f.pip < 31f64.to_radians() && f.mcp < 29f64.to_radians(), "ok: a curled finger {f:?}");
+            assert!(
+                f.pip < 31f64.to_radians() && f.mcp < 29f64.to_radians(),
+                "ok: a curled finger {f:?}"
+            );
         }
         for label in [PoseLabel::ThumbUp, PoseLabel::ThumbDown] {
             let (t, _) = sample_articulation(&mut rng, &an, label);
             let lm = t.local_landmarks(&an);
-            assert!(straightness(&lm) > 0.9, "{label:?}: thumb straightness {}", straightness(&lm));
+            assert!(
+                straightness(&lm) > 0.9,
+                "{label:?}: thumb straightness {}",
+                straightness(&lm)
+            );
             // The thumb lies near the palm plane: its tip at most 0.85 palm lengths in front of
             // it (its base is 0.19 in front; real thumbs-down: 0.54 median in the image).
-            assert!(lm[4][2] / an.palm < 0.85, "{label:?}: thumb tip {} palm lengths out of the palm", lm[4][2] / an.palm);
+            assert!(
+                lm[4][2] / an.palm < 0.85,
+                "{label:?}: thumb tip {} palm lengths out of the palm",
+                lm[4][2] / an.palm
+            );
         }
     }
 }
@@ -129,8 +182,18 @@ fn presented_views_face_the_palm_mostly() {
     let mut rng = Rng::new(4);
     for label in PoseLabel::ALL {
         let n = 400;
-        let palm_side = (0..n).filter(|_| presented_view(&mut rng, label)[2] > 0.0).count() as f64 / n as f64;
-        let want = if label == PoseLabel::ThumbUp { 0.0..0.5 } else { 0.6..1.0 };
-        assert!(want.contains(&palm_side), "{label:?}: {palm_side} of the views from the palm side");
+        let palm_side = (0..n)
+            .filter(|_| presented_view(&mut rng, label)[2] > 0.0)
+            .count() as f64
+            / n as f64;
+        let want = if label == PoseLabel::ThumbUp {
+            0.0..0.5
+        } else {
+            0.6..1.0
+        };
+        assert!(
+            want.contains(&palm_side),
+            "{label:?}: {palm_side} of the views from the palm side"
+        );
     }
 }

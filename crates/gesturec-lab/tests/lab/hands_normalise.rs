@@ -1,14 +1,22 @@
 //! Invariances of the pose features (src/normalise.rs) on hands from the kinematic model.
-use gesturec_lab::handmodel::{axis_angle, mat_mul, mat_vec, sample_articulation, sample_orientation, Anatomy, Hand, Rng};
 use gesturec::hands::normalise::{features, layout, FEATURE_LEN};
 use gesturec::hands::pose::PoseLabel;
+use gesturec_lab::handmodel::{
+    axis_angle, mat_mul, mat_vec, sample_articulation, sample_orientation, Anatomy, Hand, Rng,
+};
 
 fn hand(seed: u64, label: PoseLabel) -> Hand {
     let mut rng = Rng::new(seed);
     let an = Anatomy::sample(&mut rng, 0.09);
     let (art, side) = sample_articulation(&mut rng, &an, label);
     let rot = sample_orientation(&mut rng, &an, &art, label, side, false);
-    Hand { anatomy: an, art, wrist: [0.4, 0.1, 0.2], rot, left: false }
+    Hand {
+        anatomy: an,
+        art,
+        wrist: [0.4, 0.1, 0.2],
+        rot,
+        left: false,
+    }
 }
 
 fn close(a: &[f32; FEATURE_LEN], b: &[f32; FEATURE_LEN], tol: f32) -> Result<(), String> {
@@ -42,9 +50,13 @@ fn translation_scale_rotation_about_up_and_mirror_do_not_change_features() {
         close(&f0, &features(&rotated, UP).unwrap(), 1e-4).unwrap();
         // mirror in a vertical plane (a left hand doing the same pose)
         let mirrored = lm.map(|p| [-p[0], p[1], p[2]]);
-        close(&f0, &features(&mirrored, UP).unwrap(), 1e-4).unwrap_or_else(|e| panic!("{label:?} mirrored: {e}"));
+        close(&f0, &features(&mirrored, UP).unwrap(), 1e-4)
+            .unwrap_or_else(|e| panic!("{label:?} mirrored: {e}"));
         // any rotation, with up rotated along: still the same
-        let r2 = mat_mul(&axis_angle([1.0, 0.3, -0.2], 0.9), &axis_angle([0.0, 1.0, 0.0], -0.4));
+        let r2 = mat_mul(
+            &axis_angle([1.0, 0.3, -0.2], 0.9),
+            &axis_angle([0.0, 1.0, 0.0], -0.4),
+        );
         let both = lm.map(|p| mat_vec(&r2, p));
         close(&f0, &features(&both, mat_vec(&r2, UP)).unwrap(), 1e-4).unwrap();
     }

@@ -29,7 +29,15 @@ fn parse(text: &str) -> (Value, Vec<Frame>) {
                 .map(|h| {
                     let lm = h["landmarks"].as_array().unwrap();
                     assert_eq!(lm.len(), 21);
-                    lm.iter().map(|p| [p[0].as_f64().unwrap(), p[1].as_f64().unwrap(), p[2].as_f64().unwrap()]).collect()
+                    lm.iter()
+                        .map(|p| {
+                            [
+                                p[0].as_f64().unwrap(),
+                                p[1].as_f64().unwrap(),
+                                p[2].as_f64().unwrap(),
+                            ]
+                        })
+                        .collect()
                 })
                 .collect();
             (v["t"].as_f64().unwrap(), hands)
@@ -95,7 +103,10 @@ fn header_frames_and_times() {
     assert_eq!(h["frame"], "workspace");
     assert_eq!(frames.len() as u64, rep.written);
     assert_eq!(rep.written + rep.dropped, rep.frames);
-    assert!(frames.windows(2).all(|w| w[1].0 > w[0].0), "time must increase");
+    assert!(
+        frames.windows(2).all(|w| w[1].0 > w[0].0),
+        "time must increase"
+    );
     let last = frames.last().unwrap().0;
     assert!((last * 30.0 - (rep.frames - 1) as f64).abs() < 1.5 || rep.dropped > 0);
     assert_eq!(rep.tokens.len(), 14);
@@ -104,10 +115,22 @@ fn header_frames_and_times() {
         assert!((0.38..=1.55).contains(&held), "{} held {held} s", t.token);
     }
     // two hands for ten and undo
-    for t in rep.tokens.iter().filter(|t| t.token == "ten" || t.token == "undo") {
+    for t in rep
+        .tokens
+        .iter()
+        .filter(|t| t.token == "ten" || t.token == "undo")
+    {
         let mid = (t.t_start + t.t_end) / 2.0;
-        let f = frames.iter().min_by(|a, b| (a.0 - mid).abs().total_cmp(&(b.0 - mid).abs())).unwrap();
-        assert!(f.1.len() == 2 || f.1.is_empty(), "{}: {} hands", t.token, f.1.len());
+        let f = frames
+            .iter()
+            .min_by(|a, b| (a.0 - mid).abs().total_cmp(&(b.0 - mid).abs()))
+            .unwrap();
+        assert!(
+            f.1.len() == 2 || f.1.is_empty(),
+            "{}: {} hands",
+            t.token,
+            f.1.len()
+        );
     }
 }
 
@@ -118,31 +141,59 @@ fn clean_sessions_perform_the_payloads_exactly() {
     let (_, frames) = parse(&text);
     let at = |i: u64| &frames[i as usize].1; // clean: no drops, frame index = line index
     assert_eq!(rep.dropped, 0);
-    let expect = [("point @cube_small", "cube_small"), ("point @box", "box"), ("point @cube_big", "cube_big")];
+    let expect = [
+        ("point @cube_small", "cube_small"),
+        ("point @box", "box"),
+        ("point @cube_big", "cube_big"),
+    ];
     for (tok, id) in expect {
         let t = rep.tokens.iter().find(|t| t.token == tok).unwrap();
         for i in t.frame_start..=t.frame_end {
             let lm = &at(i)[0];
             let d = sub(lm[7], lm[5]);
             let d = [d[0] / norm(d), d[1] / norm(d), d[2] / norm(d)];
-            assert_eq!(first_object(&scene, lm[5], d).as_deref(), Some(id), "{tok} at frame {i}");
+            assert_eq!(
+                first_object(&scene, lm[5], d).as_deref(),
+                Some(id),
+                "{tok} at frame {i}"
+            );
         }
     }
     // a table point: the ray meets the table there, no object first
-    let t = rep.tokens.iter().find(|t| t.token == "point (0.6, 0.25)").unwrap();
+    let t = rep
+        .tokens
+        .iter()
+        .find(|t| t.token == "point (0.6, 0.25)")
+        .unwrap();
     let lm = &at(t.frame_start)[0];
     let d = sub(lm[7], lm[5]);
     let s = -lm[5][2] / d[2];
     let p = [lm[5][0] + s * d[0], lm[5][1] + s * d[1]];
-    assert!((p[0] - 0.6).abs() < 1e-3 && (p[1] - 0.25).abs() < 1e-3, "{p:?}");
+    assert!(
+        (p[0] - 0.6).abs() < 1e-3 && (p[1] - 0.25).abs() < 1e-3,
+        "{p:?}"
+    );
     // the palm's landmark mean is over (0.42, 0.10)
-    let t = rep.tokens.iter().find(|t| t.token.starts_with("palm")).unwrap();
+    let t = rep
+        .tokens
+        .iter()
+        .find(|t| t.token.starts_with("palm"))
+        .unwrap();
     let lm = &at(t.frame_start)[0];
-    let m = lm.iter().fold([0.0; 3], |a, p| [a[0] + p[0] / 21.0, a[1] + p[1] / 21.0, a[2] + p[2] / 21.0]);
-    assert!((m[0] - 0.42).abs() < 1e-4 && (m[1] - 0.10).abs() < 1e-4, "{m:?}");
+    let m = lm.iter().fold([0.0; 3], |a, p| {
+        [a[0] + p[0] / 21.0, a[1] + p[1] / 21.0, a[2] + p[2] / 21.0]
+    });
+    assert!(
+        (m[0] - 0.42).abs() < 1e-4 && (m[1] - 0.10).abs() < 1e-4,
+        "{m:?}"
+    );
     assert!(lm.iter().all(|p| p[2] > 0.0), "palm under the table");
     // pinch width between landmarks 4 and 8
-    let t = rep.tokens.iter().find(|t| t.token.starts_with("pinch")).unwrap();
+    let t = rep
+        .tokens
+        .iter()
+        .find(|t| t.token.starts_with("pinch"))
+        .unwrap();
     let lm = &at(t.frame_end)[0];
     assert!((norm(sub(lm[4], lm[8])) - 0.04).abs() < 2e-3);
 }
@@ -167,7 +218,11 @@ fn noisy_pointing_hits_on_average() {
         let (a, b) = (a.map(|v| v / n), b.map(|v| v / n));
         let d = sub(b, a);
         let d = d.map(|v| v / norm(d));
-        assert_eq!(first_object(&scene, a, d).as_deref(), Some(&tok[7..]), "{tok}");
+        assert_eq!(
+            first_object(&scene, a, d).as_deref(),
+            Some(&tok[7..]),
+            "{tok}"
+        );
     }
 }
 
@@ -176,7 +231,11 @@ fn idle_sessions_have_no_tokens_and_stream_the_requested_length() {
     let mut out = Vec::new();
     let rep = synth_idle(40.0, &SessionConfig::new(3), &mut out).unwrap();
     assert!(rep.tokens.is_empty());
-    assert!(rep.frames >= 1200 && rep.frames < 1200 + 30 * 8, "{}", rep.frames);
+    assert!(
+        rep.frames >= 1200 && rep.frames < 1200 + 30 * 8,
+        "{}",
+        rep.frames
+    );
     let (h, frames) = parse(std::str::from_utf8(&out).unwrap());
     assert_eq!(h["generator"]["kind"], "idle");
     assert_eq!(frames.len() as u64, rep.written);
@@ -186,7 +245,13 @@ fn idle_sessions_have_no_tokens_and_stream_the_requested_length() {
 fn unknown_objects_are_reported_with_their_script_span() {
     let scene = Scene::from_json(SCENE).unwrap();
     let mut out = Vec::new();
-    let err = synth_session_from_script("point @nope point @box", Some(&scene), &SessionConfig::new(1), &mut out).unwrap_err();
+    let err = synth_session_from_script(
+        "point @nope point @box",
+        Some(&scene),
+        &SessionConfig::new(1),
+        &mut out,
+    )
+    .unwrap_err();
     match err {
         gesturec::Error::Rejected(ds) => assert_eq!(ds.0[0].code, "E0620"),
         e => panic!("{e}"),
@@ -207,19 +272,35 @@ fn phases_cover_every_frame_and_holds_are_the_scripted_tokens() {
         assert!((w[1].t_start - w[1].frame_start as f64 / 30.0).abs() < 1e-9);
     }
     // Every hold phase is one scripted token's hold, with that token's pose, and back.
-    let holds: Vec<_> = rep.phases.iter().filter(|p| matches!(p.phase, Phase::Hold(_))).collect();
+    let holds: Vec<_> = rep
+        .phases
+        .iter()
+        .filter(|p| matches!(p.phase, Phase::Hold(_)))
+        .collect();
     assert_eq!(holds.len(), rep.tokens.len());
     for (h, t) in holds.iter().zip(&rep.tokens) {
         assert_eq!((h.frame_start, h.frame_end), (t.frame_start, t.frame_end));
         assert_eq!(h.phase, Phase::Hold(pose_of(t.terminal)));
     }
     // Between tokens the person also rests (or thinks, or pauses).
-    assert!(rep.phases.iter().any(|p| matches!(p.phase, Phase::Rest | Phase::Thinking)));
+    assert!(rep
+        .phases
+        .iter()
+        .any(|p| matches!(p.phase, Phase::Rest | Phase::Thinking)));
     // An idle session has no holds at all, but rests, thinks and leaves the view.
     let rep = synth_idle(120.0, &SessionConfig::new(3), &mut Vec::new()).unwrap();
-    assert!(rep.phases.iter().all(|p| !matches!(p.phase, Phase::Hold(_))));
+    assert!(rep
+        .phases
+        .iter()
+        .all(|p| !matches!(p.phase, Phase::Hold(_))));
     for want in [Phase::Rest, Phase::Thinking, Phase::Away, Phase::Transition] {
-        assert!(rep.phases.iter().any(|p| p.phase == want), "no {want:?} in 2 idle minutes");
+        assert!(
+            rep.phases.iter().any(|p| p.phase == want),
+            "no {want:?} in 2 idle minutes"
+        );
     }
-    assert!(rep.phases.iter().any(|p| matches!(p.phase, Phase::Accidental(_))));
+    assert!(rep
+        .phases
+        .iter()
+        .any(|p| matches!(p.phase, Phase::Accidental(_))));
 }

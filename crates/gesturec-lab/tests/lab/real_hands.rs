@@ -9,13 +9,20 @@ use gesturec_lab::real_eval::*;
 fn hand(x0: f64) -> Landmarks {
     let mut lm = [[0.0; 3]; 21];
     for (i, p) in lm.iter_mut().enumerate() {
-        *p = [x0 + 0.01 * (i % 5) as f64, 0.8 - 0.02 * (i / 4) as f64, -0.001 * i as f64];
+        *p = [
+            x0 + 0.01 * (i % 5) as f64,
+            0.8 - 0.02 * (i / 4) as f64,
+            -0.001 * i as f64,
+        ];
     }
     lm
 }
 
 fn objs(lm: &Landmarks) -> String {
-    let p: Vec<String> = lm.iter().map(|p| format!(r#"{{"x":{},"y":{},"z":{}}}"#, p[0], p[1], p[2])).collect();
+    let p: Vec<String> = lm
+        .iter()
+        .map(|p| format!(r#"{{"x":{},"y":{},"z":{}}}"#, p[0], p[1], p[2]))
+        .collect();
     format!("[{}]", p.join(","))
 }
 
@@ -37,13 +44,30 @@ fn a_hand_reported_twice_is_merged_and_hands_keep_their_input_index() {
         p[0] += 0.004; // 0.2 of this hand's size: MediaPipe's duplicate in frame 92 of the phone video
     }
     let other = hand(0.6);
-    let line = format!(r#"{{"timestampMs":0,"landmarks":[{},{},{}]}}"#, objs(&a), objs(&dup), objs(&other));
+    let line = format!(
+        r#"{{"timestampMs":0,"landmarks":[{},{},{}]}}"#,
+        objs(&a),
+        objs(&dup),
+        objs(&other)
+    );
     let f = frames(&line, &SessionOptions::default());
-    assert_eq!(f[0].hands.len(), 2, "the duplicate is dropped, the other hand kept");
+    assert_eq!(
+        f[0].hands.len(),
+        2,
+        "the duplicate is dropped, the other hand kept"
+    );
     assert_eq!(f[0].input_index(0), 0);
-    assert_eq!(f[0].input_index(1), 2, "the kept hands name their place in the input line");
+    assert_eq!(
+        f[0].input_index(1),
+        2,
+        "the kept hands name their place in the input line"
+    );
     // Two distinct hands are never merged.
-    let line = format!(r#"{{"timestampMs":0,"landmarks":[{},{}]}}"#, objs(&a), objs(&other));
+    let line = format!(
+        r#"{{"timestampMs":0,"landmarks":[{},{}]}}"#,
+        objs(&a),
+        objs(&other)
+    );
     let f = frames(&line, &SessionOptions::default());
     assert_eq!(f[0].hands.len(), 2);
     assert_eq!(f[0].input_index(1), 1);
@@ -58,14 +82,22 @@ fn untimed_lines_and_the_legacy_dump_read_with_fps() {
         objs(&a)
     );
     let text = format!("{legacy}\n{legacy}\n{legacy}\n");
-    let opts = SessionOptions { fps: Some(30.0), ..Default::default() };
+    let opts = SessionOptions {
+        fps: Some(30.0),
+        ..Default::default()
+    };
     let f = frames(&text, &opts);
     assert_eq!(f.len(), 3);
-    assert!((f[2].t - 2.0 / 30.0).abs() < 1e-9, "line 2 at 2/30 s, got {}", f[2].t);
+    assert!(
+        (f[2].t - 2.0 / 30.0).abs() < 1e-9,
+        "line 2 at 2/30 s, got {}",
+        f[2].t
+    );
     assert_eq!(f[0].hands[0].handedness.as_deref(), Some("Right"));
     assert_eq!(f[0].hands[0].landmarks[3], a[3]);
     // Without --fps an untimed line is skipped with a hint to give it.
-    let mut r = SessionReader::open(text.as_bytes(), "t.jsonl", &SessionOptions::default()).unwrap();
+    let mut r =
+        SessionReader::open(text.as_bytes(), "t.jsonl", &SessionOptions::default()).unwrap();
     while r.next_frame().is_some() {}
     let e = match r.finish() {
         Err(gesturec::Error::Rejected(d)) => format!("{d:?}"),
@@ -80,7 +112,11 @@ impl PoseClassifier for Scripted {
     fn feature_len(&self) -> usize {
         gesturec::hands::normalise::FEATURE_LEN
     }
-    fn classify_batch(&mut self, _f: &[f32], n: usize) -> Result<Vec<f32>, gesturec::hands::pose::ClassifyError> {
+    fn classify_batch(
+        &mut self,
+        _f: &[f32],
+        n: usize,
+    ) -> Result<Vec<f32>, gesturec::hands::pose::ClassifyError> {
         let mut out = vec![0.0; n * PoseLabel::COUNT];
         for k in 0..n {
             let l = self.0[self.1];
@@ -93,14 +129,28 @@ impl PoseClassifier for Scripted {
 }
 
 fn row(label: &str, lm: &Landmarks) -> String {
-    let p: Vec<String> = lm.iter().map(|p| format!("[{},{},{}]", p[0], p[1], p[2])).collect();
-    format!(r#"{{"label":"{label}","image_width":640,"image_height":480,"landmarks":[{}]}}"#, p.join(","))
+    let p: Vec<String> = lm
+        .iter()
+        .map(|p| format!("[{},{},{}]", p[0], p[1], p[2]))
+        .collect();
+    format!(
+        r#"{{"label":"{label}","image_width":640,"image_height":480,"landmarks":[{}]}}"#,
+        p.join(",")
+    )
 }
 
 #[test]
 fn eval_real_counts_labels_oov_and_calibration() {
     let h = hand(0.3);
-    let text = [row("point", &h), row("point", &h), row("oov:rock", &h), row("oov:call", &h), row("mixed:three/ok", &h), "not json".to_string()].join("\n");
+    let text = [
+        row("point", &h),
+        row("point", &h),
+        row("oov:rock", &h),
+        row("oov:call", &h),
+        row("mixed:three/ok", &h),
+        "not json".to_string(),
+    ]
+    .join("\n");
     use PoseLabel::{None as N, Ok as K, Point as P};
     let mut clf = Scripted(vec![P, N, N, P, K], 0);
     let rep = evaluate_hands(text.as_bytes(), "t", &mut clf, 2).unwrap();
@@ -108,7 +158,11 @@ fn eval_real_counts_labels_oov_and_calibration() {
     let acc = rep.accuracy();
     assert_eq!(acc, vec![(PoseLabel::Point, 0.5, 2)]);
     assert_eq!(rep.macro_accuracy(), Some(0.5));
-    assert_eq!(rep.oov_called_pose(), (1, 2), "the `call` hand was called a pose");
+    assert_eq!(
+        rep.oov_called_pose(),
+        (1, 2),
+        "the `call` hand was called a pose"
+    );
     let mixed = &rep.rows[&Expected::Mixed("three/ok".into())];
     assert_eq!(mixed.n, 1);
     // Four scored hands at confidence 0.9, two right: |0.5 - 0.9| = 0.4.
@@ -131,8 +185,19 @@ fn session_manifest_parses() {
     assert_eq!(s.image_size, Some((720.0, 1280.0)));
     assert_eq!(s.expect, vec!["palm".to_string(), "yes".to_string()]);
     assert!(parse_session_spec(r#"{"format":"other"}"#, std::path::Path::new(".")).is_err());
-    let c = SessionCheck { name: "v".into(), expect: s.expect.clone(), got: vec![("palm".into(), 0.3), ("yes".into(), 5.6)] };
+    let c = SessionCheck {
+        name: "v".into(),
+        expect: s.expect.clone(),
+        got: vec![("palm".into(), 0.3), ("yes".into(), 5.6)],
+    };
     assert!(c.exact());
-    let c2 = SessionCheck { got: vec![("palm".into(), 0.3), ("palm".into(), 2.0), ("yes".into(), 5.6)], ..c };
+    let c2 = SessionCheck {
+        got: vec![
+            ("palm".into(), 0.3),
+            ("palm".into(), 2.0),
+            ("yes".into(), 5.6),
+        ],
+        ..c
+    };
     assert!(!c2.exact());
 }

@@ -2,10 +2,10 @@
 //! equal the script's tokens (terminals exactly, payloads within tolerance),
 //! for a few scripts and seeds; and `classify`-style use on image frames.
 
-use gesturec::hands::classify::OnnxClassifier;
 use gesturec::hands::check::Tolerance;
-use gesturec_lab::eval::{compare, eval_scene};
+use gesturec::hands::classify::OnnxClassifier;
 use gesturec::hands::pipeline::{tokens_from_reader, PipelineOptions};
+use gesturec_lab::eval::{compare, eval_scene};
 use gesturec_lab::synth::{synth_session_from_script, SessionConfig};
 
 const SCRIPTS: [&str; 3] = [
@@ -24,9 +24,25 @@ fn synthesized_scripts_give_their_tokens() {
         for seed in [11u64, 12] {
             let expected = gesturec::language::lexer::lex(script).unwrap();
             let mut buf = Vec::new();
-            let rep = synth_session_from_script(script, Some(&scene), &SessionConfig::new(seed), &mut buf).unwrap();
-            let out = tokens_from_reader(&buf[..], "e2e", &mut clf, &PipelineOptions::default()).unwrap();
-            let o = compare(k as u64, script, &expected, &rep.tokens, &out.tokens, &out.emitted_at, &scene, &Tolerance::default());
+            let rep = synth_session_from_script(
+                script,
+                Some(&scene),
+                &SessionConfig::new(seed),
+                &mut buf,
+            )
+            .unwrap();
+            let out =
+                tokens_from_reader(&buf[..], "e2e", &mut clf, &PipelineOptions::default()).unwrap();
+            let o = compare(
+                k as u64,
+                script,
+                &expected,
+                &rep.tokens,
+                &out.tokens,
+                &out.emitted_at,
+                &scene,
+                &Tolerance::default(),
+            );
             eprintln!("script {k} seed {seed}: {:?}", o.problems);
             total += 1;
             if o.exact() {
@@ -52,27 +68,53 @@ fn webcam_sessions_give_the_terminals_and_mirroring_changes_nothing() {
     let mut probs: Vec<Vec<f32>> = Vec::new();
     for mirror in [false, true] {
         let mut cfg = SessionConfig::new(21);
-        cfg.webcam = Some(Webcam { mirror, ..Webcam::default() });
+        cfg.webcam = Some(Webcam {
+            mirror,
+            ..Webcam::default()
+        });
         let mut buf = Vec::new();
         synth_session_from_script(script, Some(&scene), &cfg, &mut buf).unwrap();
-        let out = tokens_from_reader(&buf[..], "webcam", &mut clf, &PipelineOptions::default()).unwrap();
+        let out =
+            tokens_from_reader(&buf[..], "webcam", &mut clf, &PipelineOptions::default()).unwrap();
         let got: Vec<_> = out.tokens.iter().map(|t| t.terminal).collect();
-        let want: Vec<_> = gesturec::language::lexer::lex(script).unwrap().iter().map(|t| t.terminal).collect();
+        let want: Vec<_> = gesturec::language::lexer::lex(script)
+            .unwrap()
+            .iter()
+            .map(|t| t.terminal)
+            .collect();
         assert_eq!(got, want, "mirror {mirror}");
-        assert!(out.tokens.iter().all(|t| t.payload == gesturec::language::token::Payload::None), "image frames carry no payloads");
+        assert!(
+            out.tokens
+                .iter()
+                .all(|t| t.payload == gesturec::language::token::Payload::None),
+            "image frames carry no payloads"
+        );
         let mut p = Vec::new();
-        classify_reader(&buf[..], "webcam", &mut clf, &PipelineOptions::default(), |c| {
-            for row in c.probs {
-                p.extend_from_slice(row);
-            }
-        })
+        classify_reader(
+            &buf[..],
+            "webcam",
+            &mut clf,
+            &PipelineOptions::default(),
+            |c| {
+                for row in c.probs {
+                    p.extend_from_slice(row);
+                }
+            },
+        )
         .unwrap();
         probs.push(p);
     }
     assert_eq!(probs[0].len(), probs[1].len());
     assert!(!probs[0].is_empty());
-    let worst = probs[0].iter().zip(&probs[1]).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
-    assert!(worst < 1e-4, "mirrored view changes a probability by {worst}");
+    let worst = probs[0]
+        .iter()
+        .zip(&probs[1])
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0f32, f32::max);
+    assert!(
+        worst < 1e-4,
+        "mirrored view changes a probability by {worst}"
+    );
 }
 
 /// The same webcam view written as MediaPipe HandLandmarker results (Tasks API JSON
@@ -85,19 +127,27 @@ fn mediapipe_format_sessions_give_the_terminals() {
     let (mut wrong_sessions, mut wrong_tokens, mut scripted) = (0usize, 0usize, 0usize);
     for (k, script) in SCRIPTS.iter().enumerate() {
         let mut cfg = SessionConfig::new(31 + k as u64);
-        cfg.webcam = Some(Webcam { mirror: k % 2 == 1, ..Webcam::default() });
+        cfg.webcam = Some(Webcam {
+            mirror: k % 2 == 1,
+            ..Webcam::default()
+        });
         cfg.mediapipe = true;
         let mut buf = Vec::new();
         let rep = synth_session_from_script(script, Some(&scene), &cfg, &mut buf).unwrap();
         let text = String::from_utf8(buf.clone()).unwrap();
         assert!(text.starts_with("{\"timestampMs\":"), "{}", &text[..80]);
         assert_eq!(text.lines().count() as u64, rep.written);
-        let out = tokens_from_reader(&buf[..], "mediapipe", &mut clf, &PipelineOptions::default()).unwrap();
+        let out = tokens_from_reader(&buf[..], "mediapipe", &mut clf, &PipelineOptions::default())
+            .unwrap();
         assert_eq!(out.report.frames_read, rep.written);
         assert_eq!(out.report.frames_skipped(), 0);
         assert_eq!(out.report.lines_with_unknown_fields, 0);
         let got: Vec<_> = out.tokens.iter().map(|t| t.terminal.keyword()).collect();
-        let want: Vec<_> = gesturec::language::lexer::lex(script).unwrap().iter().map(|t| t.terminal.keyword()).collect();
+        let want: Vec<_> = gesturec::language::lexer::lex(script)
+            .unwrap()
+            .iter()
+            .map(|t| t.terminal.keyword())
+            .collect();
         if got != want {
             eprintln!("webcam script {k}: got {got:?}, scripted {want:?}");
             wrong_sessions += 1;
@@ -108,6 +158,13 @@ fn mediapipe_format_sessions_give_the_terminals() {
     // The reading is exact (above). The tokens of a webcam across the table are the
     // pipeline's weakest view since the hands were remade after real people's
     // (docs/model.md, "Real hands"): at most one session and one token in twenty may differ.
-    assert!(wrong_sessions <= 1, "{wrong_sessions} of {} webcam sessions differ", SCRIPTS.len());
-    assert!(wrong_tokens * 20 <= scripted, "{wrong_tokens} of {scripted} webcam tokens differ");
+    assert!(
+        wrong_sessions <= 1,
+        "{wrong_sessions} of {} webcam sessions differ",
+        SCRIPTS.len()
+    );
+    assert!(
+        wrong_tokens * 20 <= scripted,
+        "{wrong_tokens} of {scripted} webcam tokens differ"
+    );
 }
