@@ -1,4 +1,4 @@
-//! CLI: the `report` subcommand, flattened into the `gesturec` binary.
+//! CLI: the `report` and `serve` subcommands, flattened into the `gesturec` binary.
 //!
 //! Takes: command-line arguments and the files they name.
 //! Gives: the report file (or stdout), diagnostics of rejected input on
@@ -19,6 +19,34 @@ pub enum Command {
     /// per hand (SVG, tokens and dwell windows marked), the scene from above with every ray,
     /// group and move, the program, its checked listing and its diagnostics.
     Report(ReportArgs),
+    /// Serve the live teaching monitor: a page (assets built in, no internet needed) showing the
+    /// hands, poses, tokens, what may come next, the program, the scene and the checked result,
+    /// fed by the browser's camera (MediaPipe Hands in the page), landmarks pushed over the
+    /// WebSocket, or --replay of a recorded session.
+    Serve(ServeArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct ServeArgs {
+    /// The scene (gesturec-scene JSON) the gestures point into.
+    #[arg(long)]
+    pub scene: PathBuf,
+    /// The address to listen on. Anything but loopback lets other machines teach: a warning is printed.
+    #[arg(long, default_value = "127.0.0.1")]
+    pub host: String,
+    /// The port to listen on (0: any free port, printed on stderr).
+    #[arg(long, default_value_t = 8000)]
+    pub port: u16,
+    /// A recorded landmark session that every connected page replays from its start.
+    #[arg(long, value_name = "SESSION")]
+    pub replay: Option<PathBuf>,
+    /// Replay speed: 1 is real time, 2 twice as fast.
+    #[arg(long, default_value_t = 1.0, requires = "replay")]
+    pub speed: f64,
+    #[command(flatten)]
+    pub model: ModelArgs,
+    #[command(flatten)]
+    pub dwell: DwellArgs,
 }
 
 #[derive(Args, Debug)]
@@ -76,7 +104,50 @@ fn failure(e: Error, name: &str) -> Failure {
 pub fn run(c: Command) -> Result<(), Failure> {
     match c {
         Command::Report(a) => report(a),
+        Command::Serve(a) => serve(a),
     }
+}
+
+fn serve(a: ServeArgs) -> Result<(), Failure> {
+    if !(a.speed.is_finite() && a.speed > 0.0) {
+        return Err(Failure::usage(format!(
+            "--speed {} must be a positive number",
+            a.speed
+        )));
+    }
+    let scene = read_scene(&a.scene)?;
+    let pipeline = a.dwell.options(&a.model)?;
+    pipeline.dwell.validate().map_err(|d| {
+        print_diagnostics(
+            &gesturec::diagnostics::Diagnostics::one(d),
+            "the dwell options",
+        );
+        Failure::Rejected
+    })?;
+    // Fail now, not in every session, when the model or the replay cannot be used.
+    load_classifier(a.model.model.as_deref())?;
+    if let Some(p) = &a.replay {
+        let name = p.display().to_string();
+        let r = open(p).and_then(|f| {
+            gesturec::hands::session::SessionReader::open(f, &name, &pipeline.session).map(|_| ())
+        });
+        r.map_err(|e| failure(e, &name))?;
+    }
+    let cfg = crate::serve::ServeConfig {
+        scene,
+        scene_name: a.scene.display().to_string(),
+        replay: a.replay,
+        speed: a.speed,
+        pipeline,
+        model: a.model.model,
+    };
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .map_err(|e| Failure::usage(format!("cannot start the server: {e}")))?;
+    rt.block_on(crate::serve::serve(cfg, &a.host, a.port))
+        .map_err(|e| Failure::usage(format!("cannot serve on {}:{}: {e}", a.host, a.port)))
 }
 
 fn report(a: ReportArgs) -> Result<(), Failure> {

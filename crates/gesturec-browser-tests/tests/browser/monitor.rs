@@ -1,0 +1,321 @@
+//! `gesturec serve --replay` in Chromium: the page shows the session being
+//! taught, with the content the library computes; bad WebSocket messages get an
+//! error event and leave the page working; undo strikes a token through.
+
+use crate::support::{repo, Browser};
+use gesturec::hands::pipeline::PipelineOptions;
+use gesturec::live::{Event, Teacher};
+use gesturec::world::scene::Scene;
+use gesturec_web::serve::{router, ServeConfig};
+use serde_json::json;
+use std::time::Duration;
+
+fn scene() -> Scene {
+    Scene::from_json(&std::fs::read_to_string(repo().join("examples/scenes/study.json")).unwrap())
+        .unwrap()
+}
+
+/// Starts the monitor in this process on a free loopback port; returns its address.
+async fn start_server(replay: Option<&str>, speed: f64) -> String {
+    let cfg = ServeConfig {
+        scene: scene(),
+        scene_name: "study.json".into(),
+        replay: replay.map(|r| repo().join(r)),
+        speed,
+        pipeline: PipelineOptions::default(),
+        model: None,
+    };
+    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+    let addr = listener.local_addr().unwrap();
+    tokio::spawn(async move { axum::serve(listener, router(cfg)).await.unwrap() });
+    format!("http://{addr}/")
+}
+
+/// What the library says the page must show for a session: its tokens, and
+/// the teacher's last `expect`, `program` and `resolved` events.
+struct Expected {
+    terminals: Vec<String>,
+    next: String,
+    program: String,
+    listing: String,
+    moves: usize,
+}
+
+fn expected(session: &str) -> Expected {
+    let text = std::fs::read_to_string(repo().join(session)).unwrap();
+    let out = gesturec::session_tokens(text.as_bytes(), session).unwrap();
+    let mut teacher = Teacher::new(Some(scene()));
+    let (mut next, mut program, mut listing) = (String::new(), String::new(), String::new());
+    for t in out.tokens.iter().cloned() {
+        for e in teacher.push(t, None) {
+            match e {
+                Event::Expect(x) => next = x.text,
+                Event::Program(p) => program = p.text,
+                Event::Resolved(r) => listing = r.listing.unwrap_or_default(),
+                _ => {}
+            }
+        }
+    }
+    let ir = gesturec::compile(
+        &gesturec::parse_tokens(out.tokens.clone()).unwrap(),
+        &scene(),
+    )
+    .unwrap()
+    .0;
+    assert_eq!(
+        listing,
+        gesturec::emit::listing::emit(&ir),
+        "the live check gives the batch compiler's listing"
+    );
+    let trace = gesturec::simulate::run(&ir, &scene(), &Default::default())
+        .unwrap()
+        .trace;
+    let terminals = out
+        .tokens
+        .iter()
+        .map(|t| {
+            serde_json::to_value(t.terminal)
+                .unwrap()
+                .as_str()
+                .unwrap()
+                .to_string()
+        })
+        .collect();
+    Expected {
+        terminals,
+        next,
+        program,
+        listing,
+        moves: trace.len(),
+    }
+}
+
+const RIBBON: &str = "return [...document.querySelectorAll('#ribbon li.token:not(.undo):not(.undone)')].map(li => li.dataset.terminal)";
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn monitor_replays_task4_and_survives_bad_messages() {
+    let want = expected("examples/sessions/task4.jsonl");
+    let url = start_server(Some("examples/sessions/task4.jsonl"), 3.0).await;
+    let Some(b) = Browser::start("monitor_replays_task4_and_survives_bad_messages", &[]).await
+    else {
+        return;
+    };
+    b.client.goto(&url).await.unwrap();
+    b.wait_for(
+        "the session to start",
+        "return document.getElementById('status').textContent.includes('replaying')",
+        Duration::from_secs(10),
+    )
+    .await;
+
+    // Bad messages: each gets an error event; the connection stays up.
+    b.js(r#"monitor.send('{not json');
+            monitor.send(JSON.stringify({control: 'dance'}));
+            monitor.send('[1, 2, 3]');
+            monitor.send(JSON.stringify({t: 0.1, hands: []}));
+            monitor.send('x'.repeat(1100000));
+            return 0"#)
+        .await;
+    let errors = b
+        .wait_for(
+            "five error events",
+            "const e = [...document.querySelectorAll('#diagnostics li.error')].map(li => li.textContent); return e.length >= 5 ? e : null",
+            Duration::from_secs(10),
+        )
+        .await;
+    let errors: Vec<String> = serde_json::from_value(errors).unwrap();
+    assert!(errors.iter().any(|e| e.contains("not JSON")), "{errors:?}");
+    assert!(
+        errors.iter().any(|e| e.contains("unknown control `dance`")),
+        "{errors:?}"
+    );
+    assert!(
+        errors.iter().any(|e| e.contains("must be a JSON object")),
+        "{errors:?}"
+    );
+    assert!(
+        errors.iter().any(|e| e.contains("replaying a recording")),
+        "{errors:?}"
+    );
+    assert!(
+        errors.iter().any(|e| e.contains("refused: the limit is")),
+        "{errors:?}"
+    );
+    assert_eq!(
+        b.js("return monitor.state.ws.readyState").await,
+        json!(1),
+        "the connection stays open"
+    );
+
+    // Mid-teaching: some tokens, what may come next, a program with an open part.
+    b.wait_for(
+        "three tokens",
+        "return document.querySelectorAll('#ribbon li.token').length >= 3",
+        Duration::from_secs(30),
+    )
+    .await;
+    let next = b
+        .js("return document.getElementById('next').textContent")
+        .await;
+    assert!(next.as_str().unwrap().len() > 3, "{next}");
+    let program = b
+        .js("return document.getElementById('program').textContent")
+        .await;
+    assert!(
+        program.as_str().unwrap().contains('…'),
+        "an open program shows what is missing: {program}"
+    );
+    b.screenshot("monitor-task4-teaching").await;
+
+    // The end: the tokens, what next, the program and the checked listing, as the library computes them.
+    b.wait_for(
+        "the listing",
+        "return document.getElementById('listing').dataset.complete === 'true'",
+        Duration::from_secs(40),
+    )
+    .await;
+    b.wait_for(
+        "the end",
+        "return document.getElementById('status').textContent.includes('teaching ended')",
+        Duration::from_secs(10),
+    )
+    .await;
+    assert_eq!(b.js(RIBBON).await, json!(want.terminals));
+    assert_eq!(
+        b.js("return document.getElementById('next').textContent")
+            .await,
+        json!(want.next)
+    );
+    assert_eq!(
+        b.js("return document.getElementById('program').textContent")
+            .await,
+        json!(want.program)
+    );
+    assert_eq!(
+        b.js("return document.getElementById('listing').textContent")
+            .await,
+        json!(want.listing)
+    );
+    let times = b.js("return [...document.querySelectorAll('#ribbon li.token time')].map(t => t.textContent)").await;
+    assert!(
+        times
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|t| t.as_str().unwrap().ends_with(" s")),
+        "{times}"
+    );
+    // the result: downloads enabled, the simulated run listed and drawn, the pointing rays on the scene
+    assert_eq!(
+        b.js("return document.getElementById('download-bt').disabled")
+            .await,
+        json!(false)
+    );
+    assert_eq!(
+        b.js("return document.querySelectorAll('#trace li').length")
+            .await,
+        json!(want.moves)
+    );
+    assert!(
+        b.js("return document.querySelectorAll('#scene-holder g.move').length")
+            .await
+            .as_u64()
+            .unwrap()
+            >= 1
+    );
+    assert_eq!(b.js("return [...document.querySelectorAll('#scene-holder g.token-ray')].map(r => r.dataset.hit)").await, json!(["cube_small", "box"]));
+    tokio::time::sleep(Duration::from_millis(2500)).await; // the simulated run's animation
+    b.screenshot("monitor-task4-complete").await;
+
+    // Undo: the last token is struck through and the program is open again.
+    b.js("document.getElementById('undo').click(); return 0")
+        .await;
+    b.wait_for(
+        "the undone token",
+        "return document.querySelectorAll('#ribbon li.undone').length === 1",
+        Duration::from_secs(10),
+    )
+    .await;
+    let undone = b
+        .js("return document.querySelector('#ribbon li.undone').dataset.terminal")
+        .await;
+    assert_eq!(undone, json!(want.terminals.last().unwrap()));
+    b.wait_for(
+        "an open program",
+        "return document.getElementById('program').dataset.complete === 'false'",
+        Duration::from_secs(10),
+    )
+    .await;
+
+    // The page's MediaPipe files are served from the binary.
+    let status = b
+        .js("const r = new XMLHttpRequest(); r.open('GET', '/mediapipe/hands_solution_simd_wasm_bin.wasm', false); r.send(); return [r.status, r.getResponseHeader('content-type')]")
+        .await;
+    assert_eq!(status, json!([200, "application/wasm"]));
+
+    let severe: Vec<_> = b
+        .console()
+        .await
+        .into_iter()
+        .filter(|(l, m)| l == "SEVERE" && !m.contains("favicon"))
+        .collect();
+    assert!(severe.is_empty(), "console errors: {severe:?}");
+    b.close().await;
+}
+
+/// A plain grey video in YUV4MPEG2 (what Chromium's fake camera plays).
+fn grey_y4m(path: &std::path::Path, w: usize, h: usize, frames: usize) {
+    let mut v = format!("YUV4MPEG2 W{w} H{h} F30:1 Ip A1:1 C420jpeg\n").into_bytes();
+    for k in 0..frames {
+        v.extend_from_slice(b"FRAME\n");
+        v.extend(std::iter::repeat(90 + (k % 20) as u8).take(w * h));
+        v.extend(std::iter::repeat(128u8).take(w * h / 2));
+    }
+    std::fs::write(path, v).unwrap();
+}
+
+/// The camera path: Chromium's fake camera plays a video, MediaPipe Hands runs
+/// in the page from the files gesturec serves (WebAssembly on SwiftShader),
+/// and its results reach the server as landmark frames. The video shows no
+/// hand, so the frames are empty: this checks the path, not the detector.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn monitor_runs_mediapipe_hands_on_the_camera() {
+    let url = start_server(None, 1.0).await;
+    let video = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("grey.y4m");
+    grey_y4m(&video, 320, 240, 30);
+    let fake = format!("--use-file-for-fake-video-capture={}", video.display());
+    let flags = [
+        "--use-fake-ui-for-media-stream",
+        "--use-fake-device-for-media-stream",
+        fake.as_str(),
+        "--use-gl=swiftshader",
+        "--enable-unsafe-swiftshader",
+    ];
+    let Some(b) = Browser::start("monitor_runs_mediapipe_hands_on_the_camera", &flags).await else {
+        return;
+    };
+    b.client.goto(&url).await.unwrap();
+    b.wait_for(
+        "the session to start",
+        "return document.getElementById('status').textContent.includes('waiting for landmarks')",
+        Duration::from_secs(10),
+    )
+    .await;
+    b.js("document.getElementById('camera').click(); return 0")
+        .await;
+    b.wait_for(
+        "MediaPipe results in the page and their frames back from the server",
+        "return (monitor.state.mediapipeFrames || 0) >= 5 && (monitor.state.serverFrames || 0) >= 1",
+        Duration::from_secs(60),
+    )
+    .await;
+    let errors = b.js("return [...document.querySelectorAll('#diagnostics li.error')].map(li => li.textContent)").await;
+    assert_eq!(errors, json!([]), "no error events for the camera's frames");
+    assert_eq!(
+        b.js("return monitor.state.mediapipeHands || 0").await,
+        json!(0),
+        "a grey picture has no hands"
+    );
+    b.screenshot("monitor-camera").await;
+    b.close().await;
+}
