@@ -478,7 +478,7 @@ impl Session {
             .hands
             .iter()
             .map(|h| {
-                let lm: Vec<[f64; 3]> = h.landmarks.iter().copied().collect();
+                let lm: Vec<[f64; 3]> = h.landmarks.to_vec();
                 let ray = match frame.kind {
                     FrameKind::Workspace => {
                         let (o, p) = (lm[INDEX_MCP], lm[INDEX_DIP]);

@@ -24,6 +24,7 @@ impl Drop for Server {
 }
 
 /// Runs `gesturec serve --port 0 ARGS` and reads the address it prints on stderr.
+#[allow(clippy::zombie_processes)] // the child is waited for in `Server`'s `Drop`
 fn start_server(extra: &[&str]) -> Server {
     let mut child = Command::new(gesturec_bin())
         .args(["serve", "--scene", SCENE, "--port", "0"])
@@ -37,8 +38,11 @@ fn start_server(extra: &[&str]) -> Server {
     let mut line = String::new();
     loop {
         line.clear();
-        let n = stderr.read_line(&mut line).unwrap();
-        assert!(n > 0, "gesturec serve ended before printing its address");
+        let n = stderr.read_line(&mut line).unwrap_or(0);
+        if n == 0 {
+            let status = child.wait();
+            panic!("gesturec serve ended before printing its address ({status:?})");
+        }
         if let Some(rest) = line.split("open ").nth(1) {
             let url = rest.split_whitespace().next().unwrap().to_string();
             // keep draining stderr so the server never blocks on it
@@ -257,8 +261,8 @@ fn grey_y4m(path: &std::path::Path, w: usize, h: usize, frames: usize) {
     let mut v = format!("YUV4MPEG2 W{w} H{h} F30:1 Ip A1:1 C420jpeg\n").into_bytes();
     for k in 0..frames {
         v.extend_from_slice(b"FRAME\n");
-        v.extend(std::iter::repeat(90 + (k % 20) as u8).take(w * h));
-        v.extend(std::iter::repeat(128u8).take(w * h / 2));
+        v.extend(std::iter::repeat_n(90 + (k % 20) as u8, w * h));
+        v.extend(std::iter::repeat_n(128u8, w * h / 2));
     }
     std::fs::write(path, v).unwrap();
 }
