@@ -601,7 +601,9 @@ fn circle(args: CircleArgs) -> ExitCode {
         roster: Some(robots.iter().map(|r| r.id.clone()).collect()),
         t_window: time_window(&robots),
     };
-    let mut store = crate::store::FailSoft::new(crate::store::CachedStore::new(inner, 0, check));
+    // All robots run in this process in time order, the only writer of the
+    // round's namespace: its reads are cached and kept up to date by its writes.
+    let mut store = crate::store::FailSoft::new(crate::store::CachedStore::sole_writer(inner, check));
     let run = match run_robots(&robots, &cfg, &mut store) {
         Ok(r) => r,
         Err(e) => return fail(2, e),

@@ -585,6 +585,19 @@ pub struct Refusal {
     pub reason: String,
 }
 
+/// `max_age_ms` of a cache whose process is the only writer (never re-read).
+const SOLE_WRITER: u64 = u64::MAX;
+
+/// Replace or insert `rec` in records sorted by robot id (a cached round is
+/// kept in that order, the order in which `MemoryStore` returns them, so the
+/// vote sums in the same order whatever the store).
+fn upsert_by_robot<R>(v: &mut Vec<R>, rec: R, robot: impl Fn(&R) -> &String) {
+    match v.binary_search_by(|x| robot(x).cmp(robot(&rec))) {
+        Ok(i) => v[i] = rec,
+        Err(i) => v.insert(i, rec),
+    }
+}
+
 /// A cached read: wall ms of the fetch, the checked records, their earliest.
 type Cached<R, E> = Option<(u64, Vec<R>, Option<E>)>;
 
@@ -637,8 +650,17 @@ impl<S: Store> CachedStore<S> {
         }
     }
 
+    /// A cache for a process that is the only writer of its namespace
+    /// (`gesturec circle`, all robots in one process in time order): reads
+    /// are fetched once and then kept up to date by this process's own
+    /// writes, so nothing depends on the wall clock.
+    pub fn sole_writer(inner: S, check: RecordCheck) -> Self {
+        Self::new(inner, SOLE_WRITER, check)
+    }
+
     fn fresh(&self, at: u64) -> bool {
-        crate::robot::wall_ms().saturating_sub(at) <= self.max_age_ms
+        self.max_age_ms == SOLE_WRITER
+            || crate::robot::wall_ms().saturating_sub(at) <= self.max_age_ms
     }
 
     fn load_selections(&mut self, round: u64) -> Result<(), StoreError> {
@@ -658,6 +680,7 @@ impl<S: Store> CachedStore<S> {
                 Err(e) => self.refuse(round, "selected", &r.robot.clone(), e),
             }
         }
+        good.sort_by(|a, b| a.robot.cmp(&b.robot));
         let first = good
             .iter()
             .filter(|s| s.selected)
@@ -695,6 +718,7 @@ impl<S: Store> CachedStore<S> {
                 Err(e) => self.refuse(round, "command", &c.robot.clone(), e),
             }
         }
+        good.sort_by(|a, b| a.robot.cmp(&b.robot));
         let first = good.iter().map(|c| c.t).min_by(|a, b| a.total_cmp(b));
         self.rounds.entry(round).or_default().commands =
             Some((crate::robot::wall_ms(), good, first));
@@ -721,8 +745,7 @@ impl<S: Store> Store for CachedStore<S> {
             .get_mut(&round)
             .and_then(|r| r.selections.as_mut())
         {
-            v.retain(|x| x.robot != rec.robot);
-            v.push(rec.clone());
+            upsert_by_robot(v, rec.clone(), |x| &x.robot);
             *first = v
                 .iter()
                 .filter(|s| s.selected)
@@ -751,8 +774,7 @@ impl<S: Store> Store for CachedStore<S> {
             .get_mut(&round)
             .and_then(|r| r.commands.as_mut())
         {
-            v.retain(|x| x.robot != rec.robot);
-            v.push(rec.clone());
+            upsert_by_robot(v, rec.clone(), |x| &x.robot);
             *first = v.iter().map(|c| c.t).min_by(|a, b| a.total_cmp(b));
         }
         if before.is_none_or(|b| rec.t < b) {
@@ -817,6 +839,9 @@ impl<S: Store> Store for CachedStore<S> {
     /// Changes on own writes that move a timer, and at least every cache
     /// period (another client may have written): the driver then looks again.
     fn timer_version(&self) -> Option<u64> {
+        if self.max_age_ms == SOLE_WRITER {
+            return Some(self.timer_writes);
+        }
         Some(self.timer_writes * 1_000_000 + crate::robot::wall_ms() / self.max_age_ms.max(1))
     }
 }
