@@ -324,14 +324,110 @@ where
     }
 }
 
+/// One field of a frame as read by the fast path: the common shapes (a
+/// number, null, an array of up to three numbers) without a JSON tree, and
+/// anything else as a strict JSON value (checked by the general rules).
+enum Field {
+    Num(f64),
+    Null,
+    Nums(u8, [f64; 3]),
+    Other(Value),
+}
+
+fn num_value(x: f64) -> Value {
+    serde_json::Number::from_f64(x).map_or(Value::Null, Value::Number)
+}
+
+impl Field {
+    fn to_value(&self) -> Value {
+        match self {
+            Field::Num(x) => num_value(*x),
+            Field::Null => Value::Null,
+            Field::Nums(n, xs) => Value::Array(xs[..*n as usize].iter().map(|x| num_value(*x)).collect()),
+            Field::Other(v) => v.clone(),
+        }
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for Field {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = Field;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a JSON value")
+            }
+            fn visit_bool<E>(self, v: bool) -> Result<Field, E> {
+                Ok(Field::Other(Value::Bool(v)))
+            }
+            // As `Strict`: integers become f64 exactly as `Value::as_f64` would.
+            fn visit_i64<E>(self, v: i64) -> Result<Field, E> {
+                Ok(Field::Num(v as f64))
+            }
+            fn visit_u64<E>(self, v: u64) -> Result<Field, E> {
+                Ok(Field::Num(v as f64))
+            }
+            fn visit_f64<E>(self, v: f64) -> Result<Field, E> {
+                Ok(Field::Num(v))
+            }
+            fn visit_str<E>(self, v: &str) -> Result<Field, E> {
+                Ok(Field::Other(Value::String(v.to_string())))
+            }
+            fn visit_unit<E>(self) -> Result<Field, E> {
+                Ok(Field::Null)
+            }
+            fn visit_none<E>(self) -> Result<Field, E> {
+                Ok(Field::Null)
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Field, A::Error> {
+                let mut xs = [0.0; 3];
+                let mut n = 0usize;
+                loop {
+                    if n == 3 {
+                        break;
+                    }
+                    match seq.next_element::<Strict>()? {
+                        None => return Ok(Field::Nums(n as u8, xs)),
+                        Some(Strict(v)) => match v {
+                            Value::Number(ref x) if x.as_f64().is_some() => {
+                                xs[n] = x.as_f64().unwrap_or(0.0);
+                                n += 1;
+                            }
+                            other => {
+                                // Not all numbers: keep the whole array as JSON.
+                                let mut a: Vec<Value> = xs[..n].iter().map(|x| num_value(*x)).collect();
+                                a.push(other);
+                                while let Some(Strict(x)) = seq.next_element()? {
+                                    a.push(x);
+                                }
+                                return Ok(Field::Other(Value::Array(a)));
+                            }
+                        },
+                    }
+                }
+                // A fourth element or more: the general rules report the length.
+                let mut a: Vec<Value> = xs.iter().map(|x| num_value(*x)).collect();
+                while let Some(Strict(x)) = seq.next_element()? {
+                    a.push(x);
+                }
+                Ok(Field::Other(Value::Array(a)))
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<Field, A::Error> {
+                StrictVisitor.visit_map(map).map(Field::Other)
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
 /// One frame as read by the fast path: its three fields, or not an object.
 /// Deserializing it never fails on a bad frame (that frame is skipped later,
 /// as in the general path); only a repeated key is an error.
 struct FrameSlot {
     object: bool,
-    t: Option<Value>,
-    face: Option<Value>,
-    hand: Option<Value>,
+    t: Option<Field>,
+    face: Option<Field>,
+    hand: Option<Field>,
 }
 
 enum FrameKey {
@@ -387,9 +483,9 @@ impl<'de> serde::Deserialize<'de> for FrameSlot {
                         FrameKey::T if f.t.is_some() => return Err(dup("t")),
                         FrameKey::Face if f.face.is_some() => return Err(dup("face")),
                         FrameKey::Hand if f.hand.is_some() => return Err(dup("hand")),
-                        FrameKey::T => f.t = Some(map.next_value::<Strict>()?.0),
-                        FrameKey::Face => f.face = Some(map.next_value::<Strict>()?.0),
-                        FrameKey::Hand => f.hand = Some(map.next_value::<Strict>()?.0),
+                        FrameKey::T => f.t = Some(map.next_value::<Field>()?),
+                        FrameKey::Face => f.face = Some(map.next_value::<Field>()?),
+                        FrameKey::Hand => f.hand = Some(map.next_value::<Field>()?),
                         FrameKey::Other(o) => {
                             if others.contains(&o) {
                                 return Err(dup(&o));
@@ -445,12 +541,84 @@ impl FrameSlot {
         if !self.object {
             return Err("frame is not an object".into());
         }
-        parse_parts(
-            self.t.as_ref(),
-            self.face.as_ref(),
-            self.hand.as_ref(),
-            last_t,
-        )
+        // The well-formed frame, checked here as `parse_parts` checks it.
+        let face = match &self.face {
+            Some(Field::Null) => Some(None),
+            Some(Field::Nums(3, [u, v, s])) if *s > 0.0 => Some(Some(Face {
+                u: *u,
+                v: *v,
+                size: *s,
+            })),
+            _ => None,
+        };
+        let hand = match &self.hand {
+            Some(Field::Null) => Some(None),
+            Some(Field::Nums(2, [u, v, _])) => Some(Some([*u, *v])),
+            _ => None,
+        };
+        if let (Some(Field::Num(t)), Some(face), Some(hand)) = (&self.t, face, hand) {
+            let t = *t;
+            if t.is_finite() && last_t.is_none_or(|lt| t > lt) && face_finite(face) && hand_finite(hand) {
+                return Ok(Frame { t, face, hand });
+            }
+        }
+        // Anything else: the general rules and their exact messages.
+        let val = |f: &Option<Field>| f.as_ref().map(Field::to_value);
+        let (t, face, hand) = (val(&self.t), val(&self.face), val(&self.hand));
+        parse_parts(t.as_ref(), face.as_ref(), hand.as_ref(), last_t)
+    }
+}
+
+fn face_finite(f: Option<Face>) -> bool {
+    f.is_none_or(|f| f.u.is_finite() && f.v.is_finite() && f.size.is_finite())
+}
+
+fn hand_finite(h: Option<[f64; 2]>) -> bool {
+    h.is_none_or(|h| h[0].is_finite() && h[1].is_finite())
+}
+
+/// A robot's frames, validated while they are read (no per-frame tree).
+struct FastFrames {
+    frames: Vec<Frame>,
+    skipped: Vec<Skipped>,
+}
+
+impl<'de> serde::Deserialize<'de> for FastFrames {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = FastFrames;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("an array of frames")
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> Result<FastFrames, A::Error> {
+                let mut out = FastFrames {
+                    frames: Vec::with_capacity(seq.size_hint().unwrap_or(0)),
+                    skipped: Vec::new(),
+                };
+                let mut last_t = None;
+                let mut index = 0;
+                while let Some(slot) = seq.next_element::<FrameSlot>()? {
+                    match slot.parse(last_t) {
+                        Ok(f) => {
+                            last_t = Some(f.t);
+                            out.frames.push(f);
+                        }
+                        Err(reason) => out.skipped.push(Skipped {
+                            index,
+                            line: None,
+                            reason,
+                        }),
+                    }
+                    index += 1;
+                }
+                Ok(out)
+            }
+        }
+        d.deserialize_seq(V)
     }
 }
 
@@ -458,7 +626,7 @@ impl FrameSlot {
 #[serde(deny_unknown_fields)]
 struct FastRobot {
     id: Strict,
-    frames: Vec<FrameSlot>,
+    frames: FastFrames,
 }
 
 /// The well-formed arena, read without building a JSON tree of every frame.
@@ -559,28 +727,12 @@ fn parse_arena_fast(text: &str) -> Option<Result<Arena, InputError>> {
             check_header(Some(&a.format.0), Some(&a.version.0), Some(&a.image.0))?;
         let mut seen = std::collections::HashSet::new();
         let mut robots = Vec::with_capacity(a.robots.len());
-        for (ri, r) in a.robots.iter().enumerate() {
-            let id = check_robot_id(ri, Some(&r.id.0), &mut seen)?;
-            let mut frames = Vec::with_capacity(r.frames.len());
-            let mut skipped = Vec::new();
-            let mut last_t = None;
-            for (index, f) in r.frames.iter().enumerate() {
-                match f.parse(last_t) {
-                    Ok(f) => {
-                        last_t = Some(f.t);
-                        frames.push(f);
-                    }
-                    Err(reason) => skipped.push(Skipped {
-                        index,
-                        line: None,
-                        reason,
-                    }),
-                }
-            }
+        for (ri, r) in a.robots.into_iter().enumerate() {
+            let id = check_robot_id(ri, Some(&r.id.0), &mut seen)?.to_string();
             robots.push(RobotInput {
-                id: id.to_string(),
-                frames,
-                skipped,
+                id,
+                frames: r.frames.frames,
+                skipped: r.frames.skipped,
             });
         }
         Ok(Arena {

@@ -363,6 +363,36 @@ pub struct FaceTrack {
     /// Median face and MAD noise, recomputed once per accepted detection.
     cache: Option<(Face, Option<f64>)>,
     pushes: usize,
+    /// The window's u, v and size, each kept sorted (`total_cmp`): the
+    /// medians are read off in O(1) and updated in O(window) per detection,
+    /// with no allocation.
+    sorted: [Vec<f64>; 3],
+    /// Scratch for the absolute deviations of the noise estimate.
+    dev: Vec<f64>,
+}
+
+/// Insert `x` into the sorted `v`.
+fn sorted_insert(v: &mut Vec<f64>, x: f64) {
+    let i = v.partition_point(|y| y.total_cmp(&x).is_lt());
+    v.insert(i, x);
+}
+
+/// Remove one element equal to `x` from the sorted `v`.
+fn sorted_remove(v: &mut Vec<f64>, x: f64) {
+    let i = v.partition_point(|y| y.total_cmp(&x).is_lt());
+    if v.get(i).is_some_and(|y| y.total_cmp(&x).is_eq()) {
+        v.remove(i);
+    }
+}
+
+/// The median of a sorted slice, as `selection::median` computes it.
+fn sorted_median(v: &[f64]) -> f64 {
+    let n = v.len();
+    match n {
+        0 => 0.0,
+        _ if n % 2 == 1 => v[n / 2],
+        _ => 0.5 * (v[n / 2 - 1] + v[n / 2]),
+    }
 }
 
 impl FaceTrack {
@@ -374,6 +404,9 @@ impl FaceTrack {
         self.faces.clear();
         self.gated_run = 0;
         self.cache = None;
+        for v in &mut self.sorted {
+            v.clear();
+        }
     }
 
     pub fn len(&self) -> usize {
@@ -410,8 +443,15 @@ impl FaceTrack {
         }
         self.gated_run = 0;
         self.faces.push_back((t, f));
+        for (v, x) in self.sorted.iter_mut().zip([f.u, f.v, f.size]) {
+            sorted_insert(v, x);
+        }
         while self.faces.len() > cfg.face_median_frames.max(1) {
-            self.faces.pop_front();
+            if let Some((_, old)) = self.faces.pop_front() {
+                for (v, x) in self.sorted.iter_mut().zip([old.u, old.v, old.size]) {
+                    sorted_remove(v, x);
+                }
+            }
         }
         self.pushes += 1;
         // The noise changes slowly: its MAD is recomputed every 8th detection.
@@ -430,25 +470,23 @@ impl FaceTrack {
         self.cache.map(|c| c.0)
     }
 
-    fn compute(&self, with_noise: bool) -> Option<(Face, Option<f64>)> {
+    fn compute(&mut self, with_noise: bool) -> Option<(Face, Option<f64>)> {
         if self.faces.is_empty() {
             return None;
         }
-        let mut us: Vec<f64> = self.faces.iter().map(|f| f.1.u).collect();
-        let mut vs: Vec<f64> = self.faces.iter().map(|f| f.1.v).collect();
-        let mut ss: Vec<f64> = self.faces.iter().map(|f| f.1.size).collect();
         let m = Face {
-            u: crate::selection::median(&mut us),
-            v: crate::selection::median(&mut vs),
-            size: crate::selection::median(&mut ss),
+            u: sorted_median(&self.sorted[0]),
+            v: sorted_median(&self.sorted[1]),
+            size: sorted_median(&self.sorted[2]),
         };
         let noise = (with_noise && self.faces.len() >= 8).then(|| {
-            let mut dev: Vec<f64> = self
-                .faces
-                .iter()
-                .flat_map(|(_, f)| [(f.u - m.u).abs(), (f.v - m.v).abs()])
-                .collect();
-            1.4826 * crate::selection::median(&mut dev)
+            self.dev.clear();
+            self.dev.extend(
+                self.faces
+                    .iter()
+                    .flat_map(|(_, f)| [(f.u - m.u).abs(), (f.v - m.v).abs()]),
+            );
+            1.4826 * crate::selection::median(&mut self.dev)
         });
         Some((m, noise))
     }
@@ -467,6 +505,33 @@ impl FaceTrack {
 mod tests {
     use super::*;
     use crate::rng::Rng;
+
+    #[test]
+    fn face_medians_kept_sorted_equal_the_selection_medians() {
+        // The incremental sorted windows give exactly the medians of the
+        // window as `selection::median` computes them (odd and even counts,
+        // repeated values, gating and re-locks on the way).
+        let cfg = Config::default();
+        let mut rng = Rng::new(9);
+        let mut ft = FaceTrack::new();
+        for k in 0..2000 {
+            let jump = if k % 500 > 480 { 80.0 } else { 0.0 };
+            let f = Face {
+                u: (300.0 + jump + rng.gauss(3.0)).round(),
+                v: 120.0 + rng.gauss(3.0),
+                size: 30.0 + rng.gauss(1.0),
+            };
+            ft.push(k as f64 / 30.0, f, &cfg);
+            let col = |g: fn(&Face) -> f64| {
+                let mut xs: Vec<f64> = ft.recent().map(|(_, f)| g(f)).collect();
+                crate::selection::median(&mut xs)
+            };
+            let m = ft.estimate().unwrap();
+            assert_eq!(m.u.to_bits(), col(|f| f.u).to_bits(), "frame {k}");
+            assert_eq!(m.v.to_bits(), col(|f| f.v).to_bits(), "frame {k}");
+            assert_eq!(m.size.to_bits(), col(|f| f.size).to_bits(), "frame {k}");
+        }
+    }
 
     #[test]
     fn still_hand_velocity_noise_is_small_and_grows_slowly_with_noise() {
