@@ -454,6 +454,8 @@ fn read_input(p: &std::path::Path, lim: &LimitArgs, lines: bool) -> Result<Strin
             if m.len() > cap {
                 return Err(too_big(m.len()));
             }
+            // One allocation of the right size, not a doubling of 64 MB.
+            bytes.reserve_exact(m.len() as usize + 1);
         }
         f.take(cap.saturating_add(1))
             .read_to_end(&mut bytes)

@@ -62,7 +62,8 @@ enum Event {
 #[derive(Debug, Clone)]
 pub struct Robot {
     pub id: String,
-    cfg: Config,
+    /// Shared by all robots of a run (one copy stays in cache).
+    cfg: std::sync::Arc<Config>,
     m: Machine,
     round: u64,
     faces: FaceTrack,
@@ -94,6 +95,8 @@ pub struct Robot {
     command_readings: Vec<(u64, CommandReading)>,
     gestures: usize,
     frames: usize,
+    /// Reused buffer for the face-confirmation medians.
+    scratch: Vec<f64>,
 }
 
 fn earliest_selected(sels: &[SelectionRecord]) -> Option<f64> {
@@ -105,6 +108,11 @@ fn earliest_selected(sels: &[SelectionRecord]) -> Option<f64> {
 
 impl Robot {
     pub fn new(id: &str, cfg: Config) -> Self {
+        Self::with_shared(id, std::sync::Arc::new(cfg))
+    }
+
+    /// A robot whose config is shared with the others of its run.
+    pub fn with_shared(id: &str, cfg: std::sync::Arc<Config>) -> Self {
         Robot {
             id: id.to_string(),
             cfg,
@@ -132,6 +140,7 @@ impl Robot {
             command_readings: Vec::new(),
             gestures: 0,
             frames: 0,
+            scratch: Vec::new(),
         }
     }
 
@@ -182,23 +191,28 @@ impl Robot {
         (self.hand.outliers, self.faces.outliers)
     }
 
-    fn face_confirmed(&self) -> bool {
-        let recent: Vec<&Face> = self
-            .faces
-            .recent()
-            .filter(|(t, _)| *t > self.now - self.cfg.face_confirm_window)
-            .map(|(_, f)| f)
-            .collect();
-        if recent.len() < self.cfg.face_confirm_frames {
+    fn face_confirmed(&mut self) -> bool {
+        let since = self.now - self.cfg.face_confirm_window;
+        let n = self.faces.recent().filter(|(t, _)| *t > since).count();
+        if n < self.cfg.face_confirm_frames {
             return false;
         }
-        let mut us: Vec<f64> = recent.iter().map(|f| f.u).collect();
-        let mut vs: Vec<f64> = recent.iter().map(|f| f.v).collect();
-        let mut ss: Vec<f64> = recent.iter().map(|f| f.size).collect();
-        let (mu, mv, ms) = (median(&mut us), median(&mut vs), median(&mut ss));
-        let agree = recent
-            .iter()
-            .filter(|f| {
+        // Per-coordinate medians in a reused scratch buffer (no allocation).
+        let mut col = std::mem::take(&mut self.scratch);
+        let mut med = |g: fn(&Face) -> f64, faces: &FaceTrack| {
+            col.clear();
+            col.extend(faces.recent().filter(|(t, _)| *t > since).map(|(_, f)| g(f)));
+            median(&mut col)
+        };
+        let mu = med(|f| f.u, &self.faces);
+        let mv = med(|f| f.v, &self.faces);
+        let ms = med(|f| f.size, &self.faces);
+        self.scratch = col;
+        let agree = self
+            .faces
+            .recent()
+            .filter(|(t, _)| *t > since)
+            .filter(|(_, f)| {
                 ((f.u - mu).powi(2) + (f.v - mv).powi(2)).sqrt()
                     <= self.cfg.face_confirm_spread * ms
             })
@@ -801,7 +815,10 @@ pub fn run_robots_paced(
     use std::collections::BinaryHeap;
     let mut robots: Vec<Robot> = inputs
         .iter()
-        .map(|r| Robot::new(&r.id, cfg.clone()))
+        .map({
+            let shared = std::sync::Arc::new(cfg.clone());
+            move |r| Robot::with_shared(&r.id, shared.clone())
+        })
         .collect();
     let killed_at = |ri: usize| -> f64 {
         kills
