@@ -749,7 +749,18 @@ pub fn parse_arena(text: &str) -> Result<Arena, InputError> {
     if let Some(r) = parse_arena_fast(&clean) {
         return r;
     }
-    let doc: Value = parse_strict(&clean).map_err(|e| {
+    parse_arena_tree(&clean)
+}
+
+/// Parse a whole arena document through the general path only (a JSON tree
+/// of every frame): what `parse_arena` must always agree with. For tests and
+/// comparisons; `parse_arena` is the same and faster.
+pub fn parse_arena_general(text: &str) -> Result<Arena, InputError> {
+    parse_arena_tree(&sanitize_non_finite(text))
+}
+
+fn parse_arena_tree(clean: &str) -> Result<Arena, InputError> {
+    let doc: Value = parse_strict(clean).map_err(|e| {
         if e.to_string().starts_with("duplicate key") {
             InputError::coded("C0110", format!("arena has a {e}"))
         } else {

@@ -1,0 +1,146 @@
+//! The fast paths of `gesturec circle` (issue 16: a 1,000-robot arena under
+//! 1 s) decide exactly what the plain ones decide: the typed arena reader
+//! against the JSON-tree reader, the single-writer read cache against the
+//! plain memory store and against a cache that re-reads on every call, and
+//! the decisions of a generated 100-robot arena against those recorded with
+//! the binary before the fast paths. Timing is measured with the commands of
+//! docs/circle.md, never asserted here.
+
+use gesturec_circle::arena::{synthesize, Layout, Scenario, Sensor, UserModel};
+use gesturec_circle::command::Direction;
+use gesturec_circle::config::Config;
+use gesturec_circle::input::{arena_to_json, parse_arena, parse_arena_general, Arena};
+use gesturec_circle::robot::{run_arena, run_robots};
+use gesturec_circle::store::{CachedStore, FailSoft, MemoryStore, RecordCheck};
+use std::process::Command;
+
+fn arena(seed: u64, layout: Layout, hard: bool, noise: f64) -> Arena {
+    let sc = Scenario {
+        seed,
+        layout,
+        sensor: Sensor {
+            noise_px: noise,
+            rate_hz: 15.0,
+            hand_dropout: if hard { 0.1 } else { 0.05 },
+            outlier_rate: if hard { 0.02 } else { 0.005 },
+            face_outlier_rate: if hard { 0.02 } else { 0.0 },
+            ..Sensor::default()
+        },
+        rows: (0, 0),
+        cols: (1, 2),
+        command: Direction::Right,
+        wait_after_circle: 1.3,
+        user: if hard {
+            UserModel::hard()
+        } else {
+            UserModel::default()
+        },
+    };
+    synthesize(&sc).0
+}
+
+fn check(a: &Arena) -> RecordCheck {
+    RecordCheck {
+        roster: Some(a.robots.iter().map(|r| r.id.clone()).collect()),
+        t_window: Some((-3600.0, 3600.0)),
+    }
+}
+
+#[test]
+fn typed_reader_equals_tree_reader() {
+    let a = arena(21, Layout::twenty(), true, 5.0);
+    let mut text = arena_to_json(&a, None).to_string();
+    // Bad frames of every kind, which the fast reader must hand over to the
+    // general rules with the same messages: NaN, a short face, a string
+    // time, an extra key, a frame that is not an object, time going back.
+    for (from, to) in [
+        ("\"face\":[", "\"face\":[NaN,"),
+        ("\"hand\":[", "\"hand\":[1,2,"),
+        ("{\"face\"", "{\"extra\":[1,{\"x\":2}],\"face\""),
+    ] {
+        if let Some(i) = text.find(from) {
+            text.replace_range(i..i + from.len(), to);
+        }
+    }
+    text = text.replacen("{\"face\":null", "7,{\"face\":null", 1);
+    text = text.replacen("\"t\":", "\"t\":\"soon\",\"u\":", 1);
+    let fast = parse_arena(&text).expect("fast");
+    let tree = parse_arena_general(&text).expect("tree");
+    assert_eq!(fast, tree);
+    let skipped: usize = fast.robots.iter().map(|r| r.skipped.len()).sum();
+    assert!(skipped >= 3, "the edits made bad frames: {skipped}");
+    // And a clean arena comes back frame for frame.
+    let clean = arena_to_json(&a, None).to_string();
+    assert_eq!(parse_arena(&clean).unwrap(), parse_arena_general(&clean).unwrap());
+}
+
+#[test]
+fn cached_single_writer_run_equals_plain_runs() {
+    let cfg = Config::default();
+    for (seed, layout, hard, noise) in [
+        (31, Layout::thesis(), false, 3.0),
+        (32, Layout::twenty(), true, 8.0),
+        (33, Layout::hundred(), true, 5.0),
+    ] {
+        let a = arena(seed, layout, hard, noise);
+        let plain = run_arena(&a, &cfg, &mut MemoryStore::new()).unwrap();
+        let mut sole = FailSoft::new(CachedStore::sole_writer(MemoryStore::new(), check(&a)));
+        let cached = run_robots(&a.robots, &cfg, &mut sole).unwrap();
+        let mut reread = FailSoft::new(CachedStore::new(MemoryStore::new(), 0, check(&a)));
+        let rereading = run_robots(&a.robots, &cfg, &mut reread).unwrap();
+        let p = serde_json::to_string(&plain.report()).unwrap();
+        assert_eq!(p, serde_json::to_string(&cached.report()).unwrap(), "seed {seed}");
+        assert_eq!(p, serde_json::to_string(&rereading.report()).unwrap(), "seed {seed}");
+        assert!(sole.inner.refused.is_empty() && sole.error.is_none());
+    }
+}
+
+/// `circle-synth --layout 100 --rows 2-3 --cols 5-9 --noise 5 --hard --seed 11`
+/// then `circle`: the decisions recorded with the binary before the fast
+/// paths (commit deb9977): group, command, every robot decided at the same
+/// time, and the gestures the robots saw.
+#[test]
+fn hundred_robot_arena_decides_as_before() {
+    let bin = env!("CARGO_BIN_EXE_gesturec-circle");
+    let dir = std::env::temp_dir().join(format!("gesturec-fast-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let arena = dir.join("a100.json");
+    let out = dir.join("a100.out.json");
+    let synth = Command::new(bin)
+        .args(["circle-synth", "--layout", "100", "--rows", "2-3", "--cols", "5-9"])
+        .args(["--noise", "5", "--hard", "--seed", "11", "-o"])
+        .arg(&arena)
+        .status()
+        .unwrap();
+    assert!(synth.success());
+    let run = Command::new(bin)
+        .arg("circle")
+        .arg(&arena)
+        .arg("-o")
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(run.success());
+    let rep: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    let group: Vec<&str> = rep["selected"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    assert_eq!(
+        group,
+        ["r25", "r26", "r27", "r28", "r29", "r45", "r46", "r47", "r48"]
+    );
+    assert_eq!(rep["command"], "left");
+    assert_eq!(rep["agreed"], true);
+    let robots = rep["robots"].as_array().unwrap();
+    assert_eq!(robots.len(), 100);
+    for r in robots {
+        assert_eq!(r["decision"]["t"].as_f64(), Some(8.5505), "{}", r["id"]);
+    }
+    let gestures: u64 = robots.iter().map(|r| r["gestures"].as_u64().unwrap()).sum();
+    assert_eq!(gestures, 302);
+}
