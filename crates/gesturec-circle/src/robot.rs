@@ -481,10 +481,20 @@ impl Robot {
             self.now
         };
         if late {
-            // The loop closed while this robot already waited for the command:
-            // its record still counts if the loop closed inside the interval.
+            // This robot recognised its loop only after the selection interval
+            // ran out (its view ended the gesture later than the first
+            // robot's did: the end of a circle is seen as a hold 1-2 s after
+            // the hand stops, and one view may end it early on a stretch that
+            // looks slow from there). Whether the loop belongs to this
+            // selection is a property of the gesture, not of the latency of
+            // its recognition: the record counts if the loop *closed* inside
+            // the interval. It is stamped with that time, but never before
+            // t_s, so the timers that every robot started stay where they are.
             let ts = store.earliest_selected(self.round)?.map(|x| x.0);
-            let inside = ts.is_some_and(|ts| t <= ts + self.cfg.selection_interval);
+            let closed = sel.t_loop_end.min(t);
+            let bound = ts.map(|ts| (ts, ts + self.cfg.selection_interval));
+            let inside = bound.is_some_and(|(_, end)| closed <= end);
+            let t = bound.map_or(t, |(ts, _)| closed.max(ts));
             if sel.face_inside && inside {
                 self.selection_readings.push((self.round, sel.clone()));
                 store.post_selection(
