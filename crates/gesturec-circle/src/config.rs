@@ -45,6 +45,15 @@ pub struct Config {
     /// This many consecutive outliers that agree with each other re-start the
     /// track there (the hand really is somewhere else).
     pub reacquire_frames: usize,
+    /// A hand detection that is better explained by the face than by the
+    /// hand's prediction is an outlier (hand trackers jump to the face, and
+    /// from a high camera the held hand is close to the face, inside the
+    /// `gate_min` floor): within `face_outlier_z` standard deviations of the
+    /// face estimate, where the face's spread is the pixel noise and
+    /// `face_outlier_spread` face sizes, and nearer to it (in standard
+    /// deviations) than to the prediction.
+    pub face_outlier_z: f64,
+    pub face_outlier_spread: f64,
     /// The pixel noise is estimated from the face's jitter (scaled MAD); never
     /// below this floor, and this value until enough faces are seen.
     pub noise_floor_px: f64,
@@ -151,6 +160,8 @@ impl Default for Config {
             gate_sigma: 4.0,
             gate_min: 1.0,
             reacquire_frames: 3,
+            face_outlier_z: 3.0,
+            face_outlier_spread: 0.15,
             noise_floor_px: 0.5,
             noise_default_px: 3.0,
             hold_window: 0.8,

@@ -626,10 +626,14 @@ impl Robot {
                     self.faces.clear();
                     return Ok(());
                 }
-                let scale = self.face_estimate().map(|x| x.size).unwrap_or(0.0);
+                let face = self.face_estimate();
+                let scale = face.map(|x| x.size).unwrap_or(0.0);
                 if scale > 0.0 {
                     let sigma = self.noise_px();
-                    let (_, point) = self.hand.step(f.t, f.hand, sigma, scale, &self.cfg);
+                    let at = face.map(|x| [x.u, x.v]);
+                    let (_, point) =
+                        self.hand
+                            .step_near_face(f.t, f.hand, at, sigma, scale, &self.cfg);
                     if let Some(p) = point {
                         match (p.hold, self.hold_since) {
                             (Some(true), None) => self.hold_since = Some(p.t),

@@ -203,6 +203,21 @@ impl HandTrack {
         scale: f64,
         cfg: &Config,
     ) -> (Gate, Option<TrackPoint>) {
+        self.step_near_face(t, hand, None, sigma, scale, cfg)
+    }
+
+    /// As `step`, knowing where the face is (`face`: the face estimate's
+    /// centre), so that a detection of the face instead of the hand is gated
+    /// even when the hand is within the `gate_min` floor of the face.
+    pub fn step_near_face(
+        &mut self,
+        t: f64,
+        hand: Option<[f64; 2]>,
+        face: Option<[f64; 2]>,
+        sigma: f64,
+        scale: f64,
+        cfg: &Config,
+    ) -> (Gate, Option<TrackPoint>) {
         let r = sigma * sigma;
         if self.live && t - self.last_meas_t > cfg.max_gap {
             // Bridged as long as it could be; now the track is lost.
@@ -230,7 +245,23 @@ impl HandTrack {
         let d2 = (z[0] - x[0][0]).powi(2) + (z[1] - x[1][0]).powi(2);
         let s = p[0][0] + r;
         let gate = (cfg.gate_sigma * cfg.gate_sigma * 2.0 * s).max((cfg.gate_min * scale).powi(2));
-        if d2 > gate {
+        // While the hand holds still, a detection is the face rather than the
+        // hand when it is close to the face (within `face_outlier_z` of its
+        // noise), far from the held hand (more than as many standard
+        // deviations of the prediction), and nearer to the face than to the
+        // hand. Only in a hold: there the prediction is sharp, and one such
+        // detection would break the hold test and run the gesture on into
+        // the next one; in motion (a small fast circle round the face at a
+        // low frame rate) the prediction lags and real detections near the
+        // face would be lost. Under heavy noise, where the two cannot be told
+        // apart, nothing is dropped.
+        let at_face = self.hold.1 == Some(true) && face.is_some_and(|f| {
+            let df2 = (z[0] - f[0]).powi(2) + (z[1] - f[1]).powi(2);
+            let sf = r + (cfg.face_outlier_spread * scale).powi(2);
+            let k2 = cfg.face_outlier_z.powi(2);
+            df2 <= k2 * sf && d2 > k2 * s && df2 / sf < d2 / s
+        });
+        if d2 > gate || at_face {
             // An outlier, unless the hand really is somewhere else now: a run
             // of detections that agree with each other re-acquires the track.
             self.outliers += 1;
