@@ -106,12 +106,18 @@ pub struct Config {
     pub min_area_ratio: f64,
     /// The selection path is smoothed by the tracker's Kalman filter and a
     /// Rauch-Tung-Striebel pass (see `track`), not by a moving average.
-    /// The face is inside when the loop winds around it and it is at least
-    /// `inside_margin` face sizes inside; outside when it is at least that far
-    /// outside or not wound; a face closer to the boundary is decided by the
-    /// winding number of the loop around the face's recent detections
-    /// (majority), the hysteresis band of the decision.
+    /// The face is inside when the loop winds around the face estimate (the
+    /// median of its recent detections). With `inside_margin` > 0, a face
+    /// closer than that many face sizes to the boundary is instead decided by
+    /// the majority of the face's recent detections. Off by default: on a
+    /// convex loop, less than half of a noise cloud round a point just
+    /// inside lies inside, so that vote is biased to "outside" as the noise
+    /// grows (measured: hard arenas at 15 fps, 8 px, 460 -> 490 of 500
+    /// exact groups without it; docs/circle.md).
     pub inside_margin: f64,
+    /// Move the smoothed loop's boundary out by the smoother's measured
+    /// shrinkage before the inside test (`selection::read_selection_with`).
+    pub shrink_correction: bool,
     /// Stamp a selection record with the time its loop closed (true) or
     /// with the time the robot recognised it, at the end of the gesture.
     pub stamp_loop_close: bool,
@@ -182,7 +188,8 @@ impl Default for Config {
             well_closed_ratio: 0.15,
             min_arc_ratio: 1.7,
             min_area_ratio: 0.08,
-            inside_margin: 0.1,
+            inside_margin: 0.0,
+            shrink_correction: true,
             stamp_loop_close: false,
             min_lateral: 1.0,
             min_command_motion: 1.0,

@@ -50,6 +50,25 @@ pub struct SelectionReading {
     /// (positive inside): the margin of the decision.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub margin: Option<f64>,
+    /// How far (face sizes) the smoothed loop lies inside the loop of the
+    /// detections it was smoothed from (from their areas): the smoother's
+    /// shrinkage of a curved path, added to the margin for the decision.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub shrink: Option<f64>,
+}
+
+/// Signed (shoelace) area of a closed polygon.
+fn polygon_area(poly: &[[f64; 2]]) -> f64 {
+    let n = poly.len();
+    if n < 3 {
+        return 0.0;
+    }
+    0.5 * (0..n)
+        .map(|k| {
+            let (a, b) = (poly[k], poly[(k + 1) % n]);
+            a[0] * b[1] - a[1] * b[0]
+        })
+        .sum::<f64>()
 }
 
 /// Drop isolated tracker outliers: samples far from the median of their
@@ -305,6 +324,7 @@ pub fn read_selection_with(
         winding: 0,
         face_inside: false,
         margin: None,
+        shrink: None,
     };
     if duration < cfg.min_duration || clean.len() < cfg.min_samples {
         r.failed_rule = Some(format!(
@@ -342,8 +362,30 @@ pub fn read_selection_with(
     r.winding = winding_number(poly, face);
     let d = boundary_distance(poly, face) / scale;
     let inside = r.winding != 0;
-    r.face_inside = if d >= cfg.inside_margin || faces.len() < 3 {
-        inside
+    // The smoother pulls a curved path inwards (more so the heavier the
+    // noise, the more it averages), which biases the test towards "outside"
+    // for a face near the boundary. The shoelace area of the raw detections
+    // is an unbiased estimate of the loop's true area (independent zero-mean
+    // noise does not change its expectation), so the shrinkage, as a uniform
+    // inward offset, is (raw area - smoothed area) / smoothed perimeter, and
+    // the boundary is moved back out by it.
+    let shrink = if cfg.shrink_correction {
+        let raw: Vec<[f64; 2]> = clean[fit.i..=fit.j].iter().map(|q| [q.u, q.v]).collect();
+        let perim: f64 = poly.windows(2).map(|w| dist(w[0], w[1])).sum::<f64>()
+            + dist(poly[poly.len() - 1], poly[0]);
+        let gap = polygon_area(&raw).abs() - polygon_area(poly).abs();
+        if perim > 0.0 {
+            (gap / perim / scale).max(0.0)
+        } else {
+            0.0
+        }
+    } else {
+        0.0
+    };
+    r.shrink = Some(shrink);
+    let signed = if inside { d } else { -d };
+    r.face_inside = if cfg.inside_margin <= 0.0 || d >= cfg.inside_margin || faces.len() < 3 {
+        signed + shrink > 0.0
     } else {
         // Hysteresis band: too close to the boundary to trust one point; the
         // majority of the face's recent detections decides.
