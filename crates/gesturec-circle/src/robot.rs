@@ -577,9 +577,22 @@ impl Robot {
             return Ok(());
         };
         self.checked_hold = Some(since);
+        // The pointing follows the circle: it is read from the hold where
+        // the circle ended, which is in progress just before the selection
+        // interval began, or before this robot recognised its own loop of
+        // this round if that was earlier (the view that started the interval
+        // may have recognised the circle late, e.g. run it on into the
+        // pointing).
+        let own_end = self
+            .selection_readings
+            .iter()
+            .rev()
+            .find(|(r, _)| *r == self.round)
+            .map(|x| x.1.t_end);
+        let from = own_end.map_or(ts, |te| te.min(ts)) - self.cfg.command_start_slack;
         let reading = read_pointing(
             &self.points[self.points_from..],
-            ts - self.cfg.command_start_slack,
+            from,
             face,
             self.noise_px(),
             &self.cfg,
