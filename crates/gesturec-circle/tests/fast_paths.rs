@@ -49,26 +49,25 @@ fn check(a: &Arena) -> RecordCheck {
 #[test]
 fn typed_reader_equals_tree_reader() {
     let a = arena(21, Layout::twenty(), true, 5.0);
-    let mut text = arena_to_json(&a, None).to_string();
     // Bad frames of every kind, which the fast reader must hand over to the
-    // general rules with the same messages: NaN, a short face, a string
-    // time, an extra key, a frame that is not an object, time going back.
-    for (from, to) in [
-        ("\"face\":[", "\"face\":[NaN,"),
-        ("\"hand\":[", "\"hand\":[1,2,"),
-        ("{\"face\"", "{\"extra\":[1,{\"x\":2}],\"face\""),
-    ] {
-        if let Some(i) = text.find(from) {
-            text.replace_range(i..i + from.len(), to);
-        }
-    }
-    text = text.replacen("{\"face\":null", "7,{\"face\":null", 1);
-    text = text.replacen("\"t\":", "\"t\":\"soon\",\"u\":", 1);
+    // general rules with the same messages: NaN, too many elements, a string
+    // time, an extra key holding JSON, a frame that is not an object, time
+    // going back. Marked in the tree, spelled out in the text (whatever the
+    // key order of the JSON writer).
+    let mut doc = arena_to_json(&a, None);
+    let frames = doc["robots"][0]["frames"].as_array_mut().unwrap();
+    frames[3]["face"] = "MARK_NAN".into();
+    frames[4]["hand"] = serde_json::json!([1, 2, 3]);
+    frames[5]["t"] = "soon".into();
+    frames[6]["extra"] = serde_json::json!([1, {"x": 2}]);
+    frames[7] = 7.into();
+    frames[9]["t"] = frames[2]["t"].clone();
+    let text = doc.to_string().replace("\"MARK_NAN\"", "[NaN, 1, 30]");
     let fast = parse_arena(&text).expect("fast");
     let tree = parse_arena_general(&text).expect("tree");
     assert_eq!(fast, tree);
     let skipped: usize = fast.robots.iter().map(|r| r.skipped.len()).sum();
-    assert!(skipped >= 3, "the edits made bad frames: {skipped}");
+    assert_eq!(skipped, 5, "the edits made bad frames (the extra key is fine)");
     // And a clean arena comes back frame for frame.
     let clean = arena_to_json(&a, None).to_string();
     assert_eq!(parse_arena(&clean).unwrap(), parse_arena_general(&clean).unwrap());
@@ -96,11 +95,14 @@ fn cached_single_writer_run_equals_plain_runs() {
 }
 
 /// `circle-synth --layout 100 --rows 2-3 --cols 5-9 --noise 5 --hard --seed 11`
-/// then `circle`: the decisions recorded with the binary before the fast
-/// paths (commit deb9977): group, command, every robot decided at the same
-/// time, and the gestures the robots saw.
+/// then `gesturec-circle circle` (file read in one allocation, typed reader,
+/// sole-writer cache): every robot decides what the plain path decides (the
+/// JSON-tree reader and a bare memory store, in process). Before the fast
+/// paths (commit deb9977) this arena gave r25-r29, r45-r48 / left, every
+/// robot deciding at 8.5505, 302 gestures, and so did the fast paths
+/// (commit 2e2aa5a); the selection changes after that decide it differently.
 #[test]
-fn hundred_robot_arena_decides_as_before() {
+fn hundred_robot_arena_cli_decides_as_plain_path() {
     let bin = env!("CARGO_BIN_EXE_gesturec-circle");
     let dir = std::env::temp_dir().join(format!("gesturec-fast-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -121,26 +123,23 @@ fn hundred_robot_arena_decides_as_before() {
         .status()
         .unwrap();
     assert!(run.success());
+    let text = std::fs::read_to_string(&arena).unwrap();
     let rep: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
     let _ = std::fs::remove_dir_all(&dir);
-    let group: Vec<&str> = rep["selected"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_str().unwrap())
-        .collect();
-    assert_eq!(
-        group,
-        ["r25", "r26", "r27", "r28", "r29", "r45", "r46", "r47", "r48"]
-    );
-    assert_eq!(rep["command"], "left");
+    let a = parse_arena_general(&text).unwrap();
+    let plain = run_arena(&a, &Config::default(), &mut MemoryStore::new()).unwrap();
+    // Through the same text and parser as the report read back.
+    let want: serde_json::Value =
+        serde_json::from_str(&serde_json::to_string(&plain.report()).unwrap()).unwrap();
+    assert_eq!(rep["selected"], want["selected"]);
+    assert_eq!(rep["command"], want["command"]);
     assert_eq!(rep["agreed"], true);
-    let robots = rep["robots"].as_array().unwrap();
-    assert_eq!(robots.len(), 100);
-    for r in robots {
-        assert_eq!(r["decision"]["t"].as_f64(), Some(8.5505), "{}", r["id"]);
+    let (got, want) = (rep["robots"].as_array().unwrap(), want["robots"].as_array().unwrap());
+    assert_eq!(got.len(), 100);
+    for (g, w) in got.iter().zip(want) {
+        for key in ["id", "decision", "reading", "transitions", "gestures", "outliers", "rounds"] {
+            assert_eq!(g[key], w[key], "{} {key}", g["id"]);
+        }
     }
-    let gestures: u64 = robots.iter().map(|r| r["gestures"].as_u64().unwrap()).sum();
-    assert_eq!(gestures, 302);
 }

@@ -5,82 +5,29 @@
 //! text, a password never shown), and a server that dies mid-round giving a
 //! partial report.
 //!
-//! Needs `redis-server` on PATH. Without it these tests are SKIPPED with a
-//! loud message, except when `CI=true`, where they fail.
+//! Needs `redis-server` on PATH (`tests/support/redis_server.rs`, shared with
+//! gesturec-cli's `circle_redis` tests). Without it these tests are SKIPPED
+//! with a loud message, except when `CI=true`, where they fail.
 
 use serde_json::Value;
-use std::net::TcpListener;
-use std::process::{Child, Command, Stdio};
-use std::time::{Duration, Instant};
+use std::process::{Command, Stdio};
+use std::time::Duration;
 
 const BIN: &str = env!("CARGO_BIN_EXE_gesturec-circle");
 
-struct Redis {
-    child: Child,
-    port: u16,
+#[path = "support/redis_server.rs"]
+mod redis_server;
+use redis_server::RedisServer;
+
+fn server() -> Option<RedisServer> {
+    redis_server::start("the Redis tests of gesturec-circle")
 }
 
-impl Drop for Redis {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
-
-impl Redis {
-    fn url(&self) -> String {
-        format!("redis://127.0.0.1:{}", self.port)
-    }
-    fn conn(&self) -> redis::Connection {
-        redis::Client::open(self.url())
-            .unwrap()
-            .get_connection()
-            .unwrap()
-    }
-}
-
-fn redis_server() -> Option<Redis> {
-    let found = Command::new("redis-server")
-        .arg("--version")
-        .stdout(Stdio::null())
-        .status();
-    if !matches!(found, Ok(s) if s.success()) {
-        if std::env::var("CI").as_deref() == Ok("true") {
-            panic!("CI=true but redis-server is not on PATH: install it (apt-get install -y redis-server)");
-        }
-        eprintln!(
-            "\n*** SKIPPED: redis-server is not on PATH, the Redis tests of gesturec-circle did not run \
-             (apt-get install -y redis-server; with CI=true they fail instead) ***\n"
-        );
-        return None;
-    }
-    let port = TcpListener::bind("127.0.0.1:0")
+fn conn(r: &RedisServer) -> redis::Connection {
+    redis::Client::open(r.url())
         .unwrap()
-        .local_addr()
+        .get_connection()
         .unwrap()
-        .port();
-    let child = Command::new("redis-server")
-        .args([
-            "--port",
-            &port.to_string(),
-            "--bind",
-            "127.0.0.1",
-            "--save",
-            "",
-            "--appendonly",
-            "no",
-        ])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("spawn redis-server");
-    let r = Redis { child, port };
-    let deadline = Instant::now() + Duration::from_secs(10);
-    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
-        assert!(Instant::now() < deadline, "redis-server did not start");
-        std::thread::sleep(Duration::from_millis(50));
-    }
-    Some(r)
 }
 
 fn tmpdir(name: &str) -> std::path::PathBuf {
@@ -101,7 +48,7 @@ fn json_of(out: &[u8]) -> Value {
 
 #[test]
 fn fleet_round_with_a_killed_robot() {
-    let Some(r) = redis_server() else { return };
+    let Some(r) = server() else { return };
     // 50 robots (2 arcs of 25); the block circled is r11-r14 and r36-r39.
     // r12 dies after the circle (its record stays), r37 before it.
     let out = Command::new(BIN)
@@ -143,7 +90,7 @@ fn fleet_round_with_a_killed_robot() {
 
 #[test]
 fn forged_records_are_refused_and_store_errors_are_named() {
-    let Some(r) = redis_server() else { return };
+    let Some(r) = server() else { return };
     let dir = tmpdir("forged");
     let arena = dir.join("arena.json");
     let st = Command::new(BIN)
@@ -152,7 +99,7 @@ fn forged_records_are_refused_and_store_errors_are_named() {
         .status()
         .unwrap();
     assert!(st.success());
-    let mut c = r.conn();
+    let mut c = conn(&r);
     // A forged "selected" record from a robot that is not in the roster.
     let _: () = redis::cmd("HSET")
         .arg("gesturec:circle:forged:r0:selected")
@@ -237,7 +184,7 @@ fn forged_records_are_refused_and_store_errors_are_named() {
 
 #[test]
 fn server_dying_mid_round_gives_a_partial_report() {
-    let Some(r) = redis_server() else { return };
+    let Some(r) = server() else { return };
     let url = r.url();
     let child = Command::new(BIN)
         .args([

@@ -36,76 +36,14 @@ fn synth(dir: &Path, extra: &[&str]) -> PathBuf {
     arena
 }
 
-struct Redis {
-    child: Child,
-    port: u16,
-}
+// The one private-redis-server helper, shared with gesturec-circle's own
+// Redis tests (std only; skips loudly without redis-server, fails under CI).
+#[path = "../../../gesturec-circle/tests/support/redis_server.rs"]
+mod redis_server;
 
-impl Drop for Redis {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
-
-/// Start a private redis-server on a free loopback port, or None when the
-/// Redis tests are skipped: redis-server not installed (a loud message; with
-/// `CI=true` the test fails instead) or GESTUREC_SKIP_REDIS=1 (not under CI).
-fn redis() -> Option<Redis> {
-    let ci = std::env::var("CI").as_deref() == Ok("true");
-    if !ci && std::env::var("GESTUREC_SKIP_REDIS").as_deref() == Ok("1") {
-        eprintln!("\n*** SKIPPED: GESTUREC_SKIP_REDIS=1, the Redis test did not run ***\n");
-        return None;
-    }
-    let found = Command::new("redis-server")
-        .arg("--version")
-        .stdout(Stdio::null())
-        .status();
-    if !matches!(found, Ok(s) if s.success()) {
-        if ci {
-            panic!(
-                "CI=true but redis-server is not on PATH: install it (apt-get install -y redis-server)"
-            );
-        }
-        eprintln!(
-            "\n*** SKIPPED: redis-server is not on PATH, the Redis test did not run \
-             (apt-get install -y redis-server; with CI=true it fails instead) ***\n"
-        );
-        return None;
-    }
-    let port = TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port();
-    let child = Command::new("redis-server")
-        .args([
-            "--port",
-            &port.to_string(),
-            "--bind",
-            "127.0.0.1",
-            "--save",
-            "",
-            "--appendonly",
-            "no",
-        ])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("spawn redis-server");
-    let r = Redis { child, port };
-    let deadline = Instant::now() + Duration::from_secs(10);
-    loop {
-        if std::net::TcpStream::connect(("127.0.0.1", port)).is_ok() {
-            break;
-        }
-        assert!(
-            Instant::now() < deadline,
-            "redis-server did not start on port {port}"
-        );
-        std::thread::sleep(Duration::from_millis(50));
-    }
-    Some(r)
+/// A private redis-server, or None when the Redis test is skipped.
+fn redis() -> Option<redis_server::RedisServer> {
+    redis_server::start("the Redis test of gesturec circle")
 }
 
 fn json_of(out: &[u8]) -> Value {
