@@ -25,7 +25,8 @@ fn main() {
             continue;
         };
         let sigma = faces.noise_px(&cfg);
-        let (g, p) = hand.step_near_face(f.t, f.hand, Some([face.u, face.v]), sigma, face.size, &cfg);
+        let (g, p) =
+            hand.step_near_face(f.t, f.hand, Some([face.u, face.v]), sigma, face.size, &cfg);
         if let Some(p) = p {
             println!(
                 "{:.2} speed {:.2} sd {:.2} {:?} sigma {:.1} u {:.0} v {:.0} face {:.0} {:.0} {:.0}",

@@ -605,7 +605,8 @@ fn circle(args: CircleArgs) -> ExitCode {
     };
     // All robots run in this process in time order, the only writer of the
     // round's namespace: its reads are cached and kept up to date by its writes.
-    let mut store = crate::store::FailSoft::new(crate::store::CachedStore::sole_writer(inner, check));
+    let mut store =
+        crate::store::FailSoft::new(crate::store::CachedStore::sole_writer(inner, check));
     let run = match run_robots(&robots, &cfg, &mut store) {
         Ok(r) => r,
         Err(e) => return fail(2, e),

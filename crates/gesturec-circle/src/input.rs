@@ -343,7 +343,9 @@ impl Field {
         match self {
             Field::Num(x) => num_value(*x),
             Field::Null => Value::Null,
-            Field::Nums(n, xs) => Value::Array(xs[..*n as usize].iter().map(|x| num_value(*x)).collect()),
+            Field::Nums(n, xs) => {
+                Value::Array(xs[..*n as usize].iter().map(|x| num_value(*x)).collect())
+            }
             Field::Other(v) => v.clone(),
         }
     }
@@ -379,7 +381,10 @@ impl<'de> serde::Deserialize<'de> for Field {
             fn visit_none<E>(self) -> Result<Field, E> {
                 Ok(Field::Null)
             }
-            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Field, A::Error> {
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> Result<Field, A::Error> {
                 let mut xs = [0.0; 3];
                 let mut n = 0usize;
                 loop {
@@ -395,7 +400,8 @@ impl<'de> serde::Deserialize<'de> for Field {
                             }
                             other => {
                                 // Not all numbers: keep the whole array as JSON.
-                                let mut a: Vec<Value> = xs[..n].iter().map(|x| num_value(*x)).collect();
+                                let mut a: Vec<Value> =
+                                    xs[..n].iter().map(|x| num_value(*x)).collect();
                                 a.push(other);
                                 while let Some(Strict(x)) = seq.next_element()? {
                                     a.push(x);
@@ -558,7 +564,11 @@ impl FrameSlot {
         };
         if let (Some(Field::Num(t)), Some(face), Some(hand)) = (&self.t, face, hand) {
             let t = *t;
-            if t.is_finite() && last_t.is_none_or(|lt| t > lt) && face_finite(face) && hand_finite(hand) {
+            if t.is_finite()
+                && last_t.is_none_or(|lt| t > lt)
+                && face_finite(face)
+                && hand_finite(hand)
+            {
                 return Ok(Frame { t, face, hand });
             }
         }

@@ -201,7 +201,12 @@ impl Robot {
         let mut col = std::mem::take(&mut self.scratch);
         let mut med = |g: fn(&Face) -> f64, faces: &FaceTrack| {
             col.clear();
-            col.extend(faces.recent().filter(|(t, _)| *t > since).map(|(_, f)| g(f)));
+            col.extend(
+                faces
+                    .recent()
+                    .filter(|(t, _)| *t > since)
+                    .map(|(_, f)| g(f)),
+            );
             median(&mut col)
         };
         let mu = med(|f| f.u, &self.faces);
@@ -644,9 +649,9 @@ impl Robot {
                 if scale > 0.0 {
                     let sigma = self.noise_px();
                     let at = face.map(|x| [x.u, x.v]);
-                    let (_, point) =
-                        self.hand
-                            .step_near_face(f.t, f.hand, at, sigma, scale, &self.cfg);
+                    let (_, point) = self
+                        .hand
+                        .step_near_face(f.t, f.hand, at, sigma, scale, &self.cfg);
                     if let Some(p) = point {
                         match (p.hold, self.hold_since) {
                             (Some(true), None) => self.hold_since = Some(p.t),

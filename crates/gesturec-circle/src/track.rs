@@ -255,12 +255,13 @@ impl HandTrack {
         // low frame rate) the prediction lags and real detections near the
         // face would be lost. Under heavy noise, where the two cannot be told
         // apart, nothing is dropped.
-        let at_face = self.hold.1 == Some(true) && face.is_some_and(|f| {
-            let df2 = (z[0] - f[0]).powi(2) + (z[1] - f[1]).powi(2);
-            let sf = r + (cfg.face_outlier_spread * scale).powi(2);
-            let k2 = cfg.face_outlier_z.powi(2);
-            df2 <= k2 * sf && d2 > k2 * s && df2 / sf < d2 / s
-        });
+        let at_face = self.hold.1 == Some(true)
+            && face.is_some_and(|f| {
+                let df2 = (z[0] - f[0]).powi(2) + (z[1] - f[1]).powi(2);
+                let sf = r + (cfg.face_outlier_spread * scale).powi(2);
+                let k2 = cfg.face_outlier_z.powi(2);
+                df2 <= k2 * sf && d2 > k2 * s && df2 / sf < d2 / s
+            });
         if d2 > gate || at_face {
             // An outlier, unless the hand really is somewhere else now: a run
             // of detections that agree with each other re-acquires the track.

@@ -67,10 +67,16 @@ fn typed_reader_equals_tree_reader() {
     let tree = parse_arena_general(&text).expect("tree");
     assert_eq!(fast, tree);
     let skipped: usize = fast.robots.iter().map(|r| r.skipped.len()).sum();
-    assert_eq!(skipped, 5, "the edits made bad frames (the extra key is fine)");
+    assert_eq!(
+        skipped, 5,
+        "the edits made bad frames (the extra key is fine)"
+    );
     // And a clean arena comes back frame for frame.
     let clean = arena_to_json(&a, None).to_string();
-    assert_eq!(parse_arena(&clean).unwrap(), parse_arena_general(&clean).unwrap());
+    assert_eq!(
+        parse_arena(&clean).unwrap(),
+        parse_arena_general(&clean).unwrap()
+    );
 }
 
 #[test]
@@ -88,8 +94,16 @@ fn cached_single_writer_run_equals_plain_runs() {
         let mut reread = FailSoft::new(CachedStore::new(MemoryStore::new(), 0, check(&a)));
         let rereading = run_robots(&a.robots, &cfg, &mut reread).unwrap();
         let p = serde_json::to_string(&plain.report()).unwrap();
-        assert_eq!(p, serde_json::to_string(&cached.report()).unwrap(), "seed {seed}");
-        assert_eq!(p, serde_json::to_string(&rereading.report()).unwrap(), "seed {seed}");
+        assert_eq!(
+            p,
+            serde_json::to_string(&cached.report()).unwrap(),
+            "seed {seed}"
+        );
+        assert_eq!(
+            p,
+            serde_json::to_string(&rereading.report()).unwrap(),
+            "seed {seed}"
+        );
         assert!(sole.inner.refused.is_empty() && sole.error.is_none());
     }
 }
@@ -109,7 +123,15 @@ fn hundred_robot_arena_cli_decides_as_plain_path() {
     let arena = dir.join("a100.json");
     let out = dir.join("a100.out.json");
     let synth = Command::new(bin)
-        .args(["circle-synth", "--layout", "100", "--rows", "2-3", "--cols", "5-9"])
+        .args([
+            "circle-synth",
+            "--layout",
+            "100",
+            "--rows",
+            "2-3",
+            "--cols",
+            "5-9",
+        ])
         .args(["--noise", "5", "--hard", "--seed", "11", "-o"])
         .arg(&arena)
         .status()
@@ -135,10 +157,21 @@ fn hundred_robot_arena_cli_decides_as_plain_path() {
     assert_eq!(rep["selected"], want["selected"]);
     assert_eq!(rep["command"], want["command"]);
     assert_eq!(rep["agreed"], true);
-    let (got, want) = (rep["robots"].as_array().unwrap(), want["robots"].as_array().unwrap());
+    let (got, want) = (
+        rep["robots"].as_array().unwrap(),
+        want["robots"].as_array().unwrap(),
+    );
     assert_eq!(got.len(), 100);
     for (g, w) in got.iter().zip(want) {
-        for key in ["id", "decision", "reading", "transitions", "gestures", "outliers", "rounds"] {
+        for key in [
+            "id",
+            "decision",
+            "reading",
+            "transitions",
+            "gestures",
+            "outliers",
+            "rounds",
+        ] {
             assert_eq!(g[key], w[key], "{} {key}", g["id"]);
         }
     }
