@@ -3,13 +3,16 @@
 //! Takes: feature rows from [`crate::hands::normalise`] (layout [`FEATURE_VERSION`]), many rows per
 //! call; a model file (`--model PATH`) or the model embedded in the binary at build time
 //! (`models/gesture_mlp.onnx`, so the compiler works from any directory).
-//! Gives: [`OnnxClassifier`], a [`PoseClassifier`] running the model through `ort` with the
-//! pure-Rust tract backend (default), or native ONNX Runtime loaded at run time from
-//! `ORT_DYLIB_PATH` when built with the cargo feature `onnxruntime`.
+//! Gives: [`OnnxClassifier`], a [`PoseClassifier`] running the model with the built-in f32
+//! engine ([`crate::hands::mlp`], default whenever the graph is the dense ReLU chain the
+//! training exports), else through `ort` with the pure-Rust tract backend, or native ONNX
+//! Runtime loaded at run time from `ORT_DYLIB_PATH` when built with the cargo feature
+//! `onnxruntime`. [`Inference`] (or `GESTUREC_INFERENCE=builtin|runtime`) picks one.
 //! Must never: run Python, accept a model whose feature layout version differs from
 //! [`FEATURE_VERSION`] (E0603) or whose output columns are not the [`PoseLabel`] order
 //! (E0604), or panic on a bad model file.
 
+use crate::hands::mlp::Mlp;
 use crate::hands::normalise::{FEATURE_LEN, FEATURE_VERSION};
 use crate::hands::pose::{ClassifyError, PoseClassifier, PoseLabel};
 use ort::environment::Environment;
@@ -17,7 +20,7 @@ use ort::session::builder::GraphOptimizationLevel;
 use ort::session::Session;
 use ort::value::TensorRef;
 use std::path::Path;
-use std::sync::OnceLock;
+use std::sync::{Arc, OnceLock};
 
 /// The model shipped with the crate (`models/gesture_mlp.onnx`), embedded at build time.
 pub const EMBEDDED_MODEL: &[u8] = include_bytes!("../../models/gesture_mlp.onnx");
@@ -182,9 +185,29 @@ mod native {
     }
 }
 
-/// The pose MLP, run through `ort`.
+/// Which engine runs the model.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Inference {
+    /// The built-in engine when the graph is a dense ReLU chain, else the runtime;
+    /// native ONNX Runtime when it was asked for with `ORT_DYLIB_PATH` (feature `onnxruntime`).
+    /// `GESTUREC_INFERENCE=builtin|runtime` overrides this choice.
+    Auto,
+    /// The built-in engine; E0605 when the graph is not one it runs.
+    Builtin,
+    /// `ort`: tract, or native ONNX Runtime with feature `onnxruntime` and `ORT_DYLIB_PATH`.
+    Runtime,
+}
+
+enum Engine {
+    Builtin(Mlp),
+    Runtime(Box<Session>),
+}
+
+/// The pose MLP.
 pub struct OnnxClassifier {
-    session: Session,
+    engine: Engine,
+    /// The model's bytes (shared): [`OnnxClassifier::try_clone`] builds another session from them.
+    bytes: Arc<[u8]>,
     feature_len: usize,
     backend: &'static str,
     source: String,
@@ -217,6 +240,15 @@ impl OnnxClassifier {
 
     /// A model from its bytes; `name` is used in messages.
     pub fn from_bytes(bytes: &[u8], name: &str) -> Result<OnnxClassifier, ClassifyError> {
+        OnnxClassifier::from_bytes_with(bytes, name, Inference::Auto)
+    }
+
+    /// A model from its bytes, run by the engine `how` asks for.
+    pub fn from_bytes_with(
+        bytes: &[u8],
+        name: &str,
+        how: Inference,
+    ) -> Result<OnnxClassifier, ClassifyError> {
         let fail = |code: &'static str, reason: String| ClassifyError::Model {
             code,
             path: name.to_string(),
@@ -236,6 +268,38 @@ impl OnnxClassifier {
             let want: Vec<&str> = PoseLabel::ALL.iter().map(|l| l.name()).collect();
             if labels.iter().map(|s| s.as_str()).ne(want.iter().copied()) {
                 return Err(fail("E0604", format!("the model's output labels {labels:?} are not gesturec's {want:?} in this order")));
+            }
+        }
+        let how = match (how, std::env::var("GESTUREC_INFERENCE").ok().as_deref()) {
+            (Inference::Auto, Some("builtin")) => Inference::Builtin,
+            (Inference::Auto, Some("runtime")) => Inference::Runtime,
+            (h, _) => h,
+        };
+        let native_asked =
+            cfg!(feature = "onnxruntime") && std::env::var_os("ORT_DYLIB_PATH").is_some();
+        if how == Inference::Builtin || (how == Inference::Auto && !native_asked) {
+            match Mlp::from_onnx(bytes) {
+                Some(m) if m.input_len() == FEATURE_LEN && m.output_len() == PoseLabel::COUNT => {
+                    let backend = match m.kernel() {
+                        crate::hands::mlp::Kernel::Avx512 => "builtin-avx512",
+                        crate::hands::mlp::Kernel::Avx2 => "builtin-avx2",
+                        crate::hands::mlp::Kernel::Scalar => "builtin-scalar",
+                    };
+                    return Ok(OnnxClassifier {
+                        engine: Engine::Builtin(m),
+                        bytes: Arc::from(bytes),
+                        feature_len: FEATURE_LEN,
+                        backend,
+                        source: name.to_string(),
+                    });
+                }
+                Some(m) if how == Inference::Builtin => {
+                    return Err(fail("E0604", format!("the model maps {} features to {} outputs, gesturec needs {FEATURE_LEN} to {}", m.input_len(), m.output_len(), PoseLabel::COUNT)));
+                }
+                None if how == Inference::Builtin => {
+                    return Err(fail("E0605", "the built-in engine runs only a Gemm/Relu chain ending in Softmax; use the runtime (GESTUREC_INFERENCE=runtime)".into()));
+                }
+                _ => {}
             }
         }
         let (env, backend) = environment()?;
@@ -259,14 +323,32 @@ impl OnnxClassifier {
             ));
         }
         Ok(OnnxClassifier {
-            session,
+            engine: Engine::Runtime(Box::new(session)),
+            bytes: Arc::from(bytes),
             feature_len: FEATURE_LEN,
             backend,
             source: name.to_string(),
         })
     }
 
-    /// `tract` or `onnxruntime`.
+    /// Another classifier for the same model (one per thread): the built-in engine is
+    /// copied, a runtime session is built again from the model's bytes.
+    pub fn try_clone(&self) -> Result<OnnxClassifier, ClassifyError> {
+        match &self.engine {
+            Engine::Builtin(m) => Ok(OnnxClassifier {
+                engine: Engine::Builtin(m.clone()),
+                bytes: self.bytes.clone(),
+                feature_len: self.feature_len,
+                backend: self.backend,
+                source: self.source.clone(),
+            }),
+            Engine::Runtime(_) => {
+                OnnxClassifier::from_bytes_with(&self.bytes, &self.source, Inference::Runtime)
+            }
+        }
+    }
+
+    /// `builtin-avx512`, `builtin-avx2`, `builtin-scalar`, `tract` or `onnxruntime`.
     pub fn backend(&self) -> &'static str {
         self.backend
     }
@@ -293,10 +375,16 @@ impl OnnxClassifier {
         if n == 0 {
             return Ok(());
         }
+        let session = match &mut self.engine {
+            Engine::Builtin(m) => {
+                m.run(features, n, out);
+                return Ok(());
+            }
+            Engine::Runtime(s) => s,
+        };
         let input = TensorRef::from_array_view(([n, self.feature_len], features))
             .map_err(|e| ClassifyError::Inference(e.to_string()))?;
-        let outputs = self
-            .session
+        let outputs = session
             .run(ort::inputs![input])
             .map_err(|e| ClassifyError::Inference(e.to_string()))?;
         let (shape, probs) = outputs[0]
@@ -362,6 +450,107 @@ mod tests {
             Some(FEATURE_VERSION as u64)
         );
         assert_eq!(json["feature_len"].as_u64(), Some(FEATURE_LEN as u64));
+    }
+
+    /// Feature rows: random ones and the hands of the bundled sessions.
+    fn rows() -> Vec<f32> {
+        let mut s = 0x9e3779b97f4a7c15u64;
+        let mut rnd = move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut out = Vec::new();
+        for _ in 0..3000 {
+            let scale = [0.1, 1.0, 3.0][(rnd() * 3.0) as usize % 3];
+            out.extend((0..FEATURE_LEN).map(|_| ((rnd() * 2.0 - 1.0) * scale) as f32));
+        }
+        for i in 1..=4 {
+            let p = format!(
+                "{}/examples/sessions/task{i}.jsonl",
+                env!("CARGO_MANIFEST_DIR")
+            );
+            let f = std::io::BufReader::new(std::fs::File::open(p).unwrap());
+            let mut r =
+                crate::hands::session::SessionReader::open(f, "t", &Default::default()).unwrap();
+            while let Some(fr) = r.next_frame() {
+                for h in &fr.hands {
+                    let mut row = [0.0f32; FEATURE_LEN];
+                    if crate::hands::normalise::features_into(&h.landmarks, fr.kind.up(), &mut row)
+                    {
+                        out.extend_from_slice(&row);
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn the_builtin_engine_agrees_with_tract() {
+        let x = rows();
+        let n = x.len() / FEATURE_LEN;
+        assert!(n > 4000);
+        let mut tract =
+            OnnxClassifier::from_bytes_with(EMBEDDED_MODEL, "m", Inference::Runtime).unwrap();
+        let want = tract.classify_batch(&x, n).unwrap();
+        for kernel in [
+            crate::hands::mlp::Kernel::Scalar,
+            crate::hands::mlp::Kernel::Avx2,
+            crate::hands::mlp::Kernel::Avx512,
+        ] {
+            let mut b =
+                OnnxClassifier::from_bytes_with(EMBEDDED_MODEL, "m", Inference::Builtin).unwrap();
+            let Engine::Builtin(m) = &mut b.engine else {
+                panic!("not the builtin engine")
+            };
+            if !m.set_kernel(kernel) {
+                continue;
+            }
+            // in one batch, and row by row: the same probabilities
+            let got = b.classify_batch(&x, n).unwrap();
+            let mut one = Vec::new();
+            for r in 0..n {
+                one.extend(
+                    b.classify_batch(&x[r * FEATURE_LEN..(r + 1) * FEATURE_LEN], 1)
+                        .unwrap(),
+                );
+            }
+            assert_eq!(got, one, "{kernel:?}: batch size changes the result");
+            let mut worst = 0.0f32;
+            for r in 0..n {
+                let (g, w) = (&got[r * 12..(r + 1) * 12], &want[r * 12..(r + 1) * 12]);
+                for (a, b) in g.iter().zip(w) {
+                    worst = worst.max((a - b).abs());
+                }
+                assert_eq!(argmax(g), argmax(w), "{kernel:?} row {r}: {g:?} vs {w:?}");
+            }
+            assert!(worst <= 1e-5, "{kernel:?}: largest difference {worst}");
+        }
+    }
+
+    #[test]
+    fn other_graphs_fall_back_to_the_runtime() {
+        // The same model with its Softmax renamed to an op the builtin engine does not run.
+        let needle = b"Softmax";
+        let pos = EMBEDDED_MODEL
+            .windows(needle.len())
+            .position(|w| w == needle)
+            .unwrap();
+        let mut bytes = EMBEDDED_MODEL.to_vec();
+        bytes[pos..pos + needle.len()].copy_from_slice(b"LogSoft");
+        assert!(crate::hands::mlp::Mlp::from_onnx(&bytes).is_none());
+        assert!(OnnxClassifier::from_bytes_with(&bytes, "m", Inference::Builtin).is_err());
+        assert!(
+            OnnxClassifier::from_bytes_with(EMBEDDED_MODEL, "m", Inference::Builtin)
+                .unwrap()
+                .backend()
+                .starts_with("builtin")
+        );
+        let c = OnnxClassifier::from_bytes_with(EMBEDDED_MODEL, "m", Inference::Runtime).unwrap();
+        assert!(c.backend() == "tract" || c.backend() == "onnxruntime");
+        assert_eq!(c.try_clone().unwrap().backend(), c.backend());
     }
 
     #[test]

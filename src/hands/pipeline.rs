@@ -79,7 +79,7 @@ struct Pending {
 }
 
 /// Drives reading, tracking, features and batched classification.
-struct Driver {
+pub(crate) struct Driver {
     tracker: Tracker,
     batch: usize,
     pending: Vec<Pending>,
@@ -87,9 +87,11 @@ struct Driver {
     rows: usize,
     degenerate: u64,
     probs_buf: Vec<[f32; PoseLabel::COUNT]>,
+    /// Tracks ended before the current frame (reused by `push_classified`).
+    ended: Vec<u64>,
 }
 
-fn model_error(e: crate::hands::pose::ClassifyError) -> Error {
+pub(crate) fn model_error(e: crate::hands::pose::ClassifyError) -> Error {
     Error::Rejected(Diagnostics::one(
         Diagnostic::unlocated(
             "E0701",
@@ -101,7 +103,7 @@ fn model_error(e: crate::hands::pose::ClassifyError) -> Error {
 }
 
 impl Driver {
-    fn new(clf: &dyn PoseClassifier, opts: &PipelineOptions) -> Result<Driver, Error> {
+    pub(crate) fn new(clf: &dyn PoseClassifier, opts: &PipelineOptions) -> Result<Driver, Error> {
         if clf.feature_len() != FEATURE_LEN {
             return Err(Error::Rejected(Diagnostics::one(
                 Diagnostic::unlocated(
@@ -121,10 +123,44 @@ impl Driver {
             rows: 0,
             degenerate: 0,
             probs_buf: Vec::new(),
+            ended: Vec::new(),
         })
     }
 
-    fn push(
+    /// Hands seen with degenerate geometry so far.
+    pub(crate) fn degenerate(&self) -> u64 {
+        self.degenerate
+    }
+
+    /// A frame whose hands were already classified elsewhere (`probs` per hand, same
+    /// order; `degenerate` of them had no features): frames still waiting for their
+    /// batch go first, so the order stays the input's.
+    pub(crate) fn push_classified(
+        &mut self,
+        clf: &mut dyn PoseClassifier,
+        frame: Frame,
+        probs: &[[f32; PoseLabel::COUNT]],
+        degenerate: u64,
+        f: &mut dyn FnMut(Classified<'_>),
+    ) -> Result<(), Error> {
+        if !self.pending.is_empty() {
+            self.flush(clf, f)?;
+        }
+        self.ended.clear();
+        let tracks = self
+            .tracker
+            .assign(frame.t, frame.kind, &frame.hands, &mut self.ended);
+        self.degenerate += degenerate;
+        f(Classified {
+            frame: &frame,
+            tracks: &tracks,
+            ended: &self.ended,
+            probs,
+        });
+        Ok(())
+    }
+
+    pub(crate) fn push(
         &mut self,
         clf: &mut dyn PoseClassifier,
         frame: Frame,
@@ -160,7 +196,7 @@ impl Driver {
         Ok(())
     }
 
-    fn flush(
+    pub(crate) fn flush(
         &mut self,
         clf: &mut dyn PoseClassifier,
         f: &mut dyn FnMut(Classified<'_>),
@@ -272,24 +308,30 @@ pub fn tokens_from_reader<R: BufRead>(
     })
 }
 
-/// Feeds one classified frame to the dwell filter.
-fn dwell_step(filter: &mut DwellFilter, c: &Classified<'_>, out: &mut Vec<Emitted>) {
-    let inputs: Vec<HandInput<'_>> = c
-        .frame
-        .hands
-        .iter()
-        .zip(c.tracks)
-        .zip(c.probs)
-        .map(|((h, a), p)| HandInput {
-            uid: a.uid,
-            landmarks: &h.landmarks,
-            probs: p,
-        })
-        .collect();
-    filter.push_frame(c.frame.index, c.frame.t, c.ended, &inputs, out);
+/// Feeds one classified frame to the dwell filter (no allocation for up to 4 hands).
+pub(crate) fn dwell_step(filter: &mut DwellFilter, c: &Classified<'_>, out: &mut Vec<Emitted>) {
+    let input = |k: usize| HandInput {
+        uid: c.tracks[k].uid,
+        landmarks: &c.frame.hands[k].landmarks,
+        probs: &c.probs[k],
+    };
+    let n = c.frame.hands.len().min(c.tracks.len()).min(c.probs.len());
+    const INLINE: usize = 4;
+    if n == 0 {
+        filter.push_frame(c.frame.index, c.frame.t, c.ended, &[], out);
+    } else if n <= INLINE {
+        let mut a = [input(0); INLINE];
+        for (k, slot) in a.iter_mut().enumerate().take(n).skip(1) {
+            *slot = input(k);
+        }
+        filter.push_frame(c.frame.index, c.frame.t, c.ended, &a[..n], out);
+    } else {
+        let inputs: Vec<HandInput<'_>> = (0..n).map(input).collect();
+        filter.push_frame(c.frame.index, c.frame.t, c.ended, &inputs, out);
+    }
 }
 
-fn degenerate_warning(degenerate: u64) -> Option<Diagnostic> {
+pub(crate) fn degenerate_warning(degenerate: u64) -> Option<Diagnostic> {
     (degenerate > 0).then(|| {
         Diagnostic::unlocated(
             "W0702",

@@ -1,7 +1,8 @@
 //! Criterion benches of the landmark front end's per-frame work: features and classification.
-//! Run: `cargo bench --bench classify` (figures in docs/model.md).
+//! The model through the built-in engine and through the runtime (tract), batch 1 to 4096.
+//! Run: `cargo bench --bench classify` (figures in docs/performance.md).
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use gesturec::hands::classify::OnnxClassifier;
+use gesturec::hands::classify::{Inference, OnnxClassifier, EMBEDDED_MODEL};
 use gesturec::hands::normalise::{features_into, FEATURE_LEN};
 use gesturec::hands::pose::PoseClassifier;
 use gesturec_lab::synth::{sample_pose, PoseSetConfig};
@@ -33,18 +34,21 @@ fn bench(c: &mut Criterion) {
         })
     });
     g.finish();
-    let mut clf = OnnxClassifier::embedded().expect("embedded model loads");
     let mut g = c.benchmark_group("classify");
-    for &n in &[1usize, 32, 1024, 4096] {
-        g.throughput(Throughput::Elements(n as u64));
-        g.bench_with_input(BenchmarkId::new(clf.backend(), n), &n, |b, &n| {
-            b.iter(|| {
-                black_box(
-                    clf.classify_batch(&feats[..n * FEATURE_LEN], n)
-                        .expect("classifies"),
-                )
-            })
-        });
+    for how in [Inference::Builtin, Inference::Runtime] {
+        let mut clf =
+            OnnxClassifier::from_bytes_with(EMBEDDED_MODEL, "embedded", how).expect("model loads");
+        for &n in &[1usize, 32, 256, 1024, 4096] {
+            g.throughput(Throughput::Elements(n as u64));
+            g.bench_with_input(BenchmarkId::new(clf.backend(), n), &n, |b, &n| {
+                b.iter(|| {
+                    black_box(
+                        clf.classify_batch(&feats[..n * FEATURE_LEN], n)
+                            .expect("classifies"),
+                    )
+                })
+            });
+        }
     }
     g.finish();
 }

@@ -1,12 +1,16 @@
-//! Criterion benchmarks of the landmark front end's hot path: session line
-//! parsing (fast path), features, and the whole pipeline with a stand-in
-//! constant classifier (the model's own cost is benchmarked with the model).
-//! Run: `cargo bench --bench session`.
+//! Criterion benchmarks of the landmark front end's hot path, stage by stage: session
+//! line parsing (the fast path alone, and the reader), features, the whole pipeline with
+//! a stand-in constant classifier, and the whole pipeline with the model on 1 and 2
+//! threads (the model's own cost: `benches/classify.rs`).
+//! Run: `cargo bench --bench session` (figures in docs/performance.md).
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use gesturec::hands::classify::OnnxClassifier;
 use gesturec::hands::normalise::{features_into, FEATURE_LEN};
+use gesturec::hands::parallel::tokens_threaded;
 use gesturec::hands::pipeline::{tokens_from_reader, PipelineOptions};
 use gesturec::hands::pose::{ClassifyError, PoseClassifier, PoseLabel};
+use gesturec::hands::session::fast::{parse_frame, FastFrame};
 use gesturec::hands::session::{SessionOptions, SessionReader};
 
 fn session_bytes() -> Vec<u8> {
@@ -46,6 +50,11 @@ fn bench(c: &mut Criterion) {
     let frames = bytes.iter().filter(|b| **b == b'\n').count() as u64 - 1;
     let mut g = c.benchmark_group("session");
     g.throughput(Throughput::Elements(frames));
+    let lines: Vec<&[u8]> = bytes.split(|b| *b == b'\n').skip(1).collect();
+    g.bench_function("fast_path_lines", |b| {
+        let mut ff = FastFrame::default();
+        b.iter(|| lines.iter().filter(|l| parse_frame(l, &mut ff)).count())
+    });
     g.bench_function("read_frames", |b| {
         b.iter(|| {
             let mut r = SessionReader::open(&bytes[..], "bench", &SessionOptions::default())
@@ -86,6 +95,27 @@ fn bench(c: &mut Criterion) {
             .unwrap_or(0)
         })
     });
+    let model = OnnxClassifier::embedded().expect("model");
+    for threads in [1usize, 2] {
+        g.bench_function(format!("pipeline_model_{threads}_threads"), |b| {
+            let mut clf = model.try_clone().expect("clone");
+            let make = || -> Result<Box<dyn PoseClassifier + Send>, ClassifyError> {
+                Ok(Box::new(model.try_clone()?))
+            };
+            b.iter(|| {
+                tokens_threaded(
+                    &bytes[..],
+                    "bench",
+                    &mut clf,
+                    &make,
+                    threads,
+                    &PipelineOptions::default(),
+                )
+                .map(|o| o.tokens.len())
+                .unwrap_or(0)
+            })
+        });
+    }
     g.finish();
 }
 

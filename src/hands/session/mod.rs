@@ -408,6 +408,69 @@ fn skip(reason: SkipReason, message: impl Into<String>) -> Skip {
     }
 }
 
+/// Fast-path results computed ahead of the reader (by other threads, `pipeline::threaded`).
+///
+/// The reader asks for every gesturec-session frame line, before parsing it: `start` is the
+/// line's byte offset in the input, `len` its length without the line end. An
+/// implementation returns what [`fast::parse_frame`] gives for exactly those bytes (after
+/// [`line_content`]), or `None`; the reader then parses the line itself. The answer must
+/// never differ from the reader's own fast path: diagnostics and values stay the same.
+pub trait LineHints {
+    fn take(&mut self, start: u64, len: usize) -> Option<fast::FastFrame>;
+}
+
+/// The bytes a line is parsed from: without a trailing `\r` and a leading UTF-8 BOM.
+pub fn line_content(line: &[u8]) -> &[u8] {
+    strip_bom(line.strip_suffix(b"\r").unwrap_or(line))
+}
+
+/// What the reader does to the landmarks of an accepted frame (aspect ratio, extrinsic):
+/// a pure function of the header, so other threads can compute features ahead of it.
+#[derive(Clone, Copy, Debug)]
+pub struct HandTransform {
+    frame: HeaderFrame,
+    aspect: f64,
+    camera_to_workspace: Option<nalgebra::Matrix4<f64>>,
+}
+
+impl HandTransform {
+    /// True when [`HandTransform::apply`] changes nothing.
+    pub fn is_identity(&self) -> bool {
+        match self.frame {
+            HeaderFrame::Workspace => true,
+            HeaderFrame::Image => self.aspect == 1.0,
+            HeaderFrame::Camera => self.camera_to_workspace.is_none(),
+        }
+    }
+
+    /// Moves the landmarks as the reader does for an accepted frame.
+    pub fn apply(&self, hands: &mut [HandObs]) {
+        match self.frame {
+            HeaderFrame::Workspace => {}
+            HeaderFrame::Image => {
+                if self.aspect != 1.0 {
+                    for h in hands {
+                        for p in h.landmarks.iter_mut() {
+                            p[0] *= self.aspect;
+                            p[2] *= self.aspect;
+                        }
+                    }
+                }
+            }
+            HeaderFrame::Camera => {
+                if let Some(m) = &self.camera_to_workspace {
+                    for h in hands {
+                        for p in h.landmarks.iter_mut() {
+                            let v = m * nalgebra::Vector4::new(p[0], p[1], p[2], 1.0);
+                            *p = [v[0], v[1], v[2]];
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
 /// Reads a session line by line. Create with [`SessionReader::open`], pull
 /// frames with [`SessionReader::next_frame`], then call [`SessionReader::finish`].
 pub struct SessionReader<R: BufRead> {
@@ -435,6 +498,10 @@ pub struct SessionReader<R: BufRead> {
     skipped_bytes: u64,
     /// Why reading stopped early (E0213), if it did.
     stopped: Option<Diagnostic>,
+    /// Bytes taken from the input so far, and where the current line starts.
+    offset: u64,
+    line_start: u64,
+    hints: Option<Box<dyn LineHints>>,
 }
 
 enum LineRead {
@@ -475,6 +542,9 @@ impl<R: BufRead> SessionReader<R> {
             limits: opts.limits,
             skipped_bytes: 0,
             stopped: None,
+            offset: 0,
+            line_start: 0,
+            hints: None,
         };
         // First non-blank line.
         let newline = loop {
@@ -667,12 +737,33 @@ impl<R: BufRead> SessionReader<R> {
         &self.report
     }
 
+    /// What accepted frames' landmarks go through (see [`HandTransform`]).
+    pub fn transform(&self) -> HandTransform {
+        HandTransform {
+            frame: self.header.frame,
+            aspect: self.aspect,
+            camera_to_workspace: self.header.camera_to_workspace,
+        }
+    }
+
+    /// Bytes of the input taken so far (the header line included).
+    pub fn offset(&self) -> u64 {
+        self.offset
+    }
+
+    /// Uses precomputed fast-path results for the lines that follow (see [`LineHints`]).
+    pub fn set_hints(&mut self, hints: Box<dyn LineHints>) {
+        self.hints = Some(hints);
+    }
+
     fn read_line(&mut self) -> io::Result<LineRead> {
         self.buf.clear();
         let max = self.limits.max_line_bytes;
+        self.line_start = self.offset;
         let n = (&mut self.reader)
             .take(max as u64)
             .read_until(b'\n', &mut self.buf)?;
+        self.offset += n as u64;
         if n == 0 {
             return Ok(LineRead::Eof);
         }
@@ -696,6 +787,7 @@ impl<R: BufRead> SessionReader<R> {
                 let n = (&mut self.reader)
                     .take(max as u64)
                     .read_until(b'\n', &mut self.buf)?;
+                self.offset += n as u64;
                 self.skipped_bytes += n as u64;
                 if n == 0 || self.buf.last() == Some(&b'\n') {
                     break;
@@ -841,6 +933,12 @@ impl<R: BufRead> SessionReader<R> {
     }
 
     fn parse_line(&mut self, line: &[u8], newline: bool) -> Result<Frame, Skip> {
+        if self.header.format == InputFormat::Gesturec {
+            let (start, len) = (self.line_start, line.len());
+            if let Some(h) = self.hints.as_mut().and_then(|h| h.take(start, len)) {
+                return self.accept(h.t, h.hands, false);
+            }
+        }
         let line = strip_bom(line);
         if self.header.format == InputFormat::Gesturec && fast::parse_frame(line, &mut self.fast) {
             let hands = std::mem::take(&mut self.fast.hands);
@@ -894,29 +992,7 @@ impl<R: BufRead> SessionReader<R> {
                 ));
             }
         }
-        match self.header.frame {
-            HeaderFrame::Workspace => {}
-            HeaderFrame::Image => {
-                if self.aspect != 1.0 {
-                    for h in &mut hands {
-                        for p in h.landmarks.iter_mut() {
-                            p[0] *= self.aspect;
-                            p[2] *= self.aspect;
-                        }
-                    }
-                }
-            }
-            HeaderFrame::Camera => {
-                if let Some(m) = &self.header.camera_to_workspace {
-                    for h in &mut hands {
-                        for p in h.landmarks.iter_mut() {
-                            let v = m * nalgebra::Vector4::new(p[0], p[1], p[2], 1.0);
-                            *p = [v[0], v[1], v[2]];
-                        }
-                    }
-                }
-            }
-        }
+        self.transform().apply(&mut hands);
         if had_unknown {
             self.report.lines_with_unknown_fields += 1;
         }

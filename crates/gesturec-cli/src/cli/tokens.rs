@@ -2,17 +2,22 @@
 //!
 //! Takes: a session file (or `-` for stdin), the model and dwell options.
 //! Gives: the token stream on stdout (or `-o`), times and frames in comments;
-//! warnings, skipped-frame diagnostics and the reading summary on stderr.
+//! warnings, skipped-frame diagnostics and the reading summary on stderr. With
+//! `--threads N` (default: the available cores) parsing, features and the model run
+//! on N threads (`hands::parallel`); the tokens are the same for every N.
 //! Must never: implement a stage (it chains `pipeline` calls), or read the
 //! session into memory.
 
 use clap::Args;
 use gesturec::diagnostics::Error;
+use gesturec::hands::classify::OnnxClassifier;
 use gesturec::hands::pipeline::SessionTokens;
+use gesturec::hands::pose::PoseClassifier;
 use gesturec::language::token::tokens_to_gest;
 use gesturec::options::{load_classifier, report, write_output, DwellArgs, Failure, ModelArgs};
 use std::io::BufRead;
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 
 #[derive(Args, Debug)]
 pub struct TokensArgs {
@@ -28,6 +33,32 @@ pub struct TokensArgs {
     /// Print no reading summary on stderr.
     #[arg(long)]
     pub quiet: bool,
+    /// Threads for parsing, features and the model (default: the available cores; 1: all on
+    /// one thread). The tokens do not depend on it.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=256))]
+    pub threads: Option<u64>,
+}
+
+/// The default thread count: the cores this process may use.
+pub fn default_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+/// Loads the pose model as [`OnnxClassifier`] (so it can be copied for other threads),
+/// with the errors of `options::load_classifier`.
+fn load_onnx(model: Option<&Path>) -> Result<OnnxClassifier, Failure> {
+    let r = match model {
+        Some(p) => OnnxClassifier::load(p),
+        None => OnnxClassifier::embedded(),
+    };
+    r.map_err(|e| {
+        Failure::from_error(
+            e.into(),
+            gesturec::diagnostics::Source::Session {
+                name: "the pose model",
+            },
+        )
+    })
 }
 
 /// Opens a session file (or stdin for `-`) once, for streaming.
@@ -42,9 +73,20 @@ pub fn session_tokens(
     dwell: &DwellArgs,
     quiet: bool,
 ) -> Result<SessionTokens, Failure> {
+    session_tokens_threads(path, model, dwell, quiet, default_threads())
+}
+
+/// [`session_tokens`] on `threads` threads.
+pub fn session_tokens_threads(
+    path: &Path,
+    model: &ModelArgs,
+    dwell: &DwellArgs,
+    quiet: bool,
+    threads: usize,
+) -> Result<SessionTokens, Failure> {
     let name = gesturec::io::display_name(path);
     let reader = open_session(path)?;
-    session_tokens_from(reader, &name, model, dwell, quiet)
+    session_tokens_from_threads(reader, &name, model, dwell, quiet, threads)
 }
 
 /// Runs the pipeline on an opened session; diagnostics of a rejected session are printed.
@@ -55,13 +97,38 @@ pub fn session_tokens_from(
     dwell: &DwellArgs,
     quiet: bool,
 ) -> Result<SessionTokens, Failure> {
-    let mut clf = load_classifier(model.model.as_deref())?;
-    match gesturec::hands::pipeline::tokens_from_reader(
-        reader,
-        name,
-        clf.as_mut(),
-        &dwell.options(model)?,
-    ) {
+    session_tokens_from_threads(reader, name, model, dwell, quiet, default_threads())
+}
+
+/// [`session_tokens_from`] on `threads` threads.
+pub fn session_tokens_from_threads(
+    reader: Box<dyn BufRead>,
+    name: &str,
+    model: &ModelArgs,
+    dwell: &DwellArgs,
+    quiet: bool,
+    threads: usize,
+) -> Result<SessionTokens, Failure> {
+    let opts = dwell.options(model)?;
+    let mut clf = load_onnx(model.model.as_deref())?;
+    let base = Mutex::new(clf.try_clone().map_err(|e| {
+        Failure::from_error(
+            e.into(),
+            gesturec::diagnostics::Source::Session {
+                name: "the pose model",
+            },
+        )
+    })?);
+    let make =
+        || -> Result<Box<dyn PoseClassifier + Send>, gesturec::hands::pose::ClassifyError> {
+            let c = base
+                .lock()
+                .map_err(|_| gesturec::hands::pose::ClassifyError::Inference("poisoned".into()))?
+                .try_clone()?;
+            Ok(Box::new(c))
+        };
+    match gesturec::hands::parallel::tokens_threaded(reader, name, &mut clf, &make, threads, &opts)
+    {
         Ok(out) => {
             report(&out.warnings, name);
             if !quiet {
@@ -84,7 +151,8 @@ pub fn run(a: TokensArgs) -> Result<(), Failure> {
     if a.session.as_os_str() == "-" && a.output.is_none() {
         return stream_stdin(&a);
     }
-    let out = session_tokens(&a.session, &a.model, &a.dwell, a.quiet)?;
+    let threads = a.threads.map_or_else(default_threads, |n| n as usize);
+    let out = session_tokens_threads(&a.session, &a.model, &a.dwell, a.quiet, threads)?;
     write_output(a.output.as_deref(), &tokens_to_gest(&out.tokens, true))
 }
 

@@ -1,20 +1,32 @@
-//! `gesturec bench-session`: throughput and memory of the landmark pipeline
-//! (JSONL bytes to tokens) on a long synthesized session, single thread.
+//! `gesturec bench-session`: throughput, per-stage time and memory of the landmark
+//! pipeline (JSONL bytes to tokens) on a long synthesized session, and the Python peer's
+//! figure measured in the same run.
 //!
-//! Takes: the session length in hours (synthesized once to a file, or an
-//! existing session with `--session`), the model and dwell options.
-//! Gives: frames/s, MB/s, the token count and the resident memory sampled
-//! along the way (flat memory shows as equal samples), on stdout.
-//! Must never: load the session into memory (it streams from the file).
+//! Takes: the session length in hours (synthesized once to a file, or an existing
+//! session with `--session`), the model and dwell options, `--threads` and `--peer`.
+//! Gives, on stdout: the whole pipeline's frames/s and MB/s on 1 thread and on
+//! `--threads` threads (wall time and CPU time of the process), the time per frame of each
+//! stage on one thread (read + parse, features, MLP, tracking + dwell; measured per batch
+//! of 256 frames in one pass), the resident memory sampled along the input (flat memory
+//! shows as equal samples), and with `--peer` the figure of `tools/peer_tokens.py` on the
+//! same file and the ratio.
+//! Must never: load the session into memory (every pass streams from the file).
 
 use crate::eval::{eval_scene, random_script};
 use crate::synth::{synth_session, SessionConfig};
 use clap::Args;
 use gesturec::diagnostics::Error;
+use gesturec::hands::classify::OnnxClassifier;
+use gesturec::hands::dwell::{DwellFilter, Emitted, HandInput};
+use gesturec::hands::normalise::{features_into, FEATURE_LEN};
+use gesturec::hands::pose::{ClassifyError, PoseClassifier, PoseLabel};
+use gesturec::hands::session::SessionReader;
+use gesturec::hands::track::Tracker;
 use gesturec::options::Failure;
-use gesturec::options::{load_classifier, DwellArgs, ModelArgs};
+use gesturec::options::{DwellArgs, ModelArgs};
 use std::io::{BufRead, Read};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
 
 #[derive(Args, Debug)]
 pub struct BenchSessionArgs {
@@ -27,6 +39,19 @@ pub struct BenchSessionArgs {
     /// Use (or, if missing, write) this session file; default: a file in the temp directory, removed afterwards.
     #[arg(long)]
     pub session: Option<PathBuf>,
+    /// Threads of the multi-thread run (default: the available cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Whole-pipeline runs per thread count (the best and the median are printed).
+    #[arg(long, default_value_t = 3)]
+    pub repeat: usize,
+    /// Also run the Python peer (`python3 tools/peer_tokens.py`; needs numpy and onnxruntime,
+    /// tools/peer_requirements.txt) on the same file.
+    #[arg(long)]
+    pub peer: bool,
+    /// The peer script.
+    #[arg(long, default_value = "tools/peer_tokens.py")]
+    pub peer_script: PathBuf,
     #[command(flatten)]
     pub model: ModelArgs,
     #[command(flatten)]
@@ -41,6 +66,48 @@ fn rss_kib() -> u64 {
         .and_then(|l| l.split_whitespace().nth(1))
         .and_then(|v| v.parse().ok())
         .unwrap_or(0)
+}
+
+/// CPU time (user + system) of this process so far (Linux; zero elsewhere).
+fn cpu_time() -> Duration {
+    let s = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    // Fields after the command name (which is in parentheses): utime is the 14th field.
+    let rest = s.rsplit_once(')').map(|x| x.1).unwrap_or("");
+    let f: Vec<u64> = rest
+        .split_whitespace()
+        .map(|x| x.parse().unwrap_or(0))
+        .collect();
+    let ticks = f.get(11).copied().unwrap_or(0) + f.get(12).copied().unwrap_or(0);
+    Duration::from_secs_f64(ticks as f64 / 100.0)
+}
+
+/// CPU time of the calling thread (Linux and other Unix; wall time elsewhere).
+#[derive(Clone, Copy)]
+struct Clock(Duration);
+
+impl Clock {
+    fn now() -> Clock {
+        #[cfg(unix)]
+        {
+            let mut ts = libc::timespec {
+                tv_sec: 0,
+                tv_nsec: 0,
+            };
+            // SAFETY: clock_gettime writes one timespec into `ts`.
+            if unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) } == 0 {
+                return Clock(Duration::new(ts.tv_sec as u64, ts.tv_nsec as u32));
+            }
+        }
+        static START: std::sync::OnceLock<Instant> = std::sync::OnceLock::new();
+        Clock(START.get_or_init(Instant::now).elapsed())
+    }
+}
+
+impl std::ops::Sub for Clock {
+    type Output = Duration;
+    fn sub(self, o: Clock) -> Duration {
+        self.0.saturating_sub(o.0)
+    }
 }
 
 /// A reader that counts bytes and samples the RSS every `every` bytes.
@@ -64,6 +131,258 @@ impl<R: Read> Read for Probe<R> {
     }
 }
 
+fn load(model: Option<&Path>) -> Result<OnnxClassifier, Failure> {
+    match model {
+        Some(p) => OnnxClassifier::load(p),
+        None => OnnxClassifier::embedded(),
+    }
+    .map_err(|e| Failure::usage(format!("{} ({})", e, e.code())))
+}
+
+fn open(path: &Path) -> Result<std::io::BufReader<std::fs::File>, Failure> {
+    let f = std::fs::File::open(path).map_err(|e| Failure::io(path, e))?;
+    Ok(std::io::BufReader::with_capacity(1 << 16, f))
+}
+
+fn synthesize(path: &Path, a: &BenchSessionArgs) -> Result<(), Failure> {
+    let scene = eval_scene();
+    // About 2 s of landmarks per token: enough tokens for the requested length.
+    let want = (a.hours * 3600.0 / 2.0).ceil() as usize;
+    let mut tokens = Vec::with_capacity(want);
+    let mut i = 0;
+    while tokens.len() < want {
+        let s = random_script(a.seed, i);
+        i += 1;
+        tokens
+            .extend(gesturec::language::lexer::lex(&s).map_err(|d| Failure::usage(d.to_string()))?);
+    }
+    let f = std::fs::File::create(path).map_err(|e| Failure::io(path, e))?;
+    let mut w = std::io::BufWriter::with_capacity(1 << 20, f);
+    let t0 = Instant::now();
+    let rep = synth_session(&tokens, Some(&scene), &SessionConfig::new(a.seed), &mut w)
+        .map_err(|e| Failure::usage(e.to_string()))?;
+    std::io::Write::flush(&mut w).map_err(|e| Failure::io(path, e))?;
+    println!(
+        "synthesized {} ({:.2} h, {} frames written, {} tokens) in {:.1} s",
+        path.display(),
+        rep.duration / 3600.0,
+        rep.written,
+        tokens.len(),
+        t0.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+/// Per-stage CPU times of one single-thread pass (batches of 256 frames).
+#[derive(Default)]
+struct Stages {
+    read: Duration,
+    features: Duration,
+    mlp: Duration,
+    dwell: Duration,
+    frames: u64,
+    hands: u64,
+    tokens: usize,
+}
+
+fn stages(
+    path: &Path,
+    clf: &mut dyn PoseClassifier,
+    a: &BenchSessionArgs,
+) -> Result<Stages, Failure> {
+    let opts = a.dwell.options(&a.model)?;
+    let name = path.display().to_string();
+    let mut reader = SessionReader::open(open(path)?, &name, &opts.session)
+        .map_err(|e| Failure::usage(format!("the session was rejected: {e:?}")))?;
+    let kind = reader.kind();
+    let up = kind.up();
+    let mut tracker = Tracker::new(opts.track.clone());
+    let mut dwell = DwellFilter::new(opts.dwell.clone(), kind);
+    let mut emitted: Vec<Emitted> = Vec::new();
+    let mut st = Stages::default();
+    let mut frames = Vec::with_capacity(256);
+    let mut feats: Vec<f32> = Vec::with_capacity(256 * 2 * FEATURE_LEN);
+    let mut rows: Vec<Option<usize>> = Vec::new();
+    let mut ended = Vec::new();
+    let mut none_row = [0.0f32; PoseLabel::COUNT];
+    none_row[PoseLabel::None.index()] = 1.0;
+    loop {
+        let t0 = Clock::now();
+        frames.clear();
+        while frames.len() < 256 {
+            match reader.next_frame() {
+                Some(f) => frames.push(f),
+                None => break,
+            }
+        }
+        let t1 = Clock::now();
+        if frames.is_empty() {
+            st.read += t1 - t0;
+            break;
+        }
+        feats.clear();
+        rows.clear();
+        let mut n = 0;
+        for f in &frames {
+            for h in &f.hands {
+                let at = feats.len();
+                feats.resize(at + FEATURE_LEN, 0.0);
+                if features_into(&h.landmarks, up, &mut feats[at..]) {
+                    rows.push(Some(n));
+                    n += 1;
+                } else {
+                    feats.truncate(at);
+                    rows.push(None);
+                }
+            }
+        }
+        let t2 = Clock::now();
+        let probs = if n > 0 {
+            clf.classify_batch(&feats, n)
+                .map_err(|e| Failure::usage(e.to_string()))?
+        } else {
+            Vec::new()
+        };
+        let t3 = Clock::now();
+        let mut r = 0;
+        for f in &frames {
+            ended.clear();
+            let tracks = tracker.assign(f.t, f.kind, &f.hands, &mut ended);
+            let mut inputs = Vec::with_capacity(f.hands.len());
+            for (h, a) in f.hands.iter().zip(&tracks) {
+                let p: &[f32] = match rows[r] {
+                    Some(i) => &probs[i * PoseLabel::COUNT..(i + 1) * PoseLabel::COUNT],
+                    None => &none_row,
+                };
+                r += 1;
+                inputs.push(HandInput {
+                    uid: a.uid,
+                    landmarks: &h.landmarks,
+                    probs: p,
+                });
+            }
+            dwell.push_frame(f.index, f.t, &ended, &inputs, &mut emitted);
+            st.hands += f.hands.len() as u64;
+        }
+        let t4 = Clock::now();
+        st.frames += frames.len() as u64;
+        st.read += t1 - t0;
+        st.features += t2 - t1;
+        st.mlp += t3 - t2;
+        st.dwell += t4 - t3;
+    }
+    let _ = dwell.finish(&mut emitted);
+    let _ = reader.finish();
+    st.tokens = emitted.len();
+    Ok(st)
+}
+
+struct Whole {
+    secs: f64,
+    cpu: f64,
+    frames: u64,
+    hands: u64,
+    tokens: usize,
+    samples: Vec<(u64, u64)>,
+}
+
+fn whole(
+    path: &Path,
+    size: u64,
+    base: &OnnxClassifier,
+    threads: usize,
+    a: &BenchSessionArgs,
+) -> Result<Whole, Failure> {
+    let opts = a.dwell.options(&a.model)?;
+    let mut clf = base
+        .try_clone()
+        .map_err(|e| Failure::usage(e.to_string()))?;
+    let make = || -> Result<Box<dyn PoseClassifier + Send>, ClassifyError> {
+        Ok(Box::new(base.try_clone()?))
+    };
+    let f = std::fs::File::open(path).map_err(|e| Failure::io(path, e))?;
+    let probe = Probe {
+        inner: f,
+        bytes: 0,
+        next: 0,
+        every: (size / 10).max(1),
+        samples: Vec::new(),
+    };
+    let mut reader = std::io::BufReader::with_capacity(1 << 16, probe);
+    let _ = reader.fill_buf();
+    let (t0, c0) = (Instant::now(), cpu_time());
+    let out = gesturec::hands::parallel::tokens_threaded(
+        &mut reader,
+        &path.display().to_string(),
+        &mut clf,
+        &make,
+        threads,
+        &opts,
+    );
+    let (secs, cpu) = (t0.elapsed().as_secs_f64(), (cpu_time() - c0).as_secs_f64());
+    let samples = std::mem::take(&mut reader.get_mut().samples);
+    let out = match out {
+        Ok(o) => o,
+        Err(Error::Io(d)) => return Err(Failure::Io(d)),
+        Err(Error::Rejected(d)) => {
+            return Err(Failure::usage(format!("the session was rejected: {d}")))
+        }
+    };
+    Ok(Whole {
+        secs,
+        cpu,
+        frames: out.report.frames_read,
+        hands: out.report.hands_read,
+        tokens: out.tokens.len(),
+        samples,
+    })
+}
+
+fn peer(a: &BenchSessionArgs, path: &Path) -> Result<f64, String> {
+    let model = match &a.model.model {
+        Some(m) => m.clone(),
+        None => {
+            let p = std::env::temp_dir().join(format!("gesturec-peer-{}.onnx", std::process::id()));
+            std::fs::write(&p, gesturec::hands::classify::EMBEDDED_MODEL)
+                .map_err(|e| e.to_string())?;
+            p
+        }
+    };
+    let out = std::process::Command::new("python3")
+        .arg(&a.peer_script)
+        .arg(path)
+        .arg("--model")
+        .arg(&model)
+        .output()
+        .map_err(|e| format!("cannot run python3: {e}"))?;
+    if a.model.model.is_none() {
+        let _ = std::fs::remove_file(&model);
+    }
+    if !out.status.success() {
+        return Err(String::from_utf8_lossy(&out.stderr).trim().to_string());
+    }
+    let v: serde_json::Value =
+        serde_json::from_slice(&out.stdout).map_err(|e| format!("peer output: {e}"))?;
+    println!(
+        "python peer ({}; numpy {}, onnxruntime {}, per frame): {:.0} frames/s ({} frames, {:.1} s)",
+        a.peer_script.display(),
+        v["numpy"].as_str().unwrap_or("?"),
+        v["onnxruntime"].as_str().unwrap_or("?"),
+        v["frames_per_s"].as_f64().unwrap_or(0.0),
+        v["frames"],
+        v["seconds"].as_f64().unwrap_or(0.0)
+    );
+    v["frames_per_s"]
+        .as_f64()
+        .ok_or_else(|| "peer output without frames_per_s".into())
+}
+
+fn load_average() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
+        .unwrap_or_default()
+}
+
 pub fn run(a: BenchSessionArgs) -> Result<(), Failure> {
     if !(a.hours.is_finite() && a.hours > 0.0) {
         return Err(Failure::usage("--hours must be positive"));
@@ -80,89 +399,115 @@ pub fn run(a: BenchSessionArgs) -> Result<(), Failure> {
         ),
     };
     if !path.exists() {
-        let scene = eval_scene();
-        // About 2 s of landmarks per token: enough tokens for the requested length.
-        let want = (a.hours * 3600.0 / 2.0).ceil() as usize;
-        let mut tokens = Vec::with_capacity(want);
-        let mut i = 0;
-        while tokens.len() < want {
-            let s = random_script(a.seed, i);
-            i += 1;
-            tokens.extend(
-                gesturec::language::lexer::lex(&s).map_err(|d| Failure::usage(d.to_string()))?,
-            );
-        }
-        let f = std::fs::File::create(&path).map_err(|e| Failure::io(&path, e))?;
-        let mut w = std::io::BufWriter::with_capacity(1 << 20, f);
-        let t0 = std::time::Instant::now();
-        let rep = synth_session(&tokens, Some(&scene), &SessionConfig::new(a.seed), &mut w)
-            .map_err(|e| Failure::usage(e.to_string()))?;
-        std::io::Write::flush(&mut w).map_err(|e| Failure::io(&path, e))?;
-        println!(
-            "synthesized {} ({:.2} h, {} frames written, {} tokens) in {:.1} s",
-            path.display(),
-            rep.duration / 3600.0,
-            rep.written,
-            tokens.len(),
-            t0.elapsed().as_secs_f64()
-        );
+        synthesize(&path, &a)?;
     }
-    let size = std::fs::metadata(&path)
-        .map_err(|e| Failure::io(&path, e))?
-        .len();
-    let mut clf = load_classifier(a.model.model.as_deref())?;
-    let opts = a.dwell.options(&a.model)?;
-    let f = std::fs::File::open(&path).map_err(|e| Failure::io(&path, e))?;
-    let probe = Probe {
-        inner: f,
-        bytes: 0,
-        next: 0,
-        every: (size / 10).max(1),
-        samples: Vec::new(),
-    };
-    let mut reader = std::io::BufReader::with_capacity(1 << 16, probe);
-    let _ = reader.fill_buf();
-    let t0 = std::time::Instant::now();
-    let out = gesturec::hands::pipeline::tokens_from_reader(
-        &mut reader,
-        &path.display().to_string(),
-        clf.as_mut(),
-        &opts,
-    );
-    let secs = t0.elapsed().as_secs_f64();
-    let samples = std::mem::take(&mut reader.get_mut().samples);
+    let result = bench(&a, &path);
     if temp {
         let _ = std::fs::remove_file(&path);
     }
-    let out = match out {
-        Ok(o) => o,
-        Err(Error::Io(d)) => return Err(Failure::Io(d)),
-        Err(Error::Rejected(d)) => {
-            return Err(Failure::usage(format!("the session was rejected: {d}")))
+    result
+}
+
+fn bench(a: &BenchSessionArgs, path: &Path) -> Result<(), Failure> {
+    let size = std::fs::metadata(path)
+        .map_err(|e| Failure::io(path, e))?
+        .len();
+    let base = load(a.model.model.as_deref())?;
+    let threads = a
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .max(1);
+    println!(
+        "model: {} ({}); cores available: {}; load average at start: {}",
+        base.source(),
+        base.backend(),
+        std::thread::available_parallelism().map_or(1, |n| n.get()),
+        load_average()
+    );
+    // Warm the page cache (the figures are for a cached file).
+    let mut sink = open(path)?;
+    let mut buf = vec![0u8; 1 << 20];
+    while sink.read(&mut buf).map_err(|e| Failure::io(path, e))? > 0 {}
+    let mut best = Vec::new();
+    for &n in &[1, threads] {
+        if n == 1 && threads == 1 && !best.is_empty() {
+            break;
         }
-    };
-    let frames = out.report.frames_read;
+        let mut runs = Vec::new();
+        for _ in 0..a.repeat.max(1) {
+            runs.push(whole(path, size, &base, n, a)?);
+        }
+        runs.sort_by(|x, y| x.secs.total_cmp(&y.secs));
+        let (b, m) = (&runs[0], &runs[runs.len() / 2]);
+        if n == 1 {
+            println!(
+                "session: {:.1} MB, {} frames, {} hands, {} tokens",
+                size as f64 / 1e6,
+                b.frames,
+                b.hands,
+                b.tokens
+            );
+        }
+        println!(
+            "whole pipeline (JSONL bytes -> tokens), {n} thread{}, batch {}: best {:.0} frames/s ({:.1} MB/s, {:.2} s wall, {:.2} s CPU = {:.0} frames per CPU-second), median {:.0} frames/s; load average {}",
+            if n == 1 { "" } else { "s" },
+            a.model.batch,
+            b.frames as f64 / b.secs,
+            size as f64 / 1e6 / b.secs,
+            b.secs,
+            b.cpu,
+            b.frames as f64 / b.cpu.max(1e-9),
+            m.frames as f64 / m.secs,
+            load_average()
+        );
+        println!(
+            "  resident memory along the input (MB read: RSS MiB): {}",
+            b.samples
+                .iter()
+                .map(|(x, r)| format!("{:.0}: {:.1}", *x as f64 / 1e6, *r as f64 / 1024.0))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        best.push((n, b.frames as f64 / b.secs, b.tokens));
+    }
+    if best.len() == 2 && best[0].2 != best[1].2 {
+        return Err(Failure::usage(format!(
+            "token counts differ between 1 and {threads} threads: {} vs {}",
+            best[0].2, best[1].2
+        )));
+    }
+    let mut clf = base
+        .try_clone()
+        .map_err(|e| Failure::usage(e.to_string()))?;
+    let st = stages(path, &mut clf, a)?;
+    let per = |d: Duration| d.as_secs_f64() * 1e9 / st.frames.max(1) as f64;
+    let total = st.read + st.features + st.mlp + st.dwell;
     println!(
-        "session: {:.1} MB, {} frames, {} hands, {} tokens",
-        size as f64 / 1e6,
-        frames,
-        out.report.hands_read,
-        out.tokens.len()
+        "stages, 1 thread, batches of 256 frames, thread CPU time ({} frames, {} hands, {} tokens): ns per frame: read+parse {:.0}, features {:.0}, MLP {:.0} ({:.0} ns per hand), tracking+dwell {:.0}; total {:.0} ns = {:.0} frames/s",
+        st.frames,
+        st.hands,
+        st.tokens,
+        per(st.read),
+        per(st.features),
+        per(st.mlp),
+        st.mlp.as_secs_f64() * 1e9 / st.hands.max(1) as f64,
+        per(st.dwell),
+        per(total),
+        st.frames as f64 / total.as_secs_f64()
     );
-    println!(
-        "throughput (JSONL bytes -> tokens, single thread, batch {}): {:.0} frames/s, {:.1} MB/s, {:.2} s",
-        opts.batch,
-        frames as f64 / secs,
-        size as f64 / 1e6 / secs,
-        secs
-    );
-    println!(
-        "resident memory along the input (MB read: RSS MiB): {}",
-        samples
-            .iter()
-            .map(|(b, r)| format!("{:.0}: {:.1}", *b as f64 / 1e6, *r as f64 / 1024.0))
-            .collect::<Vec<_>>()
-            .join(", ")
-    );
+    if a.peer {
+        match peer(a, path) {
+            Ok(p) => {
+                for (n, fps, _) in &best {
+                    println!(
+                        "gesturec / python peer, {n} thread{}: {:.1}x",
+                        if *n == 1 { "" } else { "s" },
+                        fps / p.max(1e-9)
+                    );
+                }
+            }
+            Err(e) => println!("python peer not measured: {e}"),
+        }
+    }
     Ok(())
 }

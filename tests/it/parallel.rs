@@ -1,0 +1,161 @@
+//! The pipeline across threads (`hands::parallel`) gives exactly what the single-thread
+//! pipeline gives — tokens, emission times, the reading report and every diagnostic —
+//! for threads 1, 2 and 4 and several batch sizes, on the bundled sessions, the bad
+//! session inputs, and a session with CRLF lines, a BOM, too-long lines, duplicates,
+//! time going backwards and bad lines mixed in.
+
+use gesturec::hands::classify::OnnxClassifier;
+use gesturec::hands::parallel::tokens_threaded;
+use gesturec::hands::pipeline::{tokens_from_reader, PipelineOptions, SessionTokens};
+use gesturec::hands::pose::{ClassifyError, PoseClassifier};
+use std::path::PathBuf;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn run(bytes: &[u8], threads: usize, opts: &PipelineOptions) -> String {
+    let base = OnnxClassifier::embedded().expect("model");
+    let mut clf = base.try_clone().expect("clone");
+    let make = || -> Result<Box<dyn PoseClassifier + Send>, ClassifyError> {
+        Ok(Box::new(base.try_clone()?))
+    };
+    let out = if threads == 0 {
+        tokens_from_reader(bytes, "s.jsonl", &mut clf, opts)
+    } else {
+        tokens_threaded(bytes, "s.jsonl", &mut clf, &make, threads, opts)
+    };
+    describe(out)
+}
+
+fn describe(out: Result<SessionTokens, gesturec::Error>) -> String {
+    match out {
+        Ok(o) => format!(
+            "tokens {:?}\nat {:?}\nreport {:?}\ndegenerate {}\nkind {:?}\nwarnings {:?}",
+            o.tokens, o.emitted_at, o.report, o.degenerate_hands, o.kind, o.warnings
+        ),
+        Err(e) => format!("error {e:?}"),
+    }
+}
+
+fn check(name: &str, bytes: &[u8], opts: &PipelineOptions) {
+    let want = run(bytes, 0, opts);
+    for threads in [1, 2, 4] {
+        for batch in [1, 7, 256] {
+            let o = PipelineOptions {
+                batch,
+                ..opts.clone()
+            };
+            let got = run(bytes, threads, &o);
+            assert!(
+                got == want,
+                "{name}: threads {threads}, batch {batch} differ:\n{got}\n---- single thread, batch {}:\n{want}",
+                opts.batch
+            );
+        }
+    }
+}
+
+#[test]
+fn bundled_sessions_give_the_same_tokens_on_every_thread_count_and_batch_size() {
+    for i in 1..=4 {
+        let p = root().join(format!("examples/sessions/task{i}.jsonl"));
+        let bytes = std::fs::read(&p).unwrap();
+        let want = run(&bytes, 0, &PipelineOptions::default());
+        assert!(want.starts_with("tokens [Token"), "{p:?}: {want}");
+        check(
+            &p.display().to_string(),
+            &bytes,
+            &PipelineOptions::default(),
+        );
+    }
+}
+
+#[test]
+fn bad_session_inputs_give_the_same_diagnostics_on_every_thread_count() {
+    let dir = root().join("tests/data/bad/lib");
+    let mut n = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let p = e.unwrap().path();
+        let name = p.file_name().unwrap().to_string_lossy().to_string();
+        if name.ends_with(".session.jsonl") || name.ends_with(".mp.jsonl") {
+            check(
+                &name,
+                &std::fs::read(&p).unwrap(),
+                &PipelineOptions::default(),
+            );
+            n += 1;
+        }
+    }
+    assert!(n >= 5);
+}
+
+#[test]
+fn mixed_bad_lines_give_the_same_result_on_every_thread_count() {
+    let text = std::fs::read_to_string(root().join("examples/sessions/task2.jsonl")).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    let mut out = String::new();
+    for (i, l) in lines.iter().enumerate() {
+        match i % 97 {
+            0 if i > 0 => out.push_str(&format!("{l}\r\n")),
+            13 => {
+                out.push_str(l);
+                out.push('\n');
+                // the same hand twice (dropped as a duplicate) and a second far hand
+                let dup = l.replacen("\"hands\":[", "\"hands\":[{\"landmarks\":[[0,0,0],[0,0,0],[0,0,0],[0,0,0],[0,0,0],[0,0,0],[0,0,0],[0,0,0],[0,0,0],[0,0,0],[0,0,0],[0,0,0],[0,0,0],[0,0,0],[0,0,0],[0,0,0],[0,0,0],[0,0,0],[0,0,0],[0,0,0],[0,0,0]]},", 1);
+                out.push_str(&dup);
+                out.push('\n');
+            }
+            29 => {
+                out.push_str("{\"t\":0.0,\"hands\":[]}\n"); // time going backwards
+                out.push_str(l);
+                out.push('\n');
+            }
+            41 => {
+                out.push_str(&format!(
+                    "{{\"t\":1e3,\"hands\":[],\"pad\":\"{}\"}}\n",
+                    "x".repeat(5000)
+                ));
+                out.push_str(l);
+                out.push('\n');
+            }
+            53 => {
+                out.push_str("{\"t\":NaN,\"hands\":[]}\n\n   \n");
+                out.push_str(&l.replacen("\"t\"", "\"zz\":1,\"t\"", 1));
+                out.push('\n');
+            }
+            61 => {
+                out.push_str(&l[..l.len() / 2]);
+                out.push('\n');
+            }
+            _ => {
+                out.push_str(l);
+                out.push('\n');
+            }
+        }
+    }
+    // the last line without a newline
+    out.pop();
+    let mut opts = PipelineOptions::default();
+    opts.session.limits.max_line_bytes = 4096;
+    check("mixed", out.as_bytes(), &opts);
+    let mut bom = b"\xef\xbb\xbf".to_vec();
+    bom.extend_from_slice(out.as_bytes());
+    check("mixed with a BOM", &bom, &opts);
+    // a cap on skipped bytes that stops reading part-way (E0213)
+    opts.session.limits.max_skipped_bytes = 9000;
+    check("stopped", out.as_bytes(), &opts);
+}
+
+#[test]
+fn image_and_camera_frames_give_the_same_tokens_on_every_thread_count() {
+    let text = std::fs::read_to_string(root().join("examples/sessions/task3.jsonl")).unwrap();
+    let body = text.split_once('\n').unwrap().1;
+    for header in [
+        r#"{"format":"gesturec-session","version":1,"frame":"image","image_width":1280,"image_height":720}"#,
+        r#"{"format":"gesturec-session","version":1,"frame":"camera","camera_to_workspace":[[0,-1,0,0.1],[1,0,0,0.2],[0,0,1,0.3],[0,0,0,1]]}"#,
+    ] {
+        let s = format!("{header}\n{body}");
+        check(header, s.as_bytes(), &PipelineOptions::default());
+    }
+}

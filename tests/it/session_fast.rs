@@ -1,0 +1,169 @@
+//! The session reader's hand-written fast path against serde_json: a differential
+//! property test. Whenever the fast path takes a line, serde_json must read the same
+//! line as a valid frame of the common shape with the same values (time, landmarks,
+//! score, handedness, bit for bit); and lines of the common shape must be taken.
+
+use gesturec::hands::session::fast::{parse_frame, FastFrame};
+use proptest::prelude::*;
+use serde_json::Value;
+
+/// What serde_json (the reader's full path) makes of a line of the common shape, or None.
+fn reference(line: &str) -> Option<(f64, Vec<(Option<String>, Option<f64>, Vec<[f64; 3]>)>)> {
+    let v: Value = gesturec::io::json_value(line.as_bytes()).ok()?;
+    let o = v.as_object()?;
+    if o.len() != 2 {
+        return None;
+    }
+    let t = o.get("t")?.as_f64().filter(|t| t.is_finite())?;
+    let mut hands = Vec::new();
+    for h in o.get("hands")?.as_array()? {
+        let h = h.as_object()?;
+        if h.keys()
+            .any(|k| !["handedness", "score", "landmarks"].contains(&k.as_str()))
+        {
+            return None;
+        }
+        let handedness = match h.get("handedness") {
+            None | Some(Value::Null) => None,
+            Some(Value::String(s)) => Some(s.clone()),
+            Some(_) => return None,
+        };
+        let score = match h.get("score") {
+            None | Some(Value::Null) | Some(Value::String(_)) => None,
+            Some(Value::Number(n)) => Some(n.as_f64().filter(|x| x.is_finite())?),
+            Some(_) => return None,
+        };
+        let lms = h.get("landmarks")?.as_array()?;
+        if lms.len() != 21 {
+            return None;
+        }
+        let mut pts = Vec::new();
+        for p in lms {
+            let p = p.as_array()?;
+            if p.len() != 3 {
+                return None;
+            }
+            let mut q = [0.0; 3];
+            for (d, x) in q.iter_mut().zip(p) {
+                *d = x.as_f64().filter(|x| x.is_finite())?;
+            }
+            pts.push(q);
+        }
+        hands.push((handedness, score, pts));
+    }
+    Some((t, hands))
+}
+
+fn number() -> impl Strategy<Value = String> {
+    prop_oneof![
+        (-2.0f64..2.0).prop_map(|x| format!("{x}")),
+        (-2.0f64..2.0).prop_map(|x| format!("{x:.5}")),
+        (-1e6f64..1e6).prop_map(|x| format!("{x:e}")),
+        any::<f64>().prop_map(|x| format!("{x:?}")),
+        (0u64..u64::MAX).prop_map(|x| format!("{x}")),
+        "-?(0|[1-9][0-9]{0,25})(\\.[0-9]{1,25})?([eE][-+]?[0-9]{1,3})?",
+        "[-+0-9.eE]{1,8}",
+        Just("1e400".to_string()),
+        Just("-0".to_string()),
+        Just("NaN".to_string()),
+    ]
+}
+
+fn ws() -> impl Strategy<Value = &'static str> {
+    prop_oneof![8 => Just(""), 1 => Just(" "), 1 => Just("\t \n")]
+}
+
+fn hand() -> impl Strategy<Value = String> {
+    (
+        proptest::collection::vec((number(), number(), number()), 19..23),
+        prop_oneof![
+            Just(None),
+            Just(Some("\"Right\"".to_string())),
+            Just(Some("null".to_string())),
+            Just(Some("\"L\\u0065ft\"".to_string())),
+            Just(Some("3".to_string()))
+        ],
+        prop_oneof![
+            Just(None),
+            number().prop_map(Some),
+            Just(Some("\"0.9\"".to_string()))
+        ],
+        ws(),
+        any::<bool>(),
+        any::<bool>(),
+    )
+        .prop_map(|(pts, hd, sc, w, dup, swap)| {
+            let lms: Vec<String> = pts
+                .iter()
+                .map(|(x, y, z)| format!("[{x},{w}{y},{z}]"))
+                .collect();
+            let mut fields = vec![format!("\"landmarks\"{w}:[{}]", lms.join(","))];
+            if let Some(h) = hd {
+                fields.push(format!("\"handedness\":{h}"));
+            }
+            if let Some(s) = sc {
+                fields.push(format!("{w}\"score\":{s}"));
+            }
+            if swap {
+                fields.reverse();
+            }
+            if dup {
+                fields.push(fields[0].clone());
+            }
+            format!("{{{}}}", fields.join(","))
+        })
+}
+
+fn line() -> impl Strategy<Value = String> {
+    (
+        number(),
+        proptest::collection::vec(hand(), 0..3),
+        any::<bool>(),
+        ws(),
+        prop_oneof![8 => Just(""), 1 => Just(",\"meta\":{}"), 1 => Just(",\"t\":1")],
+    )
+        .prop_map(|(t, hands, swap, w, extra)| {
+            let tf = format!("\"t\"{w}:{w}{t}");
+            let hf = format!("\"hands\":[{}]", hands.join(","));
+            let (a, b) = if swap { (hf, tf) } else { (tf, hf) };
+            format!("{w}{{{a},{b}{extra}}}{w}")
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 3000, ..ProptestConfig::default() })]
+
+    #[test]
+    fn the_fast_path_takes_only_what_serde_json_reads_the_same(l in line()) {
+        let mut ff = FastFrame::default();
+        let fast = parse_frame(l.as_bytes(), &mut ff);
+        let slow = reference(&l);
+        if fast {
+            let (t, hands) = slow.expect("the fast path took a line serde_json does not read as a frame");
+            prop_assert_eq!(ff.t.to_bits(), t.to_bits(), "t in {}", l);
+            prop_assert_eq!(ff.hands.len(), hands.len());
+            for (a, (hd, sc, pts)) in ff.hands.iter().zip(&hands) {
+                prop_assert_eq!(&a.handedness, hd);
+                prop_assert_eq!(a.score.map(f64::to_bits), sc.map(f64::to_bits));
+                for (p, q) in a.landmarks.iter().zip(pts) {
+                    for d in 0..3 {
+                        prop_assert_eq!(p[d].to_bits(), q[d].to_bits(), "{} vs {} in {}", p[d], q[d], l);
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn lines_of_the_common_shape_are_taken(
+        t in 0.0f64..1e5,
+        pts in proptest::collection::vec((-2.0f64..2.0, -2.0f64..2.0, -2.0f64..2.0), 21),
+        score in 0.0f64..1.0,
+    ) {
+        let lms: Vec<String> = pts.iter().map(|(x, y, z)| format!("[{x:.5},{y:.5},{z:.5}]")).collect();
+        let l = format!(r#"{{"t":{t:.4},"hands":[{{"handedness":"Right","score":{score:.3},"landmarks":[{}]}}]}}"#, lms.join(","));
+        let mut ff = FastFrame::default();
+        prop_assert!(parse_frame(l.as_bytes(), &mut ff), "{}", l);
+        prop_assert!(reference(&l).is_some());
+    }
+}
