@@ -75,8 +75,54 @@ impl<'a> P<'a> {
         }
     }
     /// A JSON number (strict grammar), finite.
+    #[inline]
     fn number(&mut self) -> Option<f64> {
         self.ws();
+        if let Some(v) = self.short_number() {
+            return Some(v);
+        }
+        self.general_number()
+    }
+
+    /// The common short form `-?D{1,8}(.D{1,8})?` with at most 15 digits in all, read 8
+    /// bytes at a time; None (nothing consumed) for anything else, which
+    /// [`P::general_number`] then reads. For the numbers it takes it gives exactly what
+    /// `general_number` gives: the digits make an exact integer below 2^53 and the value is
+    /// that integer divided by an exact power of ten, one rounding (Clinger's fast path).
+    #[inline]
+    fn short_number(&mut self) -> Option<f64> {
+        let s = self.s;
+        let mut i = self.i;
+        let neg = s.get(i) == Some(&b'-');
+        if neg {
+            i += 1;
+        }
+        let (int, n_int) = digits8(s, i)?;
+        if n_int == 0 || n_int == 8 || (n_int > 1 && s[i] == b'0') {
+            return None;
+        }
+        i += n_int;
+        let mut mant = int;
+        let mut n_frac = 0;
+        if s.get(i) == Some(&b'.') {
+            let (frac, n) = digits8(s, i + 1)?;
+            if n == 0 || n == 8 || n_int + n > 15 {
+                return None;
+            }
+            mant = mant * POW10[n] + frac;
+            n_frac = n;
+            i += 1 + n;
+        }
+        if matches!(s.get(i), Some(b'e' | b'E')) {
+            return None;
+        }
+        self.i = i;
+        let v = mant as f64 / P10[n_frac];
+        Some(if neg { -v } else { v })
+    }
+
+    /// Any JSON number (strict grammar), finite.
+    fn general_number(&mut self) -> Option<f64> {
         let s = self.s;
         let start = self.i;
         let mut i = self.i;
@@ -141,10 +187,6 @@ impl<'a> P<'a> {
         self.i = i;
         let v = if !has_e && ndig < 19 && mant <= (1u64 << 53) && (-22..=22).contains(&exp) {
             // Clinger's fast path: exact mantissa, exact power of ten, one rounding.
-            const P10: [f64; 23] = [
-                1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14,
-                1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
-            ];
             let m = mant as f64;
             let v = if exp >= 0 {
                 m * P10[exp as usize]
@@ -252,6 +294,51 @@ impl<'a> P<'a> {
         });
         Some(())
     }
+}
+
+/// Exact powers of ten as f64 (all below 2^53 up to 1e22, so exact).
+const P10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+const POW10: [u64; 9] = [
+    1,
+    10,
+    100,
+    1_000,
+    10_000,
+    100_000,
+    1_000_000,
+    10_000_000,
+    100_000_000,
+];
+
+/// The run of ASCII digits starting at `s[i]` among the next 8 bytes: its value and length
+/// (8 when all 8 bytes are digits). None when fewer than 8 bytes are left.
+#[inline]
+fn digits8(s: &[u8], i: usize) -> Option<(u64, usize)> {
+    let b: [u8; 8] = s.get(i..i.checked_add(8)?)?.try_into().ok()?;
+    let v = u64::from_le_bytes(b);
+    // Per byte: x = b - '0'. A byte is a digit when x < 10. Borrows and carries only
+    // propagate from a non-digit byte towards later bytes, so the first non-digit is found
+    // exactly.
+    let x = v.wrapping_sub(0x3030_3030_3030_3030);
+    let t = x.wrapping_add(0x7676_7676_7676_7676);
+    let nondigit = (x | t) & 0x8080_8080_8080_8080;
+    let n = (nondigit.trailing_zeros() / 8) as usize;
+    if n == 0 {
+        return Some((0, 0));
+    }
+    // Keep the n digits, moved to the top: the missing ones become leading zeros.
+    let d = if n == 8 { x } else { x << (8 * (8 - n)) };
+    // 8 digits (first in the lowest byte) to their value, Lemire's SWAR method.
+    let d = d.wrapping_mul(10).wrapping_add(d >> 8);
+    let d = ((d & 0x0000_00FF_0000_00FF)
+        .wrapping_mul(100 + (1_000_000 << 32))
+        .wrapping_add(((d >> 16) & 0x0000_00FF_0000_00FF).wrapping_mul(1 + (10_000 << 32))))
+        >> 32;
+    Some((d, n))
 }
 
 /// Parses `line` into `out`; false when the line is not of the common shape.
