@@ -75,7 +75,7 @@ impl<'a> P<'a> {
         }
     }
     /// A JSON number (strict grammar), finite.
-    #[inline]
+    #[inline(always)]
     fn number(&mut self) -> Option<f64> {
         self.ws();
         if let Some(v) = self.short_number() {
@@ -89,7 +89,7 @@ impl<'a> P<'a> {
     /// [`P::general_number`] then reads. For the numbers it takes it gives exactly what
     /// `general_number` gives: the digits make an exact integer below 2^53 and the value is
     /// that integer divided by an exact power of ten, one rounding (Clinger's fast path).
-    #[inline]
+    #[inline(always)]
     fn short_number(&mut self) -> Option<f64> {
         let s = self.s;
         let mut i = self.i;
@@ -117,11 +117,13 @@ impl<'a> P<'a> {
             return None;
         }
         self.i = i;
-        let v = mant as f64 / P10[n_frac];
+        // mant < 10^15 < 2^63: the signed conversion is exact (and cheaper than the unsigned).
+        let v = mant as i64 as f64 / P10[n_frac];
         Some(if neg { -v } else { v })
     }
 
     /// Any JSON number (strict grammar), finite.
+    #[inline(never)]
     fn general_number(&mut self) -> Option<f64> {
         let s = self.s;
         let start = self.i;

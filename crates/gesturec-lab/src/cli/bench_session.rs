@@ -49,6 +49,10 @@ pub struct BenchSessionArgs {
     /// tools/peer_requirements.txt) on the same file.
     #[arg(long)]
     pub peer: bool,
+    /// Frames the peer reads (from the start of the file; 0: all). The peer is about 100×
+    /// slower, so by default it reads the first 30,000 frames.
+    #[arg(long, default_value_t = 30_000)]
+    pub peer_frames: u64,
     /// The peer script.
     #[arg(long, default_value = "tools/peer_tokens.py")]
     pub peer_script: PathBuf,
@@ -353,6 +357,8 @@ fn peer(a: &BenchSessionArgs, path: &Path) -> Result<f64, String> {
         .arg(path)
         .arg("--model")
         .arg(&model)
+        .arg("--max-frames")
+        .arg(a.peer_frames.to_string())
         .output()
         .map_err(|e| format!("cannot run python3: {e}"))?;
     if a.model.model.is_none() {
