@@ -619,9 +619,8 @@ mod onnx {
         }
         let mut cur = real_inputs[0].clone();
         let mut layers: Vec<Layer> = Vec::new();
-        let mut nodes = g.nodes.iter().peekable();
         let mut done = false;
-        while let Some(n) = nodes.next() {
+        for n in &g.nodes {
             if done || n.outputs.len() != 1 {
                 return None;
             }

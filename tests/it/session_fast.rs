@@ -7,8 +7,11 @@ use gesturec::hands::session::fast::{parse_frame, FastFrame};
 use proptest::prelude::*;
 use serde_json::Value;
 
+/// One hand as the reference reads it: handedness, score, landmarks.
+type RefHand = (Option<String>, Option<f64>, Vec<[f64; 3]>);
+
 /// What serde_json (the reader's full path) makes of a line of the common shape, or None.
-fn reference(line: &str) -> Option<(f64, Vec<(Option<String>, Option<f64>, Vec<[f64; 3]>)>)> {
+fn reference(line: &str) -> Option<(f64, Vec<RefHand>)> {
     let v: Value = gesturec::io::json_value(line.as_bytes()).ok()?;
     let o = v.as_object()?;
     if o.len() != 2 {
