@@ -318,7 +318,7 @@ const POW10: [u64; 9] = [
 
 /// The run of ASCII digits starting at `s[i]` among the next 8 bytes: its value and length
 /// (8 when all 8 bytes are digits). None when fewer than 8 bytes are left.
-#[inline]
+#[inline(always)]
 fn digits8(s: &[u8], i: usize) -> Option<(u64, usize)> {
     let b: [u8; 8] = s.get(i..i.checked_add(8)?)?.try_into().ok()?;
     let v = u64::from_le_bytes(b);
@@ -402,4 +402,86 @@ fn parse_inner(line: &[u8], out: &mut FastFrame) -> Option<()> {
         return None;
     }
     Some(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The 8-bytes-at-a-time reading gives what the digit-by-digit one gives, bit for bit,
+    /// and consumes the same bytes.
+    #[test]
+    fn short_numbers_equal_the_general_path() {
+        let mut seed = 0x2545f4914f6cdd1du64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        let mut taken = 0;
+        for k in 0..200_000u64 {
+            let r = next();
+            let int_digits = 1 + (r % 9) as usize;
+            let frac_digits = ((r >> 8) % 10) as usize;
+            let mut s = String::new();
+            if r & (1 << 20) != 0 {
+                s.push('-');
+            }
+            for d in 0..int_digits {
+                let c = (next() % 10) as u8;
+                s.push(
+                    (b'0'
+                        + if d == 0 && k % 3 != 0 && int_digits > 1 {
+                            c.max(1)
+                        } else {
+                            c
+                        }) as char,
+                );
+            }
+            if frac_digits > 0 {
+                s.push('.');
+                for _ in 0..frac_digits {
+                    s.push((b'0' + (next() % 10) as u8) as char);
+                }
+            }
+            let tail = [",1.0]]}", "]", "e5,", "E-3]]", "x", ""][(next() % 6) as usize];
+            s.push_str(tail);
+            let b = s.as_bytes();
+            let mut a = P { s: b, i: 0 };
+            let mut g = P { s: b, i: 0 };
+            let fast = a.short_number();
+            let general = g.general_number();
+            if let Some(v) = fast {
+                taken += 1;
+                assert_eq!(Some(v.to_bits()), general.map(f64::to_bits), "{s}");
+                assert_eq!(a.i, g.i, "{s}");
+            } else {
+                assert_eq!(a.i, 0, "nothing consumed: {s}");
+            }
+            let mut c = P { s: b, i: 0 };
+            assert_eq!(
+                c.number().map(f64::to_bits),
+                general.map(f64::to_bits),
+                "{s}"
+            );
+        }
+        assert!(taken > 20_000, "{taken}");
+    }
+
+    #[test]
+    fn digits8_finds_the_first_non_digit() {
+        for (s, v, n) in [
+            (&b"12345678"[..], 12345678u64, 8usize),
+            (b"1234567,", 1234567, 7),
+            (b"0.123456", 0, 1),
+            (b"9]]}]}\n ", 9, 1),
+            (b",1234567", 0, 0),
+            (b"00000012", 12, 8),
+            (b"9/9:9999", 9, 1),
+        ] {
+            assert_eq!(digits8(s, 0), Some((v, n)), "{:?}", std::str::from_utf8(s));
+        }
+        assert_eq!(digits8(b"1234567", 0), None);
+    }
 }
