@@ -74,8 +74,8 @@ struct Pending {
     frame: Frame,
     tracks: Vec<Assigned>,
     ended: Vec<u64>,
-    /// Row of each hand in the batch, or None for a degenerate hand.
-    rows: Vec<Option<usize>>,
+    /// This frame's hands in `Driver::hand_rows`.
+    rows: std::ops::Range<usize>,
 }
 
 /// Drives reading, tracking, features and batched classification.
@@ -85,6 +85,9 @@ pub(crate) struct Driver {
     pending: Vec<Pending>,
     features: Vec<f32>,
     rows: usize,
+    /// Row of each pending hand in the batch, or None for a degenerate hand (one table for
+    /// the whole batch: no allocation per frame).
+    hand_rows: Vec<Option<usize>>,
     degenerate: u64,
     probs_buf: Vec<[f32; PoseLabel::COUNT]>,
     /// Tracks ended before the current frame (reused by `push_classified`).
@@ -121,6 +124,7 @@ impl Driver {
             pending: Vec::new(),
             features: Vec::with_capacity(batch * FEATURE_LEN),
             rows: 0,
+            hand_rows: Vec::new(),
             degenerate: 0,
             probs_buf: Vec::new(),
             ended: Vec::new(),
@@ -171,24 +175,24 @@ impl Driver {
             .tracker
             .assign(frame.t, frame.kind, &frame.hands, &mut ended);
         let up = frame.kind.up();
-        let mut rows = Vec::with_capacity(frame.hands.len());
+        let first = self.hand_rows.len();
         for h in &frame.hands {
             let start = self.features.len();
             self.features.resize(start + FEATURE_LEN, 0.0);
             if features_into(&h.landmarks, up, &mut self.features[start..]) {
-                rows.push(Some(self.rows));
+                self.hand_rows.push(Some(self.rows));
                 self.rows += 1;
             } else {
                 self.features.truncate(start);
                 self.degenerate += 1;
-                rows.push(None);
+                self.hand_rows.push(None);
             }
         }
         self.pending.push(Pending {
             frame,
             tracks,
             ended,
-            rows,
+            rows: first..self.hand_rows.len(),
         });
         if self.rows >= self.batch {
             self.flush(clf, f)?;
@@ -219,7 +223,7 @@ impl Driver {
         none_row[PoseLabel::None.index()] = 1.0;
         for p in self.pending.drain(..) {
             self.probs_buf.clear();
-            for r in &p.rows {
+            for r in &self.hand_rows[p.rows.clone()] {
                 let row = match r {
                     Some(r) => {
                         let mut a = [0.0f32; PoseLabel::COUNT];
@@ -238,6 +242,7 @@ impl Driver {
             });
         }
         self.features.clear();
+        self.hand_rows.clear();
         self.rows = 0;
         Ok(())
     }
