@@ -184,6 +184,9 @@ pub struct DwellArgs {
     /// Re-arm a hand for the same pose when its windowed probability falls below this.
     #[arg(long, default_value_t = DwellConfig::default().release)]
     pub release: f64,
+    /// Seconds a hand must be out of a pose before holding it again is a new token (a shorter interruption continues the last one).
+    #[arg(long, default_value_t = DwellConfig::default().rearm)]
+    pub rearm: f64,
     /// Fewest frames in a stable window.
     #[arg(long, default_value_t = DwellConfig::default().min_frames)]
     pub min_frames: usize,
@@ -214,6 +217,7 @@ impl DwellArgs {
                 threshold: self.threshold,
                 dwell: self.dwell,
                 release: self.release,
+                rearm: self.rearm,
                 min_frames: self.min_frames,
                 two_hand: !self.no_two_hand,
                 pair_wait: self.pair_wait,

@@ -43,6 +43,11 @@ pub struct DwellConfig {
     /// After a token, the hand re-arms for that label when its windowed
     /// probability falls below this (or another label becomes stable).
     pub release: f64,
+    /// The shortest absence from a pose, seconds, after which the same pose
+    /// held again is a new token: a pose interrupted for less (a flick of the
+    /// hand, a frame or two of another shape) and held again continues the
+    /// token already given, as a brief pose gives no token.
+    pub rearm: f64,
     /// Fewest frames in a stable window.
     pub min_frames: usize,
     /// Detect TEN (two palms) and UNDO (two fists).
@@ -59,6 +64,7 @@ impl Default for DwellConfig {
             threshold: 0.65,
             dwell: 0.3,
             release: 0.3,
+            rearm: 0.0,
             min_frames: 3,
             two_hand: true,
             pair_wait: 0.3,
@@ -94,6 +100,9 @@ impl DwellConfig {
                 "release {} (must be in [0, threshold])",
                 self.release
             ));
+        }
+        if !(self.rearm.is_finite() && self.rearm >= 0.0) {
+            return bad(format!("rearm {} s (must be >= 0)", self.rearm));
         }
         if !(self.pair_wait.is_finite() && self.pair_wait >= 0.0) {
             return bad(format!("pair wait {} s (must be >= 0)", self.pair_wait));
@@ -160,6 +169,42 @@ struct HandState {
     samples: Vec<Sample>,
     /// Time of the last frame this hand was seen in.
     last_seen: f64,
+    /// The label of this hand's last token and whether the hand has been out of
+    /// it for `rearm` seconds since (only then is that label held again a new token).
+    last: Option<LastToken>,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct LastToken {
+    label: PoseLabel,
+    /// Since when the label's windowed probability is below `release` (None while it is not).
+    absent_since: Option<f64>,
+    /// The hand was out of the pose for at least `rearm` seconds in one stretch.
+    rearmed: bool,
+}
+
+impl LastToken {
+    fn new(label: PoseLabel) -> LastToken {
+        LastToken {
+            label,
+            absent_since: None,
+            rearmed: false,
+        }
+    }
+
+    /// Follows the presence of the label (windowed probability at or above `release`).
+    fn observe(&mut self, t: f64, present: bool, rearm: f64) {
+        match (present, self.absent_since) {
+            (false, None) => self.absent_since = Some(t),
+            (true, Some(_)) => self.absent_since = None,
+            _ => {}
+        }
+        if let Some(a) = self.absent_since {
+            if t - a + 1e-9 >= rearm {
+                self.rearmed = true;
+            }
+        }
+    }
 }
 
 impl HandState {
@@ -172,6 +217,7 @@ impl HandState {
             state: State::Armed,
             samples: Vec::new(),
             last_seen: f64::NEG_INFINITY,
+            last: None,
         }
     }
 
@@ -467,6 +513,10 @@ impl DwellFilter {
         let (best, pbest) = self.hands[i].best();
         let stable = pbest >= cfg.threshold;
         let h = &mut self.hands[i];
+        if let Some(last) = &mut h.last {
+            let present = h.means[last.label.index()] >= cfg.release;
+            last.observe(t, present, cfg.rearm);
+        }
         if let State::Fired { label } = h.state {
             let left = h.means[label.index()] < cfg.release || (stable && best != label);
             if left {
@@ -509,6 +559,14 @@ impl DwellFilter {
         let Some(terminal) = best.terminal() else {
             return;
         };
+        if matches!(h.last, Some(l) if l.label == best && !l.rearmed) {
+            // The pose of the last token, back after absences shorter than `rearm`:
+            // the same held pose, not a new token.
+            h.samples.clear();
+            h.state = State::Fired { label: best };
+            return;
+        }
+        h.last = Some(LastToken::new(best));
         let payload = if self.kind == FrameKind::Workspace {
             payload(best, &h.samples)
         } else {
@@ -714,7 +772,11 @@ mod tests {
 
     /// Runs one hand (uid 0) through `labels` (one per frame) and returns the terminals.
     fn run(labels: &[(PoseLabel, usize)]) -> Vec<Emitted> {
-        let mut f = DwellFilter::new(DwellConfig::default(), FrameKind::Workspace);
+        run_with(DwellConfig::default(), labels)
+    }
+
+    fn run_with(cfg: DwellConfig, labels: &[(PoseLabel, usize)]) -> Vec<Emitted> {
+        let mut f = DwellFilter::new(cfg, FrameKind::Workspace);
         let mut out = vec![];
         let l = lm();
         let mut frame = 0u64;
@@ -764,11 +826,46 @@ mod tests {
 
     #[test]
     fn leave_and_come_back_gives_a_second_token() {
-        let e = run(&[(L::Ily, 20), (L::None, 8), (L::Ily, 20)]);
+        let e = run(&[(L::Ily, 20), (L::None, 16), (L::Ily, 20)]);
         assert_eq!(terms(&e), vec![Terminal::Loop, Terminal::Loop]);
         // A one-frame dropout of the probability does not re-arm.
         let e = run(&[(L::Ily, 20), (L::None, 1), (L::Ily, 20)]);
         assert_eq!(terms(&e), vec![Terminal::Loop]);
+    }
+
+    #[test]
+    fn a_flick_shorter_than_rearm_continues_the_held_pose() {
+        // A real phone video: a palm held, a 0.2 s fist flick, the palm held again. The
+        // flick is too brief for END; with `rearm` 0.2 s the palm after it is the same
+        // palm, with `rearm` 0 (the default) a new one.
+        let video = [
+            (L::Palm, 28),
+            (L::Fist, 7),
+            (L::Palm, 5),
+            (L::Fist, 6),
+            (L::Palm, 60),
+        ];
+        let rearm = DwellConfig {
+            rearm: 0.2,
+            ..Default::default()
+        };
+        assert_eq!(
+            terms(&run_with(rearm.clone(), &video)),
+            vec![Terminal::Palm]
+        );
+        assert_eq!(terms(&run(&video)), vec![Terminal::Palm, Terminal::Palm]);
+        // Another token in between: the same pose again is a new token at once.
+        let e = run_with(
+            rearm.clone(),
+            &[(L::Palm, 20), (L::Fist, 12), (L::Palm, 20)],
+        );
+        assert_eq!(
+            terms(&e),
+            vec![Terminal::Palm, Terminal::End, Terminal::Palm]
+        );
+        // Away longer than `rearm`: a new token.
+        let e = run_with(rearm, &[(L::Palm, 20), (L::None, 16), (L::Palm, 20)]);
+        assert_eq!(terms(&e), vec![Terminal::Palm, Terminal::Palm]);
     }
 
     #[test]

@@ -591,10 +591,10 @@ pub fn sample_thumb(rng: &mut Rng, state: ThumbState) -> Thumb {
             rng.deg(5.0, 30.0),
         ),
         ThumbState::Adducted => Thumb::from_angles(
-            rng.deg(8.0, 35.0),
-            rng.deg(-8.0, 12.0),
-            rng.deg(-5.0, 12.0),
-            rng.deg(-10.0, 10.0),
+            rng.deg(0.0, 35.0),
+            rng.deg(-12.0, 12.0),
+            rng.deg(-5.0, 30.0),
+            rng.deg(-10.0, 15.0),
         ),
         ThumbState::Upright => Thumb::from_angles(
             rng.deg(-12.0, 15.0),
@@ -703,7 +703,16 @@ pub fn pinch_articulation(
 ) -> Articulation {
     let thumb_len: f64 = an.bones[0].iter().sum();
     let abd = rng.deg(-2.0, 8.0);
-    let want = (width + thumb_len * rng.range(0.72, 0.85)).max(0.4 * thumb_len);
+    // Where along a straightened thumb the tips meet: for `ok`, half the time at the end
+    // of a fully straight thumb (HaGRID's `ok` photos: thumb straightness 0.98–1.0, its
+    // last joint straight, the tips 0.2–0.35 palm sizes apart), else with the thumb bent.
+    let straight = !others_curled && rng.chance(0.5);
+    let meet = if straight {
+        rng.range(0.86, 0.98)
+    } else {
+        rng.range(0.72, 0.85)
+    };
+    let want = (width + thumb_len * meet).max(0.4 * thumb_len);
     let index = index_for_reach(an, abd, want);
     let mut fingers = if others_curled {
         let spread = rng.range(0.3, 1.0);
@@ -745,6 +754,8 @@ pub fn pinch_articulation(
     let prefer = normalize([0.8, 0.2, 0.6]);
     let reach = if others_curled {
         rng.range(0.78, 0.93)
+    } else if straight {
+        rng.range(0.96, 0.99)
     } else {
         rng.range(0.92, 0.99)
     };
@@ -762,8 +773,25 @@ pub fn touching_articulation(
     width: f64,
     others: [FingerState; 4],
 ) -> Articulation {
+    let meet = rng.range(0.7, 0.88);
+    let reach = rng.range(0.8, 0.98);
+    touching_articulation_with(rng, an, k, width, others, meet, reach)
+}
+
+/// As [`touching_articulation`], the tips meeting `meet` thumb lengths from the thumb's
+/// base, the thumb's distal bones reaching `reach` of their length (see
+/// [`thumb_reaching_with`]; near 1: a straight thumb).
+pub fn touching_articulation_with(
+    rng: &mut Rng,
+    an: &Anatomy,
+    k: usize,
+    width: f64,
+    others: [FingerState; 4],
+    meet: f64,
+    reach: f64,
+) -> Articulation {
     let thumb_len: f64 = an.bones[0].iter().sum();
-    let want = (width + thumb_len * rng.range(0.7, 0.88)).max(0.4 * thumb_len);
+    let want = (width + thumb_len * meet).max(0.4 * thumb_len);
     let spread = rng.range(0.3, 1.2);
     let mut fingers = fingers_of(rng, others, spread);
     fingers[k] = finger_for_reach(an, k, rng.deg(-6.0, 6.0), want);
@@ -777,7 +805,7 @@ pub fn touching_articulation(
         [rng.range(0.0, 0.4), 0.0, rng.range(0.0, 0.4)],
     ));
     let target = add(tip, scale(towards, width));
-    let thumb = thumb_reaching_with(an, target, normalize([0.8, 0.2, 0.6]), rng.range(0.8, 0.98));
+    let thumb = thumb_reaching_with(an, target, normalize([0.8, 0.2, 0.6]), reach);
     Articulation { thumb, fingers }
 }
 
@@ -815,12 +843,22 @@ pub fn sample_articulation(rng: &mut Rng, an: &Anatomy, label: PoseLabel) -> (Ar
         PoseLabel::Four => art(rng, ThumbState::Across, [E, E, E, E]),
         // An open palm with the thumb out, or with the fingers together and the thumb beside them.
         PoseLabel::Palm => {
-            let t = if rng.chance(0.6) {
-                ThumbState::Out
+            if rng.chance(0.5) {
+                art(rng, ThumbState::Out, [E, E, E, E])
             } else {
-                ThumbState::Adducted
-            };
-            art(rng, t, [E, E, E, E])
+                // "Stop": the thumb beside the index, and mostly the fingers pressed
+                // together, their tips converging on the middle finger (HaGRID's `stop`
+                // photos: index tip 0.1 palm sizes radial of the midline, its knuckle 0.22;
+                // the pinky straight forward).
+                let mut a = art(rng, ThumbState::Adducted, [E, E, E, E]);
+                if rng.chance(0.75) {
+                    let together = [(-11.0, -2.0), (-3.0, 3.0), (-5.0, 3.0), (-7.0, 5.0)];
+                    for (f, (lo, hi)) in a.fingers.iter_mut().zip(together) {
+                        f.abd = rng.deg(lo, hi);
+                    }
+                }
+                a
+            }
         }
         PoseLabel::ThumbUp | PoseLabel::ThumbDown => art(rng, ThumbState::Along, [L, L, L, L]),
         PoseLabel::Pinch => {
@@ -851,15 +889,16 @@ fn sample_none(rng: &mut Rng, an: &Anatomy) -> (Articulation, bool) {
 /// are made with, with weights: a phone-call hand, a lone pinky, rock horns (the thumb over
 /// the fingers; with the thumb out it is `ily`), a thumb+index+middle three, the "shh" hand
 /// (index up, a straight thumb raised in front), and the combinations no pose uses.
-const OOV_SHAPES: [([FingerState; 4], &[ThumbState], usize); 12] = {
-    use FingerState::{Curled as C, Extended as E};
+const OOV_SHAPES: [([FingerState; 4], &[ThumbState], usize); 13] = {
+    use FingerState::{Curled as C, Extended as E, Loose as L};
     use ThumbState::{Across, Out, OverFingers, Relaxed};
     const ANY: &[ThumbState] = &[Out, OverFingers, Across, Relaxed];
     [
         ([C, C, C, E], &[Out, Out, OverFingers, Across], 3),
         ([E, C, C, E], &[OverFingers, Across], 3),
         ([E, E, C, C], &[Out], 3),
-        ([E, C, C, C], &[ThumbState::Upright], 2),
+        ([E, C, C, C], &[ThumbState::Upright], 1),
+        ([E, L, L, L], &[ThumbState::Upright], 2),
         ([C, E, C, C], ANY, 1),
         ([C, C, E, C], ANY, 1),
         ([C, E, E, C], ANY, 1),
@@ -984,7 +1023,14 @@ fn sample_none_kind(rng: &mut Rng, an: &Anatomy, kind: usize) -> (Articulation, 
             let w = rng.range(0.0, 0.03);
             if rng.chance(0.4) {
                 let k = rng.below(2);
-                let a = touching_articulation(rng, an, k, w, [H, H, H, H]);
+                // Half of them as the sign-language digit 0 is made: a straight thumb
+                // reaching forward to the curved fingers' tips, far in front of the palm.
+                let a = if rng.chance(0.5) {
+                    let (meet, reach) = (rng.range(0.85, 0.98), rng.range(0.95, 0.99));
+                    touching_articulation_with(rng, an, k, w, [H, H, H, H], meet, reach)
+                } else {
+                    touching_articulation(rng, an, k, w, [H, H, H, H])
+                };
                 (a, false)
             } else {
                 let k = 1 + rng.below(2);

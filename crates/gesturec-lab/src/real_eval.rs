@@ -228,16 +228,41 @@ pub fn evaluate_hands<R: BufRead>(
     clf: &mut dyn PoseClassifier,
     batch: usize,
 ) -> Result<RealReport, String> {
+    evaluate_hands_with(r, name, clf, batch, &mut |_| {})
+}
+
+/// One classified real hand, as [`evaluate_hands_with`] hands it to its observer.
+#[derive(Clone, Debug)]
+pub struct ClassifiedHand<'a> {
+    /// 1-based line of the hand in its file.
+    pub line: u64,
+    pub label: &'a Expected,
+    pub predicted: PoseLabel,
+    /// The model's probabilities, in `PoseLabel` order.
+    pub probabilities: &'a [f32],
+    /// The feature row the model saw.
+    pub features: &'a [f32],
+}
+
+/// [`evaluate_hands`], calling `observe` for every hand that had a feature row (in input
+/// order), e.g. to write each hand's prediction and features for an analysis.
+pub fn evaluate_hands_with<R: BufRead>(
+    r: R,
+    name: &str,
+    clf: &mut dyn PoseClassifier,
+    batch: usize,
+    observe: &mut dyn FnMut(&ClassifiedHand),
+) -> Result<RealReport, String> {
     let batch = batch.max(1);
     let mut rep = RealReport {
         name: name.to_string(),
         ..Default::default()
     };
     let mut feats: Vec<f32> = Vec::with_capacity(batch * FEATURE_LEN);
-    let mut labels: Vec<Expected> = Vec::with_capacity(batch);
+    let mut labels: Vec<(u64, Expected)> = Vec::with_capacity(batch);
     let mut row = [0.0f32; FEATURE_LEN];
     let mut flush = |feats: &mut Vec<f32>,
-                     labels: &mut Vec<Expected>,
+                     labels: &mut Vec<(u64, Expected)>,
                      rep: &mut RealReport|
      -> Result<(), String> {
         if labels.is_empty() {
@@ -246,9 +271,16 @@ pub fn evaluate_hands<R: BufRead>(
         let p = clf
             .classify_batch(feats, labels.len())
             .map_err(|e| e.to_string())?;
-        for (k, l) in labels.drain(..).enumerate() {
+        for (k, (line, l)) in labels.drain(..).enumerate() {
             let pr = &p[k * PoseLabel::COUNT..(k + 1) * PoseLabel::COUNT];
             let best = gesturec::hands::classify::argmax(pr);
+            observe(&ClassifiedHand {
+                line,
+                label: &l,
+                predicted: best,
+                probabilities: pr,
+                features: &feats[k * FEATURE_LEN..(k + 1) * FEATURE_LEN],
+            });
             record(rep, l, best, pr[best.index()]);
         }
         feats.clear();
@@ -272,7 +304,7 @@ pub fn evaluate_hands<R: BufRead>(
             continue;
         }
         feats.extend_from_slice(&row);
-        labels.push(h.label);
+        labels.push((i as u64 + 1, h.label));
         if labels.len() >= batch {
             flush(&mut feats, &mut labels, &mut rep)?;
         }

@@ -10,8 +10,8 @@
 //! anywhere but the files it is given.
 
 use crate::real_eval::{
-    check_session, evaluate_hands, parse_session_spec, Expected, RealReport, SessionCheck,
-    SESSION_MANIFEST,
+    check_session, evaluate_hands_with, parse_session_spec, ClassifiedHand, Expected, RealReport,
+    SessionCheck, SESSION_MANIFEST,
 };
 use clap::{Args, ValueEnum};
 use gesturec::diagnostics::Source;
@@ -35,6 +35,11 @@ pub struct EvalRealArgs {
     /// Rows per classifier call.
     #[arg(long, default_value_t = 512)]
     pub batch: usize,
+    /// Also write every labelled hand's prediction, probabilities and feature row here
+    /// (JSON lines `{"file","line","label","predicted","p","probabilities","features"}`),
+    /// for an analysis of what the model sees (written through a temporary file).
+    #[arg(long, value_name = "FILE")]
+    pub hands_out: Option<PathBuf>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -66,6 +71,7 @@ fn is_manifest(path: &std::path::Path) -> Result<Option<String>, Failure> {
 pub fn run(a: EvalRealArgs) -> Result<(), Failure> {
     let mut clf = load_classifier(a.model.as_deref())?;
     let mut outcomes = Vec::new();
+    let mut dumped: Vec<Value> = Vec::new();
     for path in &a.files {
         let name = path.display().to_string();
         if let Some(text) = is_manifest(path)? {
@@ -84,8 +90,25 @@ pub fn run(a: EvalRealArgs) -> Result<(), Failure> {
             outcomes.push(Outcome::Session(SessionCheck { name, ..check }));
         } else {
             let f = std::fs::File::open(path).map_err(|e| Failure::io(path, e))?;
-            let rep = evaluate_hands(std::io::BufReader::new(f), &name, clf.as_mut(), a.batch)
-                .map_err(Failure::usage)?;
+            let mut observe = |h: &ClassifiedHand| {
+                dumped.push(json!({
+                    "file": name,
+                    "line": h.line,
+                    "label": h.label.name(),
+                    "predicted": h.predicted.name(),
+                    "p": h.probabilities[h.predicted.index()],
+                    "probabilities": h.probabilities,
+                    "features": h.features,
+                }));
+            };
+            let rep = evaluate_hands_with(
+                std::io::BufReader::new(f),
+                &name,
+                clf.as_mut(),
+                a.batch,
+                &mut observe,
+            )
+            .map_err(Failure::usage)?;
             if rep.rows.is_empty() {
                 let why = rep
                     .skipped
@@ -96,6 +119,14 @@ pub fn run(a: EvalRealArgs) -> Result<(), Failure> {
             }
             outcomes.push(Outcome::Hands(rep));
         }
+    }
+    if let Some(out) = &a.hands_out {
+        let mut text = String::new();
+        for v in &dumped {
+            text.push_str(&v.to_string());
+            text.push('\n');
+        }
+        gesturec::options::write_output(Some(out.as_path()), &text)?;
     }
     match a.format {
         Format::Json => {
