@@ -297,14 +297,6 @@ pub fn landing_among(
     let mut rest = table_z + hz;
     let mut on = None;
     let high = high_top + hz + 1.0;
-    let start = pose_at(moving, [x, y, high]);
-    let h = moving.size;
-    let shrunk = Cuboid::new(Vector::new(
-        (h[0] as f32 / 2.0 - FOOTPRINT_SLACK).max(1e-4),
-        (h[1] as f32 / 2.0 - FOOTPRINT_SLACK).max(1e-4),
-        h[2] as f32 / 2.0,
-    ));
-    let down = Vector::new(0.0, 0.0, -1.0);
     let mb = footprint_bounds(moving);
     let (dx, dy) = (x - moving.center[0], y - moving.center[1]);
     let mb = [
@@ -323,23 +315,7 @@ pub fn landing_among(
         if b[2] < mb[0] || b[0] > mb[2] || b[3] < mb[1] || b[1] > mb[3] {
             continue;
         }
-        let hit = query::cast_shapes(
-            &start,
-            down,
-            &shrunk,
-            &pose(o),
-            Vector::ZERO,
-            &cuboid(o),
-            ShapeCastOptions::default(),
-        );
-        if let Ok(Some(hit)) = hit {
-            // Boxes with horizontal faces rest flat on each other: use the
-            // exact height rather than parry's f32 time of impact.
-            let z = if upright(o) && upright(moving) {
-                top(o) + hz
-            } else {
-                high - f64::from(hit.time_of_impact)
-            };
+        if let Some(z) = lowered_onto(moving, [x, y], high, o) {
             if z > rest + 1e-9 {
                 rest = z;
                 on = Some(i);
@@ -349,8 +325,83 @@ pub fn landing_among(
     (rest, on)
 }
 
+/// The footprint of an upright object (horizontal top and bottom faces) as a
+/// rectangle: its centre, its two horizontal axes (unit, in the table plane)
+/// and its half extents along them, each shrunk by `shrink` (at least 0.1 mm
+/// left). None for a tilted object.
+fn footprint_rect(
+    o: &Object,
+    center: [f64; 2],
+    shrink: f64,
+) -> Option<([f64; 2], [[f64; 2]; 2], [f64; 2])> {
+    let r = rot_matrix(o);
+    let up = (0..3).find(|&i| r[2][i].abs() > 1.0 - 1e-9)?;
+    let mut axes = [[0.0; 2]; 2];
+    let mut half = [0.0; 2];
+    for (k, i) in (0..3).filter(|&i| i != up).enumerate() {
+        let (ax, ay) = (r[0][i], r[1][i]);
+        let n = (ax * ax + ay * ay).sqrt();
+        axes[k] = [ax / n, ay / n];
+        half[k] = (o.size[i] / 2.0 - shrink).max(1e-4);
+    }
+    Some((center, axes, half))
+}
+
+/// Whether two footprint rectangles share some area (separating axes, in
+/// f64: rectangles that only touch along an edge or at a corner do not).
+fn rects_overlap(
+    a: ([f64; 2], [[f64; 2]; 2], [f64; 2]),
+    b: ([f64; 2], [[f64; 2]; 2], [f64; 2]),
+) -> bool {
+    let d = [b.0[0] - a.0[0], b.0[1] - a.0[1]];
+    let dot = |u: [f64; 2], v: [f64; 2]| u[0] * v[0] + u[1] * v[1];
+    a.1.iter().chain(b.1.iter()).all(|&axis| {
+        let ra: f64 = (0..2).map(|k| a.2[k] * dot(a.1[k], axis).abs()).sum();
+        let rb: f64 = (0..2).map(|k| b.2[k] * dot(b.1[k], axis).abs()).sum();
+        dot(d, axis).abs() < ra + rb - 1e-9
+    })
+}
+
+/// Where `moving`'s centre comes to rest on `o` when it is lowered, its
+/// orientation kept, with its centre above (x, y) from height `high` (above
+/// both): None when it passes beside `o`. The one footprint-overlap rule:
+/// `moving`'s footprint is shrunk by [`FOOTPRINT_SLACK`] on every side, so
+/// footprints that only touch (along an edge or at a corner) or overlap by
+/// 1 mm or less stand side by side. Upright boxes (horizontal faces) are
+/// tested exactly in f64 and rest flat (`top(o)` + half the height); tilted
+/// ones through parry's shape cast (f32).
+fn lowered_onto(moving: &Object, [x, y]: [f64; 2], high: f64, o: &Object) -> Option<f64> {
+    let slack = f64::from(FOOTPRINT_SLACK);
+    if let (Some(m), Some(b)) = (
+        footprint_rect(moving, [x, y], slack),
+        footprint_rect(o, [o.center[0], o.center[1]], 0.0),
+    ) {
+        return rects_overlap(m, b).then(|| top(o) + half_height(moving));
+    }
+    let h = moving.size;
+    let shrunk = Cuboid::new(Vector::new(
+        (h[0] as f32 / 2.0 - FOOTPRINT_SLACK).max(1e-4),
+        (h[1] as f32 / 2.0 - FOOTPRINT_SLACK).max(1e-4),
+        h[2] as f32 / 2.0,
+    ));
+    match query::cast_shapes(
+        &pose_at(moving, [x, y, high]),
+        Vector::new(0.0, 0.0, -1.0),
+        &shrunk,
+        &pose(o),
+        Vector::ZERO,
+        &cuboid(o),
+        ShapeCastOptions::default(),
+    ) {
+        Ok(Some(hit)) => Some(high - f64::from(hit.time_of_impact)),
+        _ => None,
+    }
+}
+
 /// Indices of the objects that rest on object `i`: above it (their bottom at
-/// least its top, within 0.1 mm) and touching it (within [`TOUCH`]).
+/// least its top, within 0.1 mm), touching it (within [`TOUCH`]) and with
+/// their footprint over it (the rule of [`landing`]: footprints meeting only
+/// at an edge or a corner, or overlapping by at most 1 mm, do not count).
 pub fn resting_on(objects: &[Object], i: usize) -> Vec<usize> {
     resting_on_among(objects, 0..objects.len(), i)
 }
@@ -376,6 +427,13 @@ pub fn resting_on_among(
                 && query::distance(&pa, &ca, &pose(b), &cuboid(b))
                     .map(|d| f64::from(d.distance) <= TOUCH)
                     .unwrap_or(false)
+                && lowered_onto(
+                    b,
+                    [b.center[0], b.center[1]],
+                    top(b).max(a_top) + half_height(b) + 1.0,
+                    a,
+                )
+                .is_some()
         })
         .collect()
 }
@@ -552,5 +610,32 @@ mod tests {
         ];
         assert_eq!(resting_on(&discs, 0), vec![1]);
         assert!(resting_on(&discs, 1).is_empty());
+    }
+
+    #[test]
+    fn footprints_that_only_touch_do_not_stack() {
+        // The study's plate pile and a cube set down corner to corner against it
+        // (issue 12): the top plate's bottom is at the cube's top, their boxes
+        // touch at one corner point, yet nothing lies on the cube.
+        let objs = vec![
+            obj("cube", [0.50, -0.20, 0.02], [0.04, 0.04, 0.04], 0.0),
+            obj("plate_1", [0.55, -0.15, 0.01], [0.06, 0.06, 0.02], 0.0),
+            obj("plate_2", [0.55, -0.15, 0.03], [0.06, 0.06, 0.02], 0.0),
+            obj("plate_3", [0.55, -0.15, 0.05], [0.06, 0.06, 0.02], 0.0),
+        ];
+        assert!(resting_on(&objs, 0).is_empty());
+        // edge to edge: the same
+        let mut edge = objs.clone();
+        edge[0].center = [0.50, -0.15, 0.02];
+        assert!(resting_on(&edge, 0).is_empty());
+        // half a millimetre of overlap is still beside; 3 mm is under
+        edge[0].center = [0.5005, -0.15, 0.02];
+        assert!(resting_on(&edge, 0).is_empty());
+        edge[0].center = [0.503, -0.15, 0.02];
+        assert_eq!(resting_on(&edge, 0), vec![3]);
+        // set down there, it lands on the table, not on the pile
+        let (z, on) = landing(&objs, &objs[0], 0.50, -0.20, 0.0, Some(0));
+        assert_eq!((z, on), (0.02, None));
+        assert_eq!(resting_on(&objs, 1), vec![2]);
     }
 }

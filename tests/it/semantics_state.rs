@@ -138,6 +138,15 @@ fn natural_programs_compile_and_end_in_the_right_scene() {
     );
     assert_eq!(ws, ["W0406"]);
     assert!(near(at(&end, "blue"), [0.05, -0.55, 0.03]));
+    // A cube set down corner to corner against the plate pile (0.55, -0.15):
+    // beside the pile, on the table, and free to be taken again (issue 12).
+    let (end, ws) = accepted(
+        "corner_to_corner",
+        &s,
+        "point @red point (0.50, -0.20)\npoint (0.50, -0.20) point @tray",
+    );
+    assert!(ws.is_empty(), "{ws:?}");
+    assert!(near(at(&end, "red"), [0.05, -0.55, 0.03]));
     // Unstacking the pile by hand, three times from the same place.
     let (end, _) = accepted("unstack_by_hand", &s, "point (0.55, -0.15) point (0.60, 0.20)\npoint (0.55, -0.15) point (0.60, 0.20)\npoint (0.55, -0.15) point (0.60, 0.20)");
     assert!(
