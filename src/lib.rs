@@ -67,7 +67,7 @@ pub fn parse_tokens(
 /// Reads a landmark session (gesturec-session or MediaPipe lines) and returns its
 /// gesture tokens, with the built-in pose model and the default dwell settings.
 /// `name` names the input in diagnostics. For other settings use
-/// [`hands::pipeline::tokens_from_reader`].
+/// [`hands::pipeline::tokens_from_reader`]. Cargo feature `classifier` (on by default).
 ///
 /// ```
 /// let session = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/sessions/task1.jsonl")).unwrap();
@@ -75,6 +75,7 @@ pub fn parse_tokens(
 /// let program = gesturec::parse_tokens(out.tokens).unwrap();
 /// assert!(!program.body.is_empty());
 /// ```
+#[cfg(feature = "classifier")]
 pub fn session_tokens(
     reader: impl std::io::BufRead,
     name: &str,

@@ -241,7 +241,8 @@ pub fn parse_size(s: &str) -> Result<(f64, f64), String> {
     Ok((w, h))
 }
 
-/// Loads the pose model: `--model PATH` or the built-in one.
+/// Loads the pose model: `--model PATH` or the built-in one (feature `classifier`).
+#[cfg(feature = "classifier")]
 pub fn load_classifier(model: Option<&Path>) -> Result<Box<dyn PoseClassifier>, Failure> {
     let r = match model {
         Some(p) => crate::hands::classify::OnnxClassifier::load(p),

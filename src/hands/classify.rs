@@ -10,13 +10,22 @@
 //! [`FEATURE_VERSION`] (E0603) or whose output columns are not the [`PoseLabel`] order
 //! (E0604), or panic on a bad model file.
 
+#[cfg(feature = "classifier")]
 use crate::hands::normalise::{FEATURE_LEN, FEATURE_VERSION};
-use crate::hands::pose::{ClassifyError, PoseClassifier, PoseLabel};
+use crate::hands::pose::PoseLabel;
+#[cfg(feature = "classifier")]
+use crate::hands::pose::{ClassifyError, PoseClassifier};
+#[cfg(feature = "classifier")]
 use ort::environment::Environment;
+#[cfg(feature = "classifier")]
 use ort::session::builder::GraphOptimizationLevel;
+#[cfg(feature = "classifier")]
 use ort::session::Session;
+#[cfg(feature = "classifier")]
 use ort::value::TensorRef;
+#[cfg(feature = "classifier")]
 use std::path::Path;
+#[cfg(feature = "classifier")]
 use std::sync::OnceLock;
 
 /// The model shipped with the crate (`models/gesture_mlp.onnx`), embedded at build time.
@@ -107,6 +116,7 @@ pub fn read_onnx_metadata(bytes: &[u8]) -> Result<ModelMeta, String> {
 }
 
 /// Which runtime executes the model.
+#[cfg(feature = "classifier")]
 fn environment() -> Result<&'static (Environment, &'static str), ClassifyError> {
     static ENV: OnceLock<Result<(Environment, &'static str), String>> = OnceLock::new();
     ENV.get_or_init(|| {
@@ -182,7 +192,8 @@ mod native {
     }
 }
 
-/// The pose MLP, run through `ort`.
+/// The pose MLP, run through `ort` (cargo feature `classifier`, on by default).
+#[cfg(feature = "classifier")]
 pub struct OnnxClassifier {
     session: Session,
     feature_len: usize,
@@ -190,6 +201,7 @@ pub struct OnnxClassifier {
     source: String,
 }
 
+#[cfg(feature = "classifier")]
 impl std::fmt::Debug for OnnxClassifier {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("OnnxClassifier")
@@ -199,6 +211,7 @@ impl std::fmt::Debug for OnnxClassifier {
     }
 }
 
+#[cfg(feature = "classifier")]
 impl OnnxClassifier {
     /// Loads a model file; its metadata must match this build's feature layout and labels.
     pub fn load(path: impl AsRef<Path>) -> Result<OnnxClassifier, ClassifyError> {
@@ -313,6 +326,7 @@ impl OnnxClassifier {
     }
 }
 
+#[cfg(feature = "classifier")]
 impl PoseClassifier for OnnxClassifier {
     fn feature_len(&self) -> usize {
         self.feature_len
@@ -339,6 +353,7 @@ pub fn argmax(row: &[f32]) -> PoseLabel {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::hands::normalise::{FEATURE_LEN, FEATURE_VERSION};
 
     #[test]
     fn embedded_metadata_matches_the_build() {
@@ -368,6 +383,7 @@ mod tests {
     fn garbage_is_not_a_model() {
         assert!(read_onnx_metadata(b"\xff\xff\xff").is_err());
         assert!(read_onnx_metadata(b"").is_err());
+        #[cfg(feature = "classifier")]
         assert!(OnnxClassifier::from_bytes(b"hello world", "x").is_err());
     }
 }

@@ -325,15 +325,14 @@ pub fn landing_among(
     (rest, on)
 }
 
+/// A footprint rectangle on the table: centre, two unit axes, half extents.
+type Rect = ([f64; 2], [[f64; 2]; 2], [f64; 2]);
+
 /// The footprint of an upright object (horizontal top and bottom faces) as a
 /// rectangle: its centre, its two horizontal axes (unit, in the table plane)
 /// and its half extents along them, each shrunk by `shrink` (at least 0.1 mm
 /// left). None for a tilted object.
-fn footprint_rect(
-    o: &Object,
-    center: [f64; 2],
-    shrink: f64,
-) -> Option<([f64; 2], [[f64; 2]; 2], [f64; 2])> {
+fn footprint_rect(o: &Object, center: [f64; 2], shrink: f64) -> Option<Rect> {
     let r = rot_matrix(o);
     let up = (0..3).find(|&i| r[2][i].abs() > 1.0 - 1e-9)?;
     let mut axes = [[0.0; 2]; 2];
@@ -349,10 +348,7 @@ fn footprint_rect(
 
 /// Whether two footprint rectangles share some area (separating axes, in
 /// f64: rectangles that only touch along an edge or at a corner do not).
-fn rects_overlap(
-    a: ([f64; 2], [[f64; 2]; 2], [f64; 2]),
-    b: ([f64; 2], [[f64; 2]; 2], [f64; 2]),
-) -> bool {
+fn rects_overlap(a: Rect, b: Rect) -> bool {
     let d = [b.0[0] - a.0[0], b.0[1] - a.0[1]];
     let dot = |u: [f64; 2], v: [f64; 2]| u[0] * v[0] + u[1] * v[1];
     a.1.iter().chain(b.1.iter()).all(|&axis| {
