@@ -297,3 +297,44 @@ fn classify_never_prints_non_finite_times() {
         serde_json::from_str::<serde_json::Value>(l).expect("every line is JSON");
     }
 }
+
+#[test]
+fn the_labs_streaming_outputs_are_written_atomically() {
+    // synth, synth-idle: a rejected run leaves an existing `-o` file as it was
+    // (and no temporary file); `-o` naming the script is refused (E0903).
+    let d = tempdir("synth");
+    let target = d.join("session.jsonl");
+    std::fs::write(&target, "keep me").unwrap();
+    let bad = d.join("bad.gest");
+    std::fs::write(&bad, "point @red frobnicate\n").unwrap();
+    let t = target.to_str().unwrap();
+    let out = gesturec(&["synth", bad.to_str().unwrap(), "-o", t], None);
+    assert_eq!(out.status.code(), Some(1), "{}", outcome(&out));
+    assert_eq!(std::fs::read_to_string(&target).unwrap(), "keep me");
+    let out = gesturec(&["synth-idle", "--seconds=-1", "-o", t], None);
+    assert_eq!(out.status.code(), Some(1), "{}", outcome(&out));
+    assert_eq!(std::fs::read_to_string(&target).unwrap(), "keep me");
+    let script = d.join("task1.gest");
+    std::fs::copy(root().join("examples/tasks/task1.gest"), &script).unwrap();
+    let before = std::fs::read(&script).unwrap();
+    let s = script.to_str().unwrap();
+    let out = gesturec(&["synth", s, "-o", s], None);
+    assert_eq!(out.status.code(), Some(2), "{}", outcome(&out));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("E0903"));
+    assert_eq!(std::fs::read(&script).unwrap(), before);
+    let ok = gesturec(
+        &["synth", s, "--scene", "examples/scenes/study.json", "-o", t],
+        None,
+    );
+    assert_eq!(ok.status.code(), Some(0), "{}", outcome(&ok));
+    assert!(std::fs::read_to_string(&target)
+        .unwrap()
+        .contains("gesturec-session"));
+    let names: Vec<_> = std::fs::read_dir(&d)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name())
+        .collect();
+    assert_eq!(names.len(), 3, "a temporary file was left: {names:?}");
+    std::fs::remove_dir_all(&d).unwrap();
+}

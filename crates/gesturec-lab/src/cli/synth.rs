@@ -110,12 +110,48 @@ pub struct SynthIdleArgs {
     pub webcam: Option<WebcamView>,
 }
 
-fn open_out(output: Option<&Path>) -> Result<Box<dyn Write>, Failure> {
+/// A streaming output: `-o FILE` is written through a temporary file beside
+/// it and renamed over FILE only when the run succeeds (`gesturec::io`, as the
+/// compiler's outputs are), so a failed or interrupted run leaves FILE as it
+/// was; no `-o` (or `-o -`) is stdout.
+enum Out {
+    File(gesturec::io::AtomicFile),
+    Stdout(BufWriter<std::io::Stdout>),
+}
+
+impl Write for Out {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        match self {
+            Out::File(f) => f.write(buf),
+            Out::Stdout(w) => w.write(buf),
+        }
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        match self {
+            Out::File(f) => f.flush(),
+            Out::Stdout(w) => w.flush(),
+        }
+    }
+}
+
+impl Out {
+    /// Ends a successful run: renames the file into place (or flushes stdout).
+    fn commit(self) -> Result<(), Failure> {
+        match self {
+            Out::File(f) => f.commit().map_err(|e| Failure::from_plain(e, "synth")),
+            Out::Stdout(mut w) => w.flush().map_err(|e| Failure::io(Path::new("stdout"), e)),
+        }
+    }
+}
+
+/// Opens the output, refusing one that is the same file as an input (E0903).
+fn open_out(output: Option<&Path>, inputs: &[&Path]) -> Result<Out, Failure> {
+    gesturec::io::refuse_same_file(output, inputs).map_err(|e| Failure::from_plain(e, "synth"))?;
     Ok(match output {
-        Some(p) => Box::new(BufWriter::new(
-            std::fs::File::create(p).map_err(|e| Failure::io(p, e))?,
-        )),
-        None => Box::new(BufWriter::new(std::io::stdout())),
+        Some(p) if !gesturec::io::is_stdin(p) => Out::File(
+            gesturec::io::AtomicFile::create(p).map_err(|e| Failure::from_plain(e, "synth"))?,
+        ),
+        _ => Out::Stdout(BufWriter::new(std::io::stdout())),
     })
 }
 
@@ -139,9 +175,10 @@ pub fn run_poses(a: SynthPosesArgs) -> Result<(), Failure> {
         FormatArg::Csv => SetFormat::Csv,
         FormatArg::Jsonl => SetFormat::Jsonl,
     };
-    let out = open_out(a.output.as_deref())?;
-    let (w, skipped) = synth::write_pose_set(&cfg, a.n, fmt, a.landmarks, out)
+    let mut out = open_out(a.output.as_deref(), &[])?;
+    let (w, skipped) = synth::write_pose_set(&cfg, a.n, fmt, a.landmarks, &mut out)
         .map_err(|e| Failure::usage(format!("cannot write the pose set: {e}")))?;
+    out.commit()?;
     eprintln!(
         "synth-poses: {w} hands written, {skipped} degenerate hands skipped (seed {})",
         a.seed
@@ -208,20 +245,24 @@ pub fn run_session(a: SynthArgs) -> Result<(), Failure> {
     };
     cfg.webcam = a.webcam.map(WebcamView::webcam);
     cfg.mediapipe = a.mediapipe;
-    let mut out = open_out(a.output.as_deref())?;
+    let mut inputs = vec![a.script.as_path()];
+    inputs.extend(a.scene.as_deref());
+    let mut out = open_out(a.output.as_deref(), &inputs)?;
     let r = synth::synth_session_from_script(&text, scene.as_ref(), &cfg, &mut out);
     finish(
         r,
         &a.script.display().to_string(),
         &text,
         a.report.as_deref(),
-    )
+    )?;
+    out.commit()
 }
 
 pub fn run_idle(a: SynthIdleArgs) -> Result<(), Failure> {
     let mut cfg = SessionConfig::new(a.seed);
     cfg.webcam = a.webcam.map(WebcamView::webcam);
-    let mut out = open_out(a.output.as_deref())?;
+    let mut out = open_out(a.output.as_deref(), &[])?;
     let r = synth::synth_idle(a.seconds, &cfg, &mut out);
-    finish(r, "idle", "", None)
+    finish(r, "idle", "", None)?;
+    out.commit()
 }
