@@ -346,29 +346,45 @@ impl Scene {
 /// (so positions and scene objects read as one line each).
 pub fn pretty_json(v: &serde_json::Value) -> String {
     use serde_json::Value;
-    fn flat(v: &Value) -> String {
+    /// Appends the one-line form of `v` to `out`; false as soon as `out`
+    /// grows past `max` (then `out` holds a cut-off prefix). Stopping early
+    /// keeps the whole layout linear in the output: each level formats at
+    /// most one line's worth before it decides to break (issue 12).
+    fn flat_into(v: &Value, out: &mut String, max: usize) -> bool {
         match v {
-            Value::Array(items) => format!(
-                "[{}]",
-                items.iter().map(flat).collect::<Vec<_>>().join(", ")
-            ),
-            Value::Object(map) => format!(
-                "{{{}}}",
-                map.iter()
-                    .map(|(k, x)| format!(
-                        "{}: {}",
-                        serde_json::to_string(k).unwrap_or_default(),
-                        flat(x)
-                    ))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
-            scalar => serde_json::to_string(scalar).unwrap_or_default(),
+            Value::Array(items) => {
+                out.push('[');
+                for (i, x) in items.iter().enumerate() {
+                    if i > 0 {
+                        out.push_str(", ");
+                    }
+                    if !flat_into(x, out, max) {
+                        return false;
+                    }
+                }
+                out.push(']');
+            }
+            Value::Object(map) => {
+                out.push('{');
+                for (i, (k, x)) in map.iter().enumerate() {
+                    if i > 0 {
+                        out.push_str(", ");
+                    }
+                    out.push_str(&serde_json::to_string(k).unwrap_or_default());
+                    out.push_str(": ");
+                    if !flat_into(x, out, max) {
+                        return false;
+                    }
+                }
+                out.push('}');
+            }
+            scalar => out.push_str(&serde_json::to_string(scalar).unwrap_or_default()),
         }
+        out.len() <= max
     }
     fn go(v: &Value, indent: usize, out: &mut String) {
-        let f = flat(v);
-        if indent * 2 + f.len() <= 120 {
+        let mut f = String::new();
+        if flat_into(v, &mut f, 120usize.saturating_sub(indent * 2)) {
             out.push_str(&f);
             return;
         }
@@ -396,7 +412,7 @@ pub fn pretty_json(v: &serde_json::Value) -> String {
                 out.push_str(&"  ".repeat(indent));
                 out.push('}');
             }
-            _ => out.push_str(&f),
+            scalar => out.push_str(&serde_json::to_string(scalar).unwrap_or_default()),
         }
     }
     let mut out = String::new();
