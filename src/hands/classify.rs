@@ -12,14 +12,24 @@
 //! [`FEATURE_VERSION`] (E0603) or whose output columns are not the [`PoseLabel`] order
 //! (E0604), or panic on a bad model file.
 
+#[cfg(feature = "classifier")]
 use crate::hands::mlp::Mlp;
+#[cfg(feature = "classifier")]
 use crate::hands::normalise::{FEATURE_LEN, FEATURE_VERSION};
-use crate::hands::pose::{ClassifyError, PoseClassifier, PoseLabel};
+use crate::hands::pose::PoseLabel;
+#[cfg(feature = "classifier")]
+use crate::hands::pose::{ClassifyError, PoseClassifier};
+#[cfg(feature = "classifier")]
 use ort::environment::Environment;
+#[cfg(feature = "classifier")]
 use ort::session::builder::GraphOptimizationLevel;
+#[cfg(feature = "classifier")]
 use ort::session::Session;
+#[cfg(feature = "classifier")]
 use ort::value::TensorRef;
+#[cfg(feature = "classifier")]
 use std::path::Path;
+#[cfg(feature = "classifier")]
 use std::sync::{Arc, OnceLock};
 
 /// The model shipped with the crate (`models/gesture_mlp.onnx`), embedded at build time.
@@ -110,6 +120,7 @@ pub fn read_onnx_metadata(bytes: &[u8]) -> Result<ModelMeta, String> {
 }
 
 /// Which runtime executes the model.
+#[cfg(feature = "classifier")]
 fn environment() -> Result<&'static (Environment, &'static str), ClassifyError> {
     static ENV: OnceLock<Result<(Environment, &'static str), String>> = OnceLock::new();
     ENV.get_or_init(|| {
@@ -187,6 +198,7 @@ mod native {
 
 /// Which engine runs the model.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg(feature = "classifier")]
 pub enum Inference {
     /// The built-in engine when the graph is a dense ReLU chain, else the runtime;
     /// native ONNX Runtime when it was asked for with `ORT_DYLIB_PATH` (feature `onnxruntime`).
@@ -198,12 +210,14 @@ pub enum Inference {
     Runtime,
 }
 
+#[cfg(feature = "classifier")]
 enum Engine {
     Builtin(Mlp),
     Runtime(Box<Session>),
 }
 
 /// The pose MLP.
+#[cfg(feature = "classifier")]
 pub struct OnnxClassifier {
     engine: Engine,
     /// The model's bytes (shared): [`OnnxClassifier::try_clone`] builds another session from them.
@@ -213,6 +227,7 @@ pub struct OnnxClassifier {
     source: String,
 }
 
+#[cfg(feature = "classifier")]
 impl std::fmt::Debug for OnnxClassifier {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("OnnxClassifier")
@@ -222,6 +237,7 @@ impl std::fmt::Debug for OnnxClassifier {
     }
 }
 
+#[cfg(feature = "classifier")]
 impl OnnxClassifier {
     /// Loads a model file; its metadata must match this build's feature layout and labels.
     pub fn load(path: impl AsRef<Path>) -> Result<OnnxClassifier, ClassifyError> {
@@ -401,6 +417,7 @@ impl OnnxClassifier {
     }
 }
 
+#[cfg(feature = "classifier")]
 impl PoseClassifier for OnnxClassifier {
     fn feature_len(&self) -> usize {
         self.feature_len
