@@ -514,7 +514,9 @@ impl DwellFilter {
         let stable = pbest >= cfg.threshold;
         let h = &mut self.hands[i];
         if let Some(last) = &mut h.last {
-            let present = h.means[last.label.index()] >= cfg.release;
+            // Present: not left by the re-arm rule below (so `rearm` 0 is that rule).
+            let l = last.label;
+            let present = h.means[l.index()] >= cfg.release && !(stable && best != l);
             last.observe(t, present, cfg.rearm);
         }
         if let State::Fired { label } = h.state {

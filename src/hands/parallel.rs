@@ -24,9 +24,7 @@
 use crate::diagnostics::Error;
 use crate::hands::landmarks::FrameKind;
 use crate::hands::normalise::{features_into, FEATURE_LEN};
-use crate::hands::pipeline::{
-    degenerate_warning, dwell_step, model_error, Driver, PipelineOptions, SessionTokens,
-};
+use crate::hands::pipeline::{dwell_step, model_error, Driver, PipelineOptions, SessionTokens};
 use crate::hands::pose::{ClassifyError, PoseClassifier, PoseLabel};
 use crate::hands::session::fast::{parse_frame, FastFrame};
 use crate::hands::session::{
@@ -562,17 +560,7 @@ fn run<R: BufRead>(
     if any {
         diags.extend(dwell.finish(&mut emitted));
     }
-    if let Some(w) = degenerate_warning(degenerate) {
-        diags.push(w);
-    }
-    let emitted_at = emitted.iter().map(|e| e.at_t).collect();
-    let tokens = emitted.into_iter().map(|e| e.token).collect();
-    Ok(SessionTokens {
-        tokens,
-        emitted_at,
-        report,
-        degenerate_hands: degenerate,
-        kind,
-        warnings: diags,
-    })
+    Ok(SessionTokens::assemble(
+        emitted, report, degenerate, kind, diags,
+    ))
 }

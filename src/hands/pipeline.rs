@@ -59,6 +59,32 @@ pub struct SessionTokens {
     pub warnings: Diagnostics,
 }
 
+impl SessionTokens {
+    /// The result of a finished run: the emitted tokens with their decision times, the
+    /// reader's report, and the warnings plus the degenerate-hands warning (W0702) if any.
+    pub(crate) fn assemble(
+        emitted: Vec<Emitted>,
+        report: SessionReport,
+        degenerate: u64,
+        kind: FrameKind,
+        mut warnings: Diagnostics,
+    ) -> SessionTokens {
+        if let Some(d) = degenerate_warning(degenerate) {
+            warnings.push(d);
+        }
+        let emitted_at = emitted.iter().map(|e| e.at_t).collect();
+        let tokens = emitted.into_iter().map(|e| e.token).collect();
+        SessionTokens {
+            tokens,
+            emitted_at,
+            report,
+            degenerate_hands: degenerate,
+            kind,
+            warnings,
+        }
+    }
+}
+
 /// One frame after classification.
 pub struct Classified<'a> {
     pub frame: &'a Frame,
@@ -298,19 +324,9 @@ pub fn tokens_from_reader<R: BufRead>(
         // Tracks still open at the end: let pending palm/fist resolve.
         diags.extend(filter.finish(&mut emitted));
     }
-    if let Some(d) = degenerate_warning(degenerate) {
-        diags.push(d);
-    }
-    let emitted_at = emitted.iter().map(|e| e.at_t).collect();
-    let tokens = emitted.into_iter().map(|e| e.token).collect();
-    Ok(SessionTokens {
-        tokens,
-        emitted_at,
-        report,
-        degenerate_hands: degenerate,
-        kind,
-        warnings: diags,
-    })
+    Ok(SessionTokens::assemble(
+        emitted, report, degenerate, kind, diags,
+    ))
 }
 
 /// Feeds one classified frame to the dwell filter (no allocation for up to 4 hands).
