@@ -121,6 +121,26 @@ pub struct Config {
     /// Stamp a selection record with the time its loop closed (true) or
     /// with the time the robot recognised it, at the end of the gesture.
     pub stamp_loop_close: bool,
+    /// The face is also inside when the *widest* loop (the longest stretch
+    /// closed to within `close_gap_ratio`) winds around it by at least
+    /// `wide_loop_margin` face sizes. The best-closed loop can be a sub-loop:
+    /// where the raise of the hand crosses the circle, or where noise or a
+    /// turn a little short of a full one leaves the real loop's ends apart
+    /// while an early crossing closes exactly. The margin keeps the thin
+    /// wedge between a lead-in and the chord from adding neighbours.
+    pub wide_loop: bool,
+    pub wide_loop_margin: f64,
+    /// Once another robot has posted `selected` (the circle is over in its
+    /// view), a gesture in progress whose hand has held still this long
+    /// (seconds) is read at once and ends if it already holds a loop,
+    /// instead of waiting for the `slow_time` hold. 0 turns it off. Not in
+    /// `ready`: there the first view that ends a circle early (a stretch
+    /// that looks slow from there) would start the selection interval.
+    pub early_end_hold: f64,
+    /// At the end of the selection interval, a gesture still in progress
+    /// (the hold after the circle not yet seen, e.g. at 10 fps) is read as
+    /// it is; its record counts if its loop closed inside the interval.
+    pub read_at_deadline: bool,
 
     // --- command (section 4.3.4) ---
     /// Lateral distance of the hand from the face (face sizes) that counts as
@@ -191,6 +211,10 @@ impl Default for Config {
             inside_margin: 0.0,
             shrink_correction: true,
             stamp_loop_close: false,
+            wide_loop: true,
+            wide_loop_margin: 0.1,
+            early_end_hold: 0.25,
+            read_at_deadline: true,
             min_lateral: 1.0,
             min_command_motion: 1.0,
             command_hold: 0.25,

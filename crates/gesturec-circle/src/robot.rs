@@ -21,7 +21,7 @@
 use crate::command::{read_pointing, vote, CommandReading, Direction};
 use crate::config::Config;
 use crate::input::{Arena, Face, Frame, RobotInput, Skipped};
-use crate::segment::{Gesture, Sample, Segmenter};
+use crate::segment::{EndReason, Gesture, Sample, Segmenter};
 use crate::selection::{median, read_selection_with, SelectionReading};
 use crate::state::{Machine, State, Transition};
 use crate::store::{CommandRecord, Decision, SelectionRecord, Store, StoreError};
@@ -77,6 +77,11 @@ pub struct Robot {
     /// Start of the current run of hold frames, and the run already read.
     hold_since: Option<f64>,
     checked_hold: Option<f64>,
+    /// The run of hold frames at which the gesture in progress was last
+    /// read early as a possible selection (`early_end_hold`).
+    early_checked: Option<f64>,
+    /// The gesture in progress was read at the end of the selection interval.
+    deadline_read: bool,
     seg: Segmenter,
     /// Recent gestures not yet read as a selection (merged on hesitation).
     recent: Vec<Gesture>,
@@ -125,6 +130,8 @@ impl Robot {
             points_from: 0,
             hold_since: None,
             checked_hold: None,
+            early_checked: None,
+            deadline_read: false,
             seg: Segmenter::new(),
             recent: Vec::new(),
             now: f64::NEG_INFINITY,
@@ -228,6 +235,7 @@ impl Robot {
     fn clear_round(&mut self) {
         self.my_selection = None;
         self.posted_selected = false;
+        self.deadline_read = false;
         self.pending_cmd = None;
         self.posted_cmd = None;
         self.seg.reset();
@@ -549,6 +557,38 @@ impl Robot {
         Ok(())
     }
 
+    /// Another robot has posted `selected` and the hand has held still for
+    /// `early_end_hold` seconds inside a gesture: if the gesture so far
+    /// already holds a selection loop, it ends here (a gesture still waiting
+    /// for the `slow_time` hold at a low frame rate ran on into the pointing
+    /// when the user's hold after the circle was short). A gesture without a
+    /// loop (a hesitation mid-circle) goes on.
+    fn early_end(&mut self, scale: f64) -> Option<Gesture> {
+        if self.cfg.early_end_hold <= 0.0 || !self.seg.in_gesture() {
+            return None;
+        }
+        let since = self.hold_since?;
+        if self.now - since < self.cfg.early_end_hold || self.early_checked == Some(since) {
+            return None;
+        }
+        let state = self.m.state();
+        let late = state == State::ReadCommand && !self.posted_selected;
+        if state != State::AnotherSelected && !late {
+            return None;
+        }
+        self.early_checked = Some(since);
+        let face = self.face_estimate()?;
+        let g = self.seg.peek(scale)?;
+        let sel = read_selection_with(&g, [face.u, face.v], &[], self.noise_px(), &self.cfg);
+        if !sel.is_selection {
+            return None;
+        }
+        self.seg.flush(scale).map(|mut g| {
+            g.ended = EndReason::Slow;
+            g
+        })
+    }
+
     /// Look for the pointing command in the track since the selection began.
     fn look_for_command(&mut self, store: &mut dyn Store) -> Result<(), StoreError> {
         if self.pending_cmd.is_some() || self.posted_cmd.is_some() {
@@ -673,6 +713,24 @@ impl Robot {
                     }
                     if let Some(g) = self.seg.feed(f.t, point, scale, &self.cfg) {
                         self.on_gesture(g, store)?;
+                    } else if let Some(g) = self.early_end(scale) {
+                        self.on_gesture(g, store)?;
+                    } else if self.cfg.read_at_deadline
+                        && self.m.state() == State::ReadCommand
+                        && !self.posted_selected
+                        && !self.deadline_read
+                        && self.seg.in_gesture()
+                    {
+                        // The selection interval is over and this robot's
+                        // gesture is still going on (its view has not seen
+                        // the hold after the circle yet: at a low frame rate
+                        // the hold test needs most of the user's wait): what
+                        // it has seen by now is read as it is. The record
+                        // counts only if its loop closed inside the interval.
+                        self.deadline_read = true;
+                        if let Some(g) = self.seg.peek(scale) {
+                            self.on_gesture(g, store)?;
+                        }
                     }
                     self.look_for_command(store)?;
                 }

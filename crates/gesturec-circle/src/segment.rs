@@ -151,6 +151,18 @@ impl Segmenter {
         }
     }
 
+    /// The gesture in progress so far (it goes on).
+    pub fn peek(&self, scale: f64) -> Option<Gesture> {
+        let samples = self.current.as_ref()?;
+        Some(Gesture {
+            t_start: samples.first()?.t,
+            t_end: samples.last()?.t,
+            samples: samples.clone(),
+            scale,
+            ended: EndReason::Slow,
+        })
+    }
+
     /// End of input: a gesture in progress ends here.
     pub fn flush(&mut self, scale: f64) -> Option<Gesture> {
         if scale > 0.0 && scale.is_finite() {

@@ -213,6 +213,13 @@ pub struct LoopFit {
 
 /// Find the best-closed loop in a path (see the module comment).
 pub fn find_loop(pts: &[[f64; 2]], scale: f64, cfg: &Config) -> Option<LoopFit> {
+    find_loops(pts, scale, cfg).map(|x| x.0)
+}
+
+/// The loop of `find_loop` and the longest stretch closed to within
+/// `close_gap_ratio` that encloses area (its superset when the best-closed
+/// loop is a sub-loop, e.g. where the raise crosses the circle).
+pub fn find_loops(pts: &[[f64; 2]], scale: f64, cfg: &Config) -> Option<(LoopFit, LoopFit)> {
     let n = pts.len();
     if n < 4 {
         return None;
@@ -230,6 +237,7 @@ pub fn find_loop(pts: &[[f64; 2]], scale: f64, cfg: &Config) -> Option<LoopFit> 
     // the longest.
     let mut best_gap: Option<(f64, f64, LoopFit)> = None;
     let mut best_long: Option<(f64, LoopFit)> = None;
+    let mut best_any: Option<(f64, LoopFit)> = None;
     for i in 0..n {
         let (mut minu, mut maxu, mut minv, mut maxv) = (pts[i][0], pts[i][0], pts[i][1], pts[i][1]);
         for j in (i + 1)..n {
@@ -267,7 +275,8 @@ pub fn find_loop(pts: &[[f64; 2]], scale: f64, cfg: &Config) -> Option<LoopFit> 
             };
             let better_long = ratio <= cfg.well_closed_ratio
                 && best_long.as_ref().is_none_or(|(bl, _)| len > *bl);
-            if !(better_gap || better_long) {
+            let better_any = best_any.as_ref().is_none_or(|(bl, _)| len > *bl);
+            if !(better_gap || better_long || better_any) {
                 continue;
             }
             // Encloses area: the signed (shoelace) area, or, when lobes of
@@ -284,9 +293,13 @@ pub fn find_loop(pts: &[[f64; 2]], scale: f64, cfg: &Config) -> Option<LoopFit> 
             if better_long {
                 best_long = Some((len, fit));
             }
+            if better_any {
+                best_any = Some((len, fit));
+            }
         }
     }
-    best_long.map(|b| b.1).or(best_gap.map(|b| b.2))
+    let first = best_long.map(|b| b.1).or(best_gap.map(|b| b.2))?;
+    Some((first, best_any.map_or(first, |b| b.1)))
 }
 
 /// Read one gesture as a possible selection, with the default noise (for
@@ -343,9 +356,19 @@ pub fn read_selection_with(
         ));
         return r;
     }
-    let Some(fit) = find_loop(&pts, scale, cfg) else {
+    let Some((fit0, wide)) = find_loops(&pts, scale, cfg) else {
         r.failed_rule = Some("3 closes its shape: no closed loop in the hand path".into());
         return r;
+    };
+    let fit = if cfg.wide_loop
+        && wide != fit0
+        && winding_number(&pts[fit0.i..=fit0.j], face) == 0
+        && winding_number(&pts[wide.i..=wide.j], face) != 0
+        && boundary_distance(&pts[wide.i..=wide.j], face) >= cfg.wide_loop_margin * scale
+    {
+        wide
+    } else {
+        fit0
     };
     let poly = &pts[fit.i..=fit.j];
     r.extent = fit.diag / scale;
