@@ -182,7 +182,7 @@ impl Default for Config {
             face_size_gate: 1.6,
             track_accel: 0.32,
             gate_accel: 4.0,
-            path_accel: 3.0,
+            path_accel: 5.0,
             gate_sigma: 4.0,
             gate_min: 1.0,
             reacquire_frames: 3,

@@ -104,13 +104,6 @@ pub struct Robot {
     scratch: Vec<f64>,
 }
 
-fn earliest_selected(sels: &[SelectionRecord]) -> Option<f64> {
-    sels.iter()
-        .filter(|s| s.selected)
-        .map(|s| s.t)
-        .min_by(|a, b| a.total_cmp(b))
-}
-
 impl Robot {
     pub fn new(id: &str, cfg: Config) -> Self {
         Self::with_shared(id, std::sync::Arc::new(cfg))
@@ -318,6 +311,47 @@ impl Robot {
         Ok(())
     }
 
+    /// The group (every `selected` record inside the selection interval
+    /// from `ts`), the command vote over the records up to the deadline `d`,
+    /// the start of the command interval, and the number of votes.
+    #[allow(clippy::type_complexity)]
+    fn decide(
+        &self,
+        ts: Option<f64>,
+        d: f64,
+        store: &mut dyn Store,
+    ) -> Result<(Vec<String>, Option<Direction>, Option<f64>, usize), StoreError> {
+        let sels = store.selections(self.round)?;
+        let mut group: Vec<String> = match ts {
+            Some(ts) => sels
+                .iter()
+                .filter(|s| s.selected && s.t <= ts + self.cfg.selection_interval)
+                .map(|s| s.robot.clone())
+                .collect(),
+            None => Vec::new(),
+        };
+        group.sort();
+        let cmds: Vec<CommandRecord> = store
+            .commands(self.round)?
+            .into_iter()
+            .filter(|c| c.t <= d && ts.is_none_or(|ts| c.t >= ts))
+            .collect();
+        let tc = cmds.iter().map(|c| c.t).min_by(|a, b| a.total_cmp(b));
+        let readings: Vec<CommandReading> = cmds
+            .iter()
+            .filter(|c| c.weight.is_finite() && c.weight >= 0.0)
+            .map(|c| CommandReading {
+                lateral: c.lateral,
+                displacement: 0.0,
+                confidence: 0.0,
+                weight: c.weight,
+                direction: c.direction,
+                t: c.t,
+            })
+            .collect();
+        Ok((group, vote(&readings), tc, readings.len()))
+    }
+
     fn fire(&mut self, ev: Event, d: f64, store: &mut dyn Store) -> Result<(), StoreError> {
         let t = d.max(self.m.since());
         match ev {
@@ -340,36 +374,24 @@ impl Robot {
                 }
             }
             Event::Decide => {
-                let sels = store.selections(self.round)?;
-                let ts = earliest_selected(&sels);
-                let mut group: Vec<String> = match ts {
-                    Some(ts) => sels
-                        .iter()
-                        .filter(|s| s.selected && s.t <= ts + self.cfg.selection_interval)
-                        .map(|s| s.robot.clone())
-                        .collect(),
-                    None => Vec::new(),
+                // Every robot deciding at this deadline computes the same
+                // decision from the same records: a decision already in the
+                // store for this round and deadline (first writer wins) is
+                // taken as it is, instead of each of N robots reading all N
+                // records again (quadratic in a fleet).
+                let known = store
+                    .decision(self.round)?
+                    .filter(|k| k.t == t && k.votes.is_some());
+                let ts = store.first_selected_t(self.round)?;
+                let (group, command, tc, votes) = match known {
+                    Some(k) => (
+                        k.selected,
+                        k.command,
+                        k.command_started,
+                        k.votes.unwrap_or(0),
+                    ),
+                    None => self.decide(ts, d, store)?,
                 };
-                group.sort();
-                let cmds: Vec<CommandRecord> = store
-                    .commands(self.round)?
-                    .into_iter()
-                    .filter(|c| c.t <= d && ts.is_none_or(|ts| c.t >= ts))
-                    .collect();
-                let tc = cmds.iter().map(|c| c.t).min_by(|a, b| a.total_cmp(b));
-                let readings: Vec<CommandReading> = cmds
-                    .iter()
-                    .filter(|c| c.weight.is_finite() && c.weight >= 0.0)
-                    .map(|c| CommandReading {
-                        lateral: c.lateral,
-                        displacement: 0.0,
-                        confidence: 0.0,
-                        weight: c.weight,
-                        direction: c.direction,
-                        t: c.t,
-                    })
-                    .collect();
-                let command = vote(&readings);
                 let selected = group.iter().any(|g| g == &self.id);
                 store.post_decision(&Decision {
                     round: self.round,
@@ -377,6 +399,8 @@ impl Robot {
                     command,
                     t,
                     decided_by: self.id.clone(),
+                    votes: Some(votes),
+                    command_started: tc,
                 })?;
                 let action = if selected && command.is_some() {
                     "work"
@@ -392,7 +416,7 @@ impl Robot {
                     t,
                     selection_started: ts,
                     command_started: tc,
-                    votes: readings.len(),
+                    votes,
                 });
                 let cmd_s = command.map(|c| c.as_str()).unwrap_or("none");
                 if action == "work" {
@@ -400,10 +424,7 @@ impl Robot {
                     self.go(
                         State::Work,
                         t,
-                        format!(
-                            "command {cmd_s} ({} votes), going to the user's {cmd_s}",
-                            readings.len()
-                        ),
+                        format!("command {cmd_s} ({votes} votes), going to the user's {cmd_s}"),
                     );
                 } else if selected {
                     self.go(

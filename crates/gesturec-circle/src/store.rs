@@ -48,6 +48,14 @@ pub struct Decision {
     /// When the decision was taken (end of the command interval).
     pub t: f64,
     pub decided_by: String,
+    /// The command readings the vote was taken over (absent in records
+    /// written before this field existed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub votes: Option<usize>,
+    /// The first command record the vote counted (the start of the command
+    /// interval).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub command_started: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -982,6 +990,8 @@ mod tests {
         assert!(!s.selections(0).unwrap()[0].selected);
         assert_eq!(s.selections(1).unwrap()[0].robot, "b");
         let d = |by: &str| Decision {
+            votes: None,
+            command_started: None,
             round: 0,
             selected: vec![],
             command: None,
