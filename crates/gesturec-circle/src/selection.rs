@@ -505,6 +505,42 @@ mod tests {
     }
 
     #[test]
+    fn raise_crossing_a_loop_that_falls_short_still_selects() {
+        // A thin ellipse drawn 0.9 of a turn from its top right, reached by a
+        // raise from the hip that crosses its bottom: the raise and the
+        // circle close a small lobe exactly (gap 0), the real loop only to
+        // ~0.2 of its diagonal. The face at the left of the ellipse is
+        // inside what the user circled.
+        let (cx, cy, a, b) = (340.0, 200.0, 70.0, 22.0);
+        let t0 = (-70.0f64).to_radians();
+        let start = (cx + a * t0.cos(), cy + b * t0.sin());
+        let mut pts: Vec<(f64, f64)> = (0..20)
+            .map(|k| {
+                let f = k as f64 / 20.0;
+                (280.0 + f * (start.0 - 280.0), 360.0 + f * (start.1 - 360.0))
+            })
+            .collect();
+        pts.extend((0..60).map(|k| {
+            let t = t0 + std::f64::consts::TAU * 0.9 * k as f64 / 59.0;
+            (cx + a * t.cos(), cy + b * t.sin())
+        }));
+        let g = gesture(&pts, 1.0 / 30.0);
+        let cfg = Config::default();
+        let r = read_selection(&g, [300.0, 200.0], &cfg);
+        assert!(r.is_selection && r.face_inside, "{r:?}");
+        // Without the widest loop the best-closed lobe decides: outside.
+        let narrow = Config {
+            wide_loop: false,
+            ..Config::default()
+        };
+        let r = read_selection(&g, [300.0, 200.0], &narrow);
+        assert!(r.is_selection && !r.face_inside, "{r:?}");
+        // A face below the ellipse, near the raise, is not added.
+        let r = read_selection(&g, [300.0, 260.0], &cfg);
+        assert!(!r.face_inside, "{r:?}");
+    }
+
+    #[test]
     fn figure_eight_both_lobes_count() {
         let pts: Vec<(f64, f64)> = (0..80)
             .map(|k| {
