@@ -453,6 +453,12 @@ impl Robot {
 
     fn on_gesture(&mut self, g: Gesture, store: &mut dyn Store) -> Result<(), StoreError> {
         self.gestures += 1;
+        self.read_gesture(g, store)
+    }
+
+    /// Read a gesture (ended, or still in progress at a deadline) as a
+    /// possible selection and post what it says.
+    fn read_gesture(&mut self, g: Gesture, store: &mut dyn Store) -> Result<(), StoreError> {
         let Some(face) = self.face_estimate() else {
             return Ok(());
         };
@@ -750,7 +756,7 @@ impl Robot {
                         // counts only if its loop closed inside the interval.
                         self.deadline_read = true;
                         if let Some(g) = self.seg.peek(scale) {
-                            self.on_gesture(g, store)?;
+                            self.read_gesture(g, store)?;
                         }
                     }
                     self.look_for_command(store)?;
