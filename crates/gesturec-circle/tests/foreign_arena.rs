@@ -346,3 +346,69 @@ fn heavy_noise_at_15_fps() {
         assert_eq!(v["command"], want, "seed {seed}");
     }
 }
+
+fn run_with(text: &str, cfg: &Config) -> Value {
+    let a = parse_arena(text).expect("arena parses");
+    let mut store = MemoryStore::new();
+    run_arena(&a, cfg, &mut store)
+        .expect("memory store")
+        .report()
+}
+
+/// Group and command right, over seeds, at `rate` Hz and `sigma` px.
+fn foreign_score(
+    rate: f64,
+    sigma: f64,
+    seeds: std::ops::Range<u64>,
+    cfg: &Config,
+) -> (usize, usize) {
+    let mut right = (0, 0);
+    for seed in seeds {
+        let specs = [
+            ("a", 600.0, 200.0, 40.0, (0.2, 0.5)),
+            ("b", 640.0, 220.0, 40.0, (-3.6, 0.5)),
+            ("c", 560.0, 210.0, 40.0, (3.4, 0.6)),
+        ];
+        let point = if seed % 2 == 0 { 3.5 } else { -3.5 };
+        let robots: Vec<(String, String)> = specs
+            .iter()
+            .enumerate()
+            .map(|(i, &(id, fu, fv, s, off))| {
+                (
+                    id.to_string(),
+                    robot_frames_noisy(
+                        sigma,
+                        rate,
+                        60 + 7 * seed + i as u64,
+                        fu,
+                        fv,
+                        s,
+                        off,
+                        1.05,
+                        point,
+                        false,
+                    ),
+                )
+            })
+            .collect();
+        let v = run_with(&arena(&robots), cfg);
+        if ids(&v["selected"]) == vec!["a"] {
+            right.0 += 1;
+        }
+        let want = if point > 0.0 { "left" } else { "right" };
+        if v["command"] == want {
+            right.1 += 1;
+        }
+    }
+    right
+}
+
+#[test]
+fn heavy_noise_at_10_fps() {
+    // 8 px on 40 px faces at 10 fps: the hold test needs most of the user's
+    // 1.5 s wait after the circle, so this exercises the reading of a
+    // gesture still in progress (docs/circle.md).
+    let (group, command) = foreign_score(10.0, 8.0, 0..12, &Config::default());
+    assert_eq!(group, 12, "group right in {group} of 12");
+    assert!(command >= 11, "command right in {command} of 12");
+}
