@@ -21,7 +21,7 @@
 use crate::command::{read_pointing, vote, CommandReading, Direction};
 use crate::config::Config;
 use crate::input::{Arena, Face, Frame, RobotInput, Skipped};
-use crate::segment::{Gesture, Sample, Segmenter};
+use crate::segment::{EndReason, Gesture, Sample, Segmenter};
 use crate::selection::{median, read_selection_with, SelectionReading};
 use crate::state::{Machine, State, Transition};
 use crate::store::{CommandRecord, Decision, SelectionRecord, Store, StoreError};
@@ -77,6 +77,11 @@ pub struct Robot {
     /// Start of the current run of hold frames, and the run already read.
     hold_since: Option<f64>,
     checked_hold: Option<f64>,
+    /// The run of hold frames at which the gesture in progress was last
+    /// read early as a possible selection (`early_end_hold`).
+    early_checked: Option<f64>,
+    /// The gesture in progress was read at the end of the selection interval.
+    deadline_read: bool,
     seg: Segmenter,
     /// Recent gestures not yet read as a selection (merged on hesitation).
     recent: Vec<Gesture>,
@@ -99,13 +104,6 @@ pub struct Robot {
     scratch: Vec<f64>,
 }
 
-fn earliest_selected(sels: &[SelectionRecord]) -> Option<f64> {
-    sels.iter()
-        .filter(|s| s.selected)
-        .map(|s| s.t)
-        .min_by(|a, b| a.total_cmp(b))
-}
-
 impl Robot {
     pub fn new(id: &str, cfg: Config) -> Self {
         Self::with_shared(id, std::sync::Arc::new(cfg))
@@ -125,6 +123,8 @@ impl Robot {
             points_from: 0,
             hold_since: None,
             checked_hold: None,
+            early_checked: None,
+            deadline_read: false,
             seg: Segmenter::new(),
             recent: Vec::new(),
             now: f64::NEG_INFINITY,
@@ -228,6 +228,7 @@ impl Robot {
     fn clear_round(&mut self) {
         self.my_selection = None;
         self.posted_selected = false;
+        self.deadline_read = false;
         self.pending_cmd = None;
         self.posted_cmd = None;
         self.seg.reset();
@@ -310,6 +311,47 @@ impl Robot {
         Ok(())
     }
 
+    /// The group (every `selected` record inside the selection interval
+    /// from `ts`), the command vote over the records up to the deadline `d`,
+    /// the start of the command interval, and the number of votes.
+    #[allow(clippy::type_complexity)]
+    fn decide(
+        &self,
+        ts: Option<f64>,
+        d: f64,
+        store: &mut dyn Store,
+    ) -> Result<(Vec<String>, Option<Direction>, Option<f64>, usize), StoreError> {
+        let sels = store.selections(self.round)?;
+        let mut group: Vec<String> = match ts {
+            Some(ts) => sels
+                .iter()
+                .filter(|s| s.selected && s.t <= ts + self.cfg.selection_interval)
+                .map(|s| s.robot.clone())
+                .collect(),
+            None => Vec::new(),
+        };
+        group.sort();
+        let cmds: Vec<CommandRecord> = store
+            .commands(self.round)?
+            .into_iter()
+            .filter(|c| c.t <= d && ts.is_none_or(|ts| c.t >= ts))
+            .collect();
+        let tc = cmds.iter().map(|c| c.t).min_by(|a, b| a.total_cmp(b));
+        let readings: Vec<CommandReading> = cmds
+            .iter()
+            .filter(|c| c.weight.is_finite() && c.weight >= 0.0)
+            .map(|c| CommandReading {
+                lateral: c.lateral,
+                displacement: 0.0,
+                confidence: 0.0,
+                weight: c.weight,
+                direction: c.direction,
+                t: c.t,
+            })
+            .collect();
+        Ok((group, vote(&readings), tc, readings.len()))
+    }
+
     fn fire(&mut self, ev: Event, d: f64, store: &mut dyn Store) -> Result<(), StoreError> {
         let t = d.max(self.m.since());
         match ev {
@@ -332,36 +374,24 @@ impl Robot {
                 }
             }
             Event::Decide => {
-                let sels = store.selections(self.round)?;
-                let ts = earliest_selected(&sels);
-                let mut group: Vec<String> = match ts {
-                    Some(ts) => sels
-                        .iter()
-                        .filter(|s| s.selected && s.t <= ts + self.cfg.selection_interval)
-                        .map(|s| s.robot.clone())
-                        .collect(),
-                    None => Vec::new(),
+                // Every robot deciding at this deadline computes the same
+                // decision from the same records: a decision already in the
+                // store for this round and deadline (first writer wins) is
+                // taken as it is, instead of each of N robots reading all N
+                // records again (quadratic in a fleet).
+                let known = store
+                    .decision(self.round)?
+                    .filter(|k| k.t == t && k.votes.is_some());
+                let ts = store.first_selected_t(self.round)?;
+                let (group, command, tc, votes) = match known {
+                    Some(k) => (
+                        k.selected,
+                        k.command,
+                        k.command_started,
+                        k.votes.unwrap_or(0),
+                    ),
+                    None => self.decide(ts, d, store)?,
                 };
-                group.sort();
-                let cmds: Vec<CommandRecord> = store
-                    .commands(self.round)?
-                    .into_iter()
-                    .filter(|c| c.t <= d && ts.is_none_or(|ts| c.t >= ts))
-                    .collect();
-                let tc = cmds.iter().map(|c| c.t).min_by(|a, b| a.total_cmp(b));
-                let readings: Vec<CommandReading> = cmds
-                    .iter()
-                    .filter(|c| c.weight.is_finite() && c.weight >= 0.0)
-                    .map(|c| CommandReading {
-                        lateral: c.lateral,
-                        displacement: 0.0,
-                        confidence: 0.0,
-                        weight: c.weight,
-                        direction: c.direction,
-                        t: c.t,
-                    })
-                    .collect();
-                let command = vote(&readings);
                 let selected = group.iter().any(|g| g == &self.id);
                 store.post_decision(&Decision {
                     round: self.round,
@@ -369,6 +399,8 @@ impl Robot {
                     command,
                     t,
                     decided_by: self.id.clone(),
+                    votes: Some(votes),
+                    command_started: tc,
                 })?;
                 let action = if selected && command.is_some() {
                     "work"
@@ -384,7 +416,7 @@ impl Robot {
                     t,
                     selection_started: ts,
                     command_started: tc,
-                    votes: readings.len(),
+                    votes,
                 });
                 let cmd_s = command.map(|c| c.as_str()).unwrap_or("none");
                 if action == "work" {
@@ -392,10 +424,7 @@ impl Robot {
                     self.go(
                         State::Work,
                         t,
-                        format!(
-                            "command {cmd_s} ({} votes), going to the user's {cmd_s}",
-                            readings.len()
-                        ),
+                        format!("command {cmd_s} ({votes} votes), going to the user's {cmd_s}"),
                     );
                 } else if selected {
                     self.go(
@@ -424,6 +453,12 @@ impl Robot {
 
     fn on_gesture(&mut self, g: Gesture, store: &mut dyn Store) -> Result<(), StoreError> {
         self.gestures += 1;
+        self.read_gesture(g, store)
+    }
+
+    /// Read a gesture (ended, or still in progress at a deadline) as a
+    /// possible selection and post what it says.
+    fn read_gesture(&mut self, g: Gesture, store: &mut dyn Store) -> Result<(), StoreError> {
         let Some(face) = self.face_estimate() else {
             return Ok(());
         };
@@ -547,6 +582,38 @@ impl Robot {
             )?;
         }
         Ok(())
+    }
+
+    /// Another robot has posted `selected` and the hand has held still for
+    /// `early_end_hold` seconds inside a gesture: if the gesture so far
+    /// already holds a selection loop, it ends here (a gesture still waiting
+    /// for the `slow_time` hold at a low frame rate ran on into the pointing
+    /// when the user's hold after the circle was short). A gesture without a
+    /// loop (a hesitation mid-circle) goes on.
+    fn early_end(&mut self, scale: f64) -> Option<Gesture> {
+        if self.cfg.early_end_hold <= 0.0 || !self.seg.in_gesture() {
+            return None;
+        }
+        let since = self.hold_since?;
+        if self.now - since < self.cfg.early_end_hold || self.early_checked == Some(since) {
+            return None;
+        }
+        let state = self.m.state();
+        let late = state == State::ReadCommand && !self.posted_selected;
+        if state != State::AnotherSelected && !late {
+            return None;
+        }
+        self.early_checked = Some(since);
+        let face = self.face_estimate()?;
+        let g = self.seg.peek(scale)?;
+        let sel = read_selection_with(&g, [face.u, face.v], &[], self.noise_px(), &self.cfg);
+        if !sel.is_selection {
+            return None;
+        }
+        self.seg.flush(scale).map(|mut g| {
+            g.ended = EndReason::Slow;
+            g
+        })
     }
 
     /// Look for the pointing command in the track since the selection began.
@@ -673,6 +740,24 @@ impl Robot {
                     }
                     if let Some(g) = self.seg.feed(f.t, point, scale, &self.cfg) {
                         self.on_gesture(g, store)?;
+                    } else if let Some(g) = self.early_end(scale) {
+                        self.on_gesture(g, store)?;
+                    } else if self.cfg.read_at_deadline
+                        && self.m.state() == State::ReadCommand
+                        && !self.posted_selected
+                        && !self.deadline_read
+                        && self.seg.in_gesture()
+                    {
+                        // The selection interval is over and this robot's
+                        // gesture is still going on (its view has not seen
+                        // the hold after the circle yet: at a low frame rate
+                        // the hold test needs most of the user's wait): what
+                        // it has seen by now is read as it is. The record
+                        // counts only if its loop closed inside the interval.
+                        self.deadline_read = true;
+                        if let Some(g) = self.seg.peek(scale) {
+                            self.read_gesture(g, store)?;
+                        }
                     }
                     self.look_for_command(store)?;
                 }
