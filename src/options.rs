@@ -184,7 +184,7 @@ pub struct DwellArgs {
     /// Re-arm a hand for the same pose when its windowed probability falls below this.
     #[arg(long, default_value_t = DwellConfig::default().release)]
     pub release: f64,
-    /// Seconds a hand must be out of a pose before holding it again is a new token (a shorter interruption continues the last one).
+    /// Seconds a hand must show no pose (relaxed or in between; a flick to another pose that gives no token does not count) before holding the same pose again is a new token (0: any frame out of the pose re-arms).
     #[arg(long, default_value_t = DwellConfig::default().rearm)]
     pub rearm: f64,
     /// Fewest frames in a stable window.

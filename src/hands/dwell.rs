@@ -44,9 +44,11 @@ pub struct DwellConfig {
     /// probability falls below this (or another label becomes stable).
     pub release: f64,
     /// The shortest absence from a pose, seconds, after which the same pose
-    /// held again is a new token: a pose interrupted for less (a flick of the
-    /// hand, a frame or two of another shape) and held again continues the
-    /// token already given, as a brief pose gives no token.
+    /// held again is a new token. Only the frames that show no pose count (a
+    /// relaxed or in-between hand): a flick to another pose that gives no
+    /// token pauses the clock, and a pose interrupted for less and held again
+    /// continues the token already given, as a brief pose gives no token. 0:
+    /// the first frame out of the pose (or with another pose stable) re-arms.
     pub rearm: f64,
     /// Fewest frames in a stable window.
     pub min_frames: usize,
@@ -64,7 +66,7 @@ impl Default for DwellConfig {
             threshold: 0.65,
             dwell: 0.3,
             release: 0.3,
-            rearm: 0.0,
+            rearm: 0.05,
             min_frames: 3,
             two_hand: true,
             pair_wait: 0.3,
@@ -177,32 +179,69 @@ struct HandState {
 #[derive(Clone, Copy, Debug)]
 struct LastToken {
     label: PoseLabel,
-    /// Since when the label's windowed probability is below `release` (None while it is not).
-    absent_since: Option<f64>,
-    /// The hand was out of the pose for at least `rearm` seconds in one stretch.
+    /// Seconds out of the pose in the current absence, counting only the frames
+    /// in which no other pose is stable (a flick to another pose that gives no
+    /// token pauses the clock); `None` while the pose is present.
+    absent: Option<Absence>,
+    /// The hand was out of the pose, with no other pose shown, for at least
+    /// `rearm` seconds of one absence.
     rearmed: bool,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Absence {
+    /// Seconds counted so far.
+    counted: f64,
+    /// Time of the previous frame of this absence when it counted (not paused).
+    prev: Option<f64>,
+}
+
+/// What a frame says about the last token's pose.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Presence {
+    /// Its windowed probability is at least `release` and no other pose is stable.
+    Present,
+    /// Another pose is stable (a flick, unless it becomes a token).
+    Other,
+    /// Neither: the hand shows no pose (relaxed, in between).
+    Away,
 }
 
 impl LastToken {
     fn new(label: PoseLabel) -> LastToken {
         LastToken {
             label,
-            absent_since: None,
+            absent: None,
             rearmed: false,
         }
     }
 
-    /// Follows the presence of the label (windowed probability at or above `release`).
-    fn observe(&mut self, t: f64, present: bool, rearm: f64) {
-        match (present, self.absent_since) {
-            (false, None) => self.absent_since = Some(t),
-            (true, Some(_)) => self.absent_since = None,
-            _ => {}
+    /// Follows the presence of the label. With `rearm` 0 the first frame out of
+    /// the pose re-arms (whether another pose is stable or none is).
+    fn observe(&mut self, t: f64, presence: Presence, rearm: f64) {
+        if presence == Presence::Present {
+            self.absent = None;
+            return;
         }
-        if let Some(a) = self.absent_since {
-            if t - a + 1e-9 >= rearm {
-                self.rearmed = true;
+        if rearm <= 0.0 {
+            self.rearmed = true;
+            return;
+        }
+        let a = self.absent.get_or_insert(Absence {
+            counted: 0.0,
+            prev: None,
+        });
+        match presence {
+            Presence::Away => {
+                if let Some(p) = a.prev {
+                    a.counted += (t - p).max(0.0);
+                }
+                a.prev = Some(t);
+                if a.counted + 1e-9 >= rearm {
+                    self.rearmed = true;
+                }
             }
+            _ => a.prev = None,
         }
     }
 }
@@ -516,8 +555,14 @@ impl DwellFilter {
         if let Some(last) = &mut h.last {
             // Present: not left by the re-arm rule below (so `rearm` 0 is that rule).
             let l = last.label;
-            let present = h.means[l.index()] >= cfg.release && !(stable && best != l);
-            last.observe(t, present, cfg.rearm);
+            let presence = if stable && best != l {
+                Presence::Other
+            } else if h.means[l.index()] >= cfg.release {
+                Presence::Present
+            } else {
+                Presence::Away
+            };
+            last.observe(t, presence, cfg.rearm);
         }
         if let State::Fired { label } = h.state {
             let left = h.means[label.index()] < cfg.release || (stable && best != label);
@@ -839,7 +884,7 @@ mod tests {
     fn a_flick_shorter_than_rearm_continues_the_held_pose() {
         // A real phone video: a palm held, a 0.2 s fist flick, the palm held again. The
         // flick is too brief for END; with `rearm` 0.2 s the palm after it is the same
-        // palm, with `rearm` 0 (the default) a new one.
+        // palm, with `rearm` 0 (the former rule) a new one.
         let video = [
             (L::Palm, 28),
             (L::Fist, 7),
@@ -855,7 +900,14 @@ mod tests {
             terms(&run_with(rearm.clone(), &video)),
             vec![Terminal::Palm]
         );
-        assert_eq!(terms(&run(&video)), vec![Terminal::Palm, Terminal::Palm]);
+        let former = DwellConfig {
+            rearm: 0.0,
+            ..Default::default()
+        };
+        assert_eq!(
+            terms(&run_with(former, &video)),
+            vec![Terminal::Palm, Terminal::Palm]
+        );
         // Another token in between: the same pose again is a new token at once.
         let e = run_with(
             rearm.clone(),
@@ -866,8 +918,41 @@ mod tests {
             vec![Terminal::Palm, Terminal::End, Terminal::Palm]
         );
         // Away longer than `rearm`: a new token.
-        let e = run_with(rearm, &[(L::Palm, 20), (L::None, 16), (L::Palm, 20)]);
+        let e = run_with(
+            rearm.clone(),
+            &[(L::Palm, 20), (L::None, 16), (L::Palm, 20)],
+        );
         assert_eq!(terms(&e), vec![Terminal::Palm, Terminal::Palm]);
+    }
+
+    #[test]
+    fn only_frames_without_a_pose_count_towards_rearm() {
+        let rearm = DwellConfig {
+            rearm: 0.1,
+            ..Default::default()
+        };
+        // A fist flick of 0.27 s (longer than `rearm`, shorter than a dwell) pauses
+        // the clock: the palm after it continues the first one.
+        let flick = [(L::Palm, 20), (L::Fist, 8), (L::Palm, 20)];
+        assert_eq!(
+            terms(&run_with(rearm.clone(), &flick)),
+            vec![Terminal::Palm]
+        );
+        let former = DwellConfig {
+            rearm: 0.0,
+            ..Default::default()
+        };
+        assert_eq!(
+            terms(&run_with(former, &flick)),
+            vec![Terminal::Palm, Terminal::Palm],
+            "rearm 0: any frame out of the pose re-arms"
+        );
+        // A relaxed hand for 0.27 s in between: a new palm.
+        let relax = [(L::Palm, 20), (L::None, 8), (L::Palm, 20)];
+        assert_eq!(
+            terms(&run_with(rearm, &relax)),
+            vec![Terminal::Palm, Terminal::Palm]
+        );
     }
 
     #[test]
