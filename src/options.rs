@@ -175,9 +175,12 @@ pub struct DwellArgs {
     /// Smoothing window, seconds (windowed probability = mean over it).
     #[arg(long, default_value_t = DwellConfig::default().window)]
     pub window: f64,
-    /// Windowed probability at which a pose counts as stable (0.5 < threshold <= 1).
+    /// Windowed probability at which a pose counts as stable, workspace and camera frames (0.5 < threshold <= 1).
     #[arg(long, default_value_t = DwellConfig::default().threshold)]
     pub threshold: f64,
+    /// The same for image-frame sessions (a webcam through MediaPipe; 0.5 < threshold <= 1).
+    #[arg(long, default_value_t = DwellConfig::default().image_threshold)]
+    pub image_threshold: f64,
     /// Seconds a pose must stay stable before its token is emitted.
     #[arg(long, default_value_t = DwellConfig::default().dwell)]
     pub dwell: f64,
@@ -215,6 +218,7 @@ impl DwellArgs {
             dwell: DwellConfig {
                 window: self.window,
                 threshold: self.threshold,
+                image_threshold: self.image_threshold,
                 dwell: self.dwell,
                 release: self.release,
                 rearm: self.rearm,

@@ -36,8 +36,13 @@ pub const PARTNER_GAP: f64 = 0.2;
 pub struct DwellConfig {
     /// Smoothing window, seconds: the windowed probability is the mean over it.
     pub window: f64,
-    /// A label is stable while its windowed probability is at least this.
+    /// A label is stable while its windowed probability is at least this
+    /// (workspace and camera frames).
     pub threshold: f64,
+    /// The same for image frames (a webcam through MediaPipe): their
+    /// foreshortened views leave the classifier less sure of a held pose, and
+    /// their tokens carry no payload that an earlier start could bias.
+    pub image_threshold: f64,
     /// How long a label must stay stable before its token is emitted, seconds.
     pub dwell: f64,
     /// After a token, the hand re-arms for that label when its windowed
@@ -64,6 +69,7 @@ impl Default for DwellConfig {
         DwellConfig {
             window: 0.2,
             threshold: 0.65,
+            image_threshold: 0.55,
             dwell: 0.3,
             release: 0.3,
             rearm: 0.05,
@@ -75,6 +81,15 @@ impl Default for DwellConfig {
 }
 
 impl DwellConfig {
+    /// The stability threshold for frames of `kind` (`image_threshold` for image frames).
+    pub fn threshold_for(&self, kind: FrameKind) -> f64 {
+        if kind == FrameKind::Image {
+            self.image_threshold
+        } else {
+            self.threshold
+        }
+    }
+
     /// Checks the options; the error says which one is wrong (E0700).
     pub fn validate(&self) -> Result<(), Diagnostic> {
         let bad = |what: String| {
@@ -94,12 +109,21 @@ impl DwellConfig {
                 self.threshold
             ));
         }
+        if !(self.image_threshold > 0.5 && self.image_threshold <= 1.0) {
+            return bad(format!(
+                "image threshold {} (must be in (0.5, 1], so that one label at most is stable)",
+                self.image_threshold
+            ));
+        }
         if !(self.dwell.is_finite() && self.dwell >= 0.0) {
             return bad(format!("dwell {} s (must be >= 0)", self.dwell));
         }
-        if !(self.release >= 0.0 && self.release <= self.threshold) {
+        if !(self.release >= 0.0
+            && self.release <= self.threshold
+            && self.release <= self.image_threshold)
+        {
             return bad(format!(
-                "release {} (must be in [0, threshold])",
+                "release {} (must be in [0, threshold] and [0, image threshold])",
                 self.release
             ));
         }
@@ -447,6 +471,11 @@ impl DwellFilter {
         }
     }
 
+    /// The windowed probability at which a label is stable in this session's frames.
+    pub fn threshold(&self) -> f64 {
+        self.cfg.threshold_for(self.kind)
+    }
+
     pub fn config(&self) -> &DwellConfig {
         &self.cfg
     }
@@ -550,7 +579,7 @@ impl DwellFilter {
     fn step(&mut self, i: usize, frame: u64, t: f64, lm: &Landmarks) {
         let cfg = self.cfg.clone();
         let (best, pbest) = self.hands[i].best();
-        let stable = pbest >= cfg.threshold;
+        let stable = pbest >= self.threshold();
         let h = &mut self.hands[i];
         if let Some(last) = &mut h.last {
             // Present: not left by the re-arm rule below (so `rearm` 0 is that rule).
@@ -923,6 +952,34 @@ mod tests {
             &[(L::Palm, 20), (L::None, 16), (L::Palm, 20)],
         );
         assert_eq!(terms(&e), vec![Terminal::Palm, Terminal::Palm]);
+    }
+
+    #[test]
+    fn image_frames_use_the_image_threshold() {
+        // A fist held at a windowed probability of 0.6: stable in image frames
+        // (threshold 0.55 by default), not in workspace frames (0.65).
+        let fist = |kind: FrameKind| {
+            let mut f = DwellFilter::new(DwellConfig::default(), kind);
+            let (l, p) = (lm(), onehot(L::Fist, 0.6));
+            let mut out = vec![];
+            for frame in 0..30u64 {
+                let hand = HandInput {
+                    uid: 0,
+                    landmarks: &l,
+                    probs: &p,
+                };
+                f.push_frame(frame, frame as f64 * DT, &[], &[hand], &mut out);
+            }
+            f.finish(&mut out);
+            terms(&out)
+        };
+        assert_eq!(fist(FrameKind::Image), vec![Terminal::End]);
+        assert!(fist(FrameKind::Workspace).is_empty());
+        let bad = DwellConfig {
+            image_threshold: 0.5,
+            ..Default::default()
+        };
+        assert_eq!(bad.validate().unwrap_err().code, "E0700");
     }
 
     #[test]

@@ -115,7 +115,7 @@ pub fn analyse<R: BufRead>(
         t_range: (t0, t1),
         tokens: out.tokens,
         emitted_at: out.emitted_at,
-        threshold: opts.dwell.threshold,
+        threshold: opts.dwell.threshold_for(out.kind),
         reading_summary: out.report.summary(session_name),
         program,
         listing,
