@@ -14,6 +14,8 @@
 //! - otherwise, for k = 2 ..= min(n − 1, 8), K-means (linfa, seeded, 3 runs of k-means++)
 //!   and the mean silhouette of the partition; the k with the highest
 //!   silhouette wins if it reaches [`MIN_SILHOUETTE`], else one group.
+//!   Scenes under [`PARALLEL_FROM`] objects are clustered on one worker thread
+//!   (rayon's fan-out costs more than the work there).
 
 use linfa::traits::{Fit, Predict};
 use linfa::DatasetBase;
@@ -21,6 +23,7 @@ use linfa_clustering::KMeans;
 use ndarray_linfa::Array2;
 use rand_xoshiro::rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256Plus;
+use std::sync::OnceLock;
 
 /// Objects all within this distance (metres) of their mean form one group.
 pub const ONE_GROUP_SPREAD: f64 = 0.10;
@@ -180,9 +183,35 @@ fn kmeans(points: &[[f64; 2]], k: usize) -> Option<Clustering> {
     Some(from_labels(points, labels.as_slice()?, k))
 }
 
+/// Below this many points the K-means fits run on one worker thread: linfa
+/// fans each iteration's tiny work out over rayon's pool, and for a study
+/// scene the wake-ups cost more than the work (a live `resolved` check took
+/// 6–9 ms, nearly all of it thread synchronisation). Large scenes keep the
+/// whole pool.
+pub const PARALLEL_FROM: usize = 2048;
+
+fn serial_pool() -> Option<&'static rayon::ThreadPool> {
+    static POOL: OnceLock<Option<rayon::ThreadPool>> = OnceLock::new();
+    POOL.get_or_init(|| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .thread_name(|_| "gesturec-kmeans".into())
+            .build()
+            .ok()
+    })
+    .as_ref()
+}
+
 /// Partitions the table positions into groups, choosing the number of groups
 /// from the data (see the module documentation).
 pub fn cluster(points: &[[f64; 2]]) -> Clustering {
+    match serial_pool() {
+        Some(pool) if points.len() < PARALLEL_FROM => pool.install(|| cluster_on(points)),
+        _ => cluster_on(points),
+    }
+}
+
+fn cluster_on(points: &[[f64; 2]]) -> Clustering {
     let n = points.len();
     if n == 0 {
         return Clustering {
