@@ -18,17 +18,8 @@ fn main() {
     let noise: f64 = a[5].parse().unwrap();
     let rate: f64 = a[6].parse().unwrap();
     let hard = a.get(7).is_some_and(|x| x == "hard");
-    let mut cfg = Config::default();
-    if let Ok(sets) = std::env::var("GC_SET") {
-        for kv in sets.split(',') {
-            cfg.set(kv).unwrap();
-        }
-    }
-    let spec = Spec {
-        noise_px: noise,
-        rate_hz: if rate > 0.0 { Some(rate) } else { None },
-        hard,
-    };
+    let cfg = Config::from_env_sets("GC_SET").unwrap();
+    let spec = Spec::from_args(noise, rate, hard);
     let (sensor, user): (Sensor, UserModel) = spec.draw(seed);
     let sc = Scenario {
         seed,

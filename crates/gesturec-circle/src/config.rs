@@ -231,6 +231,18 @@ impl Default for Config {
 impl Config {
     /// Override one parameter by name (`key=value`, value as JSON), e.g.
     /// `track_accel=0.5`: the sweeps of docs/circle.md use this.
+    /// The defaults with every `KEY=VALUE` of the comma-separated environment
+    /// variable `var` applied (for the diagnostics; unset: the defaults).
+    pub fn from_env_sets(var: &str) -> Result<Config, String> {
+        let mut cfg = Config::default();
+        if let Ok(sets) = std::env::var(var) {
+            for kv in sets.split(',').filter(|kv| !kv.is_empty()) {
+                cfg.set(kv)?;
+            }
+        }
+        Ok(cfg)
+    }
+
     pub fn set(&mut self, spec: &str) -> Result<(), String> {
         let (k, v) = spec
             .split_once('=')

@@ -163,6 +163,16 @@ impl Spec {
         }
     }
 
+    /// A spec from the diagnostics' positional arguments: noise in pixels, a frame
+    /// rate (0 or less: the default), hard arenas or not.
+    pub fn from_args(noise_px: f64, rate: f64, hard: bool) -> Self {
+        Spec {
+            noise_px,
+            rate_hz: (rate > 0.0).then_some(rate),
+            hard,
+        }
+    }
+
     /// The sensor and user of one trial (drawn from the trial's seed).
     pub fn draw(&self, seed: u64) -> (Sensor, UserModel) {
         if !self.hard {
