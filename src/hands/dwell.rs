@@ -877,6 +877,14 @@ mod tests {
         out
     }
 
+    /// The re-arm rule before continuation: any frame out of the pose re-arms.
+    fn former_rule() -> DwellConfig {
+        DwellConfig {
+            rearm: 0.0,
+            ..Default::default()
+        }
+    }
+
     fn terms(e: &[Emitted]) -> Vec<Terminal> {
         e.iter().map(|e| e.token.terminal).collect()
     }
@@ -929,12 +937,8 @@ mod tests {
             terms(&run_with(rearm.clone(), &video)),
             vec![Terminal::Palm]
         );
-        let former = DwellConfig {
-            rearm: 0.0,
-            ..Default::default()
-        };
         assert_eq!(
-            terms(&run_with(former, &video)),
+            terms(&run_with(former_rule(), &video)),
             vec![Terminal::Palm, Terminal::Palm]
         );
         // Another token in between: the same pose again is a new token at once.
@@ -995,12 +999,8 @@ mod tests {
             terms(&run_with(rearm.clone(), &flick)),
             vec![Terminal::Palm]
         );
-        let former = DwellConfig {
-            rearm: 0.0,
-            ..Default::default()
-        };
         assert_eq!(
-            terms(&run_with(former, &flick)),
+            terms(&run_with(former_rule(), &flick)),
             vec![Terminal::Palm, Terminal::Palm],
             "rearm 0: any frame out of the pose re-arms"
         );

@@ -303,46 +303,53 @@ fn other_frame_rates() {
     }
 }
 
+/// One noisy trial of the three-robot arena (robot `a` circled): the arena
+/// text and the command the user pointed.
+fn noisy_trial(rate: f64, sigma: f64, seed: u64) -> (String, &'static str) {
+    let specs = [
+        ("a", 600.0, 200.0, 40.0, (0.2, 0.5)),
+        ("b", 640.0, 220.0, 40.0, (-3.6, 0.5)),
+        ("c", 560.0, 210.0, 40.0, (3.4, 0.6)),
+    ];
+    let point = if seed.is_multiple_of(2) { 3.5 } else { -3.5 };
+    let robots: Vec<(String, String)> = specs
+        .iter()
+        .enumerate()
+        .map(|(i, &(id, fu, fv, s, off))| {
+            (
+                id.to_string(),
+                robot_frames_noisy(
+                    sigma,
+                    rate,
+                    60 + 7 * seed + i as u64,
+                    fu,
+                    fv,
+                    s,
+                    off,
+                    1.05,
+                    point,
+                    false,
+                ),
+            )
+        })
+        .collect();
+    let want = if point > 0.0 { "left" } else { "right" };
+    (arena(&robots), want)
+}
+
 #[test]
 fn heavy_noise_at_15_fps() {
     // 8 px of noise on 40 px faces at 15 fps (a fifth of a face: the regime
     // where the old speed-threshold segmenter lost the command), several seeds.
     for seed in 0..4u64 {
-        let specs = [
-            ("a", 600.0, 200.0, 40.0, (0.2, 0.5)),
-            ("b", 640.0, 220.0, 40.0, (-3.6, 0.5)),
-            ("c", 560.0, 210.0, 40.0, (3.4, 0.6)),
-        ];
-        let point = if seed % 2 == 0 { 3.5 } else { -3.5 };
-        let robots: Vec<(String, String)> = specs
-            .iter()
-            .enumerate()
-            .map(|(i, &(id, fu, fv, s, off))| {
-                (
-                    id.to_string(),
-                    robot_frames_noisy(
-                        8.0,
-                        15.0,
-                        60 + 7 * seed + i as u64,
-                        fu,
-                        fv,
-                        s,
-                        off,
-                        1.05,
-                        point,
-                        false,
-                    ),
-                )
-            })
-            .collect();
-        let v = run(&arena(&robots));
+        let (text, want) = noisy_trial(15.0, 8.0, seed);
+        let v = run(&text);
         assert_eq!(
             ids(&v["selected"]),
             vec!["a"],
             "seed {seed}: {}",
             v["robots"]
         );
-        let want = if point > 0.0 { "left" } else { "right" };
         assert_eq!(v["command"], want, "seed {seed}");
     }
 }
@@ -364,38 +371,11 @@ fn foreign_score(
 ) -> (usize, usize) {
     let mut right = (0, 0);
     for seed in seeds {
-        let specs = [
-            ("a", 600.0, 200.0, 40.0, (0.2, 0.5)),
-            ("b", 640.0, 220.0, 40.0, (-3.6, 0.5)),
-            ("c", 560.0, 210.0, 40.0, (3.4, 0.6)),
-        ];
-        let point = if seed % 2 == 0 { 3.5 } else { -3.5 };
-        let robots: Vec<(String, String)> = specs
-            .iter()
-            .enumerate()
-            .map(|(i, &(id, fu, fv, s, off))| {
-                (
-                    id.to_string(),
-                    robot_frames_noisy(
-                        sigma,
-                        rate,
-                        60 + 7 * seed + i as u64,
-                        fu,
-                        fv,
-                        s,
-                        off,
-                        1.05,
-                        point,
-                        false,
-                    ),
-                )
-            })
-            .collect();
-        let v = run_with(&arena(&robots), cfg);
+        let (text, want) = noisy_trial(rate, sigma, seed);
+        let v = run_with(&text, cfg);
         if ids(&v["selected"]) == vec!["a"] {
             right.0 += 1;
         }
-        let want = if point > 0.0 { "left" } else { "right" };
         if v["command"] == want {
             right.1 += 1;
         }
