@@ -358,6 +358,8 @@ pub struct DwellFilter {
     held: Vec<Emitted>,
     warnings: Diagnostics,
     warned_image: bool,
+    /// The slot of each hand of the current frame (reused: no allocation per frame).
+    slots: Vec<usize>,
 }
 
 fn round(x: f64, digits: i32) -> f64 {
@@ -468,6 +470,7 @@ impl DwellFilter {
             held: Vec::new(),
             warnings: Diagnostics::default(),
             warned_image: false,
+            slots: Vec::new(),
         }
     }
 
@@ -562,16 +565,18 @@ impl DwellFilter {
                 }
             }
         }
-        let mut slots = Vec::with_capacity(hands.len());
+        let mut slots = std::mem::take(&mut self.slots);
+        slots.clear();
         for hi in hands {
             let i = self.slot(hi.uid);
             self.hands[i].push_probs(t, self.cfg.window, hi.probs);
             self.hands[i].last_seen = t;
             slots.push(i);
         }
-        for (hi, i) in hands.iter().zip(slots) {
+        for (hi, &i) in hands.iter().zip(&slots) {
             self.step(i, frame, t, hi.landmarks);
         }
+        self.slots = slots;
         self.resolve_pairs(t);
         self.release(out);
     }

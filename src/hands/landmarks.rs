@@ -9,6 +9,7 @@
 //! Must never: parse files (that is `session`) or compute features (that is `normalise`).
 
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 
 /// 21 landmarks, MediaPipe order, `[x, y, z]` in the frame's units.
 pub type Landmarks = [[f64; 3]; 21];
@@ -56,11 +57,20 @@ impl FrameKind {
     }
 }
 
+/// A handedness label as read: `Left` and `Right` without an allocation.
+pub fn handedness_label(s: &str) -> Cow<'static, str> {
+    match s {
+        "Left" => Cow::Borrowed("Left"),
+        "Right" => Cow::Borrowed("Right"),
+        other => Cow::Owned(other.to_string()),
+    }
+}
+
 /// One hand seen in one frame.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct HandObs {
     /// As reported by the tracker; unreliable, never used for classification.
-    pub handedness: Option<String>,
+    pub handedness: Option<Cow<'static, str>>,
     pub score: Option<f64>,
     pub landmarks: Landmarks,
 }

@@ -14,7 +14,7 @@
 //! malformed file, or give other results than the ONNX semantics of that graph
 //! beyond f32 rounding (tested against tract in `tests/it` and `classify`).
 
-/// Output columns per weight panel (two AVX-512 vectors, four AVX2 vectors).
+/// Output columns per weight panel (two AVX-512 vectors; the AVX2 kernel takes half a panel).
 const NR: usize = 32;
 
 /// One dense layer, weights packed for the kernels.
@@ -38,7 +38,7 @@ struct Layer {
 pub enum Kernel {
     /// Portable Rust (auto-vectorised for the build's baseline target).
     Scalar,
-    /// x86-64 AVX2 and FMA, 3 rows × 32 columns per tile.
+    /// x86-64 AVX2 and FMA, 6 rows × 16 columns per tile.
     Avx2,
     /// x86-64 AVX-512F, 8 rows × 32 columns per tile.
     Avx512,
@@ -297,10 +297,50 @@ mod x86 {
         }
     }
 
-    /// `MR` rows × 32 columns of one panel (four ymm per row).
+    /// `MR` rows × 16 columns, half a panel (two ymm per row): `w`, `bias` and `y` point
+    /// at the half's first column. 2 × `MR` accumulators, two weight vectors and one
+    /// broadcast stay in the 16 ymm registers for `MR` ≤ 6 (a 3 × 32 tile needs 17 and
+    /// spills).
     #[inline]
     #[target_feature(enable = "avx2,fma")]
     unsafe fn tile256<const MR: usize>(
+        l: &Layer,
+        w: *const f32,
+        bias: *const f32,
+        x: *const f32,
+        stride: usize,
+        y: *mut f32,
+    ) {
+        let b0 = _mm256_loadu_ps(bias);
+        let b1 = _mm256_loadu_ps(bias.add(8));
+        let mut acc = [[b0, b1]; MR];
+        for kk in 0..l.k {
+            let w0 = _mm256_loadu_ps(w.add(kk * NR));
+            let w1 = _mm256_loadu_ps(w.add(kk * NR + 8));
+            for (r, a) in acc.iter_mut().enumerate() {
+                let xv = _mm256_broadcast_ss(&*x.add(r * stride + kk));
+                a[0] = _mm256_fmadd_ps(xv, w0, a[0]);
+                a[1] = _mm256_fmadd_ps(xv, w1, a[1]);
+            }
+        }
+        let z = _mm256_setzero_ps();
+        for (r, a) in acc.iter().enumerate() {
+            let (mut v0, mut v1) = (a[0], a[1]);
+            if l.relu {
+                v0 = _mm256_max_ps(v0, z);
+                v1 = _mm256_max_ps(v1, z);
+            }
+            _mm256_storeu_ps(y.add(r * l.np), v0);
+            _mm256_storeu_ps(y.add(r * l.np + 8), v1);
+        }
+    }
+
+    /// `MR` rows × a whole 32-column panel (four ymm per row), for `MR` ≤ 2: the rows left
+    /// over by the 6-row tiles. Four independent accumulators per row keep the FMA units
+    /// busier than a half panel's two would for a single row (batch 1).
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn tile256w<const MR: usize>(
         l: &Layer,
         w: *const f32,
         bias: *const f32,
@@ -323,7 +363,7 @@ mod x86 {
                 _mm256_loadu_ps(w.add(kk * NR + 24)),
             ];
             for (r, a) in acc.iter_mut().enumerate() {
-                let xv = _mm256_set1_ps(*x.add(r * stride + kk));
+                let xv = _mm256_broadcast_ss(&*x.add(r * stride + kk));
                 for j in 0..4 {
                     a[j] = _mm256_fmadd_ps(xv, wk[j], a[j]);
                 }
@@ -338,32 +378,56 @@ mod x86 {
         }
     }
 
+    /// Rows in 6-row tiles over half panels of 16 columns (a half holding only padding
+    /// columns, at or past `l.n`, is skipped: the next layer and the softmax never read
+    /// them); the last `n % 6` rows in 2- and 1-row tiles over whole panels. Every row is
+    /// computed by the same sequence of FMAs whatever its tile, so results do not depend on
+    /// the batch.
     #[target_feature(enable = "avx2,fma")]
     pub unsafe fn layer_avx2(l: &Layer, x: &[f32], stride: usize, n: usize, y: &mut [f32]) {
-        const MR: usize = 3;
-        for p in 0..l.np / NR {
-            let w = l.w.as_ptr().add(p * l.k * NR);
-            let bias = l.b.as_ptr().add(p * NR);
-            let mut r = 0;
-            while r + MR <= n {
+        const MR: usize = 6;
+        const HALF: usize = NR / 2;
+        let full = n / MR * MR;
+        for c in (0..l.np).step_by(HALF) {
+            if c >= l.n {
+                break;
+            }
+            let (p, off) = (c / NR, c % NR);
+            let w = l.w.as_ptr().add(p * l.k * NR + off);
+            let bias = l.b.as_ptr().add(c);
+            for r in (0..full).step_by(MR) {
                 tile256::<MR>(
                     l,
                     w,
                     bias,
                     x.as_ptr().add(r * stride),
                     stride,
+                    y.as_mut_ptr().add(r * l.np + c),
+                );
+            }
+        }
+        if full == n {
+            return;
+        }
+        for p in 0..l.np / NR {
+            if p * NR >= l.n {
+                break;
+            }
+            let w = l.w.as_ptr().add(p * l.k * NR);
+            let bias = l.b.as_ptr().add(p * NR);
+            let mut r = full;
+            while r < n {
+                let (xp, yp) = (
+                    x.as_ptr().add(r * stride),
                     y.as_mut_ptr().add(r * l.np + p * NR),
                 );
-                r += MR;
-            }
-            let (xp, yp) = (
-                x.as_ptr().add(r * stride),
-                y.as_mut_ptr().add(r * l.np + p * NR),
-            );
-            match n - r {
-                0 => {}
-                1 => tile256::<1>(l, w, bias, xp, stride, yp),
-                _ => tile256::<2>(l, w, bias, xp, stride, yp),
+                if n - r >= 2 {
+                    tile256w::<2>(l, w, bias, xp, stride, yp);
+                    r += 2;
+                } else {
+                    tile256w::<1>(l, w, bias, xp, stride, yp);
+                    r += 1;
+                }
             }
         }
     }

@@ -190,11 +190,13 @@ pub fn features_into(lm: &Landmarks, up: [f64; 3], out: &mut [f32]) -> bool {
         let chain = [p[0], p[f[0]], p[f[1]], p[f[2]], p[f[3]]];
         let mut len = 0.0;
         let mut bones = [[0.0f64; 3]; 4];
+        let mut lens = [0.0f64; 4];
         for j in 0..4 {
             bones[j] = sub(chain[j + 1], chain[j]);
+            lens[j] = norm(bones[j]);
         }
-        for b in &bones[1..] {
-            len += norm(*b);
+        for l in &lens[1..] {
+            len += l;
         }
         let reach = norm(sub(chain[4], chain[1]));
         out[layout::STRAIGHTNESS + k] = if len > 1e-9 {
@@ -204,7 +206,7 @@ pub fn features_into(lm: &Landmarks, up: [f64; 3], out: &mut [f32]) -> bool {
         };
         for j in 0..3 {
             let (a, b) = (bones[j], bones[j + 1]);
-            let n = norm(a) * norm(b);
+            let n = lens[j] * lens[j + 1];
             out[layout::BEND + 3 * k + j] = if n > 1e-12 {
                 (dot(a, b) / n) as f32
             } else {

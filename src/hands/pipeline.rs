@@ -98,7 +98,8 @@ pub struct Classified<'a> {
 
 struct Pending {
     frame: Frame,
-    tracks: Vec<Assigned>,
+    /// This frame's tracks in `Driver::pending_tracks`.
+    tracks: std::ops::Range<usize>,
     ended: Vec<u64>,
     /// This frame's hands in `Driver::hand_rows`.
     rows: std::ops::Range<usize>,
@@ -118,6 +119,10 @@ pub(crate) struct Driver {
     probs_buf: Vec<[f32; PoseLabel::COUNT]>,
     /// Tracks ended before the current frame (reused by `push_classified`).
     ended: Vec<u64>,
+    /// The tracks of the current frame (`push_classified`) and of the pending frames
+    /// (`push`): reused, no allocation per frame.
+    tracks: Vec<Assigned>,
+    pending_tracks: Vec<Assigned>,
 }
 
 pub(crate) fn model_error(e: crate::hands::pose::ClassifyError) -> Error {
@@ -154,6 +159,8 @@ impl Driver {
             degenerate: 0,
             probs_buf: Vec::new(),
             ended: Vec::new(),
+            tracks: Vec::new(),
+            pending_tracks: Vec::new(),
         })
     }
 
@@ -177,13 +184,17 @@ impl Driver {
             self.flush(clf, f)?;
         }
         self.ended.clear();
-        let tracks = self
-            .tracker
-            .assign(frame.t, frame.kind, &frame.hands, &mut self.ended);
+        self.tracker.assign_into(
+            frame.t,
+            frame.kind,
+            &frame.hands,
+            &mut self.ended,
+            &mut self.tracks,
+        );
         self.degenerate += degenerate;
         f(Classified {
             frame: &frame,
-            tracks: &tracks,
+            tracks: &self.tracks,
             ended: &self.ended,
             probs,
         });
@@ -197,9 +208,15 @@ impl Driver {
         f: &mut dyn FnMut(Classified<'_>),
     ) -> Result<(), Error> {
         let mut ended = Vec::new();
-        let tracks = self
-            .tracker
-            .assign(frame.t, frame.kind, &frame.hands, &mut ended);
+        self.tracker.assign_into(
+            frame.t,
+            frame.kind,
+            &frame.hands,
+            &mut ended,
+            &mut self.tracks,
+        );
+        let tracks = self.pending_tracks.len()..self.pending_tracks.len() + self.tracks.len();
+        self.pending_tracks.extend_from_slice(&self.tracks);
         let up = frame.kind.up();
         let first = self.hand_rows.len();
         for h in &frame.hands {
@@ -262,13 +279,14 @@ impl Driver {
             }
             f(Classified {
                 frame: &p.frame,
-                tracks: &p.tracks,
+                tracks: &self.pending_tracks[p.tracks],
                 ended: &p.ended,
                 probs: &self.probs_buf,
             });
         }
         self.features.clear();
         self.hand_rows.clear();
+        self.pending_tracks.clear();
         self.rows = 0;
         Ok(())
     }

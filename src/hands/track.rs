@@ -57,7 +57,26 @@ pub struct Tracker {
     cfg: TrackConfig,
     tracks: Vec<Track>,
     next_uid: u64,
+    scratch: Scratch,
 }
+
+/// Buffers of one `assign` call, kept between frames.
+#[derive(Clone, Debug, Default)]
+struct Scratch {
+    /// Centre and palm length of each hand of the frame.
+    obs: Vec<([f64; 3], f64)>,
+    /// (cost, track, hand) of every pair within the gate.
+    pairs: Vec<(f64, usize, usize)>,
+    /// Tracks already given a hand.
+    used: Vec<bool>,
+}
+
+/// Placeholder of a hand not assigned yet (never returned: every hand gets a track).
+const UNASSIGNED: Assigned = Assigned {
+    id: usize::MAX,
+    uid: u64::MAX,
+    new: true,
+};
 
 /// Centre (mean of the landmarks) and palm length of a hand, in the frame's
 /// tracking space (x, y only for image frames).
@@ -92,6 +111,7 @@ impl Tracker {
             cfg,
             tracks: Vec::new(),
             next_uid: 0,
+            scratch: Scratch::default(),
         }
     }
 
@@ -109,6 +129,21 @@ impl Tracker {
         hands: &[HandObs],
         ended: &mut Vec<u64>,
     ) -> Vec<Assigned> {
+        let mut out = Vec::with_capacity(hands.len());
+        self.assign_into(t, kind, hands, ended, &mut out);
+        out
+    }
+
+    /// [`Tracker::assign`] into `out` (cleared first), with the tracker's own scratch
+    /// buffers: no allocation per frame once the largest frame was seen.
+    pub fn assign_into(
+        &mut self,
+        t: f64,
+        kind: FrameKind,
+        hands: &[HandObs],
+        ended: &mut Vec<u64>,
+        out: &mut Vec<Assigned>,
+    ) {
         let timeout = self.cfg.timeout;
         self.tracks.retain(|tr| {
             let keep = t - tr.last_t <= timeout;
@@ -117,40 +152,43 @@ impl Tracker {
             }
             keep
         });
-        let obs: Vec<([f64; 3], f64)> = hands
-            .iter()
-            .map(|h| centre_and_scale(&h.landmarks, kind))
-            .collect();
-        let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
+        let s = &mut self.scratch;
+        s.obs.clear();
+        s.obs
+            .extend(hands.iter().map(|h| centre_and_scale(&h.landmarks, kind)));
+        s.pairs.clear();
         for (ti, tr) in self.tracks.iter().enumerate() {
-            for (hi, (c, s)) in obs.iter().enumerate() {
-                let scale = tr.scale.max(*s).max(1e-9);
+            for (hi, (c, sc)) in s.obs.iter().enumerate() {
+                let scale = tr.scale.max(*sc).max(1e-9);
                 let cost = dist(&tr.centre, c) / scale;
                 if cost.is_finite() && cost <= self.cfg.gate {
-                    pairs.push((cost, ti, hi));
+                    s.pairs.push((cost, ti, hi));
                 }
             }
         }
-        pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let mut out: Vec<Option<Assigned>> = vec![None; hands.len()];
-        let mut used = vec![false; self.tracks.len()];
-        for (_, ti, hi) in pairs {
-            if used[ti] || out[hi].is_some() {
+        // Stable, so equal costs keep the (track, hand) order.
+        s.pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
+        out.clear();
+        out.resize(hands.len(), UNASSIGNED);
+        s.used.clear();
+        s.used.resize(self.tracks.len(), false);
+        for &(_, ti, hi) in &s.pairs {
+            if s.used[ti] || out[hi] != UNASSIGNED {
                 continue;
             }
-            used[ti] = true;
+            s.used[ti] = true;
             let tr = &mut self.tracks[ti];
-            tr.centre = obs[hi].0;
-            tr.scale = obs[hi].1;
+            tr.centre = s.obs[hi].0;
+            tr.scale = s.obs[hi].1;
             tr.last_t = t;
-            out[hi] = Some(Assigned {
+            out[hi] = Assigned {
                 id: tr.id,
                 uid: tr.uid,
                 new: false,
-            });
+            };
         }
-        for hi in 0..hands.len() {
-            if out[hi].is_some() {
+        for (hi, slot) in out.iter_mut().enumerate() {
+            if *slot != UNASSIGNED {
                 continue;
             }
             let mut id = 0;
@@ -162,21 +200,12 @@ impl Tracker {
             self.tracks.push(Track {
                 id,
                 uid,
-                centre: obs[hi].0,
-                scale: obs[hi].1,
+                centre: s.obs[hi].0,
+                scale: s.obs[hi].1,
                 last_t: t,
             });
-            out[hi] = Some(Assigned { id, uid, new: true });
+            *slot = Assigned { id, uid, new: true };
         }
-        out.into_iter()
-            .map(|a| {
-                a.unwrap_or(Assigned {
-                    id: usize::MAX,
-                    uid: u64::MAX,
-                    new: true,
-                })
-            })
-            .collect()
     }
 
     /// Ends every track (end of the session); their uids are appended to `ended`.

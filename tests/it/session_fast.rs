@@ -146,7 +146,7 @@ proptest! {
             prop_assert_eq!(ff.t.to_bits(), t.to_bits(), "t in {}", l);
             prop_assert_eq!(ff.hands.len(), hands.len());
             for (a, (hd, sc, pts)) in ff.hands.iter().zip(&hands) {
-                prop_assert_eq!(&a.handedness, hd);
+                prop_assert_eq!(a.handedness.as_deref(), hd.as_deref());
                 prop_assert_eq!(a.score.map(f64::to_bits), sc.map(f64::to_bits));
                 for (p, q) in a.landmarks.iter().zip(pts) {
                     for d in 0..3 {

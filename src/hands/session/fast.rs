@@ -7,7 +7,7 @@
 //!
 //! Must never: accept a line the full reader would reject, or give other values.
 
-use crate::hands::landmarks::HandObs;
+use crate::hands::landmarks::{handedness_label, HandObs};
 
 #[derive(Default, Debug)]
 pub struct FastFrame {
@@ -77,11 +77,20 @@ impl<'a> P<'a> {
     /// A JSON number (strict grammar), finite.
     #[inline(always)]
     fn number(&mut self) -> Option<f64> {
+        let (n, d) = self.number_parts()?;
+        Some(n / d)
+    }
+
+    /// A number as `(numerator, divisor)` whose one IEEE division is what [`P::number`]
+    /// gives, so a caller can do the divisions of many numbers together (they then run
+    /// two at a time, and the parsing does not wait for each one).
+    #[inline(always)]
+    fn number_parts(&mut self) -> Option<(f64, f64)> {
         self.ws();
         if let Some(v) = self.short_number() {
             return Some(v);
         }
-        self.general_number()
+        Some((self.general_number()?, 1.0))
     }
 
     /// The common short form `-?D{1,8}(.D{1,8})?` with at most 15 digits in all, read 8
@@ -90,13 +99,12 @@ impl<'a> P<'a> {
     /// `general_number` gives: the digits make an exact integer below 2^53 and the value is
     /// that integer divided by an exact power of ten, one rounding (Clinger's fast path).
     #[inline(always)]
-    fn short_number(&mut self) -> Option<f64> {
+    fn short_number(&mut self) -> Option<(f64, f64)> {
         let s = self.s;
         let mut i = self.i;
+        // The sign without a branch: it is as likely as not in landmark coordinates.
         let neg = s.get(i) == Some(&b'-');
-        if neg {
-            i += 1;
-        }
+        i += usize::from(neg);
         let (int, n_int) = digits8(s, i)?;
         if n_int == 0 || n_int == 8 || (n_int > 1 && s[i] == b'0') {
             return None;
@@ -118,8 +126,11 @@ impl<'a> P<'a> {
         }
         self.i = i;
         // mant < 10^15 < 2^63: the signed conversion is exact (and cheaper than the unsigned).
-        let v = mant as i64 as f64 / P10[n_frac];
-        Some(if neg { -v } else { v })
+        // Rounding to nearest is symmetric, so (-m) / p is -(m / p), -0 included; the sign
+        // bit is set without a branch (m is never negative).
+        let m = mant as i64 as f64;
+        let m = f64::from_bits(m.to_bits() | (u64::from(neg) << 63));
+        Some((m, P10[n_frac]))
     }
 
     /// Any JSON number (strict grammar), finite.
@@ -231,7 +242,7 @@ impl<'a> P<'a> {
                     b"handedness" => {
                         if !self.null() {
                             handedness =
-                                Some(std::str::from_utf8(self.string()?).ok()?.to_string());
+                                Some(handedness_label(std::str::from_utf8(self.string()?).ok()?));
                         }
                         1
                     }
@@ -244,32 +255,35 @@ impl<'a> P<'a> {
                         2
                     }
                     b"landmarks" => {
-                        let mut a = [[0.0f64; 3]; 21];
+                        // Numerators and divisors first, the 63 divisions after.
+                        let mut num = [0.0f64; 63];
+                        let mut den = [1.0f64; 63];
                         if !self.eat(b'[') {
                             return None;
                         }
-                        for (j, p) in a.iter_mut().enumerate() {
+                        for j in 0..21 {
                             if j > 0 && !self.eat(b',') {
                                 return None;
                             }
                             if !self.eat(b'[') {
                                 return None;
                             }
-                            p[0] = self.number()?;
-                            if !self.eat(b',') {
-                                return None;
+                            for c in 0..3 {
+                                if c > 0 && !self.eat(b',') {
+                                    return None;
+                                }
+                                (num[3 * j + c], den[3 * j + c]) = self.number_parts()?;
                             }
-                            p[1] = self.number()?;
-                            if !self.eat(b',') {
-                                return None;
-                            }
-                            p[2] = self.number()?;
                             if !self.eat(b']') {
                                 return None;
                             }
                         }
                         if !self.eat(b']') {
                             return None;
+                        }
+                        let mut a = [[0.0f64; 3]; 21];
+                        for ((v, n), d) in a.as_flattened_mut().iter_mut().zip(&num).zip(&den) {
+                            *v = n / d;
                         }
                         lms = Some(a);
                         4
@@ -450,7 +464,7 @@ mod tests {
             let b = s.as_bytes();
             let mut a = P { s: b, i: 0 };
             let mut g = P { s: b, i: 0 };
-            let fast = a.short_number();
+            let fast = a.short_number().map(|(n, d)| n / d);
             let general = g.general_number();
             if let Some(v) = fast {
                 taken += 1;

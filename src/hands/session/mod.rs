@@ -20,7 +20,7 @@ use calibration::parse_matrix;
 pub use calibration::Calibration;
 
 use crate::diagnostics::{Diagnostic, Diagnostics, Error, Severity};
-use crate::hands::landmarks::{Frame, FrameKind, HandObs, Landmarks};
+use crate::hands::landmarks::{handedness_label, Frame, FrameKind, HandObs, Landmarks};
 use crate::language::token::Span;
 use serde_json::{Map, Value};
 use std::collections::BTreeSet;
@@ -1078,7 +1078,7 @@ impl<R: BufRead> SessionReader<R> {
             let handedness = h
                 .get("handedness")
                 .and_then(Value::as_str)
-                .map(str::to_string);
+                .map(handedness_label);
             let score = match h.get("score") {
                 Some(Value::Number(n)) => Some(finite(n.as_f64(), "score")?),
                 _ => None,
@@ -1250,7 +1250,7 @@ impl<R: BufRead> SessionReader<R> {
                             .or_else(|| c.get("display_name"))
                             .or_else(|| c.get("label"))
                             .and_then(Value::as_str)
-                            .map(str::to_string);
+                            .map(handedness_label);
                         let score = c
                             .get("score")
                             .and_then(Value::as_f64)
