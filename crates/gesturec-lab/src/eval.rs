@@ -339,6 +339,25 @@ pub fn compare(
     }
 }
 
+/// How the evaluation's sessions differ from the synthesizer's defaults.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct EvalVariant {
+    /// What a webcam across the table sees instead of workspace landmarks.
+    pub webcam: Option<Webcam>,
+    /// Landmark jitter (σ per coordinate, metres) instead of the default
+    /// ([`crate::handmodel::Noise::TYPICAL`], 2 mm); outliers unchanged.
+    pub jitter: Option<f64>,
+}
+
+impl EvalVariant {
+    fn apply(&self, cfg: &mut SessionConfig) {
+        cfg.webcam = self.webcam;
+        if let Some(j) = self.jitter {
+            cfg.noise.jitter = j;
+        }
+    }
+}
+
 /// Synthesizes session `i` of the token-accuracy evaluation and runs the pipeline on it.
 /// With a `webcam`, the session is what that webcam sees (image frame): such tokens carry
 /// no payloads, so only the terminals are compared.
@@ -349,18 +368,18 @@ pub fn eval_session(
     opts: &PipelineOptions,
     scene: &Scene,
     tol: &Tolerance,
-    webcam: Option<Webcam>,
+    variant: &EvalVariant,
 ) -> Result<SessionOutcome, Error> {
     let script = random_script(seed, i);
     let mut expected = gesturec::language::lexer::lex(&script)?;
-    if webcam.is_some() {
+    if variant.webcam.is_some() {
         for t in &mut expected {
             t.payload = Payload::None;
         }
     }
     let mut buf: Vec<u8> = Vec::new();
     let mut cfg = SessionConfig::new(seed.wrapping_mul(1_000_003).wrapping_add(i));
-    cfg.webcam = webcam;
+    variant.apply(&mut cfg);
     let rep = synth_session_from_script(&script, Some(scene), &cfg, &mut buf)?;
     let out = tokens_from_reader(&buf[..], &format!("session {i}"), clf, opts)?;
     let mut o = compare(
@@ -398,11 +417,11 @@ pub fn eval_idle(
     seconds: f64,
     clf: &mut dyn PoseClassifier,
     opts: &PipelineOptions,
-    webcam: Option<Webcam>,
+    variant: &EvalVariant,
 ) -> Result<(Vec<TracedToken>, u64), Error> {
     let mut buf: Vec<u8> = Vec::new();
     let mut cfg = SessionConfig::new(seed);
-    cfg.webcam = webcam;
+    variant.apply(&mut cfg);
     let rep = synth_idle(seconds, &cfg, &mut buf)?;
     let out = tokens_from_reader(&buf[..], "idle", clf, opts)?;
     let toks = out.tokens.into_iter().map(|t| {

@@ -6,7 +6,7 @@
 //! both token streams with `--show-failures`).
 //! Must never: change a figure after the fact (it prints what the run measured).
 
-use crate::eval::{describe_phase, eval_idle, eval_scene, eval_session};
+use crate::eval::{describe_phase, eval_idle, eval_scene, eval_session, EvalVariant};
 use clap::Args;
 use gesturec::diagnostics::Error;
 use gesturec::hands::check::{PayloadKind, Tolerance};
@@ -32,10 +32,25 @@ pub struct EvalTokensArgs {
     /// terminals are compared, image frames carry no payloads): `plain` or `mirrored`.
     #[arg(long, value_name = "plain|mirrored")]
     pub webcam: Option<super::synth::WebcamView>,
+    /// Landmark jitter of the synthesized sessions, σ per coordinate in metres (default:
+    /// the synthesizer's 0.002; docs/session.md compares it with a real MediaPipe video).
+    #[arg(long, value_name = "METRES", value_parser = parse_jitter)]
+    pub jitter: Option<f64>,
     #[command(flatten)]
     pub model: ModelArgs,
     #[command(flatten)]
     pub dwell: DwellArgs,
+}
+
+fn parse_jitter(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .parse()
+        .map_err(|_| format!("`{s}` is not a number of metres"))?;
+    if v.is_finite() && (0.0..=0.05).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("jitter {s} m is outside 0 to 0.05 m"))
+    }
 }
 
 fn fail(e: Error) -> Failure {
@@ -51,6 +66,10 @@ pub fn run(a: EvalTokensArgs) -> Result<(), Failure> {
     let opts = a.dwell.options(&a.model)?;
     let scene = eval_scene();
     let tol = Tolerance::default();
+    let variant = EvalVariant {
+        webcam: a.webcam.map(|w| w.webcam()),
+        jitter: a.jitter,
+    };
     let mut exact = 0u64;
     let mut terminals_ok = 0u64;
     let mut tokens = 0usize;
@@ -60,16 +79,8 @@ pub fn run(a: EvalTokensArgs) -> Result<(), Failure> {
     let mut failures = Vec::new();
     let started = std::time::Instant::now();
     for i in 0..a.sessions {
-        let o = eval_session(
-            a.seed,
-            i,
-            clf.as_mut(),
-            &opts,
-            &scene,
-            &tol,
-            a.webcam.map(|w| w.webcam()),
-        )
-        .map_err(fail)?;
+        let o =
+            eval_session(a.seed, i, clf.as_mut(), &opts, &scene, &tol, &variant).map_err(fail)?;
         tokens += o.expected.len();
         frames += o.frames;
         lat.extend(&o.latencies);
@@ -87,7 +98,7 @@ pub fn run(a: EvalTokensArgs) -> Result<(), Failure> {
     }
     let n = a.sessions.max(1) as f64;
     println!(
-        "gesturec eval-tokens --sessions {} --seed {} --idle-minutes {}{}",
+        "gesturec eval-tokens --sessions {} --seed {} --idle-minutes {}{}{}",
         a.sessions,
         a.seed,
         a.idle_minutes,
@@ -95,7 +106,10 @@ pub fn run(a: EvalTokensArgs) -> Result<(), Failure> {
             Some(super::synth::WebcamView::Plain) => " --webcam plain",
             Some(super::synth::WebcamView::Mirrored) => " --webcam mirrored",
             None => "",
-        }
+        },
+        a.jitter
+            .map(|j| format!(" --jitter {j}"))
+            .unwrap_or_default()
     );
     println!(
         "dwell: window {} s, threshold {}, dwell {} s, release {}, rearm {} s, min frames {}, pair wait {} s, two-hand {}",
@@ -144,14 +158,8 @@ pub fn run(a: EvalTokensArgs) -> Result<(), Failure> {
         );
     }
     if a.idle_minutes > 0.0 {
-        let (toks, f) = eval_idle(
-            a.seed,
-            a.idle_minutes * 60.0,
-            clf.as_mut(),
-            &opts,
-            a.webcam.map(|w| w.webcam()),
-        )
-        .map_err(fail)?;
+        let (toks, f) = eval_idle(a.seed, a.idle_minutes * 60.0, clf.as_mut(), &opts, &variant)
+            .map_err(fail)?;
         println!(
             "false tokens on {:.1} min of idle/thinking motion ({} frames): {} ({:.2} per minute){}",
             a.idle_minutes,

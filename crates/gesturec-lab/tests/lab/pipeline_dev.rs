@@ -80,8 +80,16 @@ fn synthesized_sessions_through_the_whole_pipeline() {
     let mut terminals_ok = 0;
     let (mut expected, mut got) = (0, 0);
     for i in 0..4 {
-        let o = eval_session(5, i, &mut clf, &opts, &scene, &Tolerance::default(), None)
-            .expect("pipeline runs");
+        let o = eval_session(
+            5,
+            i,
+            &mut clf,
+            &opts,
+            &scene,
+            &Tolerance::default(),
+            &Default::default(),
+        )
+        .expect("pipeline runs");
         eprintln!(
             "session {i}: expected {:?}\n got {:?}\n problems {:?}",
             o.expected, o.got, o.problems
