@@ -15,6 +15,7 @@
 
 pub mod calibration;
 pub mod fast;
+pub mod mediapipe_fast;
 
 use calibration::parse_matrix;
 pub use calibration::Calibration;
@@ -945,6 +946,12 @@ impl<R: BufRead> SessionReader<R> {
             let t = self.fast.t;
             return self.accept(t, hands, false);
         }
+        if self.header.format == InputFormat::MediaPipe {
+            if let Some((ms, hands)) = mediapipe_fast::parse(line, self.calibration.as_ref()) {
+                let t = self.mediapipe_time(ms)?;
+                return self.accept(t, hands, false);
+            }
+        }
         let value: Value = match crate::io::json_value(line) {
             Ok(v) => v,
             Err(e) => return Err(json_error(line, &e, newline)),
@@ -1267,6 +1274,11 @@ impl<R: BufRead> SessionReader<R> {
                 landmarks,
             });
         }
+        Ok((self.mediapipe_time(ms)?, hands, unknown))
+    }
+
+    /// Seconds since the session's first MediaPipe frame of a line at `ms`.
+    fn mediapipe_time(&mut self, ms: f64) -> Result<f64, Skip> {
         if ms.abs() > MAX_ABS_TIME * 1000.0 {
             return Err(skip(
                 SkipReason::NonFinite,
@@ -1277,7 +1289,7 @@ impl<R: BufRead> SessionReader<R> {
             ));
         }
         let t0 = *self.t0_ms.get_or_insert(ms);
-        Ok(((ms - t0) / 1000.0, hands, unknown))
+        Ok((ms - t0) / 1000.0)
     }
 
     /// Ends reading: the report and all diagnostics (warnings and skipped
