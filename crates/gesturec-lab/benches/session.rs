@@ -1,5 +1,6 @@
 //! Criterion benchmarks of the landmark front end's hot path, stage by stage: session
-//! line parsing (the fast path alone, and the reader), features, the whole pipeline with
+//! line parsing (the fast path alone, the reader, and the reader on MediaPipe result
+//! lines), features, the whole pipeline with
 //! a stand-in constant classifier, and the whole pipeline with the model on 1 and 2
 //! threads (the model's own cost: `benches/classify.rs`).
 //! Run: `cargo bench --bench session` (figures in docs/performance.md).
@@ -14,19 +15,27 @@ use gesturec::hands::session::fast::{parse_frame, FastFrame};
 use gesturec::hands::session::{SessionOptions, SessionReader};
 
 fn session_bytes() -> Vec<u8> {
+    synthesized(&gesturec_lab::synth::SessionConfig::new(1))
+}
+
+/// The same six scripts as a webcam records them through MediaPipe (HandLandmarker result
+/// lines, no header).
+fn mediapipe_bytes() -> Vec<u8> {
+    let mut cfg = gesturec_lab::synth::SessionConfig::new(1);
+    cfg.webcam = Some(gesturec_lab::synth::Webcam::default());
+    cfg.mediapipe = true;
+    synthesized(&cfg)
+}
+
+fn synthesized(cfg: &gesturec_lab::synth::SessionConfig) -> Vec<u8> {
     let scene = gesturec_lab::eval::eval_scene();
     let mut script = String::new();
     for i in 0..6 {
         script.push_str(&gesturec_lab::eval::random_script(1, i));
     }
     let mut buf = Vec::new();
-    gesturec_lab::synth::synth_session_from_script(
-        &script,
-        Some(&scene),
-        &gesturec_lab::synth::SessionConfig::new(1),
-        &mut buf,
-    )
-    .expect("synthesis");
+    gesturec_lab::synth::synth_session_from_script(&script, Some(&scene), cfg, &mut buf)
+        .expect("synthesis");
     buf
 }
 
@@ -59,6 +68,21 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             let mut r = SessionReader::open(&bytes[..], "bench", &SessionOptions::default())
                 .expect("header");
+            let mut n = 0u64;
+            while let Some(f) = r.next_frame() {
+                n += f.hands.len() as u64;
+            }
+            n
+        })
+    });
+    let mp = mediapipe_bytes();
+    g.throughput(Throughput::Elements(
+        mp.iter().filter(|b| **b == b'\n').count() as u64,
+    ));
+    g.bench_function("read_frames_mediapipe", |b| {
+        b.iter(|| {
+            let mut r = SessionReader::open(&mp[..], "bench", &SessionOptions::default())
+                .expect("first line");
             let mut n = 0u64;
             while let Some(f) = r.next_frame() {
                 n += f.hands.len() as u64;
