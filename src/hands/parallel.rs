@@ -6,7 +6,9 @@
 //! [`PipelineOptions`].
 //! Gives: [`tokens_threaded`]. The calling thread cuts the input into chunks of whole lines
 //! (about [`CHUNK_BYTES`]) and sends them over a bounded channel; workers (and the calling
-//! thread, when it would otherwise wait) run the session reader's fast path on every line,
+//! thread, when it would otherwise wait) run the session reader's fast path on every line
+//! (`session::fast` for gesturec-sessions, `session::mediapipe_fast` for MediaPipe lines,
+//! whose raw timestamps the reader then takes through its own origin and range check),
 //! the reader's landmark transform and duplicate-hand rule, features and the classifier on
 //! all of a chunk's hands at once. The calling thread then runs the unchanged
 //! [`SessionReader`] over the same bytes in input order, which takes each precomputed line
@@ -16,8 +18,8 @@
 //! memory stays flat.
 //! Must never: reorder frames, change a token, a diagnostic or a count relative to the
 //! single-thread pipeline (tested for threads 1, 2, 4 and several batch sizes), or read
-//! the input from another thread. Lines the fast path does not take (and MediaPipe input,
-//! whose reader keeps per-session state) are parsed on the calling thread as before.
+//! the input from another thread. Lines the fast paths do not take are parsed on the
+//! calling thread as before.
 //!
 //! [`pipeline::tokens_from_reader`]: crate::hands::pipeline::tokens_from_reader
 
@@ -28,7 +30,8 @@ use crate::hands::pipeline::{dwell_step, model_error, Driver, PipelineOptions, S
 use crate::hands::pose::{ClassifyError, PoseClassifier, PoseLabel};
 use crate::hands::session::fast::{parse_frame, FastFrame};
 use crate::hands::session::{
-    distinct_hands, line_content, HandTransform, InputFormat, LineHints, SessionReader,
+    distinct_hands, line_content, mediapipe_fast, Calibration, HandTransform, InputFormat,
+    LineHints, SessionReader,
 };
 use std::cell::RefCell;
 use std::io::{BufRead, Read};
@@ -100,8 +103,11 @@ impl Chunk {
     }
 }
 
-#[derive(Clone, Copy)]
+#[derive(Clone)]
 struct Setup {
+    format: InputFormat,
+    /// MediaPipe hands are placed with it (shared by every chunk).
+    calibration: Option<Arc<Calibration>>,
     transform: HandTransform,
     up: [f64; 3],
     max_line: usize,
@@ -114,7 +120,9 @@ fn precompute(c: &mut Chunk, clf: &mut dyn PoseClassifier) -> Result<(), Classif
     c.rows.clear();
     c.probs.clear();
     c.features.clear();
-    let Some(s) = c.setup else { return Ok(()) };
+    let Some(s) = c.setup.clone() else {
+        return Ok(());
+    };
     let mut pos = 0usize;
     let mut fast = FastFrame::default();
     let mut moved = Vec::new();
@@ -128,7 +136,21 @@ fn precompute(c: &mut Chunk, clf: &mut dyn PoseClassifier) -> Result<(), Classif
             continue;
         }
         let key_len = line.strip_suffix(b"\r").map_or(line.len(), <[u8]>::len);
-        if !parse_frame(line_content(line), &mut fast) {
+        let taken = match s.format {
+            InputFormat::Gesturec => parse_frame(line_content(line), &mut fast),
+            InputFormat::MediaPipe => {
+                match mediapipe_fast::parse(line_content(line), s.calibration.as_deref()) {
+                    Some((ms, hands)) => {
+                        // The raw timestamp: the reader applies its origin and range check.
+                        fast.t = ms;
+                        fast.hands = hands;
+                        true
+                    }
+                    None => false,
+                }
+            }
+        };
+        if !taken {
             continue;
         }
         let frame = FastFrame {
@@ -281,7 +303,13 @@ impl<R: BufRead> Feed<R> {
         }
         if !self.src_eof && c.bytes.last() != Some(&b'\n') {
             // Complete the last line (bounded: a line longer than the reader's cap may be cut).
-            let cap = self.shared.borrow().setup.map_or(4096, |s| s.max_line) as u64 + 1;
+            let cap = self
+                .shared
+                .borrow()
+                .setup
+                .as_ref()
+                .map_or(4096, |s| s.max_line) as u64
+                + 1;
             let n = (&mut self.src).take(cap).read_until(b'\n', &mut c.bytes)?;
             if n == 0 {
                 self.src_eof = true;
@@ -293,14 +321,14 @@ impl<R: BufRead> Feed<R> {
 
     /// Sends chunks ahead while there is room.
     fn top_up(&mut self) -> std::io::Result<()> {
-        let Some(setup) = self.shared.borrow().setup else {
+        let Some(setup) = self.shared.borrow().setup.clone() else {
             return Ok(());
         };
         while !self.src_eof && self.sent - self.next_seq < self.max_inflight {
             let mut c = self.free.pop().unwrap_or_else(Chunk::new);
             self.read_chunk(&mut c, CHUNK_BYTES)?;
             c.seq = self.sent;
-            c.setup = Some(setup);
+            c.setup = Some(setup.clone());
             self.sent += 1;
             if let Some(tx) = &self.work_tx {
                 if let Err(e) = tx.send(c) {
@@ -522,14 +550,14 @@ fn run<R: BufRead>(
 ) -> Result<SessionTokens, Error> {
     let mut reader = SessionReader::open(feed, name, &opts.session)?;
     let kind: FrameKind = reader.kind();
-    if reader.header().format == InputFormat::Gesturec {
-        shared.borrow_mut().setup = Some(Setup {
-            transform: reader.transform(),
-            up: kind.up(),
-            max_line: opts.session.limits.max_line_bytes,
-        });
-        reader.set_hints(Box::new(Hints(Rc::clone(&shared))));
-    }
+    shared.borrow_mut().setup = Some(Setup {
+        format: reader.header().format,
+        calibration: reader.calibration().cloned().map(Arc::new),
+        transform: reader.transform(),
+        up: kind.up(),
+        max_line: opts.session.limits.max_line_bytes,
+    });
+    reader.set_hints(Box::new(Hints(Rc::clone(&shared))));
     let mut d = Driver::new(clf, opts)?;
     let mut dwell = crate::hands::dwell::DwellFilter::new(opts.dwell.clone(), kind);
     let mut emitted = Vec::new();

@@ -159,3 +159,90 @@ fn image_and_camera_frames_give_the_same_tokens_on_every_thread_count() {
         check(header, s.as_bytes(), &PipelineOptions::default());
     }
 }
+
+/// A bundled session written as MediaPipe HandLandmarker results (the Tasks API shape the
+/// typed fast path takes, some lines in shapes only the general path reads, and bad lines)
+/// gives the same tokens, report and diagnostics on every thread count.
+#[test]
+fn mediapipe_lines_give_the_same_result_on_every_thread_count() {
+    let text = std::fs::read_to_string(root().join("examples/sessions/task3.jsonl")).unwrap();
+    let mut out = String::new();
+    for (i, l) in text.lines().skip(1).enumerate() {
+        let v: serde_json::Value = serde_json::from_str(l).unwrap();
+        // A clock that does not start at 0 (the reader takes the first line as the origin).
+        let ms = v["t"].as_f64().unwrap() * 1000.0 + 86_400_000.0;
+        let hands = v["hands"].as_array().unwrap();
+        let pts = |h: &serde_json::Value, vis: bool| {
+            let p: Vec<String> = h["landmarks"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|p| {
+                    let c = p.as_array().unwrap();
+                    // Workspace metres read as image coordinates: fine for a comparison.
+                    let (x, y, z) = (
+                        c[0].as_f64().unwrap(),
+                        c[1].as_f64().unwrap(),
+                        c[2].as_f64().unwrap(),
+                    );
+                    if vis {
+                        format!(r#"{{"x":{x},"y":{y},"z":{z},"visibility":0.9}}"#)
+                    } else {
+                        format!(r#"{{"x":{x},"y":{y},"z":{z}}}"#)
+                    }
+                })
+                .collect();
+            format!("[{}]", p.join(","))
+        };
+        let lms: Vec<String> = hands.iter().map(|h| pts(h, i % 13 == 5)).collect();
+        let cats: Vec<String> = hands
+            .iter()
+            .map(|h| {
+                let name = h["handedness"].as_str().unwrap_or("Right");
+                format!(
+                    r#"[{{"score":0.95,"index":0,"categoryName":"{name}","displayName":"{name}"}}]"#
+                )
+            })
+            .collect();
+        let line = match i % 101 {
+            // Python key names (typed path), a legacy dump line (general path), an unknown key
+            // (general path, warning), a null coordinate (skipped), time going backwards.
+            7 => format!(
+                r#"{{"timestamp_ms":{ms},"hand_landmarks":[{}],"handedness":[{}]}}"#,
+                lms.join(","),
+                cats.join(",")
+            ),
+            19 => format!(
+                r#"{{"timestampMs":{ms},"multi_hand_landmarks":[{}]}}"#,
+                lms.iter()
+                    .map(|l| format!(r#"{{"landmark":{l}}}"#))
+                    .collect::<Vec<_>>()
+                    .join(",")
+            ),
+            31 => format!(
+                r#"{{"timestampMs":{ms},"landmarks":[{}],"colour":"blue"}}"#,
+                lms.join(",")
+            ),
+            43 if !lms.is_empty() => format!(
+                r#"{{"timestampMs":{ms},"landmarks":[{}]}}"#,
+                lms.join(",").replacen(r#""x":"#, r#""x":null,"w":"#, 1)
+            ),
+            59 => format!(r#"{{"timestampMs":{},"landmarks":[]}}"#, ms - 5000.0),
+            _ => format!(
+                r#"{{"timestampMs":{ms},"landmarks":[{}],"worldLandmarks":[{}],"handedness":[{}]}}"#,
+                lms.join(","),
+                lms.join(","),
+                cats.join(",")
+            ),
+        };
+        out.push_str(&line);
+        out.push('\n');
+    }
+    let want = run(out.as_bytes(), 0, &PipelineOptions::default());
+    assert!(want.starts_with("tokens [Token"), "{want}");
+    check(
+        "task3 as MediaPipe",
+        out.as_bytes(),
+        &PipelineOptions::default(),
+    );
+}

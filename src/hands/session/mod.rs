@@ -411,11 +411,14 @@ fn skip(reason: SkipReason, message: impl Into<String>) -> Skip {
 
 /// Fast-path results computed ahead of the reader (by other threads, `pipeline::threaded`).
 ///
-/// The reader asks for every gesturec-session frame line, before parsing it: `start` is the
-/// line's byte offset in the input, `len` its length without the line end. An
-/// implementation returns what [`fast::parse_frame`] gives for exactly those bytes (after
-/// [`line_content`]), or `None`; the reader then parses the line itself. The answer must
-/// never differ from the reader's own fast path: diagnostics and values stay the same.
+/// The reader asks for every frame line, before parsing it: `start` is the line's byte
+/// offset in the input, `len` its length without the line end. An implementation returns
+/// what the reader's own fast path gives for exactly those bytes (after [`line_content`]):
+/// for a gesturec-session, [`fast::parse_frame`]; for MediaPipe lines,
+/// [`mediapipe_fast::parse`] with the session's calibration, its `timestampMs` in
+/// [`fast::FastFrame::t`] (the reader applies its origin and range check) — or `None`; the
+/// reader then parses the line itself. The answer must never differ from the reader's own
+/// fast path: diagnostics and values stay the same.
 pub trait LineHints {
     fn take(&mut self, start: u64, len: usize) -> Option<fast::FastFrame>;
 }
@@ -739,6 +742,11 @@ impl<R: BufRead> SessionReader<R> {
     }
 
     /// What accepted frames' landmarks go through (see [`HandTransform`]).
+    /// The calibration MediaPipe hands are placed with, if any.
+    pub fn calibration(&self) -> Option<&Calibration> {
+        self.calibration.as_ref()
+    }
+
     pub fn transform(&self) -> HandTransform {
         HandTransform {
             frame: self.header.frame,
@@ -934,11 +942,16 @@ impl<R: BufRead> SessionReader<R> {
     }
 
     fn parse_line(&mut self, line: &[u8], newline: bool) -> Result<Frame, Skip> {
-        if self.header.format == InputFormat::Gesturec {
-            let (start, len) = (self.line_start, line.len());
-            if let Some(h) = self.hints.as_mut().and_then(|h| h.take(start, len)) {
-                return self.accept(h.t, h.hands, false);
-            }
+        // A line another thread already read (`LineHints`): gesturec-session lines carry
+        // their time in seconds, MediaPipe lines the raw `timestampMs` (the origin and the
+        // range check are this reader's state).
+        let (start, len) = (self.line_start, line.len());
+        if let Some(h) = self.hints.as_mut().and_then(|h| h.take(start, len)) {
+            let t = match self.header.format {
+                InputFormat::Gesturec => h.t,
+                InputFormat::MediaPipe => self.mediapipe_time(h.t)?,
+            };
+            return self.accept(t, h.hands, false);
         }
         let line = strip_bom(line);
         if self.header.format == InputFormat::Gesturec && fast::parse_frame(line, &mut self.fast) {
