@@ -17,6 +17,17 @@ fn main() {
     let t1 = Instant::now();
     let arena = parse_arena(&text).expect("parse");
     let t2 = Instant::now();
+    let scanned = gesturec_circle::input::parse_arena_scan(&text).is_some();
+    let t2b = Instant::now();
+    let _ = gesturec_circle::input::parse_arena_serde(&text);
+    let t2c = Instant::now();
+    eprintln!(
+        "byte scanner: {} ({:.3} s); serde paths {:.3} s",
+        if scanned { "read it" } else { "declined" },
+        (t2b - t2).as_secs_f64(),
+        (t2c - t2b).as_secs_f64()
+    );
+    let t2 = Instant::now();
     let run = run_arena(&arena, &Config::default(), &mut MemoryStore::new()).expect("run");
     let t3 = Instant::now();
     let out = serde_json::to_string_pretty(&run.report()).expect("report");

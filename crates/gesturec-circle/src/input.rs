@@ -13,6 +13,8 @@ use serde::Serialize;
 use serde_json::{json, Value};
 use std::fmt;
 
+mod scan;
+
 /// One face detection: box centre and box size, all in pixels.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Face {
@@ -732,30 +734,67 @@ fn check_robot_id<'a>(
 fn parse_arena_fast(text: &str) -> Option<Result<Arena, InputError>> {
     let a: FastArena = serde_json::from_str(text).ok()?;
     let _ = (&a.truth, &a.scenario);
-    Some((|| {
-        let (width, height) =
-            check_header(Some(&a.format.0), Some(&a.version.0), Some(&a.image.0))?;
-        let mut seen = std::collections::HashSet::new();
-        let mut robots = Vec::with_capacity(a.robots.len());
-        for (ri, r) in a.robots.into_iter().enumerate() {
-            let id = check_robot_id(ri, Some(&r.id.0), &mut seen)?.to_string();
-            robots.push(RobotInput {
-                id,
-                frames: r.frames.frames,
-                skipped: r.frames.skipped,
-            });
-        }
-        Ok(Arena {
-            width,
-            height,
-            robots,
-        })
-    })())
+    let robots = a
+        .robots
+        .into_iter()
+        .map(|r| (r.id.0, r.frames.frames, r.frames.skipped));
+    Some(assemble(&a.format.0, &a.version.0, &a.image.0, robots))
+}
+
+/// The arena from what a fast path read: header checks and robot ids as the
+/// general path checks them.
+fn assemble(
+    format: &Value,
+    version: &Value,
+    image: &Value,
+    robots_in: impl ExactSizeIterator<Item = (Value, Vec<Frame>, Vec<Skipped>)>,
+) -> Result<Arena, InputError> {
+    let (width, height) = check_header(Some(format), Some(version), Some(image))?;
+    let mut seen = std::collections::HashSet::new();
+    let mut robots = Vec::with_capacity(robots_in.len());
+    for (ri, (id, frames, skipped)) in robots_in.enumerate() {
+        let id = check_robot_id(ri, Some(&id), &mut seen)?.to_string();
+        robots.push(RobotInput {
+            id,
+            frames,
+            skipped,
+        });
+    }
+    Ok(Arena {
+        width,
+        height,
+        robots,
+    })
+}
+
+/// The byte scanner's reading of a plain arena (`None`: not of the plain
+/// shape, the serde paths decide). For tests: `parse_arena` tries it first.
+pub fn parse_arena_scan(text: &str) -> Option<Result<Arena, InputError>> {
+    let sc = scan::scan(text)?;
+    Some(assemble(
+        &sc.format,
+        &sc.version,
+        &sc.image,
+        sc.robots.into_iter(),
+    ))
+}
+
+/// Parse through the serde paths only (typed reader, then the JSON tree),
+/// without the byte scanner: for tests and comparisons.
+pub fn parse_arena_serde(text: &str) -> Result<Arena, InputError> {
+    let clean = sanitize_non_finite(text);
+    if let Some(r) = parse_arena_fast(&clean) {
+        return r;
+    }
+    parse_arena_tree(&clean)
 }
 
 /// Parse a whole arena document.
 pub fn parse_arena(text: &str) -> Result<Arena, InputError> {
     let clean = sanitize_non_finite(text);
+    if let Some(r) = parse_arena_scan(&clean) {
+        return r;
+    }
     if let Some(r) = parse_arena_fast(&clean) {
         return r;
     }

@@ -9,7 +9,9 @@
 use gesturec_circle::arena::{synthesize, Layout, Scenario, Sensor, UserModel};
 use gesturec_circle::command::Direction;
 use gesturec_circle::config::Config;
-use gesturec_circle::input::{arena_to_json, parse_arena, parse_arena_general, Arena};
+use gesturec_circle::input::{
+    arena_to_json, parse_arena, parse_arena_general, parse_arena_scan, parse_arena_serde, Arena,
+};
 use gesturec_circle::robot::{run_arena, run_robots};
 use gesturec_circle::store::{CachedStore, FailSoft, MemoryStore, RecordCheck};
 use std::process::Command;
@@ -76,6 +78,127 @@ fn typed_reader_equals_tree_reader() {
     assert_eq!(
         parse_arena(&clean).unwrap(),
         parse_arena_general(&clean).unwrap()
+    );
+}
+
+/// The byte scanner reads synthesized arenas itself (compact and pretty,
+/// with the truth) and gives the serde readers' arena frame for frame.
+#[test]
+fn byte_scanner_reads_plain_arenas_as_serde_does() {
+    for (seed, layout, hard, noise) in [
+        (41, Layout::thesis(), false, 3.0),
+        (42, Layout::twenty(), true, 8.0),
+    ] {
+        let a = arena(seed, layout, hard, noise);
+        let doc = arena_to_json(
+            &a,
+            Some(
+                serde_json::json!({"truth": {"x": [1e-7, 12345678901234567890.5, -0.0, true, null, "s"]}}),
+            ),
+        );
+        for text in [doc.to_string(), serde_json::to_string_pretty(&doc).unwrap()] {
+            let scanned = parse_arena_scan(&text).expect("the scanner reads a plain arena");
+            assert!(scanned == parse_arena_serde(&text), "seed {seed}");
+            assert!(scanned == parse_arena_general(&text), "seed {seed}");
+            let frames: usize = scanned.unwrap().robots.iter().map(|r| r.frames.len()).sum();
+            assert_eq!(
+                frames,
+                a.robots.iter().map(|r| r.frames.len()).sum::<usize>()
+            );
+        }
+    }
+}
+
+/// Whatever the scanner does with an unusual document (read it or leave it
+/// to the serde paths), `parse_arena` gives what the serde paths give: the
+/// same arena or the same rejection, bit for bit.
+#[test]
+fn byte_scanner_agrees_on_unusual_documents() {
+    let head = r#"{"format":"gesturec-circle","version":1,"image":{"width":640,"height":480},"robots":[{"id":"r1","frames":["#;
+    let tail = "]}]}";
+    let frame = r#"{"t":0.5,"face":[320.25,100,40],"hand":[300,200.5]}"#;
+    let frames = [
+        r#"{"t":1e-1,"face":null,"hand":null}"#,
+        r#"{"t":1.5E+1,"face":null,"hand":null}"#,
+        r#"{"t":1234567890123456789.123,"face":null,"hand":null}"#,
+        r#"{"t":0.1234567890123456,"face":[1.00000000000000001,2,3],"hand":null}"#,
+        r#"{"t":-0,"face":null,"hand":null}"#,
+        r#"{"t":-0.0,"face":null,"hand":[-0,0]}"#,
+        r#"{"t":01,"face":null,"hand":null}"#,
+        r#"{"t":1.,"face":null,"hand":null}"#,
+        r#"{"t":.5,"face":null,"hand":null}"#,
+        r#"{"t":-,"face":null,"hand":null}"#,
+        r#"{"t":1e400,"face":null,"hand":null}"#,
+        r#"{"t":2,"t":3,"face":null,"hand":null}"#,
+        r#"{"t":2,"face":null,"hand":null,"x":1}"#,
+        r#"{"t":2,"face":null,"hand":null}"#,
+        r#"{"t":2,"face":[1,2],"hand":[1]}"#,
+        r#"{"t":2,"face":[1,2,3,4],"hand":[]}"#,
+        r#"{"t":2,"face":[1,2,-3],"hand":null}"#,
+        r#"{"t":2,"face":[1,null,3],"hand":null}"#,
+        r#"{"t":2,"face":null}"#,
+        r#"{}"#,
+        r#"7"#,
+        r#"{"t":"2","face":null,"hand":null}"#,
+        r#"{"t":2 ,"face" : null , "hand":[ 1 , 2 ] }"#,
+        r#"{"t":2,"face":null,"hand":[1,2]"#,
+        r#"{"t":0.25,"face":null,"hand":null}"#,
+        r#"{"t":true,"face":null,"hand":null}"#,
+        r#"{"t":2,"face":null,"hand":[1,2],}"#,
+    ];
+    let mut docs: Vec<String> = frames
+        .iter()
+        .map(|f| format!("{head}{frame},{f}{tail}"))
+        .collect();
+    let ok = format!("{head}{frame}{tail}");
+    docs.push(ok.clone());
+    docs.push(format!("{ok} x"));
+    docs.push(format!("{ok}\n\t "));
+    docs.push(ok.replace(r#""r1""#, r#""r\u0031""#));
+    docs.push(ok.replace(r#""r1""#, "17"));
+    docs.push(ok.replace(r#""version":1"#, r#""version":1.0"#));
+    docs.push(ok.replace(r#""version":1"#, r#""version":1,"version":1"#));
+    docs.push(ok.replace(r#""version":1,"#, ""));
+    docs.push(ok.replace(
+        r#""image":{"width":640,"height":480}"#,
+        r#""image":{"width":640}"#,
+    ));
+    docs.push(ok.replace(
+        r#""robots":["#,
+        r#""truth":{"a":[1,{"b":"c"}],"a":2},"robots":["#,
+    ));
+    docs.push(ok.replace(r#""robots":["#, r#""truth":{"a":[1,},"robots":["#));
+    docs.push(ok.replace(r#""robots":["#, r#""truth":"x","robots":["#));
+    docs.push(ok.replace(r#""robots":["#, r#""truth":1,"truth":2,"robots":["#));
+    docs.push(ok.replace(r#""robots":["#, r#""other":1,"robots":["#));
+    docs.push(ok.replace(r#""id":"r1","#, r#""id":"r1","x":1,"#));
+    docs.push(ok.replace(r#""id":"r1","#, ""));
+    docs.push(format!("{}{}", &ok[..ok.len() - 1], r#","robots":[]}"#));
+    docs.push(format!(
+        r#"{{"a":{}1{}}}"#,
+        "[".repeat(200),
+        "]".repeat(200)
+    ));
+    docs.push(ok.replace(
+        r#""robots":["#,
+        &format!(
+            r#""truth":{}1{},"robots":["#,
+            "[".repeat(100),
+            "]".repeat(100)
+        ),
+    ));
+    docs.push(r#"{"format":"gesturec-circle","version":1,"image":{"width":640,"height":480},"robots":[]}"#.into());
+    docs.push(r#"{"format":"gesturec-circle","version":1,"image":{"width":640,"height":480},"robots":[{"id":"a","frames":[]},{"id":"a","frames":[]}]}"#.into());
+    docs.push(ok.replace("0.5,", "NaN,"));
+    docs.push(ok.replace("[320.25", "[Infinity"));
+    for (k, d) in docs.iter().enumerate() {
+        assert_eq!(parse_arena(d), parse_arena_serde(d), "document {k}: {d}");
+    }
+    // The plain ones are read by the scanner itself.
+    assert!(parse_arena_scan(&ok).is_some());
+    assert!(
+        parse_arena_scan(&docs[0]).is_some(),
+        "an exponent: handed to serde_json"
     );
 }
 
