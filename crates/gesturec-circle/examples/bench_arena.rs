@@ -17,17 +17,13 @@ fn main() {
     let t1 = Instant::now();
     let arena = parse_arena(&text).expect("parse");
     let t2 = Instant::now();
-    let scanned = gesturec_circle::input::parse_arena_scan(&text).is_some();
+    if std::env::var_os("BENCH_SERDE").is_some() {
+        // The serde readers on the same text, for comparison.
+        let t = Instant::now();
+        let _ = gesturec_circle::input::parse_arena_serde(&text);
+        eprintln!("serde readers: {:.3} s", t.elapsed().as_secs_f64());
+    }
     let t2b = Instant::now();
-    let _ = gesturec_circle::input::parse_arena_serde(&text);
-    let t2c = Instant::now();
-    eprintln!(
-        "byte scanner: {} ({:.3} s); serde paths {:.3} s",
-        if scanned { "read it" } else { "declined" },
-        (t2b - t2).as_secs_f64(),
-        (t2c - t2b).as_secs_f64()
-    );
-    let t2 = Instant::now();
     let run = run_arena(&arena, &Config::default(), &mut MemoryStore::new()).expect("run");
     let t3 = Instant::now();
     let out = serde_json::to_string_pretty(&run.report()).expect("report");
@@ -39,7 +35,7 @@ fn main() {
         frames,
         (t1 - t0).as_secs_f64(),
         (t2 - t1).as_secs_f64(),
-        (t3 - t2).as_secs_f64(),
+        (t3 - t2b).as_secs_f64(),
         (t4 - t3).as_secs_f64(),
         out.len(),
         (t4 - t0).as_secs_f64()

@@ -680,6 +680,28 @@ impl Robot {
         Ok(())
     }
 
+    /// Prefetch the memory this robot's next frame works on: the driver
+    /// calls it a few events ahead (after `prefetch_struct` a few more
+    /// ahead). Frames of many robots interleave in time, so every event works
+    /// on another robot's state, long out of the cache; fetched early, the
+    /// misses overlap with the work of the events in between instead of
+    /// stalling each event in turn. A hint only: changes nothing.
+    #[inline]
+    fn prefetch(&self) {
+        self.faces.prefetch();
+        self.hand.prefetch();
+        self.seg.prefetch();
+        if let Some(p) = self.points.last() {
+            crate::track::prefetch_bytes(p as *const _ as *const u8, 128);
+        }
+    }
+
+    /// Prefetch the robot itself (see `prefetch`).
+    #[inline]
+    fn prefetch_struct(&self) {
+        crate::track::prefetch_bytes(self as *const _ as *const u8, std::mem::size_of::<Robot>());
+    }
+
     /// Process one frame (frames must come in increasing time).
     pub fn on_frame(&mut self, f: &Frame, store: &mut dyn Store) -> Result<(), StoreError> {
         if !self.started {
@@ -934,7 +956,13 @@ pub fn run_robots_paced(
         .iter()
         .map({
             let shared = std::sync::Arc::new(cfg.clone());
-            move |r| Robot::with_shared(&r.id, shared.clone())
+            move |r| {
+                let mut robot = Robot::with_shared(&r.id, shared.clone());
+                // The track of a robot's frames (kept for TRACK_KEEP s):
+                // one allocation, not a doubling as the frames come in.
+                robot.points.reserve(r.frames.len().min(4096));
+                robot
+            }
         })
         .collect();
     let killed_at = |ri: usize| -> f64 {
@@ -946,7 +974,8 @@ pub fn run_robots_paced(
     };
     let kill: Vec<f64> = (0..robots.len()).map(killed_at).collect();
     // (time, robot, frame index or usize::MAX for end of input)
-    let mut events: Vec<(f64, usize, usize)> = Vec::new();
+    let mut events: Vec<(f64, usize, usize)> =
+        Vec::with_capacity(inputs.iter().map(|r| r.frames.len() + 1).sum());
     for (ri, r) in inputs.iter().enumerate() {
         for (fi, f) in r.frames.iter().enumerate() {
             if f.t < kill[ri] {
@@ -959,7 +988,10 @@ pub fn run_robots_paced(
             }
         }
     }
-    events.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+    // A stable sort finds the robots' runs (each robot's frames are in time
+    // order) and merges them; the keys are distinct, so the order is the one
+    // any sort gives.
+    events.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
     let mut gen = vec![0u64; robots.len()];
     let mut heap: BinaryHeap<Due> = BinaryHeap::new();
     let mut timing = FleetTiming::default();
@@ -1056,7 +1088,19 @@ pub fn run_robots_paced(
         }
         Ok(())
     };
-    for &(t, ri, fi) in &events {
+    // How many events ahead a robot and what it works on are prefetched.
+    const PREFETCH_STRUCT: usize = 16;
+    const PREFETCH_HEAP: usize = 6;
+    for (k, &(t, ri, fi)) in events.iter().enumerate() {
+        if let Some(&(_, rj, _)) = events.get(k + PREFETCH_STRUCT) {
+            robots[rj].prefetch_struct();
+        }
+        if let Some(&(_, rj, fj)) = events.get(k + PREFETCH_HEAP) {
+            robots[rj].prefetch();
+            if let Some(f) = inputs[rj].frames.get(fj) {
+                crate::track::prefetch_bytes(f as *const Frame as *const u8, 1);
+            }
+        }
         run_timers(
             t,
             &mut robots,

@@ -58,6 +58,17 @@ impl Segmenter {
         Self::default()
     }
 
+    /// Prefetch what the next `feed` works on (see `Robot::prefetch`).
+    #[inline]
+    pub(crate) fn prefetch(&self) {
+        let (a, b) = self.recent.as_slices();
+        crate::track::prefetch_slice(a);
+        crate::track::prefetch_slice(b);
+        if let Some(x) = self.current.as_ref().and_then(|c| c.last()) {
+            crate::track::prefetch_bytes(x as *const _ as *const u8, 64);
+        }
+    }
+
     /// Forget everything (used when the robot returns to face finding).
     pub fn reset(&mut self) {
         *self = Segmenter::new();

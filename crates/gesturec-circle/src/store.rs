@@ -19,7 +19,31 @@ use crate::command::Direction;
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashMap};
 use std::fmt;
+use std::hash::{BuildHasherDefault, Hasher};
 use std::time::Duration;
+
+/// Rounds by number. Every frame of every robot looks its round up (the
+/// timers), so the key is hashed by one multiplication instead of SipHash;
+/// the maps are only looked up, never iterated, so nothing depends on the
+/// hash.
+type RoundMap<V> = HashMap<u64, V, BuildHasherDefault<RoundHasher>>;
+
+#[derive(Default, Clone, Copy)]
+struct RoundHasher(u64);
+
+impl Hasher for RoundHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0.rotate_left(8) ^ b as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+        }
+    }
+    fn write_u64(&mut self, x: u64) {
+        self.0 = (self.0 ^ x).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+    }
+}
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SelectionRecord {
@@ -133,7 +157,7 @@ struct RoundData {
 /// In-process store, used by `gesturec circle` and the evaluation.
 #[derive(Debug, Default, Clone)]
 pub struct MemoryStore {
-    rounds: HashMap<u64, RoundData>,
+    rounds: RoundMap<RoundData>,
     version: u64,
     timer_version: u64,
 }
@@ -624,7 +648,7 @@ struct CachedRound {
 pub struct CachedStore<S: Store> {
     inner: S,
     max_age_ms: u64,
-    rounds: HashMap<u64, CachedRound>,
+    rounds: RoundMap<CachedRound>,
     writes: u64,
     timer_writes: u64,
     pub check: RecordCheck,
@@ -637,7 +661,7 @@ impl<S: Store> CachedStore<S> {
         CachedStore {
             inner,
             max_age_ms,
-            rounds: HashMap::new(),
+            rounds: RoundMap::default(),
             writes: 0,
             timer_writes: 0,
             check,

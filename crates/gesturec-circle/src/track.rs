@@ -152,6 +152,14 @@ fn q_of(scale: f64, accel: f64) -> f64 {
 }
 
 impl HandTrack {
+    /// Prefetch what the next step works on (see `Robot::prefetch`).
+    #[inline]
+    pub(crate) fn prefetch(&self) {
+        let (a, b) = self.window.as_slices();
+        prefetch_slice(a);
+        prefetch_slice(b);
+    }
+
     pub fn new() -> Self {
         Self::default()
     }
@@ -427,9 +435,50 @@ fn sorted_median(v: &[f64]) -> f64 {
     }
 }
 
+/// Ask the CPU to fetch the cache lines of `bytes` bytes from `p` (see
+/// `Robot::prefetch`). A hint only: no effect on any result.
+#[inline(always)]
+pub(crate) fn prefetch_bytes(p: *const u8, bytes: usize) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        let mut off = 0;
+        while off < bytes {
+            // SAFETY: a prefetch never faults, whatever the address (it is
+            // computed with wrapping arithmetic and never dereferenced), and
+            // reads or writes nothing the program can observe.
+            unsafe { _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(off) as *const i8) };
+            off += 64;
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (p, bytes);
+}
+
+/// `prefetch_bytes` over a slice.
+#[inline(always)]
+pub(crate) fn prefetch_slice<T>(xs: &[T]) {
+    prefetch_bytes(xs.as_ptr() as *const u8, std::mem::size_of_val(xs));
+}
+
 impl FaceTrack {
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// Prefetch what the next `push` works on (see `Robot::prefetch`).
+    #[inline]
+    pub(crate) fn prefetch(&self) {
+        for v in &self.sorted {
+            prefetch_slice(v);
+        }
+        let (a, b) = self.faces.as_slices();
+        for s in [a, b] {
+            if let (Some(x), Some(y)) = (s.first(), s.last()) {
+                prefetch_bytes(x as *const _ as *const u8, 1);
+                prefetch_bytes(y as *const _ as *const u8, 64);
+            }
+        }
     }
 
     pub fn clear(&mut self) {
