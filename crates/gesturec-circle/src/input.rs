@@ -791,9 +791,17 @@ pub fn parse_arena_serde(text: &str) -> Result<Arena, InputError> {
 
 /// Parse a whole arena document.
 pub fn parse_arena(text: &str) -> Result<Arena, InputError> {
-    let clean = sanitize_non_finite(text);
-    if let Some(r) = parse_arena_scan(&clean) {
+    // A document the scanner reads has no bare NaN/Infinity token (no `N` or
+    // `I` outside its strings, which have no escapes), so sanitizing would
+    // leave it as it is: the scanner reads the text itself first.
+    if let Some(r) = parse_arena_scan(text) {
         return r;
+    }
+    let clean = sanitize_non_finite(text);
+    if matches!(clean, std::borrow::Cow::Owned(_)) {
+        if let Some(r) = parse_arena_scan(&clean) {
+            return r;
+        }
     }
     if let Some(r) = parse_arena_fast(&clean) {
         return r;

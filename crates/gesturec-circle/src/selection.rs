@@ -233,6 +233,8 @@ pub fn find_loops(pts: &[[f64; 2]], scale: f64, cfg: &Config) -> Option<(LoopFit
     }
     let min_diag = cfg.min_extent * scale;
     let min_len = (cfg.min_samples / 2).max(4);
+    let min_diag2 = min_diag * min_diag * (1.0 - 1e-9);
+    let open2 = cfg.close_gap_ratio * cfg.close_gap_ratio * (1.0 + 1e-9);
     // Best by closure (smallest gap ratio) and, among the well-closed ones,
     // the longest.
     let mut best_gap: Option<(f64, f64, LoopFit)> = None;
@@ -248,7 +250,16 @@ pub fn find_loops(pts: &[[f64; 2]], scale: f64, cfg: &Config) -> Option<(LoopFit
             if j - i < min_len {
                 continue;
             }
-            let diag = ((maxu - minu).powi(2) + (maxv - minv).powi(2)).sqrt();
+            // Pairs clearly too small or too open are passed over without a
+            // square root (the margin of 1e-9 leaves every pair near a
+            // threshold to the exact tests below, so none is decided
+            // differently): most pairs of a gesture end far apart.
+            let d2 = (maxu - minu).powi(2) + (maxv - minv).powi(2);
+            let g2 = (pts[i][0] - pts[j][0]).powi(2) + (pts[i][1] - pts[j][1]).powi(2);
+            if d2 < min_diag2 || g2 > open2 * d2 {
+                continue;
+            }
+            let diag = d2.sqrt();
             if diag < min_diag || diag <= 0.0 {
                 continue;
             }
