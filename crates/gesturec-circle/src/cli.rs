@@ -620,7 +620,12 @@ fn circle(args: CircleArgs) -> ExitCode {
         );
     }
     let code = if store.error.is_some() { 2 } else { 0 };
-    match write_out(&args.out, &rep) {
+    let written = write_out(&args.out, &rep);
+    // The process ends here (`run` is only called by the binaries' main):
+    // the frames, robots and report of a large arena are left to the OS
+    // instead of being freed piece by piece.
+    std::mem::forget((robots, run, rep));
+    match written {
         Ok(()) if code == 0 => ExitCode::SUCCESS,
         Ok(()) => ExitCode::from(code),
         Err(e) => fail(2, e),

@@ -913,13 +913,23 @@ pub struct FleetTiming {
 /// The driver's "after a robot ran" step, passed to the timer loop.
 type AfterFn<'a> = dyn FnMut(
         &mut [Robot],
-        &mut [u64],
+        &mut [Slot],
         &mut std::collections::BinaryHeap<Due>,
         usize,
         &mut dyn Store,
         &mut Option<u64>,
     ) -> Result<(), StoreError>
     + 'a;
+
+/// A robot's entry in the driver's heap: the generation of its live entry
+/// (older ones are stale) and that entry's deadline. A timer recomputed to
+/// the same deadline keeps its entry (every frame of every robot
+/// recomputes it), so the heap holds about one entry per robot.
+#[derive(Debug, Clone, Copy, Default)]
+struct Slot {
+    gen: u64,
+    live: Option<f64>,
+}
 
 /// A min-heap entry: (deadline, robot, generation).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -992,7 +1002,7 @@ pub fn run_robots_paced(
     // order) and merges them; the keys are distinct, so the order is the one
     // any sort gives.
     events.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
-    let mut gen = vec![0u64; robots.len()];
+    let mut gen = vec![Slot::default(); robots.len()];
     let mut heap: BinaryHeap<Due> = BinaryHeap::new();
     let mut timing = FleetTiming::default();
     let speed = pace.map(|p| if p.speed > 0.0 { p.speed } else { 1.0 });
@@ -1018,17 +1028,21 @@ pub fn run_robots_paced(
     };
     fn push(
         robots: &[Robot],
-        gen: &mut [u64],
+        gen: &mut [Slot],
         heap: &mut BinaryHeap<Due>,
         i: usize,
         store: &mut dyn Store,
         kill: &[f64],
     ) -> Result<(), StoreError> {
-        gen[i] += 1;
-        if let Some(d) = robots[i].next_deadline(store)? {
-            if d < kill[i] {
-                heap.push(Due(d, i, gen[i]));
-            }
+        let d = robots[i].next_deadline(store)?.filter(|d| *d < kill[i]);
+        if d.is_some() && d == gen[i].live {
+            // The robot's entry in the heap is still its next timer.
+            return Ok(());
+        }
+        gen[i].gen += 1;
+        gen[i].live = d;
+        if let Some(d) = d {
+            heap.push(Due(d, i, gen[i].gen));
         }
         Ok(())
     }
@@ -1041,7 +1055,7 @@ pub fn run_robots_paced(
     let decided = std::cell::Cell::new(0usize);
     // After a robot ran: its own timer, or every robot's if the store changed.
     let mut after = |robots: &mut [Robot],
-                     gen: &mut [u64],
+                     gen: &mut [Slot],
                      heap: &mut BinaryHeap<Due>,
                      i: usize,
                      store: &mut dyn Store,
@@ -1066,7 +1080,7 @@ pub fn run_robots_paced(
     let mut guard = 0usize;
     let mut run_timers = |upto: f64,
                           robots: &mut Vec<Robot>,
-                          gen: &mut Vec<u64>,
+                          gen: &mut Vec<Slot>,
                           heap: &mut BinaryHeap<Due>,
                           store: &mut dyn Store,
                           version: &mut Option<u64>,
@@ -1078,9 +1092,10 @@ pub fn run_robots_paced(
                 break;
             }
             heap.pop();
-            if g != gen[i] {
+            if g != gen[i].gen {
                 continue;
             }
+            gen[i].live = None;
             guard += 1;
             wait(d, timing);
             robots[i].advance_to(d, store)?;
