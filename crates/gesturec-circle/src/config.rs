@@ -13,7 +13,9 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Config {
     // --- face finding ---
-    /// Face detections needed within `face_confirm_window` to leave face finding.
+    /// Face detections needed within `face_confirm_window` to leave face
+    /// finding. The window must hold more frames than that at the lowest
+    /// frame rate (10 Hz: 0.7 s is 7 frames, so 2 may be dropped or wrong).
     pub face_confirm_frames: usize,
     pub face_confirm_window: f64,
     /// The detections must agree to within this many face sizes.
@@ -174,7 +176,7 @@ impl Default for Config {
     fn default() -> Self {
         Config {
             face_confirm_frames: 5,
-            face_confirm_window: 0.5,
+            face_confirm_window: 0.7,
             face_confirm_spread: 0.75,
             face_lost_after: 3.0,
             face_median_frames: 45,

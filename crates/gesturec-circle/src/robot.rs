@@ -1277,3 +1277,42 @@ pub fn run_live_stream(
     }
     Ok(robot)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::store::MemoryStore;
+
+    /// At 10 Hz with one face detection in four missing, the face is found
+    /// within a second (a 0.5 s window holds 5 frames, so 5 detections in it
+    /// needed every frame: the robot stayed in face finding).
+    #[test]
+    fn face_found_at_ten_hertz_with_dropped_detections() {
+        let mut robot = Robot::new("r1", Config::default());
+        let mut store = MemoryStore::new();
+        let mut found = None;
+        for k in 0..30 {
+            let t = k as f64 * 0.1;
+            let face = (k % 4 != 3).then_some(Face {
+                u: 320.0 + (k % 3) as f64,
+                v: 200.0 - (k % 2) as f64,
+                size: 32.0,
+            });
+            robot
+                .on_frame(
+                    &Frame {
+                        t,
+                        face,
+                        hand: None,
+                    },
+                    &mut store,
+                )
+                .unwrap();
+            if found.is_none() && robot.state() == State::Ready {
+                found = Some(t);
+            }
+        }
+        let t = found.expect("the face is found");
+        assert!(t <= 1.0, "found at {t} s");
+    }
+}
