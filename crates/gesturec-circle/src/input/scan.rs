@@ -48,11 +48,22 @@ struct Scan<'a> {
 impl<'a> Scan<'a> {
     #[inline]
     fn ws(&mut self) {
-        while let Some(&c) = self.b.get(self.i) {
-            if c == b' ' || c == b'\n' || c == b'\r' || c == b'\t' {
-                self.i += 1;
-            } else {
-                break;
+        loop {
+            // Runs of spaces (the indentation of pretty-printed JSON) eight
+            // bytes at a time: the first byte that is not a space ends it.
+            if let Some(chunk) = self.b.get(self.i..self.i + 8) {
+                let mut w = [0u8; 8];
+                w.copy_from_slice(chunk);
+                let x = u64::from_le_bytes(w) ^ 0x2020_2020_2020_2020;
+                let n = (x.trailing_zeros() / 8) as usize;
+                self.i += n;
+                if n == 8 {
+                    continue;
+                }
+            }
+            match self.b.get(self.i) {
+                Some(b' ' | b'\n' | b'\r' | b'\t') => self.i += 1,
+                _ => return,
             }
         }
     }
