@@ -47,6 +47,10 @@ pub struct Config {
     /// This many consecutive outliers that agree with each other re-start the
     /// track there (the hand really is somewhere else).
     pub reacquire_frames: usize,
+    /// Also re-acquire on a run of rejected detections that move steadily
+    /// (each inner one within max(3 sigma, half a face size) of the
+    /// constant-velocity line through the run's ends): a fast raise.
+    pub reacquire_moving: bool,
     /// A hand detection that is better explained by the face than by the
     /// hand's prediction is an outlier (hand trackers jump to the face, and
     /// from a high camera the held hand is close to the face, inside the
@@ -188,6 +192,7 @@ impl Default for Config {
             gate_sigma: 4.0,
             gate_min: 1.0,
             reacquire_frames: 3,
+            reacquire_moving: true,
             face_outlier_z: 3.0,
             face_outlier_spread: 0.15,
             noise_floor_px: 0.5,

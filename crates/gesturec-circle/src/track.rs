@@ -284,7 +284,20 @@ impl HandTrack {
                         ((w[0].1[0] - w[1].1[0]).powi(2) + (w[0].1[1] - w[1].1[1]).powi(2)).sqrt()
                             <= near
                     });
-            if consistent {
+            let k = cfg.reacquire_frames.max(2);
+            let moving = cfg.reacquire_moving && last >= k && {
+                let run = &self.rejected[last - k..];
+                let (a, b) = (run[0], run[k - 1]);
+                let tol = (3.0 * sigma).max(0.5 * near);
+                b.0 > a.0
+                    && run[1..k - 1].iter().all(|m| {
+                        let f = (m.0 - a.0) / (b.0 - a.0);
+                        let pu = a.1[0] + f * (b.1[0] - a.1[0]);
+                        let pv = a.1[1] + f * (b.1[1] - a.1[1]);
+                        ((m.1[0] - pu).powi(2) + (m.1[1] - pv).powi(2)).sqrt() <= tol
+                    })
+            };
+            if consistent || moving {
                 self.start(t, z, sigma, scale);
                 return (Gate::Started, Some(self.point(Some(z))));
             }
@@ -658,6 +671,39 @@ mod tests {
         assert_eq!(gates[21], Gate::Accepted);
         assert!(gates[30..].contains(&Gate::Started), "{gates:?}");
         assert_eq!(*gates.last().unwrap(), Gate::Accepted);
+    }
+
+    /// A fast raise from rest at 10 Hz (1.5 face sizes a frame): every
+    /// detection is farther than the gate from the held hand's prediction,
+    /// and consecutive ones are more than a face size apart; they move
+    /// steadily, so the track re-acquires the hand after three of them (it
+    /// used to wait until the hand slowed down or the track was lost).
+    #[test]
+    fn fast_raise_from_rest_is_reacquired() {
+        let run = |cfg: &Config| {
+            let mut tr = HandTrack::new();
+            let mut gates = Vec::new();
+            for k in 0..20 {
+                let t = k as f64 / 10.0;
+                let z = if k < 10 {
+                    [300.0, 400.0]
+                } else {
+                    [300.0, 400.0 - 50.0 * (k - 9) as f64]
+                };
+                gates.push(tr.step(t, Some(z), 2.0, 34.0, cfg).0);
+            }
+            gates
+        };
+        let gates = run(&Config::default());
+        assert_eq!(gates[10..12], [Gate::Rejected, Gate::Rejected]);
+        assert_eq!(gates[12], Gate::Started, "{gates:?}");
+        assert_eq!(gates[13], Gate::Accepted, "{gates:?}");
+        let still_only = Config {
+            reacquire_moving: false,
+            ..Config::default()
+        };
+        let gates = run(&still_only);
+        assert!(!gates[12..15].contains(&Gate::Started), "{gates:?}");
     }
 
     #[test]
