@@ -13,7 +13,9 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Config {
     // --- face finding ---
-    /// Face detections needed within `face_confirm_window` to leave face finding.
+    /// Face detections needed within `face_confirm_window` to leave face
+    /// finding. The window must hold more frames than that at the lowest
+    /// frame rate (10 Hz: 0.7 s is 7 frames, so 2 may be dropped or wrong).
     pub face_confirm_frames: usize,
     pub face_confirm_window: f64,
     /// The detections must agree to within this many face sizes.
@@ -45,6 +47,10 @@ pub struct Config {
     /// This many consecutive outliers that agree with each other re-start the
     /// track there (the hand really is somewhere else).
     pub reacquire_frames: usize,
+    /// Also re-acquire on a run of rejected detections that move steadily
+    /// (each inner one within max(3 sigma, half a face size) of the
+    /// constant-velocity line through the run's ends): a fast raise.
+    pub reacquire_moving: bool,
     /// A hand detection that is better explained by the face than by the
     /// hand's prediction is an outlier (hand trackers jump to the face, and
     /// from a high camera the held hand is close to the face, inside the
@@ -174,7 +180,7 @@ impl Default for Config {
     fn default() -> Self {
         Config {
             face_confirm_frames: 5,
-            face_confirm_window: 0.5,
+            face_confirm_window: 0.7,
             face_confirm_spread: 0.75,
             face_lost_after: 3.0,
             face_median_frames: 45,
@@ -186,6 +192,7 @@ impl Default for Config {
             gate_sigma: 4.0,
             gate_min: 1.0,
             reacquire_frames: 3,
+            reacquire_moving: true,
             face_outlier_z: 3.0,
             face_outlier_spread: 0.15,
             noise_floor_px: 0.5,

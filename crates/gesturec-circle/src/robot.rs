@@ -680,6 +680,28 @@ impl Robot {
         Ok(())
     }
 
+    /// Prefetch the memory this robot's next frame works on: the driver
+    /// calls it a few events ahead (after `prefetch_struct` a few more
+    /// ahead). Frames of many robots interleave in time, so every event works
+    /// on another robot's state, long out of the cache; fetched early, the
+    /// misses overlap with the work of the events in between instead of
+    /// stalling each event in turn. A hint only: changes nothing.
+    #[inline]
+    fn prefetch(&self) {
+        self.faces.prefetch();
+        self.hand.prefetch();
+        self.seg.prefetch();
+        if let Some(p) = self.points.last() {
+            crate::track::prefetch_bytes(p as *const _ as *const u8, 128);
+        }
+    }
+
+    /// Prefetch the robot itself (see `prefetch`).
+    #[inline]
+    fn prefetch_struct(&self) {
+        crate::track::prefetch_bytes(self as *const _ as *const u8, std::mem::size_of::<Robot>());
+    }
+
     /// Process one frame (frames must come in increasing time).
     pub fn on_frame(&mut self, f: &Frame, store: &mut dyn Store) -> Result<(), StoreError> {
         if !self.started {
@@ -891,13 +913,23 @@ pub struct FleetTiming {
 /// The driver's "after a robot ran" step, passed to the timer loop.
 type AfterFn<'a> = dyn FnMut(
         &mut [Robot],
-        &mut [u64],
+        &mut [Slot],
         &mut std::collections::BinaryHeap<Due>,
         usize,
         &mut dyn Store,
         &mut Option<u64>,
     ) -> Result<(), StoreError>
     + 'a;
+
+/// A robot's entry in the driver's heap: the generation of its live entry
+/// (older ones are stale) and that entry's deadline. A timer recomputed to
+/// the same deadline keeps its entry (every frame of every robot
+/// recomputes it), so the heap holds about one entry per robot.
+#[derive(Debug, Clone, Copy, Default)]
+struct Slot {
+    gen: u64,
+    live: Option<f64>,
+}
 
 /// A min-heap entry: (deadline, robot, generation).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -934,7 +966,13 @@ pub fn run_robots_paced(
         .iter()
         .map({
             let shared = std::sync::Arc::new(cfg.clone());
-            move |r| Robot::with_shared(&r.id, shared.clone())
+            move |r| {
+                let mut robot = Robot::with_shared(&r.id, shared.clone());
+                // The track of a robot's frames (kept for TRACK_KEEP s):
+                // one allocation, not a doubling as the frames come in.
+                robot.points.reserve(r.frames.len().min(4096));
+                robot
+            }
         })
         .collect();
     let killed_at = |ri: usize| -> f64 {
@@ -946,7 +984,8 @@ pub fn run_robots_paced(
     };
     let kill: Vec<f64> = (0..robots.len()).map(killed_at).collect();
     // (time, robot, frame index or usize::MAX for end of input)
-    let mut events: Vec<(f64, usize, usize)> = Vec::new();
+    let mut events: Vec<(f64, usize, usize)> =
+        Vec::with_capacity(inputs.iter().map(|r| r.frames.len() + 1).sum());
     for (ri, r) in inputs.iter().enumerate() {
         for (fi, f) in r.frames.iter().enumerate() {
             if f.t < kill[ri] {
@@ -959,8 +998,11 @@ pub fn run_robots_paced(
             }
         }
     }
-    events.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
-    let mut gen = vec![0u64; robots.len()];
+    // A stable sort finds the robots' runs (each robot's frames are in time
+    // order) and merges them; the keys are distinct, so the order is the one
+    // any sort gives.
+    events.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+    let mut gen = vec![Slot::default(); robots.len()];
     let mut heap: BinaryHeap<Due> = BinaryHeap::new();
     let mut timing = FleetTiming::default();
     let speed = pace.map(|p| if p.speed > 0.0 { p.speed } else { 1.0 });
@@ -986,17 +1028,21 @@ pub fn run_robots_paced(
     };
     fn push(
         robots: &[Robot],
-        gen: &mut [u64],
+        gen: &mut [Slot],
         heap: &mut BinaryHeap<Due>,
         i: usize,
         store: &mut dyn Store,
         kill: &[f64],
     ) -> Result<(), StoreError> {
-        gen[i] += 1;
-        if let Some(d) = robots[i].next_deadline(store)? {
-            if d < kill[i] {
-                heap.push(Due(d, i, gen[i]));
-            }
+        let d = robots[i].next_deadline(store)?.filter(|d| *d < kill[i]);
+        if d.is_some() && d == gen[i].live {
+            // The robot's entry in the heap is still its next timer.
+            return Ok(());
+        }
+        gen[i].gen += 1;
+        gen[i].live = d;
+        if let Some(d) = d {
+            heap.push(Due(d, i, gen[i].gen));
         }
         Ok(())
     }
@@ -1009,7 +1055,7 @@ pub fn run_robots_paced(
     let decided = std::cell::Cell::new(0usize);
     // After a robot ran: its own timer, or every robot's if the store changed.
     let mut after = |robots: &mut [Robot],
-                     gen: &mut [u64],
+                     gen: &mut [Slot],
                      heap: &mut BinaryHeap<Due>,
                      i: usize,
                      store: &mut dyn Store,
@@ -1034,7 +1080,7 @@ pub fn run_robots_paced(
     let mut guard = 0usize;
     let mut run_timers = |upto: f64,
                           robots: &mut Vec<Robot>,
-                          gen: &mut Vec<u64>,
+                          gen: &mut Vec<Slot>,
                           heap: &mut BinaryHeap<Due>,
                           store: &mut dyn Store,
                           version: &mut Option<u64>,
@@ -1046,9 +1092,10 @@ pub fn run_robots_paced(
                 break;
             }
             heap.pop();
-            if g != gen[i] {
+            if g != gen[i].gen {
                 continue;
             }
+            gen[i].live = None;
             guard += 1;
             wait(d, timing);
             robots[i].advance_to(d, store)?;
@@ -1056,7 +1103,19 @@ pub fn run_robots_paced(
         }
         Ok(())
     };
-    for &(t, ri, fi) in &events {
+    // How many events ahead a robot and what it works on are prefetched.
+    const PREFETCH_STRUCT: usize = 16;
+    const PREFETCH_HEAP: usize = 6;
+    for (k, &(t, ri, fi)) in events.iter().enumerate() {
+        if let Some(&(_, rj, _)) = events.get(k + PREFETCH_STRUCT) {
+            robots[rj].prefetch_struct();
+        }
+        if let Some(&(_, rj, fj)) = events.get(k + PREFETCH_HEAP) {
+            robots[rj].prefetch();
+            if let Some(f) = inputs[rj].frames.get(fj) {
+                crate::track::prefetch_bytes(f as *const Frame as *const u8, 1);
+            }
+        }
         run_timers(
             t,
             &mut robots,
@@ -1217,4 +1276,43 @@ pub fn run_live_stream(
         }
     }
     Ok(robot)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::store::MemoryStore;
+
+    /// At 10 Hz with one face detection in four missing, the face is found
+    /// within a second (a 0.5 s window holds 5 frames, so 5 detections in it
+    /// needed every frame: the robot stayed in face finding).
+    #[test]
+    fn face_found_at_ten_hertz_with_dropped_detections() {
+        let mut robot = Robot::new("r1", Config::default());
+        let mut store = MemoryStore::new();
+        let mut found = None;
+        for k in 0..30 {
+            let t = k as f64 * 0.1;
+            let face = (k % 4 != 3).then_some(Face {
+                u: 320.0 + (k % 3) as f64,
+                v: 200.0 - (k % 2) as f64,
+                size: 32.0,
+            });
+            robot
+                .on_frame(
+                    &Frame {
+                        t,
+                        face,
+                        hand: None,
+                    },
+                    &mut store,
+                )
+                .unwrap();
+            if found.is_none() && robot.state() == State::Ready {
+                found = Some(t);
+            }
+        }
+        let t = found.expect("the face is found");
+        assert!(t <= 1.0, "found at {t} s");
+    }
 }
