@@ -249,6 +249,8 @@ pub fn parse(line: &[u8], calibration: Option<&Calibration>) -> Option<(f64, Vec
 mod tests {
     use super::*;
     use crate::hands::session::{SessionOptions, SessionReader};
+    use rand_xoshiro::rand_core::{RngCore, SeedableRng};
+    use rand_xoshiro::Xoshiro256PlusPlus;
     use serde_json::Value;
 
     /// The general path's reading of one MediaPipe line (t in seconds from 0 ms), or None
@@ -277,17 +279,12 @@ mod tests {
         Some((reader().mediapipe_time(ms).ok()?, hands))
     }
 
-    struct Gen(u64);
+    /// Random lines of every shape (the project's RNG, seeded).
+    struct Gen(Xoshiro256PlusPlus);
 
     impl Gen {
-        fn next(&mut self) -> u64 {
-            self.0 ^= self.0 << 13;
-            self.0 ^= self.0 >> 7;
-            self.0 ^= self.0 << 17;
-            self.0
-        }
         fn below(&mut self, n: u64) -> u64 {
-            self.next() % n
+            self.0.next_u64() % n
         }
         /// True with probability 1 / n.
         fn one_in(&mut self, n: u64) -> bool {
@@ -482,7 +479,7 @@ mod tests {
     /// (bit for bit) with no unknown field; and it takes most lines of the common shape.
     #[test]
     fn typed_lines_read_as_the_general_path_reads_them() {
-        let mut g = Gen(0x9e37_79b9_7f4a_7c15);
+        let mut g = Gen(Xoshiro256PlusPlus::seed_from_u64(6));
         let (mut taken, mut common, mut common_taken) = (0, 0, 0);
         for _ in 0..20_000 {
             let line = g.line();
