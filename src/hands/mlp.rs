@@ -151,16 +151,27 @@ impl Mlp {
         debug_assert_eq!(x.len(), n * self.input_len());
         let mut src_is_x = true;
         let mut stride = self.input_len();
+        let mut sparse_input = false;
         let (mut a, mut b) = (std::mem::take(&mut self.a), std::mem::take(&mut self.b));
         for l in &self.layers {
             if b.len() < n * l.np {
                 b.resize(n * l.np, 0.0);
             }
             let src: &[f32] = if src_is_x { x } else { &a };
-            layer(self.kernel, l, src, stride, n, &mut b[..n * l.np]);
+            layer(
+                self.kernel,
+                l,
+                src,
+                stride,
+                n,
+                sparse_input,
+                &mut b[..n * l.np],
+            );
             std::mem::swap(&mut a, &mut b);
             src_is_x = false;
             stride = l.np;
+            // After a ReLU about half the activations are exactly 0.
+            sparse_input = l.relu;
         }
         let last = &self.layers[self.layers.len() - 1];
         out.reserve(n * last.n);
@@ -185,7 +196,16 @@ impl Mlp {
 }
 
 /// One layer over `n` rows: `y[r][j] = act(b[j] + Σ_k x[r*stride+k] * W[k][j])`.
-fn layer(kernel: Kernel, l: &Layer, x: &[f32], stride: usize, n: usize, y: &mut [f32]) {
+/// `sparse`: the inputs are a ReLU's outputs (the AVX2 kernel then skips their zeros).
+fn layer(
+    kernel: Kernel,
+    l: &Layer,
+    x: &[f32],
+    stride: usize,
+    n: usize,
+    sparse: bool,
+    y: &mut [f32],
+) {
     assert!(x.len() >= (n - 1) * stride + l.k && y.len() >= n * l.np && stride >= l.k);
     match kernel {
         #[cfg(target_arch = "x86_64")]
@@ -193,7 +213,7 @@ fn layer(kernel: Kernel, l: &Layer, x: &[f32], stride: usize, n: usize, y: &mut 
         Kernel::Avx512 => unsafe { x86::layer_avx512(l, x, stride, n, y) },
         #[cfg(target_arch = "x86_64")]
         // SAFETY: as above.
-        Kernel::Avx2 => unsafe { x86::layer_avx2(l, x, stride, n, y) },
+        Kernel::Avx2 => unsafe { x86::layer_avx2(l, x, stride, n, sparse, y) },
         _ => layer_scalar(l, x, stride, n, y),
     }
 }
@@ -378,13 +398,99 @@ mod x86 {
         }
     }
 
+    /// One row × `P` whole panels (`4 P` ymm accumulators, `P` ≤ 3), over only the inputs
+    /// listed in `nz` (the row's non-zero inputs, ascending).
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn row_sparse<const P: usize>(
+        l: &Layer,
+        first_panel: usize,
+        xr: *const f32,
+        nz: &[u16],
+        y: *mut f32,
+    ) {
+        let mut acc = [[_mm256_setzero_ps(); 4]; P];
+        let mut w = [std::ptr::null::<f32>(); P];
+        for (p, a) in acc.iter_mut().enumerate() {
+            let bias = l.b.as_ptr().add((first_panel + p) * NR);
+            for (j, v) in a.iter_mut().enumerate() {
+                *v = _mm256_loadu_ps(bias.add(8 * j));
+            }
+            w[p] = l.w.as_ptr().add((first_panel + p) * l.k * NR);
+        }
+        for &k in nz {
+            let k = usize::from(k);
+            let xv = _mm256_broadcast_ss(&*xr.add(k));
+            for (a, wp) in acc.iter_mut().zip(&w) {
+                let wk = wp.add(k * NR);
+                for (j, v) in a.iter_mut().enumerate() {
+                    *v = _mm256_fmadd_ps(xv, _mm256_loadu_ps(wk.add(8 * j)), *v);
+                }
+            }
+        }
+        let z = _mm256_setzero_ps();
+        for (p, a) in acc.iter().enumerate() {
+            for (j, v) in a.iter().enumerate() {
+                let v = if l.relu { _mm256_max_ps(*v, z) } else { *v };
+                _mm256_storeu_ps(y.add((first_panel + p) * NR + 8 * j), v);
+            }
+        }
+    }
+
+    /// Rows whose inputs are a ReLU's outputs, one at a time: the row's non-zero inputs are
+    /// listed first (without a branch), and only they are multiplied in — about half of
+    /// them. Skipping an exact 0 leaves every sum as the dense tiles compute it (the same
+    /// FMAs in the same order, less those adding 0·w), so a row's result does not depend on
+    /// which kernel ran it. Used for the rows the 6-row tiles leave over (batch 1 among
+    /// them): one row streams all the weights, and halving them is what counts there; in
+    /// 6-row tiles each weight serves six rows and the dense kernel is faster.
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn rows_sparse(
+        l: &Layer,
+        x: &[f32],
+        stride: usize,
+        rows: std::ops::Range<usize>,
+        y: &mut [f32],
+    ) {
+        let panels = l.n.div_ceil(NR);
+        let mut nz = [0u16; 512];
+        for r in rows {
+            let xr = x.as_ptr().add(r * stride);
+            let mut cnt = 0usize;
+            for k in 0..l.k {
+                *nz.get_unchecked_mut(cnt) = k as u16;
+                cnt += usize::from(*xr.add(k) != 0.0);
+            }
+            let nz = &nz[..cnt];
+            let yr = y.as_mut_ptr().add(r * l.np);
+            let mut p = 0;
+            while p + 3 <= panels {
+                row_sparse::<3>(l, p, xr, nz, yr);
+                p += 3;
+            }
+            match panels - p {
+                0 => {}
+                1 => row_sparse::<1>(l, p, xr, nz, yr),
+                _ => row_sparse::<2>(l, p, xr, nz, yr),
+            }
+        }
+    }
+
     /// Rows in 6-row tiles over half panels of 16 columns (a half holding only padding
     /// columns, at or past `l.n`, is skipped: the next layer and the softmax never read
-    /// them); the last `n % 6` rows in 2- and 1-row tiles over whole panels. Every row is
-    /// computed by the same sequence of FMAs whatever its tile, so results do not depend on
-    /// the batch.
+    /// them); the last `n % 6` rows one by one over their non-zero inputs when the inputs
+    /// are a ReLU's (`sparse`, [`rows_sparse`]), else in 2- and 1-row tiles over whole
+    /// panels. Every row is computed by the same sequence of FMAs whatever its tile (less
+    /// the exact zeros skipped), so results do not depend on the batch.
     #[target_feature(enable = "avx2,fma")]
-    pub unsafe fn layer_avx2(l: &Layer, x: &[f32], stride: usize, n: usize, y: &mut [f32]) {
+    pub unsafe fn layer_avx2(
+        l: &Layer,
+        x: &[f32],
+        stride: usize,
+        n: usize,
+        sparse: bool,
+        y: &mut [f32],
+    ) {
         const MR: usize = 6;
         const HALF: usize = NR / 2;
         let full = n / MR * MR;
@@ -408,6 +514,9 @@ mod x86 {
         }
         if full == n {
             return;
+        }
+        if sparse && l.k <= 512 {
+            return rows_sparse(l, x, stride, full..n, y);
         }
         for p in 0..l.np / NR {
             if p * NR >= l.n {
