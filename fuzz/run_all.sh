@@ -15,11 +15,15 @@ cd "$(dirname "$0")"
 RUNS=${1:-10000000}
 MAX_TIME=${MAX_TIME:-0}
 [ $# -gt 0 ] && shift
-TARGETS=${*:-"parse_script token_stream parse_tokens session_lines mediapipe_lines scene ir calibration circle_arena circle_robot_lines tactile_config tactile_forces"}
+TARGETS=${*:-"parse_script token_stream parse_tokens session_lines mediapipe_lines mediapipe_typed scene ir calibration circle_arena circle_robot_lines tactile_config tactile_forces"}
 mkdir -p logs
 for t in $TARGETS; do
     start=$(date +%s)
-    RUSTC_BOOTSTRAP=1 nice -n 19 cargo fuzz run "$t" -s none -- \
+    # Seed inputs kept in the repository (fuzz/seeds/TARGET), read besides the corpus.
+    seeds=""
+    [ -d "seeds/$t" ] && seeds="seeds/$t"
+    mkdir -p "corpus/$t"
+    RUSTC_BOOTSTRAP=1 nice -n 19 cargo fuzz run "$t" -s none "corpus/$t" $seeds -- \
         -runs="$RUNS" -max_total_time="$MAX_TIME" -print_final_stats=1 -timeout=10 -rss_limit_mb=2048 \
         >"logs/$t.log" 2>&1
     rc=$?
