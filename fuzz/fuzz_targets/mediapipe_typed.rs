@@ -26,7 +26,8 @@ fuzz_target!(|data: &[u8]| {
     line.extend_from_slice(b",\"zz_fuzz\":0");
     line.extend_from_slice(&data[end..]);
     line.push(b'\n');
-    let mut r = SessionReader::open(&line[..], "fuzz", &SessionOptions::default()).expect("first line");
+    let mut r =
+        SessionReader::open(&line[..], "fuzz", &SessionOptions::default()).expect("first line");
     let _first = r.next_frame().expect("the first line is a frame");
     let f = r.next_frame();
     // The general rules may still skip it for the time (out of range, before 0 ms).
