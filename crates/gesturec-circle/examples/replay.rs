@@ -19,14 +19,20 @@ fn main() {
     let rate: f64 = a[6].parse().unwrap();
     let hard = a.get(7).is_some_and(|x| x == "hard");
     let cfg = Config::from_env_sets("GC_SET").unwrap();
-    let spec = Spec::from_args(noise, rate, hard);
+    let mut spec = Spec::from_args(noise, rate, hard);
+    // GC_VARIANT=k=v,...: the arena variations of `circle-eval --set arena.k=v`.
+    if let Ok(vs) = std::env::var("GC_VARIANT") {
+        for kv in vs.split(',').filter(|kv| !kv.is_empty()) {
+            spec.variant.set(kv).unwrap();
+        }
+    }
     let (sensor, user): (Sensor, UserModel) = spec.draw(seed);
     let sc = Scenario {
         seed,
         layout: match a.get(8).map(|x| x.as_str()) {
             Some("20") => Layout::twenty(),
             Some("100") => Layout::hundred(),
-            _ => Layout::thesis(),
+            _ => spec.variant.thesis_layout(),
         },
         sensor,
         rows: if a.len() > 10 {

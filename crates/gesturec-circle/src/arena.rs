@@ -140,6 +140,21 @@ pub struct Sensor {
     pub frame_drop: f64,
     /// Robot position jitter on the floor (m, uniform +-).
     pub position_jitter: f64,
+    /// Variant knobs (issue 16, sixth session: what an independent arena
+    /// builder could choose). All off by default, and off they leave every
+    /// random draw as it was (the same seed gives the same arena).
+    /// AR(1) coefficient per frame of the detection noise (0 = white); the
+    /// stationary sigma stays `noise_px`.
+    pub noise_ar: f64,
+    /// A constant offset of the hand detector's box centre against the face
+    /// detector's (in face sizes, +u right, +v down in the image).
+    pub hand_bias: [f64; 2],
+    /// Gaussian error of the frame's time stamp against its capture time (s).
+    pub stamp_jitter_s: f64,
+    /// Probability per frame that the hand tracker starts a dropout of
+    /// `burst_len` frames (inclusive range).
+    pub burst_rate: f64,
+    pub burst_len: (usize, usize),
 }
 
 impl Default for Sensor {
@@ -159,6 +174,11 @@ impl Default for Sensor {
             jitter_s: 0.004,
             frame_drop: 0.02,
             position_jitter: 0.03,
+            noise_ar: 0.0,
+            hand_bias: [0.0, 0.0],
+            stamp_jitter_s: 0.0,
+            burst_rate: 0.0,
+            burst_len: (5, 10),
         }
     }
 }
@@ -191,6 +211,9 @@ pub struct UserModel {
     pub axis_play: f64,
     /// Probability of a pause mid-circle and (separately) mid-pointing.
     pub hesitate: f64,
+    /// Seconds per turn of the circle (uniform in this range) instead of the
+    /// default drawing speed of 0.3-0.5 m/s at the hand.
+    pub turn_time: Option<(f64, f64)>,
 }
 
 impl Default for UserModel {
@@ -199,6 +222,7 @@ impl Default for UserModel {
             turns: (0.94, 1.12),
             axis_play: 0.0,
             hesitate: 0.0,
+            turn_time: None,
         }
     }
 }
@@ -211,6 +235,7 @@ impl UserModel {
             turns: (1.0, 1.5),
             axis_play: 0.2,
             hesitate: 0.5,
+            turn_time: None,
         }
     }
 }
@@ -380,7 +405,12 @@ pub fn synthesize(sc: &Scenario) -> (Arena, Truth) {
         hand_len += norm(sub(h, prev));
         prev = h;
     }
-    let d_circle = (turns * hand_len / rng.range(0.3, 0.5)).clamp(1.5, 5.0) + pause_c.1;
+    let speed = rng.range(0.3, 0.5);
+    let d_circle = match um.turn_time {
+        // The same draw, used as a uniform variate for the time per turn.
+        Some((a, b)) => turns * (a + (b - a).max(0.0) * (speed - 0.3) / 0.2),
+        None => (turns * hand_len / speed).clamp(1.5, 5.0),
+    } + pause_c.1;
     let t_c0 = t_raise + d_raise + aim_hold;
     let t_c1 = t_c0 + d_circle;
     let t_p0 = t_c1 + sc.wait_after_circle + rng.range(0.0, 0.4);
@@ -451,15 +481,58 @@ pub fn synthesize(sc: &Scenario) -> (Arena, Truth) {
         let offset = rr.range(0.0, 1.0 / sen.rate_hz);
         let mut frames: Vec<Frame> = Vec::new();
         let n = (t_end * sen.rate_hz).ceil() as usize;
+        // The variant knobs draw from their own stream, so with them off the
+        // arena is the same as before they existed.
+        let mut vr = Rng::derive(sc.seed, 50_000 + ri as u64);
+        let a = sen.noise_ar.clamp(0.0, 0.999);
+        let innov = (1.0 - a * a).sqrt();
+        // AR(1) noise of face u, v and hand u, v, advanced every frame.
+        let mut ar = [0.0f64; 4];
+        if a > 0.0 {
+            for e in ar.iter_mut() {
+                *e = vr.gauss(sen.noise_px);
+            }
+        }
+        let mut burst_left = 0usize;
+        let mut last_true_t = f64::NEG_INFINITY;
         for k in 0..n {
+            if a > 0.0 {
+                for e in ar.iter_mut() {
+                    *e = a * *e + innov * vr.gauss(sen.noise_px);
+                }
+            }
+            let in_burst = if burst_left > 0 {
+                burst_left -= 1;
+                true
+            } else if sen.burst_rate > 0.0 && vr.chance(sen.burst_rate) {
+                let (lo, hi) = (sen.burst_len.0.max(1), sen.burst_len.1.max(sen.burst_len.0.max(1)));
+                burst_left = lo + vr.below(hi - lo + 1) - 1;
+                true
+            } else {
+                false
+            };
             if rr.chance(sen.frame_drop) {
                 continue;
             }
             let mut t = offset + k as f64 / sen.rate_hz + rr.gauss(sen.jitter_s);
-            if let Some(last) = frames.last() {
+            if sen.stamp_jitter_s > 0.0 {
+                // Capture time in order; the stamp carries the error.
+                let tc = t.max(last_true_t + 1e-3).max(0.0);
+                last_true_t = tc;
+                t = tc;
+            } else if let Some(last) = frames.last() {
                 t = t.max(last.t + 1e-3);
             }
             t = t.max(0.0);
+            let stamp = if sen.stamp_jitter_s > 0.0 {
+                let s = t + vr.gauss(sen.stamp_jitter_s);
+                match frames.last() {
+                    Some(l) => s.max(l.t + 1e-3),
+                    None => s.max(0.0),
+                }
+            } else {
+                t
+            };
             let fp = cam.project(face_pt, &sen);
             let hp = cam.project(hand_at(t), &sen);
             let in_img = |u: f64, v: f64| u >= 0.0 && v >= 0.0 && u < sen.width && v < sen.height;
@@ -471,14 +544,29 @@ pub fn synthesize(sc: &Scenario) -> (Arena, Truth) {
                     v: rr.range(0.0, sen.height),
                     size: (sen.focal_px * 0.16 / z) * rr.range(0.5, 1.5),
                 }),
-                Some((u, v, z)) if in_img(u, v) && face_seen => Some(Face {
-                    u: u + rr.gauss(sen.noise_px),
-                    v: v + rr.gauss(sen.noise_px),
-                    size: (sen.focal_px * 0.16 / z) * (1.0 + rr.gauss(sen.size_noise)),
-                }),
+                Some((u, v, z)) if in_img(u, v) && face_seen => {
+                    let (nu, nv) = (rr.gauss(sen.noise_px), rr.gauss(sen.noise_px));
+                    let (nu, nv) = if a > 0.0 { (ar[0], ar[1]) } else { (nu, nv) };
+                    Some(Face {
+                        u: u + nu,
+                        v: v + nv,
+                        size: (sen.focal_px * 0.16 / z) * (1.0 + rr.gauss(sen.size_noise)),
+                    })
+                }
                 _ => None,
             };
+            // The hand detector's box centre offset, in face sizes at the
+            // face's distance.
+            let bias = match fp {
+                Some((_, _, z)) => {
+                    let fs = sen.focal_px * 0.16 / z;
+                    [sen.hand_bias[0] * fs, sen.hand_bias[1] * fs]
+                }
+                None => [0.0, 0.0],
+            };
+            let hp = hp.map(|(u, v, z)| (u + bias[0], v + bias[1], z));
             let hand = match hp {
+                Some(_) if in_burst => None,
                 Some((u, v, _)) if in_img(u, v) && !rr.chance(sen.hand_dropout) => {
                     if rr.chance(sen.outlier_rate) {
                         match fp {
@@ -488,12 +576,18 @@ pub fn synthesize(sc: &Scenario) -> (Arena, Truth) {
                             _ => Some([rr.range(0.0, sen.width), rr.range(0.0, sen.height)]),
                         }
                     } else {
-                        Some([u + rr.gauss(sen.noise_px), v + rr.gauss(sen.noise_px)])
+                        let (nu, nv) = (rr.gauss(sen.noise_px), rr.gauss(sen.noise_px));
+                        let (nu, nv) = if a > 0.0 { (ar[2], ar[3]) } else { (nu, nv) };
+                        Some([u + nu, v + nv])
                     }
                 }
                 _ => None,
             };
-            frames.push(Frame { t, face, hand });
+            frames.push(Frame {
+                t: stamp,
+                face,
+                hand,
+            });
         }
         inputs.push(RobotInput {
             id: id.clone(),

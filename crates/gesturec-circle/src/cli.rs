@@ -278,6 +278,12 @@ pub struct CircleSynthArgs {
     /// Include the ground truth under a top-level "truth" key.
     #[arg(long)]
     pub truth: bool,
+    /// Vary the arena, KEY=VALUE (the `arena.` keys of `circle-eval --set`:
+    /// ar, bias_u, bias_v, image=WxH, hfov, distance and spacing (the thesis
+    /// row only: with --layout thesis), turn=A-B, stamp_jitter, burst, burst_len=A-B);
+    /// may be repeated.
+    #[arg(long = "variant", value_name = "KEY=VALUE")]
+    pub variant: Vec<String>,
 }
 
 #[derive(Args, Debug)]
@@ -306,7 +312,12 @@ pub struct CircleEvalArgs {
     #[arg(long)]
     pub hard: bool,
     /// Override a pipeline parameter (see docs/circle.md), KEY=VALUE; may
-    /// be repeated (used for the documented sweeps).
+    /// be repeated (used for the documented sweeps). Keys `arena.KEY` vary
+    /// the synthesized arenas instead: `arena.ar` (AR(1) noise per frame),
+    /// `arena.bias_u`/`arena.bias_v` (hand box offset, face sizes),
+    /// `arena.image=WxH`, `arena.hfov` (degrees), `arena.distance` (m, thesis
+    /// row), `arena.spacing` (m, thesis row), `arena.turn=A-B` (s per turn), `arena.stamp_jitter` (s),
+    /// `arena.burst` (hand dropout bursts per frame), `arena.burst_len=A-B`.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
     /// Also write the full report as JSON here.
@@ -974,16 +985,37 @@ fn circle_synth(args: CircleSynthArgs) -> ExitCode {
         camera_height: args.camera_height,
         ..Sensor::default()
     };
+    let mut variant = crate::eval::Variant::default();
+    for kv in &args.variant {
+        if let Err(e) = variant.set(kv) {
+            return fail(2, e);
+        }
+    }
     let sensor = if args.hard {
         crate::eval::Spec {
             noise_px: args.noise,
             rate_hz: args.rate,
             hard: true,
+            variant: crate::eval::Variant::default(),
         }
         .draw(args.seed)
         .0
     } else {
         sensor
+    };
+    let mut sensor = sensor;
+    let mut user = if args.hard {
+        crate::arena::UserModel::hard()
+    } else {
+        crate::arena::UserModel::default()
+    };
+    variant.apply(&mut sensor, &mut user);
+    let layout = if (variant.distance.is_some() || variant.spacing.is_some())
+        && args.layout == "thesis"
+    {
+        variant.thesis_layout()
+    } else {
+        layout
     };
     let command = match args.command {
         CommandArg::Left => Direction::Left,
@@ -997,11 +1029,7 @@ fn circle_synth(args: CircleSynthArgs) -> ExitCode {
         cols,
         command,
         wait_after_circle: args.wait,
-        user: if args.hard {
-            crate::arena::UserModel::hard()
-        } else {
-            crate::arena::UserModel::default()
-        },
+        user,
     };
     let (arena, truth) = synthesize(&sc);
     let extra = if args.truth {
@@ -1036,8 +1064,14 @@ fn circle_eval(args: CircleEvalArgs) -> ExitCode {
         }
     }
     let mut cfg = Config::default();
+    let mut variant = crate::eval::Variant::default();
     for kv in &args.set {
-        if let Err(e) = cfg.set(kv) {
+        let r = if kv.trim_start().starts_with("arena.") {
+            variant.set(kv)
+        } else {
+            cfg.set(kv)
+        };
+        if let Err(e) = r {
             return fail(2, e);
         }
     }
@@ -1045,6 +1079,7 @@ fn circle_eval(args: CircleEvalArgs) -> ExitCode {
         noise_px: args.noise,
         rate_hz: args.rate,
         hard: args.hard,
+        variant,
     };
     let rep = crate::eval::full(
         args.seed,

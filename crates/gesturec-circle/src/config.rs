@@ -124,6 +124,13 @@ pub struct Config {
     /// Move the smoothed loop's boundary out by the smoother's measured
     /// shrinkage before the inside test (`selection::read_selection_with`).
     pub shrink_correction: bool,
+    /// Gaps in a gesture's detections longer than this many typical frame
+    /// intervals (the median interval of the gesture) are filled, before
+    /// the loop is searched, with the smoother's estimate at the missing
+    /// frame times (the constant-velocity RTS smoother interpolates a gap
+    /// with a cubic that follows the hand's velocity at both ends), instead
+    /// of a straight chord that cuts into the loop. 0 turns it off.
+    pub gap_fill: f64,
     /// Stamp a selection record with the time its loop closed (true) or
     /// with the time the robot recognised it, at the end of the gesture.
     pub stamp_loop_close: bool,
@@ -217,6 +224,7 @@ impl Default for Config {
             min_area_ratio: 0.08,
             inside_margin: 0.0,
             shrink_correction: true,
+            gap_fill: 0.0,
             stamp_loop_close: false,
             wide_loop: true,
             wide_loop_margin: 0.1,

@@ -141,6 +141,143 @@ fn summarize(name: &str, robots: usize, trials: Vec<Trial>) -> Protocol {
     }
 }
 
+/// Arena variations an independent builder of the thesis protocol could
+/// choose (issue 16, sixth session), set by `circle-eval --set arena.KEY=V`
+/// or `circle-synth --variant KEY=V`. Off, they change nothing.
+#[derive(Debug, Clone, Copy, Default, Serialize, PartialEq)]
+pub struct Variant {
+    /// `ar`: AR(1) coefficient per frame of the detection noise.
+    pub noise_ar: f64,
+    /// `bias_u`, `bias_v`: hand box centre offset against the face's (face sizes).
+    pub hand_bias: [f64; 2],
+    /// `stamp_jitter`: Gaussian time-stamp error (s).
+    pub stamp_jitter_s: f64,
+    /// `burst`: probability per frame of a hand dropout of `burst_len` frames.
+    pub burst_rate: f64,
+    pub burst_len: Option<(usize, usize)>,
+    /// `turn`: seconds per turn (A-B or A).
+    pub turn_time: Option<(f64, f64)>,
+    /// `image`: WxH in px (the focal length scales with the width unless
+    /// `hfov` is given, so the field of view stays that of 640 px at f = 500).
+    pub image: Option<(f64, f64)>,
+    /// `hfov`: horizontal field of view (degrees).
+    pub hfov_deg: Option<f64>,
+    /// `distance`: distance of the thesis row (m; the robots stay `spacing`
+    /// apart).
+    pub distance: Option<f64>,
+    /// `spacing`: distance between neighbours of the thesis row (m; default
+    /// 0.6 m, the thesis layout's 0.3 rad at 2 m).
+    pub spacing: Option<f64>,
+}
+
+fn range_of(v: &str) -> Result<(f64, f64), String> {
+    let (a, b) = v.split_once('-').unwrap_or((v, v));
+    let a: f64 = a.trim().parse().map_err(|_| format!("bad range {v}"))?;
+    let b: f64 = b.trim().parse().map_err(|_| format!("bad range {v}"))?;
+    if !(a.is_finite() && b.is_finite() && a >= 0.0 && b >= a) {
+        return Err(format!("bad range {v}"));
+    }
+    Ok((a, b))
+}
+
+impl Variant {
+    /// Set one knob from `KEY=VALUE` (an `arena.` prefix is accepted).
+    pub fn set(&mut self, kv: &str) -> Result<(), String> {
+        let (k, v) = kv
+            .split_once('=')
+            .ok_or_else(|| format!("expected KEY=VALUE, got {kv}"))?;
+        let k = k.trim().trim_start_matches("arena.");
+        let num = || -> Result<f64, String> {
+            v.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| format!("bad value for arena.{k}: {v}"))
+        };
+        match k {
+            "ar" => self.noise_ar = num()?.clamp(0.0, 0.999),
+            "bias_u" => self.hand_bias[0] = num()?,
+            "bias_v" => self.hand_bias[1] = num()?,
+            "stamp_jitter" => self.stamp_jitter_s = num()?.max(0.0),
+            "burst" => self.burst_rate = num()?.clamp(0.0, 1.0),
+            "burst_len" => {
+                let (a, b) = range_of(v)?;
+                self.burst_len = Some((a.max(1.0) as usize, b.max(1.0) as usize));
+            }
+            "turn" => self.turn_time = Some(range_of(v)?),
+            "image" => {
+                let (w, h) = v
+                    .split_once('x')
+                    .ok_or_else(|| format!("arena.image: expected WxH, got {v}"))?;
+                let w: f64 = w.parse().map_err(|_| format!("bad arena.image {v}"))?;
+                let h: f64 = h.parse().map_err(|_| format!("bad arena.image {v}"))?;
+                if !((16.0..=20_000.0).contains(&w) && (16.0..=20_000.0).contains(&h)) {
+                    return Err(format!("bad arena.image {v}"));
+                }
+                self.image = Some((w, h));
+            }
+            "hfov" => {
+                let d = num()?;
+                if !(1.0..179.0).contains(&d) {
+                    return Err(format!("arena.hfov must be 1-179 degrees, got {v}"));
+                }
+                self.hfov_deg = Some(d);
+            }
+            "distance" => {
+                let d = num()?;
+                if !(0.5..=20.0).contains(&d) {
+                    return Err(format!("arena.distance must be 0.5-20 m, got {v}"));
+                }
+                self.distance = Some(d);
+            }
+            "spacing" => {
+                let d = num()?;
+                if !(0.05..=5.0).contains(&d) {
+                    return Err(format!("arena.spacing must be 0.05-5 m, got {v}"));
+                }
+                self.spacing = Some(d);
+            }
+            _ => return Err(format!("unknown arena variant {k}")),
+        }
+        Ok(())
+    }
+
+    /// Apply to a drawn sensor and user.
+    pub fn apply(&self, sensor: &mut Sensor, user: &mut UserModel) {
+        sensor.noise_ar = self.noise_ar;
+        sensor.hand_bias = self.hand_bias;
+        sensor.stamp_jitter_s = self.stamp_jitter_s;
+        sensor.burst_rate = self.burst_rate;
+        if let Some(l) = self.burst_len {
+            sensor.burst_len = l;
+        }
+        if let Some((w, h)) = self.image {
+            sensor.focal_px *= w / sensor.width;
+            sensor.width = w;
+            sensor.height = h;
+        }
+        if let Some(d) = self.hfov_deg {
+            sensor.focal_px = sensor.width / 2.0 / (d.to_radians() / 2.0).tan();
+        }
+        if self.turn_time.is_some() {
+            user.turn_time = self.turn_time;
+        }
+    }
+
+    /// The thesis layout at this variant's distance.
+    pub fn thesis_layout(&self) -> Layout {
+        let mut l = Layout::thesis();
+        let spacing = self.spacing.unwrap_or(l.r0 * l.dphi);
+        if let Some(d) = self.distance {
+            l.r0 = d;
+        }
+        if self.distance.is_some() || self.spacing.is_some() {
+            l.dphi = spacing / l.r0;
+        }
+        l
+    }
+}
+
 /// What the trials are made of: the tracker noise, the frame rate, and
 /// whether the harder tracker and user of issue 16 are used.
 #[derive(Debug, Clone, Copy, Serialize)]
@@ -152,6 +289,8 @@ pub struct Spec {
     /// or elsewhere, face elsewhere), camera heights 0.2-1.0 m, 1-1.5 turns,
     /// sizes and eccentricities that vary, both directions, users who hesitate.
     pub hard: bool,
+    /// Arena variations (all off by default).
+    pub variant: Variant,
 }
 
 impl Spec {
@@ -160,6 +299,7 @@ impl Spec {
             noise_px,
             rate_hz: None,
             hard: false,
+            variant: Variant::default(),
         }
     }
 
@@ -170,23 +310,27 @@ impl Spec {
             noise_px,
             rate_hz: (rate > 0.0).then_some(rate),
             hard,
+            variant: Variant::default(),
         }
     }
 
     /// The sensor and user of one trial (drawn from the trial's seed).
     pub fn draw(&self, seed: u64) -> (Sensor, UserModel) {
-        if !self.hard {
+        let (mut sensor, mut user) = if !self.hard {
             let sensor = Sensor {
                 noise_px: self.noise_px,
                 rate_hz: self.rate_hz.unwrap_or(30.0),
                 ..Sensor::default()
             };
-            return (sensor, UserModel::default());
-        }
-        let mut r = Rng::derive(seed, 4242);
-        let rate = self.rate_hz.unwrap_or_else(|| r.range(10.0, 30.0));
-        let height = r.range(0.2, 1.0);
-        (Sensor::hard(self.noise_px, rate, height), UserModel::hard())
+            (sensor, UserModel::default())
+        } else {
+            let mut r = Rng::derive(seed, 4242);
+            let rate = self.rate_hz.unwrap_or_else(|| r.range(10.0, 30.0));
+            let height = r.range(0.2, 1.0);
+            (Sensor::hard(self.noise_px, rate, height), UserModel::hard())
+        };
+        self.variant.apply(&mut sensor, &mut user);
+        (sensor, user)
     }
 }
 
@@ -214,7 +358,7 @@ fn scenario(
 
 /// The thesis protocol: ten selections x `per_case` trials.
 pub fn thesis(seed: u64, spec: &Spec, per_case: usize, cfg: &Config) -> Protocol {
-    let lay = Layout::thesis();
+    let lay = spec.variant.thesis_layout();
     let mut rng = Rng::derive(seed, 77);
     let mut trials = Vec::new();
     let mut table = Vec::new();

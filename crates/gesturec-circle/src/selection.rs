@@ -95,6 +95,32 @@ pub fn despike(samples: &[Sample], limit_px: f64) -> Vec<Sample> {
 }
 
 /// Median of a slice (reorders it); 0 for an empty slice.
+/// The samples with a `None` at every missing frame of a gap longer than
+/// `min_frames` typical intervals (the median interval), the missing times
+/// spread evenly over the gap. `min_frames` <= 0: no filling.
+pub fn fill_gaps(samples: &[Sample], min_frames: f64) -> Vec<(f64, Option<[f64; 2]>)> {
+    let mut out: Vec<(f64, Option<[f64; 2]>)> = Vec::with_capacity(samples.len() + 8);
+    let dt_typ = if min_frames > 0.0 && samples.len() >= 3 {
+        let mut d: Vec<f64> = samples.windows(2).map(|w| w[1].t - w[0].t).collect();
+        median(&mut d)
+    } else {
+        0.0
+    };
+    for (i, s) in samples.iter().enumerate() {
+        if dt_typ > 0.0 && i > 0 {
+            let gap = s.t - samples[i - 1].t;
+            if gap > min_frames * dt_typ {
+                let m = ((gap / dt_typ).round() as usize).saturating_sub(1).min(1000);
+                for j in 1..=m {
+                    out.push((samples[i - 1].t + gap * j as f64 / (m + 1) as f64, None));
+                }
+            }
+        }
+        out.push((s.t, Some([s.u, s.v])));
+    }
+    out
+}
+
 pub fn median(xs: &mut [f64]) -> f64 {
     if xs.is_empty() {
         return 0.0;
@@ -331,7 +357,24 @@ pub fn read_selection_with(
 ) -> SelectionReading {
     let scale = g.scale;
     let clean = despike(&g.samples, (cfg.gate_min * scale).max(4.0 * sigma));
-    let pts = crate::track::smooth_path(&clean, sigma.max(cfg.noise_floor_px), scale, cfg);
+    // Missing frames inside the gesture (dropouts, gated detections) are
+    // filled with the smoother's estimate, so a long gap is bridged by the
+    // hand's own motion rather than a chord (`gap_fill`).
+    let aug = fill_gaps(&clean, cfg.gap_fill);
+    let pts = crate::track::smooth_path_gaps(&aug, sigma.max(cfg.noise_floor_px), scale, cfg);
+    // Index of every point of `pts` in `clean` (the last real sample at or
+    // before it): the loop's times and its raw area come from real samples.
+    let real_of: Vec<usize> = {
+        let mut k = 0usize;
+        let mut out = Vec::with_capacity(aug.len());
+        for (i, a) in aug.iter().enumerate() {
+            if i > 0 && a.1.is_some() {
+                k += 1;
+            }
+            out.push(k);
+        }
+        out
+    };
     let path: f64 = pts.windows(2).map(|w| dist(w[0], w[1])).sum::<f64>() / scale;
     let duration = g.t_end - g.t_start;
     let mut r = SelectionReading {
@@ -391,7 +434,7 @@ pub fn read_selection_with(
     while k > fit.i + 1 && dist(pts[k - 1], pts[fit.j]) <= tol {
         k -= 1;
     }
-    r.t_loop_end = clean[k].t;
+    r.t_loop_end = clean[real_of[k]].t;
     r.is_selection = true;
     r.winding = winding_number(poly, face);
     let d = boundary_distance(poly, face) / scale;
@@ -404,7 +447,9 @@ pub fn read_selection_with(
     // inward offset, is (raw area - smoothed area) / smoothed perimeter, and
     // the boundary is moved back out by it.
     let shrink = if cfg.shrink_correction {
-        let raw: Vec<[f64; 2]> = clean[fit.i..=fit.j].iter().map(|q| [q.u, q.v]).collect();
+        // Filled frames have no detection: they count at their smoothed
+        // place in both areas, so only real stretches measure the shrinkage.
+        let raw: Vec<[f64; 2]> = (fit.i..=fit.j).map(|i| aug[i].1.unwrap_or(pts[i])).collect();
         let perim: f64 = poly.windows(2).map(|w| dist(w[0], w[1])).sum::<f64>()
             + dist(poly[poly.len() - 1], poly[0]);
         let gap = polygon_area(&raw).abs() - polygon_area(poly).abs();

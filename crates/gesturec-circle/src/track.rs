@@ -336,10 +336,27 @@ impl HandTrack {
 /// filter with the measured noise, then the Rauch-Tung-Striebel backward pass.
 /// Returns one smoothed point per sample.
 pub fn smooth_path(samples: &[Sample], sigma: f64, scale: f64, cfg: &Config) -> Vec<[f64; 2]> {
+    let pts: Vec<(f64, Option<[f64; 2]>)> = samples.iter().map(|s| (s.t, Some([s.u, s.v]))).collect();
+    smooth_path_gaps(&pts, sigma, scale, cfg)
+}
+
+/// As `smooth_path`, on samples of which some have no detection (`None`:
+/// a missing frame): the filter only predicts there, and the smoothed point
+/// is the RTS estimate at that time (in a gap, a cubic that follows the
+/// velocity at both ends). The first sample must have a detection.
+pub fn smooth_path_gaps(
+    samples: &[(f64, Option<[f64; 2]>)],
+    sigma: f64,
+    scale: f64,
+    cfg: &Config,
+) -> Vec<[f64; 2]> {
     let n = samples.len();
     if n == 0 {
         return Vec::new();
     }
+    let Some(z0) = samples[0].1 else {
+        return Vec::new();
+    };
     let r = (sigma * sigma).max(1e-6);
     let q = q_of(scale, cfg.path_accel);
     let mut xs = Vec::with_capacity(n);
@@ -347,18 +364,20 @@ pub fn smooth_path(samples: &[Sample], sigma: f64, scale: f64, cfg: &Config) -> 
     let mut xps = Vec::with_capacity(n);
     let mut pps = Vec::with_capacity(n);
     let vs = 3.0 * scale;
-    let mut x = [[samples[0].u, 0.0], [samples[0].v, 0.0]];
+    let mut x = [[z0[0], 0.0], [z0[1], 0.0]];
     let mut p = [[r, 0.0], [0.0, vs * vs]];
     xps.push(x);
     pps.push(p);
     xs.push(x);
     ps.push(p);
     for k in 1..n {
-        let dt = (samples[k].t - samples[k - 1].t).max(0.0);
+        let dt = (samples[k].0 - samples[k - 1].0).max(0.0);
         predict(&mut p, &mut x, dt, q);
         xps.push(x);
         pps.push(p);
-        update(&mut p, &mut x, [samples[k].u, samples[k].v], r);
+        if let Some(z) = samples[k].1 {
+            update(&mut p, &mut x, z, r);
+        }
         xs.push(x);
         ps.push(p);
     }
@@ -368,7 +387,7 @@ pub fn smooth_path(samples: &[Sample], sigma: f64, scale: f64, cfg: &Config) -> 
     let mut pn = ps[n - 1];
     out[n - 1] = [xn[0][0], xn[1][0]];
     for k in (0..n - 1).rev() {
-        let dt = (samples[k + 1].t - samples[k].t).max(0.0);
+        let dt = (samples[k + 1].0 - samples[k].0).max(0.0);
         let pf = ps[k];
         let pp = pps[k + 1];
         // C = Pf F^T Pp^-1, F = [[1, dt], [0, 1]]
