@@ -505,7 +505,10 @@ pub fn synthesize(sc: &Scenario) -> (Arena, Truth) {
                 burst_left -= 1;
                 true
             } else if sen.burst_rate > 0.0 && vr.chance(sen.burst_rate) {
-                let (lo, hi) = (sen.burst_len.0.max(1), sen.burst_len.1.max(sen.burst_len.0.max(1)));
+                let (lo, hi) = (
+                    sen.burst_len.0.max(1),
+                    sen.burst_len.1.max(sen.burst_len.0.max(1)),
+                );
                 burst_left = lo + vr.below(hi - lo + 1) - 1;
                 true
             } else {
@@ -667,6 +670,54 @@ mod tests {
             // 0.16 m face, 500 px focal length, about 2.4 m away
             assert!(mean > 25.0 && mean < 45.0, "{mean}");
         }
+    }
+
+    /// The variant knobs: AR(1) noise keeps its sigma and is correlated
+    /// frame to frame; a dropout burst removes runs of hand detections.
+    #[test]
+    fn correlated_noise_and_dropout_bursts() {
+        let mut s = sc(3);
+        s.sensor.noise_px = 5.0;
+        s.sensor.hand_dropout = 0.0;
+        s.sensor.face_dropout = 0.0;
+        s.sensor.frame_drop = 0.0;
+        s.sensor.outlier_rate = 0.0;
+        s.sensor.size_noise = 0.0;
+        let face_devs = |s: &Scenario| -> Vec<f64> {
+            let (a, _) = synthesize(s);
+            let r = &a.robots[0];
+            let us: Vec<f64> = r
+                .frames
+                .iter()
+                .filter_map(|f| f.face.map(|x| x.u))
+                .collect();
+            let m = us.iter().sum::<f64>() / us.len() as f64;
+            us.iter().map(|u| u - m).collect()
+        };
+        let stats = |d: &[f64]| {
+            let var = d.iter().map(|x| x * x).sum::<f64>() / d.len() as f64;
+            let lag1 = d.windows(2).map(|w| w[0] * w[1]).sum::<f64>() / (d.len() - 1) as f64;
+            (var.sqrt(), lag1 / var)
+        };
+        let (sd0, rho0) = stats(&face_devs(&s));
+        assert!((sd0 - 5.0).abs() < 0.6 && rho0.abs() < 0.15, "{sd0} {rho0}");
+        s.sensor.noise_ar = 0.8;
+        let (sd1, rho1) = stats(&face_devs(&s));
+        assert!(
+            (sd1 - 5.0).abs() < 1.5 && (rho1 - 0.8).abs() < 0.12,
+            "{sd1} {rho1}"
+        );
+        s.sensor.noise_ar = 0.0;
+        s.sensor.burst_rate = 0.02;
+        s.sensor.burst_len = (5, 10);
+        let (a, _) = synthesize(&s);
+        let mut longest = 0;
+        let mut run = 0;
+        for f in &a.robots[1].frames {
+            run = if f.hand.is_none() { run + 1 } else { 0 };
+            longest = longest.max(run);
+        }
+        assert!((5..=30).contains(&longest), "{longest}");
     }
 
     #[test]

@@ -1010,13 +1010,12 @@ fn circle_synth(args: CircleSynthArgs) -> ExitCode {
         crate::arena::UserModel::default()
     };
     variant.apply(&mut sensor, &mut user);
-    let layout = if (variant.distance.is_some() || variant.spacing.is_some())
-        && args.layout == "thesis"
-    {
-        variant.thesis_layout()
-    } else {
-        layout
-    };
+    let layout =
+        if (variant.distance.is_some() || variant.spacing.is_some()) && args.layout == "thesis" {
+            variant.thesis_layout()
+        } else {
+            layout
+        };
     let command = match args.command {
         CommandArg::Left => Direction::Left,
         CommandArg::Right => Direction::Right,

@@ -36,7 +36,11 @@ pub struct Config {
     /// acceleration with spectral density (accel x face size)^2 px^2/s^3.
     /// `track_accel`: the slow filter whose speed finds motion and holds;
     /// `gate_accel`: the fast filter that follows the circling hand and gates
-    /// outliers; `path_accel`: the zero-lag smoother of a selection path.
+    /// outliers (16: a circle of 3 face sizes radius in 0.8-1.2 s at 15 fps
+    /// moves a face size a frame and accelerates by ~100 face sizes/s^2;
+    /// with 4 the filter lagged it and gated most of its detections, see
+    /// docs/circle.md, "Sixth session"); `path_accel`: the zero-lag smoother
+    /// of a selection path.
     pub track_accel: f64,
     pub gate_accel: f64,
     pub path_accel: f64,
@@ -88,7 +92,9 @@ pub struct Config {
     /// Gestures that follow each other within this many seconds are read
     /// together as one selection path (a user who hesitates mid-circle).
     pub merge_gap: f64,
-    /// A gesture also ends when the hand is lost for longer than this ...
+    /// A gesture also ends when the hand is lost for longer than this
+    /// (1 s: a tracker that loses the hand for 5-10 frames at 10-15 fps
+    /// is bridged; the gap is then filled along the motion, `gap_fill`) ...
     pub max_gap: f64,
     /// ... or when it has lasted this long.
     pub max_gesture: f64,
@@ -194,7 +200,7 @@ impl Default for Config {
             face_gate: 1.5,
             face_size_gate: 1.6,
             track_accel: 0.32,
-            gate_accel: 4.0,
+            gate_accel: 16.0,
             path_accel: 5.0,
             gate_sigma: 4.0,
             gate_min: 1.0,
@@ -212,7 +218,7 @@ impl Default for Config {
             slow_time: 0.8,
             start_lookback: 0.8,
             merge_gap: 1.0,
-            max_gap: 0.6,
+            max_gap: 1.0,
             max_gesture: 10.0,
             min_duration: 0.6,
             min_samples: 12,
@@ -224,7 +230,7 @@ impl Default for Config {
             min_area_ratio: 0.08,
             inside_margin: 0.0,
             shrink_correction: true,
-            gap_fill: 0.0,
+            gap_fill: 3.5,
             stamp_loop_close: false,
             wide_loop: true,
             wide_loop_margin: 0.1,

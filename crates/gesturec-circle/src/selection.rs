@@ -110,7 +110,9 @@ pub fn fill_gaps(samples: &[Sample], min_frames: f64) -> Vec<(f64, Option<[f64; 
         if dt_typ > 0.0 && i > 0 {
             let gap = s.t - samples[i - 1].t;
             if gap > min_frames * dt_typ {
-                let m = ((gap / dt_typ).round() as usize).saturating_sub(1).min(1000);
+                let m = ((gap / dt_typ).round() as usize)
+                    .saturating_sub(1)
+                    .min(1000);
                 for j in 1..=m {
                     out.push((samples[i - 1].t + gap * j as f64 / (m + 1) as f64, None));
                 }
@@ -449,7 +451,9 @@ pub fn read_selection_with(
     let shrink = if cfg.shrink_correction {
         // Filled frames have no detection: they count at their smoothed
         // place in both areas, so only real stretches measure the shrinkage.
-        let raw: Vec<[f64; 2]> = (fit.i..=fit.j).map(|i| aug[i].1.unwrap_or(pts[i])).collect();
+        let raw: Vec<[f64; 2]> = (fit.i..=fit.j)
+            .map(|i| aug[i].1.unwrap_or(pts[i]))
+            .collect();
         let perim: f64 = poly.windows(2).map(|w| dist(w[0], w[1])).sum::<f64>()
             + dist(poly[poly.len() - 1], poly[0]);
         let gap = polygon_area(&raw).abs() - polygon_area(poly).abs();
@@ -509,6 +513,53 @@ mod tests {
                 (cx + r * a.cos(), cy + r * a.sin())
             })
             .collect()
+    }
+
+    /// A circle whose detections miss a stretch of a quarter turn and more
+    /// (a long dropout): the chord across the gap would cut the face near
+    /// that side out; the filled gap follows the hand's motion instead.
+    #[test]
+    fn a_long_dropout_is_filled_along_the_motion_not_by_a_chord() {
+        // 1.05 turns in 36 frames at 15 fps, radius 60 px (2 face sizes).
+        let pts = circle(300.0, 200.0, 60.0, 1.05, 36);
+        let mut g = gesture(&pts, 1.0 / 15.0);
+        // Frames 14-23 (10 frames, 100 degrees) missing.
+        g.samples.retain(|s| {
+            let k = (s.t * 15.0).round() as usize;
+            !(14..24).contains(&k)
+        });
+        // The face 18 px (0.6 face sizes) in from the middle of the gap is
+        // inside the circle, but the chord across a 100-degree gap passes
+        // 60 (1 - cos 50 deg) = 21 px in from the circle and cuts it out.
+        let a = std::f64::consts::TAU * 1.05 * 18.5 / 35.0;
+        let face = [300.0 + 42.0 * a.cos(), 200.0 + 42.0 * a.sin()];
+        let chord = Config {
+            gap_fill: 0.0,
+            ..Config::default()
+        };
+        let r0 = read_selection(&g, face, &chord);
+        assert!(r0.is_selection && !r0.face_inside, "{r0:?}");
+        let r1 = read_selection(&g, face, &Config::default());
+        assert!(r1.is_selection && r1.face_inside, "{r1:?}");
+        // A face outside the circle on that side stays outside.
+        let out = [300.0 + 75.0 * a.cos(), 200.0 + 75.0 * a.sin()];
+        assert!(!read_selection(&g, out, &Config::default()).face_inside);
+    }
+
+    #[test]
+    fn fill_gaps_adds_the_missing_frames_only_for_long_gaps() {
+        let mk = |ts: &[f64]| -> Vec<Sample> {
+            ts.iter().map(|&t| Sample { t, u: t, v: 0.0 }).collect()
+        };
+        let s = mk(&[0.0, 0.1, 0.2, 0.4, 0.5, 1.0, 1.1]);
+        // A one-frame gap (0.2 -> 0.4) is left alone at 3.5 frames; the
+        // five-frame one (0.5 -> 1.0) gets its four missing frames.
+        let f = fill_gaps(&s, 3.5);
+        assert_eq!(f.len(), s.len() + 4);
+        assert_eq!(f.iter().filter(|x| x.1.is_none()).count(), 4);
+        assert!(f.windows(2).all(|w| w[0].0 < w[1].0));
+        assert_eq!(fill_gaps(&s, 0.0).len(), s.len());
+        assert_eq!(fill_gaps(&s, 1.5).len(), s.len() + 5);
     }
 
     #[test]

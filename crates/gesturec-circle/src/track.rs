@@ -336,7 +336,8 @@ impl HandTrack {
 /// filter with the measured noise, then the Rauch-Tung-Striebel backward pass.
 /// Returns one smoothed point per sample.
 pub fn smooth_path(samples: &[Sample], sigma: f64, scale: f64, cfg: &Config) -> Vec<[f64; 2]> {
-    let pts: Vec<(f64, Option<[f64; 2]>)> = samples.iter().map(|s| (s.t, Some([s.u, s.v]))).collect();
+    let pts: Vec<(f64, Option<[f64; 2]>)> =
+        samples.iter().map(|s| (s.t, Some([s.u, s.v]))).collect();
     smooth_path_gaps(&pts, sigma, scale, cfg)
 }
 
@@ -713,13 +714,25 @@ mod tests {
             }
             gates
         };
-        let gates = run(&Config::default());
+        // With the fast filter's former acceleration (4 face sizes/s^1.5) the
+        // raise is gated and the moving run re-acquires it.
+        let slow_gate = Config {
+            gate_accel: 4.0,
+            ..Config::default()
+        };
+        let gates = run(&slow_gate);
         assert_eq!(gates[10..12], [Gate::Rejected, Gate::Rejected]);
         assert_eq!(gates[12], Gate::Started, "{gates:?}");
         assert_eq!(gates[13], Gate::Accepted, "{gates:?}");
+        // With the default the track is following the hand by then too.
+        let gates = run(&Config::default());
+        assert!(
+            gates[12..].iter().all(|g| *g != Gate::Rejected),
+            "{gates:?}"
+        );
         let still_only = Config {
             reacquire_moving: false,
-            ..Config::default()
+            ..slow_gate
         };
         let gates = run(&still_only);
         assert!(!gates[12..15].contains(&Gate::Started), "{gates:?}");
