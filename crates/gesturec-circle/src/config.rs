@@ -230,7 +230,7 @@ impl Default for Config {
             min_area_ratio: 0.08,
             inside_margin: 0.0,
             shrink_correction: true,
-            gap_fill: 3.5,
+            gap_fill: 5.5,
             stamp_loop_close: false,
             wide_loop: true,
             wide_loop_margin: 0.1,
