@@ -105,7 +105,13 @@ impl<'a> P<'a> {
         // The sign without a branch: it is as likely as not in landmark coordinates.
         let neg = s.get(i) == Some(&b'-');
         i += usize::from(neg);
-        let (int, n_int) = digits8(s, i)?;
+        // One integer digit and a point (every landmark coordinate below 10): no need to
+        // read 8 bytes for it. The fraction below still needs 8 bytes after the point, so
+        // this takes no line that the 8-byte reading would not take.
+        let (int, n_int) = match (s.get(i), s.get(i + 1)) {
+            (Some(d @ b'0'..=b'9'), Some(b'.')) => (u64::from(d - b'0'), 1),
+            _ => digits8(s, i)?,
+        };
         if n_int == 0 || n_int == 8 || (n_int > 1 && s[i] == b'0') {
             return None;
         }
