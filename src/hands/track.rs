@@ -81,11 +81,15 @@ const UNASSIGNED: Assigned = Assigned {
 /// Centre (mean of the landmarks) and palm length of a hand, in the frame's
 /// tracking space (x, y only for image frames).
 pub fn centre_and_scale(lm: &Landmarks, kind: FrameKind) -> ([f64; 3], f64) {
+    // The sum, then one division per axis (not one per landmark).
     let mut c = [0.0; 3];
     for p in lm {
         for k in 0..3 {
-            c[k] += p[k] / 21.0;
+            c[k] += p[k];
         }
+    }
+    for v in &mut c {
+        *v /= 21.0;
     }
     if kind == FrameKind::Image {
         c[2] = 0.0;
