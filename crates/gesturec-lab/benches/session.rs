@@ -54,6 +54,16 @@ impl PoseClassifier for Constant {
     }
 }
 
+/// Reads every frame of a session; the number of hands read.
+fn read_all(bytes: &[u8]) -> u64 {
+    let mut r = SessionReader::open(bytes, "bench", &SessionOptions::default()).expect("session");
+    let mut n = 0u64;
+    while let Some(f) = r.next_frame() {
+        n += f.hands.len() as u64;
+    }
+    n
+}
+
 fn bench(c: &mut Criterion) {
     let bytes = session_bytes();
     let frames = bytes.iter().filter(|b| **b == b'\n').count() as u64 - 1;
@@ -64,32 +74,12 @@ fn bench(c: &mut Criterion) {
         let mut ff = FastFrame::default();
         b.iter(|| lines.iter().filter(|l| parse_frame(l, &mut ff)).count())
     });
-    g.bench_function("read_frames", |b| {
-        b.iter(|| {
-            let mut r = SessionReader::open(&bytes[..], "bench", &SessionOptions::default())
-                .expect("header");
-            let mut n = 0u64;
-            while let Some(f) = r.next_frame() {
-                n += f.hands.len() as u64;
-            }
-            n
-        })
-    });
+    g.bench_function("read_frames", |b| b.iter(|| read_all(&bytes)));
     let mp = mediapipe_bytes();
     g.throughput(Throughput::Elements(
         mp.iter().filter(|b| **b == b'\n').count() as u64,
     ));
-    g.bench_function("read_frames_mediapipe", |b| {
-        b.iter(|| {
-            let mut r = SessionReader::open(&mp[..], "bench", &SessionOptions::default())
-                .expect("first line");
-            let mut n = 0u64;
-            while let Some(f) = r.next_frame() {
-                n += f.hands.len() as u64;
-            }
-            n
-        })
-    });
+    g.bench_function("read_frames_mediapipe", |b| b.iter(|| read_all(&mp)));
     let mut r =
         SessionReader::open(&bytes[..], "bench", &SessionOptions::default()).expect("header");
     let mut hands = Vec::new();

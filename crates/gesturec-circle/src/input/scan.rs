@@ -75,6 +75,23 @@ impl<'a> Scan<'a> {
         self.b.get(self.i).copied()
     }
 
+    /// After a member of a list or an object closed by `close`: a comma (false: more
+    /// follow) or `close` (true: the end), consumed; anything else fails the document.
+    #[inline]
+    fn member_end(&mut self, close: u8) -> Option<bool> {
+        match self.peek()? {
+            b',' => {
+                self.i += 1;
+                Some(false)
+            }
+            c if c == close => {
+                self.i += 1;
+                Some(true)
+            }
+            _ => None,
+        }
+    }
+
     #[inline]
     fn eat(&mut self, c: u8) -> Option<()> {
         if self.peek()? == c {
@@ -204,13 +221,8 @@ impl<'a> Scan<'a> {
                         self.string()?;
                         self.eat(b':')?;
                         self.skip_value(depth + 1)?;
-                        match self.peek()? {
-                            b',' => self.i += 1,
-                            b'}' => {
-                                self.i += 1;
-                                break;
-                            }
-                            _ => return None,
+                        if self.member_end(b'}')? {
+                            break;
                         }
                     }
                 }
@@ -222,13 +234,8 @@ impl<'a> Scan<'a> {
                 } else {
                     loop {
                         self.skip_value(depth + 1)?;
-                        match self.peek()? {
-                            b',' => self.i += 1,
-                            b']' => {
-                                self.i += 1;
-                                break;
-                            }
-                            _ => return None,
+                        if self.member_end(b']')? {
+                            break;
                         }
                     }
                 }
@@ -314,13 +321,8 @@ impl<'a> Scan<'a> {
                         }
                         xs[n] = self.number()?;
                         n += 1;
-                        match self.peek()? {
-                            b',' => self.i += 1,
-                            b']' => {
-                                self.i += 1;
-                                break;
-                            }
-                            _ => return None,
+                        if self.member_end(b']')? {
+                            break;
                         }
                     }
                 }
@@ -358,13 +360,8 @@ impl<'a> Scan<'a> {
                 return None;
             }
             *place = Some(self.field()?);
-            match self.peek()? {
-                b',' => self.i += 1,
-                b'}' => {
-                    self.i += 1;
-                    return Some(slot);
-                }
-                _ => return None,
+            if self.member_end(b'}')? {
+                return Some(slot);
             }
         }
     }
@@ -394,13 +391,8 @@ impl<'a> Scan<'a> {
                 }),
             }
             index += 1;
-            match self.peek()? {
-                b',' => self.i += 1,
-                b']' => {
-                    self.i += 1;
-                    break;
-                }
-                _ => return None,
+            if self.member_end(b']')? {
+                break;
             }
         }
         Some((scratch.as_slice().to_vec(), skipped))
@@ -420,13 +412,8 @@ impl<'a> Scan<'a> {
                 b"frames" if frames.is_none() => frames = Some(self.frames(scratch)?),
                 _ => return None,
             }
-            match self.peek()? {
-                b',' => self.i += 1,
-                b'}' => {
-                    self.i += 1;
-                    break;
-                }
-                _ => return None,
+            if self.member_end(b'}')? {
+                break;
             }
         }
         let (frames, skipped) = frames?;
@@ -482,13 +469,8 @@ pub(super) fn scan(text: &str) -> Option<Scanned> {
                 } else {
                     loop {
                         rs.push(s.robot(&mut scratch)?);
-                        match s.peek()? {
-                            b',' => s.i += 1,
-                            b']' => {
-                                s.i += 1;
-                                break;
-                            }
-                            _ => return None,
+                        if s.member_end(b']')? {
+                            break;
                         }
                     }
                 }
@@ -496,13 +478,8 @@ pub(super) fn scan(text: &str) -> Option<Scanned> {
             }
             _ => return None,
         }
-        match s.peek()? {
-            b',' => s.i += 1,
-            b'}' => {
-                s.i += 1;
-                break;
-            }
-            _ => return None,
+        if s.member_end(b'}')? {
+            break;
         }
     }
     if s.peek().is_some() {
