@@ -249,10 +249,13 @@ fn stages(
         };
         let t3 = Clock::now();
         let mut r = 0;
+        // Reused as the pipeline reuses them (no allocation per frame in this stage).
+        let mut tracks = Vec::new();
+        let mut inputs = Vec::new();
         for f in &frames {
             ended.clear();
-            let tracks = tracker.assign(f.t, f.kind, &f.hands, &mut ended);
-            let mut inputs = Vec::with_capacity(f.hands.len());
+            tracker.assign_into(f.t, f.kind, &f.hands, &mut ended, &mut tracks);
+            inputs.clear();
             for (h, a) in f.hands.iter().zip(&tracks) {
                 let p: &[f32] = match rows[r] {
                     Some(i) => &probs[i * PoseLabel::COUNT..(i + 1) * PoseLabel::COUNT],
