@@ -3,10 +3,14 @@
 
     gesturec synth-poses --n 30000 --seed 5 --format jsonl --image-fraction 1 -o synth.jsonl
     python3 tools/real_vs_synth.py synth.jsonl REAL.jsonl [REAL.jsonl ...]
+    python3 tools/real_vs_synth.py synth.jsonl REAL.jsonl --feature p4x [--above 0.3]
 
 REAL files are labelled MediaPipe hands (docs/model.md, "Real hands"). For every pose
 present in both, prints the features whose medians differ most, in units of the mean
 inter-quartile range: |median(real) - median(synthetic)| / ((IQR(real) + IQR(synth)) / 2).
+With --feature NAME (p4x: the thumb tip's radial offset in the hand frame, bend_T1, ...)
+it prints that feature's p10 / p50 / p90 per pose instead, real against synthetic, and
+with --above X the share of hands whose value exceeds X.
 Real features are computed as gesturec does (x and z times width / height, up = -y; a
 numpy port of src/hands/normalise.rs layout 1, checked against `gesturec classify`);
 synthetic ones are the image-frame rows of the synth-poses file. Needs numpy.
@@ -63,6 +67,8 @@ def main():
     ap.add_argument("synth")
     ap.add_argument("real", nargs="+")
     ap.add_argument("--top", type=int, default=4)
+    ap.add_argument("--feature", choices=NAMES, help="print this feature's quantiles per pose")
+    ap.add_argument("--above", type=float, help="with --feature: also the share above this value")
     a = ap.parse_args()
     real, syn = collections.defaultdict(list), collections.defaultdict(list)
     for path in a.real:
@@ -79,6 +85,17 @@ def main():
         d = json.loads(line)
         if d["variant"] != "workspace":
             syn[d["label"]].append(np.array(d["features"]))
+    if a.feature:
+        k = NAMES.index(a.feature)
+        for lab in sorted(set(real) & set(syn)):
+            cells = []
+            for name, rows in (("real", real[lab]), ("synthetic", syn[lab])):
+                v = np.array(rows)[:, k]
+                q = " / ".join(f"{x:.2f}" for x in np.percentile(v, [10, 50, 90]))
+                share = f", {np.mean(v > a.above):.1%} above {a.above}" if a.above is not None else ""
+                cells.append(f"{name} {len(v)}: {q}{share}")
+            print(f"{lab:10s} {a.feature} p10 / p50 / p90 — " + "; ".join(cells))
+        return
     for lab in sorted(set(real) & set(syn)):
         r, s = np.array(real[lab]), np.array(syn[lab])
         mr, ms = np.median(r, 0), np.median(s, 0)

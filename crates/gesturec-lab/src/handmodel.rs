@@ -556,6 +556,11 @@ pub enum ThumbState {
     Adducted,
     /// Straight and raised in front of the curled fingers (the "shh" hand: `none`).
     Upright,
+    /// Nearly straight along the radial side of the curled index finger, pointing
+    /// distally (a fist with the thumb alongside: real fists through MediaPipe put the
+    /// thumb tip beyond the index knuckle's side in about one case in six, `docs/model.md`
+    /// "Session 7").
+    Side,
 }
 
 pub fn sample_thumb(rng: &mut Rng, state: ThumbState) -> Thumb {
@@ -567,7 +572,7 @@ pub fn sample_thumb(rng: &mut Rng, state: ThumbState) -> Thumb {
             rng.deg(-10.0, 15.0),
         ),
         ThumbState::Along => Thumb::from_angles(
-            rng.deg(22.0, 60.0),
+            rng.deg(ALONG_AZIMUTH_DEG.0, ALONG_AZIMUTH_DEG.1),
             rng.deg(-10.0, 30.0),
             rng.deg(-8.0, 12.0),
             rng.deg(-12.0, 10.0),
@@ -602,7 +607,32 @@ pub fn sample_thumb(rng: &mut Rng, state: ThumbState) -> Thumb {
             rng.deg(-5.0, 10.0),
             rng.deg(-10.0, 10.0),
         ),
+        ThumbState::Side => Thumb::from_angles(
+            rng.deg(4.0, 20.0),
+            rng.deg(2.0, 22.0),
+            rng.deg(5.0, 25.0),
+            rng.deg(0.0, 20.0),
+        ),
     }
+}
+
+/// The azimuth of an [`ThumbState::Along`] thumb from the finger axis, degrees: real
+/// thumbs-up through MediaPipe hold it 31–61° out (p10–p90 of HaGRID's), some a little less.
+pub const ALONG_AZIMUTH_DEG: (f64, f64) = (22.0, 60.0);
+
+/// The smallest azimuth of the thumb of a `none` "thumb-up shape held sideways": below
+/// it the straight thumb lies along the fingers and the hand is a fist with the thumb
+/// alongside ([`ThumbState::Side`]), which must stay a `fist`.
+pub const SIDEWAYS_THUMB_MIN_AZIMUTH_DEG: f64 = 32.0;
+
+/// An [`ThumbState::Along`] thumb at least `min_az_deg` out from the finger axis.
+fn along_thumb_at_least(rng: &mut Rng, min_az_deg: f64) -> Thumb {
+    Thumb::from_angles(
+        rng.deg(min_az_deg.max(ALONG_AZIMUTH_DEG.0), ALONG_AZIMUTH_DEG.1),
+        rng.deg(-10.0, 30.0),
+        rng.deg(-8.0, 12.0),
+        rng.deg(-12.0, 10.0),
+    )
 }
 
 fn fingers_of(rng: &mut Rng, states: [FingerState; 4], spread: f64) -> [Finger; 4] {
@@ -809,6 +839,9 @@ pub fn touching_articulation_with(
     Articulation { thumb, fingers }
 }
 
+/// The share of fists made with the thumb alongside ([`ThumbState::Side`]).
+pub const FIST_THUMB_SIDE_SHARE: f64 = 0.2;
+
 /// Samples the hand shape of a pose label (for `none`: relaxed, half-open, in-between,
 /// sideways-thumb and near-miss shapes). The second value is true when the shape needs
 /// a "sideways" thumb orientation (a thumb-up shape held level, which is `none`).
@@ -871,7 +904,15 @@ pub fn sample_articulation(rng: &mut Rng, an: &Anatomy, label: PoseLabel) -> (Ar
             pinch_articulation(rng, an, w, false)
         }
         PoseLabel::Ily => art(rng, ThumbState::Out, [E, C, C, E]),
-        PoseLabel::Fist => art(rng, ThumbState::OverFingers, [C, C, C, C]),
+        // Most real fists wrap the thumb over the fingers; some hold it alongside.
+        PoseLabel::Fist => {
+            let t = if rng.chance(FIST_THUMB_SIDE_SHARE) {
+                ThumbState::Side
+            } else {
+                ThumbState::OverFingers
+            };
+            art(rng, t, [C, C, C, C])
+        }
         PoseLabel::None => return sample_none(rng, an),
     };
     (a, false)
@@ -987,10 +1028,11 @@ fn sample_none_kind(rng: &mut Rng, an: &Anatomy, kind: usize) -> (Articulation, 
                 sample_none(rng, an)
             }
         }
-        // A thumb-up shape held sideways.
+        // A thumb-up shape held sideways (its thumb clearly out: along the fingers it
+        // would be a fist).
         4 => (
             Articulation {
-                thumb: sample_thumb(rng, ThumbState::Along),
+                thumb: along_thumb_at_least(rng, SIDEWAYS_THUMB_MIN_AZIMUTH_DEG),
                 fingers: fingers_of(rng, [FingerState::Loose; 4], spread),
             },
             true,
@@ -1496,6 +1538,51 @@ mod tests {
                 0xae17_5332_39e4_99a1
             ]
         );
+    }
+
+    /// Fists are made with the thumb wrapped over the fingers or, in about one case in
+    /// five, alongside the index finger: the thumb tip then lies beyond the index
+    /// knuckle's radial side, as in many real fists (docs/model.md, "Session 7").
+    #[test]
+    fn some_fists_hold_the_thumb_alongside() {
+        let mut rng = Rng::new(11);
+        let mut f = [0.0f32; gesturec::hands::normalise::FEATURE_LEN];
+        let (mut out, n) = (0, 3000);
+        for _ in 0..n {
+            let palm = rng.range(0.08, 0.105);
+            let an = Anatomy::sample(&mut rng, palm);
+            let (art, _) = sample_articulation(&mut rng, &an, PoseLabel::Fist);
+            let lm = art.local_landmarks(&an);
+            assert!(gesturec::hands::normalise::features_into(
+                &lm,
+                [0.0, 0.0, 1.0],
+                &mut f
+            ));
+            // Feature 9: the thumb tip's radial offset in the hand frame, / palm size.
+            if f[9] > 0.3 {
+                out += 1;
+            }
+        }
+        let share = out as f64 / n as f64;
+        assert!(
+            (0.04..0.2).contains(&share),
+            "share of fists with the thumb out: {share}"
+        );
+    }
+
+    /// The `none` "thumb-up shape held sideways" keeps its thumb clearly out from the
+    /// fingers, so that it never covers a fist with the thumb alongside.
+    #[test]
+    fn a_sideways_thumb_up_keeps_its_thumb_out() {
+        let mut rng = Rng::new(12);
+        for _ in 0..500 {
+            let t = along_thumb_at_least(&mut rng, SIDEWAYS_THUMB_MIN_AZIMUTH_DEG);
+            let m = t.dirs[0];
+            let az = m[0].atan2(m[1]).to_degrees();
+            assert!(az >= SIDEWAYS_THUMB_MIN_AZIMUTH_DEG - 1e-9, "azimuth {az}");
+            let s = sample_thumb(&mut rng, ThumbState::Side).dirs[0];
+            assert!(s[0].atan2(s[1]).to_degrees() <= 20.0 + 1e-9);
+        }
     }
 
     #[test]

@@ -31,8 +31,13 @@ impl<'a> P<'a> {
             }
         }
     }
-    #[inline]
+    #[inline(always)]
     fn eat(&mut self, c: u8) -> bool {
+        // The common case first: the byte follows with no whitespace before it.
+        if self.s.get(self.i) == Some(&c) {
+            self.i += 1;
+            return true;
+        }
         self.ws();
         if self.s.get(self.i) == Some(&c) {
             self.i += 1;

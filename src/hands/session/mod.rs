@@ -25,7 +25,7 @@ use crate::hands::landmarks::{handedness_label, Frame, FrameKind, HandObs, Landm
 use crate::language::token::Span;
 use serde_json::{Map, Value};
 use std::collections::BTreeSet;
-use std::io::{self, BufRead, Read};
+use std::io::{self, BufRead};
 
 /// The `format` value of a gesturec-session header.
 pub const FORMAT: &str = "gesturec-session";
@@ -769,9 +769,7 @@ impl<R: BufRead> SessionReader<R> {
         self.buf.clear();
         let max = self.limits.max_line_bytes;
         self.line_start = self.offset;
-        let n = (&mut self.reader)
-            .take(max as u64)
-            .read_until(b'\n', &mut self.buf)?;
+        let n = read_until_capped(&mut self.reader, max, &mut self.buf)?;
         self.offset += n as u64;
         if n == 0 {
             return Ok(LineRead::Eof);
@@ -793,9 +791,7 @@ impl<R: BufRead> SessionReader<R> {
                     break;
                 }
                 self.buf.clear();
-                let n = (&mut self.reader)
-                    .take(max as u64)
-                    .read_until(b'\n', &mut self.buf)?;
+                let n = read_until_capped(&mut self.reader, max, &mut self.buf)?;
                 self.offset += n as u64;
                 self.skipped_bytes += n as u64;
                 if n == 0 || self.buf.last() == Some(&b'\n') {
@@ -1462,4 +1458,82 @@ fn landmark_list(lms: &[Value], hand: usize, objects: bool) -> Result<Landmarks,
         }
     }
     Ok(out)
+}
+
+/// `reader.take(max).read_until(b'\n', buf)`, with the newline found by the
+/// vectorised `memchr` (std's `read_until` scans a word at a time): appends the
+/// bytes up to and including the first newline, or up to `max` bytes, or to the
+/// end of the input, and gives how many were taken.
+fn read_until_capped<R: BufRead + ?Sized>(
+    reader: &mut R,
+    max: usize,
+    buf: &mut Vec<u8>,
+) -> io::Result<usize> {
+    let mut taken = 0;
+    loop {
+        let (done, used) = {
+            let available = match reader.fill_buf() {
+                Ok(b) => b,
+                Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
+                Err(e) => return Err(e),
+            };
+            let room = max - taken;
+            let avail = &available[..available.len().min(room)];
+            match memchr::memchr(b'\n', avail) {
+                Some(i) => {
+                    buf.extend_from_slice(&avail[..=i]);
+                    (true, i + 1)
+                }
+                None => {
+                    buf.extend_from_slice(avail);
+                    (avail.is_empty(), avail.len())
+                }
+            }
+        };
+        reader.consume(used);
+        taken += used;
+        if done || taken >= max {
+            return Ok(taken);
+        }
+    }
+}
+
+#[cfg(test)]
+mod read_tests {
+    use super::read_until_capped;
+    use std::io::{BufRead, BufReader, Read};
+
+    /// The capped reader takes exactly what `take(max).read_until` takes, line after
+    /// line, whatever the buffer size and the cap (lines longer than it, a last line
+    /// without a newline, empty lines).
+    #[test]
+    fn capped_reading_equals_take_read_until() {
+        let mut text = Vec::new();
+        let mut k = 7u64;
+        for _ in 0..400 {
+            k = k
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let n = ((k >> 33) % 90) as usize;
+            text.extend(std::iter::repeat_n(b'a' + (n % 26) as u8, n));
+            text.push(b'\n');
+        }
+        text.extend_from_slice(b"tail without newline");
+        for cap in [1usize, 5, 17, 64, 1000] {
+            for max in [1usize, 3, 40, 89, 200] {
+                let mut a = BufReader::with_capacity(cap, &text[..]);
+                let mut b = BufReader::with_capacity(cap, &text[..]);
+                loop {
+                    let (mut x, mut y) = (Vec::new(), Vec::new());
+                    let n = read_until_capped(&mut a, max, &mut x).unwrap();
+                    let m = (&mut b).take(max as u64).read_until(b'\n', &mut y).unwrap();
+                    assert_eq!((n, &x), (m, &y), "buffer {cap}, cap {max}");
+                    if n == 0 {
+                        break;
+                    }
+                }
+                assert!(a.fill_buf().unwrap().is_empty());
+            }
+        }
+    }
 }
