@@ -168,7 +168,7 @@ fn mediapipe_format_sessions_give_the_terminals() {
     }
     // The reading is exact (above). The tokens of a webcam across the table are the
     // pipeline's weakest view since the hands were remade after real people's
-    // (docs/model.md, "Real hands"; 75.5 % of 200 webcam sessions exact with the image
+    // (docs/model.md, "Real hands"; 66 % of 200 webcam sessions exact with the image
     // frames' own threshold, docs/session.md): at most one session and one token in
     // twenty may differ (all of these sessions are exact at the default 0.55).
     assert!(
