@@ -14,7 +14,7 @@
 
 use crate::diagnostics::{Diagnostic, Diagnostics, Error, Severity};
 use crate::hands::dwell::{DwellConfig, DwellFilter, Emitted, HandInput};
-use crate::hands::landmarks::{Frame, FrameKind};
+use crate::hands::landmarks::{Frame, FrameKind, HandObs};
 use crate::hands::normalise::{features_into, FEATURE_LEN};
 use crate::hands::pose::{PoseClassifier, PoseLabel};
 use crate::hands::session::{SessionOptions, SessionReader, SessionReport};
@@ -123,6 +123,9 @@ pub(crate) struct Driver {
     /// (`push`): reused, no allocation per frame.
     tracks: Vec<Assigned>,
     pending_tracks: Vec<Assigned>,
+    /// The hand lists of classified frames, handed back to the reader for the next frames
+    /// ([`SessionReader::recycle`]): no allocation per frame.
+    spare_hands: Vec<Vec<HandObs>>,
 }
 
 pub(crate) fn model_error(e: crate::hands::pose::ClassifyError) -> Error {
@@ -161,6 +164,7 @@ impl Driver {
             ended: Vec::new(),
             tracks: Vec::new(),
             pending_tracks: Vec::new(),
+            spare_hands: Vec::new(),
         })
     }
 
@@ -283,6 +287,9 @@ impl Driver {
                 ended: &p.ended,
                 probs: &self.probs_buf,
             });
+            if self.spare_hands.len() < self.batch {
+                self.spare_hands.push(p.frame.hands);
+            }
         }
         self.features.clear();
         self.hand_rows.clear();
@@ -307,6 +314,7 @@ pub fn classify_reader<R: BufRead>(
     let mut d = Driver::new(clf, opts)?;
     while let Some(frame) = reader.next_frame() {
         d.push(clf, frame, &mut f)?;
+        reader.recycle(&mut d.spare_hands);
     }
     d.flush(clf, &mut f)?;
     let degenerate = d.degenerate;

@@ -110,6 +110,33 @@ impl<'a> P<'a> {
         // The sign without a branch: it is as likely as not in landmark coordinates.
         let neg = s.get(i) == Some(&b'-');
         i += usize::from(neg);
+        // The commonest shape of all, `D.DDDDD` (one integer digit, five decimals, as
+        // `%.5f` writes a coordinate below 10), checked byte by byte without finding the
+        // digits' length first: where the next number starts is then known before this
+        // one is converted, so the parsing of successive numbers overlaps. Gives what the
+        // branch below gives for it (the same integer over the same power of ten).
+        if let Some(b) = s.get(i..i + 8) {
+            let d = |k: usize| u64::from(b[k].wrapping_sub(b'0'));
+            let next = b[7];
+            let five = d(0) < 10
+                && b[1] == b'.'
+                && d(2) < 10
+                && d(3) < 10
+                && d(4) < 10
+                && d(5) < 10
+                && d(6) < 10
+                && !next.is_ascii_digit()
+                && next != b'e'
+                && next != b'E';
+            if five {
+                let mant =
+                    d(0) * 100_000 + d(2) * 10_000 + d(3) * 1_000 + d(4) * 100 + d(5) * 10 + d(6);
+                self.i = i + 7;
+                let m = mant as i64 as f64;
+                let m = f64::from_bits(m.to_bits() | (u64::from(neg) << 63));
+                return Some((m, P10[5]));
+            }
+        }
         // One integer digit and a point (every landmark coordinate below 10): no need to
         // read 8 bytes for it. The fraction below still needs 8 bytes after the point, so
         // this takes no line that the 8-byte reading would not take.

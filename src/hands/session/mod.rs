@@ -495,6 +495,8 @@ pub struct SessionReader<R: BufRead> {
     io_error: Option<String>,
     eof: bool,
     fast: fast::FastFrame,
+    /// Emptied hand lists of frames the caller is done with ([`SessionReader::recycle`]).
+    spare_hands: Vec<Vec<HandObs>>,
     calibration: Option<Calibration>,
     fps: Option<f64>,
     limits: SessionLimits,
@@ -541,6 +543,7 @@ impl<R: BufRead> SessionReader<R> {
             io_error: None,
             eof: false,
             fast: fast::FastFrame::default(),
+            spare_hands: Vec::new(),
             calibration: None,
             fps: opts.fps.filter(|f| f.is_finite() && *f > 0.0),
             limits: opts.limits,
@@ -760,6 +763,17 @@ impl<R: BufRead> SessionReader<R> {
         self.offset
     }
 
+    /// Takes back the hand lists of frames the caller is done with (emptied here), so
+    /// that the next frames reuse their memory instead of allocating (at most 256 kept).
+    pub fn recycle(&mut self, spare: &mut Vec<Vec<HandObs>>) {
+        for mut h in spare.drain(..) {
+            if self.spare_hands.len() < 256 {
+                h.clear();
+                self.spare_hands.push(h);
+            }
+        }
+    }
+
     /// Uses precomputed fast-path results for the lines that follow (see [`LineHints`]).
     pub fn set_hints(&mut self, hints: Box<dyn LineHints>) {
         self.hints = Some(hints);
@@ -951,7 +965,8 @@ impl<R: BufRead> SessionReader<R> {
         }
         let line = strip_bom(line);
         if self.header.format == InputFormat::Gesturec && fast::parse_frame(line, &mut self.fast) {
-            let hands = std::mem::take(&mut self.fast.hands);
+            let spare = self.spare_hands.pop().unwrap_or_default();
+            let hands = std::mem::replace(&mut self.fast.hands, spare);
             let t = self.fast.t;
             return self.accept(t, hands, false);
         }
