@@ -24,7 +24,7 @@
 //! [`pipeline::tokens_from_reader`]: crate::hands::pipeline::tokens_from_reader
 
 use crate::diagnostics::Error;
-use crate::hands::landmarks::FrameKind;
+use crate::hands::landmarks::{FrameKind, HandObs};
 use crate::hands::normalise::{features_into, FEATURE_LEN};
 use crate::hands::pipeline::{dwell_step, model_error, Driver, PipelineOptions, SessionTokens};
 use crate::hands::pose::{ClassifyError, PoseClassifier, PoseLabel};
@@ -41,6 +41,9 @@ use std::sync::{Arc, Mutex};
 
 /// Bytes of input per unit of parallel work (cut after the next newline).
 pub const CHUNK_BYTES: usize = 64 << 10;
+
+/// The most spare hand lists given to one chunk (a 64 KiB chunk holds about 100 lines).
+const SPARE_HANDS_PER_CHUNK: usize = 256;
 
 /// A probability row.
 type Row = [f32; PoseLabel::COUNT];
@@ -72,6 +75,9 @@ struct Chunk {
     rows: Vec<Option<u32>>,
     probs: Vec<Row>,
     features: Vec<f32>,
+    /// Emptied hand lists for this chunk's lines (handed back by the calling thread once
+    /// their frames are done): no allocation per line.
+    spare_hands: Vec<Vec<HandObs>>,
 }
 
 impl Chunk {
@@ -86,6 +92,7 @@ impl Chunk {
             rows: Vec::new(),
             probs: Vec::new(),
             features: Vec::new(),
+            spare_hands: Vec::new(),
         }
     }
 
@@ -99,6 +106,7 @@ impl Chunk {
             rows: Vec::new(),
             probs: Vec::new(),
             features: Vec::new(),
+            spare_hands: Vec::new(),
         }
     }
 }
@@ -153,9 +161,10 @@ fn precompute(c: &mut Chunk, clf: &mut dyn PoseClassifier) -> Result<(), Classif
         if !taken {
             continue;
         }
+        let spare = c.spare_hands.pop().unwrap_or_default();
         let frame = FastFrame {
             t: fast.t,
-            hands: std::mem::take(&mut fast.hands),
+            hands: std::mem::replace(&mut fast.hands, spare),
         };
         let first = c.rows.len();
         let mut push = |lm: &crate::hands::landmarks::Landmarks, c: &mut Chunk| {
@@ -225,6 +234,8 @@ struct Shared {
     stash: Option<(Vec<Row>, u64)>,
     /// The stash's buffer between lines.
     spare: Vec<Row>,
+    /// Hand lists of finished frames, for the next chunks sent to the workers.
+    spare_hands: Vec<Vec<HandObs>>,
     error: Option<ClassifyError>,
 }
 
@@ -329,6 +340,16 @@ impl<R: BufRead> Feed<R> {
             self.read_chunk(&mut c, CHUNK_BYTES)?;
             c.seq = self.sent;
             c.setup = Some(setup.clone());
+            {
+                let mut sh = self.shared.borrow_mut();
+                let n = sh.spare_hands.len().min(SPARE_HANDS_PER_CHUNK);
+                let at = sh.spare_hands.len() - n;
+                c.spare_hands
+                    .extend(sh.spare_hands.drain(at..).map(|mut h| {
+                        h.clear();
+                        h
+                    }));
+            }
             self.sent += 1;
             if let Some(tx) = &self.work_tx {
                 if let Err(e) = tx.send(c) {
@@ -575,8 +596,15 @@ fn run<R: BufRead>(
             }
             _ => d.push(clf, frame, &mut f)?,
         }
-        if let Some(e) = shared.borrow_mut().error.take() {
+        let mut sh = shared.borrow_mut();
+        if let Some(e) = sh.error.take() {
             return Err(model_error(e));
+        }
+        let spare = d.spare_hands();
+        if sh.spare_hands.len() < 4 * SPARE_HANDS_PER_CHUNK {
+            sh.spare_hands.append(spare);
+        } else {
+            spare.clear();
         }
     }
     d.flush(clf, &mut f)?;

@@ -202,7 +202,15 @@ impl Driver {
             ended: &self.ended,
             probs,
         });
+        if self.spare_hands.len() < self.batch {
+            self.spare_hands.push(frame.hands);
+        }
         Ok(())
+    }
+
+    /// The hand lists of frames this driver is done with (emptied by whoever reuses them).
+    pub(crate) fn spare_hands(&mut self) -> &mut Vec<Vec<HandObs>> {
+        &mut self.spare_hands
     }
 
     pub(crate) fn push(
@@ -314,7 +322,7 @@ pub fn classify_reader<R: BufRead>(
     let mut d = Driver::new(clf, opts)?;
     while let Some(frame) = reader.next_frame() {
         d.push(clf, frame, &mut f)?;
-        reader.recycle(&mut d.spare_hands);
+        reader.recycle(d.spare_hands());
     }
     d.flush(clf, &mut f)?;
     let degenerate = d.degenerate;

@@ -279,8 +279,13 @@ impl<'a> P<'a> {
                 let bit = match key {
                     b"handedness" => {
                         if !self.null() {
-                            handedness =
-                                Some(handedness_label(std::str::from_utf8(self.string()?).ok()?));
+                            // The two common labels without a UTF-8 check.
+                            let raw = self.string()?;
+                            handedness = Some(match raw {
+                                b"Right" => handedness_label("Right"),
+                                b"Left" => handedness_label("Left"),
+                                _ => handedness_label(std::str::from_utf8(raw).ok()?),
+                            });
                         }
                         1
                     }
