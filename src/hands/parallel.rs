@@ -127,7 +127,8 @@ fn precompute(c: &mut Chunk, clf: &mut dyn PoseClassifier) -> Result<(), Classif
     c.hints.clear();
     c.rows.clear();
     c.probs.clear();
-    c.features.clear();
+    // Feature rows are written over the buffer of the chunk's previous use (only
+    // `nrows` rows count): no zero-filling per hand.
     let Some(s) = c.setup.clone() else {
         return Ok(());
     };
@@ -168,13 +169,14 @@ fn precompute(c: &mut Chunk, clf: &mut dyn PoseClassifier) -> Result<(), Classif
         };
         let first = c.rows.len();
         let mut push = |lm: &crate::hands::landmarks::Landmarks, c: &mut Chunk| {
-            let at = c.features.len();
-            c.features.resize(at + FEATURE_LEN, 0.0);
-            if features_into(lm, s.up, &mut c.features[at..]) {
+            let at = nrows * FEATURE_LEN;
+            if c.features.len() < at + FEATURE_LEN {
+                c.features.resize(at + 64 * FEATURE_LEN, 0.0);
+            }
+            if features_into(lm, s.up, &mut c.features[at..at + FEATURE_LEN]) {
                 c.rows.push(Some(nrows as u32));
                 nrows += 1;
             } else {
-                c.features.truncate(at);
                 c.rows.push(None);
             }
         };
@@ -204,7 +206,7 @@ fn precompute(c: &mut Chunk, clf: &mut dyn PoseClassifier) -> Result<(), Classif
         });
     }
     if nrows > 0 {
-        let p = clf.classify_batch(&c.features, nrows)?;
+        let p = clf.classify_batch(&c.features[..nrows * FEATURE_LEN], nrows)?;
         if p.len() != nrows * PoseLabel::COUNT {
             return Err(ClassifyError::Shape {
                 got: p.len(),

@@ -779,6 +779,43 @@ impl<R: BufRead> SessionReader<R> {
         self.hints = Some(hints);
     }
 
+    /// With hints (the threaded pipeline): the next line, when it lies whole in the
+    /// input's buffer and another thread already read it, is taken from its hint without
+    /// being copied; the counts, offsets and rules are those of [`Self::read_line`] and
+    /// [`Self::parse_line`]'s hint branch. None: read the line the usual way.
+    fn hinted_line(&mut self) -> Option<Result<Frame, (Skip, usize)>> {
+        if self.eof || self.pending_line.is_some() {
+            return None;
+        }
+        let hints = self.hints.as_mut()?;
+        let (nl, len) = {
+            let buf = self.reader.fill_buf().ok()?;
+            let window = &buf[..buf.len().min(self.limits.max_line_bytes)];
+            let nl = memchr::memchr(b'\n', window)?;
+            let len = if nl > 0 && window[nl - 1] == b'\r' {
+                nl - 1
+            } else {
+                nl
+            };
+            (nl, len)
+        };
+        let start = self.offset;
+        let h = hints.take(start, len)?;
+        self.reader.consume(nl + 1);
+        self.line_start = start;
+        self.offset += (nl + 1) as u64;
+        self.line_no += 1;
+        self.report.lines += 1;
+        let t = match self.header.format {
+            InputFormat::Gesturec => h.t,
+            InputFormat::MediaPipe => match self.mediapipe_time(h.t) {
+                Ok(t) => t,
+                Err(s) => return Some(Err((s, len))),
+            },
+        };
+        Some(self.accept(t, h.hands, false).map_err(|s| (s, len)))
+    }
+
     fn read_line(&mut self) -> io::Result<LineRead> {
         self.buf.clear();
         let max = self.limits.max_line_bytes;
@@ -844,6 +881,19 @@ impl<R: BufRead> SessionReader<R> {
     /// diagnosed and counted on the way.
     pub fn next_frame(&mut self) -> Option<Frame> {
         loop {
+            if let Some(r) = self.hinted_line() {
+                match r {
+                    Ok(frame) => return Some(frame),
+                    Err((s, len)) => {
+                        self.skipped_bytes += len as u64;
+                        self.skip_frame(s);
+                        if self.over_skip_cap() {
+                            return None;
+                        }
+                        continue;
+                    }
+                }
+            }
             let newline = if let Some((line, nl)) = self.pending_line.take() {
                 self.buf = line;
                 nl
