@@ -13,9 +13,11 @@
 //! all of a chunk's hands at once. The calling thread then runs the unchanged
 //! [`SessionReader`] over the same bytes in input order, which takes each precomputed line
 //! through [`LineHints`] (so every diagnostic, count and skip rule stays the reader's),
-//! and feeds tracking and the dwell filter in order. Chunks, their line tables, feature
-//! rows and probabilities are recycled: at most `2 × threads + 2` chunks exist at once,
-//! memory stays flat.
+//! and feeds tracking and the dwell filter in order (a hinted line lying whole in the
+//! input's buffer is taken without being copied, `SessionReader::hinted_line`). Chunks,
+//! their line tables, feature rows, probabilities and the frames' hand lists (handed back
+//! by the calling thread once a frame is done) are recycled: at most `2 × threads + 2`
+//! chunks exist at once, memory stays flat, and no line allocates.
 //! Must never: reorder frames, change a token, a diagnostic or a count relative to the
 //! single-thread pipeline (tested for threads 1, 2, 4 and several batch sizes), or read
 //! the input from another thread. Lines the fast paths do not take are parsed on the
