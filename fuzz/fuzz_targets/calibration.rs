@@ -7,7 +7,9 @@ use gesturec::hands::session::Calibration;
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
-    let Ok(text) = std::str::from_utf8(data) else { return };
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
     match Calibration::from_json(text) {
         Ok(c) => {
             let mut image = [[0.0; 3]; 21];

@@ -12,10 +12,13 @@ use gesturec_circle::store::MemoryStore;
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
-    let Ok(text) = std::str::from_utf8(data) else { return };
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
     match parse_arena(text) {
         Ok(arena) => {
-            let again = parse_arena(&arena_to_json(&arena, None).to_string()).expect("a written arena reads back");
+            let again = parse_arena(&arena_to_json(&arena, None).to_string())
+                .expect("a written arena reads back");
             assert_eq!(again.robots.len(), arena.robots.len());
             for (a, b) in again.robots.iter().zip(&arena.robots) {
                 assert_eq!(a.id, b.id);

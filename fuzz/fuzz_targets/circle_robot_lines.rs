@@ -12,7 +12,9 @@ use gesturec_circle::store::MemoryStore;
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
-    let Ok(text) = std::str::from_utf8(data) else { return };
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
     let input = parse_jsonl("r1", text);
     let lines = text.lines().filter(|l| !l.trim().is_empty()).count();
     assert_eq!(input.frames.len() + input.skipped.len(), lines);

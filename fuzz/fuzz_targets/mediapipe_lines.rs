@@ -27,6 +27,9 @@ fuzz_target!(|data: &[u8]| {
     lines.extend_from_slice(data);
     let plain = SessionOptions::default();
     drain(&lines, &plain);
-    let cal = SessionOptions { calibration: Calibration::from_json(CAL).ok(), ..Default::default() };
+    let cal = SessionOptions {
+        calibration: Calibration::from_json(CAL).ok(),
+        ..Default::default()
+    };
     drain(&lines, &cal);
 });

@@ -12,7 +12,13 @@ fuzz_target!(|data: &[u8]| {
                 assert_eq!(again.pretty(), p.pretty());
             }
             Err(ds) => {
-                let _ = gesturec::diagnostics::render_all(&ds, gesturec::diagnostics::Source::Script { name: "fuzz.gest", text });
+                let _ = gesturec::diagnostics::render_all(
+                    &ds,
+                    gesturec::diagnostics::Source::Script {
+                        name: "fuzz.gest",
+                        text,
+                    },
+                );
             }
         }
     }

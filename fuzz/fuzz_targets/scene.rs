@@ -8,7 +8,9 @@ use gesturec::world::scene::Scene;
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
-    let Ok(text) = std::str::from_utf8(data) else { return };
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
     match Scene::from_json(text) {
         Ok(scene) => {
             let again = Scene::from_json(&scene.to_json()).expect("a written scene reads back");
@@ -18,7 +20,13 @@ fuzz_target!(|data: &[u8]| {
             }
         }
         Err(ds) => {
-            let _ = render_all(&ds, Source::Script { name: "fuzz.json", text });
+            let _ = render_all(
+                &ds,
+                Source::Script {
+                    name: "fuzz.json",
+                    text,
+                },
+            );
         }
     }
 });

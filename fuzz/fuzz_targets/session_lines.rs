@@ -20,7 +20,8 @@ fn drain(bytes: &[u8]) {
 
 fuzz_target!(|data: &[u8]| {
     drain(data);
-    let mut with_header = b"{\"format\":\"gesturec-session\",\"version\":1,\"frame\":\"workspace\"}\n".to_vec();
+    let mut with_header =
+        b"{\"format\":\"gesturec-session\",\"version\":1,\"frame\":\"workspace\"}\n".to_vec();
     with_header.extend_from_slice(data);
     drain(&with_header);
 });

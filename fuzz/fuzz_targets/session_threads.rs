@@ -8,7 +8,7 @@
 
 use gesturec::hands::normalise::FEATURE_LEN;
 use gesturec::hands::parallel::tokens_threaded;
-use gesturec::hands::pipeline::{tokens_from_reader, PipelineOptions, SessionTokens};
+use gesturec::hands::pipeline::{describe_run, tokens_from_reader, PipelineOptions};
 use gesturec::hands::pose::{ClassifyError, PoseClassifier, PoseLabel};
 use libfuzzer_sys::fuzz_target;
 
@@ -29,22 +29,16 @@ impl PoseClassifier for Rows {
             let mut sum = 0.0f32;
             for (k, v) in p.iter_mut().enumerate() {
                 let x = row[78 + k] * 4.0 + row[63 + k % 5];
-                *v = if x.is_finite() { x.clamp(-20.0, 20.0).exp() } else { 1.0 };
+                *v = if x.is_finite() {
+                    x.clamp(-20.0, 20.0).exp()
+                } else {
+                    1.0
+                };
                 sum += *v;
             }
             out.extend(p.iter().map(|v| v / sum));
         }
         Ok(out)
-    }
-}
-
-fn describe(out: Result<SessionTokens, gesturec::Error>) -> String {
-    match out {
-        Ok(o) => format!(
-            "tokens {:?}\nat {:?}\nreport {:?}\ndegenerate {}\nkind {:?}\nwarnings {:?}",
-            o.tokens, o.emitted_at, o.report, o.degenerate_hands, o.kind, o.warnings
-        ),
-        Err(e) => format!("error {e:?}"),
     }
 }
 
@@ -56,8 +50,15 @@ fuzz_target!(|data: &[u8]| {
     opts.session.limits.max_line_bytes = 1024;
     opts.batch = 7;
     let mut clf = Rows;
-    let one = describe(tokens_from_reader(&bytes[..], "fuzz", &mut clf, &opts));
+    let one = describe_run(&tokens_from_reader(&bytes[..], "fuzz", &mut clf, &opts));
     let make = || -> Result<Box<dyn PoseClassifier + Send>, ClassifyError> { Ok(Box::new(Rows)) };
-    let two = describe(tokens_threaded(&bytes[..], "fuzz", &mut clf, &make, 2, &opts));
+    let two = describe_run(&tokens_threaded(
+        &bytes[..],
+        "fuzz",
+        &mut clf,
+        &make,
+        2,
+        &opts,
+    ));
     assert!(one == two, "1 and 2 threads differ:\n{one}\n----\n{two}");
 });

@@ -8,7 +8,9 @@ use gesturec::language::token::tokens_to_gest;
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
-    let Ok(text) = std::str::from_utf8(data) else { return };
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
     match gesturec::language::lexer::lex(text) {
         Ok(tokens) => {
             let printed = tokens_to_gest(&tokens, true);
@@ -17,7 +19,13 @@ fuzz_target!(|data: &[u8]| {
             let _ = gesturec::parse_tokens(tokens);
         }
         Err(ds) => {
-            let _ = render_all(&ds, Source::Script { name: "fuzz.gest", text });
+            let _ = render_all(
+                &ds,
+                Source::Script {
+                    name: "fuzz.gest",
+                    text,
+                },
+            );
         }
     }
 });

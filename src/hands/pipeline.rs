@@ -59,6 +59,20 @@ pub struct SessionTokens {
     pub warnings: Diagnostics,
 }
 
+/// Everything a run gave — tokens, decision times, the reading report, degenerate hands,
+/// the frame kind and every warning, or the error — as one text, so that two runs (one
+/// thread against several, in `tests/it/parallel.rs` and the fuzz target
+/// `session_threads`) can be compared whole.
+pub fn describe_run(out: &Result<SessionTokens, Error>) -> String {
+    match out {
+        Ok(o) => format!(
+            "tokens {:?}\nat {:?}\nreport {:?}\ndegenerate {}\nkind {:?}\nwarnings {:?}",
+            o.tokens, o.emitted_at, o.report, o.degenerate_hands, o.kind, o.warnings
+        ),
+        Err(e) => format!("error {e:?}"),
+    }
+}
+
 impl SessionTokens {
     /// The result of a finished run: the emitted tokens with their decision times, the
     /// reader's report, and the warnings plus the degenerate-hands warning (W0702) if any.

@@ -6,7 +6,7 @@
 
 use gesturec::hands::classify::OnnxClassifier;
 use gesturec::hands::parallel::tokens_threaded;
-use gesturec::hands::pipeline::{tokens_from_reader, PipelineOptions, SessionTokens};
+use gesturec::hands::pipeline::{describe_run, tokens_from_reader, PipelineOptions};
 use gesturec::hands::pose::{ClassifyError, PoseClassifier};
 use std::path::PathBuf;
 
@@ -25,17 +25,7 @@ fn run(bytes: &[u8], threads: usize, opts: &PipelineOptions) -> String {
     } else {
         tokens_threaded(bytes, "s.jsonl", &mut clf, &make, threads, opts)
     };
-    describe(out)
-}
-
-fn describe(out: Result<SessionTokens, gesturec::Error>) -> String {
-    match out {
-        Ok(o) => format!(
-            "tokens {:?}\nat {:?}\nreport {:?}\ndegenerate {}\nkind {:?}\nwarnings {:?}",
-            o.tokens, o.emitted_at, o.report, o.degenerate_hands, o.kind, o.warnings
-        ),
-        Err(e) => format!("error {e:?}"),
-    }
+    describe_run(&out)
 }
 
 fn check(name: &str, bytes: &[u8], opts: &PipelineOptions) {
