@@ -346,7 +346,10 @@ impl<R: BufRead> Feed<R> {
             c.setup = Some(setup.clone());
             {
                 let mut sh = self.shared.borrow_mut();
-                let n = sh.spare_hands.len().min(SPARE_HANDS_PER_CHUNK);
+                // Topped up to at most SPARE_HANDS_PER_CHUNK (a chunk keeps what it did
+                // not use), so the lists in circulation stay bounded.
+                let want = SPARE_HANDS_PER_CHUNK.saturating_sub(c.spare_hands.len());
+                let n = sh.spare_hands.len().min(want);
                 let at = sh.spare_hands.len() - n;
                 c.spare_hands
                     .extend(sh.spare_hands.drain(at..).map(|mut h| {
