@@ -764,10 +764,11 @@ impl<R: BufRead> SessionReader<R> {
     }
 
     /// Takes back the hand lists of frames the caller is done with (emptied here), so
-    /// that the next frames reuse their memory instead of allocating (at most 256 kept).
+    /// that the next frames reuse their memory instead of allocating (at most
+    /// [`MAX_SPARE_HANDS`] kept).
     pub fn recycle(&mut self, spare: &mut Vec<Vec<HandObs>>) {
         for mut h in spare.drain(..) {
-            if self.spare_hands.len() < 256 {
+            if self.spare_hands.len() < MAX_SPARE_HANDS {
                 h.clear();
                 self.spare_hands.push(h);
             }
@@ -806,14 +807,18 @@ impl<R: BufRead> SessionReader<R> {
         self.offset += (nl + 1) as u64;
         self.line_no += 1;
         self.report.lines += 1;
+        Some(self.accept_hint(h).map_err(|s| (s, len)))
+    }
+
+    /// A line another thread already read ([`LineHints`]): gesturec-session lines carry
+    /// their time in seconds, MediaPipe lines the raw `timestampMs` (the origin and the
+    /// range check are this reader's state).
+    fn accept_hint(&mut self, h: fast::FastFrame) -> Result<Frame, Skip> {
         let t = match self.header.format {
             InputFormat::Gesturec => h.t,
-            InputFormat::MediaPipe => match self.mediapipe_time(h.t) {
-                Ok(t) => t,
-                Err(s) => return Some(Err((s, len))),
-            },
+            InputFormat::MediaPipe => self.mediapipe_time(h.t)?,
         };
-        Some(self.accept(t, h.hands, false).map_err(|s| (s, len)))
+        self.accept(t, h.hands, false)
     }
 
     fn read_line(&mut self) -> io::Result<LineRead> {
@@ -1002,16 +1007,9 @@ impl<R: BufRead> SessionReader<R> {
     }
 
     fn parse_line(&mut self, line: &[u8], newline: bool) -> Result<Frame, Skip> {
-        // A line another thread already read (`LineHints`): gesturec-session lines carry
-        // their time in seconds, MediaPipe lines the raw `timestampMs` (the origin and the
-        // range check are this reader's state).
         let (start, len) = (self.line_start, line.len());
         if let Some(h) = self.hints.as_mut().and_then(|h| h.take(start, len)) {
-            let t = match self.header.format {
-                InputFormat::Gesturec => h.t,
-                InputFormat::MediaPipe => self.mediapipe_time(h.t)?,
-            };
-            return self.accept(t, h.hands, false);
+            return self.accept_hint(h);
         }
         let line = strip_bom(line);
         if self.header.format == InputFormat::Gesturec && fast::parse_frame(line, &mut self.fast) {
@@ -1524,6 +1522,9 @@ fn landmark_list(lms: &[Value], hand: usize, objects: bool) -> Result<Landmarks,
     }
     Ok(out)
 }
+
+/// The most emptied hand lists a reader keeps for reuse ([`SessionReader::recycle`]).
+const MAX_SPARE_HANDS: usize = 256;
 
 /// `reader.take(max).read_until(b'\n', buf)`, with the newline found by the
 /// vectorised `memchr` (std's `read_until` scans a word at a time): appends the
