@@ -133,7 +133,7 @@ def main():
     ap.add_argument("--gesturec", default=os.path.join(ROOT, "target", "release", "gesturec"), help="the built gesturec binary")
     ap.add_argument("--n", type=int, default=120000, help="training hands")
     ap.add_argument("--data-seed", type=int, default=1)
-    ap.add_argument("--train-seed", type=int, default=1, help="the committed model: seed 1 of the seeds 0-4 compared in docs/model.md, Session 7")
+    ap.add_argument("--train-seed", type=int, default=3, help="the committed model: seed 3 of the seeds 0-4 compared in docs/model.md, Session 8")
     ap.add_argument("--eval-n", type=int, default=15000)
     ap.add_argument("--eval-seed", type=int, default=1001, help="held-out data seed (hand sizes outside the training range)")
     ap.add_argument("--calib-n", type=int, default=15000)
@@ -210,7 +210,7 @@ def main():
             "calibration": {"command": " ".join(["gesturec"] + calib_cmd[:-2]), "n": a.calib_n, "seed": a.calib_seed, "sizes": "train (palm 80-105 mm)"},
             "variants": "50% workspace metres (half left hands), 25% image-frame webcam, 25% selfie-mirrored image-frame; half the image hands shown to the camera as people show a pose (handmodel::presented_view), half from any side; z scale 0.03-0.25 (1/4) or 0.2-0.9, halved for a hand sideways or hanging down in the image; aspect 1, 3/4, 9/16 rectified or not",
             "recipes": "pose recipes measured on real hands through MediaPipe (docs/model.md, Real hands)",
-            "labels_share": "none 4/15 (of those: 8/20 none shape recipes in any orientation, 7/20 resting hands, 5/20 thinking hands, as gesturec synth shows between gestures), every other label 1/15",
+            "labels_share": "none 4/15 (of those: 7/20 resting hands, 5/20 thinking hands, as gesturec synth shows between gestures, 1/20 the shh hand in image variants, the rest none shape recipes in any orientation), every other label 1/15; an image-frame point that the camera sees as the shh hand (the index within 35 deg of image-up, the palm within about 20 deg of edge-on, z scale <= 0.6: synth::upright_edge_on) is labelled none (about 1 image point in 20)",
         },
         "training": {"library": f"scikit-learn {sklearn.__version__}", "train_seed": a.train_seed, "epochs": int(clf.n_iter_),
                      "max_iter": a.max_iter, "batch_size": 256, "alpha": 1e-4, "seconds": round(train_s, 1)},

@@ -1192,7 +1192,8 @@ pub const THUMB_MAX_LEAN: f64 = 50.0 * PI / 180.0;
 /// fist held as real people do (the world's up within 28° of [`THUMB_UP_AXIS`] /
 /// [`THUMB_DOWN_AXIS`] in the hand frame, the thumb at most [`THUMB_MAX_LEAN`] from
 /// vertical), otherwise the thumb itself within 25° of up /
-/// down with any roll.
+/// down with any roll; either way the fingers within 37° of level
+/// ([`THUMB_MAX_FINGER_RISE`]; a thumb close to the fingers leans up to 50° for it).
 pub fn thumb_orientation(
     rng: &mut Rng,
     an: &Anatomy,
@@ -1204,19 +1205,47 @@ pub fn thumb_orientation(
     let world_up = [0.0, 0.0, 1.0];
     let tdir = thumb_direction(an, art);
     let sign = if up { 1.0 } else { -1.0 };
+    // The fingers never point near vertical: a fist held up (or hanging) with its thumb
+    // along the fingers is a fist, not a thumbs-up.
+    let level = |rot: &M3| mat_vec(rot, [0.0, 1.0, 0.0])[2].abs() <= THUMB_MAX_FINGER_RISE;
     if rng.chance(0.75) {
         let axis = normalize(if up { THUMB_UP_AXIS } else { THUMB_DOWN_AXIS });
         // The thumb leans at most 50° from vertical (real hands: 21–43°).
         for _ in 0..30 {
             let a = cone(rng, axis, 0.0, 28f64.to_radians());
             if sign * dot(tdir, a) >= THUMB_MAX_LEAN.cos() {
-                return aim(rng, mirror(a), world_up, PI);
+                let rot = aim(rng, mirror(a), world_up, PI);
+                if level(&rot) {
+                    return rot;
+                }
             }
         }
     }
-    let w = cone(rng, scale(world_up, sign), 0.0, 25f64.to_radians());
-    aim(rng, mirror(tdir), w, PI)
+    let mut first = None;
+    for k in 0..60 {
+        // The thumb within 25° of vertical, or leaning up to 50° when its fingers would be
+        // steep otherwise.
+        let lean = if k < 30 {
+            25f64.to_radians()
+        } else {
+            THUMB_MAX_LEAN
+        };
+        let w = cone(rng, scale(world_up, sign), 0.0, lean);
+        let rot = aim(rng, mirror(tdir), w, PI);
+        if level(&rot) {
+            return rot;
+        }
+        first.get_or_insert(rot);
+    }
+    // A thumb too close to the fingers' axis for both (rare): the thumb vertical.
+    first.unwrap_or_else(|| aim(rng, mirror(tdir), scale(world_up, sign), PI))
 }
+
+/// The largest |sine| of the fingers' elevation in a thumbs-up or thumbs-down (about 37°):
+/// real thumbs-ups through MediaPipe hold the fingers level (the world's up along the
+/// finger axis: 0.04 / 0.21 / 0.42 at p10 / p50 / p90 of HaGRID's, against 0.96–0.99 for
+/// real fists shown to a camera), `docs/model.md` "Session 8".
+pub const THUMB_MAX_FINGER_RISE: f64 = 0.6;
 
 /// Samples a natural workspace orientation for a pose (the world is z up).
 ///

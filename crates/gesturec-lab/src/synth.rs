@@ -10,10 +10,10 @@
 //! memory), read handedness labels back, or write non-finite numbers.
 
 use crate::handmodel::{
-    add, axis_angle, cone, dot, lerp, mat_mul, mat_vec, norm, normalize, orthogonal,
+    add, aim, axis_angle, cone, dot, lerp, mat_mul, mat_vec, norm, normalize, orthogonal,
     pinch_articulation, presented_view, ray_direction, reject, rotation_between,
-    sample_articulation, sample_orientation, scale, slerp, sub, thumb_orientation, Anatomy,
-    Articulation, Camera, Hand, Noise, Rng, M3, TRAIN_PALM, V3,
+    sample_articulation, sample_orientation, sample_thumb, scale, slerp, sub, thumb_orientation,
+    Anatomy, Articulation, Camera, Hand, Noise, Rng, ThumbState, M3, TRAIN_PALM, V3,
 };
 use gesturec::diagnostics::{Diagnostic, Diagnostics, Error, Severity};
 use gesturec::hands::landmarks::{FrameKind, Landmarks};
@@ -112,7 +112,9 @@ pub struct PoseSample {
 
 /// The label of sample `index` (balanced; `none` gets four shares of fifteen: relaxed,
 /// in-between and near-miss shapes in any orientation, and the resting and thinking hands
-/// of the session synthesizer).
+/// of the session synthesizer). A drawn image-frame `point` that the camera sees as the
+/// "shh" hand becomes `none` ([`upright_edge_on`], with the depth flattened as MediaPipe
+/// flattens it: [`SHH_MAX_Z_SCALE`]), about one image point in twenty.
 pub fn label_of(index: u64) -> PoseLabel {
     let k = (index % 15) as usize;
     if k >= 12 {
@@ -140,6 +142,10 @@ pub fn sample_pose(cfg: &PoseSetConfig, index: u64) -> PoseSample {
     let palm = cfg.sizes.sample(&mut rng);
     let anatomy = Anatomy::sample(&mut rng, palm);
     let left = rng.chance(0.5);
+    let mut label = label;
+    // A "shh" hand (a raised index seen edge-on): image variants only, since only a
+    // camera's view tells it from a raised digit 1.
+    let mut shh = false;
     let (art, rot) = match (label, rng.below(20)) {
         // A resting hand (fingers forward, palm down) or a thinking one (at the chin).
         (PoseLabel::None, 0..=6) => (rest_shape(&mut rng, &anatomy), rest_orientation(&mut rng)),
@@ -147,6 +153,10 @@ pub fn sample_pose(cfg: &PoseSetConfig, index: u64) -> PoseSample {
             rest_shape(&mut rng, &anatomy),
             thinking_orientation(&mut rng),
         ),
+        (PoseLabel::None, 12) if variant != Variant::Workspace => {
+            shh = true;
+            shh_hand(&mut rng, &anatomy, left)
+        }
         _ => {
             let (art, sideways) = sample_articulation(&mut rng, &anatomy, label);
             let rot = sample_orientation(&mut rng, &anatomy, &art, label, sideways, left);
@@ -182,8 +192,12 @@ pub fn sample_pose(cfg: &PoseSetConfig, index: u64) -> PoseSample {
             // (`handmodel::presented_view`), half seen from any side.
             let presented = rng.chance(0.5);
             for _ in 0..20 {
-                let view = presented_view(&mut rng, label);
-                let shown = if presented {
+                let view = if shh {
+                    edge_on_view(&mut rng)
+                } else {
+                    presented_view(&mut rng, label)
+                };
+                let shown = if presented || shh {
                     Camera::facing(&mut rng, lm[9], hand.dir_to_world(view))
                 } else {
                     None
@@ -193,9 +207,20 @@ pub fn sample_pose(cfg: &PoseSetConfig, index: u64) -> PoseSample {
                     None => Camera::sample(&mut rng, lm[9]),
                 };
                 cam.mirror = variant == Variant::ImageMirrored;
+                if shh && cam.z_scale > SHH_MAX_Z_SCALE {
+                    // Seen as real "shh" hands are: the depth flattened enough to show it.
+                    cam.z_scale = rng.range(0.2, SHH_MAX_Z_SCALE);
+                }
                 // MediaPipe's image z is smooth: a little independent noise only.
                 let zn = rng.range(0.0, 0.004);
                 if let Some(p) = cam.project(&lm, &mut rng, zn) {
+                    // A pointing hand the camera sees as the "shh" hand is not a point.
+                    if label == PoseLabel::Point
+                        && cam.z_scale <= SHH_MAX_Z_SCALE
+                        && upright_edge_on(&hand, &cam)
+                    {
+                        label = PoseLabel::None;
+                    }
                     out = Some(p);
                     break;
                 }
@@ -211,6 +236,64 @@ pub fn sample_pose(cfg: &PoseSetConfig, index: u64) -> PoseSample {
         landmarks,
         up,
     }
+}
+
+/// Largest angle between a "shh" hand's index finger and the image's up direction.
+pub const SHH_MAX_TILT_DEG: f64 = 35.0;
+/// Largest |cosine| between a "shh" hand's palm normal and the direction to the camera
+/// (the hand seen within about 20° of edge-on).
+pub const SHH_MAX_FACING: f64 = 0.35;
+
+/// The largest image z scale at which a raised index seen edge-on is the "shh" hand: with
+/// more of the depth kept, the knuckle row does not look narrower than a digit 1's (real
+/// MediaPipe image z: 0.23–0.7 of x's scale, median 0.45), so the two could not be told
+/// apart and the point stays a point.
+pub const SHH_MAX_Z_SCALE: f64 = 0.6;
+
+/// Whether a hand with an extended index is what people show as the "shh" (HaGRID's
+/// `mute`) hand rather than a digit 1: the index within [`SHH_MAX_TILT_DEG`] of the image's
+/// up direction and the palm seen edge-on (|palm normal · view| < [`SHH_MAX_FACING`]).
+/// Real raised digit 1s face the camera (|cos| ≥ 0.73 in nine of ten HaGRID `one`
+/// photos, from MediaPipe's world landmarks), real "shh" hands do not (≤ 0.33 in nine of
+/// ten): `docs/model.md`, "Session 8".
+pub fn upright_edge_on(hand: &Hand, cam: &Camera) -> bool {
+    let lm = hand.landmarks();
+    let index = normalize(sub(lm[7], lm[5]));
+    // Image up is minus the camera's "down" column.
+    let image_up = [-cam.rot[0][1], -cam.rot[1][1], -cam.rot[2][1]];
+    let to_cam = normalize(sub(cam.position, lm[9]));
+    let normal = hand.dir_to_world([0.0, 0.0, 1.0]);
+    dot(index, image_up) > SHH_MAX_TILT_DEG.to_radians().cos()
+        && dot(normal, to_cam).abs() < SHH_MAX_FACING
+}
+
+/// The "shh" hand: a pointing shape (its thumb over the fingers, alongside, beside the
+/// index or relaxed), the index within 30° of vertical, any heading.
+fn shh_hand(rng: &mut Rng, an: &Anatomy, left: bool) -> (Articulation, M3) {
+    let (mut art, _) = sample_articulation(rng, an, PoseLabel::Point);
+    let thumbs = [
+        ThumbState::OverFingers,
+        ThumbState::Along,
+        ThumbState::Adducted,
+        ThumbState::Relaxed,
+        ThumbState::Side,
+    ];
+    let t = thumbs[rng.below(thumbs.len())];
+    art.thumb = sample_thumb(rng, t);
+    let dir = ray_direction(an, &art);
+    let dir = if left { [-dir[0], dir[1], dir[2]] } else { dir };
+    let world = cone(rng, [0.0, 0.0, 1.0], 0.0, 30f64.to_radians());
+    (art, aim(rng, dir, world, PI))
+}
+
+/// Where the camera is, in the hand frame (x radial, y distal, z palmar), for a hand seen
+/// edge-on: from the radial or the ulnar side, within 20° of the palm plane, up to 15°
+/// along the fingers.
+fn edge_on_view(rng: &mut Rng) -> V3 {
+    let side = if rng.chance(0.5) { 1.0 } else { -1.0 };
+    let a = rng.deg(-20.0, 20.0);
+    let b = rng.deg(-15.0, 15.0);
+    normalize([side * a.cos() * b.cos(), b.sin(), a.sin() * b.cos()])
 }
 
 /// Output format of a pose set.
@@ -1451,5 +1534,74 @@ mod tests {
         }
         assert_eq!(counts[0], 400);
         assert!(counts[1..].iter().all(|&c| c == 100));
+    }
+
+    fn upright_point(rng: &mut Rng) -> Hand {
+        let an = Anatomy::sample(rng, 0.09);
+        let (art, _) = sample_articulation(rng, &an, PoseLabel::Point);
+        let dir = ray_direction(&an, &art);
+        let rot = rotation_between(dir, [0.0, 0.0, 1.0]);
+        Hand {
+            anatomy: an,
+            art,
+            wrist: [0.4, 0.0, 0.2],
+            rot,
+            left: false,
+        }
+    }
+
+    #[test]
+    fn a_raised_index_is_shh_only_when_seen_edge_on() {
+        let mut rng = Rng::new(3);
+        for _ in 0..50 {
+            let h = upright_point(&mut rng);
+            let lm = h.landmarks();
+            let cam_at = |rng: &mut Rng, view: V3| {
+                Camera::facing(rng, lm[9], h.dir_to_world(normalize(view))).unwrap()
+            };
+            // From the palm's side or the back: a digit 1.
+            for view in [[0.0, 0.2, 1.0], [0.3, 0.0, 1.0], [0.0, 0.1, -1.0]] {
+                assert!(!upright_edge_on(&h, &cam_at(&mut rng, view)), "{view:?}");
+            }
+            // From the ulnar or the radial edge: the "shh" hand.
+            for view in [[-1.0, 0.1, 0.1], [1.0, 0.0, -0.2], [-1.0, 0.0, 0.0]] {
+                assert!(upright_edge_on(&h, &cam_at(&mut rng, view)), "{view:?}");
+            }
+            // Pointing sideways, seen edge-on: still a point.
+            let mut level = h.clone();
+            let d = ray_direction(&level.anatomy, &level.art);
+            level.rot = rotation_between(d, [1.0, 0.0, 0.0]);
+            let lm = level.landmarks();
+            let side = level.dir_to_world([0.0, 0.0, 1.0]);
+            let to_cam = normalize(reject([0.0, 1.0, 0.0], side));
+            let cam = Camera::facing(&mut rng, lm[9], to_cam).unwrap();
+            assert!(!upright_edge_on(&level, &cam));
+        }
+    }
+
+    #[test]
+    fn shh_hands_hold_the_index_up_and_are_seen_edge_on() {
+        let mut rng = Rng::new(4);
+        for _ in 0..200 {
+            let an = Anatomy::sample(&mut rng, 0.09);
+            let left = rng.chance(0.5);
+            let (art, rot) = shh_hand(&mut rng, &an, left);
+            let h = Hand {
+                anatomy: an,
+                art,
+                wrist: [0.4, 0.0, 0.2],
+                rot,
+                left,
+            };
+            let lm = h.landmarks();
+            let index = normalize(sub(lm[7], lm[5]));
+            assert!(
+                index[2] > 30f64.to_radians().cos() - 1e-9,
+                "index {index:?}"
+            );
+            let view = edge_on_view(&mut rng);
+            assert!(view[2].abs() < 20f64.to_radians().sin() + 1e-9);
+            assert!(view[0].abs() > 0.9);
+        }
     }
 }

@@ -59,6 +59,7 @@ fn every_label_gives_finite_hands_within_joint_limits() {
 #[test]
 fn orientation_ranges_hold() {
     let mut rng = Rng::new(9);
+    let mut steep = 0;
     for _ in 0..100 {
         let an = Anatomy::sample(&mut rng, 0.09);
         for (label, sign) in [(PoseLabel::ThumbUp, 1.0), (PoseLabel::ThumbDown, -1.0)] {
@@ -85,13 +86,19 @@ fn orientation_ranges_hold() {
                 THUMB_DOWN_AXIS
             });
             let level = dot(up_in_hand, axis) > 31f64.to_radians().cos();
-            let vertical = sign * t[2] > 25f64.to_radians().cos() - 1e-9;
+            let vertical = sign * t[2] > THUMB_MAX_LEAN.cos() - 1e-9;
             assert!(
                 level || vertical,
                 "{label:?}: up in the hand frame {up_in_hand:?}, thumb at z {}",
                 t[2]
             );
-            // Either way the thumb points up (down), never sideways.
+            // Either way the fingers are near level: never a fist held up or hanging
+            // (unless the thumb lies too close to the fingers for both, rare).
+            let fingers = h.dir_to_world([0.0, 1.0, 0.0]);
+            if fingers[2].abs() > THUMB_MAX_FINGER_RISE + 1e-9 {
+                steep += 1;
+            }
+            // And the thumb points up (down), never sideways.
             assert!(
                 sign * t[2] > THUMB_MAX_LEAN.cos() - 1e-9,
                 "{label:?}: thumb at z {}",
@@ -99,6 +106,10 @@ fn orientation_ranges_hold() {
             );
         }
     }
+    assert!(
+        steep <= 4,
+        "{steep} of 200 thumbs-ups/downs with the fingers steep"
+    );
 }
 
 #[test]
