@@ -111,26 +111,13 @@ impl<'a> P<'a> {
         let neg = s.get(i) == Some(&b'-');
         i += usize::from(neg);
         // The commonest shape of all, `D.DDDDD` (one integer digit, five decimals, as
-        // `%.5f` writes a coordinate below 10), checked byte by byte without finding the
-        // digits' length first: where the next number starts is then known before this
+        // `%.5f` writes a coordinate below 10), checked on the whole 8-byte word
+        // ([`d_ddddd`]) without finding the digits' length first: where the next number starts is then known before this
         // one is converted, so the parsing of successive numbers overlaps. Gives what the
         // branch below gives for it (the same integer over the same power of ten).
         if let Some(b) = s.get(i..i + 8) {
-            let d = |k: usize| u64::from(b[k].wrapping_sub(b'0'));
-            let next = b[7];
-            let five = d(0) < 10
-                && b[1] == b'.'
-                && d(2) < 10
-                && d(3) < 10
-                && d(4) < 10
-                && d(5) < 10
-                && d(6) < 10
-                && !next.is_ascii_digit()
-                && next != b'e'
-                && next != b'E';
-            if five {
-                let mant =
-                    d(0) * 100_000 + d(2) * 10_000 + d(3) * 1_000 + d(4) * 100 + d(5) * 10 + d(6);
+            let v = u64::from_le_bytes(b.try_into().ok()?);
+            if let Some(mant) = d_ddddd(v) {
                 self.i = i + 7;
                 let m = mant as i64 as f64;
                 let m = f64::from_bits(m.to_bits() | (u64::from(neg) << 63));
@@ -373,6 +360,39 @@ const POW10: [u64; 9] = [
     100_000_000,
 ];
 
+/// The 8 bytes `v` (first byte lowest) as `D.DDDDD` followed by a byte that is neither a
+/// digit nor an exponent: the six digits' value (the number times 10^5), else None. All
+/// the checks at once on the word: a byte is a digit when it XOR `'0'` is below 10 (no
+/// borrows between bytes; the carries of adding 0x76 only ever flag a byte that is a
+/// digit, so they can refuse a number, which the byte-wise path then reads, but never
+/// accept one).
+#[inline(always)]
+fn d_ddddd(v: u64) -> Option<u64> {
+    let y = v ^ 0x3030_3030_3030_3030;
+    let big = (y | y.wrapping_add(0x7676_7676_7676_7676)) & 0x8080_8080_8080_8080;
+    // Digits in bytes 0 and 2..=6, the point in byte 1.
+    if big & 0x0080_8080_8080_0080 != 0 || (v >> 8) as u8 != b'.' {
+        return None;
+    }
+    let next = (v >> 56) as u8;
+    if next.is_ascii_digit() || next == b'e' || next == b'E' {
+        return None;
+    }
+    // Bytes [0, 0, d0, d2, d3, d4, d5, d6]: the six digits with two leading zeros.
+    let w = ((y & 0x00FF_FFFF_FFFF_0000) << 8) | ((y & 0xFF) << 16);
+    Some(swar8(w))
+}
+
+/// 8 digit values 0–9 (first digit in the lowest byte) to their value, Lemire's SWAR method.
+#[inline(always)]
+fn swar8(d: u64) -> u64 {
+    let d = d.wrapping_mul(10).wrapping_add(d >> 8);
+    ((d & 0x0000_00FF_0000_00FF)
+        .wrapping_mul(100 + (1_000_000 << 32))
+        .wrapping_add(((d >> 16) & 0x0000_00FF_0000_00FF).wrapping_mul(1 + (10_000 << 32))))
+        >> 32
+}
+
 /// The run of ASCII digits starting at `s[i]` among the next 8 bytes: its value and length
 /// (8 when all 8 bytes are digits). None when fewer than 8 bytes are left.
 #[inline(always)]
@@ -391,13 +411,7 @@ fn digits8(s: &[u8], i: usize) -> Option<(u64, usize)> {
     }
     // Keep the n digits, moved to the top: the missing ones become leading zeros.
     let d = if n == 8 { x } else { x << (8 * (8 - n)) };
-    // 8 digits (first in the lowest byte) to their value, Lemire's SWAR method.
-    let d = d.wrapping_mul(10).wrapping_add(d >> 8);
-    let d = ((d & 0x0000_00FF_0000_00FF)
-        .wrapping_mul(100 + (1_000_000 << 32))
-        .wrapping_add(((d >> 16) & 0x0000_00FF_0000_00FF).wrapping_mul(1 + (10_000 << 32))))
-        >> 32;
-    Some((d, n))
+    Some((swar8(d), n))
 }
 
 /// Parses `line` into `out`; false when the line is not of the common shape.
@@ -524,6 +538,53 @@ mod tests {
             );
         }
         assert!(taken > 20_000, "{taken}");
+    }
+
+    /// `d_ddddd` against the byte-by-byte definition, on words made of digits, the point,
+    /// the bytes next to `'0'` and `'9'`, exponents and high bytes (which make the word
+    /// arithmetic borrow or carry), every position.
+    #[test]
+    fn d_ddddd_is_the_byte_wise_shape() {
+        let alphabet = b"0123456789./:eE-,] \xff\x80\x2f\x3a\xf0";
+        let bytewise = |b: &[u8; 8]| -> Option<u64> {
+            let dig = |k: usize| b[k].is_ascii_digit();
+            let ok = dig(0)
+                && b[1] == b'.'
+                && (2..7).all(dig)
+                && !b[7].is_ascii_digit()
+                && b[7] != b'e'
+                && b[7] != b'E';
+            ok.then(|| {
+                [0, 2, 3, 4, 5, 6]
+                    .iter()
+                    .fold(0u64, |a, &k| a * 10 + u64::from(b[k] - b'0'))
+            })
+        };
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        let mut accepted = 0;
+        for n in 0..400_000u32 {
+            let mut b = [0u8; 8];
+            for (k, x) in b.iter_mut().enumerate() {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                // Mostly the valid shape, so that both answers are exercised.
+                let valid = match k {
+                    1 => b'.',
+                    7 => b',',
+                    _ => b'0' + (state % 10) as u8,
+                };
+                *x = if (state >> 20) % 4 == 0 || n % 3 == 0 {
+                    alphabet[((state >> 32) % alphabet.len() as u64) as usize]
+                } else {
+                    valid
+                };
+            }
+            let want = bytewise(&b);
+            accepted += usize::from(want.is_some());
+            assert_eq!(d_ddddd(u64::from_le_bytes(b)), want, "{:?}", b);
+        }
+        assert!(accepted > 10_000, "only {accepted} valid words drawn");
     }
 
     #[test]
