@@ -574,7 +574,7 @@ mod tests {
                     7 => b',',
                     _ => b'0' + (state % 10) as u8,
                 };
-                *x = if (state >> 20) % 4 == 0 || n % 3 == 0 {
+                *x = if (state >> 20).is_multiple_of(4) || n.is_multiple_of(3) {
                     alphabet[((state >> 32) % alphabet.len() as u64) as usize]
                 } else {
                     valid
