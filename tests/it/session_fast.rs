@@ -3,59 +3,8 @@
 //! line as a valid frame of the common shape with the same values (time, landmarks,
 //! score, handedness, bit for bit); and lines of the common shape must be taken.
 
-use gesturec::hands::session::fast::{parse_frame, FastFrame};
+use gesturec::hands::session::fast::{differs_from_serde, parse_frame, reference, FastFrame};
 use proptest::prelude::*;
-use serde_json::Value;
-
-/// One hand as the reference reads it: handedness, score, landmarks.
-type RefHand = (Option<String>, Option<f64>, Vec<[f64; 3]>);
-
-/// What serde_json (the reader's full path) makes of a line of the common shape, or None.
-fn reference(line: &str) -> Option<(f64, Vec<RefHand>)> {
-    let v: Value = gesturec::io::json_value(line.as_bytes()).ok()?;
-    let o = v.as_object()?;
-    if o.len() != 2 {
-        return None;
-    }
-    let t = o.get("t")?.as_f64().filter(|t| t.is_finite())?;
-    let mut hands = Vec::new();
-    for h in o.get("hands")?.as_array()? {
-        let h = h.as_object()?;
-        if h.keys()
-            .any(|k| !["handedness", "score", "landmarks"].contains(&k.as_str()))
-        {
-            return None;
-        }
-        let handedness = match h.get("handedness") {
-            None | Some(Value::Null) => None,
-            Some(Value::String(s)) => Some(s.clone()),
-            Some(_) => return None,
-        };
-        let score = match h.get("score") {
-            None | Some(Value::Null) | Some(Value::String(_)) => None,
-            Some(Value::Number(n)) => Some(n.as_f64().filter(|x| x.is_finite())?),
-            Some(_) => return None,
-        };
-        let lms = h.get("landmarks")?.as_array()?;
-        if lms.len() != 21 {
-            return None;
-        }
-        let mut pts = Vec::new();
-        for p in lms {
-            let p = p.as_array()?;
-            if p.len() != 3 {
-                return None;
-            }
-            let mut q = [0.0; 3];
-            for (d, x) in q.iter_mut().zip(p) {
-                *d = x.as_f64().filter(|x| x.is_finite())?;
-            }
-            pts.push(q);
-        }
-        hands.push((handedness, score, pts));
-    }
-    Some((t, hands))
-}
 
 fn number() -> impl Strategy<Value = String> {
     prop_oneof![
@@ -138,23 +87,8 @@ proptest! {
 
     #[test]
     fn the_fast_path_takes_only_what_serde_json_reads_the_same(l in line()) {
-        let mut ff = FastFrame::default();
-        let fast = parse_frame(l.as_bytes(), &mut ff);
-        let slow = reference(&l);
-        if fast {
-            let (t, hands) = slow.expect("the fast path took a line serde_json does not read as a frame");
-            prop_assert_eq!(ff.t.to_bits(), t.to_bits(), "t in {}", l);
-            prop_assert_eq!(ff.hands.len(), hands.len());
-            for (a, (hd, sc, pts)) in ff.hands.iter().zip(&hands) {
-                prop_assert_eq!(a.handedness.as_deref(), hd.as_deref());
-                prop_assert_eq!(a.score.map(f64::to_bits), sc.map(f64::to_bits));
-                for (p, q) in a.landmarks.iter().zip(pts) {
-                    for d in 0..3 {
-                        prop_assert_eq!(p[d].to_bits(), q[d].to_bits(), "{} vs {} in {}", p[d], q[d], l);
-                    }
-                }
-            }
-        }
+        let diff = differs_from_serde(l.as_bytes());
+        prop_assert!(diff.is_none(), "{}", diff.unwrap_or_default());
     }
 
     #[test]

@@ -5,9 +5,12 @@
 //! return `false`, and the full serde_json path diagnoses the line. Both paths
 //! accept exactly the same valid lines with the same values.
 //!
-//! Must never: accept a line the full reader would reject, or give other values.
+//! Must never: accept a line the full reader would reject, or give other values
+//! ([`differs_from_serde`] is the oracle that says so: the differential property test in
+//! `tests/it/session_fast.rs` and the `session_fast` fuzz target call it).
 
 use crate::hands::landmarks::{handedness_label, HandObs};
+use serde_json::Value;
 
 #[derive(Default, Debug)]
 pub struct FastFrame {
@@ -473,6 +476,106 @@ fn parse_inner(line: &[u8], out: &mut FastFrame) -> Option<()> {
         return None;
     }
     Some(())
+}
+
+// ---------------------------------------------------------------------------
+// The differential oracle (tests and the `session_fast` fuzz target).
+
+/// One hand as the reference reads it: handedness, score, landmarks.
+pub type RefHand = (Option<String>, Option<f64>, Vec<[f64; 3]>);
+
+/// What serde_json (the reader's full path) makes of a line of the common shape, or None.
+pub fn reference(line: &str) -> Option<(f64, Vec<RefHand>)> {
+    let v: Value = crate::io::json_value(line.as_bytes()).ok()?;
+    let o = v.as_object()?;
+    if o.len() != 2 {
+        return None;
+    }
+    let t = o.get("t")?.as_f64().filter(|t| t.is_finite())?;
+    let mut hands = Vec::new();
+    for h in o.get("hands")?.as_array()? {
+        let h = h.as_object()?;
+        if h.keys()
+            .any(|k| !["handedness", "score", "landmarks"].contains(&k.as_str()))
+        {
+            return None;
+        }
+        let handedness = match h.get("handedness") {
+            None | Some(Value::Null) => None,
+            Some(Value::String(s)) => Some(s.clone()),
+            Some(_) => return None,
+        };
+        let score = match h.get("score") {
+            None | Some(Value::Null) | Some(Value::String(_)) => None,
+            Some(Value::Number(n)) => Some(n.as_f64().filter(|x| x.is_finite())?),
+            Some(_) => return None,
+        };
+        let lms = h.get("landmarks")?.as_array()?;
+        if lms.len() != 21 {
+            return None;
+        }
+        let mut pts = Vec::new();
+        for p in lms {
+            let p = p.as_array()?;
+            if p.len() != 3 {
+                return None;
+            }
+            let mut q = [0.0; 3];
+            for (d, x) in q.iter_mut().zip(p) {
+                *d = x.as_f64().filter(|x| x.is_finite())?;
+            }
+            pts.push(q);
+        }
+        hands.push((handedness, score, pts));
+    }
+    Some((t, hands))
+}
+
+/// Where the fast path and serde_json disagree on `line`: `Some(what)` when the fast path
+/// takes a line that serde_json does not read as a frame of the common shape, or reads with
+/// other values (bit for bit); `None` when they agree (or the fast path declines the line,
+/// which the full reader then reads). Used by the differential property test and the
+/// `session_fast` fuzz target; never on the hot path.
+pub fn differs_from_serde(line: &[u8]) -> Option<String> {
+    let mut ff = FastFrame::default();
+    if !parse_frame(line, &mut ff) {
+        return None;
+    }
+    let text = String::from_utf8_lossy(line);
+    let Some((t, hands)) = std::str::from_utf8(line).ok().and_then(reference) else {
+        return Some(format!(
+            "the fast path took a line serde_json does not read as a frame: {text}"
+        ));
+    };
+    if ff.t.to_bits() != t.to_bits() {
+        return Some(format!("t {} against {t} in {text}", ff.t));
+    }
+    if ff.hands.len() != hands.len() {
+        return Some(format!(
+            "{} hands against {} in {text}",
+            ff.hands.len(),
+            hands.len()
+        ));
+    }
+    for (a, (hd, sc, pts)) in ff.hands.iter().zip(&hands) {
+        if a.handedness.as_deref() != hd.as_deref() {
+            return Some(format!(
+                "handedness {:?} against {hd:?} in {text}",
+                a.handedness
+            ));
+        }
+        if a.score.map(f64::to_bits) != sc.map(f64::to_bits) {
+            return Some(format!("score {:?} against {sc:?} in {text}", a.score));
+        }
+        for (p, q) in a.landmarks.iter().zip(pts) {
+            for d in 0..3 {
+                if p[d].to_bits() != q[d].to_bits() {
+                    return Some(format!("{} against {} in {text}", p[d], q[d]));
+                }
+            }
+        }
+    }
+    None
 }
 
 #[cfg(test)]
