@@ -181,3 +181,63 @@ fn mediapipe_format_sessions_give_the_terminals() {
         "{wrong_tokens} of {scripted} webcam tokens differ"
     );
 }
+
+/// The shipped model keeps the "shh" boundary (docs/model.md, "Session 8"): a raised digit 1
+/// shown to a webcam palm first is `point`, the same hand seen edge-on (MediaPipe's
+/// flattened depth) is `none`, and a level point seen edge-on stays `point`.
+#[test]
+fn the_model_tells_a_raised_digit_one_from_the_shh_hand() {
+    use gesturec::hands::landmarks::FrameKind;
+    use gesturec::hands::normalise::features;
+    use gesturec::hands::pose::{PoseClassifier, PoseLabel};
+    use gesturec_lab::handmodel::*;
+    let mut clf = OnnxClassifier::embedded().expect("built-in model");
+    let mut rng = Rng::new(21);
+    let mut called = |hand: &Hand, view: V3, rng: &mut Rng| -> PoseLabel {
+        let lm = hand.landmarks();
+        let mut cam = Camera::facing(rng, lm[9], hand.dir_to_world(normalize(view))).unwrap();
+        cam.z_scale = 0.45;
+        cam.raw_aspect = false;
+        let img = cam.project(&lm, rng, 0.0).unwrap();
+        let f = features(&img, FrameKind::Image.up()).unwrap();
+        let p = clf.classify_batch(&f, 1).unwrap();
+        let k = (0..PoseLabel::COUNT)
+            .max_by(|&a, &b| p[a].total_cmp(&p[b]))
+            .unwrap();
+        PoseLabel::ALL[k]
+    };
+    let (mut facing, mut edge, mut level, n) = (0, 0, 0, 60);
+    for _ in 0..n {
+        let palm = rng.range(0.08, 0.1);
+        let an = Anatomy::sample(&mut rng, palm);
+        let (art, _) = sample_articulation(&mut rng, &an, PoseLabel::Point);
+        let ray = ray_direction(&an, &art);
+        let up = Hand {
+            anatomy: an.clone(),
+            art,
+            wrist: [0.4, 0.0, 0.3],
+            rot: rotation_between(ray, [0.0, 0.0, 1.0]),
+            left: false,
+        };
+        facing += usize::from(called(&up, [-0.2, 0.28, 0.92], &mut rng) == PoseLabel::Point);
+        edge += usize::from(called(&up, [-1.0, 0.1, 0.05], &mut rng) == PoseLabel::None);
+        // Level, pointing across the image, seen from the side of the palm's edge.
+        let mut flat = up.clone();
+        flat.rot = rotation_between(ray, [1.0, 0.0, -0.2]);
+        let side = normalize(reject([0.0, -1.0, 0.0], flat.dir_to_world([0.0, 0.0, 1.0])));
+        let local_side = mat_vec(&transpose(&flat.rot), side);
+        level += usize::from(called(&flat, local_side, &mut rng) == PoseLabel::Point);
+    }
+    eprintln!(
+        "facing → point {facing}/{n}, edge-on → none {edge}/{n}, level edge-on → point {level}/{n}"
+    );
+    assert!(
+        facing * 10 >= n * 9,
+        "a raised digit 1 facing the camera: {facing}/{n} point"
+    );
+    assert!(edge * 10 >= n * 8, "the shh hand: {edge}/{n} none");
+    assert!(
+        level * 10 >= n * 8,
+        "a level point seen edge-on: {level}/{n} point"
+    );
+}
