@@ -1237,7 +1237,8 @@ pub fn thumb_orientation(
         }
         first.get_or_insert(rot);
     }
-    // A thumb too close to the fingers' axis for both (rare): the thumb vertical.
+    // A thumb too close to the fingers' axis for both (rare): the first draw, the thumb
+    // within 25° of vertical and the fingers steep.
     first.unwrap_or_else(|| aim(rng, mirror(tdir), scale(world_up, sign), PI))
 }
 
