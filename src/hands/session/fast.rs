@@ -115,9 +115,9 @@ impl<'a> P<'a> {
         i += usize::from(neg);
         // The commonest shape of all, `D.DDDDD` (one integer digit, five decimals, as
         // `%.5f` writes a coordinate below 10), checked on the whole 8-byte word
-        // ([`d_ddddd`]) without finding the digits' length first: where the next number starts is then known before this
-        // one is converted, so the parsing of successive numbers overlaps. Gives what the
-        // branch below gives for it (the same integer over the same power of ten).
+        // ([`d_ddddd`]) without finding the digits' length first: where the next number
+        // starts is then known before this one is converted, so the parsing of successive
+        // numbers overlaps. Gives what the branch below gives for it (the same integer over the same power of ten).
         if let Some(b) = s.get(i..i + 8) {
             let v = u64::from_le_bytes(b.try_into().ok()?);
             if let Some(mant) = d_ddddd(v) {
