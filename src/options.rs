@@ -196,6 +196,9 @@ pub struct DwellArgs {
     /// Seconds a stable palm or fist waits for a second hand (TEN / UNDO).
     #[arg(long, default_value_t = DwellConfig::default().pair_wait)]
     pub pair_wait: f64,
+    /// Windowed probability at which a second hand showing the waiting hand's palm or fist (its largest, held for the dwell time) makes TEN / UNDO without becoming stable itself.
+    #[arg(long, default_value_t = DwellConfig::default().pair_threshold)]
+    pub pair_threshold: f64,
     /// Do not combine two hands into TEN / UNDO.
     #[arg(long)]
     pub no_two_hand: bool,
@@ -225,6 +228,7 @@ impl DwellArgs {
                 min_frames: self.min_frames,
                 two_hand: !self.no_two_hand,
                 pair_wait: self.pair_wait,
+                pair_threshold: self.pair_threshold,
             },
             batch: m.batch,
         })

@@ -21,7 +21,7 @@ use crate::diagnostics::{Diagnostic, Diagnostics};
 use crate::hands::landmarks::{FrameKind, Landmarks, INDEX_DIP, INDEX_MCP, INDEX_TIP, THUMB_TIP};
 use crate::hands::pose::PoseLabel;
 use crate::language::token::{Deixis, Payload, Span, Terminal, Token};
-use crate::util::trimmed_mean;
+use crate::util::{median, trimmed_mean};
 use std::collections::VecDeque;
 
 /// Most payload samples kept per stable window (a window longer than this
@@ -62,6 +62,13 @@ pub struct DwellConfig {
     /// How long a hand's stable palm or fist waits for another visible hand to
     /// make the same pose (then TEN or UNDO instead of PALM or END), seconds.
     pub pair_wait: f64,
+    /// The second hand of TEN / UNDO: while one hand's palm or fist waits for a partner,
+    /// another hand whose windowed probability of the same pose is its largest and at
+    /// least this, and has stayed at or above `release` (no other pose stable) for
+    /// `dwell` seconds, is that partner even if it never became stable on its own. Two
+    /// hands making one gesture together are more likely than either hand alone, and a
+    /// second hand caught between shapes (a loose fist) otherwise turns UNDO into END.
+    pub pair_threshold: f64,
 }
 
 impl Default for DwellConfig {
@@ -76,6 +83,7 @@ impl Default for DwellConfig {
             min_frames: 3,
             two_hand: true,
             pair_wait: 0.3,
+            pair_threshold: 0.5,
         }
     }
 }
@@ -132,6 +140,16 @@ impl DwellConfig {
         }
         if !(self.pair_wait.is_finite() && self.pair_wait >= 0.0) {
             return bad(format!("pair wait {} s (must be >= 0)", self.pair_wait));
+        }
+        if !(self.pair_threshold > 0.0
+            && self.pair_threshold >= self.release
+            && self.pair_threshold <= self.threshold
+            && self.pair_threshold <= self.image_threshold)
+        {
+            return bad(format!(
+                "pair threshold {} (must be in (0, threshold] and (0, image threshold], and at least release)",
+                self.pair_threshold
+            ));
         }
         Ok(())
     }
@@ -195,6 +213,9 @@ struct HandState {
     samples: Vec<Sample>,
     /// Time of the last frame this hand was seen in.
     last_seen: f64,
+    /// The palm or fist this hand shows at least weakly and since when (time, frame):
+    /// what makes it the second hand of TEN / UNDO ([`DwellConfig::pair_threshold`]).
+    weak: Option<(PoseLabel, f64, u64)>,
     /// The label of this hand's last token and whether the hand has been out of
     /// it for `rearm` seconds since (only then is that label held again a new token).
     last: Option<LastToken>,
@@ -281,6 +302,7 @@ impl HandState {
             samples: Vec::new(),
             last_seen: f64::NEG_INFINITY,
             last: None,
+            weak: None,
         }
     }
 
@@ -407,11 +429,70 @@ fn column(samples: &[Sample], f: impl Fn(&Sample) -> f64) -> f64 {
     trimmed_mean(&mut v)
 }
 
-/// The payload of `label` measured over `samples` (component-wise trimmed means).
+/// Fewest samples for which [`settled_aim`] looks for the hand still turning in.
+const SETTLE_MIN_SAMPLES: usize = 6;
+/// A sample is off the settled aim when its direction is more than this many times the
+/// newest half's median deviation away from that half's aim ...
+const SETTLE_SPREAD_FACTOR: f64 = 3.0;
+/// ... and more than this (radians, 1.5°) whatever the jitter.
+const SETTLE_MIN_ANGLE: f64 = 0.026;
+
+/// The samples of a pointing hold taken once the hand has settled on its aim.
+///
+/// The pose is often recognised while the arm is still turning the finger onto the
+/// target (the shape is a point before the aim is), so the stable window can open with
+/// frames whose rays sweep in from elsewhere: 4 of 10 frames tens of centimetres off on
+/// the table in synthesized sessions, more than a trimmed mean can absorb. The aim of the
+/// newest half of the window (component-wise trimmed means) is taken as the settled one; the
+/// samples are kept from the first one within `SETTLE_SPREAD_FACTOR` times the newest
+/// half's median deviation of it (at least [`SETTLE_MIN_ANGLE`]); later outliers are left
+/// to the trimmed means. Fewer than [`SETTLE_MIN_SAMPLES`] samples: all of them; too few
+/// left: the newest half. On 1,200 synthesized sessions (`eval-tokens --seed 1..6`) this
+/// took the table-point rays more than 4 cm off from 8 to 3 (`docs/session.md`).
+fn settled_aim(samples: &[Sample]) -> Vec<Sample> {
+    let n = samples.len();
+    if n < SETTLE_MIN_SAMPLES {
+        return samples.to_vec();
+    }
+    let newest = &samples[n / 2..];
+    let mut v: Vec<f64> = Vec::with_capacity(newest.len());
+    let mut aim = [0.0; 3];
+    for (k, a) in aim.iter_mut().enumerate() {
+        v.clear();
+        v.extend(newest.iter().map(|s| s.dir[k]));
+        *a = trimmed_mean(&mut v);
+    }
+    let norm = (aim[0] * aim[0] + aim[1] * aim[1] + aim[2] * aim[2]).sqrt();
+    if norm <= 1e-12 {
+        return newest.to_vec();
+    }
+    let aim = aim.map(|x| x / norm);
+    let off = |s: &Sample| {
+        let c = s.dir[0] * aim[0] + s.dir[1] * aim[1] + s.dir[2] * aim[2];
+        c.clamp(-1.0, 1.0).acos()
+    };
+    v.clear();
+    v.extend(newest.iter().map(off));
+    let limit = (SETTLE_SPREAD_FACTOR * median(&mut v)).max(SETTLE_MIN_ANGLE);
+    let kept: Vec<Sample> = match samples.iter().position(|s| off(s) <= limit) {
+        Some(first) => samples[first..].to_vec(),
+        None => Vec::new(),
+    };
+    if kept.len() < newest.len().min(3) {
+        newest.to_vec()
+    } else {
+        kept
+    }
+}
+
+/// The payload of `label` measured over `samples` (component-wise trimmed means; a
+/// pointing ray over the samples after the aim settled, [`settled_aim`]).
 fn payload(label: PoseLabel, samples: &[Sample]) -> Payload {
     let col = |f: &dyn Fn(&Sample) -> f64| column(samples, f);
     match label {
         PoseLabel::Point => {
+            let samples = settled_aim(samples);
+            let col = |f: &dyn Fn(&Sample) -> f64| column(&samples, f);
             let origin = [
                 col(&|s| s.origin[0]),
                 col(&|s| s.origin[1]),
@@ -577,7 +658,7 @@ impl DwellFilter {
             self.step(i, frame, t, hi.landmarks);
         }
         self.slots = slots;
-        self.resolve_pairs(t);
+        self.resolve_pairs(frame, t);
         self.release(out);
     }
 
@@ -586,6 +667,15 @@ impl DwellFilter {
         let (best, pbest) = self.hands[i].best();
         let stable = pbest >= self.threshold();
         let h = &mut self.hands[i];
+        h.weak = match h.weak {
+            Some((l, since_t, since_frame))
+                if h.means[l.index()] >= cfg.release && !(stable && best != l) =>
+            {
+                Some((l, since_t, since_frame))
+            }
+            _ => (pair_terminal(best).is_some() && pbest >= cfg.pair_threshold)
+                .then_some((best, t, frame)),
+        };
         if let Some(last) = &mut h.last {
             // Present: not left by the re-arm rule below (so `rearm` 0 is that rule).
             let l = last.label;
@@ -707,7 +797,7 @@ impl DwellFilter {
         })
     }
 
-    fn resolve_pairs(&mut self, t: f64) {
+    fn resolve_pairs(&mut self, frame: u64, t: f64) {
         // Two hands pending the same pose: one two-hand token.
         loop {
             let mut found = None;
@@ -747,6 +837,31 @@ impl DwellFilter {
                 });
             }
         }
+        // A pending one and another hand showing the same pose weakly for the dwell time.
+        while let Some((a, b, label, since_t, since_frame)) = self.weak_partner(t) {
+            let State::Pending { token, .. } =
+                std::mem::replace(&mut self.hands[a].state, State::Fired { label })
+            else {
+                break;
+            };
+            let h = &mut self.hands[b];
+            h.state = State::Fired { label };
+            h.samples.clear();
+            h.last = Some(LastToken::new(label));
+            let weak = Span::Session {
+                frame_start: since_frame,
+                frame_end: frame,
+                t_start: since_t,
+                t_end: t,
+            };
+            if let Some(term) = pair_terminal(label) {
+                self.held.push(Emitted {
+                    token: Token::new(term, token.span.to(weak)),
+                    at_t: t,
+                    at_frame: frame,
+                });
+            }
+        }
         // Pending ones that waited long enough, or have no partner left: alone.
         let n = self.hands.len();
         for a in 0..n {
@@ -773,6 +888,33 @@ impl DwellFilter {
                 }
             }
         }
+    }
+
+    /// A hand pending a palm or fist and another hand, seen now, not pending and not done
+    /// with that pose, that has shown it weakly for the dwell time
+    /// ([`DwellConfig::pair_threshold`]): (pending, partner, label, since time, frame).
+    fn weak_partner(&self, t: f64) -> Option<(usize, usize, PoseLabel, f64, u64)> {
+        for (a, ha) in self.hands.iter().enumerate() {
+            let State::Pending { label, .. } = ha.state else {
+                continue;
+            };
+            for (b, hb) in self.hands.iter().enumerate() {
+                if b == a || hb.last_seen < t - 1e-9 {
+                    continue;
+                }
+                if matches!(hb.state, State::Pending { .. })
+                    || matches!(hb.state, State::Fired { label: l } if l == label)
+                {
+                    continue;
+                }
+                if let Some((l, since_t, since_frame)) = hb.weak {
+                    if l == label && t - since_t + 1e-9 >= self.cfg.dwell {
+                        return Some((a, b, label, since_t, since_frame));
+                    }
+                }
+            }
+        }
+        None
     }
 
     /// Releases held tokens, in the order their poses became stable, as far as
@@ -1130,6 +1272,67 @@ mod tests {
         );
     }
 
+    /// Hand 1 holds a clear fist; hand 2 shows `second` (its fist probability per frame,
+    /// the rest `none`) for `frames` frames, then relaxes. The terminals emitted.
+    fn fist_with_a_second_hand(second: &[f32], frames: u64) -> Vec<Terminal> {
+        let mut f = DwellFilter::new(DwellConfig::default(), FrameKind::Workspace);
+        let mut out = vec![];
+        let l = lm();
+        let fist = onehot(L::Fist, 0.95);
+        for i in 0..40u64 {
+            let p = if i < frames {
+                second[i as usize % second.len()]
+            } else {
+                0.0
+            };
+            let mut other = vec![0.0f32; PoseLabel::COUNT];
+            other[L::Fist.index()] = p;
+            other[L::None.index()] = 1.0 - p;
+            let hs = [
+                HandInput {
+                    uid: 1,
+                    landmarks: &l,
+                    probs: &fist,
+                },
+                HandInput {
+                    uid: 2,
+                    landmarks: &l,
+                    probs: &other,
+                },
+            ];
+            f.push_frame(
+                i,
+                i as f64 * DT,
+                &[],
+                &hs[..if i < 25 { 2 } else { 1 }],
+                &mut out,
+            );
+        }
+        f.finish(&mut out);
+        terms(&out)
+    }
+
+    #[test]
+    fn a_second_hand_between_shapes_still_makes_undo() {
+        // Never stable on its own (windowed ~0.58 < 0.65), but mostly a fist throughout.
+        assert_eq!(
+            fist_with_a_second_hand(&[0.75, 0.4], 40),
+            vec![Terminal::Undo]
+        );
+        // A relaxed second hand, or one that is a fist only briefly, leaves an END.
+        assert_eq!(fist_with_a_second_hand(&[0.05], 40), vec![Terminal::End]);
+        assert_eq!(
+            fist_with_a_second_hand(&[0.3, 0.45], 40),
+            vec![Terminal::End],
+            "never the largest"
+        );
+        assert_eq!(
+            fist_with_a_second_hand(&[0.75, 0.4], 6),
+            vec![Terminal::End],
+            "shorter than the dwell"
+        );
+    }
+
     #[test]
     fn ten_survives_a_short_loss_of_both_hands() {
         let mut f = DwellFilter::new(DwellConfig::default(), FrameKind::Workspace);
@@ -1251,6 +1454,66 @@ mod tests {
     }
 
     #[test]
+    fn a_ray_is_measured_once_the_aim_has_settled() {
+        // The pose is recognised while the finger still sweeps onto its aim: the first
+        // five of the ten frames before the token come in from 40° away.
+        let mut f = DwellFilter::new(DwellConfig::default(), FrameKind::Workspace);
+        let mut out = vec![];
+        let aim = (-0.6f64).atan2(0.8);
+        let sweep = [40.0, 30.0, 20.0, 12.0, 6.0];
+        for i in 0..20usize {
+            let off = match sweep.get(i) {
+                Some(d) => *d,
+                None if i % 2 == 0 => 0.3,
+                None => -0.3,
+            };
+            let a = aim + f64::to_radians(off);
+            let mut l = lm();
+            let o = l[INDEX_MCP];
+            l[INDEX_DIP] = [o[0], o[1] + 0.05 * a.cos(), o[2] + 0.05 * a.sin()];
+            let p = onehot(L::Point, 0.95);
+            f.push_frame(
+                i as u64,
+                i as f64 * DT,
+                &[],
+                &[HandInput {
+                    uid: 0,
+                    landmarks: &l,
+                    probs: &p,
+                }],
+                &mut out,
+            );
+        }
+        f.finish(&mut out);
+        assert_eq!(out.len(), 1);
+        match out[0].token.payload.deixis() {
+            Some(Deixis::Ray { direction, .. }) => {
+                let cos = direction[1] * 0.8 - direction[2] * 0.6;
+                let deg = cos.clamp(-1.0, 1.0).acos().to_degrees();
+                assert!(deg < 0.5, "{deg:.2}° off the settled aim: {direction:?}");
+            }
+            other => panic!("expected a ray, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn a_steady_point_keeps_every_sample() {
+        let s: Vec<Sample> = (0..10)
+            .map(|i| {
+                let a = f64::to_radians(if i % 2 == 0 { 1.0 } else { -1.0 });
+                sample(&{
+                    let mut l = lm();
+                    let o = l[INDEX_MCP];
+                    l[INDEX_DIP] = [o[0] + 0.05 * a.sin(), o[1] + 0.05 * a.cos(), o[2]];
+                    l
+                })
+            })
+            .collect();
+        assert_eq!(settled_aim(&s).len(), 10);
+        assert_eq!(settled_aim(&s[..4]).len(), 4);
+    }
+
+    #[test]
     fn image_frames_have_no_payload_and_warn_once() {
         let mut f = DwellFilter::new(DwellConfig::default(), FrameKind::Image);
         let mut out = vec![];
@@ -1298,5 +1561,16 @@ mod tests {
         }
         .validate()
         .is_err());
+        for pair_threshold in [0.2, 0.7, f64::NAN] {
+            assert!(
+                DwellConfig {
+                    pair_threshold,
+                    ..Default::default()
+                }
+                .validate()
+                .is_err(),
+                "{pair_threshold}"
+            );
+        }
     }
 }

@@ -112,8 +112,8 @@ pub fn run(a: EvalTokensArgs) -> Result<(), Failure> {
             .unwrap_or_default()
     );
     println!(
-        "dwell: window {} s, threshold {}, dwell {} s, release {}, rearm {} s, min frames {}, pair wait {} s, two-hand {}",
-        opts.dwell.window, opts.dwell.threshold, opts.dwell.dwell, opts.dwell.release, opts.dwell.rearm, opts.dwell.min_frames, opts.dwell.pair_wait, opts.dwell.two_hand
+        "dwell: window {} s, threshold {}, dwell {} s, release {}, rearm {} s, min frames {}, pair wait {} s, pair threshold {}, two-hand {}",
+        opts.dwell.window, opts.dwell.threshold, opts.dwell.dwell, opts.dwell.release, opts.dwell.rearm, opts.dwell.min_frames, opts.dwell.pair_wait, opts.dwell.pair_threshold, opts.dwell.two_hand
     );
     println!(
         "sessions: {} ({} scripted tokens, {} frames, {:.1} min of landmarks)",
