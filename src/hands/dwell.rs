@@ -1513,6 +1513,36 @@ mod tests {
         assert_eq!(settled_aim(&s[..4]).len(), 4);
     }
 
+    proptest::proptest! {
+        /// Whatever the directions (zero, huge, not finite), the settled samples are a
+        /// non-empty suffix of the window, and the payload is computed without a panic.
+        #[test]
+        fn settled_samples_are_a_suffix_of_the_window(
+            dirs in proptest::collection::vec(
+                proptest::array::uniform3(proptest::prop_oneof![
+                    -1.0f64..1.0,
+                    proptest::strategy::Just(0.0),
+                    proptest::strategy::Just(f64::NAN),
+                    proptest::strategy::Just(1e300),
+                ]),
+                1..40,
+            )
+        ) {
+            let s: Vec<Sample> = dirs
+                .iter()
+                .map(|d| Sample { origin: [0.0; 3], dir: *d, centre: [0.0; 2], width: 0.0 })
+                .collect();
+            let kept = settled_aim(&s);
+            proptest::prop_assert!(!kept.is_empty() && kept.len() <= s.len());
+            let tail = &s[s.len() - kept.len()..];
+            let same = |a: &Sample, b: &Sample| {
+                a.dir.iter().zip(&b.dir).all(|(x, y)| x.to_bits() == y.to_bits())
+            };
+            proptest::prop_assert!(kept.iter().zip(tail).all(|(a, b)| same(a, b)));
+            let _ = payload(PoseLabel::Point, &s);
+        }
+    }
+
     #[test]
     fn image_frames_have_no_payload_and_warn_once() {
         let mut f = DwellFilter::new(DwellConfig::default(), FrameKind::Image);
