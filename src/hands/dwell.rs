@@ -448,7 +448,7 @@ const SETTLE_MIN_ANGLE: f64 = 0.026;
 /// half's median deviation of it (at least [`SETTLE_MIN_ANGLE`]); later outliers are left
 /// to the trimmed means. Fewer than [`SETTLE_MIN_SAMPLES`] samples: all of them; too few
 /// left: the newest half. On 1,200 synthesized sessions (`eval-tokens --seed 1..6`) this
-/// took the table-point rays more than 4 cm off from 8 to 3 (`docs/session.md`).
+/// took the table-point rays more than 4 cm off from 8 to 2 (`docs/session.md`).
 fn settled_aim(samples: &[Sample]) -> Vec<Sample> {
     let n = samples.len();
     if n < SETTLE_MIN_SAMPLES {
@@ -668,10 +668,8 @@ impl DwellFilter {
         let stable = pbest >= self.threshold();
         let h = &mut self.hands[i];
         h.weak = match h.weak {
-            Some((l, since_t, since_frame))
-                if h.means[l.index()] >= cfg.release && !(stable && best != l) =>
-            {
-                Some((l, since_t, since_frame))
+            Some(w @ (l, ..)) if h.means[l.index()] >= cfg.release && !(stable && best != l) => {
+                Some(w)
             }
             _ => (pair_terminal(best).is_some() && pbest >= cfg.pair_threshold)
                 .then_some((best, t, frame)),
