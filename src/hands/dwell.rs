@@ -1406,42 +1406,45 @@ mod tests {
         );
     }
 
-    #[test]
-    fn payloads_are_robust_means_over_the_window() {
+    /// Runs one hand (uid 0) through 20 frames of a clear point whose landmarks in frame
+    /// `i` are `landmarks(i)`; the ray (origin, direction) of the one token.
+    fn point_ray(landmarks: impl Fn(usize) -> Landmarks) -> ([f64; 3], [f64; 3]) {
         let mut f = DwellFilter::new(DwellConfig::default(), FrameKind::Workspace);
         let mut out = vec![];
-        for i in 0..20u64 {
+        let p = onehot(L::Point, 0.95);
+        for i in 0..20usize {
+            let l = landmarks(i);
+            let hand = HandInput {
+                uid: 0,
+                landmarks: &l,
+                probs: &p,
+            };
+            f.push_frame(i as u64, i as f64 * DT, &[], &[hand], &mut out);
+        }
+        f.finish(&mut out);
+        assert_eq!(out.len(), 1);
+        match out[0].token.payload.deixis() {
+            Some(Deixis::Ray { origin, direction }) => (*origin, *direction),
+            other => panic!("expected a ray, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn payloads_are_robust_means_over_the_window() {
+        let (origin, direction) = point_ray(|i| {
             let mut l = lm();
             // An outlier landmark in one frame must not move the payload.
             if i == 3 {
                 l[INDEX_MCP] = [5.0, 5.0, 5.0];
                 l[INDEX_TIP] = [3.0, 0.0, 0.0];
             }
-            let p = onehot(L::Point, 0.95);
-            f.push_frame(
-                i,
-                i as f64 * DT,
-                &[],
-                &[HandInput {
-                    uid: 0,
-                    landmarks: &l,
-                    probs: &p,
-                }],
-                &mut out,
-            );
-        }
-        f.finish(&mut out);
-        assert_eq!(out.len(), 1);
-        match out[0].token.payload.deixis() {
-            Some(Deixis::Ray { origin, direction }) => {
-                assert_eq!(*origin, [0.1, 0.2, 0.3]);
-                assert!(
-                    (direction[1] - 0.8).abs() < 1e-3 && (direction[2] + 0.6).abs() < 1e-3,
-                    "{direction:?}"
-                );
-            }
-            other => panic!("expected a ray, got {other:?}"),
-        }
+            l
+        });
+        assert_eq!(origin, [0.1, 0.2, 0.3]);
+        assert!(
+            (direction[1] - 0.8).abs() < 1e-3 && (direction[2] + 0.6).abs() < 1e-3,
+            "{direction:?}"
+        );
         let e = run(&[(L::Pinch, 20)]);
         assert_eq!(e[0].token.payload, Payload::Width { metres: 0.05 });
         let e = run(&[(L::Palm, 20)]);
@@ -1455,11 +1458,9 @@ mod tests {
     fn a_ray_is_measured_once_the_aim_has_settled() {
         // The pose is recognised while the finger still sweeps onto its aim: the first
         // five of the ten frames before the token come in from 40° away.
-        let mut f = DwellFilter::new(DwellConfig::default(), FrameKind::Workspace);
-        let mut out = vec![];
         let aim = (-0.6f64).atan2(0.8);
         let sweep = [40.0, 30.0, 20.0, 12.0, 6.0];
-        for i in 0..20usize {
+        let (_, direction) = point_ray(|i| {
             let off = match sweep.get(i) {
                 Some(d) => *d,
                 None if i % 2 == 0 => 0.3,
@@ -1469,29 +1470,11 @@ mod tests {
             let mut l = lm();
             let o = l[INDEX_MCP];
             l[INDEX_DIP] = [o[0], o[1] + 0.05 * a.cos(), o[2] + 0.05 * a.sin()];
-            let p = onehot(L::Point, 0.95);
-            f.push_frame(
-                i as u64,
-                i as f64 * DT,
-                &[],
-                &[HandInput {
-                    uid: 0,
-                    landmarks: &l,
-                    probs: &p,
-                }],
-                &mut out,
-            );
-        }
-        f.finish(&mut out);
-        assert_eq!(out.len(), 1);
-        match out[0].token.payload.deixis() {
-            Some(Deixis::Ray { direction, .. }) => {
-                let cos = direction[1] * 0.8 - direction[2] * 0.6;
-                let deg = cos.clamp(-1.0, 1.0).acos().to_degrees();
-                assert!(deg < 0.5, "{deg:.2}° off the settled aim: {direction:?}");
-            }
-            other => panic!("expected a ray, got {other:?}"),
-        }
+            l
+        });
+        let cos = direction[1] * 0.8 - direction[2] * 0.6;
+        let deg = cos.clamp(-1.0, 1.0).acos().to_degrees();
+        assert!(deg < 0.5, "{deg:.2}° off the settled aim: {direction:?}");
     }
 
     #[test]
