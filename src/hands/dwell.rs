@@ -22,6 +22,7 @@ use crate::hands::landmarks::{FrameKind, Landmarks, INDEX_DIP, INDEX_MCP, INDEX_
 use crate::hands::pose::PoseLabel;
 use crate::language::token::{Deixis, Payload, Span, Terminal, Token};
 use crate::util::{median, trimmed_mean};
+use crate::world::geometry;
 use std::collections::VecDeque;
 
 /// Most payload samples kept per stable window (a window longer than this
@@ -462,11 +463,9 @@ fn settled_aim(samples: &[Sample]) -> Vec<Sample> {
         v.extend(newest.iter().map(|s| s.dir[k]));
         *a = trimmed_mean(&mut v);
     }
-    let norm = (aim[0] * aim[0] + aim[1] * aim[1] + aim[2] * aim[2]).sqrt();
-    if norm <= 1e-12 {
+    let Some(aim) = geometry::normalise(aim) else {
         return newest.to_vec();
-    }
-    let aim = aim.map(|x| x / norm);
+    };
     let off = |s: &Sample| {
         let c = s.dir[0] * aim[0] + s.dir[1] * aim[1] + s.dir[2] * aim[2];
         c.clamp(-1.0, 1.0).acos()
@@ -827,13 +826,7 @@ impl DwellFilter {
                 (Span::Session { frame_end, .. }, _) => (at_a, frame_end),
                 _ => (at_a.max(at_b), 0),
             };
-            if let Some(term) = pair_terminal(label) {
-                self.held.push(Emitted {
-                    token: Token::new(term, ta.span.to(tb.span)),
-                    at_t,
-                    at_frame,
-                });
-            }
+            self.push_pair(label, ta.span.to(tb.span), at_t, at_frame);
         }
         // A pending one and another hand showing the same pose weakly for the dwell time.
         while let Some((a, b, label, since_t, since_frame)) = self.weak_partner(t) {
@@ -852,13 +845,7 @@ impl DwellFilter {
                 t_start: since_t,
                 t_end: t,
             };
-            if let Some(term) = pair_terminal(label) {
-                self.held.push(Emitted {
-                    token: Token::new(term, token.span.to(weak)),
-                    at_t: t,
-                    at_frame: frame,
-                });
-            }
+            self.push_pair(label, token.span.to(weak), t, frame);
         }
         // Pending ones that waited long enough, or have no partner left: alone.
         let n = self.hands.len();
@@ -885,6 +872,17 @@ impl DwellFilter {
                     });
                 }
             }
+        }
+    }
+
+    /// Holds back the two-hand token (TEN / UNDO) of two hands in `label`.
+    fn push_pair(&mut self, label: PoseLabel, span: Span, at_t: f64, at_frame: u64) {
+        if let Some(term) = pair_terminal(label) {
+            self.held.push(Emitted {
+                token: Token::new(term, span),
+                at_t,
+                at_frame,
+            });
         }
     }
 
