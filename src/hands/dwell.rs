@@ -76,7 +76,7 @@ impl Default for DwellConfig {
     fn default() -> Self {
         DwellConfig {
             window: 0.2,
-            threshold: 0.65,
+            threshold: 0.6,
             image_threshold: 0.55,
             dwell: 0.3,
             release: 0.3,
@@ -1103,11 +1103,11 @@ mod tests {
 
     #[test]
     fn image_frames_use_the_image_threshold() {
-        // A fist held at a windowed probability of 0.6: stable in image frames
-        // (threshold 0.55 by default), not in workspace frames (0.65).
+        // A fist held at a windowed probability of 0.58: stable in image frames
+        // (threshold 0.55 by default), not in workspace frames (0.6).
         let fist = |kind: FrameKind| {
             let mut f = DwellFilter::new(DwellConfig::default(), kind);
-            let (l, p) = (lm(), onehot(L::Fist, 0.6));
+            let (l, p) = (lm(), onehot(L::Fist, 0.58));
             let mut out = vec![];
             for frame in 0..30u64 {
                 let hand = HandInput {
@@ -1310,7 +1310,7 @@ mod tests {
 
     #[test]
     fn a_second_hand_between_shapes_still_makes_undo() {
-        // Never stable on its own (windowed ~0.58 < 0.65), but mostly a fist throughout.
+        // Never stable on its own (windowed ~0.58 < 0.6), but mostly a fist throughout.
         assert_eq!(
             fist_with_a_second_hand(&[0.75, 0.4], 40),
             vec![Terminal::Undo]
