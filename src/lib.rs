@@ -14,8 +14,9 @@
 //! [`session_tokens`], [`compile`] / [`compile_with`], [`simulate::run`].
 //!
 //! ```
-//! let program = gesturec::parse_script("loop palm (0.42, 0.10)\n  point @a point @box\nend").unwrap();
+//! let program = gesturec::parse_script("loop palm (0.42, 0.10)\n  point @a point @box\nend")?;
 //! assert_eq!(program.body.len(), 1);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
 pub mod diagnostics;
@@ -55,8 +56,9 @@ pub fn parse_script(src: &str) -> Result<language::ast::Program, Diagnostics> {
 /// use gesturec::language::token::{Token, Terminal, Span};
 /// let t = |x| Token::new(x, Span::default());
 /// let p = gesturec::parse_tokens(vec![t(Terminal::Loop), t(Terminal::Point), t(Terminal::Point),
-///     t(Terminal::End), t(Terminal::Two), t(Terminal::Yes)]).unwrap();
+///     t(Terminal::End), t(Terminal::Two), t(Terminal::Yes)])?;
 /// assert_eq!(p.pretty(), "program\n  repeat 2 times\n    move pick <bare> place <bare>\n");
+/// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub fn parse_tokens(
     tokens: impl IntoIterator<Item = language::token::Token>,
@@ -70,10 +72,11 @@ pub fn parse_tokens(
 /// [`hands::pipeline::tokens_from_reader`]. Cargo feature `classifier` (on by default).
 ///
 /// ```
-/// let session = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/sessions/task1.jsonl")).unwrap();
-/// let out = gesturec::session_tokens(session.as_bytes(), "task1.jsonl").unwrap();
-/// let program = gesturec::parse_tokens(out.tokens).unwrap();
+/// let session = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/sessions/task1.jsonl"))?;
+/// let out = gesturec::session_tokens(session.as_bytes(), "task1.jsonl")?;
+/// let program = gesturec::parse_tokens(out.tokens)?;
 /// assert!(!program.body.is_empty());
+/// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 #[cfg(feature = "classifier")]
 pub fn session_tokens(

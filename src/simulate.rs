@@ -93,13 +93,14 @@ pub struct SimOutcome {
 /// ```
 /// use gesturec::{world::scene::Scene, simulate};
 /// let scene = Scene::from_json(r#"{"format":"gesturec-scene","version":1,"robot":{"base":[0,0,0],"reach":0.85},
-///   "objects":[{"id":"a","center":[0.4,0.1,0.02],"size":[0.04,0.04,0.04]}]}"#).unwrap();
+///   "objects":[{"id":"a","center":[0.4,0.1,0.02],"size":[0.04,0.04,0.04]}]}"#)?;
 /// // while something is at a's place, move it: one iteration, then a is gone
-/// let program = gesturec::parse_script("loop yes point @a point (0.5, -0.2) end").unwrap();
-/// let (ir, _) = gesturec::compile(&program, &scene).unwrap();
-/// let out = simulate::run(&ir, &scene, &simulate::SimOptions::default()).unwrap();
+/// let program = gesturec::parse_script("loop yes point @a point (0.5, -0.2) end")?;
+/// let (ir, _) = gesturec::compile(&program, &scene)?;
+/// let out = simulate::run(&ir, &scene, &simulate::SimOptions::default())?;
 /// assert_eq!(out.trace.len(), 1);
 /// assert_eq!(out.final_scene.objects[0].center, [0.5, -0.2, 0.02]);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub fn run(
     program: &ir::Program,

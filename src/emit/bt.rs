@@ -279,11 +279,12 @@ const MODEL: &str = r#"  <TreeNodesModel>
 /// ```
 /// use gesturec::{world::scene::Scene, emit::bt};
 /// let scene = Scene::from_json(r#"{"format":"gesturec-scene","version":1,"robot":{"base":[0,0,0],"reach":0.85},
-///   "objects":[{"id":"a","center":[0.4,0.1,0.02],"size":[0.04,0.04,0.04]}]}"#).unwrap();
-/// let (ir, _) = gesturec::compile(&gesturec::parse_script("point @a point (0.5, 0.2)").unwrap(), &scene).unwrap();
+///   "objects":[{"id":"a","center":[0.4,0.1,0.02],"size":[0.04,0.04,0.04]}]}"#)?;
+/// let (ir, _) = gesturec::compile(&gesturec::parse_script("point @a point (0.5, 0.2)")?, &scene)?;
 /// let xml = bt::emit(&ir, &bt::BtOptions::default());
 /// assert!(xml.contains(r#"<root BTCPP_format="4" main_tree_to_execute="GestureProgram">"#));
 /// assert!(xml.contains(r#"<Pick name="pick b0-8" x="0.400" y="0.100" expected="a"/>"#));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub fn emit(program: &ir::Program, opts: &BtOptions) -> String {
     let mut w = W {

@@ -16,7 +16,7 @@
 //! use gesturec::hands::normalise::{features, FEATURE_LEN};
 //! let mut lm = [[0.0f64; 3]; 21];
 //! for (i, p) in lm.iter_mut().enumerate() { *p = [0.01 * (i % 5) as f64, 0.02 * (i / 4) as f64, 0.001 * i as f64]; }
-//! let f = features(&lm, [0.0, 0.0, 1.0]).unwrap();
+//! let f = features(&lm, [0.0, 0.0, 1.0]).expect("a hand with a palm has features");
 //! assert_eq!(f.len(), FEATURE_LEN);
 //! assert!(features(&[[0.0; 3]; 21], [0.0, 0.0, 1.0]).is_none());
 //! ```

@@ -348,7 +348,7 @@ pub fn classify_reader<R: BufRead>(
 ///
 /// ```no_run
 /// # fn demo(clf: &mut dyn gesturec::hands::pose::PoseClassifier) {
-/// let file = std::io::BufReader::new(std::fs::File::open("s.jsonl").unwrap());
+/// let file = std::io::BufReader::new(std::fs::File::open("s.jsonl").expect("s.jsonl opens"));
 /// let out = gesturec::hands::pipeline::tokens_from_reader(file, "s.jsonl", clf, &Default::default());
 /// # }
 /// ```

@@ -174,8 +174,9 @@ impl Program {
     /// A stable, indented, human-readable form of the AST (no spans).
     ///
     /// ```
-    /// let p = gesturec::parse_script("loop point @a point @b end three yes").unwrap();
+    /// let p = gesturec::parse_script("loop point @a point @b end three yes")?;
     /// assert_eq!(p.pretty(), "program\n  repeat 3 times\n    move pick @a place @b\n");
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
     /// ```
     pub fn pretty(&self) -> String {
         let mut out = String::from("program\n");
@@ -187,9 +188,10 @@ impl Program {
     ///
     /// ```
     /// let src = "branch pinch 0.04 point @a point (0.5, -0.2) end";
-    /// let p = gesturec::parse_script(src).unwrap();
-    /// let again = gesturec::parse_script(&p.to_gest()).unwrap();
+    /// let p = gesturec::parse_script(src)?;
+    /// let again = gesturec::parse_script(&p.to_gest())?;
     /// assert_eq!(p.pretty(), again.pretty());
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
     /// ```
     pub fn to_gest(&self) -> String {
         let mut out = String::new();

@@ -81,11 +81,12 @@ fn suggest(word: &str) -> String {
 ///
 /// ```
 /// use gesturec::language::token::{Terminal, Payload, Deixis};
-/// let toks = gesturec::language::lexer::lex("point @box  pinch 0.04 # comment\nfist").unwrap();
+/// let toks = gesturec::language::lexer::lex("point @box  pinch 0.04 # comment\nfist")?;
 /// assert_eq!(toks.len(), 3);
 /// assert_eq!(toks[0].payload, Payload::Deixis { deixis: Deixis::Object { id: "box".into() } });
 /// assert_eq!(toks[1].payload, Payload::Width { metres: 0.04 });
 /// assert_eq!(toks[2].terminal, Terminal::End);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub fn lex(src: &str) -> Result<Vec<Token>, Diagnostics> {
     let raws: Vec<Raw> = Lex::lexer(src)

@@ -64,16 +64,17 @@ struct HandSeen {
 ///
 /// ```
 /// use gesturec::live::{Live, LiveOptions, Event};
-/// let clf = gesturec::hands::classify::OnnxClassifier::embedded().unwrap();
-/// let mut live = Live::new(Box::new(clf), &LiveOptions::default(), None).unwrap();
-/// let session = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/sessions/task1.jsonl")).unwrap();
+/// let clf = gesturec::hands::classify::OnnxClassifier::embedded()?;
+/// let mut live = Live::new(Box::new(clf), &LiveOptions::default(), None)?;
+/// let session = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/sessions/task1.jsonl"))?;
 /// let mut tokens = 0;
 /// live.run(session.as_bytes(), "task1.jsonl", |e| {
 ///     if matches!(e, Event::Token(_)) { tokens += 1; }
 ///     Ok(())
-/// }).unwrap();
+/// })?;
 /// assert!(tokens > 0);
 /// assert!(live.teacher().complete());
+/// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub struct Live {
     clf: Box<dyn PoseClassifier>,

@@ -58,11 +58,12 @@ impl Default for Options {
 /// ```
 /// let scene = gesturec::world::scene::Scene::from_json(r#"{"format":"gesturec-scene","version":1,
 ///   "robot":{"base":[0,0,0],"reach":0.85},
-///   "objects":[{"id":"a","center":[0.4,0.1,0.02],"size":[0.04,0.04,0.04]}]}"#).unwrap();
-/// let program = gesturec::parse_script("point @a point (0.5, -0.2)").unwrap();
-/// let (ir, warnings) = gesturec::compile(&program, &scene).unwrap();
+///   "objects":[{"id":"a","center":[0.4,0.1,0.02],"size":[0.04,0.04,0.04]}]}"#)?;
+/// let program = gesturec::parse_script("point @a point (0.5, -0.2)")?;
+/// let (ir, warnings) = gesturec::compile(&program, &scene)?;
 /// assert!(warnings.is_empty());
 /// assert_eq!(ir.program.len(), 1);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub fn compile(
     program: &ast::Program,

@@ -125,9 +125,10 @@ impl Scene {
     /// ```
     /// let s = gesturec::world::scene::Scene::from_json(r#"{"format":"gesturec-scene","version":1,
     ///   "robot":{"base":[0,0,0],"reach":0.85},
-    ///   "objects":[{"id":"a","label":"cube","center":[0.4,0.1,0.02],"size":[0.04,0.04,0.04]}]}"#).unwrap();
+    ///   "objects":[{"id":"a","label":"cube","center":[0.4,0.1,0.02],"size":[0.04,0.04,0.04]}]}"#)?;
     /// assert_eq!(s.objects[0].id, "a");
     /// assert!(gesturec::world::scene::Scene::from_json(r#"{"format":"gesturec-scene","version":2,"robot":{"base":[0,0,0],"reach":1}}"#).is_err());
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
     /// ```
     pub fn from_json(text: &str) -> Result<Scene, Diagnostics> {
         // One rule for every JSON reader: duplicate keys rejected, with line and column.
