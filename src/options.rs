@@ -115,6 +115,9 @@ pub struct LimitArgs {
     /// The most bytes of skipped session lines before reading stops (E0213).
     #[arg(long, value_name = "BYTES", default_value_t = crate::hands::session::MAX_SKIPPED_BYTES)]
     pub max_skipped_bytes: u64,
+    /// The most distinct hands used per frame of a landmark session (further hands are dropped and counted, W0214).
+    #[arg(long, value_name = "N", default_value_t = crate::hands::session::MAX_HANDS)]
+    pub max_hands: usize,
 }
 
 impl LimitArgs {
@@ -130,6 +133,7 @@ impl LimitArgs {
         crate::hands::session::SessionLimits {
             max_line_bytes: self.max_line_bytes.max(1),
             max_skipped_bytes: self.max_skipped_bytes,
+            max_hands: self.max_hands.max(1),
         }
     }
 }

@@ -121,6 +121,8 @@ struct Setup {
     transform: HandTransform,
     up: [f64; 3],
     max_line: usize,
+    /// [`crate::hands::session::SessionLimits::max_hands`].
+    max_hands: usize,
 }
 
 /// The fast path, the transform, the duplicate rule, features and classification of every
@@ -191,7 +193,7 @@ fn precompute(c: &mut Chunk, clf: &mut dyn PoseClassifier) -> Result<(), Classif
             moved.extend(frame.hands.iter().cloned());
             s.transform.apply(&mut moved);
             let keep = if moved.len() > 1 {
-                distinct_hands(&moved)
+                distinct_hands(&moved, s.max_hands).0
             } else {
                 (0..moved.len()).collect()
             };
@@ -584,6 +586,7 @@ fn run<R: BufRead>(
         transform: reader.transform(),
         up: kind.up(),
         max_line: opts.session.limits.max_line_bytes,
+        max_hands: opts.session.limits.max_hands,
     });
     reader.set_hints(Box::new(Hints(Rc::clone(&shared))));
     let mut d = Driver::new(clf, opts)?;

@@ -53,6 +53,9 @@ pub struct SessionLimits {
     pub max_line_bytes: usize,
     /// Most bytes of skipped lines before reading stops (default [`MAX_SKIPPED_BYTES`], E0213).
     pub max_skipped_bytes: u64,
+    /// Most distinct hands kept per frame (default [`MAX_HANDS`]); further hands are
+    /// dropped and counted (W0214), so a frame's work stays bounded.
+    pub max_hands: usize,
 }
 
 impl Default for SessionLimits {
@@ -60,6 +63,7 @@ impl Default for SessionLimits {
         SessionLimits {
             max_line_bytes: MAX_LINE,
             max_skipped_bytes: MAX_SKIPPED_BYTES,
+            max_hands: MAX_HANDS,
         }
     }
 }
@@ -104,8 +108,16 @@ pub struct SessionOptions {
 /// hands are palm lengths apart): the second is dropped.
 pub const DUPLICATE_HAND: f64 = 0.35;
 
-/// Indices of the hands to keep: a hand nearly coinciding with an earlier one is dropped.
-pub fn distinct_hands(hands: &[HandObs]) -> Vec<usize> {
+/// Most distinct hands kept per frame by default (`--max-hands`). MediaPipe reports at
+/// most its `max_num_hands` (2 unless raised); a line with hundreds of hands is not a
+/// camera's, and the tracker's and the dwell filter's work per frame grows with them.
+pub const MAX_HANDS: usize = 8;
+
+/// Indices of the hands to keep, and how many distinct hands were dropped for the cap:
+/// a hand nearly coinciding with an earlier kept one is dropped as a duplicate, and once
+/// `max_hands` (at least 1) are kept, every further distinct hand is dropped.
+pub fn distinct_hands(hands: &[HandObs], max_hands: usize) -> (Vec<usize>, u64) {
+    let max_hands = max_hands.max(1);
     let size = |lm: &Landmarks| {
         [5usize, 9, 13, 17]
             .iter()
@@ -113,7 +125,8 @@ pub fn distinct_hands(hands: &[HandObs]) -> Vec<usize> {
             .sum::<f64>()
             / 4.0
     };
-    let mut keep: Vec<usize> = Vec::with_capacity(hands.len());
+    let mut keep: Vec<usize> = Vec::with_capacity(hands.len().min(max_hands));
+    let mut over = 0;
     for (i, h) in hands.iter().enumerate() {
         let dup = keep.iter().any(|&k| {
             let a = &hands[k].landmarks;
@@ -121,11 +134,16 @@ pub fn distinct_hands(hands: &[HandObs]) -> Vec<usize> {
             let d = (0..21).map(|j| dist(a[j], h.landmarks[j])).sum::<f64>() / 21.0;
             s > 0.0 && d < DUPLICATE_HAND * s
         });
-        if !dup {
+        if dup {
+            continue;
+        }
+        if keep.len() < max_hands {
             keep.push(i);
+        } else {
+            over += 1;
         }
     }
-    keep
+    (keep, over)
 }
 
 fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
@@ -238,6 +256,8 @@ pub struct SessionReport {
     pub lines_with_unknown_fields: u64,
     /// Hands dropped as duplicates of another hand of the same frame ([`distinct_hands`]).
     pub duplicate_hands: u64,
+    /// Distinct hands dropped because their frame had more than `max_hands` (W0214).
+    pub hands_over_cap: u64,
 }
 
 impl SessionReport {
@@ -279,6 +299,12 @@ impl SessionReport {
             s.push_str(&format!(
                 "; {} duplicate hands merged",
                 self.duplicate_hands
+            ));
+        }
+        if self.hands_over_cap > 0 {
+            s.push_str(&format!(
+                "; {} hands beyond the per-frame cap dropped (W0214)",
+                self.hands_over_cap
             ));
         }
         s
@@ -1077,9 +1103,32 @@ impl<R: BufRead> SessionReader<R> {
         }
         let mut input_index = Vec::new();
         if hands.len() > 1 {
-            let keep = distinct_hands(&hands);
+            let (keep, over) = distinct_hands(&hands, self.limits.max_hands);
+            if over > 0 {
+                self.report.hands_over_cap += over;
+                let span = Span::Session {
+                    frame_start: self.frame_index,
+                    frame_end: self.frame_index,
+                    t_start: t,
+                    t_end: t,
+                };
+                self.diags.push(
+                    Diagnostic::warning(
+                        "W0214",
+                        format!(
+                            "line {}: {} hands in one frame; the first {} distinct ones are used, {over} dropped",
+                            self.line_no,
+                            hands.len(),
+                            keep.len()
+                        ),
+                        span,
+                        format!("line {}", self.line_no),
+                    )
+                    .with_help("a camera reports a few hands per frame; raise --max-hands if yours reports more"),
+                );
+            }
             if keep.len() < hands.len() {
-                self.report.duplicate_hands += (hands.len() - keep.len()) as u64;
+                self.report.duplicate_hands += (hands.len() - keep.len()) as u64 - over;
                 let mut all: Vec<Option<HandObs>> = hands.into_iter().map(Some).collect();
                 hands = keep.iter().filter_map(|&k| all[k].take()).collect();
                 input_index = keep;
@@ -1561,6 +1610,41 @@ fn read_until_capped<R: BufRead + ?Sized>(
         if done || taken >= max {
             return Ok(taken);
         }
+    }
+}
+
+#[cfg(test)]
+mod hand_tests {
+    use super::{distinct_hands, HandObs};
+
+    fn hand(x: f64) -> HandObs {
+        let mut lm = [[0.0f64; 3]; 21];
+        for (i, p) in lm.iter_mut().enumerate() {
+            *p = [x + 0.01 * (i % 5) as f64, 0.02 * (i / 4) as f64 + 0.01, 0.0];
+        }
+        HandObs {
+            handedness: None,
+            score: None,
+            landmarks: lm,
+        }
+    }
+
+    /// Duplicates are dropped first; of the distinct hands the first `max_hands` are kept
+    /// and the rest counted, so a frame's work is bounded whatever the line holds.
+    #[test]
+    fn hands_beyond_the_cap_are_dropped_and_counted() {
+        let hands: Vec<HandObs> = (0..12).map(|j| hand(0.5 * j as f64)).collect();
+        assert_eq!(distinct_hands(&hands, 8), ((0..8).collect(), 4));
+        assert_eq!(
+            distinct_hands(&hands, 0),
+            (vec![0], 11),
+            "at least one hand"
+        );
+        let mut with_dups = vec![hand(0.0), hand(0.0005), hand(1.0)];
+        with_dups.extend((0..3).map(|j| hand(3.0 + j as f64)));
+        // one duplicate, then 5 distinct hands of which 2 fit
+        assert_eq!(distinct_hands(&with_dups, 2), (vec![0, 2], 3));
+        assert_eq!(distinct_hands(&with_dups, 8), (vec![0, 2, 3, 4, 5], 0));
     }
 }
 
