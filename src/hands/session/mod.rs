@@ -1015,6 +1015,16 @@ impl<R: BufRead> SessionReader<R> {
         }
         self.unknown_seen.insert(path.to_string());
         let t = t.or(self.last_t).unwrap_or(0.0);
+        self.warn_line(
+            "W0201",
+            format!("unknown field `{path}` ignored (reported once per field)"),
+            t,
+            "check the spelling against docs/session.md; unknown fields never change the result",
+        );
+    }
+
+    /// A warning about the current line (its frame at time `t`), the line number first.
+    fn warn_line(&mut self, code: &'static str, message: String, t: f64, help: &str) {
         let span = Span::Session {
             frame_start: self.frame_index,
             frame_end: self.frame_index,
@@ -1023,12 +1033,12 @@ impl<R: BufRead> SessionReader<R> {
         };
         self.diags.push(
             Diagnostic::warning(
-                "W0201",
-                format!("line {}: unknown field `{path}` ignored (reported once per field)", self.line_no),
+                code,
+                format!("line {}: {message}", self.line_no),
                 span,
                 format!("line {}", self.line_no),
             )
-            .with_help("check the spelling against docs/session.md; unknown fields never change the result"),
+            .with_help(help),
         );
     }
 
@@ -1106,25 +1116,16 @@ impl<R: BufRead> SessionReader<R> {
             let (keep, over) = distinct_hands(&hands, self.limits.max_hands);
             if over > 0 {
                 self.report.hands_over_cap += over;
-                let span = Span::Session {
-                    frame_start: self.frame_index,
-                    frame_end: self.frame_index,
-                    t_start: t,
-                    t_end: t,
-                };
-                self.diags.push(
-                    Diagnostic::warning(
-                        "W0214",
-                        format!(
-                            "line {}: {} hands in one frame; the first {} distinct ones are used, {over} dropped",
-                            self.line_no,
-                            hands.len(),
-                            keep.len()
-                        ),
-                        span,
-                        format!("line {}", self.line_no),
-                    )
-                    .with_help("a camera reports a few hands per frame; raise --max-hands if yours reports more"),
+                let message = format!(
+                    "{} hands in one frame; the first {} distinct ones are used, {over} dropped",
+                    hands.len(),
+                    keep.len()
+                );
+                self.warn_line(
+                    "W0214",
+                    message,
+                    t,
+                    "a camera reports a few hands per frame; raise --max-hands if yours reports more",
                 );
             }
             if keep.len() < hands.len() {
