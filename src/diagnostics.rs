@@ -171,6 +171,22 @@ impl CappedSink {
         }
     }
 
+    /// Counts one diagnostic of `code` and builds it (calls `make`) only when it is kept:
+    /// past the cap a hostile input's thousands of errors cost a count each, not a message
+    /// and a did-you-mean search.
+    pub fn push_with(&mut self, code: &'static str, make: impl FnOnce() -> Diagnostic) {
+        let n = self.counts.entry(code).or_insert(0);
+        *n += 1;
+        if *n <= MAX_PER_CODE {
+            let d = make();
+            debug_assert_eq!(
+                d.code, code,
+                "push_with: the code and the diagnostic's code differ"
+            );
+            self.kept.push(d);
+        }
+    }
+
     pub fn is_empty(&self) -> bool {
         self.kept.is_empty()
     }

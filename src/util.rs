@@ -2,7 +2,7 @@
 //!
 //! Takes: slices of numbers, pairs of words.
 //! Gives: [`median`], [`trimmed_mean`], [`percentile`] (one rounding rule for every
-//! report), [`edit_distance`] (for did-you-mean hints).
+//! report), [`edit_distance`] and [`edit_distance_within`] (for did-you-mean hints).
 //! Must never: allocate on the per-frame path beyond what the caller hands in, or
 //! panic on empty input (empty lists give 0).
 
@@ -54,6 +54,17 @@ pub fn edit_distance(a: &str, b: &str) -> usize {
     edit_distance_of(&a, &b)
 }
 
+/// [`edit_distance`] when it is at most `max`, else `None`. Strings whose lengths differ
+/// by more than `max` are turned down without building the distance table, so a
+/// did-you-mean over a hostile (megabyte-long) word costs nothing.
+pub fn edit_distance_within(a: &str, b: &str, max: usize) -> Option<usize> {
+    if a.chars().count().abs_diff(b.chars().count()) > max {
+        return None;
+    }
+    let d = edit_distance(a, b);
+    (d <= max).then_some(d)
+}
+
 /// Levenshtein distance between two sequences (insertions, deletions, substitutions).
 pub fn edit_distance_of<T: PartialEq>(a: &[T], b: &[T]) -> usize {
     let mut prev: Vec<usize> = (0..=b.len()).collect();
@@ -95,6 +106,9 @@ mod tests {
         assert_eq!(edit_distance("lop", "loop"), 1);
         assert_eq!(edit_distance("kitten", "sitting"), 3);
         assert_eq!(edit_distance("", "abc"), 3);
+        assert_eq!(edit_distance_within("lop", "loop", 2), Some(1));
+        assert_eq!(edit_distance_within("kitten", "sitting", 2), None);
+        assert_eq!(edit_distance_within(&"x".repeat(100_000), "loop", 2), None);
         assert_eq!(
             edit_distance_of(&["point", "yes"], &["point", "point", "yes"]),
             1

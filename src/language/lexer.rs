@@ -69,10 +69,10 @@ fn suggest(word: &str) -> String {
     }
     let best = KEYWORDS
         .iter()
-        .map(|k| (crate::util::edit_distance(&lower, k), *k))
+        .filter_map(|k| crate::util::edit_distance_within(&lower, k, 2).map(|d| (d, *k)))
         .min();
     match best {
-        Some((d, k)) if d <= 2 => format!("did you mean `{k}`?"),
+        Some((_, k)) => format!("did you mean `{k}`?"),
         _ => format!("gesture words are: {}", KEYWORDS.join(", ")),
     }
 }
@@ -106,28 +106,28 @@ pub fn lex(src: &str) -> Result<Vec<Token>, Diagnostics> {
         let r = &raws[i];
         match r.kind {
             Err(()) => {
-                errs.push(
+                errs.push_with("E0001", || {
                     Diagnostic::error(
                         "E0001",
                         format!("unexpected character `{}`", r.text.escape_debug()),
                         span(r.start, r.end),
                         "not part of any gesture word",
                     )
-                    .with_help("a script is gesture words (point, loop, end, ...), payloads such as @box, (0.4, 0.1), 0.04, and # comments"),
-                );
+                    .with_help("a script is gesture words (point, loop, end, ...), payloads such as @box, (0.4, 0.1), 0.04, and # comments")
+                });
                 i += 1;
             }
             Ok(Lex::Word) => {
                 let Some(term) = Terminal::from_keyword(r.text) else {
-                    errs.push(
+                    errs.push_with("E0002", || {
                         Diagnostic::error(
                             "E0002",
                             format!("unknown gesture word `{}`", r.text),
                             span(r.start, r.end),
                             "not a gesture",
                         )
-                        .with_help(suggest(r.text)),
-                    );
+                        .with_help(suggest(r.text))
+                    });
                     i = skip_payload(&raws, i + 1);
                     continue;
                 };
@@ -144,15 +144,15 @@ pub fn lex(src: &str) -> Result<Vec<Token>, Diagnostics> {
                 i = next;
             }
             Ok(_) => {
-                errs.push(
+                errs.push_with("E0003", || {
                     Diagnostic::error(
                         "E0003",
                         format!("`{}` does not follow a gesture that takes a payload", r.text),
                         span(r.start, r.end),
                         "stray payload",
                     )
-                    .with_help("payloads follow `point` (@ID, (x, y), or (x, y, z) -> (dx, dy, dz)), `palm` (@ID or (x, y)) and `pinch` (a width in metres)"),
-                );
+                    .with_help("payloads follow `point` (@ID, (x, y), or (x, y, z) -> (dx, dy, dz)), `palm` (@ID or (x, y)) and `pinch` (a width in metres)")
+                });
                 i = skip_payload(&raws, i + 1);
             }
         }

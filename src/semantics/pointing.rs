@@ -57,14 +57,14 @@ pub fn lookup(scene: &Scene, id: &str, span: Span) -> Result<usize, Diagnostic> 
 
 /// E0402 for an id the scene does not have, with a did-you-mean.
 pub fn unknown(scene: &Scene, id: &str, span: Span) -> Diagnostic {
+    let wanted = id.to_lowercase();
+    let max = (id.chars().count() / 3).max(2);
     let best = scene
         .objects
         .iter()
-        .map(|o| {
-            (
-                crate::util::edit_distance(&o.id.to_lowercase(), &id.to_lowercase()),
-                o.id.as_str(),
-            )
+        .filter_map(|o| {
+            crate::util::edit_distance_within(&o.id.to_lowercase(), &wanted, max)
+                .map(|d| (d, o.id.as_str()))
         })
         .min();
     let d = Diagnostic::error(
@@ -75,7 +75,7 @@ pub fn unknown(scene: &Scene, id: &str, span: Span) -> Diagnostic {
     );
     let ids: Vec<&str> = scene.objects.iter().map(|o| o.id.as_str()).collect();
     let help = match best {
-        Some((dist, near)) if dist <= (id.chars().count() / 3).max(2) => {
+        Some((_, near)) => {
             format!("did you mean `@{near}`?")
         }
         _ if ids.is_empty() => "the scene has no objects".to_string(),
