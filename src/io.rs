@@ -14,7 +14,7 @@
 
 use crate::diagnostics::{Diagnostic, Error, Severity};
 use std::io::{BufRead, Read, Write};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Default cap on a whole-file input (`.gest` script, scene, IR, calibration): 64 MiB.
 pub const DEFAULT_MAX_INPUT_BYTES: u64 = 64 << 20;
@@ -159,14 +159,8 @@ pub fn refuse_same_file(output: Option<&Path>, inputs: &[&Path]) -> Result<(), E
     let Some(out) = output.filter(|p| !is_stdin(p)) else {
         return Ok(());
     };
-    let Ok(o) = std::fs::metadata(out) else {
-        return Ok(());
-    };
     for input in inputs.iter().filter(|p| !is_stdin(p)) {
-        let Ok(i) = std::fs::metadata(input) else {
-            continue;
-        };
-        if same(&o, &i) {
+        if gesturec_fsio::same_file(out, input) {
             return Err(Error::Io(
                 Diagnostic::unlocated(
                     "E0903",
@@ -184,94 +178,40 @@ pub fn refuse_same_file(output: Option<&Path>, inputs: &[&Path]) -> Result<(), E
     Ok(())
 }
 
-#[cfg(unix)]
-fn same(a: &std::fs::Metadata, b: &std::fs::Metadata) -> bool {
-    use std::os::unix::fs::MetadataExt;
-    a.dev() == b.dev() && a.ino() == b.ino()
-}
-
-#[cfg(not(unix))]
-fn same(a: &std::fs::Metadata, b: &std::fs::Metadata) -> bool {
-    a.len() == b.len()
-        && a.modified().ok() == b.modified().ok()
-        && a.created().ok() == b.created().ok()
-}
-
 /// An output file written through a temporary file beside it, renamed over the
-/// destination by [`AtomicFile::commit`]; dropped without commit, the
-/// temporary file is removed and the destination is untouched.
+/// destination by [`AtomicFile::commit`]; dropped without commit, the temporary file is
+/// removed and the destination is untouched. An existing device or pipe (`-o
+/// /dev/null`) is written directly and a link is followed (`gesturec_fsio`): neither is
+/// ever replaced by a regular file. Errors are E0901 naming the output.
 pub struct AtomicFile {
-    dest: PathBuf,
-    tmp: PathBuf,
-    file: Option<std::io::BufWriter<std::fs::File>>,
+    inner: gesturec_fsio::AtomicFile,
+    name: String,
 }
 
 impl AtomicFile {
-    /// Creates the temporary file in the destination's folder.
+    /// Opens the output (E0901 when it cannot be: a directory, a missing folder, no
+    /// permission).
     pub fn create(dest: &Path) -> Result<AtomicFile, Error> {
-        let dir = dest
-            .parent()
-            .filter(|d| !d.as_os_str().is_empty())
-            .unwrap_or(Path::new("."));
-        let base = dest
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "output".into());
         let name = display_name(dest);
-        let mut k = 0u32;
-        loop {
-            let tmp = dir.join(format!(".{base}.{}.{k}.tmp", std::process::id()));
-            match std::fs::OpenOptions::new()
-                .write(true)
-                .create_new(true)
-                .open(&tmp)
-            {
-                Ok(f) => {
-                    return Ok(AtomicFile {
-                        dest: dest.to_path_buf(),
-                        tmp,
-                        file: Some(std::io::BufWriter::with_capacity(1 << 16, f)),
-                    })
-                }
-                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && k < 100 => k += 1,
-                Err(e) => return Err(Error::io(&name, &e)),
-            }
+        match gesturec_fsio::AtomicFile::create(dest) {
+            Ok(inner) => Ok(AtomicFile { inner, name }),
+            Err(e) => Err(Error::io(&name, &e)),
         }
     }
 
     /// Flushes, syncs and renames the temporary file over the destination.
-    pub fn commit(mut self) -> Result<(), Error> {
-        let name = display_name(&self.dest);
-        let Some(w) = self.file.take() else {
-            return Ok(());
-        };
-        let f = w.into_inner().map_err(|e| Error::io(&name, e.error()))?;
-        f.sync_all().map_err(|e| Error::io(&name, &e))?;
-        drop(f);
-        std::fs::rename(&self.tmp, &self.dest).map_err(|e| Error::io(&name, &e))
+    pub fn commit(self) -> Result<(), Error> {
+        let name = self.name;
+        self.inner.commit().map_err(|e| Error::io(&name, &e))
     }
 }
 
 impl Write for AtomicFile {
     fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-        match &mut self.file {
-            Some(f) => f.write(buf),
-            None => Err(std::io::Error::other("the output was already committed")),
-        }
+        self.inner.write(buf)
     }
     fn flush(&mut self) -> std::io::Result<()> {
-        match &mut self.file {
-            Some(f) => f.flush(),
-            None => Ok(()),
-        }
-    }
-}
-
-impl Drop for AtomicFile {
-    fn drop(&mut self) {
-        if self.file.take().is_some() {
-            let _ = std::fs::remove_file(&self.tmp);
-        }
+        self.inner.flush()
     }
 }
 

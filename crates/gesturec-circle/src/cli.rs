@@ -331,23 +331,13 @@ fn fail(code: u8, msg: impl std::fmt::Display) -> ExitCode {
 }
 
 /// Write the report: to stdout, or to a temporary file next to OUT renamed
-/// over it at the end (a reader never sees half a report).
+/// over it at the end (a reader never sees half a report; a device or pipe is
+/// written directly, a link followed: `gesturec_fsio`).
 fn write_out(out: &Option<PathBuf>, v: &Value) -> Result<(), String> {
     let text = serde_json::to_string_pretty(v).map_err(|e| e.to_string())? + "\n";
     match out {
-        Some(p) => {
-            let name = p
-                .file_name()
-                .map(|n| n.to_string_lossy().to_string())
-                .unwrap_or_else(|| "out".into());
-            let tmp = p.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
-            std::fs::write(&tmp, text)
-                .and_then(|()| std::fs::rename(&tmp, p))
-                .map_err(|e| {
-                    let _ = std::fs::remove_file(&tmp);
-                    format!("C0202 cannot write {}: {e}", p.display())
-                })
-        }
+        Some(p) => gesturec_fsio::write_file(p, text.as_bytes())
+            .map_err(|e| format!("C0202 cannot write {}: {e}", p.display())),
         None => {
             use std::io::Write;
             std::io::stdout()
@@ -405,35 +395,16 @@ fn locate(e: &InputError, file: &str) -> String {
 /// -o must not name one of the inputs (compared as files: device and inode).
 fn check_out(out: &Option<PathBuf>, inputs: &[&std::path::Path]) -> Result<(), Stop> {
     let Some(o) = out else { return Ok(()) };
-    let Ok(om) = std::fs::metadata(o) else {
-        return Ok(());
-    };
     for i in inputs {
-        if i.as_os_str() == "-" {
-            continue;
-        }
-        if let Ok(im) = std::fs::metadata(i) {
-            if same_file(&om, &im) {
-                return Err(Stop::Io(format!(
-                    "C0203 -o {} is the input file {}: writing it would destroy the input; choose another output",
-                    o.display(),
-                    i.display()
-                )));
-            }
+        if i.as_os_str() != "-" && gesturec_fsio::same_file(o, i) {
+            return Err(Stop::Io(format!(
+                "C0203 -o {} is the input file {}: writing it would destroy the input; choose another output",
+                o.display(),
+                i.display()
+            )));
         }
     }
     Ok(())
-}
-
-#[cfg(unix)]
-fn same_file(a: &std::fs::Metadata, b: &std::fs::Metadata) -> bool {
-    use std::os::unix::fs::MetadataExt;
-    a.dev() == b.dev() && a.ino() == b.ino()
-}
-
-#[cfg(not(unix))]
-fn same_file(a: &std::fs::Metadata, b: &std::fs::Metadata) -> bool {
-    a.len() == b.len() && a.modified().ok() == b.modified().ok()
 }
 
 /// Read a whole input (a file or `-` for stdin) within the size limit, as
@@ -1042,7 +1013,7 @@ fn circle_synth(args: CircleSynthArgs) -> ExitCode {
         }
         for r in &arena.robots {
             let p = dir.join(format!("{}.jsonl", r.id));
-            if let Err(e) = std::fs::write(&p, input::robot_to_jsonl(r)) {
+            if let Err(e) = gesturec_fsio::write_file(&p, input::robot_to_jsonl(r).as_bytes()) {
                 return fail(2, format!("cannot write {}: {e}", p.display()));
             }
         }

@@ -13,7 +13,7 @@
 use crate::diag::{Code, Diagnostic};
 use std::fs::File;
 use std::io::{self, BufRead, BufWriter, Read, Write};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Default cap on a configuration file (bytes).
 pub const DEFAULT_MAX_FILE_BYTES: u64 = 4 * 1024 * 1024;
@@ -86,24 +86,10 @@ pub fn read_line(r: &mut impl BufRead, buf: &mut Vec<u8>, cap: usize) -> io::Res
     }
 }
 
-/// True when both paths exist and are the same file (same device and inode;
-/// a link or another spelling of the path counts as the same file).
+/// True when both paths exist and are the same file (device and inode; a link or
+/// another spelling of the path counts as the same file): `gesturec_fsio::same_file`.
 pub fn same_file(a: &Path, b: &Path) -> bool {
-    match (std::fs::metadata(a), std::fs::metadata(b)) {
-        (Ok(x), Ok(y)) => same_meta(&x, &y, a, b),
-        _ => false,
-    }
-}
-
-#[cfg(unix)]
-fn same_meta(x: &std::fs::Metadata, y: &std::fs::Metadata, _: &Path, _: &Path) -> bool {
-    use std::os::unix::fs::MetadataExt;
-    x.dev() == y.dev() && x.ino() == y.ino()
-}
-
-#[cfg(not(unix))]
-fn same_meta(_: &std::fs::Metadata, _: &std::fs::Metadata, a: &Path, b: &Path) -> bool {
-    matches!((a.canonicalize(), b.canonicalize()), (Ok(x), Ok(y)) if x == y)
+    gesturec_fsio::same_file(a, b)
 }
 
 /// Refuses an output that is the same file as one of the inputs.
@@ -125,23 +111,15 @@ pub fn check_distinct(output: &Path, inputs: &[&Path]) -> Result<(), Diagnostic>
 
 enum Sink {
     Stdout(BufWriter<io::Stdout>),
-    /// A temporary file next to the destination, renamed over it on commit.
-    Temp {
-        tmp: PathBuf,
-        dest: PathBuf,
-        w: BufWriter<File>,
-    },
-    /// An existing special file (a device such as /dev/null, a pipe): written directly.
-    Direct {
-        w: BufWriter<File>,
-    },
+    /// A file: replaced atomically at commit, or an existing device or pipe written
+    /// directly (`gesturec_fsio::AtomicFile`).
+    File(gesturec_fsio::AtomicFile),
 }
 
 /// Where the results go: standard output or a file written atomically.
 pub struct Output {
     sink: Sink,
     name: String,
-    committed: bool,
 }
 
 impl Output {
@@ -151,56 +129,22 @@ impl Output {
             return Ok(Output {
                 sink: Sink::Stdout(BufWriter::new(io::stdout())),
                 name: "standard output".into(),
-                committed: false,
             });
         };
         let name = label(dest);
-        let err = |e: io::Error| {
+        let f = gesturec_fsio::AtomicFile::create(dest).map_err(|e| {
             Diagnostic::new(Code::Write, format!("cannot write: {e}")).in_file(&name)
-        };
-        if dest.is_dir() {
-            return Err(err(io::Error::other("it is a directory")));
-        }
-        let special = std::fs::metadata(dest).is_ok_and(|m| !m.is_file());
-        let sink = if special {
-            Sink::Direct {
-                w: BufWriter::new(
-                    std::fs::OpenOptions::new()
-                        .write(true)
-                        .open(dest)
-                        .map_err(err)?,
-                ),
-            }
-        } else {
-            let file_name = dest
-                .file_name()
-                .ok_or_else(|| err(io::Error::other("not a file name")))?;
-            let mut tmp_name = std::ffi::OsString::from(".");
-            tmp_name.push(file_name);
-            tmp_name.push(format!(".tmp-{}", std::process::id()));
-            let tmp = dest.with_file_name(tmp_name);
-            let f = std::fs::OpenOptions::new()
-                .write(true)
-                .create_new(true)
-                .open(&tmp)
-                .map_err(err)?;
-            Sink::Temp {
-                tmp,
-                dest: dest.to_path_buf(),
-                w: BufWriter::new(f),
-            }
-        };
+        })?;
         Ok(Output {
-            sink,
+            sink: Sink::File(f),
             name,
-            committed: false,
         })
     }
 
     fn writer(&mut self) -> &mut dyn Write {
         match &mut self.sink {
             Sink::Stdout(w) => w,
-            Sink::Temp { w, .. } | Sink::Direct { w } => w,
+            Sink::File(f) => f,
         }
     }
 
@@ -228,41 +172,22 @@ impl Output {
     }
 
     /// Finishes a successful run: flushes, and renames the temporary file
-    /// over the destination.
-    pub fn commit(mut self) -> Result<(), Diagnostic> {
-        self.writer().flush().map_err(|e| self.err(e))?;
-        if let Sink::Temp { tmp, dest, w } = &mut self.sink {
-            let r = w
-                .get_ref()
-                .sync_all()
-                .and_then(|_| std::fs::rename(&*tmp, &*dest));
-            if let Err(e) = r {
-                return Err(self.err(e));
-            }
+    /// over the destination. Dropped without commit, a file output leaves nothing
+    /// behind (standard output keeps what was flushed).
+    pub fn commit(self) -> Result<(), Diagnostic> {
+        let name = self.name;
+        match self.sink {
+            Sink::Stdout(mut w) => w.flush(),
+            Sink::File(f) => f.commit(),
         }
-        self.committed = true;
-        Ok(())
-    }
-}
-
-impl Drop for Output {
-    /// A run that did not commit leaves no output behind.
-    fn drop(&mut self) {
-        match &mut self.sink {
-            Sink::Temp { tmp, .. } if !self.committed => {
-                let _ = std::fs::remove_file(&*tmp);
-            }
-            Sink::Stdout(w) => {
-                let _ = w.flush();
-            }
-            _ => {}
-        }
+        .map_err(|e| Diagnostic::new(Code::Write, format!("cannot write: {e}")).in_file(&name))
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::path::PathBuf;
 
     fn dir() -> PathBuf {
         let d = std::env::temp_dir().join(format!("gesturec-tactile-files-{}", std::process::id()));

@@ -338,3 +338,71 @@ fn the_labs_streaming_outputs_are_written_atomically() {
     assert_eq!(names.len(), 3, "a temporary file was left: {names:?}");
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+#[cfg(unix)]
+#[test]
+fn an_output_through_a_link_or_into_a_pipe_keeps_the_link_and_the_pipe() {
+    // `-o` naming a symbolic link replaces the link's target (the link stays); naming a
+    // pipe (or a device such as /dev/null) writes into it instead of replacing it by a
+    // regular file (crates/gesturec-fsio).
+    use std::os::unix::fs::FileTypeExt;
+    let d = tempdir("links");
+    let real = d.join("real.json");
+    std::fs::write(&real, "old").unwrap();
+    let link = d.join("link.json");
+    std::os::unix::fs::symlink(&real, &link).unwrap();
+    let out = gesturec(
+        &[
+            "compile",
+            "examples/tasks/task1.gest",
+            "--scene",
+            "examples/scenes/study.json",
+            "-o",
+            link.to_str().unwrap(),
+        ],
+        None,
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", outcome(&out));
+    assert!(std::fs::symlink_metadata(&link)
+        .unwrap()
+        .file_type()
+        .is_symlink());
+    assert!(std::fs::read_to_string(&real)
+        .unwrap()
+        .contains("gesturec-ir"));
+    let pipe = d.join("pipe");
+    let made = std::process::Command::new("mkfifo").arg(&pipe).status();
+    if made.is_ok_and(|s| s.success()) {
+        let reader = {
+            let p = pipe.clone();
+            std::thread::spawn(move || std::fs::read_to_string(p).unwrap())
+        };
+        let out = gesturec(
+            &[
+                "compile",
+                "examples/tasks/task1.gest",
+                "--emit",
+                "tokens",
+                "-o",
+                pipe.to_str().unwrap(),
+            ],
+            None,
+        );
+        assert_eq!(out.status.code(), Some(0), "{}", outcome(&out));
+        let got = reader.join().unwrap();
+        assert!(got.contains("point"), "{got}");
+        assert!(std::fs::metadata(&pipe).unwrap().file_type().is_fifo());
+    } else {
+        eprintln!("mkfifo is not available: the pipe case is skipped");
+    }
+    let names: Vec<_> = std::fs::read_dir(&d)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name())
+        .collect();
+    assert!(
+        names.iter().all(|n| !n.to_string_lossy().ends_with(".tmp")),
+        "a temporary file was left: {names:?}"
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -1,0 +1,300 @@
+//! Output files for every gesturec command (the compiler, tactile, circle, the lab).
+//!
+//! Takes: a destination path, and the input paths of a run.
+//! Gives: [`AtomicFile`], a writer whose bytes reach the destination only at
+//! [`AtomicFile::commit`] (through a temporary file beside it, renamed over it), and
+//! [`same_file`], which compares two paths as files (device and inode), so an output
+//! that is an input under another name is caught. Special files are written straight
+//! to: an existing device (`/dev/null`, `/dev/stdout`), pipe or socket is opened for
+//! writing, never replaced. A symbolic link is followed: its target is replaced and the
+//! link stays. A replaced file keeps its permissions.
+//! Must never: replace a device, pipe or link with a regular file, touch the destination
+//! before `commit`, or leave its temporary file behind when dropped without `commit`.
+//! Errors are plain `std::io::Error`s; each caller words them with its own codes.
+
+use std::fs::File;
+use std::io::{self, BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// True when both paths exist and are the same file (same device and inode; a link
+/// or another spelling of the path counts as the same file).
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    match (std::fs::metadata(a), std::fs::metadata(b)) {
+        (Ok(x), Ok(y)) => same_meta(&x, &y, a, b),
+        _ => false,
+    }
+}
+
+#[cfg(unix)]
+fn same_meta(x: &std::fs::Metadata, y: &std::fs::Metadata, _: &Path, _: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    x.dev() == y.dev() && x.ino() == y.ino()
+}
+
+#[cfg(not(unix))]
+fn same_meta(_: &std::fs::Metadata, _: &std::fs::Metadata, a: &Path, b: &Path) -> bool {
+    matches!((a.canonicalize(), b.canonicalize()), (Ok(x), Ok(y)) if x == y)
+}
+
+/// An output file. Bytes go to a temporary file beside the destination and are renamed
+/// over it by [`AtomicFile::commit`]; dropped without commit, the temporary file is
+/// removed and the destination is untouched. An existing special file (device, pipe,
+/// socket) is written directly instead (it cannot be half-written in a way a rename
+/// would prevent, and replacing it would destroy it).
+pub struct AtomicFile {
+    /// The file replaced at commit (a link's target), or `None` when written directly.
+    dest: Option<PathBuf>,
+    tmp: PathBuf,
+    file: Option<BufWriter<File>>,
+}
+
+/// Temporary files tried per destination before giving up.
+const MAX_TMP_TRIES: u32 = 100;
+
+impl AtomicFile {
+    /// Opens `dest` for writing: a temporary file in its folder, or the special file
+    /// itself. A directory is refused (`ErrorKind::IsADirectory`).
+    pub fn create(dest: &Path) -> io::Result<AtomicFile> {
+        // A link (also a chain of them) is followed: the target is what gets replaced.
+        let real = match std::fs::symlink_metadata(dest) {
+            Ok(m) if m.file_type().is_symlink() => {
+                std::fs::canonicalize(dest).unwrap_or_else(|_| dest.to_path_buf())
+            }
+            _ => dest.to_path_buf(),
+        };
+        let existing = std::fs::metadata(&real).ok();
+        if let Some(m) = &existing {
+            if m.is_dir() {
+                return Err(io::Error::new(
+                    io::ErrorKind::IsADirectory,
+                    "it is a directory, not a file",
+                ));
+            }
+            if !m.is_file() {
+                let f = std::fs::OpenOptions::new().write(true).open(&real)?;
+                return Ok(AtomicFile {
+                    dest: None,
+                    tmp: PathBuf::new(),
+                    file: Some(BufWriter::with_capacity(1 << 16, f)),
+                });
+            }
+        }
+        let dir = real
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        let base = real
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "output".into());
+        let mut k = 0u32;
+        loop {
+            let tmp = dir.join(format!(".{base}.{}.{k}.tmp", std::process::id()));
+            match std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&tmp)
+            {
+                Ok(f) => {
+                    if let Some(m) = &existing {
+                        // The replaced file keeps its mode (an executable, a private file).
+                        let _ = f.set_permissions(m.permissions());
+                    }
+                    return Ok(AtomicFile {
+                        dest: Some(real),
+                        tmp,
+                        file: Some(BufWriter::with_capacity(1 << 16, f)),
+                    });
+                }
+                Err(e) if e.kind() == io::ErrorKind::AlreadyExists && k < MAX_TMP_TRIES => k += 1,
+                Err(e) => return Err(e),
+            }
+        }
+    }
+
+    /// True when the output goes straight to an existing special file (a device, a pipe)
+    /// rather than through a temporary file.
+    pub fn is_direct(&self) -> bool {
+        self.dest.is_none()
+    }
+
+    /// Flushes, syncs and renames the temporary file over the destination (a special
+    /// file is only flushed).
+    pub fn commit(mut self) -> io::Result<()> {
+        let Some(w) = self.file.take() else {
+            return Ok(());
+        };
+        let f = w
+            .into_inner()
+            .map_err(|e| io::Error::new(e.error().kind(), e.error().to_string()))?;
+        let Some(dest) = self.dest.take() else {
+            return Ok(());
+        };
+        let done = f.sync_all().and_then(|()| {
+            drop(f);
+            std::fs::rename(&self.tmp, &dest)
+        });
+        if done.is_err() {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+        done
+    }
+}
+
+impl Write for AtomicFile {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        match &mut self.file {
+            Some(f) => f.write(buf),
+            None => Err(io::Error::other("the output was already committed")),
+        }
+    }
+    fn flush(&mut self) -> io::Result<()> {
+        match &mut self.file {
+            Some(f) => f.flush(),
+            None => Ok(()),
+        }
+    }
+}
+
+impl Drop for AtomicFile {
+    fn drop(&mut self) {
+        if self.file.take().is_some() && self.dest.is_some() {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
+}
+
+/// Writes `bytes` to `dest` as one [`AtomicFile`].
+pub fn write_file(dest: &Path, bytes: &[u8]) -> io::Result<()> {
+    let mut f = AtomicFile::create(dest)?;
+    f.write_all(bytes)?;
+    f.commit()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn dir(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("gesturec-fsio-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    fn leftovers(d: &Path) -> Vec<String> {
+        std::fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n.ends_with(".tmp"))
+            .collect()
+    }
+
+    #[test]
+    fn the_destination_changes_only_at_commit() {
+        let d = dir("commit");
+        let p = d.join("out.txt");
+        std::fs::write(&p, "old").unwrap();
+        let mut f = AtomicFile::create(&p).unwrap();
+        f.write_all(b"new").unwrap();
+        f.flush().unwrap();
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), "old");
+        f.commit().unwrap();
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), "new");
+        assert!(leftovers(&d).is_empty());
+    }
+
+    #[test]
+    fn dropped_without_commit_leaves_nothing() {
+        let d = dir("drop");
+        let p = d.join("out.txt");
+        std::fs::write(&p, "old").unwrap();
+        let mut f = AtomicFile::create(&p).unwrap();
+        f.write_all(b"half").unwrap();
+        drop(f);
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), "old");
+        assert!(leftovers(&d).is_empty());
+    }
+
+    #[test]
+    fn a_directory_is_refused() {
+        let d = dir("isdir");
+        let e = AtomicFile::create(&d)
+            .err()
+            .expect("a directory must be refused");
+        assert_eq!(e.kind(), io::ErrorKind::IsADirectory);
+        assert!(leftovers(&d).is_empty());
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_device_is_written_not_replaced() {
+        use std::os::unix::fs::FileTypeExt;
+        // Each device is committed to only once the writer is known to go straight to
+        // it, so a regression fails here without replacing the machine's /dev/null.
+        let mut f = AtomicFile::create(Path::new("/dev/null")).unwrap();
+        assert!(
+            f.is_direct(),
+            "/dev/null would be replaced by a regular file"
+        );
+        f.write_all(b"gone").unwrap();
+        f.commit().unwrap();
+        let m = std::fs::metadata("/dev/null").unwrap();
+        assert!(m.file_type().is_char_device());
+        // A device that refuses the bytes is an error, not a silent success.
+        if Path::new("/dev/full").exists() {
+            let mut f = AtomicFile::create(Path::new("/dev/full")).unwrap();
+            assert!(
+                f.is_direct(),
+                "/dev/full would be replaced by a regular file"
+            );
+            f.write_all(b"x").unwrap();
+            assert!(f.commit().is_err(), "writing to /dev/full must fail");
+        }
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_link_stays_and_its_target_is_replaced_with_its_mode() {
+        use std::os::unix::fs::PermissionsExt;
+        let d = dir("link");
+        let target = d.join("target.txt");
+        std::fs::write(&target, "old").unwrap();
+        std::fs::set_permissions(&target, std::fs::Permissions::from_mode(0o640)).unwrap();
+        let link = d.join("link.txt");
+        std::os::unix::fs::symlink(&target, &link).unwrap();
+        write_file(&link, b"new").unwrap();
+        assert!(std::fs::symlink_metadata(&link)
+            .unwrap()
+            .file_type()
+            .is_symlink());
+        assert_eq!(std::fs::read_to_string(&target).unwrap(), "new");
+        let mode = std::fs::metadata(&target).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode, 0o640);
+        assert!(same_file(&link, &target));
+        assert!(!same_file(&link, &d.join("missing")));
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_pipe_is_written_directly() {
+        let d = dir("fifo");
+        let p = d.join("fifo");
+        let ok = std::process::Command::new("mkfifo").arg(&p).status();
+        if !ok.is_ok_and(|s| s.success()) {
+            eprintln!("mkfifo is not available: skipping the pipe case");
+            return;
+        }
+        let reader = {
+            let p = p.clone();
+            std::thread::spawn(move || std::fs::read_to_string(p).unwrap())
+        };
+        let mut f = AtomicFile::create(&p).unwrap();
+        assert!(f.is_direct());
+        f.write_all(b"through the pipe").unwrap();
+        f.commit().unwrap();
+        assert_eq!(reader.join().unwrap(), "through the pipe");
+        use std::os::unix::fs::FileTypeExt;
+        assert!(std::fs::metadata(&p).unwrap().file_type().is_fifo());
+    }
+}
