@@ -58,7 +58,28 @@ pub fn open(path: &Path) -> Result<Box<dyn BufRead>, Error> {
         )));
     }
     let f = std::fs::File::open(path).map_err(|e| Error::io(&display_name(path), &e))?;
-    Ok(Box::new(std::io::BufReader::with_capacity(1 << 16, f)))
+    let mut r = std::io::BufReader::with_capacity(1 << 16, f);
+    skip_bom(&mut r).map_err(|e| Error::io(&display_name(path), &e))?;
+    Ok(Box::new(r))
+}
+
+/// The UTF-8 byte order mark (`gesturec_fsio::BOM`): dropped where inputs are opened.
+pub use gesturec_fsio::{strip_bom, BOM};
+
+/// Consumes a leading [`BOM`] from a freshly opened file reader (a file's first read
+/// gives at least 3 bytes unless the file is shorter).
+fn skip_bom(r: &mut impl BufRead) -> std::io::Result<()> {
+    let buf = loop {
+        match r.fill_buf() {
+            Ok(b) => break b,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Err(e) => return Err(e),
+        }
+    };
+    if buf.starts_with(BOM) {
+        r.consume(BOM.len());
+    }
+    Ok(())
 }
 
 /// Opens an input once and reads its first bytes (up to 512, or to the first
@@ -239,6 +260,7 @@ pub const MAX_JSON_DEPTH: usize = 1024;
 /// key in an object is an error (with line and column, as serde_json's other
 /// errors). Nesting deeper than [`MAX_JSON_DEPTH`] is an error too.
 pub fn json_value(bytes: &[u8]) -> Result<serde_json::Value, serde_json::Error> {
+    let bytes = strip_bom(bytes);
     let strict = || {
         let mut de = serde_json::Deserializer::from_slice(bytes);
         // Depth is bounded by `Strict` itself (serde_json's own limit is 128).
@@ -305,6 +327,7 @@ fn deep_stack<T: Send>(
 pub fn json_typed<T: serde::de::DeserializeOwned + Send>(
     text: &str,
 ) -> Result<T, serde_json::Error> {
+    let text = text.strip_prefix('\u{FEFF}').unwrap_or(text);
     let typed = || {
         json_value(text.as_bytes())?;
         let mut de = serde_json::Deserializer::from_str(text);
@@ -390,6 +413,29 @@ impl<'de> serde::de::Visitor<'de> for Strict {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_byte_order_mark_is_not_part_of_the_input() {
+        // Windows editors start UTF-8 files with EF BB BF; every reader drops it.
+        let dir = std::env::temp_dir().join(format!("gesturec-bom-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("bom.json");
+        std::fs::write(&p, b"\xEF\xBB\xBF{\"a\": 1}\n").unwrap();
+        let text = read_text(&p, &Limits::default()).unwrap();
+        assert_eq!(text, "{\"a\": 1}\n");
+        let (head, mut rest) = open_sniffed(&p).unwrap();
+        assert_eq!(head.first(), Some(&b'{'));
+        let mut all = String::new();
+        rest.read_to_string(&mut all).unwrap();
+        assert_eq!(all, text);
+        // Only a leading mark is dropped, and library callers get the same rule.
+        assert!(json_value(b"\xEF\xBB\xBF{\"a\": 1}").is_ok());
+        assert!(json_typed::<serde_json::Value>("\u{FEFF}[1, 2]").is_ok());
+        assert!(json_value(b"{\"a\": 1}\xEF\xBB\xBF").is_err());
+        std::fs::write(&p, b"\xEF\xBB").unwrap();
+        assert_eq!(read_bytes(&p, &Limits::default()).unwrap(), b"\xEF\xBB");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 
     #[test]
     fn duplicate_keys_are_rejected_with_a_position() {

@@ -11,7 +11,7 @@ use crate::language::token::{Deixis, Payload, Span, Terminal, Token};
 use logos::Logos;
 
 #[derive(Logos, Debug, PartialEq, Clone, Copy)]
-#[logos(skip r"[ \t\r\n\f]+")]
+#[logos(skip r"[ \t\r\n\f\u{FEFF}]+")]
 #[logos(skip r"#[^\n]*")]
 enum Lex {
     #[regex(r"[A-Za-z_][A-Za-z0-9_]*")]
@@ -392,5 +392,30 @@ fn tuple(raws: &[Raw], i: usize) -> Result<(Vec<f64>, usize, usize), Diagnostic>
                 .with_help("close the point with `)`"))
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_byte_order_mark_is_blank_and_spans_stay_byte_offsets() {
+        let toks = lex("\u{FEFF}point @a\nfist").expect("a leading BOM lexes");
+        assert_eq!(toks.len(), 2);
+        assert_eq!(toks[0].terminal, Terminal::Point);
+        // The span is into the text as given (the mark is 3 bytes).
+        assert_eq!(toks[0].span, span(3, 11));
+    }
+
+    #[test]
+    fn past_the_cap_errors_are_counted_not_built() {
+        let text = "frobnicate ".repeat(5_000) + &"y".repeat(100_000);
+        let ds = lex(&text).unwrap_err();
+        let e0002 = ds.iter().filter(|d| d.code == "E0002").count();
+        assert_eq!(e0002, crate::diagnostics::MAX_PER_CODE);
+        assert!(ds
+            .iter()
+            .any(|d| d.code == "W0900" && d.message.contains("5001 in all")));
     }
 }

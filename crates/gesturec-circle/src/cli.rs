@@ -446,6 +446,10 @@ fn read_input(p: &std::path::Path, lim: &LimitArgs, lines: bool) -> Result<Strin
     if bytes.len() as u64 > cap {
         return Err(too_big(bytes.len() as u64));
     }
+    // A leading UTF-8 byte order mark (Windows editors) is no part of the input.
+    if bytes.starts_with(gesturec_fsio::BOM) {
+        bytes.drain(..gesturec_fsio::BOM.len());
+    }
     let text = input::utf8_text(bytes).map_err(|e| Stop::Rejected(locate(&e, &name)))?;
     if lines {
         let max = lim.line_bytes();

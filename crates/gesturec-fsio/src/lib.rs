@@ -11,10 +11,20 @@
 //! Must never: replace a device, pipe or link with a regular file, touch the destination
 //! before `commit`, or leave its temporary file behind when dropped without `commit`.
 //! Errors are plain `std::io::Error`s; each caller words them with its own codes.
+//! Also [`strip_bom`]: the one rule for the UTF-8 byte order mark on inputs.
 
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
+
+/// The UTF-8 byte order mark some editors (Windows Notepad) write at the start of a
+/// text file. It is no part of any gesturec input format: readers drop it.
+pub const BOM: &[u8] = b"\xEF\xBB\xBF";
+
+/// `bytes` without a leading [`BOM`] (a mark anywhere else is left alone).
+pub fn strip_bom(bytes: &[u8]) -> &[u8] {
+    bytes.strip_prefix(BOM).unwrap_or(bytes)
+}
 
 /// True when both paths exist and are the same file (same device and inode; a link
 /// or another spelling of the path counts as the same file).
@@ -188,6 +198,13 @@ mod tests {
             .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
             .filter(|n| n.ends_with(".tmp"))
             .collect()
+    }
+
+    #[test]
+    fn only_a_leading_mark_is_stripped() {
+        assert_eq!(strip_bom(b"\xEF\xBB\xBF{}"), b"{}");
+        assert_eq!(strip_bom(b"{}\xEF\xBB\xBF"), b"{}\xEF\xBB\xBF");
+        assert_eq!(strip_bom(b"\xEF\xBB"), b"\xEF\xBB");
     }
 
     #[test]

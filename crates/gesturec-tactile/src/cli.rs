@@ -313,7 +313,13 @@ fn run_tactile(a: TactileArgs) -> Result<(), Diagnostic> {
             }
             Line::Line => {}
         }
-        match reader.parse_line(&buf) {
+        // A leading UTF-8 byte order mark (Windows editors) is no part of the first line.
+        let line = if line_no == 1 {
+            gesturec_fsio::strip_bom(&buf)
+        } else {
+            &buf[..]
+        };
+        match reader.parse_line(line) {
             Ok(Some(item)) => {
                 if matches!(item, Item::Sample(_)) {
                     good += 1;

@@ -43,6 +43,10 @@ pub fn read_capped(path: &Path, cap: u64, flag: &str) -> Result<Vec<u8>, Diagnos
         )
         .in_file(&name));
     }
+    // A leading UTF-8 byte order mark (Windows editors) is no part of the input.
+    if buf.starts_with(gesturec_fsio::BOM) {
+        buf.drain(..gesturec_fsio::BOM.len());
+    }
     Ok(buf)
 }
 

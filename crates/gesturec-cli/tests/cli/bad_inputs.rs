@@ -406,3 +406,83 @@ fn an_output_through_a_link_or_into_a_pipe_keeps_the_link_and_the_pipe() {
     );
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+#[test]
+fn files_saved_with_a_byte_order_mark_read_as_without_one() {
+    // Windows editors start UTF-8 files with EF BB BF: every reader (script, scene,
+    // session, tactile forces, circle arena) gives the same result as without it.
+    let d = tempdir("bom");
+    let with_bom = |src: &str, name: &str| {
+        let mut bytes = b"\xEF\xBB\xBF".to_vec();
+        bytes.extend(std::fs::read(root().join(src)).unwrap());
+        let p = d.join(name);
+        std::fs::write(&p, bytes).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    let gest = with_bom("examples/tasks/task1.gest", "task1.gest");
+    let scene = with_bom("examples/scenes/study.json", "study.json");
+    let session = with_bom("examples/sessions/task1.jsonl", "task1.jsonl");
+    let forces = with_bom("examples/tactile/widen_rectangle.jsonl", "forces.jsonl");
+    let arena = with_bom("examples/circle/thesis-r2r3-left.json", "arena.json");
+    let runs: [(Vec<&str>, Vec<&str>); 4] = [
+        (
+            vec!["compile", &gest, "--scene", &scene],
+            vec![
+                "compile",
+                "examples/tasks/task1.gest",
+                "--scene",
+                "examples/scenes/study.json",
+            ],
+        ),
+        (
+            vec!["tokens", &session],
+            vec!["tokens", "examples/sessions/task1.jsonl"],
+        ),
+        (
+            vec![
+                "tactile",
+                &forces,
+                "--shape",
+                "rectangle",
+                "--width",
+                "0.3",
+                "--height",
+                "0.2",
+            ],
+            vec![
+                "tactile",
+                "examples/tactile/widen_rectangle.jsonl",
+                "--shape",
+                "rectangle",
+                "--width",
+                "0.3",
+                "--height",
+                "0.2",
+            ],
+        ),
+        (
+            vec!["circle", &arena],
+            vec!["circle", "examples/circle/thesis-r2r3-left.json"],
+        ),
+    ];
+    for (bom, plain) in runs {
+        let a = gesturec(&bom, None);
+        let b = gesturec(&plain, None);
+        assert_eq!(a.status.code(), Some(0), "{bom:?}: {}", outcome(&a));
+        assert_eq!(b.status.code(), Some(0), "{plain:?}: {}", outcome(&b));
+        // The outputs agree except where they name their input file.
+        let strip = |o: &std::process::Output, names: &[&str]| {
+            let mut t = String::from_utf8_lossy(&o.stdout).into_owned();
+            for n in names {
+                t = t.replace(n, "INPUT");
+            }
+            t
+        };
+        assert_eq!(
+            strip(&a, &bom[1..2]),
+            strip(&b, &plain[1..2]),
+            "{bom:?} and {plain:?} differ"
+        );
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
