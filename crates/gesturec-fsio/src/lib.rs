@@ -26,6 +26,20 @@ pub fn strip_bom(bytes: &[u8]) -> &[u8] {
     bytes.strip_prefix(BOM).unwrap_or(bytes)
 }
 
+/// The encoding a UTF-16 byte order mark at the start of `bytes` announces
+/// (`"UTF-16LE"` or `"UTF-16BE"`), if there is one. Windows PowerShell's `>` writes
+/// such files; readers say so instead of a bare "invalid UTF-8".
+pub fn utf16_bom(bytes: &[u8]) -> Option<&'static str> {
+    match bytes {
+        [0xFF, 0xFE, ..] => Some("UTF-16LE"),
+        [0xFE, 0xFF, ..] => Some("UTF-16BE"),
+        _ => None,
+    }
+}
+
+/// How to convert a UTF-16 file, for the help line of the readers' messages.
+pub const UTF16_HELP: &str = "save it as UTF-8: `iconv -f UTF-16 -t UTF-8 FILE > NEW`, or in PowerShell `Get-Content FILE | Out-File -Encoding utf8 NEW`";
+
 /// True when both paths exist and are the same file (same device and inode; a link
 /// or another spelling of the path counts as the same file).
 pub fn same_file(a: &Path, b: &Path) -> bool {
@@ -205,6 +219,9 @@ mod tests {
         assert_eq!(strip_bom(b"\xEF\xBB\xBF{}"), b"{}");
         assert_eq!(strip_bom(b"{}\xEF\xBB\xBF"), b"{}\xEF\xBB\xBF");
         assert_eq!(strip_bom(b"\xEF\xBB"), b"\xEF\xBB");
+        assert_eq!(utf16_bom(b"\xFF\xFE{\x00"), Some("UTF-16LE"));
+        assert_eq!(utf16_bom(b"\xFE\xFF\x00{"), Some("UTF-16BE"));
+        assert_eq!(utf16_bom(b"{}"), None);
     }
 
     #[test]

@@ -451,7 +451,7 @@ pub trait LineHints {
 
 /// The bytes a line is parsed from: without a trailing `\r` and a leading UTF-8 BOM.
 pub fn line_content(line: &[u8]) -> &[u8] {
-    strip_bom(line.strip_suffix(b"\r").unwrap_or(line))
+    crate::io::strip_bom(line.strip_suffix(b"\r").unwrap_or(line))
 }
 
 /// What the reader does to the landmarks of an accepted frame (aspect ratio, extrinsic):
@@ -601,9 +601,20 @@ impl<R: BufRead> SessionReader<R> {
             }
         };
         let first = std::mem::take(&mut r.buf);
-        let text = strip_bom(&first);
+        let text = crate::io::strip_bom(&first);
         let value: Value = match crate::io::json_value(text) {
             Ok(v) => v,
+            Err(_) if gesturec_fsio::utf16_bom(&first).is_some() => {
+                let enc = gesturec_fsio::utf16_bom(&first).unwrap_or("UTF-16");
+                return Err(Error::Rejected(Diagnostics::one(
+                    Diagnostic::unlocated(
+                        "E0200",
+                        Severity::Error,
+                        format!("{} is {enc} text (it starts with a UTF-16 byte order mark), not UTF-8 JSON lines", r.name),
+                    )
+                    .with_help(gesturec_fsio::UTF16_HELP),
+                )));
+            }
             Err(e) => {
                 return Err(
                     r.reject_first(format!("line {} is not a JSON object ({e})", r.line_no))
@@ -1047,7 +1058,7 @@ impl<R: BufRead> SessionReader<R> {
         if let Some(h) = self.hints.as_mut().and_then(|h| h.take(start, len)) {
             return self.accept_hint(h);
         }
-        let line = strip_bom(line);
+        let line = crate::io::strip_bom(line);
         if self.header.format == InputFormat::Gesturec && fast::parse_frame(line, &mut self.fast) {
             let spare = self.spare_hands.pop().unwrap_or_default();
             let hands = std::mem::replace(&mut self.fast.hands, spare);
@@ -1448,10 +1459,6 @@ impl<R: BufRead> SessionReader<R> {
         }
         Ok((report, diags))
     }
-}
-
-fn strip_bom(s: &[u8]) -> &[u8] {
-    s.strip_prefix(&[0xef, 0xbb, 0xbf][..]).unwrap_or(s)
 }
 
 fn type_name(v: &Value) -> &'static str {
