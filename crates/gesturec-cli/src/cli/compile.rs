@@ -226,9 +226,27 @@ pub fn program_from_input(input: &Input) -> Result<Program, Failure> {
     let parsed = gesturec::language::parser::parse(input.tokens()?);
     report(&parsed.diagnostics, input.source());
     match parsed.program {
-        Some(p) if !parsed.diagnostics.has_errors() => Ok(p),
+        Some(p) if !parsed.diagnostics.has_errors() => {
+            if p.body.is_empty() {
+                // Valid, but never what was meant (the live compiler starts from an empty
+                // program, so only the commands warn).
+                report(&Diagnostics::one(empty_program()), input.source());
+            }
+            Ok(p)
+        }
         _ => Err(Failure::Rejected),
     }
+}
+
+/// W0409: the input holds no statement (an empty script, a session in which no gesture
+/// was recognised); the run goes on (exit 0).
+fn empty_program() -> gesturec::diagnostics::Diagnostic {
+    gesturec::diagnostics::Diagnostic::unlocated(
+        "W0409",
+        gesturec::diagnostics::Severity::Warning,
+        "the program is empty: no move was taught, so the robot would do nothing",
+    )
+    .with_help("a program needs at least one move (`point` at an object, then `point` where it goes); check that the right file was given")
 }
 
 /// Compiles against the scene, printing warnings; the IR has line numbers for scripts.
