@@ -97,7 +97,7 @@ pub struct ModelArgs {
     #[arg(long, value_name = "FPS", value_parser = parse_fps)]
     pub fps: Option<f64>,
     /// Hand rows per classifier call.
-    #[arg(long, default_value_t = 256)]
+    #[arg(long, default_value_t = 256, value_parser = parse_batch)]
     pub batch: usize,
     #[command(flatten)]
     pub limits: LimitArgs,
@@ -110,13 +110,13 @@ pub struct LimitArgs {
     #[arg(long, value_name = "BYTES", default_value_t = crate::io::DEFAULT_MAX_INPUT_BYTES)]
     pub max_input_bytes: u64,
     /// The longest line of a landmark session, bytes (longer lines are skipped, E0208).
-    #[arg(long, value_name = "BYTES", default_value_t = crate::hands::session::MAX_LINE)]
+    #[arg(long, value_name = "BYTES", default_value_t = crate::hands::session::MAX_LINE, value_parser = parse_at_least_one)]
     pub max_line_bytes: usize,
     /// The most bytes of skipped session lines before reading stops (E0213).
     #[arg(long, value_name = "BYTES", default_value_t = crate::hands::session::MAX_SKIPPED_BYTES)]
     pub max_skipped_bytes: u64,
     /// The most distinct hands used per frame of a landmark session (further hands are dropped and counted, W0214).
-    #[arg(long, value_name = "N", default_value_t = crate::hands::session::MAX_HANDS)]
+    #[arg(long, value_name = "N", default_value_t = crate::hands::session::MAX_HANDS, value_parser = parse_at_least_one)]
     pub max_hands: usize,
 }
 
@@ -136,6 +136,26 @@ impl LimitArgs {
             max_hands: self.max_hands.max(1),
         }
     }
+}
+
+/// A count or size flag: a whole number of at least 1 (0 would read nothing or
+/// classify nothing, never what was meant).
+fn parse_at_least_one(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(0) => Err("must be at least 1".into()),
+        Ok(n) => Ok(n),
+        Err(_) => Err(format!("`{s}` is not a whole number")),
+    }
+}
+
+/// `--batch`: 1 to [`MAX_BATCH`](crate::hands::pipeline::MAX_BATCH) rows per classifier call.
+pub fn parse_batch(s: &str) -> Result<usize, String> {
+    let n = parse_at_least_one(s)?;
+    let max = crate::hands::pipeline::MAX_BATCH;
+    if n > max {
+        return Err(format!("{n} is more than {max}, the largest batch"));
+    }
+    Ok(n)
 }
 
 fn parse_fps(s: &str) -> Result<f64, String> {
@@ -215,8 +235,10 @@ pub struct DwellArgs {
 }
 
 impl DwellArgs {
+    /// The pipeline options of the flags; a dwell flag out of its range is a usage
+    /// error (E0700, exit 2), found before the session is read.
     pub fn options(&self, m: &ModelArgs) -> Result<PipelineOptions, Failure> {
-        Ok(PipelineOptions {
+        let opts = PipelineOptions {
             session: m.session_options()?,
             track: TrackConfig {
                 gate: self.track_gate,
@@ -235,7 +257,9 @@ impl DwellArgs {
                 pair_threshold: self.pair_threshold,
             },
             batch: m.batch,
-        })
+        };
+        opts.dwell.validate().map_err(Failure::Io)?;
+        Ok(opts)
     }
 }
 

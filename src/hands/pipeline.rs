@@ -24,13 +24,18 @@ use std::io::BufRead;
 
 pub use crate::hands::session::looks_like_session;
 
+/// The largest batch of hand rows per classifier call (24 MB of features): beyond it a
+/// batch gains nothing and only holds memory (`--batch` refuses more).
+pub const MAX_BATCH: usize = 65_536;
+
 /// Options of the whole pipeline.
 #[derive(Clone, Debug)]
 pub struct PipelineOptions {
     pub session: SessionOptions,
     pub track: TrackConfig,
     pub dwell: DwellConfig,
-    /// Hand rows per classifier call (at least 1).
+    /// Hand rows per classifier call (at least 1, at most [`MAX_BATCH`]: larger values
+    /// are taken as `MAX_BATCH`).
     pub batch: usize,
 }
 
@@ -165,7 +170,8 @@ impl Driver {
                 .with_help("use a model trained for this feature layout (models/gesture_mlp.json names its version)"),
             )));
         }
-        let batch = opts.batch.max(1);
+        // The feature buffer is sized for a whole batch: bounded, whatever was asked.
+        let batch = opts.batch.clamp(1, MAX_BATCH);
         Ok(Driver {
             tracker: Tracker::new(opts.track.clone()),
             batch,

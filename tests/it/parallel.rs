@@ -47,6 +47,21 @@ fn check(name: &str, bytes: &[u8], opts: &PipelineOptions) {
 }
 
 #[test]
+fn an_absurd_batch_size_is_bounded_and_changes_no_token() {
+    // A library caller asking for usize::MAX rows per call gets MAX_BATCH (no
+    // allocation of the whole address space), and the same tokens.
+    let bytes = std::fs::read(root().join("examples/sessions/task1.jsonl")).unwrap();
+    let want = run(&bytes, 0, &PipelineOptions::default());
+    for threads in [0, 2] {
+        let o = PipelineOptions {
+            batch: usize::MAX,
+            ..PipelineOptions::default()
+        };
+        assert_eq!(run(&bytes, threads, &o), want, "threads {threads}");
+    }
+}
+
+#[test]
 fn bundled_sessions_give_the_same_tokens_on_every_thread_count_and_batch_size() {
     for i in 1..=4 {
         let p = root().join(format!("examples/sessions/task{i}.jsonl"));

@@ -31,7 +31,7 @@ pub struct EvalClassifierArgs {
     #[arg(long)]
     pub model: Option<PathBuf>,
     /// Rows per classification call for the accuracy run and the throughput figure.
-    #[arg(long, default_value_t = 4096)]
+    #[arg(long, default_value_t = 4096, value_parser = gesturec::options::parse_batch)]
     pub batch: usize,
     /// Calls at batch size 1 for the latency figure.
     #[arg(long, default_value_t = 5000)]

@@ -33,7 +33,7 @@ pub struct EvalRealArgs {
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub format: Format,
     /// Rows per classifier call.
-    #[arg(long, default_value_t = 512)]
+    #[arg(long, default_value_t = 512, value_parser = gesturec::options::parse_batch)]
     pub batch: usize,
     /// Also write every labelled hand's prediction, probabilities and feature row here
     /// (JSON lines `{"file","line","label","predicted","p","probabilities","features"}`),
