@@ -323,8 +323,13 @@ mod tests {
             let p = p.clone();
             std::thread::spawn(move || std::fs::read_to_string(p).unwrap())
         };
+        // `is_direct` is checked before anything is written: a regression fails here
+        // (the blocked reader thread ends with the test process), it cannot hang.
         let mut f = AtomicFile::create(&p).unwrap();
-        assert!(f.is_direct());
+        assert!(
+            f.is_direct(),
+            "the pipe would be replaced by a regular file"
+        );
         f.write_all(b"through the pipe").unwrap();
         f.commit().unwrap();
         assert_eq!(reader.join().unwrap(), "through the pipe");

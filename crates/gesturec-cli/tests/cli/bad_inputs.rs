@@ -339,6 +339,22 @@ fn the_labs_streaming_outputs_are_written_atomically() {
     std::fs::remove_dir_all(&d).unwrap();
 }
 
+/// Opens `pipe` for writing without blocking and closes it at once: a reader still
+/// waiting in `open` (the command under test never opened the pipe) then reads an empty
+/// stream instead of waiting for ever; with no reader left the open fails, harmlessly.
+#[cfg(unix)]
+fn unblock_reader(pipe: &std::path::Path) {
+    use std::os::unix::fs::OpenOptionsExt;
+    #[cfg(target_os = "linux")]
+    const O_NONBLOCK: i32 = 0o4000;
+    #[cfg(not(target_os = "linux"))]
+    const O_NONBLOCK: i32 = 0x4;
+    let _ = std::fs::OpenOptions::new()
+        .write(true)
+        .custom_flags(O_NONBLOCK)
+        .open(pipe);
+}
+
 #[cfg(unix)]
 #[test]
 fn an_output_through_a_link_or_into_a_pipe_keeps_the_link_and_the_pipe() {
@@ -388,10 +404,16 @@ fn an_output_through_a_link_or_into_a_pipe_keeps_the_link_and_the_pipe() {
             ],
             None,
         );
+        // Had the pipe been replaced by a regular file, the reader would wait for ever
+        // on the old one: check that first, and never join a reader left waiting.
+        assert!(
+            std::fs::metadata(&pipe).unwrap().file_type().is_fifo(),
+            "the pipe was replaced by a regular file"
+        );
+        unblock_reader(&pipe);
         assert_eq!(out.status.code(), Some(0), "{}", outcome(&out));
         let got = reader.join().unwrap();
         assert!(got.contains("point"), "{got}");
-        assert!(std::fs::metadata(&pipe).unwrap().file_type().is_fifo());
     } else {
         eprintln!("mkfifo is not available: the pipe case is skipped");
     }
