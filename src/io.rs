@@ -157,16 +157,10 @@ pub fn read_text(path: &Path, limits: &Limits) -> Result<String, Error> {
 
 /// The bytes as UTF-8, or E0904 (exit 1) naming the line and column of the first bad byte.
 pub fn utf8(bytes: Vec<u8>, name: &str) -> Result<String, Error> {
-    if let Some(enc) = gesturec_fsio::utf16_bom(&bytes) {
+    if let Some(problem) = gesturec_fsio::utf16_problem(&bytes) {
         return Err(Error::Rejected(crate::Diagnostics::one(
-            Diagnostic::unlocated(
-                "E0904",
-                Severity::Error,
-                format!(
-                    "{name} is {enc} text (it starts with a UTF-16 byte order mark), not UTF-8"
-                ),
-            )
-            .with_help(gesturec_fsio::UTF16_HELP),
+            Diagnostic::unlocated("E0904", Severity::Error, format!("{name} is {problem}"))
+                .with_help(gesturec_fsio::UTF16_HELP),
         )));
     }
     String::from_utf8(bytes).map_err(|e| {

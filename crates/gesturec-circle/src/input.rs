@@ -139,13 +139,10 @@ pub fn parse_strict(text: &str) -> Result<Value, serde_json::Error> {
 
 /// Text from bytes: invalid UTF-8 is reported with its line and column.
 pub fn utf8_text(bytes: Vec<u8>) -> Result<String, InputError> {
-    if let Some(enc) = gesturec_fsio::utf16_bom(&bytes) {
+    if let Some(problem) = gesturec_fsio::utf16_problem(&bytes) {
         return Err(InputError::coded(
             "C0111",
-            format!(
-                "{enc} text (it starts with a UTF-16 byte order mark), not UTF-8: {}",
-                gesturec_fsio::UTF16_HELP
-            ),
+            format!("{problem}: {}", gesturec_fsio::UTF16_HELP),
         ));
     }
     String::from_utf8(bytes).map_err(|e| {

@@ -37,6 +37,13 @@ pub fn utf16_bom(bytes: &[u8]) -> Option<&'static str> {
     }
 }
 
+/// What is wrong with a UTF-16 file, for the readers' messages ("UTF-16LE text (it
+/// starts with a UTF-16 byte order mark), not UTF-8"), or `None` for other bytes.
+pub fn utf16_problem(bytes: &[u8]) -> Option<String> {
+    utf16_bom(bytes)
+        .map(|enc| format!("{enc} text (it starts with a UTF-16 byte order mark), not UTF-8"))
+}
+
 /// How to convert a UTF-16 file, for the help line of the readers' messages.
 pub const UTF16_HELP: &str = "save it as UTF-8: `iconv -f UTF-16 -t UTF-8 FILE > NEW`, or in PowerShell `Get-Content FILE | Out-File -Encoding utf8 NEW`";
 
@@ -222,6 +229,7 @@ mod tests {
         assert_eq!(utf16_bom(b"\xFF\xFE{\x00"), Some("UTF-16LE"));
         assert_eq!(utf16_bom(b"\xFE\xFF\x00{"), Some("UTF-16BE"));
         assert_eq!(utf16_bom(b"{}"), None);
+        assert!(utf16_problem(b"\xFF\xFE").is_some_and(|m| m.starts_with("UTF-16LE text")));
     }
 
     #[test]

@@ -282,13 +282,10 @@ pub fn utf8_position(bytes: &[u8], valid_up_to: usize) -> (usize, usize) {
 
 /// Decodes UTF-8, locating the first invalid byte.
 pub fn utf8(bytes: &[u8]) -> Result<&str, Diagnostic> {
-    if let Some(enc) = gesturec_fsio::utf16_bom(bytes) {
+    if let Some(problem) = gesturec_fsio::utf16_problem(bytes) {
         return Err(Diagnostic::new(
             Code::Utf8,
-            format!(
-                "{enc} text (it starts with a UTF-16 byte order mark), not UTF-8; {}",
-                gesturec_fsio::UTF16_HELP
-            ),
+            format!("{problem}; {}", gesturec_fsio::UTF16_HELP),
         )
         .at(1, Some(1)));
     }

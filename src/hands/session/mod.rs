@@ -604,18 +604,17 @@ impl<R: BufRead> SessionReader<R> {
         let text = crate::io::strip_bom(&first);
         let value: Value = match crate::io::json_value(text) {
             Ok(v) => v,
-            Err(_) if gesturec_fsio::utf16_bom(&first).is_some() => {
-                let enc = gesturec_fsio::utf16_bom(&first).unwrap_or("UTF-16");
-                return Err(Error::Rejected(Diagnostics::one(
-                    Diagnostic::unlocated(
-                        "E0200",
-                        Severity::Error,
-                        format!("{} is {enc} text (it starts with a UTF-16 byte order mark), not UTF-8 JSON lines", r.name),
-                    )
-                    .with_help(gesturec_fsio::UTF16_HELP),
-                )));
-            }
             Err(e) => {
+                if let Some(problem) = gesturec_fsio::utf16_problem(&first) {
+                    return Err(Error::Rejected(Diagnostics::one(
+                        Diagnostic::unlocated(
+                            "E0200",
+                            Severity::Error,
+                            format!("{} is {problem} JSON lines", r.name),
+                        )
+                        .with_help(gesturec_fsio::UTF16_HELP),
+                    )));
+                }
                 return Err(
                     r.reject_first(format!("line {} is not a JSON object ({e})", r.line_no))
                 );
