@@ -11,11 +11,48 @@
 //! Must never: replace a device, pipe or link with a regular file, touch the destination
 //! before `commit`, or leave its temporary file behind when dropped without `commit`.
 //! Errors are plain `std::io::Error`s; each caller words them with its own codes.
+//! An interrupted run (Ctrl-C, `kill`) leaves no temporary file either: every open
+//! temporary file is listed, and [`remove_temporaries`] (which the command line calls
+//! from its signal handler) deletes them and refuses new ones.
 //! Also [`strip_bom`]: the one rule for the UTF-8 byte order mark on inputs.
 
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Mutex;
+
+/// The temporary files of the [`AtomicFile`]s open now (not yet committed or dropped).
+static PENDING: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+/// Set by [`remove_temporaries`]: the process is ending, no new temporary file.
+static STOPPING: AtomicBool = AtomicBool::new(false);
+
+fn pending() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
+    PENDING.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+fn forget(tmp: &Path) {
+    let mut p = pending();
+    if let Some(i) = p.iter().position(|t| t == tmp) {
+        p.swap_remove(i);
+    }
+}
+
+/// Deletes the temporary file of every [`AtomicFile`] still open and makes every later
+/// [`AtomicFile::create`] fail (`ErrorKind::Interrupted`): for a signal handler, just
+/// before the process exits, so an interrupted run leaves its destinations as they were
+/// and no hidden `.NAME.PID.K.tmp` file beside them. Returns how many were deleted.
+pub fn remove_temporaries() -> usize {
+    STOPPING.store(true, Ordering::SeqCst);
+    let mut p = pending();
+    let mut n = 0;
+    for t in p.drain(..) {
+        if std::fs::remove_file(&t).is_ok() {
+            n += 1;
+        }
+    }
+    n
+}
 
 /// The UTF-8 byte order mark some editors (Windows Notepad) write at the start of a
 /// text file. It is no part of any gesturec input format: readers drop it.
@@ -86,6 +123,12 @@ impl AtomicFile {
     /// Opens `dest` for writing: a temporary file in its folder, or the special file
     /// itself. A directory is refused (`ErrorKind::IsADirectory`).
     pub fn create(dest: &Path) -> io::Result<AtomicFile> {
+        if STOPPING.load(Ordering::SeqCst) {
+            return Err(io::Error::new(
+                io::ErrorKind::Interrupted,
+                "the run was interrupted",
+            ));
+        }
         // A link (also a chain of them) is followed: the target is what gets replaced.
         let real = match std::fs::symlink_metadata(dest) {
             Ok(m) if m.file_type().is_symlink() => {
@@ -121,11 +164,24 @@ impl AtomicFile {
         let mut k = 0u32;
         loop {
             let tmp = dir.join(format!(".{base}.{}.{k}.tmp", std::process::id()));
-            match std::fs::OpenOptions::new()
+            // Listed before it exists, under the lock, so a signal between the two
+            // still finds it; a handler that ran first has set STOPPING.
+            let mut p = pending();
+            if STOPPING.load(Ordering::SeqCst) {
+                return Err(io::Error::new(
+                    io::ErrorKind::Interrupted,
+                    "the run was interrupted",
+                ));
+            }
+            let opened = std::fs::OpenOptions::new()
                 .write(true)
                 .create_new(true)
-                .open(&tmp)
-            {
+                .open(&tmp);
+            if opened.is_ok() {
+                p.push(tmp.clone());
+            }
+            drop(p);
+            match opened {
                 Ok(f) => {
                     if let Some(m) = &existing {
                         // The replaced file keeps its mode (an executable, a private file).
@@ -155,9 +211,20 @@ impl AtomicFile {
         let Some(w) = self.file.take() else {
             return Ok(());
         };
-        let f = w
-            .into_inner()
-            .map_err(|e| io::Error::new(e.error().kind(), e.error().to_string()))?;
+        let f = match w.into_inner() {
+            Ok(f) => f,
+            Err(e) => {
+                // The last bytes could not be written (a full disk): no output, and
+                // no temporary file left behind.
+                let err = io::Error::new(e.error().kind(), e.error().to_string());
+                drop(e);
+                if self.dest.take().is_some() {
+                    let _ = std::fs::remove_file(&self.tmp);
+                    forget(&self.tmp);
+                }
+                return Err(err);
+            }
+        };
         let Some(dest) = self.dest.take() else {
             return Ok(());
         };
@@ -168,6 +235,7 @@ impl AtomicFile {
         if done.is_err() {
             let _ = std::fs::remove_file(&self.tmp);
         }
+        forget(&self.tmp);
         done
     }
 }
@@ -191,6 +259,7 @@ impl Drop for AtomicFile {
     fn drop(&mut self) {
         if self.file.take().is_some() && self.dest.is_some() {
             let _ = std::fs::remove_file(&self.tmp);
+            forget(&self.tmp);
         }
     }
 }

@@ -48,7 +48,44 @@ pub enum Command {
     Live(live::LiveArgs),
 }
 
+/// On SIGINT (Ctrl-C), SIGTERM or SIGHUP: delete the temporary files of the outputs
+/// still being written (their destinations stay as they were, `gesturec_fsio`), say
+/// so, and exit with 128 + the signal's number, as a shell reports a killed command.
+/// Without this an interrupted `-o FILE` run left a hidden `.FILE.PID.0.tmp` of
+/// whatever it had written (hundreds of megabytes for a long `synth`).
+fn on_interrupt_remove_temporaries() {
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP]) else {
+        // No handler (an exotic platform): the default action, as before.
+        return;
+    };
+    let spawned = std::thread::Builder::new()
+        .name("signals".into())
+        .spawn(move || {
+            if let Some(sig) = signals.forever().next() {
+                let n = gesturec_fsio::remove_temporaries();
+                let name = match sig {
+                    SIGINT => "SIGINT",
+                    SIGTERM => "SIGTERM",
+                    _ => "SIGHUP",
+                };
+                let outputs = if n == 0 {
+                    String::new()
+                } else {
+                    format!(
+                        "; {n} unfinished output{} not written (the files stay as they were)",
+                        if n == 1 { "" } else { "s" }
+                    )
+                };
+                eprintln!("gesturec: interrupted ({name}){outputs}");
+                std::process::exit(128 + sig);
+            }
+        });
+    drop(spawned);
+}
+
 pub fn main() -> ExitCode {
+    on_interrupt_remove_temporaries();
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {

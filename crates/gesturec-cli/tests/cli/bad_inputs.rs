@@ -429,6 +429,66 @@ fn an_output_through_a_link_or_into_a_pipe_keeps_the_link_and_the_pipe() {
     std::fs::remove_dir_all(&d).unwrap();
 }
 
+#[cfg(unix)]
+#[test]
+fn an_interrupted_run_leaves_its_output_as_it_was_and_no_temporary_file() {
+    // Ctrl-C (SIGINT) or `kill` (SIGTERM) in the middle of a long `-o FILE` run: the
+    // file keeps its old bytes, the hidden temporary file the run was writing is
+    // deleted, and the exit status is 128 + the signal's number.
+    let d = tempdir("interrupt");
+    let out = d.join("idle.jsonl");
+    for (signal, number) in [("INT", 2), ("TERM", 15)] {
+        std::fs::write(&out, "old").unwrap();
+        let mut child = Command::new(env!("CARGO_BIN_EXE_gesturec"))
+            .args(["synth-idle", "--seconds", "1000000", "-o"])
+            .arg(&out)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("run gesturec");
+        let temporaries = || -> Vec<String> {
+            std::fs::read_dir(&d)
+                .unwrap()
+                .flatten()
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .filter(|n| n.ends_with(".tmp"))
+                .collect()
+        };
+        // Wait until the run is writing (its temporary file has bytes), at most 60 s.
+        let start = Instant::now();
+        let writing = loop {
+            let busy = temporaries()
+                .iter()
+                .any(|n| std::fs::metadata(d.join(n)).is_ok_and(|m| m.len() > 0));
+            if busy || start.elapsed() > Duration::from_secs(60) {
+                break busy;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        };
+        let sent = Command::new("kill")
+            .args([format!("-{signal}"), child.id().to_string()])
+            .status()
+            .expect("run kill");
+        assert!(sent.success());
+        let done = child.wait_with_output().expect("wait for gesturec");
+        assert!(writing, "the run never started writing its temporary file");
+        assert_eq!(done.status.code(), Some(128 + number), "SIG{signal}");
+        let err = String::from_utf8_lossy(&done.stderr);
+        assert!(
+            err.contains(&format!("interrupted (SIG{signal})")) && err.contains("not written"),
+            "{err}"
+        );
+        assert_eq!(std::fs::read_to_string(&out).unwrap(), "old", "SIG{signal}");
+        assert!(
+            temporaries().is_empty(),
+            "SIG{signal} left {:?}",
+            temporaries()
+        );
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
 #[test]
 fn files_saved_with_a_byte_order_mark_read_as_without_one() {
     // Windows editors start UTF-8 files with EF BB BF: every reader (script, scene,
