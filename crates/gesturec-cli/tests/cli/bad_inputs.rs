@@ -439,7 +439,7 @@ fn an_interrupted_run_leaves_its_output_as_it_was_and_no_temporary_file() {
     let out = d.join("idle.jsonl");
     for (signal, number) in [("INT", 2), ("TERM", 15)] {
         std::fs::write(&out, "old").unwrap();
-        let mut child = Command::new(env!("CARGO_BIN_EXE_gesturec"))
+        let child = Command::new(env!("CARGO_BIN_EXE_gesturec"))
             .args(["synth-idle", "--seconds", "1000000", "-o"])
             .arg(&out)
             .stdin(Stdio::null())
