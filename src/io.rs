@@ -222,7 +222,7 @@ impl AtomicFile {
         let name = display_name(dest);
         match gesturec_fsio::AtomicFile::create(dest) {
             Ok(inner) => Ok(AtomicFile { inner, name }),
-            Err(e) => Err(Error::io(&name, &e)),
+            Err(e) => Err(output_error(dest, &name, &e)),
         }
     }
 
@@ -240,6 +240,22 @@ impl Write for AtomicFile {
     fn flush(&mut self) -> std::io::Result<()> {
         self.inner.flush()
     }
+}
+
+/// E0901 for an output that cannot be opened (a missing folder named as such).
+fn output_error(dest: &Path, name: &str, e: &std::io::Error) -> Error {
+    let d = Diagnostic::unlocated(
+        "E0901",
+        Severity::Error,
+        format!(
+            "cannot write {name}: {}",
+            gesturec_fsio::create_problem(dest, e)
+        ),
+    );
+    Error::Io(match gesturec_fsio::create_help(dest, e) {
+        Some(h) => d.with_help(h),
+        None => d,
+    })
 }
 
 /// Writes `bytes` to `path` through a temporary file renamed at the end

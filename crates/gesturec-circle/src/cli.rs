@@ -336,8 +336,13 @@ fn fail(code: u8, msg: impl std::fmt::Display) -> ExitCode {
 fn write_out(out: &Option<PathBuf>, v: &Value) -> Result<(), String> {
     let text = serde_json::to_string_pretty(v).map_err(|e| e.to_string())? + "\n";
     match out {
-        Some(p) => gesturec_fsio::write_file(p, text.as_bytes())
-            .map_err(|e| format!("C0202 cannot write {}: {e}", p.display())),
+        Some(p) => gesturec_fsio::write_file(p, text.as_bytes()).map_err(|e| {
+            format!(
+                "C0202 cannot write {}: {}",
+                p.display(),
+                gesturec_fsio::create_problem(p, &e)
+            )
+        }),
         None => {
             use std::io::Write;
             std::io::stdout()

@@ -264,6 +264,29 @@ impl Drop for AtomicFile {
     }
 }
 
+/// Why `dest` could not be opened for writing, in words for a message: a missing folder
+/// is named as such ("the folder out/ does not exist"; the bare "No such file or
+/// directory" reads as if the output itself had to exist), else the error as it is.
+pub fn create_problem(dest: &Path, e: &io::Error) -> String {
+    match dest.parent().filter(|d| !d.as_os_str().is_empty()) {
+        Some(dir) if e.kind() == io::ErrorKind::NotFound && !dir.is_dir() => {
+            format!("the folder {} does not exist", dir.display())
+        }
+        _ => e.to_string(),
+    }
+}
+
+/// How to fix a missing output folder, for the help line of the callers' messages.
+pub fn create_help(dest: &Path, e: &io::Error) -> Option<String> {
+    match dest.parent().filter(|d| !d.as_os_str().is_empty()) {
+        Some(dir) if e.kind() == io::ErrorKind::NotFound && !dir.is_dir() => Some(format!(
+            "create it first (`mkdir -p {}`) or write to an existing folder",
+            dir.display()
+        )),
+        _ => None,
+    }
+}
+
 /// Writes `bytes` to `dest` as one [`AtomicFile`].
 pub fn write_file(dest: &Path, bytes: &[u8]) -> io::Result<()> {
     let mut f = AtomicFile::create(dest)?;
@@ -325,6 +348,27 @@ mod tests {
         drop(f);
         assert_eq!(std::fs::read_to_string(&p).unwrap(), "old");
         assert!(leftovers(&d).is_empty());
+    }
+
+    #[test]
+    fn a_missing_output_folder_is_named() {
+        let d = dir("nofolder");
+        let dest = d.join("missing").join("out.json");
+        let e = AtomicFile::create(&dest)
+            .err()
+            .expect("no folder, no output");
+        let problem = create_problem(&dest, &e);
+        assert!(
+            problem.contains("the folder")
+                && problem.contains("missing")
+                && problem.ends_with("does not exist"),
+            "{problem}"
+        );
+        assert!(create_help(&dest, &e).is_some_and(|h| h.contains("mkdir -p")));
+        // Another failure keeps its own words.
+        let e = AtomicFile::create(&d).err().expect("a directory");
+        assert_eq!(create_problem(&d, &e), "it is a directory, not a file");
+        assert!(create_help(&d, &e).is_none());
     }
 
     #[test]

@@ -137,7 +137,8 @@ impl Output {
         };
         let name = label(dest);
         let f = gesturec_fsio::AtomicFile::create(dest).map_err(|e| {
-            Diagnostic::new(Code::Write, format!("cannot write: {e}")).in_file(&name)
+            let problem = gesturec_fsio::create_problem(dest, &e);
+            Diagnostic::new(Code::Write, format!("cannot write: {problem}")).in_file(&name)
         })?;
         Ok(Output {
             sink: Sink::File(f),
