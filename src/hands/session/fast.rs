@@ -21,6 +21,9 @@ pub struct FastFrame {
 struct P<'a> {
     s: &'a [u8],
     i: usize,
+    /// Read compact landmarks 32 bytes at a time ([`compact_triple`]); false only to
+    /// check and measure that reading against the byte-wise one.
+    compact: bool,
 }
 
 impl<'a> P<'a> {
@@ -299,7 +302,11 @@ impl<'a> P<'a> {
                                 return None;
                             }
                             // The compact `[D.DDDDD,-D.DDDDD,D.DDDDD]` at once when it is that.
-                            if let Some((parts, len)) = compact_triple(self.s, self.i) {
+                            if let Some((parts, len)) = self
+                                .compact
+                                .then(|| compact_triple(self.s, self.i))
+                                .flatten()
+                            {
                                 for (c, (n, d)) in parts.into_iter().enumerate() {
                                     (num[3 * j + c], den[3 * j + c]) = (n, d);
                                 }
@@ -503,11 +510,23 @@ fn digits8(s: &[u8], i: usize) -> Option<(u64, usize)> {
 /// Parses `line` into `out`; false when the line is not of the common shape.
 pub fn parse_frame(line: &[u8], out: &mut FastFrame) -> bool {
     out.hands.clear();
-    parse_inner(line, out).is_some()
+    parse_inner(line, out, true).is_some()
 }
 
-fn parse_inner(line: &[u8], out: &mut FastFrame) -> Option<()> {
-    let mut p = P { s: line, i: 0 };
+/// [`parse_frame`] reading every landmark byte by byte (never [`compact_triple`]): the
+/// same result for every line, which the tests check; the benches compare the speeds.
+#[doc(hidden)]
+pub fn parse_frame_bytewise(line: &[u8], out: &mut FastFrame) -> bool {
+    out.hands.clear();
+    parse_inner(line, out, false).is_some()
+}
+
+fn parse_inner(line: &[u8], out: &mut FastFrame, compact: bool) -> Option<()> {
+    let mut p = P {
+        s: line,
+        i: 0,
+        compact,
+    };
     if !p.eat(b'{') {
         return None;
     }
@@ -621,8 +640,36 @@ pub fn reference(line: &str) -> Option<(f64, Vec<RefHand>)> {
 /// `session_fast` fuzz target; never on the hot path.
 pub fn differs_from_serde(line: &[u8]) -> Option<String> {
     let mut ff = FastFrame::default();
-    if !parse_frame(line, &mut ff) {
+    let taken = parse_frame(line, &mut ff);
+    // The 32-byte reading of compact landmarks changes nothing: the byte-wise reading
+    // takes the same lines with the same values.
+    let mut slow = FastFrame::default();
+    if parse_frame_bytewise(line, &mut slow) != taken {
+        return Some(format!(
+            "the compact reading {} a line the byte-wise one {}: {}",
+            if taken { "takes" } else { "declines" },
+            if taken { "declines" } else { "takes" },
+            String::from_utf8_lossy(line)
+        ));
+    }
+    if !taken {
         return None;
+    }
+    let same_hands = ff.hands.len() == slow.hands.len()
+        && ff.hands.iter().zip(&slow.hands).all(|(a, b)| {
+            a.landmarks.as_flattened().iter().map(|v| v.to_bits()).eq(b
+                .landmarks
+                .as_flattened()
+                .iter()
+                .map(|v| v.to_bits()))
+                && a.score.map(f64::to_bits) == b.score.map(f64::to_bits)
+                && a.handedness == b.handedness
+        });
+    if ff.t.to_bits() != slow.t.to_bits() || !same_hands {
+        return Some(format!(
+            "the compact and the byte-wise readings give other values for {}",
+            String::from_utf8_lossy(line)
+        ));
     }
     let text = String::from_utf8_lossy(line);
     let Some((t, hands)) = std::str::from_utf8(line).ok().and_then(reference) else {
@@ -667,7 +714,11 @@ mod tests {
 
     /// A landmark `[x,y,z]` read by the byte-wise path: the parts and the bytes consumed.
     fn bytewise_triple(s: &[u8]) -> Option<([(f64, f64); 3], usize)> {
-        let mut p = P { s, i: 0 };
+        let mut p = P {
+            s,
+            i: 0,
+            compact: true,
+        };
         if !p.eat(b'[') {
             return None;
         }
@@ -766,8 +817,16 @@ mod tests {
             let tail = [",1.0]]}", "]", "e5,", "E-3]]", "x", ""][(next() % 6) as usize];
             s.push_str(tail);
             let b = s.as_bytes();
-            let mut a = P { s: b, i: 0 };
-            let mut g = P { s: b, i: 0 };
+            let mut a = P {
+                s: b,
+                i: 0,
+                compact: true,
+            };
+            let mut g = P {
+                s: b,
+                i: 0,
+                compact: true,
+            };
             let fast = a.short_number().map(|(n, d)| n / d);
             let general = g.general_number();
             if let Some(v) = fast {
@@ -777,7 +836,11 @@ mod tests {
             } else {
                 assert_eq!(a.i, 0, "nothing consumed: {s}");
             }
-            let mut c = P { s: b, i: 0 };
+            let mut c = P {
+                s: b,
+                i: 0,
+                compact: true,
+            };
             assert_eq!(
                 c.number().map(f64::to_bits),
                 general.map(f64::to_bits),
