@@ -437,7 +437,7 @@ fn an_interrupted_run_leaves_its_output_as_it_was_and_no_temporary_file() {
     // deleted, and the exit status is 128 + the signal's number.
     let d = tempdir("interrupt");
     let out = d.join("idle.jsonl");
-    for (signal, number) in [("INT", 2), ("TERM", 15)] {
+    for (signal, number) in [("INT", libc::SIGINT), ("TERM", libc::SIGTERM)] {
         std::fs::write(&out, "old").unwrap();
         let child = Command::new(env!("CARGO_BIN_EXE_gesturec"))
             .args(["synth-idle", "--seconds", "1000000", "-o"])
@@ -466,11 +466,10 @@ fn an_interrupted_run_leaves_its_output_as_it_was_and_no_temporary_file() {
             }
             std::thread::sleep(Duration::from_millis(20));
         };
-        let sent = Command::new("kill")
-            .args([format!("-{signal}"), child.id().to_string()])
-            .status()
-            .expect("run kill");
-        assert!(sent.success());
+        // SAFETY: kill(2) on the child's pid, which has not been waited for yet (so it
+        // cannot have been reused).
+        let sent = unsafe { libc::kill(child.id() as libc::pid_t, number) };
+        assert_eq!(sent, 0, "kill -{signal}");
         let done = child.wait_with_output().expect("wait for gesturec");
         assert!(writing, "the run never started writing its temporary file");
         assert_eq!(done.status.code(), Some(128 + number), "SIG{signal}");
