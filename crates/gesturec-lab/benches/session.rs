@@ -11,7 +11,7 @@ use gesturec::hands::normalise::{features_into, FEATURE_LEN};
 use gesturec::hands::parallel::tokens_threaded;
 use gesturec::hands::pipeline::{tokens_from_reader, PipelineOptions};
 use gesturec::hands::pose::{ClassifyError, PoseClassifier, PoseLabel};
-use gesturec::hands::session::fast::{parse_frame, parse_frame_bytewise, FastFrame};
+use gesturec::hands::session::fast::{parse_frame, FastFrame};
 use gesturec::hands::session::{SessionOptions, SessionReader};
 
 fn session_bytes() -> Vec<u8> {
@@ -73,15 +73,6 @@ fn bench(c: &mut Criterion) {
     g.bench_function("fast_path_lines", |b| {
         let mut ff = FastFrame::default();
         b.iter(|| lines.iter().filter(|l| parse_frame(l, &mut ff)).count())
-    });
-    g.bench_function("fast_path_lines_bytewise", |b| {
-        let mut ff = FastFrame::default();
-        b.iter(|| {
-            lines
-                .iter()
-                .filter(|l| parse_frame_bytewise(l, &mut ff))
-                .count()
-        })
     });
     g.bench_function("read_frames", |b| b.iter(|| read_all(&bytes)));
     let mp = mediapipe_bytes();

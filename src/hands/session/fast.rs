@@ -21,9 +21,6 @@ pub struct FastFrame {
 struct P<'a> {
     s: &'a [u8],
     i: usize,
-    /// Read compact landmarks 32 bytes at a time ([`compact_triple`]); false only to
-    /// check and measure that reading against the byte-wise one.
-    compact: bool,
 }
 
 impl<'a> P<'a> {
@@ -301,18 +298,6 @@ impl<'a> P<'a> {
                             if j > 0 && !self.eat(b',') {
                                 return None;
                             }
-                            // The compact `[D.DDDDD,-D.DDDDD,D.DDDDD]` at once when it is that.
-                            if let Some((parts, len)) = self
-                                .compact
-                                .then(|| compact_triple(self.s, self.i))
-                                .flatten()
-                            {
-                                for (c, (n, d)) in parts.into_iter().enumerate() {
-                                    (num[3 * j + c], den[3 * j + c]) = (n, d);
-                                }
-                                self.i += len;
-                                continue;
-                            }
                             if !self.eat(b'[') {
                                 return None;
                             }
@@ -401,81 +386,6 @@ fn d_ddddd(v: u64) -> Option<u64> {
     Some(swar8(w))
 }
 
-/// The landmark `s[i..]` in its compact common form `[A,B,C]`, each coordinate
-/// `-?D.DDDDD` with no whitespace: the three `(numerator, divisor)` pairs that
-/// [`P::number_parts`] gives for them, and the triple's length in bytes (through its
-/// `]`); None (nothing consumed) for anything else, which the byte-wise path then reads.
-///
-/// Where the byte-wise path finds each number's end before it can look at the next one
-/// (a chain of dependent loads through the position), this finds the signs and the
-/// separators of the whole triple in one 32-byte load as bit masks (SSE2, which every
-/// x86-64 has), so the three coordinates' words are loaded and checked independently.
-#[inline(always)]
-fn compact_triple(s: &[u8], i: usize) -> Option<([(f64, f64); 3], usize)> {
-    let w = s.get(i..i.checked_add(32)?)?;
-    let (minus, comma, close) = masks32(w.try_into().ok()?);
-    if w[0] != b'[' {
-        return None;
-    }
-    // Where each coordinate starts and whether it has a sign, from the masks alone.
-    let s0 = (minus >> 1) & 1;
-    let a1 = 9 + s0;
-    let s1 = (minus >> a1) & 1;
-    let a2 = a1 + 8 + s1;
-    let s2 = (minus >> a2) & 1;
-    let end = a2 + 7 + s2;
-    // Exactly two commas inside and the bracket at the end: `D.DDDDD` has neither a
-    // comma nor a bracket, so with the words checked below the text is the compact form.
-    let inside = (1u32 << end) - 1;
-    let commas = (1 << (a1 - 1)) | (1 << (a2 - 1));
-    if (comma & inside) != commas || (close & ((inside << 1) | 1)) != (1 << end) {
-        return None;
-    }
-    let mut out = [(0.0, 1.0); 3];
-    for (o, (start, neg)) in out.iter_mut().zip([(1, s0), (a1, s1), (a2, s2)]) {
-        let at = (start + neg) as usize;
-        let v = u64::from_le_bytes(w.get(at..at + 8)?.try_into().ok()?);
-        let mant = d_ddddd(v)?;
-        let m = mant as i64 as f64;
-        *o = (f64::from_bits(m.to_bits() | (u64::from(neg) << 63)), P10[5]);
-    }
-    Some((out, end as usize + 1))
-}
-
-/// Bit masks of `-`, `,` and `]` in 32 bytes (bit k for byte k).
-#[inline(always)]
-fn masks32(w: &[u8; 32]) -> (u32, u32, u32) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        use std::arch::x86_64::{
-            __m128i, _mm_cmpeq_epi8, _mm_loadu_si128, _mm_movemask_epi8, _mm_set1_epi8,
-        };
-        // SAFETY: SSE2 is part of the x86-64 baseline; both loads are inside `w`
-        // (unaligned loads of 16 bytes at offsets 0 and 16 of a 32-byte array).
-        unsafe {
-            let lo = _mm_loadu_si128(w.as_ptr() as *const __m128i);
-            let hi = _mm_loadu_si128(w.as_ptr().add(16) as *const __m128i);
-            let m = |c: u8| {
-                let c = _mm_set1_epi8(c as i8);
-                let l = _mm_movemask_epi8(_mm_cmpeq_epi8(lo, c)) as u32 & 0xFFFF;
-                let h = _mm_movemask_epi8(_mm_cmpeq_epi8(hi, c)) as u32 & 0xFFFF;
-                l | (h << 16)
-            };
-            (m(b'-'), m(b','), m(b']'))
-        }
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        let mut out = (0u32, 0u32, 0u32);
-        for (k, b) in w.iter().enumerate() {
-            out.0 |= u32::from(*b == b'-') << k;
-            out.1 |= u32::from(*b == b',') << k;
-            out.2 |= u32::from(*b == b']') << k;
-        }
-        out
-    }
-}
-
 /// 8 digit values 0–9 (first digit in the lowest byte) to their value, Lemire's SWAR method.
 #[inline(always)]
 fn swar8(d: u64) -> u64 {
@@ -510,23 +420,11 @@ fn digits8(s: &[u8], i: usize) -> Option<(u64, usize)> {
 /// Parses `line` into `out`; false when the line is not of the common shape.
 pub fn parse_frame(line: &[u8], out: &mut FastFrame) -> bool {
     out.hands.clear();
-    parse_inner(line, out, true).is_some()
+    parse_inner(line, out).is_some()
 }
 
-/// [`parse_frame`] reading every landmark byte by byte (never [`compact_triple`]): the
-/// same result for every line, which the tests check; the benches compare the speeds.
-#[doc(hidden)]
-pub fn parse_frame_bytewise(line: &[u8], out: &mut FastFrame) -> bool {
-    out.hands.clear();
-    parse_inner(line, out, false).is_some()
-}
-
-fn parse_inner(line: &[u8], out: &mut FastFrame, compact: bool) -> Option<()> {
-    let mut p = P {
-        s: line,
-        i: 0,
-        compact,
-    };
+fn parse_inner(line: &[u8], out: &mut FastFrame) -> Option<()> {
+    let mut p = P { s: line, i: 0 };
     if !p.eat(b'{') {
         return None;
     }
@@ -640,36 +538,8 @@ pub fn reference(line: &str) -> Option<(f64, Vec<RefHand>)> {
 /// `session_fast` fuzz target; never on the hot path.
 pub fn differs_from_serde(line: &[u8]) -> Option<String> {
     let mut ff = FastFrame::default();
-    let taken = parse_frame(line, &mut ff);
-    // The 32-byte reading of compact landmarks changes nothing: the byte-wise reading
-    // takes the same lines with the same values.
-    let mut slow = FastFrame::default();
-    if parse_frame_bytewise(line, &mut slow) != taken {
-        return Some(format!(
-            "the compact reading {} a line the byte-wise one {}: {}",
-            if taken { "takes" } else { "declines" },
-            if taken { "declines" } else { "takes" },
-            String::from_utf8_lossy(line)
-        ));
-    }
-    if !taken {
+    if !parse_frame(line, &mut ff) {
         return None;
-    }
-    let same_hands = ff.hands.len() == slow.hands.len()
-        && ff.hands.iter().zip(&slow.hands).all(|(a, b)| {
-            a.landmarks.as_flattened().iter().map(|v| v.to_bits()).eq(b
-                .landmarks
-                .as_flattened()
-                .iter()
-                .map(|v| v.to_bits()))
-                && a.score.map(f64::to_bits) == b.score.map(f64::to_bits)
-                && a.handedness == b.handedness
-        });
-    if ff.t.to_bits() != slow.t.to_bits() || !same_hands {
-        return Some(format!(
-            "the compact and the byte-wise readings give other values for {}",
-            String::from_utf8_lossy(line)
-        ));
     }
     let text = String::from_utf8_lossy(line);
     let Some((t, hands)) = std::str::from_utf8(line).ok().and_then(reference) else {
@@ -712,71 +582,6 @@ pub fn differs_from_serde(line: &[u8]) -> Option<String> {
 mod tests {
     use super::*;
 
-    /// A landmark `[x,y,z]` read by the byte-wise path: the parts and the bytes consumed.
-    fn bytewise_triple(s: &[u8]) -> Option<([(f64, f64); 3], usize)> {
-        let mut p = P {
-            s,
-            i: 0,
-            compact: true,
-        };
-        if !p.eat(b'[') {
-            return None;
-        }
-        let mut out = [(0.0, 1.0); 3];
-        for (c, o) in out.iter_mut().enumerate() {
-            if c > 0 && !p.eat(b',') {
-                return None;
-            }
-            *o = p.number_parts()?;
-        }
-        p.eat(b']').then_some((out, p.i))
-    }
-
-    fn bits(parts: &[(f64, f64); 3]) -> [(u64, u64); 3] {
-        parts.map(|(n, d)| (n.to_bits(), d.to_bits()))
-    }
-
-    proptest::proptest! {
-        #![proptest_config(proptest::prelude::ProptestConfig { cases: 20_000, ..Default::default() })]
-        /// Whatever a compact landmark is mutated into (bytes replaced by signs, digits,
-        /// points, separators, brackets, exponents or blanks), the 32-byte reading takes
-        /// it only when the byte-wise path reads it to the same parts and the same end;
-        /// and it takes every unmutated compact landmark.
-        #[test]
-        fn the_compact_reading_of_a_landmark_is_the_bytewise_one(
-            coords in proptest::array::uniform3((0u32..1_000_000, proptest::bool::ANY)),
-            tail in proptest::sample::select(vec![",[0.12345,0.5,1]", "]]}]}", ",[", "]", "0000000000"]),
-            edits in proptest::collection::vec(
-                (0usize..30, proptest::sample::select(b"-,.]0123456789e E[+".to_vec())),
-                0..4,
-            ),
-        ) {
-            let num = |(m, neg): (u32, bool)| {
-                format!("{}{}.{:05}", if neg { "-" } else { "" }, m / 100_000, m % 100_000)
-            };
-            let mut text = format!("[{},{},{}]", num(coords[0]), num(coords[1]), num(coords[2]))
-                .into_bytes();
-            let clean_len = text.len();
-            text.extend_from_slice(tail.as_bytes());
-            text.resize(text.len().max(40), b' ');
-            if edits.is_empty() {
-                let got = compact_triple(&text, 0);
-                proptest::prop_assert!(got.is_some(), "{}", String::from_utf8_lossy(&text));
-                proptest::prop_assert_eq!(got.map(|g| g.1), Some(clean_len));
-            }
-            for (at, b) in &edits {
-                text[*at] = *b;
-            }
-            if let Some((parts, len)) = compact_triple(&text, 0) {
-                let slow = bytewise_triple(&text);
-                proptest::prop_assert!(slow.is_some(), "taken but not byte-wise: {}", String::from_utf8_lossy(&text));
-                let (sp, sl) = slow.unwrap();
-                proptest::prop_assert_eq!(bits(&parts), bits(&sp), "{}", String::from_utf8_lossy(&text));
-                proptest::prop_assert_eq!(len, sl);
-            }
-        }
-    }
-
     /// The 8-bytes-at-a-time reading gives what the digit-by-digit one gives, bit for bit,
     /// and consumes the same bytes.
     #[test]
@@ -817,16 +622,8 @@ mod tests {
             let tail = [",1.0]]}", "]", "e5,", "E-3]]", "x", ""][(next() % 6) as usize];
             s.push_str(tail);
             let b = s.as_bytes();
-            let mut a = P {
-                s: b,
-                i: 0,
-                compact: true,
-            };
-            let mut g = P {
-                s: b,
-                i: 0,
-                compact: true,
-            };
+            let mut a = P { s: b, i: 0 };
+            let mut g = P { s: b, i: 0 };
             let fast = a.short_number().map(|(n, d)| n / d);
             let general = g.general_number();
             if let Some(v) = fast {
@@ -836,11 +633,7 @@ mod tests {
             } else {
                 assert_eq!(a.i, 0, "nothing consumed: {s}");
             }
-            let mut c = P {
-                s: b,
-                i: 0,
-                compact: true,
-            };
+            let mut c = P { s: b, i: 0 };
             assert_eq!(
                 c.number().map(f64::to_bits),
                 general.map(f64::to_bits),
