@@ -264,27 +264,31 @@ impl Drop for AtomicFile {
     }
 }
 
+/// The folder of `dest` when `e` failed because that folder does not exist.
+fn missing_folder<'a>(dest: &'a Path, e: &io::Error) -> Option<&'a Path> {
+    dest.parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .filter(|d| e.kind() == io::ErrorKind::NotFound && !d.is_dir())
+}
+
 /// Why `dest` could not be opened for writing, in words for a message: a missing folder
 /// is named as such ("the folder out/ does not exist"; the bare "No such file or
 /// directory" reads as if the output itself had to exist), else the error as it is.
 pub fn create_problem(dest: &Path, e: &io::Error) -> String {
-    match dest.parent().filter(|d| !d.as_os_str().is_empty()) {
-        Some(dir) if e.kind() == io::ErrorKind::NotFound && !dir.is_dir() => {
-            format!("the folder {} does not exist", dir.display())
-        }
-        _ => e.to_string(),
+    match missing_folder(dest, e) {
+        Some(dir) => format!("the folder {} does not exist", dir.display()),
+        None => e.to_string(),
     }
 }
 
 /// How to fix a missing output folder, for the help line of the callers' messages.
 pub fn create_help(dest: &Path, e: &io::Error) -> Option<String> {
-    match dest.parent().filter(|d| !d.as_os_str().is_empty()) {
-        Some(dir) if e.kind() == io::ErrorKind::NotFound && !dir.is_dir() => Some(format!(
+    missing_folder(dest, e).map(|dir| {
+        format!(
             "create it first (`mkdir -p {}`) or write to an existing folder",
             dir.display()
-        )),
-        _ => None,
-    }
+        )
+    })
 }
 
 /// Writes `bytes` to `dest` as one [`AtomicFile`].
