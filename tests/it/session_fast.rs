@@ -102,7 +102,7 @@ proptest! {
         let mut ff = FastFrame::default();
         prop_assert!(parse_frame(l.as_bytes(), &mut ff), "{}", l);
         prop_assert!(reference(&l).is_some());
-        // Compact landmarks (read 32 bytes at a time) against serde_json and the byte-wise reading.
+        // Lines of the common shape are read with the same values as serde_json reads them.
         let diff = differs_from_serde(l.as_bytes());
         prop_assert!(diff.is_none(), "{}", diff.unwrap_or_default());
     }
