@@ -150,13 +150,19 @@ impl LabelRow {
     }
 }
 
+/// Most unreadable lines of a file whose reasons a [`RealReport`] keeps.
+pub const SKIPPED_KEPT: usize = 5;
+
 /// The figures of one file of labelled hands.
 #[derive(Clone, Debug, Default)]
 pub struct RealReport {
     pub name: String,
     pub rows: BTreeMap<Expected, LabelRow>,
-    /// Lines that could not be read (line number, reason).
-    pub skipped: Vec<(u64, String)>,
+    /// How many lines could not be read.
+    pub skipped: u64,
+    /// The first [`SKIPPED_KEPT`] of them (line number, reason); the rest are only counted,
+    /// so a file of garbage cannot fill the memory with reasons.
+    pub skipped_first: Vec<(u64, String)>,
     /// Hands with degenerate geometry (counted as `none`).
     pub degenerate: u64,
     /// Top-label confidence and correctness of every scored hand (pose and oov).
@@ -164,6 +170,14 @@ pub struct RealReport {
 }
 
 impl RealReport {
+    /// Counts an unreadable line, keeping the reasons of the first [`SKIPPED_KEPT`].
+    pub fn skip(&mut self, line: u64, reason: String) {
+        self.skipped += 1;
+        if self.skipped_first.len() < SKIPPED_KEPT {
+            self.skipped_first.push((line, reason));
+        }
+    }
+
     /// Per-pose accuracy (poses only).
     pub fn accuracy(&self) -> Vec<(PoseLabel, f64, u64)> {
         self.rows
@@ -286,15 +300,26 @@ pub fn evaluate_hands_with<R: BufRead>(
         feats.clear();
         Ok(())
     };
-    for (i, line) in r.lines().enumerate() {
-        let line = line.map_err(|e| format!("{name}: {e}"))?;
+    for (i, bytes) in r.split(b'\n').enumerate() {
+        let bytes = bytes.map_err(|e| format!("{name}: {e}"))?;
+        let bytes = bytes.strip_suffix(b"\r").unwrap_or(&bytes);
+        let bytes = if i == 0 {
+            gesturec::io::strip_bom(bytes)
+        } else {
+            bytes
+        };
+        let number = i as u64 + 1;
+        let Ok(line) = std::str::from_utf8(bytes) else {
+            rep.skip(number, "not UTF-8 text".into());
+            continue;
+        };
         if line.trim().is_empty() {
             continue;
         }
-        let h = match parse_hand(&line) {
+        let h = match parse_hand(line) {
             Ok(h) => h,
             Err(e) => {
-                rep.skipped.push((i as u64 + 1, e));
+                rep.skip(number, e);
                 continue;
             }
         };
@@ -304,7 +329,7 @@ pub fn evaluate_hands_with<R: BufRead>(
             continue;
         }
         feats.extend_from_slice(&row);
-        labels.push((i as u64 + 1, h.label));
+        labels.push((number, h.label));
         if labels.len() >= batch {
             flush(&mut feats, &mut labels, &mut rep)?;
         }

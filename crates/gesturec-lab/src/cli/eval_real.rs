@@ -5,7 +5,8 @@
 //! Gives: per file the per-label accuracy, the confusion matrix, the macro accuracy, the
 //! share of out-of-vocabulary (`oov:`) hands called a pose and the expected calibration
 //! error; per session the tokens against the expected ones; as text or `--format json`.
-//! Exit 1 when a file cannot be read as either.
+//! Exit 1 when a file cannot be read as either (E0622, E0623) or is over `--max-input-bytes`
+//! (E0902); every unreadable line is counted, the first five with their reasons.
 //! Must never: hold evaluation logic (that is `crate::real_eval`), or look for data
 //! anywhere but the files it is given.
 
@@ -14,11 +15,10 @@ use crate::real_eval::{
     SessionCheck, SESSION_MANIFEST,
 };
 use clap::{Args, ValueEnum};
-use gesturec::diagnostics::Source;
+use gesturec::diagnostics::{Diagnostic, Diagnostics, Severity, Source};
 use gesturec::hands::pose::PoseLabel;
 use gesturec::options::{load_classifier, Failure};
 use serde_json::{json, Value};
-use std::io::BufRead;
 use std::path::PathBuf;
 
 #[derive(Args, Debug)]
@@ -40,6 +40,10 @@ pub struct EvalRealArgs {
     /// for an analysis of what the model sees (written through a temporary file).
     #[arg(long, value_name = "FILE")]
     pub hands_out: Option<PathBuf>,
+    /// The largest input file (labelled hands or a manifest), bytes; larger files are
+    /// refused (E0902) before they are read.
+    #[arg(long, value_name = "BYTES", default_value_t = gesturec::io::DEFAULT_MAX_INPUT_BYTES)]
+    pub max_input_bytes: u64,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -53,31 +57,44 @@ enum Outcome {
     Session(SessionCheck),
 }
 
-fn is_manifest(path: &std::path::Path) -> Result<Option<String>, Failure> {
-    let f = std::fs::File::open(path).map_err(|e| Failure::io(path, e))?;
-    let mut first = String::new();
-    std::io::BufReader::new(f)
-        .read_line(&mut first)
-        .map_err(|e| Failure::io(path, e))?;
-    if first.contains(SESSION_MANIFEST) {
-        Ok(Some(
-            std::fs::read_to_string(path).map_err(|e| Failure::io(path, e))?,
-        ))
-    } else {
-        Ok(None)
-    }
+/// Whether a file's first line names the session manifest format.
+fn is_manifest(bytes: &[u8]) -> bool {
+    let first = bytes.split(|b| *b == b'\n').next().unwrap_or_default();
+    String::from_utf8_lossy(first).contains(SESSION_MANIFEST)
+}
+
+/// An input rejected with one coded diagnostic (printed now, exit 1).
+fn rejected(name: &str, code: &'static str, message: String, help: &str) -> Failure {
+    let d = Diagnostic::unlocated(code, Severity::Error, message).with_help(help.to_string());
+    Failure::from_error(
+        gesturec::Error::Rejected(Diagnostics::one(d)),
+        Source::Session { name },
+    )
 }
 
 pub fn run(a: EvalRealArgs) -> Result<(), Failure> {
     let mut clf = load_classifier(a.model.as_deref())?;
     let mut outcomes = Vec::new();
     let mut dumped: Vec<Value> = Vec::new();
+    let limits = gesturec::io::Limits {
+        max_input_bytes: a.max_input_bytes,
+    };
     for path in &a.files {
-        let name = path.display().to_string();
-        if let Some(text) = is_manifest(path)? {
+        let name = gesturec::io::display_name(path);
+        let bytes =
+            gesturec::io::read_bytes(path, &limits).map_err(|e| Failure::from_plain(e, &name))?;
+        if is_manifest(&bytes) {
+            let text =
+                gesturec::io::utf8(bytes, &name).map_err(|e| Failure::from_plain(e, &name))?;
             let base = path.parent().map(|p| p.to_path_buf()).unwrap_or_default();
-            let spec = parse_session_spec(&text, &base)
-                .map_err(|e| Failure::usage(format!("{name}: {e}")))?;
+            let spec = parse_session_spec(&text, &base).map_err(|e| {
+                rejected(
+                    &name,
+                    "E0623",
+                    format!("{name}: not a session manifest: {e}"),
+                    "a manifest is {\"format\":\"gesturec-real-session\",\"session\":PATH,\"expect\":[TOKENS]} (docs/model.md, \"Real hands\")",
+                )
+            })?;
             let session_name = spec.session.display().to_string();
             let check = check_session(&spec, &session_name, clf.as_mut()).map_err(|e| {
                 Failure::from_error(
@@ -89,7 +106,6 @@ pub fn run(a: EvalRealArgs) -> Result<(), Failure> {
             })?;
             outcomes.push(Outcome::Session(SessionCheck { name, ..check }));
         } else {
-            let f = std::fs::File::open(path).map_err(|e| Failure::io(path, e))?;
             let mut observe = |h: &ClassifiedHand| {
                 dumped.push(json!({
                     "file": name,
@@ -101,21 +117,20 @@ pub fn run(a: EvalRealArgs) -> Result<(), Failure> {
                     "features": h.features,
                 }));
             };
-            let rep = evaluate_hands_with(
-                std::io::BufReader::new(f),
-                &name,
-                clf.as_mut(),
-                a.batch,
-                &mut observe,
-            )
-            .map_err(Failure::usage)?;
+            let rep = evaluate_hands_with(&bytes[..], &name, clf.as_mut(), a.batch, &mut observe)
+                .map_err(Failure::usage)?;
             if rep.rows.is_empty() {
                 let why = rep
-                    .skipped
+                    .skipped_first
                     .first()
                     .map(|(l, e)| format!("line {l}: {e}"))
-                    .unwrap_or_else(|| "no lines".into());
-                return Err(Failure::usage(format!("{name}: no labelled hand could be read ({why}); docs/model.md describes the format")));
+                    .unwrap_or_else(|| "it has no lines".into());
+                return Err(rejected(
+                    &name,
+                    "E0622",
+                    format!("{name}: no labelled hand could be read ({why})"),
+                    "a labelled hand is one JSON line {\"label\":POSE,\"image_width\":W,\"image_height\":H,\"landmarks\":[[x,y,z], ... 21]} (docs/model.md, \"Real hands\")",
+                ));
             }
             outcomes.push(Outcome::Hands(rep));
         }
@@ -177,7 +192,8 @@ fn to_json(o: &Outcome) -> Value {
                 "ece": r.ece().map(round),
                 "labels": labels,
                 "degenerate": r.degenerate,
-                "skipped_lines": r.skipped.len(),
+                "skipped_lines": r.skipped,
+                "skipped_first": r.skipped_first.iter().map(|(l, e)| json!({ "line": l, "reason": e })).collect::<Vec<_>>(),
             })
         }
         Outcome::Session(s) => json!({
@@ -233,13 +249,19 @@ fn to_text(o: &Outcome) -> String {
                 s,
                 "  macro accuracy {m}; oov called a pose {oov}; ECE {ece}"
             );
-            if r.degenerate > 0 || !r.skipped.is_empty() {
+            if r.degenerate > 0 || r.skipped > 0 {
                 let _ = writeln!(
                     s,
                     "  {} degenerate hands (as none), {} unreadable lines",
-                    r.degenerate,
-                    r.skipped.len()
+                    r.degenerate, r.skipped
                 );
+            }
+            for (l, e) in &r.skipped_first {
+                let _ = writeln!(s, "    line {l} skipped: {e}");
+            }
+            let more = r.skipped.saturating_sub(r.skipped_first.len() as u64);
+            if more > 0 {
+                let _ = writeln!(s, "    ... and {more} more");
             }
         }
         Outcome::Session(c) => {

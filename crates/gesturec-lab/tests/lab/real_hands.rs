@@ -154,7 +154,9 @@ fn eval_real_counts_labels_oov_and_calibration() {
     use PoseLabel::{None as N, Ok as K, Point as P};
     let mut clf = Scripted(vec![P, N, N, P, K], 0);
     let rep = evaluate_hands(text.as_bytes(), "t", &mut clf, 2).unwrap();
-    assert_eq!(rep.skipped.len(), 1);
+    assert_eq!(rep.skipped, 1);
+    assert_eq!(rep.skipped_first.len(), 1);
+    assert_eq!(rep.skipped_first[0].0, 6, "{:?}", rep.skipped_first);
     let acc = rep.accuracy();
     assert_eq!(acc, vec![(PoseLabel::Point, 0.5, 2)]);
     assert_eq!(rep.macro_accuracy(), Some(0.5));
@@ -167,6 +169,40 @@ fn eval_real_counts_labels_oov_and_calibration() {
     assert_eq!(mixed.n, 1);
     // Four scored hands at confidence 0.9, two right: |0.5 - 0.9| = 0.4.
     assert!((rep.ece().unwrap() - 0.4).abs() < 1e-6, "{:?}", rep.ece());
+}
+
+#[test]
+fn unreadable_lines_are_counted_and_the_first_five_kept_with_their_reasons() {
+    let h = hand(0.3);
+    // A BOM and CRLF endings on good lines, then 40 bad lines of three kinds.
+    let mut text = format!("\u{feff}{}\r\n", row("point", &h)).into_bytes();
+    for k in 0..40 {
+        match k % 3 {
+            0 => text.extend_from_slice(b"{\"label\":\"point\""),
+            1 => text.extend_from_slice(&[0xff, 0xfe, b'x']),
+            _ => text.extend_from_slice(row("waving", &h).as_bytes()),
+        }
+        text.extend_from_slice(b"\r\n");
+    }
+    text.extend_from_slice(row("point", &h).as_bytes());
+    let mut clf = Scripted(vec![PoseLabel::Point; 2], 0);
+    let rep = evaluate_hands(&text[..], "t", &mut clf, 7).unwrap();
+    assert_eq!(rep.skipped, 40);
+    assert_eq!(rep.skipped_first.len(), SKIPPED_KEPT);
+    let lines: Vec<u64> = rep.skipped_first.iter().map(|(l, _)| *l).collect();
+    assert_eq!(lines, vec![2, 3, 4, 5, 6]);
+    assert!(
+        rep.skipped_first[0].1.starts_with("not JSON"),
+        "{:?}",
+        rep.skipped_first
+    );
+    assert_eq!(rep.skipped_first[1].1, "not UTF-8 text");
+    assert!(rep.skipped_first[2].1.contains("unknown label `waving`"));
+    assert_eq!(
+        rep.accuracy(),
+        vec![(PoseLabel::Point, 1.0, 2)],
+        "both good lines read"
+    );
 }
 
 #[test]
