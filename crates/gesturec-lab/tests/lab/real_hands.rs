@@ -237,3 +237,71 @@ fn session_manifest_parses() {
     };
     assert!(!c2.exact());
 }
+
+/// Gives `none` for every row.
+struct AllNone;
+impl PoseClassifier for AllNone {
+    fn feature_len(&self) -> usize {
+        gesturec::hands::normalise::FEATURE_LEN
+    }
+    fn classify_batch(
+        &mut self,
+        _f: &[f32],
+        n: usize,
+    ) -> Result<Vec<f32>, gesturec::hands::pose::ClassifyError> {
+        let mut out = vec![0.0; n * PoseLabel::COUNT];
+        for row in out.chunks_mut(PoseLabel::COUNT) {
+            row[0] = 1.0;
+        }
+        Ok(out)
+    }
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(256))]
+    /// Whatever the bytes (good hands, hands cut or flipped anywhere, noise), every
+    /// non-blank line is either a hand or a counted skip, the kept reasons are the
+    /// first ones in line order, and nothing panics.
+    #[test]
+    fn every_line_is_a_hand_or_a_counted_skip(
+        parts in proptest::collection::vec(
+            (0u8..4, proptest::collection::vec(proptest::prelude::any::<u8>(), 0..40), 0usize..400),
+            0..30,
+        ),
+        batch in 1usize..5,
+    ) {
+        let good = row("two", &hand(0.3));
+        let mut lines: Vec<Vec<u8>> = Vec::new();
+        for (kind, noise, at) in &parts {
+            let mut l = good.clone().into_bytes();
+            match kind {
+                0 => {}
+                1 => l.truncate(*at % l.len()),
+                2 => {
+                    let i = *at % l.len();
+                    l[i] = noise.first().copied().unwrap_or(0);
+                }
+                _ => l = noise.clone(),
+            }
+            l.retain(|b| *b != b'\n');
+            lines.push(l);
+        }
+        let text = lines.join(&b'\n');
+        let rep = evaluate_hands(&text[..], "p", &mut AllNone, batch).unwrap();
+        let non_blank = text
+            .split(|b| *b == b'\n')
+            .enumerate()
+            .filter(|(i, l)| {
+                let l = l.strip_suffix(b"\r").unwrap_or(l);
+                let l = if *i == 0 { gesturec::io::strip_bom(l) } else { l };
+                !std::str::from_utf8(l).is_ok_and(|s| s.trim().is_empty())
+            })
+            .count() as u64;
+        let hands: u64 = rep.rows.values().map(|r| r.n).sum();
+        proptest::prop_assert_eq!(hands + rep.skipped, non_blank);
+        proptest::prop_assert_eq!(rep.skipped_first.len() as u64, rep.skipped.min(SKIPPED_KEPT as u64));
+        let numbers: Vec<u64> = rep.skipped_first.iter().map(|(l, _)| *l).collect();
+        proptest::prop_assert!(numbers.windows(2).all(|w| w[0] < w[1]));
+        proptest::prop_assert!(numbers.iter().all(|l| *l >= 1 && *l <= lines.len() as u64));
+    }
+}
