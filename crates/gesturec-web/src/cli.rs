@@ -65,11 +65,12 @@ pub struct ReportArgs {
     pub dwell: DwellArgs,
 }
 
-/// Reads a scene file: exit 2 if it cannot be read, 1 (diagnostics printed) if it is invalid.
-pub fn read_scene(path: &Path) -> Result<Scene, Failure> {
-    let text = std::fs::read_to_string(path).map_err(|e| Failure::io(path, e))?;
+/// Reads a scene file under the whole-file cap: exit 2 if it cannot be read, 1
+/// (diagnostics printed) if it is over the cap, not UTF-8 or not a valid scene.
+pub fn read_scene(path: &Path, limits: &gesturec::io::Limits) -> Result<Scene, Failure> {
+    let name = gesturec::io::display_name(path);
+    let text = gesturec::io::read_text(path, limits).map_err(|e| Failure::from_plain(e, &name))?;
     Scene::from_json(&text).map_err(|ds| {
-        let name = path.display().to_string();
         eprint!(
             "{}",
             render_all(
@@ -115,7 +116,7 @@ fn serve(a: ServeArgs) -> Result<(), Failure> {
             a.speed
         )));
     }
-    let scene = read_scene(&a.scene)?;
+    let scene = read_scene(&a.scene, &a.model.limits.io())?;
     let pipeline = a.dwell.options(&a.model)?;
     pipeline.dwell.validate().map_err(|d| {
         print_diagnostics(
@@ -152,7 +153,7 @@ fn serve(a: ServeArgs) -> Result<(), Failure> {
 
 fn report(a: ReportArgs) -> Result<(), Failure> {
     let name = a.session.display().to_string();
-    let scene = read_scene(&a.scene)?;
+    let scene = read_scene(&a.scene, &a.model.limits.io())?;
     let mut clf = load_classifier(a.model.model.as_deref())?;
     let opts = a.dwell.options(&a.model)?;
     let data = crate::report::analyse(

@@ -78,6 +78,9 @@ pub struct SynthArgs {
     /// timestampMs, landmarks, worldLandmarks, handedness) instead of a gesturec-session.
     #[arg(long, requires = "webcam")]
     pub mediapipe: bool,
+    /// The largest script or scene file, bytes (larger ones are refused, E0902).
+    #[arg(long, value_name = "BYTES", default_value_t = gesturec::io::DEFAULT_MAX_INPUT_BYTES)]
+    pub max_input_bytes: u64,
 }
 
 /// How the synthesized webcam image is presented.
@@ -215,10 +218,17 @@ fn finish(
 }
 
 pub fn run_session(a: SynthArgs) -> Result<(), Failure> {
-    let text = std::fs::read_to_string(&a.script).map_err(|e| Failure::io(&a.script, e))?;
+    let limits = gesturec::io::Limits {
+        max_input_bytes: a.max_input_bytes,
+    };
+    let read = |p: &std::path::Path| {
+        gesturec::io::read_text(p, &limits)
+            .map_err(|e| Failure::from_plain(e, &gesturec::io::display_name(p)))
+    };
+    let text = read(&a.script)?;
     let scene = match &a.scene {
         Some(p) => {
-            let st = std::fs::read_to_string(p).map_err(|e| Failure::io(p, e))?;
+            let st = read(p)?;
             match Scene::from_json(&st) {
                 Ok(s) => Some(s),
                 Err(ds) => {
