@@ -75,7 +75,9 @@ fn rejected(name: &str, code: &'static str, message: String, help: &str) -> Fail
 pub fn run(a: EvalRealArgs) -> Result<(), Failure> {
     let mut clf = load_classifier(a.model.as_deref())?;
     let mut outcomes = Vec::new();
-    let mut dumped: Vec<Value> = Vec::new();
+    // The --hands-out lines, as text (only when asked for).
+    let mut dumped = String::new();
+    let dump = a.hands_out.is_some();
     let limits = gesturec::io::Limits {
         max_input_bytes: a.max_input_bytes,
     };
@@ -107,7 +109,10 @@ pub fn run(a: EvalRealArgs) -> Result<(), Failure> {
             outcomes.push(Outcome::Session(SessionCheck { name, ..check }));
         } else {
             let mut observe = |h: &ClassifiedHand| {
-                dumped.push(json!({
+                if !dump {
+                    return;
+                }
+                let v = json!({
                     "file": name,
                     "line": h.line,
                     "label": h.label.name(),
@@ -115,7 +120,9 @@ pub fn run(a: EvalRealArgs) -> Result<(), Failure> {
                     "p": h.probabilities[h.predicted.index()],
                     "probabilities": h.probabilities,
                     "features": h.features,
-                }));
+                });
+                dumped.push_str(&v.to_string());
+                dumped.push('\n');
             };
             let rep = evaluate_hands_with(&bytes[..], &name, clf.as_mut(), a.batch, &mut observe)
                 .map_err(Failure::usage)?;
@@ -136,12 +143,7 @@ pub fn run(a: EvalRealArgs) -> Result<(), Failure> {
         }
     }
     if let Some(out) = &a.hands_out {
-        let mut text = String::new();
-        for v in &dumped {
-            text.push_str(&v.to_string());
-            text.push('\n');
-        }
-        gesturec::options::write_output(Some(out.as_path()), &text)?;
+        gesturec::options::write_output(Some(out.as_path()), &dumped)?;
     }
     match a.format {
         Format::Json => {
