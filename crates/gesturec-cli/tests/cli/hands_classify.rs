@@ -170,3 +170,77 @@ fn native_onnx_runtime_agrees_with_tract() {
         }
     }
 }
+
+/// `eval-real` end to end: labelled hands in the real-hand format (synthetic image-frame
+/// hands here), one broken line, the JSON report and the `--hands-out` lines agree.
+#[test]
+fn eval_real_reports_every_hand_and_names_the_skipped_line() {
+    let dir = std::env::temp_dir().join(format!("gesturec-eval-real-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (hands, dump) = (dir.join("hands.jsonl"), dir.join("dump.jsonl"));
+    let cfg = PoseSetConfig {
+        only: Some(Variant::Image),
+        ..PoseSetConfig::new(31)
+    };
+    let mut text = String::new();
+    let n = 48;
+    for i in 0..n {
+        let s = sample_pose(&cfg, i);
+        let label = if s.label == PoseLabel::None {
+            "oov:relaxed".to_string()
+        } else {
+            s.label.name().to_string()
+        };
+        let v = serde_json::json!({"label": label, "image_width": 1000, "image_height": 1000,
+            "landmarks": s.landmarks, "source": "synthetic"});
+        text.push_str(&v.to_string());
+        text.push('\n');
+        if i == 10 {
+            text.push_str("{\"label\":\"point\",\"landmarks\":[]}\n");
+        }
+    }
+    std::fs::write(&hands, &text).unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_gesturec"))
+        .args(["eval-real", "--format", "json", "--hands-out"])
+        .arg(&dump)
+        .arg(&hands)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let rep: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let f = &rep["files"][0];
+    assert_eq!(f["hands"], n);
+    assert_eq!(f["skipped_lines"], 1);
+    assert_eq!(f["skipped_first"][0]["line"], 12);
+    let lines: Vec<serde_json::Value> = std::fs::read_to_string(&dump)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert!(lines.len() as u64 <= n && lines.len() as u64 + f["degenerate"].as_u64().unwrap() == n);
+    // Per label, the dumped predictions are the report's confusion row.
+    for (label, row) in f["labels"].as_object().unwrap() {
+        for (pred, count) in row["predicted"].as_object().unwrap() {
+            let dumped = lines
+                .iter()
+                .filter(|l| l["label"] == label.as_str() && l["predicted"] == pred.as_str())
+                .count() as u64;
+            assert!(dumped <= count.as_u64().unwrap(), "{label} -> {pred}");
+        }
+    }
+    let correct: u64 = f["labels"]
+        .as_object()
+        .unwrap()
+        .values()
+        .map(|r| r["correct"].as_u64().unwrap_or(0))
+        .sum();
+    assert!(
+        correct * 10 >= n * 8,
+        "{correct} of {n} synthetic hands right"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
