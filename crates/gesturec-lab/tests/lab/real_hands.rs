@@ -238,25 +238,6 @@ fn session_manifest_parses() {
     assert!(!c2.exact());
 }
 
-/// Gives `none` for every row.
-struct AllNone;
-impl PoseClassifier for AllNone {
-    fn feature_len(&self) -> usize {
-        gesturec::hands::normalise::FEATURE_LEN
-    }
-    fn classify_batch(
-        &mut self,
-        _f: &[f32],
-        n: usize,
-    ) -> Result<Vec<f32>, gesturec::hands::pose::ClassifyError> {
-        let mut out = vec![0.0; n * PoseLabel::COUNT];
-        for row in out.chunks_mut(PoseLabel::COUNT) {
-            row[0] = 1.0;
-        }
-        Ok(out)
-    }
-}
-
 proptest::proptest! {
     #![proptest_config(proptest::prelude::ProptestConfig::with_cases(256))]
     /// Whatever the bytes (good hands, hands cut or flipped anywhere, noise), every
@@ -287,7 +268,8 @@ proptest::proptest! {
             lines.push(l);
         }
         let text = lines.join(&b'\n');
-        let rep = evaluate_hands(&text[..], "p", &mut AllNone, batch).unwrap();
+        let mut clf = Scripted(vec![PoseLabel::None; lines.len()], 0);
+        let rep = evaluate_hands(&text[..], "p", &mut clf, batch).unwrap();
         let non_blank = text
             .split(|b| *b == b'\n')
             .enumerate()
