@@ -10,6 +10,7 @@
 use gesturec::hands::landmarks::{FrameKind, Landmarks};
 use gesturec::hands::normalise::{features_into, FEATURE_LEN};
 use gesturec::hands::pose::{PoseClassifier, PoseLabel};
+use gesturec::hands::session::{read_until_capped, MAX_LINE};
 use serde_json::Value;
 use std::collections::BTreeMap;
 use std::io::BufRead;
@@ -235,7 +236,9 @@ pub fn expected_calibration_error(c: &[(f32, bool)], bins: usize) -> Option<f64>
     )
 }
 
-/// Classifies every labelled hand of `r` (batches of `batch`).
+/// Classifies every labelled hand of `r` (batches of `batch`). Lines are read at most
+/// [`MAX_LINE`] bytes at a time: a longer line is skipped and counted without being kept,
+/// so any reader (an endless one too) is read in bounded memory.
 pub fn evaluate_hands<R: BufRead>(
     r: R,
     name: &str,
@@ -300,15 +303,36 @@ pub fn evaluate_hands_with<R: BufRead>(
         feats.clear();
         Ok(())
     };
-    for (i, bytes) in r.split(b'\n').enumerate() {
-        let bytes = bytes.map_err(|e| format!("{name}: {e}"))?;
-        let bytes = bytes.strip_suffix(b"\r").unwrap_or(&bytes);
+    let mut r = r;
+    let mut buf: Vec<u8> = Vec::new();
+    for i in 0usize.. {
+        buf.clear();
+        let read = |r: &mut R, buf: &mut Vec<u8>| {
+            read_until_capped(r, MAX_LINE, buf).map_err(|e| format!("{name}: {e}"))
+        };
+        if read(&mut r, &mut buf)? == 0 {
+            break;
+        }
+        let number = i as u64 + 1;
+        if buf.len() >= MAX_LINE && buf.last() != Some(&b'\n') {
+            // Longer than any hand: skipped to its end without keeping it.
+            let mut rest = Vec::new();
+            loop {
+                rest.clear();
+                if read(&mut r, &mut rest)? == 0 || rest.last() == Some(&b'\n') {
+                    break;
+                }
+            }
+            rep.skip(number, format!("longer than {MAX_LINE} bytes"));
+            continue;
+        }
+        let bytes = buf.strip_suffix(b"\n").unwrap_or(&buf);
+        let bytes = bytes.strip_suffix(b"\r").unwrap_or(bytes);
         let bytes = if i == 0 {
             gesturec::io::strip_bom(bytes)
         } else {
             bytes
         };
-        let number = i as u64 + 1;
         let Ok(line) = std::str::from_utf8(bytes) else {
             rep.skip(number, "not UTF-8 text".into());
             continue;

@@ -1586,7 +1586,7 @@ const MAX_SPARE_HANDS: usize = 256;
 /// vectorised `memchr` (std's `read_until` scans a word at a time): appends the
 /// bytes up to and including the first newline, or up to `max` bytes, or to the
 /// end of the input, and gives how many were taken.
-fn read_until_capped<R: BufRead + ?Sized>(
+pub fn read_until_capped<R: BufRead + ?Sized>(
     reader: &mut R,
     max: usize,
     buf: &mut Vec<u8>,

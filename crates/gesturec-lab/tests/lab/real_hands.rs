@@ -206,6 +206,26 @@ fn unreadable_lines_are_counted_and_the_first_five_kept_with_their_reasons() {
 }
 
 #[test]
+fn a_line_longer_than_any_hand_is_skipped_in_bounded_memory() {
+    use std::io::Read;
+    let h = hand(0.3);
+    let good = format!("{}\n", row("point", &h));
+    // 3 MiB of one line, then a good hand: the long line is skipped, the hand read.
+    let long = std::io::repeat(b'x').take(3 << 20);
+    let input = std::io::BufReader::new(long.chain(std::io::Cursor::new(format!("\n{good}"))));
+    let mut clf = Scripted(vec![PoseLabel::Point], 0);
+    let rep = evaluate_hands(input, "t", &mut clf, 4).unwrap();
+    assert_eq!(rep.skipped, 1);
+    assert_eq!(rep.skipped_first[0].0, 1);
+    assert!(
+        rep.skipped_first[0].1.starts_with("longer than"),
+        "{:?}",
+        rep.skipped_first
+    );
+    assert_eq!(rep.accuracy(), vec![(PoseLabel::Point, 1.0, 1)]);
+}
+
+#[test]
 fn calibration_error_is_zero_when_confidence_matches_accuracy() {
     let c: Vec<(f32, bool)> = (0..100).map(|i| (0.75, i % 4 != 0)).collect();
     assert!(expected_calibration_error(&c, 15).unwrap() < 1e-6);
