@@ -5,7 +5,7 @@
 //! settings) and subcommand results.
 //! Gives: [`ModelArgs`], [`DwellArgs`] → [`PipelineOptions`], [`load_classifier`],
 //! [`Failure`] (what a subcommand ends with: exit 1 rejected input, exit 2 usage or
-//! I/O, with a coded diagnostic), [`write_output`], [`report`].
+//! I/O, with a coded diagnostic), [`read_scene`], [`write_output`], [`report`].
 //! Must never: hold a stage's logic (the stages are the library's folders).
 
 use crate::diagnostics::{render_all, Diagnostic, Diagnostics, Severity, Source};
@@ -304,6 +304,30 @@ pub fn report(ds: &Diagnostics, name: &str) {
     if !ds.is_empty() {
         eprint!("{}", render_all(ds, Source::Session { name }));
     }
+}
+
+/// Reads a scene file once (`-`: stdin) under the whole-file cap: exit 2 if it cannot be
+/// read, 1 (diagnostics printed against the file) if it is too large, not UTF-8 or not a
+/// valid scene. The one scene reader of every subcommand.
+pub fn read_scene(
+    path: &Path,
+    limits: &crate::io::Limits,
+) -> Result<crate::world::scene::Scene, Failure> {
+    let name = crate::io::display_name(path);
+    let text = crate::io::read_text(path, limits).map_err(|e| Failure::from_plain(e, &name))?;
+    crate::world::scene::Scene::from_json(&text).map_err(|ds| {
+        eprint!(
+            "{}",
+            render_all(
+                &ds,
+                Source::Script {
+                    name: &name,
+                    text: &text,
+                },
+            )
+        );
+        Failure::Rejected
+    })
 }
 
 /// Writes `text` to `-o PATH` (through a temporary file renamed at the end, so a

@@ -6,11 +6,11 @@
 //! Must never: panic on outside input.
 
 use clap::{Args, Subcommand};
-use gesturec::diagnostics::{render_all, Error, Source};
+use gesturec::diagnostics::Error;
 use gesturec::options::{
-    load_classifier, report as print_diagnostics, write_output, DwellArgs, Failure, ModelArgs,
+    load_classifier, read_scene, report as print_diagnostics, write_output, DwellArgs, Failure,
+    ModelArgs,
 };
-use gesturec::world::scene::Scene;
 use std::path::{Path, PathBuf};
 
 #[derive(Subcommand, Debug)]
@@ -63,26 +63,6 @@ pub struct ReportArgs {
     pub model: ModelArgs,
     #[command(flatten)]
     pub dwell: DwellArgs,
-}
-
-/// Reads a scene file under the whole-file cap: exit 2 if it cannot be read, 1
-/// (diagnostics printed) if it is over the cap, not UTF-8 or not a valid scene.
-pub fn read_scene(path: &Path, limits: &gesturec::io::Limits) -> Result<Scene, Failure> {
-    let name = gesturec::io::display_name(path);
-    let text = gesturec::io::read_text(path, limits).map_err(|e| Failure::from_plain(e, &name))?;
-    Scene::from_json(&text).map_err(|ds| {
-        eprint!(
-            "{}",
-            render_all(
-                &ds,
-                Source::Script {
-                    name: &name,
-                    text: &text
-                }
-            )
-        );
-        Failure::Rejected
-    })
 }
 
 fn open(path: &Path) -> Result<std::io::BufReader<std::fs::File>, Error> {

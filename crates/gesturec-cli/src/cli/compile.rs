@@ -200,25 +200,7 @@ pub fn report(ds: &Diagnostics, source: Source<'_>) {
     }
 }
 
-/// Reads a scene file once (`-`: stdin), capped: exit 2 if it cannot be read,
-/// 1 (diagnostics printed) if it is too large, not UTF-8 or invalid.
-pub fn read_scene(
-    path: &Path,
-    limits: &gesturec::io::Limits,
-) -> Result<gesturec::world::scene::Scene, Failure> {
-    let name = gesturec::io::display_name(path);
-    let text = gesturec::io::read_text(path, limits).map_err(|e| Failure::from_plain(e, &name))?;
-    gesturec::world::scene::Scene::from_json(&text).map_err(|ds| {
-        report(
-            &ds,
-            Source::Script {
-                name: &name,
-                text: &text,
-            },
-        );
-        Failure::Rejected
-    })
-}
+pub use gesturec::options::read_scene;
 
 /// The program of an input (script or session), with its diagnostics printed.
 /// Warnings are printed, errors reject the input.

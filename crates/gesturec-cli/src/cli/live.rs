@@ -13,7 +13,6 @@ use clap::{Args, ValueEnum};
 use gesturec::diagnostics::Error;
 use gesturec::live::{Event, Live, LiveOptions};
 use gesturec::options::{load_classifier, report, DwellArgs, Failure, ModelArgs};
-use gesturec::world::scene::Scene;
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 
@@ -45,16 +44,7 @@ pub enum LiveFormat {
 
 pub fn run(a: LiveArgs) -> Result<(), Failure> {
     let scene = match &a.scene {
-        Some(p) => {
-            let text = std::fs::read_to_string(p).map_err(|e| Failure::io(p, e))?;
-            match Scene::from_json(&text) {
-                Ok(s) => Some(s),
-                Err(ds) => {
-                    report(&ds, &p.display().to_string());
-                    return Err(Failure::Rejected);
-                }
-            }
-        }
+        Some(p) => Some(gesturec::options::read_scene(p, &a.model.limits.io())?),
         None => None,
     };
     let pipeline = a.dwell.options(&a.model)?;

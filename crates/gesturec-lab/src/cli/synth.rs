@@ -10,7 +10,6 @@ use clap::{Args, ValueEnum};
 use gesturec::diagnostics::Error;
 use gesturec::diagnostics::{render_all, Source};
 use gesturec::options::Failure;
-use gesturec::world::scene::Scene;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
@@ -221,31 +220,10 @@ pub fn run_session(a: SynthArgs) -> Result<(), Failure> {
     let limits = gesturec::io::Limits {
         max_input_bytes: a.max_input_bytes,
     };
-    let read = |p: &std::path::Path| {
-        gesturec::io::read_text(p, &limits)
-            .map_err(|e| Failure::from_plain(e, &gesturec::io::display_name(p)))
-    };
-    let text = read(&a.script)?;
+    let text = gesturec::io::read_text(&a.script, &limits)
+        .map_err(|e| Failure::from_plain(e, &gesturec::io::display_name(&a.script)))?;
     let scene = match &a.scene {
-        Some(p) => {
-            let st = read(p)?;
-            match Scene::from_json(&st) {
-                Ok(s) => Some(s),
-                Err(ds) => {
-                    eprint!(
-                        "{}",
-                        render_all(
-                            &ds,
-                            Source::Script {
-                                name: &p.display().to_string(),
-                                text: &st
-                            }
-                        )
-                    );
-                    return Err(Failure::Rejected);
-                }
-            }
-        }
+        Some(p) => Some(gesturec::options::read_scene(p, &limits)?),
         None => None,
     };
     let mut cfg = if a.clean {
