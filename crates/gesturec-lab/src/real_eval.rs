@@ -10,7 +10,7 @@
 use gesturec::hands::landmarks::{FrameKind, Landmarks};
 use gesturec::hands::normalise::{features_into, FEATURE_LEN};
 use gesturec::hands::pose::{PoseClassifier, PoseLabel};
-use gesturec::hands::session::{read_until_capped, MAX_LINE};
+use gesturec::hands::session::{read_until_capped, MAX_LINE, MAX_SKIPPED_BYTES};
 use serde_json::Value;
 use std::collections::BTreeMap;
 use std::io::BufRead;
@@ -238,7 +238,8 @@ pub fn expected_calibration_error(c: &[(f32, bool)], bins: usize) -> Option<f64>
 
 /// Classifies every labelled hand of `r` (batches of `batch`). Lines are read at most
 /// [`MAX_LINE`] bytes at a time: a longer line is skipped and counted without being kept,
-/// so any reader (an endless one too) is read in bounded memory.
+/// and reading stops with an error once [`MAX_SKIPPED_BYTES`] of such lines were passed
+/// over, so any reader (an endless one too) ends, in bounded memory.
 pub fn evaluate_hands<R: BufRead>(
     r: R,
     name: &str,
@@ -305,25 +306,35 @@ pub fn evaluate_hands_with<R: BufRead>(
     };
     let mut r = r;
     let mut buf: Vec<u8> = Vec::new();
-    for i in 0usize.. {
+    let read = |r: &mut R, buf: &mut Vec<u8>| {
         buf.clear();
-        let read = |r: &mut R, buf: &mut Vec<u8>| {
-            read_until_capped(r, MAX_LINE, buf).map_err(|e| format!("{name}: {e}"))
-        };
+        read_until_capped(r, MAX_LINE, buf).map_err(|e| format!("{name}: {e}"))
+    };
+    // Bytes of over-long lines passed over so far: reading stops beyond
+    // `MAX_SKIPPED_BYTES`, so an endless line ends the file instead of hanging.
+    let mut passed: u64 = 0;
+    for i in 0usize.. {
         if read(&mut r, &mut buf)? == 0 {
             break;
         }
         let number = i as u64 + 1;
         if buf.len() >= MAX_LINE && buf.last() != Some(&b'\n') {
-            // Longer than any hand: skipped to its end without keeping it.
+            // Longer than any hand: passed over to its end without being kept.
             let mut rest = Vec::new();
-            loop {
-                rest.clear();
-                if read(&mut r, &mut rest)? == 0 || rest.last() == Some(&b'\n') {
+            passed += buf.len() as u64;
+            while passed <= MAX_SKIPPED_BYTES {
+                let n = read(&mut r, &mut rest)?;
+                passed += n as u64;
+                if n == 0 || rest.last() == Some(&b'\n') {
                     break;
                 }
             }
             rep.skip(number, format!("longer than {MAX_LINE} bytes"));
+            if passed > MAX_SKIPPED_BYTES {
+                return Err(format!(
+                    "{name}: line {number}: more than {MAX_SKIPPED_BYTES} bytes of over-long lines; not a file of labelled hands"
+                ));
+            }
             continue;
         }
         let bytes = buf.strip_suffix(b"\n").unwrap_or(&buf);

@@ -226,6 +226,14 @@ fn a_line_longer_than_any_hand_is_skipped_in_bounded_memory() {
 }
 
 #[test]
+fn an_endless_line_ends_the_reading_with_an_error() {
+    let input = std::io::BufReader::new(std::io::repeat(b'x'));
+    let mut clf = Scripted(vec![], 0);
+    let e = evaluate_hands(input, "endless", &mut clf, 4).unwrap_err();
+    assert!(e.contains("line 1") && e.contains("over-long lines"), "{e}");
+}
+
+#[test]
 fn calibration_error_is_zero_when_confidence_matches_accuracy() {
     let c: Vec<(f32, bool)> = (0..100).map(|i| (0.75, i % 4 != 0)).collect();
     assert!(expected_calibration_error(&c, 15).unwrap() < 1e-6);
