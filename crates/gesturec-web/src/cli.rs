@@ -5,7 +5,7 @@
 //! stderr, exit codes 0 (ok), 1 (input rejected), 2 (usage or I/O error).
 //! Must never: panic on outside input.
 
-use clap::{Args, Subcommand};
+use clap::{Args, Subcommand, ValueEnum};
 use gesturec::diagnostics::Error;
 use gesturec::options::{
     load_classifier, read_scene, report as print_diagnostics, write_output, DwellArgs, Failure,
@@ -43,10 +43,23 @@ pub struct ServeArgs {
     /// Replay speed: 1 is real time, 2 twice as fast.
     #[arg(long, default_value_t = 1.0, requires = "replay")]
     pub speed: f64,
+    /// The MediaPipe Hands landmark model the page runs on the camera: `full` (the model the
+    /// real-hand figures are measured with) or `lite` (about twice as fast, but its depth
+    /// runs about 1.5 times deeper and its landmarks differ by about 4 % of the hand's size:
+    /// docs/monitor.md).
+    #[arg(long, value_enum, default_value_t = LandmarkModelArg::Full)]
+    pub landmark_model: LandmarkModelArg,
     #[command(flatten)]
     pub model: ModelArgs,
     #[command(flatten)]
     pub dwell: DwellArgs,
+}
+
+/// `--landmark-model`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum LandmarkModelArg {
+    Full,
+    Lite,
 }
 
 #[derive(Args, Debug)]
@@ -121,6 +134,10 @@ fn serve(a: ServeArgs) -> Result<(), Failure> {
         speed: a.speed,
         pipeline,
         model: a.model.model,
+        landmark_model: match a.landmark_model {
+            LandmarkModelArg::Full => crate::serve::LandmarkModel::Full,
+            LandmarkModelArg::Lite => crate::serve::LandmarkModel::Lite,
+        },
     };
     let rt = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)

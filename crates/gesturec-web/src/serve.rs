@@ -61,6 +61,37 @@ pub struct ServeConfig {
     pub pipeline: PipelineOptions,
     /// The pose model (ONNX); None: the built-in one.
     pub model: Option<PathBuf>,
+    /// The MediaPipe Hands landmark model the page runs on the camera.
+    pub landmark_model: LandmarkModel,
+}
+
+/// MediaPipe Hands' two landmark models (its `modelComplexity`), both served under `/mediapipe/`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LandmarkModel {
+    /// `hand_landmark_full.tflite`, `modelComplexity: 1`: MediaPipe's default, and the model the
+    /// real-hand figures are measured with (docs/model.md).
+    Full,
+    /// `hand_landmark_lite.tflite`, `modelComplexity: 0`: about twice as fast; its image depth
+    /// runs about 1.5× the full model's (docs/monitor.md).
+    Lite,
+}
+
+impl LandmarkModel {
+    /// MediaPipe Hands' `modelComplexity` option for this model.
+    pub fn complexity(self) -> u8 {
+        match self {
+            LandmarkModel::Full => 1,
+            LandmarkModel::Lite => 0,
+        }
+    }
+
+    /// The name the page and the session header use.
+    pub fn name(self) -> &'static str {
+        match self {
+            LandmarkModel::Full => "full",
+            LandmarkModel::Lite => "lite",
+        }
+    }
 }
 
 struct AppState {
@@ -112,6 +143,11 @@ const MEDIAPIPE: &[(&str, &str, &[u8])] = &[
         include_bytes!("../web/mediapipe/hands_solution_simd_wasm_bin.data"),
     ),
     (
+        "hand_landmark_full.tflite",
+        "application/octet-stream",
+        include_bytes!("../web/mediapipe/hand_landmark_full.tflite"),
+    ),
+    (
         "hand_landmark_lite.tflite",
         "application/octet-stream",
         include_bytes!("../web/mediapipe/hand_landmark_lite.tflite"),
@@ -161,6 +197,10 @@ async fn config(State(st): State<Arc<AppState>>) -> Response {
         "speed": cfg.speed,
         "dwell": cfg.pipeline.dwell.dwell,
         "max_message": MAX_MESSAGE,
+        "landmark_model": {
+            "name": cfg.landmark_model.name(),
+            "model_complexity": cfg.landmark_model.complexity(),
+        },
     });
     (
         [(header::CONTENT_TYPE, "application/json")],

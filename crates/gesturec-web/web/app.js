@@ -413,9 +413,13 @@ async function startCamera() {
     state.camera = true;
     send({ control: 'end' });
     send({ control: 'reset' });
-    send({ format: 'gesturec-session', version: 1, frame: 'image', image_width: video.videoWidth, image_height: video.videoHeight, source: 'browser camera, MediaPipe Hands' });
+    // The landmark model `gesturec serve --landmark-model` names (full by default: the one
+    // the real-hand figures are measured with).
+    const lm = (state.config && state.config.landmark_model) || { name: 'full', model_complexity: 1 };
+    state.landmarkModel = lm.name;
+    send({ format: 'gesturec-session', version: 1, frame: 'image', image_width: video.videoWidth, image_height: video.videoHeight, source: `browser camera, MediaPipe Hands (${lm.name} landmark model)` });
     const hands = new window.Hands({ locateFile: (f) => '/mediapipe/' + f });
-    hands.setOptions({ maxNumHands: 2, modelComplexity: 0, minDetectionConfidence: 0.5, minTrackingConfidence: 0.5 });
+    hands.setOptions({ maxNumHands: 2, modelComplexity: lm.model_complexity, minDetectionConfidence: 0.5, minTrackingConfidence: 0.5 });
     const t0 = performance.now();
     const canvas = $('skeleton');
     canvas.width = video.videoWidth;
@@ -435,7 +439,7 @@ async function startCamera() {
       state.mediapipeFrames = (state.mediapipeFrames || 0) + 1;
       state.mediapipeHands = (state.mediapipeHands || 0) + list.length;
     });
-    setStatus('camera: MediaPipe Hands running in the page');
+    setStatus(`camera: MediaPipe Hands (${lm.name} landmark model) running in the page`);
     const loop = async () => {
       if (video.readyState >= 2) await hands.send({ image: video });
       requestAnimationFrame(loop);

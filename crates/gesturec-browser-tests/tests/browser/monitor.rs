@@ -271,9 +271,12 @@ fn grey_y4m(path: &std::path::Path, w: usize, h: usize, frames: usize) {
 /// in the page from the files gesturec serves (WebAssembly on SwiftShader),
 /// and its results reach the server as landmark frames. The video shows no
 /// hand, so the frames are empty: this checks the path, not the detector.
+/// It runs the lite landmark model: SwiftShader emulates the GPU on the CPU,
+/// where the full model (the default, checked in
+/// `serve_names_the_landmark_model_and_serves_both`) takes seconds a frame.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn monitor_runs_mediapipe_hands_on_the_camera() {
-    let server = start_server(&[]);
+    let server = start_server(&["--landmark-model", "lite"]);
     let url = server.url.clone();
     let video = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("grey.y4m");
     grey_y4m(&video, 320, 240, 30);
@@ -310,6 +313,69 @@ async fn monitor_runs_mediapipe_hands_on_the_camera() {
         json!(0),
         "a grey picture has no hands"
     );
+    // The page runs the landmark model the server names, and says which.
+    assert_eq!(
+        b.js("return monitor.state.landmarkModel").await,
+        json!("lite")
+    );
+    assert_eq!(
+        b.js("return performance.getEntriesByType('resource').map(e => new URL(e.name).pathname).filter(p => p.endsWith('.tflite'))").await,
+        json!(["/mediapipe/hand_landmark_lite.tflite"]),
+        "the named landmark model is the one fetched"
+    );
     b.screenshot("monitor-camera").await;
     b.close().await;
+}
+
+/// `GET PATH` from a `gesturec serve` over plain HTTP/1.1: the status line and the body.
+fn http_get(url: &str, path: &str) -> (String, Vec<u8>) {
+    use std::io::{Read, Write};
+    let host = url
+        .trim_start_matches("http://")
+        .trim_end_matches('/')
+        .to_string();
+    let mut s = std::net::TcpStream::connect(&host).expect("connect to gesturec serve");
+    write!(
+        s,
+        "GET {path} HTTP/1.1\r\nHost: {host}\r\nConnection: close\r\n\r\n"
+    )
+    .unwrap();
+    let mut raw = Vec::new();
+    s.read_to_end(&mut raw).unwrap();
+    let split = raw
+        .windows(4)
+        .position(|w| w == b"\r\n\r\n")
+        .expect("an HTTP response");
+    let head = String::from_utf8_lossy(&raw[..split]).to_string();
+    (
+        head.lines().next().unwrap_or("").to_string(),
+        raw[split + 4..].to_vec(),
+    )
+}
+
+/// `--landmark-model` reaches the page's configuration, and both landmark models are
+/// served (no browser needed).
+#[test]
+fn serve_names_the_landmark_model_and_serves_both() {
+    for (args, name, complexity) in [
+        (&[][..], "full", 1),
+        (&["--landmark-model", "lite"][..], "lite", 0),
+    ] {
+        let server = start_server(args);
+        let (status, body) = http_get(&server.url, "/api/config");
+        assert!(status.contains("200"), "{status}");
+        let cfg: serde_json::Value = serde_json::from_slice(&body).unwrap();
+        assert_eq!(
+            cfg["landmark_model"],
+            json!({ "name": name, "model_complexity": complexity }),
+            "{args:?}"
+        );
+    }
+    let server = start_server(&[]);
+    for file in ["hand_landmark_full.tflite", "hand_landmark_lite.tflite"] {
+        let (status, body) = http_get(&server.url, &format!("/mediapipe/{file}"));
+        assert!(status.contains("200"), "{file}: {status}");
+        // A TensorFlow Lite flatbuffer: "TFL3" at byte 4.
+        assert_eq!(&body[4..8], b"TFL3", "{file}");
+    }
 }
