@@ -50,7 +50,9 @@ def parse_args(argv):
     p.add_argument("--max-frames", type=int, default=None, help="stop after this many frames")
     p.add_argument("--min-detection-confidence", type=float, default=0.5)
     p.add_argument("--min-tracking-confidence", type=float, default=0.5)
-    p.add_argument("--model-complexity", type=int, choices=[0, 1], default=1)
+    p.add_argument("--model-complexity", type=int, choices=[0, 1], default=1,
+                   help="1: the full landmark model (default; the one the real-hand figures are measured with); "
+                        "0: the lite model, faster, but its depth runs about 1.5x deeper (docs/monitor.md)")
     return p.parse_args(argv)
 
 
