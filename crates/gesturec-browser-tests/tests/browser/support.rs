@@ -217,6 +217,35 @@ impl Browser {
 impl Drop for Browser {
     fn drop(&mut self) {
         let _ = self.driver.kill();
+        let _ = self.driver.wait();
+        // A test that failed before `close` leaves Chromium running without its driver
+        // (its GPU process spinning under SwiftShader): end every process started with
+        // this browser's own profile directory.
+        kill_processes_with_arg(&format!("--user-data-dir={}", self._profile.0.display()));
+    }
+}
+
+/// Sends SIGKILL to every process of this user whose command line has `arg` (Linux `/proc`;
+/// elsewhere nothing).
+fn kill_processes_with_arg(arg: &str) {
+    let Ok(dir) = std::fs::read_dir("/proc") else {
+        return;
+    };
+    let me = std::process::id().to_string();
+    for e in dir.flatten() {
+        let name = e.file_name().to_string_lossy().to_string();
+        if name == me || !name.bytes().all(|b| b.is_ascii_digit()) {
+            continue;
+        }
+        let Ok(cmd) = std::fs::read(e.path().join("cmdline")) else {
+            continue;
+        };
+        if cmd.split(|&b| b == 0).any(|a| a == arg.as_bytes()) {
+            let _ = Command::new("kill")
+                .args(["-9", &name])
+                .stderr(Stdio::null())
+                .status();
+        }
     }
 }
 
