@@ -12,7 +12,8 @@ landmark model"): every frame of the video is decoded with OpenCV and given to
 `Hands.send` in order (tracking mode, as the page runs it on a camera), with the
 `modelComplexity` asked for, `maxNumHands: 2` and the page's confidences.
 
-Needs: `/usr/bin/chromium` and `/usr/bin/chromedriver` (apt: chromium chromium-driver),
+Needs: `/usr/bin/chromium` and `/usr/bin/chromedriver` (apt: chromium chromium-driver; or
+the programs `CHROMIUM` and `CHROMEDRIVER` name),
 OpenCV (`cv2`, installed with mediapipe: tools/requirements.txt), and the vendored files in
 crates/gesturec-web/web/mediapipe/. Uses only the standard library otherwise (WebDriver
 over HTTP). Chromium runs with SwiftShader (`--use-gl=swiftshader`), the CPU emulation of
@@ -117,9 +118,11 @@ def main(argv):
     a = parse_args(argv)
     if os.path.exists(a.output) and os.path.samefile(a.output, a.video):
         fail("-o names the video")
-    for prog in ("/usr/bin/chromium", "/usr/bin/chromedriver"):
+    chromium = os.environ.get("CHROMIUM", "/usr/bin/chromium")
+    chromedriver = os.environ.get("CHROMEDRIVER", "/usr/bin/chromedriver")
+    for prog in (chromium, chromedriver):
         if not os.path.exists(prog):
-            fail(f"needs {prog} (apt-get install -y chromium chromium-driver)")
+            fail(f"needs {prog} (apt-get install -y chromium chromium-driver, or set CHROMIUM / CHROMEDRIVER)")
     model = ["hand_landmark_lite.tflite", "hand_landmark_full.tflite"][a.model_complexity]
     if not os.path.exists(os.path.join(VENDORED, model)):
         fail(f"{VENDORED}/{model} is missing")
@@ -137,7 +140,7 @@ def main(argv):
         srv = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
         threading.Thread(target=srv.serve_forever, daemon=True).start()
         port = free_port()
-        driver = subprocess.Popen(["/usr/bin/chromedriver", f"--port={port}"],
+        driver = subprocess.Popen([chromedriver, f"--port={port}"],
                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         profile = os.path.join(root, "profile")
 
@@ -151,7 +154,7 @@ def main(argv):
             deadline = time.time() + 20
             while True:
                 try:
-                    caps = {"goog:chromeOptions": {"binary": "/usr/bin/chromium", "args": [
+                    caps = {"goog:chromeOptions": {"binary": chromium, "args": [
                         "--headless=new", "--no-sandbox", "--disable-dev-shm-usage",
                         "--use-gl=swiftshader", "--enable-unsafe-swiftshader",
                         f"--user-data-dir={profile}"]}}
