@@ -44,10 +44,11 @@ pub struct ServeArgs {
     #[arg(long, default_value_t = 1.0, requires = "replay")]
     pub speed: f64,
     /// The MediaPipe Hands landmark model the page runs on the camera: `full` (the model the
-    /// real-hand figures are measured with) or `lite` (about twice as fast, but its depth
-    /// runs about 1.5 times deeper and its landmarks differ by about 4 % of the hand's size:
-    /// docs/monitor.md).
-    #[arg(long, value_enum, default_value_t = LandmarkModelArg::Full)]
+    /// real-hand figures are measured with), `lite` (about twice as fast, but its depth runs
+    /// about 1.5 times deeper and its landmarks differ by about 4 % of the hand's size), or
+    /// `auto`: full, unless the browser renders WebGL in software (no GPU), where the full
+    /// model takes seconds a frame; the page then runs lite and says so (docs/monitor.md).
+    #[arg(long, value_enum, default_value_t = LandmarkModelArg::Auto)]
     pub landmark_model: LandmarkModelArg,
     #[command(flatten)]
     pub model: ModelArgs,
@@ -58,6 +59,7 @@ pub struct ServeArgs {
 /// `--landmark-model`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum LandmarkModelArg {
+    Auto,
     Full,
     Lite,
 }
@@ -135,6 +137,7 @@ fn serve(a: ServeArgs) -> Result<(), Failure> {
         pipeline,
         model: a.model.model,
         landmark_model: match a.landmark_model {
+            LandmarkModelArg::Auto => crate::serve::LandmarkModel::Auto,
             LandmarkModelArg::Full => crate::serve::LandmarkModel::Full,
             LandmarkModelArg::Lite => crate::serve::LandmarkModel::Lite,
         },

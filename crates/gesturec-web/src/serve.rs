@@ -65,9 +65,14 @@ pub struct ServeConfig {
     pub landmark_model: LandmarkModel,
 }
 
-/// MediaPipe Hands' two landmark models (its `modelComplexity`), both served under `/mediapipe/`.
+/// Which of MediaPipe Hands' two landmark models (its `modelComplexity`) the page runs; both
+/// are served under `/mediapipe/`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum LandmarkModel {
+    /// [`LandmarkModel::Full`], unless the page finds WebGL rendered in software
+    /// (SwiftShader, llvmpipe: no GPU), where the full model takes seconds a frame; the page
+    /// then runs [`LandmarkModel::Lite`] and says so.
+    Auto,
     /// `hand_landmark_full.tflite`, `modelComplexity: 1`: MediaPipe's default, and the model the
     /// real-hand figures are measured with (docs/model.md).
     Full,
@@ -77,17 +82,18 @@ pub enum LandmarkModel {
 }
 
 impl LandmarkModel {
-    /// MediaPipe Hands' `modelComplexity` option for this model.
+    /// MediaPipe Hands' `modelComplexity` option for this model (auto: the full model's, 1).
     pub fn complexity(self) -> u8 {
         match self {
-            LandmarkModel::Full => 1,
+            LandmarkModel::Auto | LandmarkModel::Full => 1,
             LandmarkModel::Lite => 0,
         }
     }
 
-    /// The name the page and the session header use.
+    /// The name `/api/config` gives the page.
     pub fn name(self) -> &'static str {
         match self {
+            LandmarkModel::Auto => "auto",
             LandmarkModel::Full => "full",
             LandmarkModel::Lite => "lite",
         }

@@ -403,6 +403,30 @@ function loadScript(src) {
   });
 }
 
+// The WebGL renderer's name when it is a software one (no GPU), else null.
+function softwareRenderer() {
+  const gl = document.createElement('canvas').getContext('webgl');
+  if (!gl) return 'no WebGL';
+  const info = gl.getExtension('WEBGL_debug_renderer_info');
+  const name = String(gl.getParameter(info ? info.UNMASKED_RENDERER_WEBGL : gl.RENDERER));
+  return /swiftshader|llvmpipe|softpipe|software/i.test(name) ? name : null;
+}
+
+// The landmark model to run, from `gesturec serve --landmark-model`: full (the one the
+// real-hand figures are measured with), lite, or auto: full unless WebGL is rendered in
+// software, where the full model takes seconds a frame (docs/monitor.md).
+function landmarkModel(cfg) {
+  if (cfg.name === 'full') return { name: 'full', model_complexity: 1 };
+  if (cfg.name === 'lite') return { name: 'lite', model_complexity: 0 };
+  const soft = softwareRenderer();
+  if (!soft) return { name: 'full', model_complexity: 1 };
+  return {
+    name: 'lite',
+    model_complexity: 0,
+    note: `No GPU for WebGL (${soft}): the camera runs MediaPipe's lite landmark model, whose depth runs about 1.5 times deeper than the full model the pose figures are measured with; poses may be recognised less well (gesturec serve --landmark-model full forces the full model)`,
+  };
+}
+
 async function startCamera() {
   try {
     await loadScript('/mediapipe/hands.js');
@@ -413,10 +437,9 @@ async function startCamera() {
     state.camera = true;
     send({ control: 'end' });
     send({ control: 'reset' });
-    // The landmark model `gesturec serve --landmark-model` names (full by default: the one
-    // the real-hand figures are measured with).
-    const lm = (state.config && state.config.landmark_model) || { name: 'full', model_complexity: 1 };
+    const lm = landmarkModel((state.config && state.config.landmark_model) || { name: 'auto' });
     state.landmarkModel = lm.name;
+    if (lm.note) { $('camera-note').textContent = lm.note; $('camera-note').hidden = false; }
     send({ format: 'gesturec-session', version: 1, frame: 'image', image_width: video.videoWidth, image_height: video.videoHeight, source: `browser camera, MediaPipe Hands (${lm.name} landmark model)` });
     const hands = new window.Hands({ locateFile: (f) => '/mediapipe/' + f });
     hands.setOptions({ maxNumHands: 2, modelComplexity: lm.model_complexity, minDetectionConfidence: 0.5, minTrackingConfidence: 0.5 });

@@ -271,12 +271,12 @@ fn grey_y4m(path: &std::path::Path, w: usize, h: usize, frames: usize) {
 /// in the page from the files gesturec serves (WebAssembly on SwiftShader),
 /// and its results reach the server as landmark frames. The video shows no
 /// hand, so the frames are empty: this checks the path, not the detector.
-/// It runs the lite landmark model: SwiftShader emulates the GPU on the CPU,
-/// where the full model (the default, checked in
-/// `serve_names_the_landmark_model_and_serves_both`) takes seconds a frame.
+/// SwiftShader renders WebGL on the CPU, where the full landmark model takes
+/// seconds a frame: the default (`--landmark-model auto`) runs the lite model
+/// there and says so.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn monitor_runs_mediapipe_hands_on_the_camera() {
-    let server = start_server(&["--landmark-model", "lite"]);
+    let server = start_server(&[]);
     let url = server.url.clone();
     let video = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("grey.y4m");
     grey_y4m(&video, 320, 240, 30);
@@ -313,7 +313,8 @@ async fn monitor_runs_mediapipe_hands_on_the_camera() {
         json!(0),
         "a grey picture has no hands"
     );
-    // The page runs the landmark model the server names, and says which.
+    // Without a GPU the page falls back to the lite landmark model, fetches only that, and
+    // says why.
     assert_eq!(
         b.js("return monitor.state.landmarkModel").await,
         json!("lite")
@@ -321,7 +322,20 @@ async fn monitor_runs_mediapipe_hands_on_the_camera() {
     assert_eq!(
         b.js("return performance.getEntriesByType('resource').map(e => new URL(e.name).pathname).filter(p => p.endsWith('.tflite'))").await,
         json!(["/mediapipe/hand_landmark_lite.tflite"]),
-        "the named landmark model is the one fetched"
+        "the lite landmark model is the one fetched"
+    );
+    let note = b
+        .js("const n = document.getElementById('camera-note'); return n.hidden ? '' : n.textContent")
+        .await;
+    assert!(
+        note.as_str()
+            .is_some_and(|t| t.contains("No GPU") && t.contains("lite landmark model")),
+        "the fallback is said: {note}"
+    );
+    // What the server's choice gives the page, with and without a GPU.
+    assert_eq!(
+        b.js("return [landmarkModel({name: 'full'}), landmarkModel({name: 'lite'}), softwareRenderer() !== null]").await,
+        json!([{"name": "full", "model_complexity": 1}, {"name": "lite", "model_complexity": 0}, true])
     );
     b.screenshot("monitor-camera").await;
     b.close().await;
@@ -358,7 +372,8 @@ fn http_get(url: &str, path: &str) -> (String, Vec<u8>) {
 #[test]
 fn serve_names_the_landmark_model_and_serves_both() {
     for (args, name, complexity) in [
-        (&[][..], "full", 1),
+        (&[][..], "auto", 1),
+        (&["--landmark-model", "full"][..], "full", 1),
         (&["--landmark-model", "lite"][..], "lite", 0),
     ] {
         let server = start_server(args);
