@@ -44,7 +44,7 @@ pub struct ServeArgs {
     #[arg(long, default_value_t = 1.0, requires = "replay")]
     pub speed: f64,
     /// The MediaPipe Hands landmark model the page runs on the camera: `full` (the model the
-    /// real-hand figures are measured with), `lite` (about twice as fast, but its depth runs
+    /// real-hand figures are measured with), `lite` (smaller and faster, but its depth runs
     /// about 1.5 times deeper and its landmarks differ by about 4 % of the hand's size), or
     /// `auto`: full, unless the browser renders WebGL in software (no GPU), where the full
     /// model takes seconds a frame; the page then runs lite and says so (docs/monitor.md).

@@ -76,8 +76,8 @@ pub enum LandmarkModel {
     /// `hand_landmark_full.tflite`, `modelComplexity: 1`: MediaPipe's default, and the model the
     /// real-hand figures are measured with (docs/model.md).
     Full,
-    /// `hand_landmark_lite.tflite`, `modelComplexity: 0`: about twice as fast; its image depth
-    /// runs about 1.5× the full model's (docs/monitor.md).
+    /// `hand_landmark_lite.tflite`, `modelComplexity: 0`: smaller and faster (2.1 MB against
+    /// 5.5 MB); its image depth runs about 1.5× the full model's (docs/monitor.md).
     Lite,
 }
 
