@@ -409,7 +409,8 @@ function softwareRenderer() {
   if (!gl) return 'no WebGL';
   const info = gl.getExtension('WEBGL_debug_renderer_info');
   const name = String(gl.getParameter(info ? info.UNMASKED_RENDERER_WEBGL : gl.RENDERER));
-  return /swiftshader|llvmpipe|softpipe|software/i.test(name) ? name : null;
+  // SwiftShader (Chromium), llvmpipe / softpipe (Mesa), Microsoft Basic Render Driver (Windows).
+  return /swiftshader|llvmpipe|softpipe|software|basic render/i.test(name) ? name : null;
 }
 
 // The landmark model to run, from `gesturec serve --landmark-model`: full (the one the
