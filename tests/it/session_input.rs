@@ -474,3 +474,103 @@ fn mediapipe_with_calibration_gives_workspace_frames() {
     );
     assert_eq!(Calibration::from_json("{}").unwrap_err().code, "E0211");
 }
+
+/// MediaPipe result lines of one hand (in metres: `world`) filmed by a `w` x `h` camera
+/// (orthographic, 3,000 px per metre), moving a little from frame to frame.
+fn mp_session_seen_by(w: f64, h: f64, frames: usize) -> String {
+    let mut out = String::new();
+    for k in 0..frames {
+        let world: Vec<[f64; 3]> = (0..21)
+            .map(|i| {
+                let a = i as f64 * 0.7 + 0.01 * k as f64;
+                [
+                    0.04 * a.cos() + 0.002 * i as f64,
+                    -0.05 * a.sin().abs() - 0.003 * i as f64,
+                    0.01 * a.sin(),
+                ]
+            })
+            .collect();
+        let pt = |p: [f64; 3]| format!(r#"{{"x":{},"y":{},"z":{}}}"#, p[0], p[1], p[2]);
+        let img: Vec<String> = world
+            .iter()
+            .map(|p| {
+                pt([
+                    0.5 + p[0] * 3000.0 / w + 0.001 * k as f64,
+                    0.5 + p[1] * 3000.0 / h,
+                    p[2] * 3000.0 / w,
+                ])
+            })
+            .collect();
+        let wl: Vec<String> = world.iter().map(|p| pt(*p)).collect();
+        out.push_str(&format!(
+            "{{\"timestampMs\":{},\"landmarks\":[[{}]],\"worldLandmarks\":[[{}]],\"handedness\":[[{{\"score\":0.9,\"categoryName\":\"Right\"}}]]}}\n",
+            33 * k,
+            img.join(","),
+            wl.join(",")
+        ));
+    }
+    out
+}
+
+fn w0215(d: &Diagnostics) -> Vec<String> {
+    d.iter()
+        .filter(|d| d.code == "W0215")
+        .map(|d| format!("{} / {}", d.message, d.help.clone().unwrap_or_default()))
+        .collect()
+}
+
+#[test]
+fn a_missing_or_swapped_image_size_is_caught_by_the_world_landmarks() {
+    let text = mp_session_seen_by(720.0, 1280.0, 40);
+    let size = |w: f64, h: f64| SessionOptions {
+        image_size: Some((w, h)),
+        ..Default::default()
+    };
+    // No size: read as square, the hands are squashed; the warning names the ratio and a size.
+    let (frames, _, d) = read(&text).unwrap();
+    assert_eq!(frames.len(), 40, "it only advises: every frame is kept");
+    let w = w0215(&d);
+    assert_eq!(w.len(), 1, "once: {w:?}");
+    assert!(
+        w[0].contains("9:16") && w[0].contains("--image-size 720x1280"),
+        "{w:?}"
+    );
+    assert!(w[0].starts_with("line 30:"), "after 30 hands: {w:?}");
+    // The right size: nothing to say, and the frames are those of the corrected reading.
+    let (right, _, d) = read_opts(&text, &size(720.0, 1280.0)).unwrap();
+    assert!(w0215(&d).is_empty(), "{:?}", w0215(&d));
+    // A swapped size is caught too.
+    let (_, _, d) = read_opts(&text, &size(1280.0, 720.0)).unwrap();
+    let w = w0215(&d);
+    assert!(
+        w.len() == 1 && w[0].contains("1280x720") && w[0].contains("disagrees"),
+        "{w:?}"
+    );
+    // A square camera read without a size: no warning.
+    let (_, _, d) = read(&mp_session_seen_by(480.0, 480.0, 40)).unwrap();
+    assert!(w0215(&d).is_empty(), "{:?}", w0215(&d));
+    // A session shorter than the probe: the verdict at the end, from its 10 hands.
+    let (_, _, d) = read(&mp_session_seen_by(640.0, 480.0, 10)).unwrap();
+    let w = w0215(&d);
+    assert!(
+        w.len() == 1 && w[0].contains("4:3") && w[0].contains("from 10 hands"),
+        "{w:?}"
+    );
+    // Too few hands to tell: no warning.
+    let (_, _, d) = read(&mp_session_seen_by(640.0, 480.0, 5)).unwrap();
+    assert!(w0215(&d).is_empty());
+    // The warning changes no frame: the squashed reading is the square one.
+    let (square, _, _) = read_opts(&text, &size(1000.0, 1000.0)).unwrap();
+    let (plain, _, _) = read(&text).unwrap();
+    assert_eq!(
+        square
+            .iter()
+            .map(|f| f.hands[0].landmarks)
+            .collect::<Vec<_>>(),
+        plain
+            .iter()
+            .map(|f| f.hands[0].landmarks)
+            .collect::<Vec<_>>()
+    );
+    assert_ne!(right[0].hands[0].landmarks, plain[0].hands[0].landmarks);
+}

@@ -13,6 +13,7 @@
 //! input, drop a frame without counting it, or look at handedness labels for
 //! anything but passing them on.
 
+pub mod aspect;
 pub mod calibration;
 pub mod fast;
 pub mod mediapipe_fast;
@@ -534,6 +535,9 @@ pub struct SessionReader<R: BufRead> {
     offset: u64,
     line_start: u64,
     hints: Option<Box<dyn LineHints>>,
+    /// MediaPipe lines read without a calibration: what their world landmarks say about
+    /// the image size (W0215), until it has seen enough hands.
+    aspect_probe: Option<aspect::AspectProbe>,
 }
 
 enum LineRead {
@@ -578,6 +582,7 @@ impl<R: BufRead> SessionReader<R> {
             offset: 0,
             line_start: 0,
             hints: None,
+            aspect_probe: None,
         };
         // First non-blank line.
         let newline = loop {
@@ -634,6 +639,8 @@ impl<R: BufRead> SessionReader<R> {
                 r.header.camera_to_workspace = Some(c.camera_to_workspace);
                 r.header.image_size = None;
                 r.calibration = Some(c.clone());
+            } else {
+                r.aspect_probe = Some(aspect::AspectProbe::default());
             }
             r.pending_line = Some((first, newline));
         } else {
@@ -838,12 +845,57 @@ impl<R: BufRead> SessionReader<R> {
         };
         let start = self.offset;
         let h = hints.take(start, len)?;
+        let verdict = match (self.aspect_probe.as_mut(), self.reader.fill_buf()) {
+            (Some(p), Ok(buf)) if p.wants() => p.feed(&buf[..len]),
+            _ => None,
+        };
         self.reader.consume(nl + 1);
         self.line_start = start;
         self.offset += (nl + 1) as u64;
         self.line_no += 1;
         self.report.lines += 1;
-        Some(self.accept_hint(h).map_err(|s| (s, len)))
+        let r = self.accept_hint(h).map_err(|s| (s, len));
+        if r.is_ok() {
+            self.aspect_warning(verdict);
+        }
+        Some(r)
+    }
+
+    /// W0215 when the world landmarks' image aspect disagrees with the size read with.
+    fn aspect_warning(&mut self, verdict: Option<aspect::AspectVerdict>) {
+        let Some(v) = verdict else {
+            return;
+        };
+        let read_with = self.header.image_size.map_or(1.0, |(w, h)| w / h);
+        if !v.disagrees(read_with) {
+            return;
+        }
+        let says = match v.common {
+            Some((name, _)) => format!(
+                "{name}: width / height {:.2} from {} hands",
+                v.estimate, v.hands
+            ),
+            None => format!("width / height {:.2} from {} hands", v.estimate, v.hands),
+        };
+        let (message, help) = match self.header.image_size {
+            None => (
+                format!(
+                    "MediaPipe results with no image size, but their world landmarks say the image is not square ({says}): read as square, every hand is squashed, and poses are recognised less well"
+                ),
+                match v.common {
+                    Some((name, size)) => format!("give the camera's size: --image-size {size} (or its own {name} size), or write image_width / image_height in a gesturec-session header (docs/session.md)"),
+                    None => "give the camera's size with --image-size WIDTHxHEIGHT, or write image_width / image_height in a gesturec-session header (docs/session.md)".to_string(),
+                },
+            ),
+            Some((w, h)) => (
+                format!(
+                    "the image size {w}x{h} (width / height {read_with:.2}) disagrees with what the MediaPipe world landmarks say ({says}): every hand is stretched, and poses are recognised less well"
+                ),
+                "check --image-size (or the header's image_width / image_height): width first, then height, so a portrait phone video is e.g. 720x1280".to_string(),
+            ),
+        };
+        let t = self.last_t.unwrap_or(0.0);
+        self.warn_line("W0215", message, t, &help);
     }
 
     /// A line another thread already read ([`LineHints`]): gesturec-session lines carry
@@ -975,7 +1027,12 @@ impl<R: BufRead> SessionReader<R> {
             }
             let buf = std::mem::take(&mut self.buf);
             let result = self.parse_line(&buf, newline);
+            let verdict = match self.aspect_probe.as_mut() {
+                Some(p) if p.wants() && result.is_ok() => p.feed(&buf),
+                _ => None,
+            };
             self.buf = buf;
+            self.aspect_warning(verdict);
             match result {
                 Ok(frame) => return Some(frame),
                 Err(s) => {
@@ -1427,7 +1484,10 @@ impl<R: BufRead> SessionReader<R> {
     /// Ends reading: the report and all diagnostics (warnings and skipped
     /// frames). A session whose every frame line was skipped is rejected
     /// (E0200); an I/O error gives [`Error::Io`].
-    pub fn finish(self) -> Result<(SessionReport, Diagnostics), Error> {
+    pub fn finish(mut self) -> Result<(SessionReport, Diagnostics), Error> {
+        // A session shorter than the probe: the verdict from the hands it had.
+        let verdict = self.aspect_probe.as_mut().and_then(|p| p.verdict());
+        self.aspect_warning(verdict);
         if let Some(e) = self.io_error {
             return Err(Error::Io(Diagnostic::unlocated(
                 "E0901",
