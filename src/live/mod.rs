@@ -269,6 +269,10 @@ impl Live {
             for e in self.push_frame(frame)? {
                 sink(&e).map_err(io)?;
             }
+            // Advice about the whole input (a wrong image size) when it is known, not at the end.
+            if let Some(d) = reader.take_advice() {
+                sink(&Event::Diagnostic(DiagnosticEvent { diagnostic: d })).map_err(io)?;
+            }
         }
         let (report, diags) = reader.finish()?;
         for e in self.end_with(Some(&report), diags) {

@@ -538,6 +538,8 @@ pub struct SessionReader<R: BufRead> {
     /// MediaPipe lines read without a calibration: what their world landmarks say about
     /// the image size (W0215), until it has seen enough hands.
     aspect_probe: Option<aspect::AspectProbe>,
+    /// Its warning until [`SessionReader::take_advice`] or [`SessionReader::finish`] takes it.
+    advice: Option<Diagnostic>,
 }
 
 enum LineRead {
@@ -583,6 +585,7 @@ impl<R: BufRead> SessionReader<R> {
             line_start: 0,
             hints: None,
             aspect_probe: None,
+            advice: None,
         };
         // First non-blank line.
         let newline = loop {
@@ -895,7 +898,28 @@ impl<R: BufRead> SessionReader<R> {
             ),
         };
         let t = self.last_t.unwrap_or(0.0);
-        self.warn_line("W0215", message, t, &help);
+        let span = Span::Session {
+            frame_start: self.frame_index.saturating_sub(1),
+            frame_end: self.frame_index.saturating_sub(1),
+            t_start: t,
+            t_end: t,
+        };
+        self.advice = Some(
+            Diagnostic::warning(
+                "W0215",
+                format!("line {}: {message}", self.line_no),
+                span,
+                format!("line {}", self.line_no),
+            )
+            .with_help(help),
+        );
+    }
+
+    /// Advice about the whole session as soon as the reader has it (W0215: the image size
+    /// disagrees with MediaPipe's world landmarks), once; a live caller shows it at once.
+    /// Advice not taken is among [`SessionReader::finish`]'s diagnostics.
+    pub fn take_advice(&mut self) -> Option<Diagnostic> {
+        self.advice.take()
     }
 
     /// A line another thread already read ([`LineHints`]): gesturec-session lines carry
@@ -1488,6 +1512,9 @@ impl<R: BufRead> SessionReader<R> {
         // A session shorter than the probe: the verdict from the hands it had.
         let verdict = self.aspect_probe.as_mut().and_then(|p| p.verdict());
         self.aspect_warning(verdict);
+        if let Some(d) = self.advice.take() {
+            self.diags.push(d);
+        }
         if let Some(e) = self.io_error {
             return Err(Error::Io(Diagnostic::unlocated(
                 "E0901",
