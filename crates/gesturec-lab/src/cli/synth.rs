@@ -243,6 +243,13 @@ pub fn run_session(a: SynthArgs) -> Result<(), Failure> {
         &text,
         a.report.as_deref(),
     )?;
+    if let (true, Some(w)) = (cfg.mediapipe, &cfg.webcam) {
+        // MediaPipe lines carry no image size (a gesturec-session header would).
+        eprintln!(
+            "synth: MediaPipe results carry no image size: give gesturec --image-size {}x{}",
+            w.width, w.height
+        );
+    }
     out.commit()
 }
 
