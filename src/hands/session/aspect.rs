@@ -17,6 +17,9 @@ use serde::Deserialize;
 
 /// Hands looked at before the verdict.
 pub const PROBE_HANDS: usize = 30;
+/// Lines looked at, at most (lines without world landmarks or hands count too), so a
+/// session with no world landmarks is not parsed twice beyond its start.
+pub const PROBE_LINES: usize = 300;
 /// Fewest hands for a verdict at the end of a shorter session.
 pub const MIN_HANDS: usize = 8;
 /// How far (as a ratio) the estimate may lie from the size read with before a warning:
@@ -39,6 +42,7 @@ const COMMON: [(f64, &str, &str); 8] = [
 #[derive(Debug, Default)]
 pub struct AspectProbe {
     estimates: Vec<f64>,
+    lines: usize,
     done: bool,
 }
 
@@ -123,10 +127,14 @@ impl AspectProbe {
     }
 
     /// Looks at one result line's hands; returns the verdict once [`PROBE_HANDS`] hands
-    /// are in (and then nothing more).
+    /// are in, or after [`PROBE_LINES`] lines from the hands it had (and then nothing more).
     pub fn feed(&mut self, line: &[u8]) -> Option<AspectVerdict> {
         if self.done {
             return None;
+        }
+        self.lines += 1;
+        if self.lines > PROBE_LINES {
+            return self.verdict();
         }
         let Ok(l) = serde_json::from_slice::<Line>(crate::io::strip_bom(line)) else {
             return None;
@@ -272,6 +280,31 @@ mod tests {
         }
         assert_eq!(p.feed(b"not json"), None);
         assert_eq!(p.verdict(), None);
+        // Lines without world landmarks: it stops looking after PROBE_LINES.
+        let mut p = AspectProbe::default();
+        for _ in 0..PROBE_LINES {
+            p.feed(no_world.as_bytes());
+        }
+        assert!(p.wants());
+        assert_eq!(p.feed(no_world.as_bytes()), None);
+        assert!(!p.wants(), "done after PROBE_LINES lines");
+        // A few hands among many lines: the verdict from them when it stops.
+        let mut p = AspectProbe::default();
+        let mut got = false;
+        for k in 0..PROBE_LINES + 1 {
+            let l = if k < MIN_HANDS {
+                line(720.0, 1280.0)
+            } else {
+                no_world.to_string()
+            };
+            if let Some(v) = p.feed(l.as_bytes()) {
+                assert_eq!(v.hands, MIN_HANDS);
+                assert!(k == PROBE_LINES);
+                got = true;
+            }
+        }
+        assert!(got, "a verdict when it stopped looking");
+        assert!(!p.wants());
     }
 
     #[test]
@@ -294,6 +327,28 @@ mod tests {
         let v = v.expect("a verdict");
         assert!((v.estimate - 4.0 / 3.0).abs() < 1e-9, "{v:?}");
         assert_eq!(v.common, Some(("4:3", "640x480")));
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn any_line_is_fed_without_panic(bytes in proptest::collection::vec(proptest::prelude::any::<u8>(), 0..400)) {
+            let mut p = AspectProbe::default();
+            for _ in 0..3 {
+                let _ = p.feed(&bytes);
+            }
+            let _ = p.verdict();
+            proptest::prop_assert!(!p.wants());
+        }
+
+        #[test]
+        fn any_points_give_no_estimate_or_a_finite_positive_one(
+            img in proptest::collection::vec(proptest::prelude::any::<[f64; 2]>(), 21),
+            world in proptest::collection::vec(proptest::prelude::any::<[f64; 2]>(), 21),
+        ) {
+            if let Some(e) = hand_estimate(&img, &world) {
+                proptest::prop_assert!(e.is_finite() && e > 0.0);
+            }
+        }
     }
 
     #[test]
