@@ -848,8 +848,11 @@ impl<R: BufRead> SessionReader<R> {
         };
         let start = self.offset;
         let h = hints.take(start, len)?;
-        let verdict = match (self.aspect_probe.as_mut(), self.reader.fill_buf()) {
-            (Some(p), Ok(buf)) if p.wants() => p.feed(&buf[..len]),
+        let verdict = match self.aspect_probe.as_mut() {
+            Some(p) if p.wants() => match self.reader.fill_buf() {
+                Ok(buf) => p.feed(&buf[..len]),
+                Err(_) => None,
+            },
             _ => None,
         };
         self.reader.consume(nl + 1);
