@@ -522,28 +522,7 @@ fn every_event_is_valid_against_the_schema() {
 #[test]
 fn a_wrong_image_size_is_said_while_teaching_not_at_the_end() {
     // 60 MediaPipe lines of a 1280x720 camera, with world landmarks, and no image size.
-    let mut text = String::new();
-    for k in 0..60 {
-        let pts = |s: [f64; 2], o: f64| -> String {
-            (0..21)
-                .map(|i| {
-                    let a = i as f64 * 0.7 + 0.01 * k as f64;
-                    let (x, y) = (
-                        0.04 * a.cos() + 0.002 * i as f64,
-                        -0.05 * a.sin().abs() - 0.003 * i as f64,
-                    );
-                    format!(r#"{{"x":{},"y":{},"z":0.0}}"#, o + x * s[0], o + y * s[1])
-                })
-                .collect::<Vec<_>>()
-                .join(",")
-        };
-        text.push_str(&format!(
-            "{{\"timestampMs\":{},\"landmarks\":[[{}]],\"worldLandmarks\":[[{}]]}}\n",
-            33 * k,
-            pts([3000.0 / 1280.0, 3000.0 / 720.0], 0.5),
-            pts([1.0, 1.0], 0.0)
-        ));
-    }
+    let text = crate::mp_camera::mp_session_seen_by(1280.0, 720.0, 60);
     let clf = OnnxClassifier::embedded().unwrap();
     let mut live = Live::new(Box::new(clf), &LiveOptions::default(), None).unwrap();
     let mut events = Vec::new();

@@ -2,6 +2,7 @@
 //! `tests/data/`; golden files are blessed with `UPDATE_GOLDEN=1` (`golden`).
 
 mod golden;
+mod mp_camera;
 
 mod bad_inputs;
 mod docs_codes;

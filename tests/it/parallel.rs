@@ -255,28 +255,7 @@ fn mediapipe_lines_give_the_same_result_on_every_thread_count() {
 #[test]
 fn the_image_size_warning_is_the_same_on_every_thread_count() {
     // MediaPipe lines of a 720x1280 camera read without a size (W0215 after 30 hands).
-    let mut text = String::new();
-    for k in 0..400 {
-        let pts = |s: [f64; 2], o: f64| -> String {
-            (0..21)
-                .map(|i| {
-                    let a = i as f64 * 0.7 + 0.01 * k as f64;
-                    let (x, y) = (
-                        0.04 * a.cos() + 0.002 * i as f64,
-                        -0.05 * a.sin().abs() - 0.003 * i as f64,
-                    );
-                    format!(r#"{{"x":{},"y":{},"z":0.0}}"#, o + x * s[0], o + y * s[1])
-                })
-                .collect::<Vec<_>>()
-                .join(",")
-        };
-        text.push_str(&format!(
-            "{{\"timestampMs\":{},\"landmarks\":[[{}]],\"worldLandmarks\":[[{}]]}}\n",
-            33 * k,
-            pts([3000.0 / 720.0, 3000.0 / 1280.0], 0.5),
-            pts([1.0, 1.0], 0.0)
-        ));
-    }
+    let text = crate::mp_camera::mp_session_seen_by(720.0, 1280.0, 400);
     let want = run(text.as_bytes(), 0, &PipelineOptions::default());
     assert!(want.contains("W0215"), "{want}");
     check("image size", text.as_bytes(), &PipelineOptions::default());

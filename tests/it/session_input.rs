@@ -1,6 +1,7 @@
 //! Session input: both formats, every bad-input path, the camera extrinsic,
 //! the image aspect ratio, and arbitrary lines never panicking.
 
+use crate::mp_camera::mp_session_seen_by;
 use gesturec::diagnostics::Diagnostics;
 use gesturec::diagnostics::Error as SessionError;
 use gesturec::hands::landmarks::{Frame, FrameKind};
@@ -473,43 +474,6 @@ fn mediapipe_with_calibration_gives_workspace_frames() {
         matches!(read_opts(&format!("{bare}\n"), &opts2), Err(SessionError::Rejected(d)) if d.iter().any(|d| d.code == "E0207"))
     );
     assert_eq!(Calibration::from_json("{}").unwrap_err().code, "E0211");
-}
-
-/// MediaPipe result lines of one hand (in metres: `world`) filmed by a `w` x `h` camera
-/// (orthographic, 3,000 px per metre), moving a little from frame to frame.
-fn mp_session_seen_by(w: f64, h: f64, frames: usize) -> String {
-    let mut out = String::new();
-    for k in 0..frames {
-        let world: Vec<[f64; 3]> = (0..21)
-            .map(|i| {
-                let a = i as f64 * 0.7 + 0.01 * k as f64;
-                [
-                    0.04 * a.cos() + 0.002 * i as f64,
-                    -0.05 * a.sin().abs() - 0.003 * i as f64,
-                    0.01 * a.sin(),
-                ]
-            })
-            .collect();
-        let pt = |p: [f64; 3]| format!(r#"{{"x":{},"y":{},"z":{}}}"#, p[0], p[1], p[2]);
-        let img: Vec<String> = world
-            .iter()
-            .map(|p| {
-                pt([
-                    0.5 + p[0] * 3000.0 / w + 0.001 * k as f64,
-                    0.5 + p[1] * 3000.0 / h,
-                    p[2] * 3000.0 / w,
-                ])
-            })
-            .collect();
-        let wl: Vec<String> = world.iter().map(|p| pt(*p)).collect();
-        out.push_str(&format!(
-            "{{\"timestampMs\":{},\"landmarks\":[[{}]],\"worldLandmarks\":[[{}]],\"handedness\":[[{{\"score\":0.9,\"categoryName\":\"Right\"}}]]}}\n",
-            33 * k,
-            img.join(","),
-            wl.join(",")
-        ));
-    }
-    out
 }
 
 fn w0215(d: &Diagnostics) -> Vec<String> {

@@ -144,16 +144,19 @@ fn compare_landmarks_measures_a_deeper_z_and_a_shift() {
     lb.push(r#"{"timestamp_ms":132,"hand_landmarks":[],"handedness":[]}"#.into());
     std::fs::write(&a, la.join("\n") + "\n").unwrap();
     std::fs::write(&b, lb.join("\n") + "\n").unwrap();
-    let out = Command::new(&py)
-        .arg(repo().join("tools/compare_landmarks.py"))
-        .args([
-            a.to_str().unwrap(),
-            b.to_str().unwrap(),
-            "--image-size",
-            "640x480",
-        ])
-        .output()
-        .unwrap();
+    let compare = || {
+        Command::new(&py)
+            .arg(repo().join("tools/compare_landmarks.py"))
+            .args([
+                a.to_str().unwrap(),
+                b.to_str().unwrap(),
+                "--image-size",
+                "640x480",
+            ])
+            .output()
+            .unwrap()
+    };
+    let out = compare();
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(
         out.status.success(),
@@ -168,16 +171,7 @@ fn compare_landmarks_measures_a_deeper_z_and_a_shift() {
     assert!(text.contains("rms px: p10 2.0, p50 2.0, p90 2.0"), "{text}");
     // A line that is not a result line is an error that names it.
     std::fs::write(&b, "{\"hand_landmarks\": 3}\n").unwrap();
-    let out = Command::new(&py)
-        .arg(repo().join("tools/compare_landmarks.py"))
-        .args([
-            a.to_str().unwrap(),
-            b.to_str().unwrap(),
-            "--image-size",
-            "640x480",
-        ])
-        .output()
-        .unwrap();
+    let out = compare();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("b.jsonl:1:"));
 }
