@@ -259,4 +259,24 @@ fn the_image_size_warning_is_the_same_on_every_thread_count() {
     let want = run(text.as_bytes(), 0, &PipelineOptions::default());
     assert!(want.contains("W0215"), "{want}");
     check("image size", text.as_bytes(), &PipelineOptions::default());
+    // With skipped lines among the first hands (time going backwards, bad JSON): only
+    // accepted lines count, on every path.
+    let mut mixed = String::new();
+    for (i, l) in text.lines().enumerate() {
+        mixed.push_str(l);
+        mixed.push('\n');
+        match i % 7 {
+            3 => mixed.push_str(&l.replacen("\"timestampMs\":", "\"timestampMs\":-1", 1)),
+            5 => mixed.push_str("{\"timestampMs\":"),
+            _ => continue,
+        }
+        mixed.push('\n');
+    }
+    let want = run(mixed.as_bytes(), 0, &PipelineOptions::default());
+    assert!(want.contains("W0215"), "{want}");
+    check(
+        "image size, mixed",
+        mixed.as_bytes(),
+        &PipelineOptions::default(),
+    );
 }

@@ -848,22 +848,22 @@ impl<R: BufRead> SessionReader<R> {
         };
         let start = self.offset;
         let h = hints.take(start, len)?;
+        self.line_start = start;
+        self.offset += (nl + 1) as u64;
+        self.line_no += 1;
+        self.report.lines += 1;
+        let r = self.accept_hint(h).map_err(|s| (s, len));
+        // The probe sees accepted lines only, as on the unhinted path; the line is still
+        // in the buffer until it is consumed.
         let verdict = match self.aspect_probe.as_mut() {
-            Some(p) if p.wants() => match self.reader.fill_buf() {
+            Some(p) if p.wants() && r.is_ok() => match self.reader.fill_buf() {
                 Ok(buf) => p.feed(&buf[..len]),
                 Err(_) => None,
             },
             _ => None,
         };
         self.reader.consume(nl + 1);
-        self.line_start = start;
-        self.offset += (nl + 1) as u64;
-        self.line_no += 1;
-        self.report.lines += 1;
-        let r = self.accept_hint(h).map_err(|s| (s, len));
-        if r.is_ok() {
-            self.aspect_warning(verdict);
-        }
+        self.aspect_warning(verdict);
         Some(r)
     }
 
