@@ -215,12 +215,11 @@ fn the_mediapipe_bridge_output_reads_in_live() {
     std::fs::create_dir_all(&dir).unwrap();
     let video = dir.join("tiny.avi");
     // A tiny generated video: 12 frames of a moving grey square, no hand.
-    let gen = format!(
-        "import cv2, numpy as np\nw = cv2.VideoWriter({:?}, cv2.VideoWriter_fourcc(*'MJPG'), 10, (160, 120))\n\
-         for i in range(12):\n    f = np.full((120, 160, 3), 40, np.uint8)\n    f[30:60, 10 + 8 * i:40 + 8 * i] = 200\n    w.write(f)\nw.release()\n",
-        video.to_str().unwrap()
-    );
-    let out = Command::new(&py).args(["-c", &gen]).output().unwrap();
+    let out = Command::new(&py)
+        .arg(root().join("tools/tiny_video.py"))
+        .args([video.to_str().unwrap(), "12"])
+        .output()
+        .unwrap();
     assert!(
         out.status.success(),
         "{}",
