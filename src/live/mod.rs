@@ -27,7 +27,7 @@ use crate::hands::dwell::{Emitted, Phase};
 use crate::hands::landmarks::{Frame, FrameKind};
 use crate::hands::pipeline::{FramePipeline, PipelineOptions};
 use crate::hands::pose::{PoseClassifier, PoseLabel};
-use crate::hands::session::{SessionReader, SessionReport};
+use crate::hands::session::{Read, SessionReader, SessionReport};
 use crate::language::token::Token;
 use crate::world::scene::Scene;
 use std::io::BufRead;
@@ -265,12 +265,20 @@ impl Live {
         for e in self.start(name, Some(reader.kind())) {
             sink(&e).map_err(io)?;
         }
-        while let Some(frame) = reader.next_frame() {
-            for e in self.push_frame(frame)? {
-                sink(&e).map_err(io)?;
+        // The header's own warnings, before any frame.
+        for d in reader.take_diagnostics().0 {
+            sink(&Event::Diagnostic(DiagnosticEvent { diagnostic: d })).map_err(io)?;
+        }
+        while let Some(read) = reader.next_read() {
+            if let Read::Frame(frame) = read {
+                for e in self.push_frame(frame)? {
+                    sink(&e).map_err(io)?;
+                }
             }
-            // Advice about the whole input (a wrong image size) when it is known, not at the end.
-            if let Some(d) = reader.take_advice() {
+            // What the reader has to say (a skipped line, an ignored field, a wrong image
+            // size) when it is read, not at the end: a skipped line is said before the
+            // next line arrives.
+            for d in reader.take_diagnostics().0 {
                 sink(&Event::Diagnostic(DiagnosticEvent { diagnostic: d })).map_err(io)?;
             }
         }

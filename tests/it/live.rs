@@ -559,3 +559,55 @@ fn a_wrong_image_size_is_said_while_teaching_not_at_the_end() {
         "frames follow the advice"
     );
 }
+
+#[test]
+fn a_skipped_line_is_said_when_it_is_read_not_at_the_end() {
+    // A broken line a third of the way into a bundled session.
+    let good = session(1);
+    let mut lines: Vec<&str> = good.lines().collect();
+    let at = lines.len() / 3;
+    lines.insert(at, r#"{"t":1e300,"hands":"oops"}"#);
+    let text = lines.join("\n") + "\n";
+    let clf = OnnxClassifier::embedded().unwrap();
+    let mut live = Live::new(Box::new(clf), &LiveOptions::default(), Some(scene())).unwrap();
+    let mut events = Vec::new();
+    let report = live
+        .run(text.as_bytes(), "task1.jsonl", |e| {
+            events.push(e.clone());
+            Ok(())
+        })
+        .unwrap();
+    assert_eq!(report.frames_skipped(), 1);
+    let said: Vec<usize> = events
+        .iter()
+        .enumerate()
+        .filter(|(_, e)| matches!(e, Event::Diagnostic(d) if d.diagnostic.is_error()))
+        .map(|(k, _)| k)
+        .collect();
+    assert_eq!(said.len(), 1, "said once: {said:?}");
+    let Event::Diagnostic(d) = &events[said[0]] else {
+        unreachable!()
+    };
+    let line = format!("line {}:", at + 1);
+    assert!(
+        d.diagnostic.message.starts_with(&line),
+        "{:?}",
+        d.diagnostic
+    );
+    // While the frames after it still come: tokens are decided after it.
+    assert!(
+        events[said[0] + 1..]
+            .iter()
+            .any(|e| matches!(e, Event::Token(_))),
+        "no token after the diagnostic: it came at the end"
+    );
+    // The program is the same as without the broken line.
+    let Some(Event::Finished(f)) = events.last() else {
+        panic!("no finished event")
+    };
+    let plain = live_events(1, Some(scene()));
+    let Some(Event::Finished(g)) = plain.last() else {
+        panic!("no finished event")
+    };
+    assert_eq!(f.gest, g.gest);
+}

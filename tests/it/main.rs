@@ -19,3 +19,4 @@ mod semantics_state;
 mod semantics_tasks;
 mod session_fast;
 mod session_input;
+mod session_stream;

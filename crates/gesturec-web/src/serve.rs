@@ -363,11 +363,22 @@ struct Pushed {
     first_ms: Option<f64>,
     last_t: Option<f64>,
     frames: u64,
+    /// The warnings of accepted lines already sent (code and message), so that one
+    /// ignored field is said once, not on every line; at most [`MAX_SAID`].
+    said: std::collections::BTreeSet<(&'static str, String)>,
 }
 
+/// Distinct warnings of accepted pushed lines sent per session.
+const MAX_SAID: usize = 64;
+
 impl Pushed {
-    /// Ok(None): a header was taken; Ok(Some(frame)); Err: the `error` event.
-    fn line(&mut self, line: &str, opts: &SessionOptions) -> Result<Option<Frame>, String> {
+    /// Ok(None): a header was taken; Ok(Some(frame, its warnings not sent before)); Err: the
+    /// `error` event.
+    fn line(
+        &mut self,
+        line: &str,
+        opts: &SessionOptions,
+    ) -> Result<Option<(Frame, Vec<Diagnostic>)>, String> {
         let v: Value =
             serde_json::from_str(line).map_err(|e| error_event(format!("not JSON: {e}"), &[]))?;
         if v.get("format").is_some() {
@@ -424,7 +435,13 @@ impl Pushed {
         self.last_t = Some(frame.t);
         frame.index = self.frames;
         self.frames += 1;
-        Ok(Some(frame))
+        let mut news = Vec::new();
+        for d in diags {
+            if self.said.len() < MAX_SAID && self.said.insert((d.code, d.message.clone())) {
+                news.push(d);
+            }
+        }
+        Ok(Some((frame, news)))
     }
 }
 
@@ -432,6 +449,9 @@ impl Pushed {
 struct Replay {
     reader: SessionReader<BufReader<std::fs::File>>,
     next: Option<Frame>,
+    /// What the reader said while reading up to `next` (the lines before it): sent when
+    /// `next` is due, so a skipped line is said where it is in the recording.
+    said: Vec<Diagnostic>,
     start: Instant,
     t0: Option<f64>,
 }
@@ -548,6 +568,16 @@ impl Session {
         self.send(json!({"event": "frame", "t": frame.t, "frame": frame.index, "kind": kind, "hands": hands}).to_string())
     }
 
+    /// The reader's diagnostics as `diagnostic` events.
+    fn said(&mut self, diags: Vec<Diagnostic>) -> bool {
+        self.events(
+            diags
+                .into_iter()
+                .map(|d| Event::Diagnostic(gesturec::live::DiagnosticEvent { diagnostic: d }))
+                .collect(),
+        )
+    }
+
     fn push(&mut self, frame: Frame) -> bool {
         if !self.frame_event(&frame) {
             return false;
@@ -589,9 +619,11 @@ fn open_replay(cfg: &ServeConfig) -> Result<Option<Replay>, String> {
     let mut reader = SessionReader::open(BufReader::new(f), &name, &cfg.pipeline.session)
         .map_err(|e| error_event("the replay was rejected", &e.diagnostics()))?;
     let next = reader.next_frame();
+    let said = reader.take_diagnostics().0;
     Ok(Some(Replay {
         reader,
         next,
+        said,
         start: Instant::now(),
         t0: None,
     }))
@@ -689,7 +721,7 @@ fn session(
                     s.send(error_event("this session is replaying a recording: landmarks pushed now are ignored (send {\"control\":\"end\"} first)", &[]))
                 } else {
                     match pushed.line(&line, &s.cfg.pipeline.session) {
-                        Ok(Some(frame)) => s.push(frame),
+                        Ok(Some((frame, said))) => s.said(said) && s.push(frame),
                         Ok(None) => true,
                         Err(e) => s.send(e),
                     }
@@ -741,23 +773,20 @@ fn session(
             None => match &mut replay {
                 Some(r) => match r.next.take() {
                     Some(frame) => {
+                        let said = std::mem::take(&mut r.said);
                         r.next = r.reader.next_frame();
-                        s.push(frame)
+                        r.said = r.reader.take_diagnostics().0;
+                        s.said(said) && s.push(frame)
                     }
                     None => {
                         let r = replay.take().expect("a replay");
-                        let diags = match r.reader.finish() {
+                        let mut diags = r.said;
+                        diags.extend(match r.reader.finish() {
                             Ok((_, d)) => d.0,
                             Err(e) => e.diagnostics(),
-                        };
-                        let mut ev: Vec<Event> = diags
-                            .into_iter()
-                            .map(|d| {
-                                Event::Diagnostic(gesturec::live::DiagnosticEvent { diagnostic: d })
-                            })
-                            .collect();
-                        ev.extend(s.live.end());
-                        s.events(ev)
+                        });
+                        let end = s.live.end();
+                        s.said(diags) && s.events(end)
                     }
                 },
                 None => true,

@@ -328,6 +328,12 @@ impl DiagSink {
         }
     }
 
+    /// The diagnostics kept since the last call, taken out; the counts stay, so the caps
+    /// and [`DiagSink::finish`]'s notes go on counting them.
+    pub fn take(&mut self) -> Diagnostics {
+        std::mem::take(&mut self.diags)
+    }
+
     /// The kept diagnostics plus, per code over the cap, a note of how many were not shown.
     pub fn finish(mut self) -> Diagnostics {
         for (code, n) in &self.counts {
@@ -502,6 +508,15 @@ impl HandTransform {
     }
 }
 
+/// One step of [`SessionReader::next_read`].
+#[derive(Debug)]
+pub enum Read {
+    /// A valid frame.
+    Frame(Frame),
+    /// A line that was skipped (diagnosed and counted).
+    Skipped,
+}
+
 /// Reads a session line by line. Create with [`SessionReader::open`], pull
 /// frames with [`SessionReader::next_frame`], then call [`SessionReader::finish`].
 pub struct SessionReader<R: BufRead> {
@@ -538,8 +553,6 @@ pub struct SessionReader<R: BufRead> {
     /// MediaPipe lines read without a calibration: what their world landmarks say about
     /// the image size (W0215), until it has seen enough hands.
     aspect_probe: Option<aspect::AspectProbe>,
-    /// Its warning until [`SessionReader::take_advice`] or [`SessionReader::finish`] takes it.
-    advice: Option<Diagnostic>,
 }
 
 enum LineRead {
@@ -585,7 +598,6 @@ impl<R: BufRead> SessionReader<R> {
             line_start: 0,
             hints: None,
             aspect_probe: None,
-            advice: None,
         };
         // First non-blank line.
         let newline = loop {
@@ -907,7 +919,7 @@ impl<R: BufRead> SessionReader<R> {
             t_start: t,
             t_end: t,
         };
-        self.advice = Some(
+        self.diags.push(
             Diagnostic::warning(
                 "W0215",
                 format!("line {}: {message}", self.line_no),
@@ -918,11 +930,13 @@ impl<R: BufRead> SessionReader<R> {
         );
     }
 
-    /// Advice about the whole session as soon as the reader has it (W0215: the image size
-    /// disagrees with MediaPipe's world landmarks), once; a live caller shows it at once.
-    /// Advice not taken is among [`SessionReader::finish`]'s diagnostics.
-    pub fn take_advice(&mut self) -> Option<Diagnostic> {
-        self.advice.take()
+    /// The diagnostics of what was read so far that no earlier call took: skipped lines
+    /// (up to the cap per code), ignored fields, a wrong image size (W0215). A live caller
+    /// shows them the moment they exist instead of at the end. What it takes and what
+    /// [`SessionReader::finish`] gives afterwards are together exactly what `finish` alone
+    /// would give (the per-code caps and their W0209 notes count both).
+    pub fn take_diagnostics(&mut self) -> Diagnostics {
+        self.diags.take()
     }
 
     /// A line another thread already read ([`LineHints`]): gesturec-session lines carry
@@ -999,18 +1013,32 @@ impl<R: BufRead> SessionReader<R> {
     /// The next valid frame, or `None` at the end of the input (or on an I/O
     /// error, which [`SessionReader::finish`] reports). Skipped frames are
     /// diagnosed and counted on the way.
+    #[inline]
     pub fn next_frame(&mut self) -> Option<Frame> {
+        loop {
+            if let Read::Frame(f) = self.next_read()? {
+                return Some(f);
+            }
+        }
+    }
+
+    /// The next line's outcome: a valid frame, or [`Read::Skipped`] for a line that was
+    /// diagnosed and counted (its diagnostic is in [`SessionReader::take_diagnostics`]
+    /// now, so a live caller can say so before another line arrives); `None` at the end,
+    /// as [`SessionReader::next_frame`]. Blank lines are passed over.
+    #[inline]
+    pub fn next_read(&mut self) -> Option<Read> {
         loop {
             if let Some(r) = self.hinted_line() {
                 match r {
-                    Ok(frame) => return Some(frame),
+                    Ok(frame) => return Some(Read::Frame(frame)),
                     Err((s, len)) => {
                         self.skipped_bytes += len as u64;
                         self.skip_frame(s);
                         if self.over_skip_cap() {
                             return None;
                         }
-                        continue;
+                        return Some(Read::Skipped);
                     }
                 }
             }
@@ -1044,7 +1072,7 @@ impl<R: BufRead> SessionReader<R> {
                         if self.over_skip_cap() {
                             return None;
                         }
-                        continue;
+                        return Some(Read::Skipped);
                     }
                     Ok(LineRead::Line { newline }) => newline,
                 }
@@ -1061,13 +1089,14 @@ impl<R: BufRead> SessionReader<R> {
             self.buf = buf;
             self.aspect_warning(verdict);
             match result {
-                Ok(frame) => return Some(frame),
+                Ok(frame) => return Some(Read::Frame(frame)),
                 Err(s) => {
                     self.skipped_bytes += self.buf.len() as u64;
                     self.skip_frame(s);
                     if self.over_skip_cap() {
                         return None;
                     }
+                    return Some(Read::Skipped);
                 }
             }
         }
@@ -1515,9 +1544,6 @@ impl<R: BufRead> SessionReader<R> {
         // A session shorter than the probe: the verdict from the hands it had.
         let verdict = self.aspect_probe.as_mut().and_then(|p| p.verdict());
         self.aspect_warning(verdict);
-        if let Some(d) = self.advice.take() {
-            self.diags.push(d);
-        }
         if let Some(e) = self.io_error {
             return Err(Error::Io(Diagnostic::unlocated(
                 "E0901",

@@ -256,6 +256,105 @@ async fn monitor_replays_task4_and_survives_bad_messages() {
     b.close().await;
 }
 
+/// A replay with a broken line a third of the way in: the page shows the line's error
+/// while the replay still plays (before, the reader's diagnostics came at the end), and
+/// the program is the one without the broken line.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_broken_replay_line_is_shown_while_the_replay_plays() {
+    let want = expected("examples/sessions/task4.jsonl");
+    let good = std::fs::read_to_string(repo().join("examples/sessions/task4.jsonl")).unwrap();
+    let mut lines: Vec<&str> = good.lines().collect();
+    let at = lines.len() / 3;
+    lines.insert(at, r#"{"t":"later","hands":[]}"#);
+    let path = std::env::temp_dir().join(format!("gesturec-broken-{}.jsonl", std::process::id()));
+    std::fs::write(&path, lines.join("\n") + "\n").unwrap();
+    let server = start_server(&["--replay", path.to_str().unwrap(), "--speed", "4"]);
+    let url = server.url.clone();
+    let Some(b) = Browser::start("a_broken_replay_line_is_shown_while_the_replay_plays", &[]).await
+    else {
+        let _ = std::fs::remove_file(&path);
+        return;
+    };
+    b.client.goto(&url).await.unwrap();
+    let seen = b
+        .wait_for(
+            "the broken line's error",
+            &format!(
+                "const e = [...document.querySelectorAll('#diagnostics li.error')].map(li => li.textContent).filter(t => t.includes('line {}:'));
+                 return e.length ? {{text: e[0], ended: document.getElementById('status').textContent.includes('teaching ended'), tokens: document.querySelectorAll('#ribbon li.token').length}} : null",
+                at + 1
+            ),
+            Duration::from_secs(30),
+        )
+        .await;
+    assert_eq!(seen["ended"], json!(false), "shown only at the end: {seen}");
+    assert!(
+        (seen["tokens"].as_u64().unwrap() as usize) < want.terminals.len(),
+        "shown after every token: {seen}"
+    );
+    b.wait_for(
+        "the end",
+        "return document.getElementById('status').textContent.includes('teaching ended')",
+        Duration::from_secs(60),
+    )
+    .await;
+    assert_eq!(b.js(RIBBON).await, json!(want.terminals));
+    let errors = b
+        .js("return [...document.querySelectorAll('#diagnostics li.error')].length")
+        .await;
+    assert_eq!(errors, json!(1), "the broken line is said once");
+    b.close().await;
+    let _ = std::fs::remove_file(&path);
+}
+
+/// Landmark lines pushed over the WebSocket that carry a field gesturec does not know:
+/// the frames are used, and the page says once that the field is ignored (before, an
+/// accepted line's warnings were dropped).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn an_ignored_field_of_pushed_lines_is_said_once() {
+    let server = start_server(&[]);
+    let url = server.url.clone();
+    let Some(b) = Browser::start("an_ignored_field_of_pushed_lines_is_said_once", &[]).await else {
+        return;
+    };
+    b.client.goto(&url).await.unwrap();
+    b.wait_for(
+        "the connection",
+        "return monitor.state.ws && monitor.state.ws.readyState === 1",
+        Duration::from_secs(10),
+    )
+    .await;
+    b.js(r#"monitor.send(JSON.stringify({format: 'gesturec-session', version: 1, frame: 'image', image_width: 640, image_height: 480}));
+            const lm = [...Array(21).keys()].map(i => [0.4 + 0.01 * i, 0.5 - 0.01 * i, 0]);
+            for (let k = 0; k < 5; k++) monitor.send(JSON.stringify({t: k / 30, hands: [{landmarks: lm}], brightness: 0.8}));
+            return 0"#)
+        .await;
+    let said = b
+        .wait_for(
+            "the warning",
+            "const w = [...document.querySelectorAll('#diagnostics li.warning')].map(li => li.textContent).filter(t => t.includes('brightness')); return w.length ? w : null",
+            Duration::from_secs(10),
+        )
+        .await;
+    assert!(said[0].as_str().unwrap().contains("W0201"), "{said}");
+    // The frames were used (their poses shown), and the warning is not repeated.
+    b.wait_for(
+        "the frames used",
+        "return (monitor.state.serverFrames || 0) >= 1 && monitor.state.hands.size > 0 ? true : null",
+        Duration::from_secs(10),
+    )
+    .await;
+    let n = b
+        .js("return [...document.querySelectorAll('#diagnostics li')].filter(li => li.textContent.includes('brightness')).length")
+        .await;
+    assert_eq!(n, json!(1));
+    let errors = b
+        .js("return [...document.querySelectorAll('#diagnostics li.error')].map(li => li.textContent)")
+        .await;
+    assert_eq!(errors, json!([]), "{errors}");
+    b.close().await;
+}
+
 /// A plain grey video in YUV4MPEG2 (what Chromium's fake camera plays).
 fn grey_y4m(path: &std::path::Path, w: usize, h: usize, frames: usize) {
     let mut v = format!("YUV4MPEG2 W{w} H{h} F30:1 Ip A1:1 C420jpeg\n").into_bytes();

@@ -187,6 +187,72 @@ fn tokens_from_stdin_are_written_as_they_are_decided() {
     assert_eq!(streamed, batch, "the same lines as the batch run");
 }
 
+/// A broken line is said the moment it is read, while the writer still holds the pipe
+/// open and writes nothing more (before, it waited for the end of the input).
+#[test]
+fn a_broken_line_is_said_before_the_input_ends() {
+    let good = session(1);
+    let lines: Vec<&str> = good.lines().collect();
+    let mut child = Command::new(bin())
+        .args(["live", "-"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    let stdout = child.stdout.take().unwrap();
+    let (tx, rx) = std::sync::mpsc::channel::<String>();
+    let reader = std::thread::spawn(move || {
+        for line in BufReader::new(stdout).lines() {
+            if tx.send(line.unwrap()).is_err() {
+                break;
+            }
+        }
+    });
+    for l in &lines[..40] {
+        writeln!(stdin, "{l}").unwrap();
+    }
+    writeln!(stdin, "{{\"t\":\"soon\",\"hands\":[]}}").unwrap();
+    stdin.flush().unwrap();
+    // Nothing more is written until the diagnostic came (or 60 s passed: then it failed).
+    let deadline = Instant::now() + Duration::from_secs(60);
+    let mut said = None;
+    while said.is_none() {
+        let left = deadline.saturating_duration_since(Instant::now());
+        let Ok(line) = rx.recv_timeout(left) else {
+            break;
+        };
+        let v: serde_json::Value = serde_json::from_str(&line).unwrap();
+        if v["event"] == "diagnostic" {
+            said = Some(v);
+        }
+    }
+    let said = said.expect("no diagnostic event while the input was still open");
+    assert_eq!(said["diagnostic"]["severity"], "error", "{said}");
+    assert!(
+        said["diagnostic"]["message"]
+            .as_str()
+            .unwrap()
+            .starts_with("line 41:"),
+        "{said}"
+    );
+    for l in &lines[40..] {
+        writeln!(stdin, "{l}").unwrap();
+    }
+    drop(stdin);
+    let rest: Vec<serde_json::Value> = rx
+        .iter()
+        .map(|l| serde_json::from_str(&l).unwrap())
+        .collect();
+    reader.join().unwrap();
+    assert!(child.wait().unwrap().success());
+    let last = rest.last().expect("events after the diagnostic");
+    assert_eq!(last["event"], "finished");
+    assert_eq!(last["complete"], true);
+    assert_eq!(last["frames_skipped"], 1);
+}
+
 /// The Python with mediapipe: `GESTUREC_PYTHON` or `python3`. `None` (and a loud
 /// skip) when mediapipe is missing, except under CI=true, where it must be there.
 fn mediapipe_python() -> Option<String> {
