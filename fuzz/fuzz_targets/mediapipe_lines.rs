@@ -1,9 +1,10 @@
 //! Fuzz target: arbitrary bytes as MediaPipe HandLandmarker result lines (after
 //! a valid first result, with and without a calibration) must never panic the
-//! session reader; every frame read is counted, and no frame time is non-finite.
+//! session reader; every frame read is counted, no frame time is non-finite, and read
+//! step by step as a live caller reads it, the reader says the same (`streamed_differs`).
 #![no_main]
 
-use gesturec::hands::session::{Calibration, SessionOptions, SessionReader};
+use gesturec::hands::session::{streamed_differs, Calibration, SessionOptions, SessionReader};
 use libfuzzer_sys::fuzz_target;
 
 const FIRST: &[u8] = b"{\"timestampMs\":0,\"landmarks\":[],\"handedness\":[]}\n";
@@ -19,6 +20,10 @@ fn drain(bytes: &[u8], opts: &SessionOptions) {
         }
         assert_eq!(n, r.report().frames_read);
         let _ = r.finish();
+    }
+    // Read as a live caller reads it, the reader says the same.
+    if let Some(d) = streamed_differs(bytes, opts) {
+        panic!("{d}");
     }
 }
 

@@ -1,9 +1,10 @@
 //! Fuzz target: arbitrary bytes after a valid header (and as a whole file)
 //! must never panic the session reader, and every frame line must be either
-//! read or counted as skipped.
+//! read or counted as skipped; read step by step as a live caller reads it, the
+//! reader says the same (`streamed_differs`).
 #![no_main]
 
-use gesturec::hands::session::{SessionOptions, SessionReader};
+use gesturec::hands::session::{streamed_differs, SessionOptions, SessionReader};
 use libfuzzer_sys::fuzz_target;
 
 fn drain(bytes: &[u8]) {
@@ -15,6 +16,10 @@ fn drain(bytes: &[u8]) {
         let read = r.report().frames_read;
         assert_eq!(n, read);
         let _ = r.finish();
+    }
+    // Read as a live caller reads it, the reader says the same.
+    if let Some(d) = streamed_differs(bytes, &SessionOptions::default()) {
+        panic!("{d}");
     }
 }
 

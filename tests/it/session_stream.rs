@@ -6,7 +6,9 @@
 
 use crate::mp_camera::mp_session_seen_by;
 use gesturec::diagnostics::Diagnostic;
-use gesturec::hands::session::{Read, SessionLimits, SessionOptions, SessionReader};
+use gesturec::hands::session::{
+    streamed_differs, Read, SessionLimits, SessionOptions, SessionReader,
+};
 use proptest::prelude::*;
 
 const WS: &str = r#"{"format":"gesturec-session","version":1,"frame":"workspace"}"#;
@@ -21,68 +23,46 @@ fn frame_line(t: f64) -> String {
     )
 }
 
-/// `(code, message)` of each diagnostic, sorted: the order of the two runs differs
-/// (the streamed ones come as they happen), the set must not.
-fn key(ds: impl IntoIterator<Item = Diagnostic>) -> Vec<(String, String)> {
-    let mut v: Vec<(String, String)> = ds
-        .into_iter()
-        .map(|d| (d.code.to_string(), d.message))
-        .collect();
-    v.sort();
-    v
-}
-
-/// Frames and every diagnostic, read to the end and then finished.
-fn batch(bytes: &[u8], opts: &SessionOptions) -> (usize, Vec<(String, String)>) {
-    let mut r = match SessionReader::open(bytes, "s.jsonl", opts) {
-        Ok(r) => r,
-        Err(e) => return (0, key(e.diagnostics())),
-    };
-    let mut frames = 0;
-    while r.next_frame().is_some() {
-        frames += 1;
-    }
-    let ds = match r.finish() {
-        Ok((_, d)) => d.0,
-        Err(e) => e.diagnostics(),
-    };
-    (frames, key(ds))
-}
-
 /// One step of a streamed read: whether it skipped a line, and what was taken after it.
 struct Step {
     skipped: bool,
     taken: Vec<Diagnostic>,
 }
 
-/// The same read step by step, taking the diagnostics after every step.
-fn streamed(bytes: &[u8], opts: &SessionOptions) -> (usize, Vec<Step>, Vec<(String, String)>) {
-    let mut r = match SessionReader::open(bytes, "s.jsonl", opts) {
-        Ok(r) => r,
-        Err(e) => return (0, Vec::new(), key(e.diagnostics())),
-    };
-    let mut all = r.take_diagnostics().0;
+/// The steps of a read, taking the diagnostics after every step, and the frames.
+fn read_steps(bytes: &[u8], opts: &SessionOptions) -> (usize, Vec<Step>) {
+    let mut r = SessionReader::open(bytes, "s.jsonl", opts).unwrap();
     let mut steps = Vec::new();
     let mut frames = 0;
     while let Some(read) = r.next_read() {
         let skipped = matches!(read, Read::Skipped);
         frames += usize::from(!skipped);
-        let taken = r.take_diagnostics().0;
-        all.extend(taken.iter().cloned());
-        steps.push(Step { skipped, taken });
+        steps.push(Step {
+            skipped,
+            taken: r.take_diagnostics().0,
+        });
     }
-    all.extend(match r.finish() {
-        Ok((_, d)) => d.0,
-        Err(e) => e.diagnostics(),
-    });
-    (frames, steps, key(all))
+    (frames, steps)
 }
 
 fn same_both_ways(name: &str, bytes: &[u8], opts: &SessionOptions) {
-    let (bf, bd) = batch(bytes, opts);
-    let (sf, _, sd) = streamed(bytes, opts);
-    assert_eq!(bf, sf, "{name}: frames");
-    assert_eq!(bd, sd, "{name}: diagnostics");
+    if let Some(d) = streamed_differs(bytes, opts) {
+        panic!("{name}: {d}");
+    }
+}
+
+/// Whether a batch read of `bytes` has any diagnostic at all.
+fn says_something(bytes: &[u8], opts: &SessionOptions) -> bool {
+    match SessionReader::open(bytes, "s.jsonl", opts) {
+        Err(_) => true,
+        Ok(mut r) => {
+            while r.next_frame().is_some() {}
+            match r.finish() {
+                Ok((_, d)) => !d.0.is_empty(),
+                Err(_) => true,
+            }
+        }
+    }
 }
 
 /// Sessions with something to say: skipped lines over the per-code cap, ignored
@@ -151,8 +131,10 @@ fn diagnostics_taken_while_reading_are_the_ones_finish_gives() {
     }
     assert!(n >= 10, "only {n} corpus sessions");
     for (name, text, opts) in generated() {
-        let (_, d) = batch(text.as_bytes(), &opts);
-        assert!(!d.is_empty(), "{name} has nothing to say");
+        assert!(
+            says_something(text.as_bytes(), &opts),
+            "{name} has nothing to say"
+        );
         same_both_ways(name, text.as_bytes(), &opts);
     }
 }
@@ -166,7 +148,7 @@ fn a_skipped_line_is_told_at_the_step_that_skips_it() {
         r#"{"t":0.066,"hands":[{"landmarks":"oops"}]}"#,
         frame_line(0.1)
     );
-    let (frames, steps, _) = streamed(text.as_bytes(), &SessionOptions::default());
+    let (frames, steps) = read_steps(text.as_bytes(), &SessionOptions::default());
     assert_eq!(frames, 3);
     let kinds: Vec<bool> = steps.iter().map(|s| s.skipped).collect();
     assert_eq!(
@@ -186,7 +168,7 @@ fn a_skipped_line_is_told_at_the_step_that_skips_it() {
     }
     // The wrong image size is told at the line that settles it, once.
     let text = mp_session_seen_by(1280.0, 720.0, 60);
-    let (_, steps, _) = streamed(text.as_bytes(), &SessionOptions::default());
+    let (_, steps) = read_steps(text.as_bytes(), &SessionOptions::default());
     let told: Vec<usize> = steps
         .iter()
         .enumerate()
@@ -223,10 +205,10 @@ proptest! {
             limits: SessionLimits { max_skipped_bytes: cap, ..SessionLimits::default() },
             ..SessionOptions::default()
         };
-        let (bf, bd) = batch(text.as_bytes(), &opts);
-        let (sf, steps, sd) = streamed(text.as_bytes(), &opts);
-        prop_assert_eq!(bf, sf);
-        prop_assert_eq!(bd, sd);
+        if let Some(d) = streamed_differs(text.as_bytes(), &opts) {
+            return Err(TestCaseError::fail(d));
+        }
+        let (_, steps) = read_steps(text.as_bytes(), &opts);
         // Every skipped line's step has its diagnostic at once, up to the per-code cap.
         let told = steps.iter().filter(|s| s.skipped && !s.taken.is_empty()).count();
         let skipped = steps.iter().filter(|s| s.skipped).count();

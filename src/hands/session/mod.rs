@@ -1810,3 +1810,54 @@ mod read_tests {
         }
     }
 }
+
+/// Where reading `bytes` step by step ([`SessionReader::next_read`], taking
+/// [`SessionReader::take_diagnostics`] after every step, as a live caller does) says
+/// something else than reading it to the end ([`SessionReader::next_frame`], then
+/// [`SessionReader::finish`]): another frame count, or another set of diagnostics
+/// (compared by code and message; the order differs by design). `None` when they agree.
+/// The oracle of `tests/it/session_stream.rs` and the session fuzz targets; never on
+/// the hot path.
+pub fn streamed_differs(bytes: &[u8], opts: &SessionOptions) -> Option<String> {
+    fn key(ds: Vec<Diagnostic>) -> Vec<(&'static str, String)> {
+        let mut v: Vec<_> = ds.into_iter().map(|d| (d.code, d.message)).collect();
+        v.sort();
+        v
+    }
+    fn ended<R: BufRead>(r: SessionReader<R>) -> Vec<Diagnostic> {
+        match r.finish() {
+            Ok((_, d)) => d.0,
+            Err(e) => e.diagnostics(),
+        }
+    }
+    let (batch_frames, batch) = match SessionReader::open(bytes, "s", opts) {
+        Err(e) => (0, e.diagnostics()),
+        Ok(mut r) => {
+            let mut n = 0usize;
+            while r.next_frame().is_some() {
+                n += 1;
+            }
+            (n, ended(r))
+        }
+    };
+    let (frames, streamed) = match SessionReader::open(bytes, "s", opts) {
+        Err(e) => (0, e.diagnostics()),
+        Ok(mut r) => {
+            let mut all = r.take_diagnostics().0;
+            let mut n = 0usize;
+            while let Some(read) = r.next_read() {
+                n += usize::from(matches!(read, Read::Frame(_)));
+                all.extend(r.take_diagnostics().0);
+            }
+            all.extend(ended(r));
+            (n, all)
+        }
+    };
+    if frames != batch_frames {
+        return Some(format!(
+            "{frames} frames streamed, {batch_frames} read to the end"
+        ));
+    }
+    let (a, b) = (key(batch), key(streamed));
+    (a != b).then(|| format!("read to the end: {a:?}\nstreamed: {b:?}"))
+}
