@@ -26,6 +26,7 @@ use axum::Router;
 use gesturec::diagnostics::Diagnostic;
 use gesturec::hands::landmarks::{Frame, FrameKind, INDEX_DIP, INDEX_MCP};
 use gesturec::hands::pipeline::PipelineOptions;
+use gesturec::hands::session::aspect::AspectProbe;
 use gesturec::hands::session::{SessionOptions, SessionReader};
 use gesturec::language::token::{Payload, Span, Terminal, Token};
 use gesturec::live::{Event, Live, LiveOptions};
@@ -366,6 +367,9 @@ struct Pushed {
     /// The warnings of accepted lines already sent (code and message), so that one
     /// ignored field is said once, not on every line; at most [`MAX_SAID`].
     said: std::collections::BTreeSet<(&'static str, String)>,
+    /// MediaPipe lines pushed with no calibration: what their world landmarks say about
+    /// the image size (W0215, as the session reader says it for a file), across lines.
+    probe: AspectProbe,
 }
 
 /// Distinct warnings of accepted pushed lines sent per session.
@@ -436,6 +440,22 @@ impl Pushed {
         frame.index = self.frames;
         self.frames += 1;
         let mut news = Vec::new();
+        if ms.is_some() && opts.calibration.is_none() && self.probe.wants() {
+            let span = Span::Session {
+                frame_start: frame.index,
+                frame_end: frame.index,
+                t_start: frame.t,
+                t_end: frame.t,
+            };
+            let at = format!("pushed frame {}", frame.index);
+            if let Some(d) = self
+                .probe
+                .feed(line.as_bytes())
+                .and_then(|v| v.warning(opts.image_size, &at, span))
+            {
+                news.push(d);
+            }
+        }
         for d in diags {
             if self.said.len() < MAX_SAID && self.said.insert((d.code, d.message.clone())) {
                 news.push(d);

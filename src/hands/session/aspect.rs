@@ -7,12 +7,14 @@
 //! (x is normalised by the image width, y by its height, so the two scales' ratio is the
 //! image's width / height), and after [`PROBE_HANDS`] hands (or at the end) the median and
 //! the verdict: whether the size the session was read with (none: square) disagrees with
-//! it. On real photographs the per-hand estimate is within 3 % of the true ratio at the
+//! it, and the W0215 warning it makes ([`AspectVerdict::warning`]). On real photographs the per-hand estimate is within 3 % of the true ratio at the
 //! median of every source and within 10 % for eight hands in ten (docs/session.md).
 //! Must never: change a frame (it only advises), allocate per line after it is done, or
 //! look at more than [`PROBE_HANDS`] hands.
 
+use crate::diagnostics::Diagnostic;
 use crate::hands::landmarks::Landmarks;
+use crate::language::token::Span;
 use serde::Deserialize;
 
 /// Hands looked at before the verdict.
@@ -192,6 +194,49 @@ impl AspectVerdict {
     /// Whether reading with width / height `read_with` (1 with no size) disagrees with it.
     pub fn disagrees(&self, read_with: f64) -> bool {
         (self.estimate / read_with).ln().abs() > TOLERANCE.ln()
+    }
+
+    /// W0215 when the hands were read with `image_size` (none: square) and that
+    /// disagrees with the verdict: what the landmarks say and the size to give. `at`
+    /// (e.g. `line 31`) opens the message and labels `span`.
+    pub fn warning(
+        &self,
+        image_size: Option<(f64, f64)>,
+        at: &str,
+        span: Span,
+    ) -> Option<Diagnostic> {
+        let read_with = image_size.map_or(1.0, |(w, h)| w / h);
+        if !self.disagrees(read_with) {
+            return None;
+        }
+        let says = match self.common {
+            Some((name, _)) => format!(
+                "{name}: width / height {:.2} from {} hands",
+                self.estimate, self.hands
+            ),
+            None => format!(
+                "width / height {:.2} from {} hands",
+                self.estimate, self.hands
+            ),
+        };
+        let (message, help) = match image_size {
+            None => (
+                format!(
+                    "MediaPipe results with no image size, but their world landmarks say the image is not square ({says}): read as square, every hand is squashed, and poses are recognised less well"
+                ),
+                match self.common {
+                    Some((name, size)) => format!("give the camera's size: --image-size {size} (or its own {name} size), or write image_width / image_height in a gesturec-session header (docs/session.md)"),
+                    None => "give the camera's size with --image-size WIDTHxHEIGHT, or write image_width / image_height in a gesturec-session header (docs/session.md)".to_string(),
+                },
+            ),
+            Some((w, h)) => (
+                format!(
+                    "the image size {w}x{h} (width / height {read_with:.2}) disagrees with what the MediaPipe world landmarks say ({says}): every hand is stretched, and poses are recognised less well"
+                ),
+                "check --image-size (or the header's image_width / image_height): width first, then height, so a portrait phone video is e.g. 720x1280".to_string(),
+            ),
+        };
+        Some(Diagnostic::warning("W0215", format!("{at}: {message}"), span, at).with_help(help))
     }
 }
 

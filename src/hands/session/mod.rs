@@ -884,34 +884,6 @@ impl<R: BufRead> SessionReader<R> {
         let Some(v) = verdict else {
             return;
         };
-        let read_with = self.header.image_size.map_or(1.0, |(w, h)| w / h);
-        if !v.disagrees(read_with) {
-            return;
-        }
-        let says = match v.common {
-            Some((name, _)) => format!(
-                "{name}: width / height {:.2} from {} hands",
-                v.estimate, v.hands
-            ),
-            None => format!("width / height {:.2} from {} hands", v.estimate, v.hands),
-        };
-        let (message, help) = match self.header.image_size {
-            None => (
-                format!(
-                    "MediaPipe results with no image size, but their world landmarks say the image is not square ({says}): read as square, every hand is squashed, and poses are recognised less well"
-                ),
-                match v.common {
-                    Some((name, size)) => format!("give the camera's size: --image-size {size} (or its own {name} size), or write image_width / image_height in a gesturec-session header (docs/session.md)"),
-                    None => "give the camera's size with --image-size WIDTHxHEIGHT, or write image_width / image_height in a gesturec-session header (docs/session.md)".to_string(),
-                },
-            ),
-            Some((w, h)) => (
-                format!(
-                    "the image size {w}x{h} (width / height {read_with:.2}) disagrees with what the MediaPipe world landmarks say ({says}): every hand is stretched, and poses are recognised less well"
-                ),
-                "check --image-size (or the header's image_width / image_height): width first, then height, so a portrait phone video is e.g. 720x1280".to_string(),
-            ),
-        };
         let t = self.last_t.unwrap_or(0.0);
         let span = Span::Session {
             frame_start: self.frame_index.saturating_sub(1),
@@ -919,15 +891,10 @@ impl<R: BufRead> SessionReader<R> {
             t_start: t,
             t_end: t,
         };
-        self.diags.push(
-            Diagnostic::warning(
-                "W0215",
-                format!("line {}: {message}", self.line_no),
-                span,
-                format!("line {}", self.line_no),
-            )
-            .with_help(help),
-        );
+        let at = format!("line {}", self.line_no);
+        if let Some(d) = v.warning(self.header.image_size, &at, span) {
+            self.diags.push(d);
+        }
     }
 
     /// The diagnostics of what was read so far that no earlier call took: skipped lines

@@ -355,6 +355,91 @@ async fn an_ignored_field_of_pushed_lines_is_said_once() {
     b.close().await;
 }
 
+/// MediaPipe result lines of a 1280x720 webcam pushed to a server started without
+/// `--image-size`: the page is told (W0215, with the size to give) while the lines still
+/// come; with `--image-size 1280x720` it is not.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn pushed_mediapipe_lines_without_an_image_size_are_caught() {
+    let path = std::env::temp_dir().join(format!("gesturec-pushed-{}.jsonl", std::process::id()));
+    gesturec(&[
+        "synth",
+        "examples/tasks/task1.gest",
+        "--scene",
+        SCENE,
+        "--webcam",
+        "plain",
+        "--mediapipe",
+        "-o",
+        path.to_str().unwrap(),
+    ]);
+    let lines: Vec<String> = std::fs::read_to_string(&path)
+        .unwrap()
+        .lines()
+        .take(60)
+        .map(String::from)
+        .collect();
+    let _ = std::fs::remove_file(&path);
+    for (args, warned) in [(&[][..], true), (&["--image-size", "1280x720"][..], false)] {
+        let server = start_server(args);
+        let Some(b) = Browser::start(
+            "pushed_mediapipe_lines_without_an_image_size_are_caught",
+            &[],
+        )
+        .await
+        else {
+            return;
+        };
+        b.client.goto(&server.url).await.unwrap();
+        b.wait_for(
+            "the connection",
+            "return monitor.state.ws && monitor.state.ws.readyState === 1",
+            Duration::from_secs(10),
+        )
+        .await;
+        let script = format!(
+            "for (const l of {}) monitor.send(l); return 0",
+            serde_json::to_string(&lines).unwrap()
+        );
+        b.js(&script).await;
+        b.wait_for(
+            "the frames used",
+            "return (monitor.state.serverFrames || 0) >= 1 && monitor.state.hands.size > 0 ? true : null",
+            Duration::from_secs(20),
+        )
+        .await;
+        if warned {
+            // Said while teaching: the end has not been asked for yet.
+            b.wait_for(
+                "the image-size warning",
+                "const w = [...document.querySelectorAll('#diagnostics li.warning')].map(li => li.textContent).filter(t => t.includes('W0215')); return w.length ? w : null",
+                Duration::from_secs(20),
+            )
+            .await;
+        }
+        // The end comes after every line sent: then the page has all it will be told.
+        b.js("monitor.send(JSON.stringify({control: 'end'})); return 0")
+            .await;
+        b.wait_for(
+            "the end",
+            "return document.getElementById('status').textContent.includes('teaching ended')",
+            Duration::from_secs(20),
+        )
+        .await;
+        let w = b.js("return [...document.querySelectorAll('#diagnostics li')].map(li => li.textContent).filter(t => t.includes('W0215'))").await;
+        let w = w.as_array().unwrap().clone();
+        if warned {
+            assert_eq!(w.len(), 1, "{w:?}");
+            assert!(
+                w[0].as_str().unwrap().contains("--image-size 1280x720"),
+                "{w:?}"
+            );
+        } else {
+            assert!(w.is_empty(), "{w:?}");
+        }
+        b.close().await;
+    }
+}
+
 /// A plain grey video in YUV4MPEG2 (what Chromium's fake camera plays).
 fn grey_y4m(path: &std::path::Path, w: usize, h: usize, frames: usize) {
     let mut v = format!("YUV4MPEG2 W{w} H{h} F30:1 Ip A1:1 C420jpeg\n").into_bytes();
