@@ -55,18 +55,16 @@ pub struct RealHand {
     pub image_size: (f64, f64),
 }
 
+/// One landmark: exactly three numbers, as `[x, y, z]` or `{"x":..,"y":..,"z":..}` (other
+/// keys such as `visibility` allowed). A missing or non-numeric z is no landmark: read as 0
+/// it would flatten the hand without a word (the session reader rejects it too, E0207).
 fn point(v: &Value) -> Option<[f64; 3]> {
     match v {
-        Value::Array(a) if a.len() >= 2 => {
-            let x = a[0].as_f64()?;
-            let y = a[1].as_f64()?;
-            let z = a.get(2).and_then(|z| z.as_f64()).unwrap_or(0.0);
-            Some([x, y, z])
-        }
+        Value::Array(a) if a.len() == 3 => Some([a[0].as_f64()?, a[1].as_f64()?, a[2].as_f64()?]),
         Value::Object(o) => Some([
             o.get("x")?.as_f64()?,
             o.get("y")?.as_f64()?,
-            o.get("z").and_then(|z| z.as_f64()).unwrap_or(0.0),
+            o.get("z")?.as_f64()?,
         ]),
         _ => None,
     }
@@ -102,7 +100,7 @@ pub fn parse_hand(line: &str) -> Result<RealHand, String> {
     let landmarks = o
         .get("landmarks")
         .and_then(landmark_list)
-        .ok_or("`landmarks` is not a list of 21 [x, y, z]")?;
+        .ok_or("`landmarks` is not a list of 21 landmarks of three numbers each ([x, y, z] or {\"x\", \"y\", \"z\"}; z is required)")?;
     let w = o
         .get("image_width")
         .and_then(|v| v.as_f64())

@@ -315,3 +315,40 @@ proptest::proptest! {
         proptest::prop_assert!(numbers.iter().all(|l| *l >= 1 && *l <= lines.len() as u64));
     }
 }
+
+#[test]
+fn a_landmark_without_a_numeric_z_is_no_hand() {
+    let h = hand(0.3);
+    let flat: Vec<String> = h.iter().map(|p| format!("[{},{}]", p[0], p[1])).collect();
+    let no_z = format!(
+        r#"{{"label":"point","image_width":640,"image_height":480,"landmarks":[{}]}}"#,
+        flat.join(",")
+    );
+    let text_z = row("point", &h).replace(&format!(",{}]", h[3][2]), r#","deep"]"#);
+    assert_ne!(text_z, row("point", &h));
+    let objects: Vec<String> = h
+        .iter()
+        .map(|p| {
+            format!(
+                r#"{{"x":{},"y":{},"z":{},"visibility":0.9}}"#,
+                p[0], p[1], p[2]
+            )
+        })
+        .collect();
+    let objects = format!(
+        r#"{{"label":"point","image_width":640,"image_height":480,"landmarks":[{}]}}"#,
+        objects.join(",")
+    );
+    let text = [no_z, text_z, objects, row("point", &h)].join("\n");
+    let mut clf = Scripted(vec![PoseLabel::Point; 2], 0);
+    let rep = evaluate_hands(text.as_bytes(), "t", &mut clf, 4).unwrap();
+    assert_eq!(rep.skipped, 2, "{:?}", rep.skipped_first);
+    assert!(
+        rep.skipped_first
+            .iter()
+            .all(|(_, why)| why.contains("z is required")),
+        "{:?}",
+        rep.skipped_first
+    );
+    assert_eq!(rep.accuracy(), vec![(PoseLabel::Point, 1.0, 2)]);
+}
