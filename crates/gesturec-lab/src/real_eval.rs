@@ -243,8 +243,26 @@ pub fn evaluate_hands<R: BufRead>(
     name: &str,
     clf: &mut dyn PoseClassifier,
     batch: usize,
-) -> Result<RealReport, String> {
+) -> Result<RealReport, HandsError> {
     evaluate_hands_with(r, name, clf, batch, &mut |_| {})
+}
+
+/// Why [`evaluate_hands`] stopped before the end of its input.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum HandsError {
+    /// The input is no file of labelled hands (more than [`MAX_SKIPPED_BYTES`] of lines
+    /// longer than any hand): the input is rejected.
+    NotHands(String),
+    /// Reading the input or running the classifier failed.
+    Failed(String),
+}
+
+impl std::fmt::Display for HandsError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            HandsError::NotHands(m) | HandsError::Failed(m) => f.write_str(m),
+        }
+    }
 }
 
 /// One classified real hand, as [`evaluate_hands_with`] hands it to its observer.
@@ -268,7 +286,7 @@ pub fn evaluate_hands_with<R: BufRead>(
     clf: &mut dyn PoseClassifier,
     batch: usize,
     observe: &mut dyn FnMut(&ClassifiedHand),
-) -> Result<RealReport, String> {
+) -> Result<RealReport, HandsError> {
     let batch = batch.max(1);
     let mut rep = RealReport {
         name: name.to_string(),
@@ -280,13 +298,13 @@ pub fn evaluate_hands_with<R: BufRead>(
     let mut flush = |feats: &mut Vec<f32>,
                      labels: &mut Vec<(u64, Expected)>,
                      rep: &mut RealReport|
-     -> Result<(), String> {
+     -> Result<(), HandsError> {
         if labels.is_empty() {
             return Ok(());
         }
         let p = clf
             .classify_batch(feats, labels.len())
-            .map_err(|e| e.to_string())?;
+            .map_err(|e| HandsError::Failed(e.to_string()))?;
         for (k, (line, l)) in labels.drain(..).enumerate() {
             let pr = &p[k * PoseLabel::COUNT..(k + 1) * PoseLabel::COUNT];
             let best = gesturec::hands::classify::argmax(pr);
@@ -306,7 +324,7 @@ pub fn evaluate_hands_with<R: BufRead>(
     let mut buf: Vec<u8> = Vec::new();
     let read = |r: &mut R, buf: &mut Vec<u8>| {
         buf.clear();
-        read_until_capped(r, MAX_LINE, buf).map_err(|e| format!("{name}: {e}"))
+        read_until_capped(r, MAX_LINE, buf).map_err(|e| HandsError::Failed(format!("{name}: {e}")))
     };
     // Bytes of over-long lines passed over so far: reading stops beyond
     // `MAX_SKIPPED_BYTES`, so an endless line ends the file instead of hanging.
@@ -329,9 +347,9 @@ pub fn evaluate_hands_with<R: BufRead>(
             }
             rep.skip(number, format!("longer than {MAX_LINE} bytes"));
             if passed > MAX_SKIPPED_BYTES {
-                return Err(format!(
+                return Err(HandsError::NotHands(format!(
                     "{name}: line {number}: more than {MAX_SKIPPED_BYTES} bytes of over-long lines; not a file of labelled hands"
-                ));
+                )));
             }
             continue;
         }

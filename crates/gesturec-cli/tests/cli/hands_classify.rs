@@ -242,5 +242,37 @@ fn eval_real_reports_every_hand_and_names_the_skipped_line() {
         correct * 10 >= n * 8,
         "{correct} of {n} synthetic hands right"
     );
+    // Labelled hands are streamed: a file far over --max-input-bytes (which caps
+    // manifests) gives the same report, and in bounded memory.
+    let capped = std::process::Command::new(env!("CARGO_BIN_EXE_gesturec"))
+        .args(["eval-real", "--format", "json", "--max-input-bytes", "1000"])
+        .arg(&hands)
+        .output()
+        .unwrap();
+    assert!(
+        capped.status.success(),
+        "{}",
+        String::from_utf8_lossy(&capped.stderr)
+    );
+    assert_eq!(capped.stdout, out.stdout);
+    // --hands-out onto an input is refused before anything is read or written.
+    let before = std::fs::read(&hands).unwrap();
+    let onto = std::process::Command::new(env!("CARGO_BIN_EXE_gesturec"))
+        .args(["eval-real", "--hands-out"])
+        .arg(&hands)
+        .arg(&hands)
+        .output()
+        .unwrap();
+    assert_eq!(onto.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&onto.stderr).contains("E0903"),
+        "{}",
+        String::from_utf8_lossy(&onto.stderr)
+    );
+    assert_eq!(
+        std::fs::read(&hands).unwrap(),
+        before,
+        "the input is untouched"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

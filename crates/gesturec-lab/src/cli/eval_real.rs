@@ -5,20 +5,23 @@
 //! Gives: per file the per-label accuracy, the confusion matrix, the macro accuracy, the
 //! share of out-of-vocabulary (`oov:`) hands called a pose and the expected calibration
 //! error; per session the tokens against the expected ones; as text or `--format json`.
-//! Exit 1 when a file cannot be read as either (E0622, E0623) or is over `--max-input-bytes`
-//! (E0902); every unreadable line is counted, the first five with their reasons.
+//! Exit 1 when a file cannot be read as either (E0622, E0623) or a manifest is over
+//! `--max-input-bytes` (E0902); every unreadable line is counted, the first five with their
+//! reasons. Labelled hands are streamed: any number of them in bounded memory, and the
+//! `--hands-out` lines go to their file as they are made (never onto an input, E0903).
 //! Must never: hold evaluation logic (that is `crate::real_eval`), or look for data
 //! anywhere but the files it is given.
 
 use crate::real_eval::{
-    check_session, evaluate_hands_with, parse_session_spec, ClassifiedHand, Expected, RealReport,
-    SessionCheck, SESSION_MANIFEST,
+    check_session, evaluate_hands_with, parse_session_spec, ClassifiedHand, Expected, HandsError,
+    RealReport, SessionCheck, SESSION_MANIFEST,
 };
 use clap::{Args, ValueEnum};
 use gesturec::diagnostics::{Diagnostic, Diagnostics, Severity, Source};
 use gesturec::hands::pose::PoseLabel;
 use gesturec::options::{load_classifier, Failure};
 use serde_json::{json, Value};
+use std::io::{BufRead, Write};
 use std::path::PathBuf;
 
 #[derive(Args, Debug)]
@@ -40,8 +43,8 @@ pub struct EvalRealArgs {
     /// for an analysis of what the model sees (written through a temporary file).
     #[arg(long, value_name = "FILE")]
     pub hands_out: Option<PathBuf>,
-    /// The largest input file (labelled hands or a manifest), bytes; larger files are
-    /// refused (E0902) before they are read.
+    /// The largest session manifest, bytes; larger ones are refused (E0902). Labelled
+    /// hands are read a line at a time, in bounded memory, whatever their number.
     #[arg(long, value_name = "BYTES", default_value_t = gesturec::io::DEFAULT_MAX_INPUT_BYTES)]
     pub max_input_bytes: u64,
 }
@@ -56,6 +59,9 @@ enum Outcome {
     Hands(RealReport),
     Session(SessionCheck),
 }
+
+/// What a labelled hand looks like, for the rejections (E0622).
+const HANDS_HELP: &str = "a labelled hand is one JSON line {\"label\":POSE,\"image_width\":W,\"image_height\":H,\"landmarks\":[[x,y,z], ... 21]} (docs/model.md, \"Real hands\")";
 
 /// Whether a file's first line names the session manifest format.
 fn is_manifest(bytes: &[u8]) -> bool {
@@ -73,19 +79,37 @@ fn rejected(name: &str, code: &'static str, message: String, help: &str) -> Fail
 }
 
 pub fn run(a: EvalRealArgs) -> Result<(), Failure> {
+    let inputs: Vec<&std::path::Path> = a.files.iter().map(|p| p.as_path()).collect();
+    gesturec::options::refuse_same_file(a.hands_out.as_deref(), &inputs)?;
     let mut clf = load_classifier(a.model.as_deref())?;
     let mut outcomes = Vec::new();
-    // The --hands-out lines, as text (only when asked for).
-    let mut dumped = String::new();
-    let dump = a.hands_out.is_some();
+    // The --hands-out lines go straight to their (temporary) file as the hands are read.
+    let mut dump = match &a.hands_out {
+        Some(p) => Some((
+            std::io::BufWriter::new(
+                gesturec::io::AtomicFile::create(p)
+                    .map_err(|e| Failure::from_plain(e, "gesturec"))?,
+            ),
+            None::<std::io::Error>,
+        )),
+        None => None,
+    };
     let limits = gesturec::io::Limits {
         max_input_bytes: a.max_input_bytes,
     };
     for path in &a.files {
         let name = gesturec::io::display_name(path);
-        let bytes =
-            gesturec::io::read_bytes(path, &limits).map_err(|e| Failure::from_plain(e, &name))?;
-        if is_manifest(&bytes) {
+        let mut reader = gesturec::io::open(path).map_err(|e| Failure::from_plain(e, &name))?;
+        // The first line (within the reader's buffer) tells a manifest from labelled hands.
+        let manifest = match reader.fill_buf() {
+            Ok(head) => is_manifest(head),
+            Err(e) => {
+                return Err(Failure::from_plain(gesturec::Error::io(&name, &e), &name));
+            }
+        };
+        if manifest {
+            let bytes = gesturec::io::read_capped(reader, &name, &limits)
+                .map_err(|e| Failure::from_plain(e, &name))?;
             let text =
                 gesturec::io::utf8(bytes, &name).map_err(|e| Failure::from_plain(e, &name))?;
             let base = path.parent().map(|p| p.to_path_buf()).unwrap_or_default();
@@ -108,8 +132,12 @@ pub fn run(a: EvalRealArgs) -> Result<(), Failure> {
             })?;
             outcomes.push(Outcome::Session(SessionCheck { name, ..check }));
         } else {
+            // Labelled hands are read a line at a time: any number of them, in bounded memory.
             let mut observe = |h: &ClassifiedHand| {
-                if !dump {
+                let Some((w, failed)) = dump.as_mut() else {
+                    return;
+                };
+                if failed.is_some() {
                     return;
                 }
                 let v = json!({
@@ -121,11 +149,15 @@ pub fn run(a: EvalRealArgs) -> Result<(), Failure> {
                     "probabilities": h.probabilities,
                     "features": h.features,
                 });
-                dumped.push_str(&v.to_string());
-                dumped.push('\n');
+                if let Err(e) = writeln!(w, "{v}") {
+                    *failed = Some(e);
+                }
             };
-            let rep = evaluate_hands_with(&bytes[..], &name, clf.as_mut(), a.batch, &mut observe)
-                .map_err(Failure::usage)?;
+            let rep = evaluate_hands_with(reader, &name, clf.as_mut(), a.batch, &mut observe)
+                .map_err(|e| match e {
+                    HandsError::NotHands(m) => rejected(&name, "E0622", m, HANDS_HELP),
+                    HandsError::Failed(m) => Failure::usage(m),
+                })?;
             if rep.rows.is_empty() {
                 let why = rep
                     .skipped_first
@@ -136,14 +168,22 @@ pub fn run(a: EvalRealArgs) -> Result<(), Failure> {
                     &name,
                     "E0622",
                     format!("{name}: no labelled hand could be read ({why})"),
-                    "a labelled hand is one JSON line {\"label\":POSE,\"image_width\":W,\"image_height\":H,\"landmarks\":[[x,y,z], ... 21]} (docs/model.md, \"Real hands\")",
+                    HANDS_HELP,
                 ));
             }
             outcomes.push(Outcome::Hands(rep));
         }
     }
-    if let Some(out) = &a.hands_out {
-        gesturec::options::write_output(Some(out.as_path()), &dumped)?;
+    if let (Some((w, failed)), Some(out)) = (dump, &a.hands_out) {
+        let name = gesturec::io::display_name(out);
+        let io =
+            |e: std::io::Error| Failure::from_plain(gesturec::Error::io(&name, &e), "gesturec");
+        if let Some(e) = failed {
+            return Err(io(e));
+        }
+        let file = w.into_inner().map_err(|e| io(e.into_error()))?;
+        file.commit()
+            .map_err(|e| Failure::from_plain(e, "gesturec"))?;
     }
     match a.format {
         Format::Json => {

@@ -230,6 +230,8 @@ fn an_endless_line_ends_the_reading_with_an_error() {
     let input = std::io::BufReader::new(std::io::repeat(b'x'));
     let mut clf = Scripted(vec![], 0);
     let e = evaluate_hands(input, "endless", &mut clf, 4).unwrap_err();
+    assert!(matches!(e, HandsError::NotHands(_)), "{e:?}");
+    let e = e.to_string();
     assert!(e.contains("line 1") && e.contains("over-long lines"), "{e}");
 }
 
