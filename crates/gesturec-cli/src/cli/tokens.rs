@@ -157,10 +157,11 @@ pub fn run(a: TokensArgs) -> Result<(), Failure> {
 }
 
 /// `tokens -` to stdout: each token is written (and flushed) as soon as the
-/// frame that decides it was read; the same lines as the batch run.
+/// frame that decides it was read, and the reader's diagnostics go to stderr as soon as
+/// their line was read; the same lines as the batch run.
 fn stream_stdin(a: &TokensArgs) -> Result<(), Failure> {
     use gesturec::hands::pipeline::FramePipeline;
-    use gesturec::hands::session::SessionReader;
+    use gesturec::hands::session::{Read, SessionReader};
     use std::io::Write;
     let name = "-".to_string();
     let opts = a.dwell.options(&a.model)?;
@@ -189,11 +190,15 @@ fn stream_stdin(a: &TokensArgs) -> Result<(), Failure> {
             .and_then(|_| out.flush())
             .map_err(|e| Failure::io(Path::new("stdout"), e))
     };
-    while let Some(frame) = reader.next_frame() {
-        frames
-            .push(clf.as_mut(), frame, &mut emitted, |_, _| {})
-            .map_err(rejected)?;
-        write(&mut emitted)?;
+    while let Some(read) = reader.next_read() {
+        if let Read::Frame(frame) = read {
+            frames
+                .push(clf.as_mut(), frame, &mut emitted, |_, _| {})
+                .map_err(rejected)?;
+            write(&mut emitted)?;
+        }
+        // A live stream's broken line is said when it is read, not kept for the end.
+        report(&reader.take_diagnostics(), &name);
     }
     let warnings = frames.finish(&mut emitted);
     write(&mut emitted)?;

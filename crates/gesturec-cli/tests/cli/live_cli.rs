@@ -187,48 +187,84 @@ fn tokens_from_stdin_are_written_as_they_are_decided() {
     assert_eq!(streamed, batch, "the same lines as the batch run");
 }
 
-/// A broken line is said the moment it is read, while the writer still holds the pipe
-/// open and writes nothing more (before, it waited for the end of the input).
-#[test]
-fn a_broken_line_is_said_before_the_input_ends() {
+/// Runs `gesturec ARGS -` on a bundled session with a broken line after 40 lines, holding
+/// the pipe open after it and writing nothing more until a line of the command's stdout
+/// (or stderr) satisfies `said` (or 60 s passed: then it fails); then writes the rest.
+/// Gives that line and every other stdout line.
+fn broken_line_said_while_open(
+    args: &[&str],
+    on_stderr: bool,
+    said: impl Fn(&str) -> bool,
+) -> (String, Vec<String>) {
     let good = session(1);
     let lines: Vec<&str> = good.lines().collect();
     let mut child = Command::new(bin())
-        .args(["live", "-"])
+        .args(args)
+        .arg("-")
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
     let mut stdin = child.stdin.take().unwrap();
-    let stdout = child.stdout.take().unwrap();
-    let (tx, rx) = std::sync::mpsc::channel::<String>();
-    let reader = std::thread::spawn(move || {
-        for line in BufReader::new(stdout).lines() {
-            if tx.send(line.unwrap()).is_err() {
-                break;
+    let (tx, rx) = std::sync::mpsc::channel::<(bool, String)>();
+    let mut readers = Vec::new();
+    for from_stderr in [false, true] {
+        let tx = tx.clone();
+        let pipe: Box<dyn std::io::Read + Send> = if from_stderr {
+            Box::new(child.stderr.take().unwrap())
+        } else {
+            Box::new(child.stdout.take().unwrap())
+        };
+        readers.push(std::thread::spawn(move || {
+            for line in BufReader::new(pipe).lines() {
+                if tx.send((from_stderr, line.unwrap())).is_err() {
+                    break;
+                }
             }
-        }
-    });
+        }));
+    }
+    drop(tx);
     for l in &lines[..40] {
         writeln!(stdin, "{l}").unwrap();
     }
     writeln!(stdin, "{{\"t\":\"soon\",\"hands\":[]}}").unwrap();
     stdin.flush().unwrap();
-    // Nothing more is written until the diagnostic came (or 60 s passed: then it failed).
     let deadline = Instant::now() + Duration::from_secs(60);
-    let mut said = None;
-    while said.is_none() {
+    let mut found = None;
+    let mut out = Vec::new();
+    while found.is_none() {
         let left = deadline.saturating_duration_since(Instant::now());
-        let Ok(line) = rx.recv_timeout(left) else {
+        let Ok((from_stderr, line)) = rx.recv_timeout(left) else {
             break;
         };
-        let v: serde_json::Value = serde_json::from_str(&line).unwrap();
-        if v["event"] == "diagnostic" {
-            said = Some(v);
+        if from_stderr == on_stderr && said(&line) {
+            found = Some(line);
+        } else if !from_stderr {
+            out.push(line);
         }
     }
-    let said = said.expect("no diagnostic event while the input was still open");
+    let found = found.expect("not said while the input was still open");
+    for l in &lines[40..] {
+        writeln!(stdin, "{l}").unwrap();
+    }
+    drop(stdin);
+    out.extend(rx.iter().filter(|(e, _)| !e).map(|(_, l)| l));
+    for r in readers {
+        r.join().unwrap();
+    }
+    assert!(child.wait().unwrap().success());
+    (found, out)
+}
+
+/// A broken line is said the moment it is read, while the writer still holds the pipe
+/// open and writes nothing more (before, it waited for the end of the input).
+#[test]
+fn a_broken_line_is_said_before_the_input_ends() {
+    let (said, events) = broken_line_said_while_open(&["live"], false, |l| {
+        serde_json::from_str::<serde_json::Value>(l).is_ok_and(|v| v["event"] == "diagnostic")
+    });
+    let said: serde_json::Value = serde_json::from_str(&said).unwrap();
     assert_eq!(said["diagnostic"]["severity"], "error", "{said}");
     assert!(
         said["diagnostic"]["message"]
@@ -237,20 +273,41 @@ fn a_broken_line_is_said_before_the_input_ends() {
             .starts_with("line 41:"),
         "{said}"
     );
-    for l in &lines[40..] {
-        writeln!(stdin, "{l}").unwrap();
-    }
-    drop(stdin);
-    let rest: Vec<serde_json::Value> = rx
-        .iter()
-        .map(|l| serde_json::from_str(&l).unwrap())
-        .collect();
-    reader.join().unwrap();
-    assert!(child.wait().unwrap().success());
-    let last = rest.last().expect("events after the diagnostic");
+    let last: serde_json::Value =
+        serde_json::from_str(events.last().expect("events after it")).unwrap();
     assert_eq!(last["event"], "finished");
     assert_eq!(last["complete"], true);
     assert_eq!(last["frames_skipped"], 1);
+}
+
+/// `tokens -` says it on stderr at once too, and still writes every token.
+#[test]
+fn tokens_from_stdin_say_a_broken_line_before_the_input_ends() {
+    let (said, streamed) =
+        broken_line_said_while_open(&["tokens", "--quiet"], true, |l| l.contains("E0207"));
+    assert!(said.contains("line 41"), "{said}");
+    let file = root().join("examples/sessions/task1.jsonl");
+    let out = Command::new(bin())
+        .args(["tokens", "--quiet", file.to_str().unwrap()])
+        .output()
+        .unwrap();
+    // The same tokens at the same times; the frame numbers after the broken line are one
+    // higher (a skipped line keeps its frame number).
+    let untimed = |l: &str| {
+        let (tok, at) = l.split_once("# ").unwrap_or((l, ""));
+        (
+            tok.to_string(),
+            at.split(", frames").next().unwrap_or("").to_string(),
+        )
+    };
+    let batch: Vec<_> = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(untimed)
+        .collect();
+    let streamed: Vec<_> = streamed.iter().map(|l| untimed(l)).collect();
+    assert!(!batch.is_empty());
+    assert_eq!(streamed, batch, "the same tokens as the batch run");
 }
 
 /// The Python with mediapipe: `GESTUREC_PYTHON` or `python3`. `None` (and a loud
