@@ -23,16 +23,21 @@ struct Run {
     status: std::process::ExitStatus,
 }
 
-/// Runs `gesturec ARGS` with `input` written into its stdin line by line,
-/// `pause` after each line.
-fn run_slowly(args: &[&str], input: &str, pause: Duration) -> Run {
-    let mut child = Command::new(bin())
+/// `gesturec ARGS` with its stdin, stdout and stderr piped.
+fn spawn(args: &[&str]) -> std::process::Child {
+    Command::new(bin())
         .args(args)
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
-        .unwrap();
+        .unwrap()
+}
+
+/// Runs `gesturec ARGS` with `input` written into its stdin line by line,
+/// `pause` after each line.
+fn run_slowly(args: &[&str], input: &str, pause: Duration) -> Run {
+    let mut child = spawn(args);
     let mut stdin = child.stdin.take().unwrap();
     let lines: Vec<String> = input.lines().map(|l| format!("{l}\n")).collect();
     let writer = std::thread::spawn(move || {
@@ -198,14 +203,7 @@ fn broken_line_said_while_open(
 ) -> (String, Vec<String>) {
     let good = session(1);
     let lines: Vec<&str> = good.lines().collect();
-    let mut child = Command::new(bin())
-        .args(args)
-        .arg("-")
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut child = spawn(&[args, &["-"]].concat());
     let mut stdin = child.stdin.take().unwrap();
     let (tx, rx) = std::sync::mpsc::channel::<(bool, String)>();
     let mut readers = Vec::new();
