@@ -27,7 +27,7 @@ use crate::hands::dwell::{Emitted, Phase};
 use crate::hands::landmarks::{Frame, FrameKind};
 use crate::hands::pipeline::{FramePipeline, PipelineOptions};
 use crate::hands::pose::{PoseClassifier, PoseLabel};
-use crate::hands::session::{Read, SessionReader, SessionReport};
+use crate::hands::session::{ReadStep, SessionReader, SessionReport};
 use crate::language::token::Token;
 use crate::world::scene::Scene;
 use std::io::BufRead;
@@ -270,7 +270,7 @@ impl Live {
             sink(&Event::Diagnostic(DiagnosticEvent { diagnostic: d })).map_err(io)?;
         }
         while let Some(read) = reader.next_read() {
-            if let Read::Frame(frame) = read {
+            if let ReadStep::Frame(frame) = read {
                 for e in self.push_frame(frame)? {
                     sink(&e).map_err(io)?;
                 }

@@ -7,7 +7,7 @@
 use crate::mp_camera::mp_session_seen_by;
 use gesturec::diagnostics::Diagnostic;
 use gesturec::hands::session::{
-    streamed_differs, Read, SessionLimits, SessionOptions, SessionReader,
+    streamed_differs, ReadStep, SessionLimits, SessionOptions, SessionReader,
 };
 use proptest::prelude::*;
 
@@ -35,7 +35,7 @@ fn read_steps(bytes: &[u8], opts: &SessionOptions) -> (usize, Vec<Step>) {
     let mut steps = Vec::new();
     let mut frames = 0;
     while let Some(read) = r.next_read() {
-        let skipped = matches!(read, Read::Skipped);
+        let skipped = matches!(read, ReadStep::Skipped);
         frames += usize::from(!skipped);
         steps.push(Step {
             skipped,

@@ -510,7 +510,7 @@ impl HandTransform {
 
 /// One step of [`SessionReader::next_read`].
 #[derive(Debug)]
-pub enum Read {
+pub enum ReadStep {
     /// A valid frame.
     Frame(Frame),
     /// A line that was skipped (diagnosed and counted).
@@ -983,29 +983,29 @@ impl<R: BufRead> SessionReader<R> {
     #[inline]
     pub fn next_frame(&mut self) -> Option<Frame> {
         loop {
-            if let Read::Frame(f) = self.next_read()? {
+            if let ReadStep::Frame(f) = self.next_read()? {
                 return Some(f);
             }
         }
     }
 
-    /// The next line's outcome: a valid frame, or [`Read::Skipped`] for a line that was
+    /// The next line's outcome: a valid frame, or [`ReadStep::Skipped`] for a line that was
     /// diagnosed and counted (its diagnostic is in [`SessionReader::take_diagnostics`]
     /// now, so a live caller can say so before another line arrives); `None` at the end,
     /// as [`SessionReader::next_frame`]. Blank lines are passed over.
     #[inline]
-    pub fn next_read(&mut self) -> Option<Read> {
+    pub fn next_read(&mut self) -> Option<ReadStep> {
         loop {
             if let Some(r) = self.hinted_line() {
                 match r {
-                    Ok(frame) => return Some(Read::Frame(frame)),
+                    Ok(frame) => return Some(ReadStep::Frame(frame)),
                     Err((s, len)) => {
                         self.skipped_bytes += len as u64;
                         self.skip_frame(s);
                         if self.over_skip_cap() {
                             return None;
                         }
-                        return Some(Read::Skipped);
+                        return Some(ReadStep::Skipped);
                     }
                 }
             }
@@ -1039,7 +1039,7 @@ impl<R: BufRead> SessionReader<R> {
                         if self.over_skip_cap() {
                             return None;
                         }
-                        return Some(Read::Skipped);
+                        return Some(ReadStep::Skipped);
                     }
                     Ok(LineRead::Line { newline }) => newline,
                 }
@@ -1056,14 +1056,14 @@ impl<R: BufRead> SessionReader<R> {
             self.buf = buf;
             self.aspect_warning(verdict);
             match result {
-                Ok(frame) => return Some(Read::Frame(frame)),
+                Ok(frame) => return Some(ReadStep::Frame(frame)),
                 Err(s) => {
                     self.skipped_bytes += self.buf.len() as u64;
                     self.skip_frame(s);
                     if self.over_skip_cap() {
                         return None;
                     }
-                    return Some(Read::Skipped);
+                    return Some(ReadStep::Skipped);
                 }
             }
         }
@@ -1813,7 +1813,7 @@ pub fn streamed_differs(bytes: &[u8], opts: &SessionOptions) -> Option<String> {
             let mut all = r.take_diagnostics().0;
             let mut n = 0usize;
             while let Some(read) = r.next_read() {
-                n += usize::from(matches!(read, Read::Frame(_)));
+                n += usize::from(matches!(read, ReadStep::Frame(_)));
                 all.extend(r.take_diagnostics().0);
             }
             all.extend(ended(r));

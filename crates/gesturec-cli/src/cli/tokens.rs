@@ -161,7 +161,7 @@ pub fn run(a: TokensArgs) -> Result<(), Failure> {
 /// their line was read; the same lines as the batch run.
 fn stream_stdin(a: &TokensArgs) -> Result<(), Failure> {
     use gesturec::hands::pipeline::FramePipeline;
-    use gesturec::hands::session::{Read, SessionReader};
+    use gesturec::hands::session::{ReadStep, SessionReader};
     use std::io::Write;
     let name = "-".to_string();
     let opts = a.dwell.options(&a.model)?;
@@ -191,7 +191,7 @@ fn stream_stdin(a: &TokensArgs) -> Result<(), Failure> {
             .map_err(|e| Failure::io(Path::new("stdout"), e))
     };
     while let Some(read) = reader.next_read() {
-        if let Read::Frame(frame) = read {
+        if let ReadStep::Frame(frame) = read {
             frames
                 .push(clf.as_mut(), frame, &mut emitted, |_, _| {})
                 .map_err(rejected)?;
