@@ -360,6 +360,8 @@ async fn connection(st: Arc<AppState>, mut socket: WebSocket) {
 struct Pushed {
     /// The gesturec-session header line, once sent.
     header: Option<String>,
+    /// The image size that header gives (or `--image-size`), for MediaPipe lines too.
+    header_size: Option<(f64, f64)>,
     /// The first MediaPipe timestamp, ms.
     first_ms: Option<f64>,
     last_t: Option<f64>,
@@ -388,7 +390,10 @@ impl Pushed {
         if v.get("format").is_some() {
             let r = SessionReader::open(line.as_bytes(), "header", opts);
             return match r {
-                Ok(_) => {
+                Ok(r) => {
+                    // Its image size (or --image-size, which overrides it) also applies to
+                    // MediaPipe lines pushed after it, which carry none.
+                    self.header_size = r.header().image_size;
                     self.header = Some(line.to_string());
                     self.first_ms = None;
                     self.last_t = None;
@@ -410,6 +415,17 @@ impl Pushed {
                     &[],
                 ))
             }
+        };
+        let with_size;
+        let opts = match (ms, self.header_size) {
+            (Some(_), Some(size)) if opts.calibration.is_none() => {
+                with_size = SessionOptions {
+                    image_size: Some(size),
+                    ..opts.clone()
+                };
+                &with_size
+            }
+            _ => opts,
         };
         let mut reader = SessionReader::open(text.as_bytes(), "message", opts)
             .map_err(|e| error_event("landmark message rejected", &e.diagnostics()))?;

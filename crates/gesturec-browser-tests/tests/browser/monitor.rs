@@ -357,7 +357,8 @@ async fn an_ignored_field_of_pushed_lines_is_said_once() {
 
 /// MediaPipe result lines of a 1280x720 webcam pushed to a server started without
 /// `--image-size`: the page is told (W0215, with the size to give) while the lines still
-/// come; with `--image-size 1280x720` it is not.
+/// come; with `--image-size 1280x720`, or after a pushed gesturec-session header that
+/// gives the size, it is not.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn pushed_mediapipe_lines_without_an_image_size_are_caught() {
     let path = std::env::temp_dir().join(format!("gesturec-pushed-{}.jsonl", std::process::id()));
@@ -379,7 +380,13 @@ async fn pushed_mediapipe_lines_without_an_image_size_are_caught() {
         .map(String::from)
         .collect();
     let _ = std::fs::remove_file(&path);
-    for (args, warned) in [(&[][..], true), (&["--image-size", "1280x720"][..], false)] {
+    // Without a size; with the server's --image-size; with a pushed header's size.
+    let header = r#"{"format":"gesturec-session","version":1,"frame":"image","image_width":1280,"image_height":720}"#;
+    for (args, header, warned) in [
+        (&[][..], None, true),
+        (&["--image-size", "1280x720"][..], None, false),
+        (&[][..], Some(header), false),
+    ] {
         let server = start_server(args);
         let Some(b) = Browser::start(
             "pushed_mediapipe_lines_without_an_image_size_are_caught",
@@ -396,9 +403,13 @@ async fn pushed_mediapipe_lines_without_an_image_size_are_caught() {
             Duration::from_secs(10),
         )
         .await;
+        let sent: Vec<&str> = header
+            .into_iter()
+            .chain(lines.iter().map(String::as_str))
+            .collect();
         let script = format!(
             "for (const l of {}) monitor.send(l); return 0",
-            serde_json::to_string(&lines).unwrap()
+            serde_json::to_string(&sent).unwrap()
         );
         b.js(&script).await;
         b.wait_for(
