@@ -310,6 +310,14 @@ impl<'a> P<'a> {
                             if j > 0 && !self.eat(b',') {
                                 return None;
                             }
+                            // The common triple in one step; any other shape number by number.
+                            if let Some((v, next)) = triple_d5(self.s, self.i) {
+                                for (c, (n, d)) in v.into_iter().enumerate() {
+                                    (num[3 * j + c], den[3 * j + c]) = (n, d);
+                                }
+                                self.i = next;
+                                continue;
+                            }
                             if !self.eat(b'[') {
                                 return None;
                             }
@@ -388,6 +396,60 @@ fn d_ddddd(v: u64) -> Option<u64> {
     // Bytes [0, 0, d0, d2, d3, d4, d5, d6]: the six digits with two leading zeros.
     let w = ((y & 0x00FF_FFFF_FFFF_0000) << 8) | ((y & 0xFF) << 16);
     Some(swar8(w))
+}
+
+/// `[A,B,C]` at `s[i]` where each of A, B and C is `-?D.DDDDD` (one integer digit, five
+/// decimals, as `%.5f` writes a coordinate below 10) and no whitespace comes between: the
+/// three numbers as `(numerator, divisor)` pairs whose quotients are what
+/// [`P::number`] reads for them, and the index after the `]`. None (the caller then reads the
+/// triple number by number) for any other shape, or when fewer than 28 bytes are left.
+/// Every check of the triple is combined into one branch, and where each number starts
+/// depends only on the signs before it, so the three conversions overlap. The sign goes in
+/// the divisor: `m / -d` is `-(m / d)` bit for bit, `-0` included (IEEE division's sign is
+/// the XOR of its operands' signs).
+#[inline(always)]
+fn triple_d5(s: &[u8], i: usize) -> Option<([(f64, f64); 3], usize)> {
+    let w: &[u8; 28] = s.get(i..i.checked_add(28)?)?.try_into().ok()?;
+    let word = |k: usize| {
+        let mut b = [0u8; 8];
+        b.copy_from_slice(&w[k..k + 8]);
+        u64::from_le_bytes(b)
+    };
+    const DIV: [f64; 2] = [1e5, -1e5];
+    let n0 = usize::from(w[1] == b'-');
+    let a0 = 1 + n0;
+    let n1 = usize::from(w[a0 + 8] == b'-');
+    let a1 = a0 + 8 + n1;
+    let n2 = usize::from(w[a1 + 8] == b'-');
+    let a2 = a1 + 8 + n2;
+    let (ok0, m0) = d5_then(word(a0), b',');
+    let (ok1, m1) = d5_then(word(a1), b',');
+    let (ok2, m2) = d5_then(word(a2), b']');
+    if !(ok0 & ok1 & ok2 & (w[0] == b'[')) {
+        return None;
+    }
+    // The mantissas are below 10^6: the signed conversion is exact.
+    Some((
+        [
+            (m0 as i64 as f64, DIV[n0]),
+            (m1 as i64 as f64, DIV[n1]),
+            (m2 as i64 as f64, DIV[n2]),
+        ],
+        i + a2 + 8,
+    ))
+}
+
+/// The 8 bytes `v` (first byte lowest) as `D.DDDDD` followed by the byte `sep`: whether they
+/// are, and the six digits' value (meaningful only when they are). Branch-free, the word
+/// checks of [`d_ddddd`].
+#[inline(always)]
+fn d5_then(v: u64, sep: u8) -> (bool, u64) {
+    let y = v ^ 0x3030_3030_3030_3030;
+    let big = (y | y.wrapping_add(0x7676_7676_7676_7676)) & 0x8080_8080_8080_8080;
+    let ok =
+        (big & 0x0080_8080_8080_0080 == 0) & ((v >> 8) as u8 == b'.') & ((v >> 56) as u8 == sep);
+    let w = ((y & 0x00FF_FFFF_FFFF_0000) << 8) | ((y & 0xFF) << 16);
+    (ok, swar8(w))
 }
 
 /// 8 digit values 0–9 (first digit in the lowest byte) to their value, Lemire's SWAR method.
@@ -746,6 +808,96 @@ mod tests {
             assert_eq!(d_ddddd(u64::from_le_bytes(b)), want, "{:?}", b);
         }
         assert!(accepted > 10_000, "only {accepted} valid words drawn");
+    }
+
+    /// The triple reading against the number-by-number one on the same bytes: when it takes
+    /// a triple, the numbers read number by number are its quotients bit for bit and end at
+    /// the same byte; it takes every well-formed `%.5f` triple with 28 bytes left; and it
+    /// declines anything else (spaces, other digit counts, exponents, a wrong bracket, a
+    /// byte next to `'0'` or `'9'`, a double sign), at every position.
+    #[test]
+    fn triples_read_as_numbers_are_read() {
+        let mut state = 0x853c_49e6_748f_ea9bu64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let by_numbers = |b: &[u8]| -> Option<([f64; 3], usize)> {
+            let mut p = P { s: b, i: 0 };
+            if !p.eat(b'[') {
+                return None;
+            }
+            let mut v = [0.0; 3];
+            for (c, x) in v.iter_mut().enumerate() {
+                if c > 0 && !p.eat(b',') {
+                    return None;
+                }
+                *x = p.number()?;
+            }
+            p.eat(b']').then_some((v, p.i))
+        };
+        let odd = b"0123456789-.,[] e+/:\xff";
+        let (mut taken, mut wellformed) = (0, 0);
+        for n in 0..300_000u32 {
+            let mut t = String::from("[");
+            for c in 0..3 {
+                if c > 0 {
+                    t.push(',');
+                }
+                let x = (next() % 2_000_000) as f64 / 1e5 - 10.0;
+                t.push_str(&format!("{:.5}", x.clamp(-9.99999, 9.99999)));
+            }
+            t.push_str("],[0.5");
+            let mut b = t.into_bytes();
+            let clean = n % 3 == 0;
+            if !clean {
+                // One to three bytes changed, inserted or removed.
+                for _ in 0..1 + next() % 3 {
+                    let k = (next() % b.len() as u64) as usize;
+                    let c = odd[(next() % odd.len() as u64) as usize];
+                    match next() % 3 {
+                        0 => b[k] = c,
+                        1 => b.insert(k, c),
+                        _ => {
+                            b.remove(k);
+                        }
+                    }
+                }
+            }
+            // Padding after the triple so that 28 bytes are always there.
+            b.extend_from_slice(b"]]}]}");
+            let want = by_numbers(&b);
+            match triple_d5(&b, 0) {
+                Some((pairs, end)) => {
+                    taken += 1;
+                    let (v, e) =
+                        want.unwrap_or_else(|| panic!("{:?}", String::from_utf8_lossy(&b)));
+                    for (x, (num, den)) in v.iter().zip(pairs) {
+                        assert_eq!(
+                            x.to_bits(),
+                            (num / den).to_bits(),
+                            "{:?}",
+                            String::from_utf8_lossy(&b)
+                        );
+                    }
+                    assert_eq!(e, end);
+                }
+                None => assert!(!clean, "declined {:?}", String::from_utf8_lossy(&b)),
+            }
+            wellformed += usize::from(clean);
+        }
+        assert!(taken > wellformed, "{taken} taken, {wellformed} clean");
+        // Too few bytes left: declined, the number-by-number reading takes it.
+        assert!(triple_d5(b"[0.10000,0.20000,-0.30000]", 0).is_none());
+        assert!(triple_d5(b"[0.10000,0.20000,-0.30000]]}", 0).is_some());
+        // Minus zero keeps its sign.
+        let (p, _) = triple_d5(b"[-0.00000,0.00000,-0.00000]]}", 0).expect("a triple");
+        assert_eq!(
+            p.map(|(n, d)| (n / d).to_bits()),
+            [(-0.0f64).to_bits(), 0.0f64.to_bits(), (-0.0f64).to_bits()]
+        );
     }
 
     #[test]
