@@ -8,8 +8,9 @@
 //! `--threads` threads (wall time and CPU time of the process), the time per frame of each
 //! stage on one thread (read + parse, features, MLP, tracking + dwell; measured per batch
 //! of 256 frames in one pass), the resident memory sampled along the input (flat memory
-//! shows as equal samples), and with `--peer` the figure of `tools/peer_tokens.py` on the
-//! same file and the ratio.
+//! shows as equal samples), the share of the machine's CPU time a hypervisor took for other
+//! guests during the runs (`/proc/stat` steal; a virtual machine's slow periods show there),
+//! and with `--peer` the figure of `tools/peer_tokens.py` on the same file and the ratio.
 //! Must never: load the session into memory (every pass streams from the file).
 
 use crate::eval::{eval_scene, random_script};
@@ -297,6 +298,8 @@ struct Whole {
     hands: u64,
     tokens: usize,
     samples: Vec<(u64, u64)>,
+    /// Ticks the hypervisor took from this machine's CPUs during the run, and all ticks.
+    stolen: Option<(u64, u64)>,
 }
 
 fn whole(
@@ -323,7 +326,7 @@ fn whole(
     };
     let mut reader = std::io::BufReader::with_capacity(1 << 16, probe);
     let _ = reader.fill_buf();
-    let (t0, c0) = (Instant::now(), cpu_time());
+    let (t0, c0, s0) = (Instant::now(), cpu_time(), cpu_ticks());
     let out = gesturec::hands::parallel::tokens_threaded(
         &mut reader,
         &path.display().to_string(),
@@ -333,6 +336,9 @@ fn whole(
         &opts,
     );
     let (secs, cpu) = (t0.elapsed().as_secs_f64(), (cpu_time() - c0).as_secs_f64());
+    let stolen = s0
+        .zip(cpu_ticks())
+        .map(|((s0, t0), (s1, t1))| (s1.saturating_sub(s0), t1.saturating_sub(t0)));
     let samples = std::mem::take(&mut reader.get_mut().samples);
     let out = match out {
         Ok(o) => o,
@@ -348,6 +354,7 @@ fn whole(
         hands: out.report.hands_read,
         tokens: out.tokens.len(),
         samples,
+        stolen,
     })
 }
 
@@ -390,6 +397,42 @@ fn peer(a: &BenchSessionArgs, path: &Path) -> Result<f64, String> {
     v["frames_per_s"]
         .as_f64()
         .ok_or_else(|| "peer output without frames_per_s".into())
+}
+
+/// The machine's steal ticks (CPU time a hypervisor gave to other guests while this one
+/// wanted it) and all ticks so far, summed over the CPUs (`/proc/stat`; None elsewhere).
+fn cpu_ticks() -> Option<(u64, u64)> {
+    steal_and_total(&std::fs::read_to_string("/proc/stat").ok()?)
+}
+
+/// The steal and total ticks of `/proc/stat`'s text (its aggregate `cpu` line).
+fn steal_and_total(stat: &str) -> Option<(u64, u64)> {
+    let line = stat.lines().find(|l| l.starts_with("cpu "))?;
+    let f: Vec<u64> = line
+        .split_whitespace()
+        .skip(1)
+        .map(|x| x.parse().unwrap_or(0))
+        .collect();
+    // user nice system idle iowait irq softirq steal (guest time is inside user).
+    let steal = *f.get(7)?;
+    Some((steal, f.iter().take(8).sum()))
+}
+
+/// "stolen by the hypervisor: …" for the runs' steal ticks, or "" where not known.
+fn stolen_text(best: &Whole, runs: &[Whole]) -> String {
+    let share = |(s, t): (u64, u64)| 100.0 * s as f64 / t.max(1) as f64;
+    let all = runs
+        .iter()
+        .filter_map(|r| r.stolen)
+        .fold((0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+    match best.stolen {
+        Some(b) if all.1 > 0 => format!(
+            "; CPU stolen by the hypervisor: {:.0} % in the best run, {:.0} % in all runs",
+            share(b),
+            share(all)
+        ),
+        _ => String::new(),
+    }
 }
 
 fn load_average() -> String {
@@ -464,7 +507,7 @@ fn bench(a: &BenchSessionArgs, path: &Path) -> Result<(), Failure> {
             );
         }
         println!(
-            "whole pipeline (JSONL bytes -> tokens), {n} thread{}, batch {}: best {:.0} frames/s ({:.1} MB/s, {:.2} s wall, {:.2} s CPU = {:.0} frames per CPU-second), median {:.0} frames/s; load average {}",
+            "whole pipeline (JSONL bytes -> tokens), {n} thread{}, batch {}: best {:.0} frames/s ({:.1} MB/s, {:.2} s wall, {:.2} s CPU = {:.0} frames per CPU-second), median {:.0} frames/s; load average {}{}",
             if n == 1 { "" } else { "s" },
             a.model.batch,
             b.frames as f64 / b.secs,
@@ -473,7 +516,8 @@ fn bench(a: &BenchSessionArgs, path: &Path) -> Result<(), Failure> {
             b.cpu,
             b.frames as f64 / b.cpu.max(1e-9),
             m.frames as f64 / m.secs,
-            load_average()
+            load_average(),
+            stolen_text(b, &runs)
         );
         println!(
             "  resident memory along the input (MB read: RSS MiB): {}",
@@ -525,4 +569,22 @@ fn bench(a: &BenchSessionArgs, path: &Path) -> Result<(), Failure> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::steal_and_total;
+
+    #[test]
+    fn steal_is_the_eighth_figure_of_the_cpu_line() {
+        let stat = "cpu  100 5 30 800 7 1 2 55 9 0\ncpu0 50 2 15 400 3 0 1 30 0 0\nintr 1 2\n";
+        // user nice system idle iowait irq softirq steal; guest (already in user) not added.
+        assert_eq!(steal_and_total(stat), Some((55, 1000)));
+        assert_eq!(
+            steal_and_total("cpu  1 2 3\n"),
+            None,
+            "a kernel without steal"
+        );
+        assert_eq!(steal_and_total("intr 1\n"), None);
+    }
 }
