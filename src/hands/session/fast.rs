@@ -653,6 +653,16 @@ pub fn differs_from_serde(line: &[u8]) -> Option<String> {
 mod tests {
     use super::*;
 
+    /// The tests' stream of test inputs (xorshift64; a fixed seed, so a failure reproduces).
+    fn xorshift(mut seed: u64) -> impl FnMut() -> u64 {
+        move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        }
+    }
+
     /// The 8-bytes-at-a-time reading gives what the digit-by-digit one gives, bit for bit,
     /// and consumes the same bytes.
     /// Any number text against serde_json (`float_roundtrip`, the general path's parser): the
@@ -661,13 +671,7 @@ mod tests {
     /// [`P::skip_number`] passes over exactly the numbers it reads.
     #[test]
     fn general_numbers_are_serde_jsons() {
-        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            seed
-        };
+        let mut next = xorshift(0x9e37_79b9_7f4a_7c15u64);
         let alphabet = b"0123456789012345678901234567890123456789.-+eE";
         let mut agreed = 0;
         for k in 0..300_000u64 {
@@ -706,13 +710,7 @@ mod tests {
 
     #[test]
     fn short_numbers_equal_the_general_path() {
-        let mut seed = 0x2545f4914f6cdd1du64;
-        let mut next = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            seed
-        };
+        let mut next = xorshift(0x2545f4914f6cdd1du64);
         let mut taken = 0;
         for k in 0..200_000u64 {
             let r = next();
@@ -783,14 +781,12 @@ mod tests {
                     .fold(0u64, |a, &k| a * 10 + u64::from(b[k] - b'0'))
             })
         };
-        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        let mut next = xorshift(0x9E37_79B9_7F4A_7C15u64);
         let mut accepted = 0;
         for n in 0..400_000u32 {
             let mut b = [0u8; 8];
             for (k, x) in b.iter_mut().enumerate() {
-                state ^= state << 13;
-                state ^= state >> 7;
-                state ^= state << 17;
+                let state = next();
                 // Mostly the valid shape, so that both answers are exercised.
                 let valid = match k {
                     1 => b'.',
@@ -817,13 +813,7 @@ mod tests {
     /// byte next to `'0'` or `'9'`, a double sign), at every position.
     #[test]
     fn triples_read_as_numbers_are_read() {
-        let mut state = 0x853c_49e6_748f_ea9bu64;
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            state
-        };
+        let mut next = xorshift(0x853c_49e6_748f_ea9bu64);
         let by_numbers = |b: &[u8]| -> Option<([f64; 3], usize)> {
             let mut p = P { s: b, i: 0 };
             if !p.eat(b'[') {
