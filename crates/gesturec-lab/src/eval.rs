@@ -16,8 +16,8 @@ use crate::synth::{
 };
 use gesturec::diagnostics::Error;
 use gesturec::hands::check::{payload_deviations, payload_mismatch, PayloadKind, Tolerance};
-use gesturec::hands::pipeline::{tokens_from_reader, PipelineOptions};
-use gesturec::hands::pose::PoseClassifier;
+use gesturec::hands::pipeline::{classify_reader, tokens_from_reader, PipelineOptions};
+use gesturec::hands::pose::{PoseClassifier, PoseLabel};
 use gesturec::language::token::Span;
 use gesturec::language::token::{Payload, Terminal, Token};
 use gesturec::world::scene::Scene;
@@ -263,6 +263,71 @@ pub fn spurious(got: &[Token], phases: &[PhaseSpan]) -> Vec<(usize, Phase)> {
         .collect()
 }
 
+/// One frame's classified hands for [`weak_holds`]: its time and each hand's probabilities.
+pub type FrameProbs = (f64, Vec<[f32; PoseLabel::COUNT]>);
+
+/// Holds in which the classifier did not mostly see the held pose: for every scripted hold
+/// whose frames gave its pose the top probability in fewer than half of them (in the frame's
+/// hand that gives the pose the highest probability, so a second hand does not hide it), a
+/// line naming the hold, how its frames were classified, and the pose's median probability.
+/// This is where a missed token usually comes from (the model), as opposed to a hold the
+/// model saw that the dwell filter did not take.
+pub fn weak_holds(phases: &[PhaseSpan], frames: &[FrameProbs]) -> Vec<String> {
+    let mut out = Vec::new();
+    for ph in phases {
+        let Phase::Hold(label) = ph.phase else {
+            continue;
+        };
+        let first = frames.partition_point(|f| f.0 < ph.t_start);
+        let mut counts = [0usize; PoseLabel::COUNT];
+        let mut p_label = Vec::new();
+        for (_, hands) in frames[first..].iter().take_while(|f| f.0 <= ph.t_end) {
+            let best = hands
+                .iter()
+                .max_by(|a, b| a[label.index()].total_cmp(&b[label.index()]));
+            match best {
+                Some(p) => {
+                    let top = (0..PoseLabel::COUNT)
+                        .max_by(|&a, &b| p[a].total_cmp(&p[b]))
+                        .unwrap_or(0);
+                    counts[top] += 1;
+                    p_label.push(p[label.index()]);
+                }
+                None => p_label.push(0.0),
+            }
+        }
+        let n = p_label.len();
+        if n == 0 || 2 * counts[label.index()] >= n {
+            continue;
+        }
+        p_label.sort_by(f32::total_cmp);
+        let mut seen: Vec<(usize, PoseLabel)> = PoseLabel::ALL
+            .iter()
+            .map(|&l| (counts[l.index()], l))
+            .filter(|c| c.0 > 0)
+            .collect();
+        seen.sort_by_key(|c| std::cmp::Reverse(c.0));
+        let missing = n - seen.iter().map(|c| c.0).sum::<usize>();
+        let mut shares: Vec<String> = seen
+            .iter()
+            .map(|(c, l)| format!("{} {c}", l.name()))
+            .collect();
+        if missing > 0 {
+            shares.push(format!("no hand {missing}"));
+        }
+        out.push(format!(
+            "weak hold: `{}` held {:.2}-{:.2} s ({n} frames) was classified {}; p({}) median {:.2}",
+            label.name(),
+            ph.t_start,
+            ph.t_end,
+            shares.join(", "),
+            label.name(),
+            p_label[n / 2]
+        ));
+    }
+    out
+}
+
 /// The outcome of one session.
 #[derive(Clone, Debug)]
 pub struct SessionOutcome {
@@ -393,6 +458,11 @@ pub fn eval_session(
         tol,
     );
     if !o.exact() {
+        let mut frames: Vec<FrameProbs> = Vec::new();
+        classify_reader(&buf[..], &format!("session {i}"), clf, opts, |c| {
+            frames.push((c.frame.t, c.probs.to_vec()));
+        })?;
+        o.problems.extend(weak_holds(&rep.phases, &frames));
         for (k, _) in spurious(&out.tokens, &rep.phases) {
             let t = &out.tokens[k];
             o.problems.push(format!(
@@ -434,6 +504,66 @@ pub fn eval_idle(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn holds_the_model_mostly_missed_are_named() {
+        let ph = |phase, a: f64, b: f64| PhaseSpan {
+            phase,
+            frame_start: (a * 30.0) as u64,
+            frame_end: (b * 30.0) as u64,
+            t_start: a,
+            t_end: b,
+        };
+        let p = |l: PoseLabel, v: f32| {
+            let mut x = [0.0f32; PoseLabel::COUNT];
+            x[PoseLabel::None.index()] = 1.0 - v;
+            x[l.index()] = v;
+            x
+        };
+        let phases = vec![
+            ph(Phase::Hold(PoseLabel::Point), 0.0, 0.9),
+            ph(Phase::Rest, 1.0, 1.9),
+            ph(Phase::Hold(PoseLabel::Fist), 2.0, 2.9),
+        ];
+        let mut frames: Vec<FrameProbs> = Vec::new();
+        for k in 0..30 {
+            let t = k as f64 / 10.0;
+            let hands = match k {
+                // The point: seen in 4 of 10 frames (a second hand's `none` does not hide it),
+                // 4 frames of pinch, 2 of no hand.
+                0..=3 => vec![p(PoseLabel::None, 1.0), p(PoseLabel::Point, 0.9)],
+                4..=7 => vec![p(PoseLabel::Pinch, 0.8)],
+                8 | 9 => vec![],
+                // Resting: not a hold.
+                10..=19 => vec![p(PoseLabel::None, 1.0)],
+                // The fist: seen in 6 of 10 frames, not weak.
+                20..=25 => vec![p(PoseLabel::Fist, 0.9)],
+                _ => vec![p(PoseLabel::None, 1.0)],
+            };
+            frames.push((t, hands));
+        }
+        let w = weak_holds(&phases, &frames);
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!(
+            w[0].contains(
+                "`point` held 0.00-0.90 s (10 frames) was classified point 4, pinch 4, no hand 2"
+            ),
+            "{}",
+            w[0]
+        );
+        assert!(w[0].contains("p(point) median 0.00"), "{}", w[0]);
+        // Every fist frame missed: the fist hold is named too.
+        for f in frames.iter_mut().skip(20).take(6) {
+            f.1 = vec![p(PoseLabel::None, 1.0)];
+        }
+        let w = weak_holds(&phases, &frames);
+        assert_eq!(w.len(), 2, "{w:?}");
+        assert!(
+            w[1].contains("`fist`") && w[1].contains("none 10"),
+            "{}",
+            w[1]
+        );
+    }
 
     #[test]
     fn spurious_tokens_are_traced_to_what_the_person_did() {
