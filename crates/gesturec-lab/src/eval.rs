@@ -505,15 +505,20 @@ pub fn eval_idle(
 mod tests {
     use super::*;
 
-    #[test]
-    fn holds_the_model_mostly_missed_are_named() {
-        let ph = |phase, a: f64, b: f64| PhaseSpan {
+    /// A phase from `a` to `b` seconds at 30 fps.
+    fn phase_span(phase: Phase, a: f64, b: f64) -> PhaseSpan {
+        PhaseSpan {
             phase,
             frame_start: (a * 30.0) as u64,
             frame_end: (b * 30.0) as u64,
             t_start: a,
             t_end: b,
-        };
+        }
+    }
+
+    #[test]
+    fn holds_the_model_mostly_missed_are_named() {
+        let ph = phase_span;
         let p = |l: PoseLabel, v: f32| {
             let mut x = [0.0f32; PoseLabel::COUNT];
             x[PoseLabel::None.index()] = 1.0 - v;
@@ -574,13 +579,7 @@ mod tests {
             t_start: a,
             t_end: b,
         };
-        let ph = |phase, a: f64, b: f64| PhaseSpan {
-            phase,
-            frame_start: (a * 30.0) as u64,
-            frame_end: (b * 30.0) as u64,
-            t_start: a,
-            t_end: b,
-        };
+        let ph = phase_span;
         let phases = vec![
             ph(Phase::Rest, 0.0, 1.0),
             ph(Phase::Transition, 1.03, 1.4),
