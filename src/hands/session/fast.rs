@@ -383,19 +383,25 @@ const POW10: [u64; 9] = [
 /// accept one).
 #[inline(always)]
 fn d_ddddd(v: u64) -> Option<u64> {
+    let (shape, mant) = d5_word(v);
+    let next = (v >> 56) as u8;
+    if !shape || next.is_ascii_digit() || next == b'e' || next == b'E' {
+        return None;
+    }
+    Some(mant)
+}
+
+/// The word checks of [`d_ddddd`] and [`d5_then`], without branches: whether bytes 0..=6 of
+/// `v` are `D.DDDDD`, and the six digits' value (meaningful only when they are).
+#[inline(always)]
+fn d5_word(v: u64) -> (bool, u64) {
     let y = v ^ 0x3030_3030_3030_3030;
     let big = (y | y.wrapping_add(0x7676_7676_7676_7676)) & 0x8080_8080_8080_8080;
     // Digits in bytes 0 and 2..=6, the point in byte 1.
-    if big & 0x0080_8080_8080_0080 != 0 || (v >> 8) as u8 != b'.' {
-        return None;
-    }
-    let next = (v >> 56) as u8;
-    if next.is_ascii_digit() || next == b'e' || next == b'E' {
-        return None;
-    }
+    let shape = (big & 0x0080_8080_8080_0080 == 0) & ((v >> 8) as u8 == b'.');
     // Bytes [0, 0, d0, d2, d3, d4, d5, d6]: the six digits with two leading zeros.
     let w = ((y & 0x00FF_FFFF_FFFF_0000) << 8) | ((y & 0xFF) << 16);
-    Some(swar8(w))
+    (shape, swar8(w))
 }
 
 /// `[A,B,C]` at `s[i]` where each of A, B and C is `-?D.DDDDD` (one integer digit, five
@@ -440,16 +446,11 @@ fn triple_d5(s: &[u8], i: usize) -> Option<([(f64, f64); 3], usize)> {
 }
 
 /// The 8 bytes `v` (first byte lowest) as `D.DDDDD` followed by the byte `sep`: whether they
-/// are, and the six digits' value (meaningful only when they are). Branch-free, the word
-/// checks of [`d_ddddd`].
+/// are, and the six digits' value (meaningful only when they are). Branch-free.
 #[inline(always)]
 fn d5_then(v: u64, sep: u8) -> (bool, u64) {
-    let y = v ^ 0x3030_3030_3030_3030;
-    let big = (y | y.wrapping_add(0x7676_7676_7676_7676)) & 0x8080_8080_8080_8080;
-    let ok =
-        (big & 0x0080_8080_8080_0080 == 0) & ((v >> 8) as u8 == b'.') & ((v >> 56) as u8 == sep);
-    let w = ((y & 0x00FF_FFFF_FFFF_0000) << 8) | ((y & 0xFF) << 16);
-    (ok, swar8(w))
+    let (shape, mant) = d5_word(v);
+    (shape & ((v >> 56) as u8 == sep), mant)
 }
 
 /// 8 digit values 0–9 (first digit in the lowest byte) to their value, Lemire's SWAR method.
