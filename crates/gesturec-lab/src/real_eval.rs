@@ -26,7 +26,70 @@ pub enum Expected {
     Mixed(String),
 }
 
+/// Label names of other datasets read as gesturec's (`docs/model.md`, "Label aliases"):
+/// HaGRID's gesture classes (v1 and v2) and MediaPipe's gesture recogniser categories.
+/// Matched after [`Expected::parse`] fails, ignoring case, with `-` and spaces read as
+/// `_`. The other datasets' out-of-vocabulary one-hand shapes become `oov:NAME`; their
+/// two-hand gestures and the names whose shape is not certain (HaGRID v2 `three3`) are no
+/// alias, so such a line is skipped with its reason rather than scored against a guess.
+pub const LABEL_ALIASES: &[(&str, &str)] = &[
+    // HaGRID
+    ("like", "thumb_up"),
+    ("dislike", "thumb_down"),
+    ("one", "point"),
+    ("peace", "two"),
+    ("peace_inverted", "two"),
+    ("two_up", "two"),
+    ("two_up_inverted", "two"),
+    ("stop", "palm"),
+    ("stop_inverted", "palm"),
+    ("call", "oov:call"),
+    ("mute", "oov:mute"),
+    ("rock", "oov:rock"),
+    ("three2", "oov:three_thumb_index_middle"),
+    ("three_gun", "oov:three_gun"),
+    ("thumb_index", "oov:thumb_index"),
+    ("thumb_index2", "oov:thumb_index2"),
+    ("little_finger", "oov:little_finger"),
+    ("middle_finger", "oov:middle_finger"),
+    ("grabbing", "oov:grabbing"),
+    ("grip", "oov:grip"),
+    ("no_gesture", "oov:no_gesture"),
+    // MediaPipe's gesture recogniser (canned categories)
+    ("closed_fist", "fist"),
+    ("open_palm", "palm"),
+    ("pointing_up", "point"),
+    ("thumbs_up", "thumb_up"),
+    ("thumbs_down", "thumb_down"),
+    ("victory", "two"),
+    ("iloveyou", "ily"),
+];
+
 impl Expected {
+    /// A label as `label` gives it, else through [`LABEL_ALIASES`]: the label and the
+    /// alias it was read through (None for gesturec's own names).
+    pub fn parse_or_alias(s: &str) -> Option<(Expected, Option<&'static str>)> {
+        if let Some(e) = Expected::parse(s) {
+            return Some((e, None));
+        }
+        let key: String = s
+            .trim()
+            .chars()
+            .map(|c| match c {
+                '-' | ' ' => '_',
+                c => c.to_ascii_lowercase(),
+            })
+            .collect();
+        // gesturec's own pose names in another case (`Fist`) are read too.
+        if let Some(p) = PoseLabel::from_name(&key) {
+            return Some((Expected::Pose(p), Some(p.name())));
+        }
+        LABEL_ALIASES
+            .iter()
+            .find(|(k, _)| *k == key)
+            .and_then(|(k, v)| Expected::parse(v).map(|e| (e, Some(*k))))
+    }
+
     pub fn parse(s: &str) -> Option<Expected> {
         if let Some(n) = s.strip_prefix("oov:") {
             return Some(Expected::Oov(n.to_string()));
@@ -49,6 +112,9 @@ impl Expected {
 #[derive(Clone, Debug)]
 pub struct RealHand {
     pub label: Expected,
+    /// The [`LABEL_ALIASES`] entry (or pose name in another case) the label was read
+    /// through; None when the line gave gesturec's own name.
+    pub alias: Option<&'static str>,
     /// MediaPipe's image-normalised landmarks (x, y of the image's width and height, z like x).
     pub landmarks: Landmarks,
     /// Image width and height in pixels (for the aspect correction).
@@ -94,8 +160,8 @@ pub fn parse_hand(line: &str) -> Result<RealHand, String> {
         .get("label")
         .and_then(|l| l.as_str())
         .ok_or("no `label`")?;
-    let label = Expected::parse(label).ok_or_else(|| {
-        format!("unknown label `{label}` (a pose name, `oov:NAME` or `mixed:NAME`)")
+    let (label, alias) = Expected::parse_or_alias(label).ok_or_else(|| {
+        format!("unknown label `{label}` (a pose name, `oov:NAME`, `mixed:NAME` or a HaGRID / MediaPipe gesture name of docs/model.md's alias table)")
     })?;
     let landmarks = o
         .get("landmarks")
@@ -114,6 +180,7 @@ pub fn parse_hand(line: &str) -> Result<RealHand, String> {
     }
     Ok(RealHand {
         label,
+        alias,
         landmarks,
         image_size: (w, h),
     })
@@ -166,6 +233,9 @@ pub struct RealReport {
     pub degenerate: u64,
     /// Top-label confidence and correctness of every scored hand (pose and oov).
     pub confidences: Vec<(f32, bool)>,
+    /// Hands whose label was read through an alias: (the alias, the label it gave) and
+    /// their count. Keys come from the fixed [`LABEL_ALIASES`] table, so this stays small.
+    pub aliases: BTreeMap<(&'static str, String), u64>,
 }
 
 impl RealReport {
@@ -374,6 +444,9 @@ pub fn evaluate_hands_with<R: BufRead>(
                 continue;
             }
         };
+        if let Some(a) = h.alias {
+            *rep.aliases.entry((a, h.label.name())).or_default() += 1;
+        }
         if !hand_features(&h, &mut row) {
             rep.degenerate += 1;
             record(&mut rep, h.label, PoseLabel::None, 1.0);

@@ -236,6 +236,7 @@ fn to_json(o: &Outcome) -> Value {
                 "degenerate": r.degenerate,
                 "skipped_lines": r.skipped,
                 "skipped_first": r.skipped_first.iter().map(|(l, e)| json!({ "line": l, "reason": e })).collect::<Vec<_>>(),
+                "aliases": r.aliases.iter().map(|((a, l), n)| json!({ "alias": a, "label": l, "n": n })).collect::<Vec<_>>(),
             })
         }
         Outcome::Session(s) => json!({
@@ -291,6 +292,14 @@ fn to_text(o: &Outcome) -> String {
                 s,
                 "  macro accuracy {m}; oov called a pose {oov}; ECE {ece}"
             );
+            if !r.aliases.is_empty() {
+                let read: Vec<String> = r
+                    .aliases
+                    .iter()
+                    .map(|((a, l), n)| format!("{a} as {l} ({n})"))
+                    .collect();
+                let _ = writeln!(s, "  labels read through aliases: {}", read.join(", "));
+            }
             if r.degenerate > 0 || r.skipped > 0 {
                 let _ = writeln!(
                     s,

@@ -172,6 +172,54 @@ fn eval_real_counts_labels_oov_and_calibration() {
 }
 
 #[test]
+fn other_datasets_label_names_are_read_through_the_alias_table() {
+    let h = hand(0.3);
+    // HaGRID's and MediaPipe's names, another case and separators; two-hand and unsure
+    // names stay unknown.
+    let labels = [
+        "like",
+        "Thumb_Up",
+        "thumbs-up",
+        "peace_inverted",
+        "stop inverted",
+        "call",
+        "no_gesture",
+        "Closed_Fist",
+        "FIST",
+        "point",
+        "hand_heart",
+        "three3",
+    ];
+    let text: Vec<String> = labels.iter().map(|l| row(l, &h)).collect();
+    let mut clf = Scripted(vec![PoseLabel::None; labels.len()], 0);
+    let rep = evaluate_hands(text.join("\n").as_bytes(), "t", &mut clf, 4).unwrap();
+    let n = |e: Expected| rep.rows.get(&e).map(|r| r.n).unwrap_or(0);
+    assert_eq!(n(Expected::Pose(PoseLabel::ThumbUp)), 3);
+    assert_eq!(n(Expected::Pose(PoseLabel::Two)), 1);
+    assert_eq!(n(Expected::Pose(PoseLabel::Palm)), 1);
+    assert_eq!(n(Expected::Pose(PoseLabel::Fist)), 2);
+    assert_eq!(n(Expected::Pose(PoseLabel::Point)), 1);
+    assert_eq!(n(Expected::Oov("call".into())), 1);
+    assert_eq!(n(Expected::Oov("no_gesture".into())), 1);
+    assert_eq!(rep.skipped, 2, "{:?}", rep.skipped_first);
+    assert!(rep.skipped_first[0]
+        .1
+        .contains("unknown label `hand_heart`"));
+    assert!(rep.skipped_first[1].1.contains("unknown label `three3`"));
+    // Every aliased hand is reported with the alias it came through; own names are not.
+    assert_eq!(rep.aliases.values().sum::<u64>(), 9);
+    assert_eq!(rep.aliases[&("like", "thumb_up".to_string())], 1);
+    assert_eq!(rep.aliases[&("thumbs_up", "thumb_up".to_string())], 1);
+    assert_eq!(rep.aliases[&("thumb_up", "thumb_up".to_string())], 1);
+    assert_eq!(rep.aliases[&("fist", "fist".to_string())], 1);
+    // Every alias names a label gesturec reads, and no alias shadows a gesturec name.
+    for (k, v) in LABEL_ALIASES {
+        assert!(Expected::parse(v).is_some(), "{k} -> {v}");
+        assert!(Expected::parse(k).is_none(), "{k} is a gesturec name");
+    }
+}
+
+#[test]
 fn unreadable_lines_are_counted_and_the_first_five_kept_with_their_reasons() {
     let h = hand(0.3);
     // A BOM and CRLF endings on good lines, then 40 bad lines of three kinds.
