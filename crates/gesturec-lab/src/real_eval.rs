@@ -115,6 +115,8 @@ pub struct RealHand {
     /// The [`LABEL_ALIASES`] entry (or pose name in another case) the label was read
     /// through; None when the line gave gesturec's own name.
     pub alias: Option<&'static str>,
+    /// The line gave no image size; the default of `eval-real --image-size` was used.
+    pub sized_by_default: bool,
     /// MediaPipe's image-normalised landmarks (x, y of the image's width and height, z like x).
     pub landmarks: Landmarks,
     /// Image width and height in pixels (for the aspect correction).
@@ -154,6 +156,12 @@ pub fn landmark_list(v: &Value) -> Option<Landmarks> {
 
 /// Parses one labelled hand line.
 pub fn parse_hand(line: &str) -> Result<RealHand, String> {
+    parse_hand_sized(line, None)
+}
+
+/// [`parse_hand`] with an image size for lines that give none (`eval-real --image-size`);
+/// [`RealHand::sized_by_default`] says whether it was used.
+pub fn parse_hand_sized(line: &str, default_size: Option<(f64, f64)>) -> Result<RealHand, String> {
     let v: Value = serde_json::from_str(line).map_err(|e| format!("not JSON: {e}"))?;
     let o = v.as_object().ok_or("not a JSON object")?;
     let label = o
@@ -167,20 +175,23 @@ pub fn parse_hand(line: &str) -> Result<RealHand, String> {
         .get("landmarks")
         .and_then(landmark_list)
         .ok_or("`landmarks` is not a list of 21 landmarks of three numbers each ([x, y, z] or {\"x\", \"y\", \"z\"}; z is required)")?;
-    let w = o
-        .get("image_width")
-        .and_then(|v| v.as_f64())
-        .ok_or("no `image_width`")?;
-    let h = o
-        .get("image_height")
-        .and_then(|v| v.as_f64())
-        .ok_or("no `image_height`")?;
+    let given = (
+        o.get("image_width").and_then(|v| v.as_f64()),
+        o.get("image_height").and_then(|v| v.as_f64()),
+    );
+    let (w, h, sized_by_default) = match (given, default_size) {
+        ((Some(w), Some(h)), _) => (w, h, false),
+        ((None, None), Some((w, h))) => (w, h, true),
+        ((None, _), _) => return Err("no `image_width` (or give `--image-size WxH`)".into()),
+        (_, _) => return Err("no `image_height` (or give `--image-size WxH`)".into()),
+    };
     if !(w > 0.0 && h > 0.0) {
         return Err("`image_width` and `image_height` must be positive".into());
     }
     Ok(RealHand {
         label,
         alias,
+        sized_by_default,
         landmarks,
         image_size: (w, h),
     })
@@ -236,6 +247,8 @@ pub struct RealReport {
     /// Hands whose label was read through an alias: (the alias, the label it gave) and
     /// their count. Keys come from the fixed [`LABEL_ALIASES`] table, so this stays small.
     pub aliases: BTreeMap<(&'static str, String), u64>,
+    /// Hands whose line gave no image size, read with `--image-size`.
+    pub sized_by_option: u64,
 }
 
 impl RealReport {
@@ -314,7 +327,7 @@ pub fn evaluate_hands<R: BufRead>(
     clf: &mut dyn PoseClassifier,
     batch: usize,
 ) -> Result<RealReport, HandsError> {
-    evaluate_hands_with(r, name, clf, batch, &mut |_| {})
+    evaluate_hands_with(r, name, clf, batch, None, &mut |_| {})
 }
 
 /// Why [`evaluate_hands`] stopped before the end of its input.
@@ -348,13 +361,15 @@ pub struct ClassifiedHand<'a> {
     pub features: &'a [f32],
 }
 
-/// [`evaluate_hands`], calling `observe` for every hand that had a feature row (in input
+/// [`evaluate_hands`] with an image size for lines that give none (`--image-size`; None:
+/// such lines are skipped), calling `observe` for every hand that had a feature row (in input
 /// order), e.g. to write each hand's prediction and features for an analysis.
 pub fn evaluate_hands_with<R: BufRead>(
     r: R,
     name: &str,
     clf: &mut dyn PoseClassifier,
     batch: usize,
+    image_size: Option<(f64, f64)>,
     observe: &mut dyn FnMut(&ClassifiedHand),
 ) -> Result<RealReport, HandsError> {
     let batch = batch.max(1);
@@ -437,13 +452,14 @@ pub fn evaluate_hands_with<R: BufRead>(
         if line.trim().is_empty() {
             continue;
         }
-        let h = match parse_hand(line) {
+        let h = match parse_hand_sized(line, image_size) {
             Ok(h) => h,
             Err(e) => {
                 rep.skip(number, e);
                 continue;
             }
         };
+        rep.sized_by_option += h.sized_by_default as u64;
         if let Some(a) = h.alias {
             *rep.aliases.entry((a, h.label.name())).or_default() += 1;
         }

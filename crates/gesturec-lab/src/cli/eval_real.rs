@@ -47,6 +47,11 @@ pub struct EvalRealArgs {
     /// hands are read a line at a time, in bounded memory, whatever their number.
     #[arg(long, value_name = "BYTES", default_value_t = gesturec::io::DEFAULT_MAX_INPUT_BYTES)]
     pub max_input_bytes: u64,
+    /// Image width and height for labelled hands whose line gives no `image_width` /
+    /// `image_height` (landmarks exported without their image's size); lines that give
+    /// theirs keep it. The hands that used it are counted in the report.
+    #[arg(long, value_name = "WxH", value_parser = gesturec::options::parse_size)]
+    pub image_size: Option<(f64, f64)>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -153,11 +158,18 @@ pub fn run(a: EvalRealArgs) -> Result<(), Failure> {
                     *failed = Some(e);
                 }
             };
-            let rep = evaluate_hands_with(reader, &name, clf.as_mut(), a.batch, &mut observe)
-                .map_err(|e| match e {
-                    HandsError::NotHands(m) => rejected(&name, "E0622", m, HANDS_HELP),
-                    HandsError::Failed(m) => Failure::usage(m),
-                })?;
+            let rep = evaluate_hands_with(
+                reader,
+                &name,
+                clf.as_mut(),
+                a.batch,
+                a.image_size,
+                &mut observe,
+            )
+            .map_err(|e| match e {
+                HandsError::NotHands(m) => rejected(&name, "E0622", m, HANDS_HELP),
+                HandsError::Failed(m) => Failure::usage(m),
+            })?;
             if rep.rows.is_empty() {
                 let why = rep
                     .skipped_first
@@ -236,6 +248,7 @@ fn to_json(o: &Outcome) -> Value {
                 "degenerate": r.degenerate,
                 "skipped_lines": r.skipped,
                 "skipped_first": r.skipped_first.iter().map(|(l, e)| json!({ "line": l, "reason": e })).collect::<Vec<_>>(),
+                "sized_by_option": r.sized_by_option,
                 "aliases": r.aliases.iter().map(|((a, l), n)| json!({ "alias": a, "label": l, "n": n })).collect::<Vec<_>>(),
             })
         }
@@ -299,6 +312,13 @@ fn to_text(o: &Outcome) -> String {
                     .map(|((a, l), n)| format!("{a} as {l} ({n})"))
                     .collect();
                 let _ = writeln!(s, "  labels read through aliases: {}", read.join(", "));
+            }
+            if r.sized_by_option > 0 {
+                let _ = writeln!(
+                    s,
+                    "  {} hands without an image size in their line read with --image-size",
+                    r.sized_by_option
+                );
             }
             if r.degenerate > 0 || r.skipped > 0 {
                 let _ = writeln!(

@@ -220,6 +220,44 @@ fn other_datasets_label_names_are_read_through_the_alias_table() {
 }
 
 #[test]
+fn lines_without_an_image_size_take_the_given_one_or_are_skipped() {
+    let h = hand(0.3);
+    let sized = row("point", &h);
+    let bare = sized.replace(r#""image_width":640,"image_height":480,"#, "");
+    let half = sized.replace(r#""image_height":480,"#, "");
+    assert_ne!(bare, sized);
+    let text = [sized.as_str(), bare.as_str(), half.as_str()].join("\n");
+    let run = |size: Option<(f64, f64)>| {
+        let mut clf = Scripted(vec![PoseLabel::Point; 3], 0);
+        let mut rows = Vec::new();
+        let rep = evaluate_hands_with(text.as_bytes(), "t", &mut clf, 2, size, &mut |c| {
+            rows.push(c.features.to_vec())
+        })
+        .unwrap();
+        (rep, rows)
+    };
+    let (rep, _) = run(None);
+    assert_eq!(rep.accuracy(), vec![(PoseLabel::Point, 1.0, 1)]);
+    assert_eq!(rep.skipped, 2);
+    assert!(
+        rep.skipped_first[0].1.contains("--image-size"),
+        "{:?}",
+        rep.skipped_first
+    );
+    assert_eq!(rep.sized_by_option, 0);
+    // With the line's own size: the same feature row as the sized line. A line that
+    // gives only one of the two is still no hand.
+    let (rep, rows) = run(Some((640.0, 480.0)));
+    assert_eq!(rep.accuracy(), vec![(PoseLabel::Point, 1.0, 2)]);
+    assert_eq!((rep.sized_by_option, rep.skipped), (1, 1));
+    assert!(rep.skipped_first[0].1.contains("no `image_height`"));
+    assert_eq!(rows[0], rows[1]);
+    // Another size changes the aspect correction of the bare line only.
+    let (_, rows) = run(Some((480.0, 480.0)));
+    assert_ne!(rows[0], rows[1]);
+}
+
+#[test]
 fn unreadable_lines_are_counted_and_the_first_five_kept_with_their_reasons() {
     let h = hand(0.3);
     // A BOM and CRLF endings on good lines, then 40 bad lines of three kinds.
