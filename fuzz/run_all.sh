@@ -21,7 +21,7 @@ RUNS=${1:-10000000}
 MAX_TIME=${MAX_TIME:-0}
 NICE=${NICE:-19}
 [ $# -gt 0 ] && shift
-TARGETS=${*:-"parse_script token_stream parse_tokens session_lines session_fast session_threads mediapipe_lines mediapipe_typed scene ir calibration circle_arena circle_robot_lines tactile_config tactile_forces"}
+TARGETS=${*:-"parse_script token_stream parse_tokens session_lines session_fast session_threads mediapipe_lines mediapipe_typed real_hands scene ir calibration circle_arena circle_robot_lines tactile_config tactile_forces"}
 mkdir -p logs
 for t in $TARGETS; do
     start=$(date +%s)

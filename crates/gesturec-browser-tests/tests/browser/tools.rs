@@ -1,5 +1,7 @@
-//! `tools/browser_landmarks.py`: a video through the page's own MediaPipe Hands in
-//! headless Chromium, written as MediaPipe result lines that gesturec reads.
+//! The lab's Python tools: `tools/browser_landmarks.py` (a video through the page's own
+//! MediaPipe Hands in headless Chromium, written as MediaPipe result lines that gesturec
+//! reads), `tools/compare_landmarks.py` (two trackers' landmarks compared) and
+//! `tools/landmark_csv.py` (landmark CSVs to labelled hands for `eval-real`).
 
 use crate::support::{gesturec_bin, repo};
 use std::process::Command;
@@ -119,16 +121,109 @@ fn result_line(t: u64, dx_px: f64, z: impl Fn(usize) -> f64) -> String {
         .to_string()
 }
 
+/// `GESTUREC_PYTHON` or `python3` (standard library only); `None` after a loud skip when
+/// it is missing, except under CI=true.
+fn python(test: &str) -> Option<String> {
+    let py = std::env::var("GESTUREC_PYTHON").unwrap_or_else(|_| "python3".into());
+    if Command::new(&py).arg("--version").output().is_ok() {
+        return Some(py);
+    }
+    if std::env::var("CI").as_deref() == Ok("true") {
+        panic!("{test}: python3 is needed (CI=true)");
+    }
+    eprintln!("SKIPPED {test}: needs python3");
+    None
+}
+
+#[test]
+fn landmark_csv_reads_either_column_layout_into_hands_eval_real_scores() {
+    let Some(py) = python("landmark_csv_reads_either_column_layout_into_hands_eval_real_scores")
+    else {
+        return;
+    };
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("landmark-csv");
+    std::fs::create_dir_all(&dir).unwrap();
+    // A hand: the wrist's z exactly 0 (as MediaPipe gives it), the others not.
+    let lm: Vec<[f64; 3]> = (0..21)
+        .map(|i| {
+            let f = i as f64;
+            [
+                0.40 + 0.01 * (i % 5) as f64,
+                0.80 - 0.02 * f,
+                if i == 0 { 0.0 } else { -0.003 * f },
+            ]
+        })
+        .collect();
+    let inter: Vec<String> = lm.iter().flatten().map(|v| v.to_string()).collect();
+    let planar: Vec<String> = (0..3)
+        .flat_map(|c| lm.iter().map(move |p| p[c].to_string()))
+        .collect();
+    let header: Vec<String> = (0..21)
+        .flat_map(|i| ["x", "y", "z"].map(|c| format!("{c}{i}")))
+        .collect();
+    let text = [
+        format!("{},label", header.join(",")),
+        format!("{},0", inter.join(",")),
+        format!("{},1", planar.join(",")),
+        format!("{},1", inter[..60].join(",")),
+        format!("{},0", inter.join(",").replacen("0.4", "abc", 1)),
+    ]
+    .join("\n");
+    let csv = dir.join("hands.csv");
+    let out = dir.join("hands.jsonl");
+    std::fs::write(&csv, text + "\n").unwrap();
+    let run = Command::new(&py)
+        .arg(repo().join("tools/landmark_csv.py"))
+        .args([csv.to_str().unwrap(), "-o", out.to_str().unwrap()])
+        .args(["--labels", "0=point,1=oov:call"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "{err}");
+    assert!(err.contains("2 hands, 2 rows skipped"), "{err}");
+    assert!(err.contains("1 rows: 60 numbers, not 63"), "{err}");
+    assert!(err.contains("1 rows: a non-number"), "{err}");
+    let hands: Vec<serde_json::Value> = std::fs::read_to_string(&out)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(hands.len(), 2);
+    // Both layouts give the same landmarks, in landmark order.
+    assert_eq!(hands[0]["landmarks"], hands[1]["landmarks"]);
+    assert_eq!(hands[0]["landmarks"][20][1].as_f64(), Some(lm[20][1]));
+    assert_eq!(
+        (hands[0]["label"].as_str(), hands[1]["label"].as_str()),
+        (Some("point"), Some("oov:call"))
+    );
+    // eval-real scores them with the size given on its command line.
+    let real = Command::new(gesturec_bin())
+        .args([
+            "eval-real",
+            out.to_str().unwrap(),
+            "--image-size",
+            "640x480",
+            "--format",
+            "json",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        real.status.success(),
+        "{}",
+        String::from_utf8_lossy(&real.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&real.stdout).unwrap();
+    let file = &v["files"][0];
+    assert_eq!(file["hands"].as_u64(), Some(2), "{v}");
+    assert_eq!(file["sized_by_option"].as_u64(), Some(2), "{v}");
+}
+
 #[test]
 fn compare_landmarks_measures_a_deeper_z_and_a_shift() {
-    let py = std::env::var("GESTUREC_PYTHON").unwrap_or_else(|_| "python3".into());
-    if Command::new(&py).arg("--version").output().is_err() {
-        if std::env::var("CI").as_deref() == Ok("true") {
-            panic!("python3 is needed (CI=true)");
-        }
-        eprintln!("SKIPPED compare_landmarks_measures_a_deeper_z_and_a_shift: needs python3");
+    let Some(py) = python("compare_landmarks_measures_a_deeper_z_and_a_shift") else {
         return;
-    }
+    };
     let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("compare-landmarks");
     std::fs::create_dir_all(&dir).unwrap();
     let (a, b) = (dir.join("a.jsonl"), dir.join("b.jsonl"));

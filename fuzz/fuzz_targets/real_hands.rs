@@ -1,0 +1,70 @@
+//! Fuzz target: arbitrary bytes as a file of labelled real hands (`gesturec eval-real`)
+//! never panic the reader; every non-blank line is a scored hand or a counted skip, the
+//! features the classifier sees are finite, the kept reasons and the alias counts stay
+//! bounded, and with `--image-size` no line that was a hand without it is lost. The same
+//! bytes as a session manifest give a manifest or a reason, never a panic.
+#![no_main]
+
+use gesturec::hands::pose::{ClassifyError, PoseClassifier, PoseLabel};
+use gesturec_lab::real_eval::{
+    evaluate_hands_with, parse_session_spec, LABEL_ALIASES, SKIPPED_KEPT,
+};
+use libfuzzer_sys::fuzz_target;
+
+/// Calls every hand the pose its first feature's sign picks, and checks the rows.
+struct Checking;
+impl PoseClassifier for Checking {
+    fn feature_len(&self) -> usize {
+        gesturec::hands::normalise::FEATURE_LEN
+    }
+    fn classify_batch(&mut self, f: &[f32], n: usize) -> Result<Vec<f32>, ClassifyError> {
+        assert_eq!(f.len(), n * self.feature_len());
+        assert!(f.iter().all(|x| x.is_finite()), "a non-finite feature");
+        let mut out = vec![0.0; n * PoseLabel::COUNT];
+        for k in 0..n {
+            let l = if f[k * self.feature_len()] >= 0.0 { 1 } else { 0 };
+            out[k * PoseLabel::COUNT + l] = 1.0;
+        }
+        Ok(out)
+    }
+}
+
+fuzz_target!(|data: &[u8]| {
+    // Blank as the reader sees it: after CR and (first line) a BOM, nothing but whitespace.
+    let lines = data
+        .split(|&b| b == b'\n')
+        .enumerate()
+        .filter(|(i, l)| {
+            let l = l.strip_suffix(b"\r").unwrap_or(l);
+            let l = if *i == 0 { gesturec::io::strip_bom(l) } else { l };
+            !std::str::from_utf8(l).is_ok_and(|s| s.trim().is_empty())
+        })
+        .count() as u64;
+    let run = |size: Option<(f64, f64)>| {
+        let mut seen = 0u64;
+        let rep = evaluate_hands_with(data, "fuzz", &mut Checking, 3, size, &mut |_| seen += 1);
+        (rep, seen)
+    };
+    if let (Ok(bare), Ok(sized)) = (run(None).0, run(Some((640.0, 480.0))).0) {
+        for rep in [&bare, &sized] {
+            let hands: u64 = rep.rows.values().map(|r| r.n).sum();
+            assert_eq!(hands + rep.skipped, lines, "a line neither a hand nor a skip");
+            assert!(rep.skipped_first.len() <= SKIPPED_KEPT);
+            assert!(rep.aliases.len() <= LABEL_ALIASES.len() + PoseLabel::COUNT);
+            assert!(rep.aliases.values().sum::<u64>() <= hands);
+            if let Some(m) = rep.macro_accuracy() {
+                assert!((0.0..=1.0).contains(&m));
+            }
+        }
+        let hands = |r: &gesturec_lab::real_eval::RealReport| -> u64 {
+            r.rows.values().map(|x| x.n).sum()
+        };
+        assert_eq!(hands(&sized), hands(&bare) + sized.sized_by_option);
+        assert_eq!(bare.sized_by_option, 0);
+    }
+    if let Ok(text) = std::str::from_utf8(data) {
+        if let Ok(spec) = parse_session_spec(text, std::path::Path::new("/base")) {
+            assert!(spec.fps.is_none_or(|f| f.is_finite() && f > 0.0));
+        }
+    }
+});
