@@ -7,7 +7,7 @@
 
 use gesturec::hands::pose::{ClassifyError, PoseClassifier, PoseLabel};
 use gesturec_lab::real_eval::{
-    evaluate_hands_with, parse_session_spec, LABEL_ALIASES, SKIPPED_KEPT,
+    evaluate_hands_with, non_blank_lines, parse_session_spec, LABEL_ALIASES, SKIPPED_KEPT,
 };
 use libfuzzer_sys::fuzz_target;
 
@@ -22,7 +22,11 @@ impl PoseClassifier for Checking {
         assert!(f.iter().all(|x| x.is_finite()), "a non-finite feature");
         let mut out = vec![0.0; n * PoseLabel::COUNT];
         for k in 0..n {
-            let l = if f[k * self.feature_len()] >= 0.0 { 1 } else { 0 };
+            let l = if f[k * self.feature_len()] >= 0.0 {
+                1
+            } else {
+                0
+            };
             out[k * PoseLabel::COUNT + l] = 1.0;
         }
         Ok(out)
@@ -30,16 +34,7 @@ impl PoseClassifier for Checking {
 }
 
 fuzz_target!(|data: &[u8]| {
-    // Blank as the reader sees it: after CR and (first line) a BOM, nothing but whitespace.
-    let lines = data
-        .split(|&b| b == b'\n')
-        .enumerate()
-        .filter(|(i, l)| {
-            let l = l.strip_suffix(b"\r").unwrap_or(l);
-            let l = if *i == 0 { gesturec::io::strip_bom(l) } else { l };
-            !std::str::from_utf8(l).is_ok_and(|s| s.trim().is_empty())
-        })
-        .count() as u64;
+    let lines = non_blank_lines(data);
     let run = |size: Option<(f64, f64)>| {
         let mut seen = 0u64;
         let rep = evaluate_hands_with(data, "fuzz", &mut Checking, 3, size, &mut |_| seen += 1);
@@ -48,7 +43,11 @@ fuzz_target!(|data: &[u8]| {
     if let (Ok(bare), Ok(sized)) = (run(None).0, run(Some((640.0, 480.0))).0) {
         for rep in [&bare, &sized] {
             let hands: u64 = rep.rows.values().map(|r| r.n).sum();
-            assert_eq!(hands + rep.skipped, lines, "a line neither a hand nor a skip");
+            assert_eq!(
+                hands + rep.skipped,
+                lines,
+                "a line neither a hand nor a skip"
+            );
             assert!(rep.skipped_first.len() <= SKIPPED_KEPT);
             assert!(rep.aliases.len() <= LABEL_ALIASES.len() + PoseLabel::COUNT);
             assert!(rep.aliases.values().sum::<u64>() <= hands);
@@ -56,9 +55,8 @@ fuzz_target!(|data: &[u8]| {
                 assert!((0.0..=1.0).contains(&m));
             }
         }
-        let hands = |r: &gesturec_lab::real_eval::RealReport| -> u64 {
-            r.rows.values().map(|x| x.n).sum()
-        };
+        let hands =
+            |r: &gesturec_lab::real_eval::RealReport| -> u64 { r.rows.values().map(|x| x.n).sum() };
         assert_eq!(hands(&sized), hands(&bare) + sized.sized_by_option);
         assert_eq!(bare.sized_by_option, 0);
     }

@@ -438,13 +438,7 @@ pub fn evaluate_hands_with<R: BufRead>(
             }
             continue;
         }
-        let bytes = buf.strip_suffix(b"\n").unwrap_or(&buf);
-        let bytes = bytes.strip_suffix(b"\r").unwrap_or(bytes);
-        let bytes = if i == 0 {
-            gesturec::io::strip_bom(bytes)
-        } else {
-            bytes
-        };
+        let bytes = line_bytes(i == 0, buf.strip_suffix(b"\n").unwrap_or(&buf));
         let Ok(line) = std::str::from_utf8(bytes) else {
             rep.skip(number, "not UTF-8 text".into());
             continue;
@@ -476,6 +470,28 @@ pub fn evaluate_hands_with<R: BufRead>(
     }
     flush(&mut feats, &mut labels, &mut rep)?;
     Ok(rep)
+}
+
+/// A line of labelled hands without its CR and, on the first line, a BOM.
+fn line_bytes(first: bool, line: &[u8]) -> &[u8] {
+    let line = line.strip_suffix(b"\r").unwrap_or(line);
+    if first {
+        gesturec::io::strip_bom(line)
+    } else {
+        line
+    }
+}
+
+/// How many lines of `data` (split at `\n`) [`evaluate_hands`] scores or counts as
+/// skipped: all but the blank ones (nothing but whitespace once CR and a first-line BOM
+/// are gone). For checks that every line is accounted for.
+pub fn non_blank_lines(data: &[u8]) -> u64 {
+    data.split(|b| *b == b'\n')
+        .enumerate()
+        .filter(|(i, l)| {
+            !std::str::from_utf8(line_bytes(*i == 0, l)).is_ok_and(|s| s.trim().is_empty())
+        })
+        .count() as u64
 }
 
 fn record(rep: &mut RealReport, l: Expected, best: PoseLabel, p: f32) {

@@ -386,15 +386,7 @@ proptest::proptest! {
         let text = lines.join(&b'\n');
         let mut clf = Scripted(vec![PoseLabel::None; lines.len()], 0);
         let rep = evaluate_hands(&text[..], "p", &mut clf, batch).unwrap();
-        let non_blank = text
-            .split(|b| *b == b'\n')
-            .enumerate()
-            .filter(|(i, l)| {
-                let l = l.strip_suffix(b"\r").unwrap_or(l);
-                let l = if *i == 0 { gesturec::io::strip_bom(l) } else { l };
-                !std::str::from_utf8(l).is_ok_and(|s| s.trim().is_empty())
-            })
-            .count() as u64;
+        let non_blank = non_blank_lines(&text);
         let hands: u64 = rep.rows.values().map(|r| r.n).sum();
         proptest::prop_assert_eq!(hands + rep.skipped, non_blank);
         proptest::prop_assert_eq!(rep.skipped_first.len() as u64, rep.skipped.min(SKIPPED_KEPT as u64));
