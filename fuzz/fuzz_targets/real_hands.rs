@@ -1,13 +1,15 @@
 //! Fuzz target: arbitrary bytes as a file of labelled real hands (`gesturec eval-real`)
 //! never panic the reader; every non-blank line is a scored hand or a counted skip, the
 //! features the classifier sees are finite, the kept reasons and the alias counts stay
-//! bounded, and with `--image-size` no line that was a hand without it is lost. The same
-//! bytes as a session manifest give a manifest or a reason, never a panic.
+//! bounded, the image-size check's ratios are finite, and with `--image-size` no line that
+//! was a hand without it is lost. The same bytes as a session manifest give a manifest or
+//! a reason, never a panic.
 #![no_main]
 
 use gesturec::hands::pose::{ClassifyError, PoseClassifier, PoseLabel};
 use gesturec_lab::real_eval::{
-    evaluate_hands_with, non_blank_lines, parse_session_spec, LABEL_ALIASES, SKIPPED_KEPT,
+    evaluate_hands_with, non_blank_lines, parse_session_spec, ASPECT_KEPT, LABEL_ALIASES,
+    SKIPPED_KEPT,
 };
 use libfuzzer_sys::fuzz_target;
 
@@ -51,6 +53,10 @@ fuzz_target!(|data: &[u8]| {
             assert!(rep.skipped_first.len() <= SKIPPED_KEPT);
             assert!(rep.aliases.len() <= LABEL_ALIASES.len() + PoseLabel::COUNT);
             assert!(rep.aliases.values().sum::<u64>() <= hands);
+            assert!(rep.aspect_ratios.len() <= ASPECT_KEPT);
+            if let Some(a) = rep.aspect_check() {
+                assert!(a.median_ratio.is_finite() && a.median_ratio > 0.0);
+            }
             if let Some(m) = rep.macro_accuracy() {
                 assert!((0.0..=1.0).contains(&m));
             }

@@ -10,7 +10,7 @@
 use gesturec::hands::landmarks::{FrameKind, Landmarks};
 use gesturec::hands::normalise::{features_into, FEATURE_LEN};
 use gesturec::hands::pose::{PoseClassifier, PoseLabel};
-use gesturec::hands::session::{read_until_capped, MAX_LINE, MAX_SKIPPED_BYTES};
+use gesturec::hands::session::{aspect, read_until_capped, MAX_LINE, MAX_SKIPPED_BYTES};
 use serde_json::Value;
 use std::collections::BTreeMap;
 use std::io::BufRead;
@@ -117,6 +117,9 @@ pub struct RealHand {
     pub alias: Option<&'static str>,
     /// The line gave no image size; the default of `eval-real --image-size` was used.
     pub sized_by_default: bool,
+    /// MediaPipe's metric world landmarks, when the line gives them (only the image-size
+    /// check uses them: the classifier sees the image landmarks).
+    pub world: Option<Landmarks>,
     /// MediaPipe's image-normalised landmarks (x, y of the image's width and height, z like x).
     pub landmarks: Landmarks,
     /// Image width and height in pixels (for the aspect correction).
@@ -188,10 +191,12 @@ pub fn parse_hand_sized(line: &str, default_size: Option<(f64, f64)>) -> Result<
     if !(w > 0.0 && h > 0.0) {
         return Err("`image_width` and `image_height` must be positive".into());
     }
+    let world = o.get("world_landmarks").and_then(landmark_list);
     Ok(RealHand {
         label,
         alias,
         sized_by_default,
+        world,
         landmarks,
         image_size: (w, h),
     })
@@ -249,6 +254,25 @@ pub struct RealReport {
     pub aliases: BTreeMap<(&'static str, String), u64>,
     /// Hands whose line gave no image size, read with `--image-size`.
     pub sized_by_option: u64,
+    /// For the first [`ASPECT_KEPT`] hands with world landmarks: the image's width /
+    /// height as they tell it ([`aspect::landmarks_estimate`]) over the one read with.
+    pub aspect_ratios: Vec<f64>,
+}
+
+/// Most hands whose aspect estimate a [`RealReport`] keeps (the check needs a median, not
+/// every hand; a file of any length stays in bounded memory for it).
+pub const ASPECT_KEPT: usize = 10_000;
+
+/// What the world landmarks say of the image sizes a file's hands were read with.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AspectCheck {
+    /// Hands with world landmarks looked at.
+    pub hands: usize,
+    /// Median over them of (width / height the world landmarks tell) / (the one read with).
+    pub median_ratio: f64,
+    /// Beyond the session reader's tolerance (W0215's, [`aspect::TOLERANCE`]): the sizes are
+    /// likely wrong, which costs the thumbs most (docs/model.md, "Session 19").
+    pub disagrees: bool,
 }
 
 impl RealReport {
@@ -290,6 +314,19 @@ impl RealReport {
         }
         k
     }
+    /// The image-size check, from at least [`aspect::MIN_HANDS`] hands with world landmarks.
+    pub fn aspect_check(&self) -> Option<AspectCheck> {
+        if self.aspect_ratios.len() < aspect::MIN_HANDS {
+            return None;
+        }
+        let median_ratio = gesturec::util::median_of(&self.aspect_ratios);
+        Some(AspectCheck {
+            hands: self.aspect_ratios.len(),
+            median_ratio,
+            disagrees: median_ratio.ln().abs() > aspect::TOLERANCE.ln(),
+        })
+    }
+
     /// Expected calibration error of the top label over the scored hands (15 bins).
     pub fn ece(&self) -> Option<f64> {
         expected_calibration_error(&self.confidences, 15)
@@ -454,6 +491,16 @@ pub fn evaluate_hands_with<R: BufRead>(
             }
         };
         rep.sized_by_option += h.sized_by_default as u64;
+        if rep.aspect_ratios.len() < ASPECT_KEPT {
+            let read_with = h.image_size.0 / h.image_size.1;
+            if let Some(e) = h
+                .world
+                .as_ref()
+                .and_then(|w| aspect::landmarks_estimate(&h.landmarks, w))
+            {
+                rep.aspect_ratios.push(e / read_with);
+            }
+        }
         if let Some(a) = h.alias {
             *rep.aliases.entry((a, h.label.name())).or_default() += 1;
         }

@@ -249,6 +249,7 @@ fn to_json(o: &Outcome) -> Value {
                 "skipped_lines": r.skipped,
                 "skipped_first": r.skipped_first.iter().map(|(l, e)| json!({ "line": l, "reason": e })).collect::<Vec<_>>(),
                 "sized_by_option": r.sized_by_option,
+                "aspect": r.aspect_check().map(|a| json!({ "hands": a.hands, "median_ratio": round(a.median_ratio), "disagrees": a.disagrees })),
                 "aliases": r.aliases.iter().map(|((a, l), n)| json!({ "alias": a, "label": l, "n": n })).collect::<Vec<_>>(),
             })
         }
@@ -312,6 +313,13 @@ fn to_text(o: &Outcome) -> String {
                     .map(|((a, l), n)| format!("{a} as {l} ({n})"))
                     .collect();
                 let _ = writeln!(s, "  labels read through aliases: {}", read.join(", "));
+            }
+            if let Some(a) = r.aspect_check().filter(|a| a.disagrees) {
+                let _ = writeln!(
+                    s,
+                    "  warning: the world landmarks of {} hands put the images at {:.2} times the width / height they were read with (median): check `image_width` / `image_height` or `--image-size` (a wrong aspect ratio costs the thumbs most)",
+                    a.hands, a.median_ratio
+                );
             }
             if r.sized_by_option > 0 {
                 let _ = writeln!(

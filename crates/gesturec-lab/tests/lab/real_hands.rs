@@ -258,6 +258,52 @@ fn lines_without_an_image_size_take_the_given_one_or_are_skipped() {
 }
 
 #[test]
+fn world_landmarks_tell_a_wrong_image_size() {
+    // A hand 0.4 m by 0.3 m of world seen as the full width and height: a 4:3 image.
+    let world: Vec<[f64; 3]> = (0..21)
+        .map(|i| {
+            let f = i as f64;
+            [0.004 * (i % 5) as f64 - 0.01, 0.005 * f - 0.05, -0.001 * f]
+        })
+        .collect();
+    let pts = |v: Vec<[f64; 3]>| {
+        let p: Vec<String> = v
+            .iter()
+            .map(|p| format!("[{},{},{}]", p[0], p[1], p[2]))
+            .collect();
+        p.join(",")
+    };
+    let image: Vec<[f64; 3]> = world
+        .iter()
+        .map(|w| [0.5 + w[0] / 0.4, 0.5 + w[1] / 0.3, w[2] / 0.4])
+        .collect();
+    let line = |w: u32, h: u32| {
+        format!(
+            r#"{{"label":"point","image_width":{w},"image_height":{h},"landmarks":[{}],"world_landmarks":[{}]}}"#,
+            pts(image.clone()),
+            pts(world.clone())
+        )
+    };
+    let check = |w: u32, h: u32, n: usize| {
+        let text = vec![line(w, h); n].join("\n");
+        let mut clf = Scripted(vec![PoseLabel::Point; n], 0);
+        evaluate_hands(text.as_bytes(), "t", &mut clf, 4)
+            .unwrap()
+            .aspect_check()
+    };
+    let right = check(640, 480, 10).unwrap();
+    assert_eq!(right.hands, 10);
+    assert!((right.median_ratio - 1.0).abs() < 1e-9, "{right:?}");
+    assert!(!right.disagrees);
+    let wrong = check(1280, 720, 10).unwrap();
+    assert!((wrong.median_ratio - 0.75).abs() < 1e-9, "{wrong:?}");
+    assert!(wrong.disagrees);
+    // 5 % off is within the tolerance; fewer than eight hands give no verdict.
+    assert!(!check(672, 480, 10).unwrap().disagrees);
+    assert_eq!(check(1280, 720, 7), None);
+}
+
+#[test]
 fn unreadable_lines_are_counted_and_the_first_five_kept_with_their_reasons() {
     let h = hand(0.3);
     // A BOM and CRLF endings on good lines, then 40 bad lines of three kinds.
