@@ -9,7 +9,7 @@
 use gesturec::hands::pose::{ClassifyError, PoseClassifier, PoseLabel};
 use gesturec_lab::real_eval::{
     evaluate_hands_with, non_blank_lines, parse_session_spec, ASPECT_KEPT, LABEL_ALIASES,
-    SKIPPED_KEPT,
+    MAX_LABELS, SKIPPED_KEPT,
 };
 use libfuzzer_sys::fuzz_target;
 
@@ -54,6 +54,7 @@ fuzz_target!(|data: &[u8]| {
             assert!(rep.aliases.len() <= LABEL_ALIASES.len() + PoseLabel::COUNT);
             assert!(rep.aliases.values().sum::<u64>() <= hands);
             assert!(rep.aspect_ratios.len() <= ASPECT_KEPT);
+            assert!(rep.rows.len() <= MAX_LABELS);
             if let Some(a) = rep.aspect_check() {
                 assert!(a.median_ratio.is_finite() && a.median_ratio > 0.0);
             }

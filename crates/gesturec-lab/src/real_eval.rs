@@ -247,8 +247,9 @@ pub struct RealReport {
     pub skipped_first: Vec<(u64, String)>,
     /// Hands with degenerate geometry (counted as `none`).
     pub degenerate: u64,
-    /// Top-label confidence and correctness of every scored hand (pose and oov).
-    pub confidences: Vec<(f32, bool)>,
+    /// Top-label confidence and correctness of the scored hands (pose and oov), binned
+    /// as they come (the calibration error needs no list of every hand).
+    pub calibration: CalibrationBins,
     /// Hands whose label was read through an alias: (the alias, the label it gave) and
     /// their count. Keys come from the fixed [`LABEL_ALIASES`] table, so this stays small.
     pub aliases: BTreeMap<(&'static str, String), u64>,
@@ -258,6 +259,11 @@ pub struct RealReport {
     /// height as they tell it ([`aspect::landmarks_estimate`]) over the one read with.
     pub aspect_ratios: Vec<f64>,
 }
+
+/// Most distinct labels (`oov:NAME` and `mixed:NAME` included) one file may have; a hand
+/// with another label is skipped and counted, so the report's rows stay bounded whatever
+/// the file holds.
+pub const MAX_LABELS: usize = 1024;
 
 /// Most hands whose aspect estimate a [`RealReport`] keeps (the check needs a median, not
 /// every hand; a file of any length stays in bounded memory for it).
@@ -329,29 +335,69 @@ impl RealReport {
 
     /// Expected calibration error of the top label over the scored hands (15 bins).
     pub fn ece(&self) -> Option<f64> {
-        expected_calibration_error(&self.confidences, 15)
+        self.calibration.ece()
     }
 }
 
-/// Expected calibration error: Σ over equal-width confidence bins of share × |accuracy − confidence|.
+/// Equal-width confidence bins (the bin of `p` is ⌈p · bins⌉, the first for 0): per bin the
+/// summed confidence, the number right and the count. Memory is the bins', whatever the
+/// number of hands.
+#[derive(Clone, Debug)]
+pub struct CalibrationBins {
+    bins: Vec<(f64, f64, u64)>,
+    n: u64,
+}
+
+impl Default for CalibrationBins {
+    /// The 15 bins `eval-real` reports with.
+    fn default() -> Self {
+        CalibrationBins::new(15)
+    }
+}
+
+impl CalibrationBins {
+    pub fn new(bins: usize) -> CalibrationBins {
+        CalibrationBins {
+            bins: vec![(0.0, 0.0, 0); bins],
+            n: 0,
+        }
+    }
+    /// Counts one top-label confidence `p` and whether that label was right.
+    pub fn add(&mut self, p: f32, ok: bool) {
+        let k = self.bins.len();
+        if k == 0 {
+            return;
+        }
+        let b = ((p as f64 * k as f64).ceil() as usize).clamp(1, k) - 1;
+        self.bins[b].0 += p as f64;
+        self.bins[b].1 += ok as u8 as f64;
+        self.bins[b].2 += 1;
+        self.n += 1;
+    }
+    /// Σ over the bins of share × |accuracy − confidence| (None before any hand).
+    pub fn ece(&self) -> Option<f64> {
+        if self.n == 0 {
+            return None;
+        }
+        let n = self.n as f64;
+        Some(
+            self.bins
+                .iter()
+                .filter(|b| b.2 > 0)
+                .map(|b| (b.2 as f64 / n) * (b.1 / b.2 as f64 - b.0 / b.2 as f64).abs())
+                .sum(),
+        )
+    }
+}
+
+/// Expected calibration error of a list of (confidence, right): Σ over equal-width
+/// confidence bins of share × |accuracy − confidence| ([`CalibrationBins`]).
 pub fn expected_calibration_error(c: &[(f32, bool)], bins: usize) -> Option<f64> {
-    if c.is_empty() || bins == 0 {
-        return None;
-    }
-    let mut acc = vec![(0.0f64, 0.0f64, 0u64); bins];
+    let mut b = CalibrationBins::new(bins);
     for &(p, ok) in c {
-        let b = ((p as f64 * bins as f64).ceil() as usize).clamp(1, bins) - 1;
-        acc[b].0 += p as f64;
-        acc[b].1 += ok as u8 as f64;
-        acc[b].2 += 1;
+        b.add(p, ok);
     }
-    let n = c.len() as f64;
-    Some(
-        acc.iter()
-            .filter(|b| b.2 > 0)
-            .map(|b| (b.2 as f64 / n) * (b.1 / b.2 as f64 - b.0 / b.2 as f64).abs())
-            .sum(),
-    )
+    b.ece()
 }
 
 /// Classifies every labelled hand of `r` (batches of `batch`). Lines are read at most
@@ -451,6 +497,8 @@ pub fn evaluate_hands_with<R: BufRead>(
     // Bytes of over-long lines passed over so far: reading stops beyond
     // `MAX_SKIPPED_BYTES`, so an endless line ends the file instead of hanging.
     let mut passed: u64 = 0;
+    // The labels met so far (their rows are only made as batches are classified).
+    let mut labels_seen: std::collections::BTreeSet<Expected> = Default::default();
     for i in 0usize.. {
         if read(&mut r, &mut buf)? == 0 {
             break;
@@ -490,6 +538,16 @@ pub fn evaluate_hands_with<R: BufRead>(
                 continue;
             }
         };
+        if !labels_seen.contains(&h.label) {
+            if labels_seen.len() >= MAX_LABELS {
+                rep.skip(
+                    number,
+                    format!("a label beyond the first {MAX_LABELS} distinct ones of the file"),
+                );
+                continue;
+            }
+            labels_seen.insert(h.label.clone());
+        }
         rep.sized_by_option += h.sized_by_default as u64;
         if rep.aspect_ratios.len() < ASPECT_KEPT {
             let read_with = h.image_size.0 / h.image_size.1;
@@ -548,7 +606,7 @@ fn record(rep: &mut RealReport, l: Expected, best: PoseLabel, p: f32) {
         Expected::Mixed(_) => None,
     };
     if let Some(ok) = ok {
-        rep.confidences.push((p, ok));
+        rep.calibration.add(p, ok);
     }
     let r = rep.rows.entry(l).or_default();
     r.n += 1;

@@ -304,6 +304,28 @@ fn world_landmarks_tell_a_wrong_image_size() {
 }
 
 #[test]
+fn a_file_of_endless_distinct_labels_keeps_its_rows_bounded() {
+    let h = hand(0.3);
+    let n = MAX_LABELS + 50;
+    let text: Vec<String> = (0..n).map(|k| row(&format!("oov:shape{k}"), &h)).collect();
+    let mut clf = Scripted(vec![PoseLabel::None; n], 0);
+    let rep = evaluate_hands(text.join("\n").as_bytes(), "t", &mut clf, 64).unwrap();
+    assert_eq!(rep.rows.len(), MAX_LABELS);
+    assert_eq!(rep.skipped, 50);
+    assert!(
+        rep.skipped_first[0].1.contains("distinct"),
+        "{:?}",
+        rep.skipped_first
+    );
+    // A label already met is still read after the cap.
+    let mut more = text.clone();
+    more.push(row("oov:shape0", &h));
+    let mut clf = Scripted(vec![PoseLabel::None; n + 1], 0);
+    let rep = evaluate_hands(more.join("\n").as_bytes(), "t", &mut clf, 64).unwrap();
+    assert_eq!(rep.rows[&Expected::Oov("shape0".into())].n, 2);
+}
+
+#[test]
 fn unreadable_lines_are_counted_and_the_first_five_kept_with_their_reasons() {
     let h = hand(0.3);
     // A BOM and CRLF endings on good lines, then 40 bad lines of three kinds.
