@@ -55,6 +55,7 @@ pub const LABEL_ALIASES: &[(&str, &str)] = &[
     ("grabbing", "oov:grabbing"),
     ("grip", "oov:grip"),
     ("no_gesture", "oov:no_gesture"),
+    ("nothing", "oov:nothing"),
     // MediaPipe's gesture recogniser (canned categories)
     ("closed_fist", "fist"),
     ("open_palm", "palm"),
@@ -80,9 +81,9 @@ impl Expected {
                 c => c.to_ascii_lowercase(),
             })
             .collect();
-        // gesturec's own pose names in another case (`Fist`) are read too.
-        if let Some(p) = PoseLabel::from_name(&key) {
-            return Some((Expected::Pose(p), Some(p.name())));
+        // gesturec's own names in another case (`Fist`, MediaPipe's `None`) are read too.
+        if let Some(e) = Expected::parse(&key) {
+            return Some((e, PoseLabel::from_name(&key).map(|p| p.name())));
         }
         LABEL_ALIASES
             .iter()
@@ -90,7 +91,12 @@ impl Expected {
             .and_then(|(k, v)| Expected::parse(v).map(|e| (e, Some(*k))))
     }
 
+    /// gesturec's own names: a pose, `oov:NAME`, `mixed:NAME`; `none` (a hand that is no
+    /// pose) is `oov:none`, scored as the out-of-vocabulary hands are, not as a pose.
     pub fn parse(s: &str) -> Option<Expected> {
+        if s == "none" {
+            return Some(Expected::Oov("none".into()));
+        }
         if let Some(n) = s.strip_prefix("oov:") {
             return Some(Expected::Oov(n.to_string()));
         }

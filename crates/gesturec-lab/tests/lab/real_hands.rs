@@ -189,6 +189,8 @@ fn other_datasets_label_names_are_read_through_the_alias_table() {
         "point",
         "hand_heart",
         "three3",
+        "none",
+        "None",
     ];
     let text: Vec<String> = labels.iter().map(|l| row(l, &h)).collect();
     let mut clf = Scripted(vec![PoseLabel::None; labels.len()], 0);
@@ -201,13 +203,16 @@ fn other_datasets_label_names_are_read_through_the_alias_table() {
     assert_eq!(n(Expected::Pose(PoseLabel::Point)), 1);
     assert_eq!(n(Expected::Oov("call".into())), 1);
     assert_eq!(n(Expected::Oov("no_gesture".into())), 1);
+    // `none` is no pose: scored as out of vocabulary, never in the macro accuracy.
+    assert_eq!(n(Expected::Oov("none".into())), 2);
+    assert_eq!(n(Expected::Pose(PoseLabel::None)), 0);
     assert_eq!(rep.skipped, 2, "{:?}", rep.skipped_first);
     assert!(rep.skipped_first[0]
         .1
         .contains("unknown label `hand_heart`"));
     assert!(rep.skipped_first[1].1.contains("unknown label `three3`"));
     // Every aliased hand is reported with the alias it came through; own names are not.
-    assert_eq!(rep.aliases.values().sum::<u64>(), 9);
+    assert_eq!(rep.aliases.values().sum::<u64>(), 10);
     assert_eq!(rep.aliases[&("like", "thumb_up".to_string())], 1);
     assert_eq!(rep.aliases[&("thumbs_up", "thumb_up".to_string())], 1);
     assert_eq!(rep.aliases[&("thumb_up", "thumb_up".to_string())], 1);
