@@ -335,7 +335,7 @@ impl RealReport {
         Some(AspectCheck {
             hands: self.aspect_ratios.len(),
             median_ratio,
-            disagrees: median_ratio.ln().abs() > aspect::TOLERANCE.ln(),
+            disagrees: aspect::beyond_tolerance(median_ratio),
         })
     }
 

@@ -28,6 +28,12 @@ pub const MIN_HANDS: usize = 8;
 /// 12 %, beyond the per-hand spread's median error and short of 4:3 against square (33 %).
 pub const TOLERANCE: f64 = 1.12;
 
+/// Whether an estimated width / height over the one read with lies further than
+/// [`TOLERANCE`] from 1, either way: the size read with is likely wrong.
+pub fn beyond_tolerance(ratio: f64) -> bool {
+    ratio.ln().abs() > TOLERANCE.ln()
+}
+
 /// Common camera aspect ratios (width / height), with a typical size for the hint.
 const COMMON: [(f64, &str, &str); 8] = [
     (1.0, "1:1", "720x720"),
@@ -193,7 +199,7 @@ impl AspectProbe {
 impl AspectVerdict {
     /// Whether reading with width / height `read_with` (1 with no size) disagrees with it.
     pub fn disagrees(&self, read_with: f64) -> bool {
-        (self.estimate / read_with).ln().abs() > TOLERANCE.ln()
+        beyond_tolerance(self.estimate / read_with)
     }
 
     /// W0215 when the hands were read with `image_size` (none: square) and that
