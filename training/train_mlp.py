@@ -140,6 +140,7 @@ def main():
     ap.add_argument("--calib-seed", type=int, default=2001, help="calibration data seed (training hand sizes): fits the softmax temperature")
     ap.add_argument("--hidden", default="128,64")
     ap.add_argument("--max-iter", type=int, default=80)
+    ap.add_argument("--alpha", type=float, default=1e-4, help="L2 penalty of the weights (scikit-learn's alpha)")
     ap.add_argument("--feature-version", type=int, default=1)
     ap.add_argument("--out", default=os.path.join(ROOT, "models"))
     a = ap.parse_args()
@@ -157,7 +158,7 @@ def main():
     xc, yc, _ = load(calib_csv)
     nfeat = x.shape[1]
     scaler = StandardScaler().fit(x)
-    clf = MLPClassifier(hidden_layer_sizes=hidden, activation="relu", solver="adam", alpha=1e-4, batch_size=256,
+    clf = MLPClassifier(hidden_layer_sizes=hidden, activation="relu", solver="adam", alpha=a.alpha, batch_size=256,
                         learning_rate_init=1e-3, max_iter=a.max_iter, random_state=a.train_seed, tol=1e-5,
                         n_iter_no_change=15)
     t0 = time.time()
@@ -213,7 +214,7 @@ def main():
             "labels_share": "none 4/15 (of those: 7/20 resting hands, 5/20 thinking hands, as gesturec synth shows between gestures, 1/20 the shh hand in image variants, the rest none shape recipes in any orientation), every other label 1/15; an image-frame point that the camera sees as the shh hand (the index within 35 deg of image-up, the palm within about 20 deg of edge-on, z scale <= 0.6: synth::upright_edge_on) is labelled none (about 1 image point in 20)",
         },
         "training": {"library": f"scikit-learn {sklearn.__version__}", "train_seed": a.train_seed, "epochs": int(clf.n_iter_),
-                     "max_iter": a.max_iter, "batch_size": 256, "alpha": 1e-4, "seconds": round(train_s, 1)},
+                     "max_iter": a.max_iter, "batch_size": 256, "alpha": a.alpha, "seconds": round(train_s, 1)},
         "calibration": {"method": "temperature scaling, folded into the last Gemm", "temperature": temperature,
                         "held_out_ece_uncalibrated": ece_before, "held_out_ece": ece_after, "ece_bins": 15},
         "accuracy": {"train": train_acc, "held_out": acc, "held_out_per_variant": per_variant, "held_out_per_label": per_label},
