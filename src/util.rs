@@ -2,7 +2,9 @@
 //!
 //! Takes: slices of numbers, pairs of words.
 //! Gives: [`median`], [`trimmed_mean`], [`percentile`] (one rounding rule for every
-//! report), [`edit_distance`] and [`edit_distance_within`] (for did-you-mean hints).
+//! report), [`wilson_interval`] and [`mean_of_proportions_interval`] (how far a measured
+//! share can be trusted), [`edit_distance`] and [`edit_distance_within`] (for did-you-mean
+//! hints).
 //! Must never: allocate on the per-frame path beyond what the caller hands in, or
 //! panic on empty input (empty lists give 0).
 
@@ -47,6 +49,64 @@ pub fn percentile(sorted: &[f64], q: f64) -> f64 {
     sorted[i.min(sorted.len() - 1)]
 }
 
+/// The normal quantile of a two-sided 95 % interval.
+pub const Z95: f64 = 1.959_963_984_540_054;
+
+/// Wilson score interval of a share of `k` in `n` at normal quantile `z` (e.g. [`Z95`]):
+/// `(low, high)` within 0..1, sensible at 0 and `n` successes and for small `n` (unlike
+/// p ± z·√(p(1−p)/n)); `(0, 1)` when `n` is 0. Assumes independent trials.
+pub fn wilson_interval(k: u64, n: u64, z: f64) -> (f64, f64) {
+    if n == 0 {
+        return (0.0, 1.0);
+    }
+    let (n, p) = (n as f64, k.min(n) as f64 / n as f64);
+    let z2 = z * z;
+    let denom = 1.0 + z2 / n;
+    let centre = (p + z2 / (2.0 * n)) / denom;
+    let half = z * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt() / denom;
+    // At p = 0 and p = 1 the bound is exactly 0 or 1 (rounding would leave 1 − ε).
+    let lo = if p == 0.0 {
+        0.0
+    } else {
+        (centre - half).max(0.0)
+    };
+    let hi = if p == 1.0 {
+        1.0
+    } else {
+        (centre + half).min(1.0)
+    };
+    (lo, hi)
+}
+
+/// Interval of the unweighted mean of several shares `(k, n)` (a macro accuracy) at
+/// normal quantile `z`: the mean ± z times its standard error, each share's variance
+/// taken with the Agresti–Coull adjustment (k + z²/2 of n + z²), so that shares of 0 or 1
+/// still carry their sampling uncertainty; clamped to 0..1. Groups with n = 0 are left
+/// out; `(0, 1)` when none is left. Assumes independent trials.
+pub fn mean_of_proportions_interval(groups: &[(u64, u64)], z: f64) -> (f64, f64) {
+    let used: Vec<(f64, f64)> = groups
+        .iter()
+        .filter(|g| g.1 > 0)
+        .map(|&(k, n)| (k.min(n) as f64, n as f64))
+        .collect();
+    if used.is_empty() {
+        return (0.0, 1.0);
+    }
+    let m = used.len() as f64;
+    let mean = used.iter().map(|(k, n)| k / n).sum::<f64>() / m;
+    let z2 = z * z;
+    let var: f64 = used
+        .iter()
+        .map(|(k, n)| {
+            let pt = (k + z2 / 2.0) / (n + z2);
+            pt * (1.0 - pt) / (n + z2)
+        })
+        .sum::<f64>()
+        / (m * m);
+    let half = z * var.sqrt();
+    ((mean - half).max(0.0), (mean + half).min(1.0))
+}
+
 /// Levenshtein distance between two words (in characters).
 pub fn edit_distance(a: &str, b: &str) -> usize {
     let a: Vec<char> = a.chars().collect();
@@ -83,6 +143,37 @@ pub fn edit_distance_of<T: PartialEq>(a: &[T], b: &[T]) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn intervals_of_shares() {
+        // 5 of 128 (HaGRID's out-of-vocabulary hands called a pose): Wilson 1.7–8.8 %.
+        let (lo, hi) = wilson_interval(5, 128, Z95);
+        assert!(
+            (lo - 0.0168).abs() < 5e-4 && (hi - 0.0882).abs() < 5e-4,
+            "{lo} {hi}"
+        );
+        // None and all of ten: the textbook 0–27.8 % and 72.2–100 %.
+        let (lo, hi) = wilson_interval(0, 10, Z95);
+        assert!(lo == 0.0 && (hi - 0.2775).abs() < 5e-4, "{lo} {hi}");
+        let (lo, hi) = wilson_interval(10, 10, Z95);
+        assert!((lo - 0.7225).abs() < 5e-4 && hi == 1.0, "{lo} {hi}");
+        assert_eq!(wilson_interval(0, 0, Z95), (0.0, 1.0));
+        // Ten times the hands, a narrower interval around the same share.
+        let w = |k, n| {
+            let (a, b) = wilson_interval(k, n, Z95);
+            b - a
+        };
+        assert!(w(50, 1280) < 0.4 * w(5, 128));
+        // The macro mean of two perfect labels of ten is still uncertain below 1.
+        let (lo, hi) = mean_of_proportions_interval(&[(10, 10), (10, 10)], Z95);
+        assert!(hi == 1.0 && lo > 0.85 && lo < 0.9, "{lo} {hi}");
+        // It contains the mean, ignores empty groups and narrows with more hands.
+        let (lo, hi) = mean_of_proportions_interval(&[(9, 10), (0, 0), (6, 10)], Z95);
+        assert!(lo < 0.75 && 0.75 < hi, "{lo} {hi}");
+        let (lo2, hi2) = mean_of_proportions_interval(&[(90, 100), (60, 100)], Z95);
+        assert!(lo2 > lo && hi2 < hi && lo2 < 0.75 && 0.75 < hi2);
+        assert_eq!(mean_of_proportions_interval(&[(0, 0)], Z95), (0.0, 1.0));
+    }
 
     #[test]
     fn statistics() {

@@ -60,6 +60,13 @@ fuzz_target!(|data: &[u8]| {
             }
             if let Some(m) = rep.macro_accuracy() {
                 assert!((0.0..=1.0).contains(&m));
+                let (lo, hi) = rep.macro_interval().expect("an interval with the figure");
+                assert!(0.0 <= lo && lo <= m + 1e-12 && m <= hi + 1e-12 && hi <= 1.0);
+            }
+            if let Some((lo, hi)) = rep.oov_interval() {
+                let (k, n) = rep.oov_called_pose();
+                let share = k as f64 / n as f64;
+                assert!(0.0 <= lo && lo <= share + 1e-12 && share <= hi + 1e-12 && hi <= 1.0);
             }
         }
         let hands =

@@ -3,14 +3,15 @@
 //!
 //! Takes: readers of labelled hands (`docs/model.md`, "Real hands"), a classifier.
 //! Gives: [`RealReport`] per file: per-label accuracy, the confusion matrix, macro
-//! accuracy, the share of out-of-vocabulary (`oov:`) hands called a pose, the expected
-//! calibration error; [`SessionCheck`] for a session manifest.
+//! accuracy, the share of out-of-vocabulary (`oov:`) hands called a pose (both with 95 %
+//! intervals), the expected calibration error; [`SessionCheck`] for a session manifest.
 //! Must never: train anything, or read files it was not given.
 
 use gesturec::hands::landmarks::{FrameKind, Landmarks};
 use gesturec::hands::normalise::{features_into, FEATURE_LEN};
 use gesturec::hands::pose::{PoseClassifier, PoseLabel};
 use gesturec::hands::session::{aspect, read_until_capped, MAX_LINE, MAX_SKIPPED_BYTES};
+use gesturec::util;
 use serde_json::Value;
 use std::collections::BTreeMap;
 use std::io::BufRead;
@@ -315,6 +316,24 @@ impl RealReport {
             Some(a.iter().map(|x| x.1).sum::<f64>() / a.len() as f64)
         }
     }
+    /// 95 % interval of [`Self::macro_accuracy`] ([`util::mean_of_proportions_interval`]
+    /// over the poses' counts). It assumes independent hands: the frames of one video or
+    /// runs of one person's photographs are not, and their true interval is wider.
+    pub fn macro_interval(&self) -> Option<(f64, f64)> {
+        let groups: Vec<(u64, u64)> = self
+            .rows
+            .iter()
+            .filter(|(l, r)| matches!(l, Expected::Pose(_)) && r.n > 0)
+            .map(|(l, r)| (r.correct(l), r.n))
+            .collect();
+        (!groups.is_empty()).then(|| util::mean_of_proportions_interval(&groups, util::Z95))
+    }
+    /// 95 % Wilson interval of the out-of-vocabulary share called a pose (independent
+    /// hands assumed, as for [`Self::macro_interval`]).
+    pub fn oov_interval(&self) -> Option<(f64, f64)> {
+        let (k, n) = self.oov_called_pose();
+        (n > 0).then(|| util::wilson_interval(k, n, util::Z95))
+    }
     /// Out-of-vocabulary hands called a pose: (count, of).
     pub fn oov_called_pose(&self) -> (u64, u64) {
         let mut k = (0, 0);
@@ -331,7 +350,7 @@ impl RealReport {
         if self.aspect_ratios.len() < aspect::MIN_HANDS {
             return None;
         }
-        let median_ratio = gesturec::util::median_of(&self.aspect_ratios);
+        let median_ratio = util::median_of(&self.aspect_ratios);
         Some(AspectCheck {
             hands: self.aspect_ratios.len(),
             median_ratio,

@@ -242,6 +242,21 @@ fn eval_real_reports_every_hand_and_names_the_skipped_line() {
         correct * 10 >= n * 8,
         "{correct} of {n} synthetic hands right"
     );
+    // The figures come with their 95 % intervals, which hold them.
+    let m = f["macro_accuracy"].as_f64().unwrap();
+    let mi = &f["macro_interval_95"];
+    assert!(
+        mi[0].as_f64().unwrap() <= m && m <= mi[1].as_f64().unwrap(),
+        "{mi} {m}"
+    );
+    let share = f["oov"]["share"].as_f64().unwrap();
+    let oi = &f["oov"]["interval_95"];
+    assert!(
+        oi[0].as_f64().unwrap() <= share
+            && share <= oi[1].as_f64().unwrap()
+            && oi[1].as_f64().unwrap() > 0.0,
+        "{oi} {share}"
+    );
     // Labelled hands are streamed: a file far over --max-input-bytes (which caps
     // manifests) gives the same report, and in bounded memory.
     let capped = std::process::Command::new(env!("CARGO_BIN_EXE_gesturec"))

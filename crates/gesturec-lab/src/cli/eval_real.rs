@@ -242,7 +242,9 @@ fn to_json(o: &Outcome) -> Value {
                 "kind": "hands",
                 "hands": r.rows.values().map(|x| x.n).sum::<u64>(),
                 "macro_accuracy": r.macro_accuracy().map(round),
-                "oov": { "n": on, "called_pose": oc, "share": if on > 0 { Some(round(oc as f64 / on as f64)) } else { None } },
+                "macro_interval_95": r.macro_interval().map(|(a, b)| [round(a), round(b)]),
+                "oov": { "n": on, "called_pose": oc, "share": if on > 0 { Some(round(oc as f64 / on as f64)) } else { None },
+                         "interval_95": r.oov_interval().map(|(a, b)| [round(a), round(b)]) },
                 "ece": r.ece().map(round),
                 "labels": labels,
                 "degenerate": r.degenerate,
@@ -292,12 +294,20 @@ fn to_text(o: &Outcome) -> String {
                 s.push('\n');
             }
             let (oc, on) = r.oov_called_pose();
+            let interval = |i: Option<(f64, f64)>| {
+                i.map(|(a, b)| format!(" (95 %: {a:.3}..{b:.3})"))
+                    .unwrap_or_default()
+            };
             let m = r
                 .macro_accuracy()
-                .map(|m| format!("{m:.3}"))
+                .map(|m| format!("{m:.3}{}", interval(r.macro_interval())))
                 .unwrap_or("-".into());
             let oov = if on > 0 {
-                format!("{oc}/{on} = {:.3}", oc as f64 / on as f64)
+                format!(
+                    "{oc}/{on} = {:.3}{}",
+                    oc as f64 / on as f64,
+                    interval(r.oov_interval())
+                )
             } else {
                 "-".into()
             };

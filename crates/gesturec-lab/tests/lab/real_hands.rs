@@ -165,6 +165,13 @@ fn eval_real_counts_labels_oov_and_calibration() {
         (1, 2),
         "the `call` hand was called a pose"
     );
+    // Two hands say little: the intervals are the shares' sampling uncertainty.
+    assert_eq!(
+        rep.oov_interval(),
+        Some(gesturec::util::wilson_interval(1, 2, gesturec::util::Z95))
+    );
+    let (lo, hi) = rep.macro_interval().unwrap();
+    assert!(lo < 0.2 && hi > 0.8, "macro 0.5 of two hands: {lo}..{hi}");
     let mixed = &rep.rows[&Expected::Mixed("three/ok".into())];
     assert_eq!(mixed.n, 1);
     // Four scored hands at confidence 0.9, two right: |0.5 - 0.9| = 0.4.
