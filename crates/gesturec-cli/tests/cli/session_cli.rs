@@ -183,3 +183,32 @@ fn check_session_confirms_the_scripted_program() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
 }
+
+#[test]
+fn eval_tokens_reports_the_share_with_its_sampling_interval() {
+    let out = bin()
+        .args([
+            "eval-tokens",
+            "--sessions",
+            "4",
+            "--seed",
+            "3",
+            "--idle-minutes",
+            "0",
+        ])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}");
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("token accuracy"))
+        .unwrap_or_else(|| panic!("no token accuracy line: {text}"));
+    // "k/4 = P% (95 %: LO..HI%)": the interval holds the share and is wide for 4 sessions.
+    let num = |s: &str| s.trim_end_matches('%').parse::<f64>().unwrap();
+    let (_, rest) = line.split_once(" = ").unwrap();
+    let (share, interval) = rest.split_once(" (95 %: ").unwrap();
+    let (lo, hi) = interval.trim_end_matches(')').split_once("..").unwrap();
+    let (share, lo, hi) = (num(share), num(lo), num(hi));
+    assert!(lo <= share && share <= hi && hi - lo > 30.0, "{line}");
+}

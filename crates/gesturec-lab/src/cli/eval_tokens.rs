@@ -128,10 +128,15 @@ pub fn run(a: EvalTokensArgs) -> Result<(), Failure> {
         frames,
         frames as f64 / 30.0 / 60.0
     );
+    // The sampling interval of the share: 200 sessions at a true 98.6 % fall below 98 % about
+    // one seed in seven (docs/session.md, "Session 20").
+    let (lo, hi) = gesturec::util::wilson_interval(exact, a.sessions, gesturec::util::Z95);
     println!(
-        "token accuracy (exact scripted sequence, payloads within tolerance): {exact}/{} = {:.1}%",
+        "token accuracy (exact scripted sequence, payloads within tolerance): {exact}/{} = {:.1}% (95 %: {:.1}..{:.1}%)",
         a.sessions,
-        100.0 * exact as f64 / n
+        100.0 * exact as f64 / n,
+        100.0 * lo,
+        100.0 * hi
     );
     println!(
         "terminal accuracy (same terminals, payloads not checked): {terminals_ok}/{} = {:.1}%",
