@@ -84,19 +84,19 @@ pub fn wilson_interval(k: u64, n: u64, z: f64) -> (f64, f64) {
 /// still carry their sampling uncertainty; clamped to 0..1. Groups with n = 0 are left
 /// out; `(0, 1)` when none is left. Assumes independent trials.
 pub fn mean_of_proportions_interval(groups: &[(u64, u64)], z: f64) -> (f64, f64) {
-    let used: Vec<(f64, f64)> = groups
-        .iter()
-        .filter(|g| g.1 > 0)
-        .map(|&(k, n)| (k.min(n) as f64, n as f64))
-        .collect();
-    if used.is_empty() {
+    let used = || {
+        groups
+            .iter()
+            .filter(|g| g.1 > 0)
+            .map(|&(k, n)| (k.min(n) as f64, n as f64))
+    };
+    let m = used().count() as f64;
+    if m == 0.0 {
         return (0.0, 1.0);
     }
-    let m = used.len() as f64;
-    let mean = used.iter().map(|(k, n)| k / n).sum::<f64>() / m;
+    let mean = used().map(|(k, n)| k / n).sum::<f64>() / m;
     let z2 = z * z;
-    let var: f64 = used
-        .iter()
+    let var: f64 = used()
         .map(|(k, n)| {
             let pt = (k + z2 / 2.0) / (n + z2);
             pt * (1.0 - pt) / (n + z2)

@@ -53,12 +53,13 @@ def real_figures(gesturec, model, spec):
     rep = json.loads(run(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL).stdout)
     f = rep["files"][0]
     if f["kind"] == "session":
-        return rep, ("exact" if f["exact"] else " ".join(t["token"] for t in f["tokens"]) or "no tokens")
+        cell = "exact" if f["exact"] else " ".join(t["token"] for t in f["tokens"]) or "no tokens"
+        return rep, cell, f["exact"]
     oov = f["oov"]
     cell = f"{f['macro_accuracy']:.3f}"
     if oov["n"]:
         cell += f" ({100 * oov['share']:.1f} %)"
-    return rep, cell
+    return rep, cell, f["macro_accuracy"]
 
 
 TOKEN_LINE = re.compile(r"token accuracy .*= ([0-9.]+)%")
@@ -96,29 +97,31 @@ def main():
             run([sys.executable, os.path.join(ROOT, "training", "train_mlp.py"), "--gesturec", a.gesturec,
                  "--train-seed", str(s), "--out", mdir] + a.train_args.split(), stdout=subprocess.DEVNULL)
         held_out = json.load(open(os.path.join(mdir, "gesture_mlp.json")))["accuracy"]["held_out"]
-        cells, reps = [], []
+        cells, values, reps = [], [], []
         for spec in a.real:
-            rep, cell = real_figures(a.eval_gesturec, model, spec)
+            rep, cell, value = real_figures(a.eval_gesturec, model, spec)
             cells.append(cell)
+            values.append(value)
             reps.append(rep)
         tokens = [token_figure(a.eval_gesturec, model, k) for k in token_seeds]
         raw[s] = {"held_out": held_out, "real": reps, "tokens": dict(zip(token_seeds, tokens))}
-        rows.append((s, held_out, cells, tokens))
+        rows.append((s, held_out, cells, tokens, values))
         print(f"seed {s}: held-out {held_out:.4f}, tokens mean {statistics.mean(tokens):.2f} %", file=sys.stderr, flush=True)
 
     def fmt_tokens(t):
         return f"{statistics.mean(t):.2f} % ({sum(x < 98.0 for x in t)})"
 
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    for s, h, cells, t in rows:
+    for s, h, cells, t, _ in rows:
         lines.append("| " + " | ".join([str(s), f"{h:.4f}"] + cells + [fmt_tokens(t)]) + " |")
     means = []
     for i in range(len(a.real)):
-        nums = [float(r[2][i].split()[0]) for r in rows if re.match(r"^[0-9.]+", r[2][i])]
-        if nums:
-            means.append(f"{statistics.mean(nums):.3f}")
+        vals = [r[4][i] for r in rows]
+        if all(isinstance(v, bool) for v in vals):
+            means.append(f"exact {sum(vals)}/{len(vals)}")
         else:
-            means.append(f"exact {sum(r[2][i] == 'exact' for r in rows)}/{len(rows)}")
+            nums = [v for v in vals if v is not None]
+            means.append(f"{statistics.mean(nums):.3f}" if nums else "—")
     all_tokens = [x for r in rows for x in r[3]]
     lines.append("| " + " | ".join(["mean", f"{statistics.mean(r[1] for r in rows):.4f}"] + means + [fmt_tokens(all_tokens)]) + " |")
     table = "\n".join(lines)

@@ -297,14 +297,18 @@ impl RealReport {
         }
     }
 
+    /// The scored pose rows: (pose, hands called it, hands), poses with hands only. The one
+    /// choice of rows behind [`Self::accuracy`], the macro accuracy and its interval.
+    fn pose_counts(&self) -> impl Iterator<Item = (PoseLabel, u64, u64)> + '_ {
+        self.rows.iter().filter_map(|(l, r)| match l {
+            Expected::Pose(p) if r.n > 0 => Some((*p, r.correct(l), r.n)),
+            _ => None,
+        })
+    }
     /// Per-pose accuracy (poses only).
     pub fn accuracy(&self) -> Vec<(PoseLabel, f64, u64)> {
-        self.rows
-            .iter()
-            .filter_map(|(l, r)| match l {
-                Expected::Pose(p) if r.n > 0 => Some((*p, r.correct(l) as f64 / r.n as f64, r.n)),
-                _ => None,
-            })
+        self.pose_counts()
+            .map(|(p, k, n)| (p, k as f64 / n as f64, n))
             .collect()
     }
     /// Mean of the per-pose accuracies (None without pose hands).
@@ -320,12 +324,7 @@ impl RealReport {
     /// over the poses' counts). It assumes independent hands: the frames of one video or
     /// runs of one person's photographs are not, and their true interval is wider.
     pub fn macro_interval(&self) -> Option<(f64, f64)> {
-        let groups: Vec<(u64, u64)> = self
-            .rows
-            .iter()
-            .filter(|(l, r)| matches!(l, Expected::Pose(_)) && r.n > 0)
-            .map(|(l, r)| (r.correct(l), r.n))
-            .collect();
+        let groups: Vec<(u64, u64)> = self.pose_counts().map(|(_, k, n)| (k, n)).collect();
         (!groups.is_empty()).then(|| util::mean_of_proportions_interval(&groups, util::Z95))
     }
     /// 95 % Wilson interval of the out-of-vocabulary share called a pose (independent
