@@ -141,6 +141,9 @@ def main():
     ap.add_argument("--hidden", default="128,64")
     ap.add_argument("--max-iter", type=int, default=80)
     ap.add_argument("--alpha", type=float, default=1e-4, help="L2 penalty of the weights (scikit-learn's alpha)")
+    ap.add_argument("--swa-epochs", type=int, default=0,
+                    help="after training, this many more epochs whose end-of-epoch weights are averaged "
+                         "(stochastic weight averaging; 0: the last iterate, as the committed model)")
     ap.add_argument("--feature-version", type=int, default=1)
     ap.add_argument("--out", default=os.path.join(ROOT, "models"))
     a = ap.parse_args()
@@ -163,8 +166,26 @@ def main():
                         n_iter_no_change=15)
     t0 = time.time()
     clf.fit(scaler.transform(x), y)
+    epochs = int(clf.n_iter_)
+    print(f"trained in {time.time() - t0:.0f} s, {epochs} epochs, loss {clf.loss_:.4f}", flush=True)
+    if a.swa_epochs > 0:
+        # Stochastic weight averaging (Izmailov et al. 2018): go on with the same Adam state
+        # and data order (one partial_fit call is one epoch) and average the weights at the
+        # end of each epoch, which lands nearer the centre of the flat region the last
+        # iterates wander over than any one of them.
+        sums_w = [np.zeros_like(w, dtype=np.float64) for w in clf.coefs_]
+        sums_b = [np.zeros_like(b, dtype=np.float64) for b in clf.intercepts_]
+        xs = scaler.transform(x)
+        for _ in range(a.swa_epochs):
+            clf.partial_fit(xs, y)
+            for acc, w in zip(sums_w, clf.coefs_):
+                acc += w
+            for acc, b in zip(sums_b, clf.intercepts_):
+                acc += b
+        clf.coefs_ = [(w / a.swa_epochs).astype(clf.coefs_[0].dtype) for w in sums_w]
+        clf.intercepts_ = [(b / a.swa_epochs).astype(clf.intercepts_[0].dtype) for b in sums_b]
+        print(f"averaged the weights of {a.swa_epochs} more epochs ({time.time() - t0:.0f} s)", flush=True)
     train_s = time.time() - t0
-    print(f"trained in {train_s:.0f} s, {clf.n_iter_} epochs, loss {clf.loss_:.4f}", flush=True)
     # Fold the scaler into layer 0 and order the output columns as LABELS.
     weights = [w.astype(np.float64) for w in clf.coefs_]
     biases = [b.astype(np.float64) for b in clf.intercepts_]
@@ -213,8 +234,9 @@ def main():
             "recipes": "pose recipes measured on real hands through MediaPipe (docs/model.md, Real hands)",
             "labels_share": "none 4/15 (of those: 7/20 resting hands, 5/20 thinking hands, as gesturec synth shows between gestures, 1/20 the shh hand in image variants, the rest none shape recipes in any orientation), every other label 1/15; an image-frame point that the camera sees as the shh hand (the index within 35 deg of image-up, the palm within about 20 deg of edge-on, z scale <= 0.6: synth::upright_edge_on) is labelled none (about 1 image point in 20)",
         },
-        "training": {"library": f"scikit-learn {sklearn.__version__}", "train_seed": a.train_seed, "epochs": int(clf.n_iter_),
-                     "max_iter": a.max_iter, "batch_size": 256, "alpha": a.alpha, "seconds": round(train_s, 1)},
+        "training": {"library": f"scikit-learn {sklearn.__version__}", "train_seed": a.train_seed, "epochs": epochs,
+                     "max_iter": a.max_iter, "batch_size": 256, "alpha": a.alpha, "swa_epochs": a.swa_epochs,
+                     "seconds": round(train_s, 1)},
         "calibration": {"method": "temperature scaling, folded into the last Gemm", "temperature": temperature,
                         "held_out_ece_uncalibrated": ece_before, "held_out_ece": ece_after, "ece_bins": 15},
         "accuracy": {"train": train_acc, "held_out": acc, "held_out_per_variant": per_variant, "held_out_per_label": per_label},

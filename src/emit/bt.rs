@@ -32,22 +32,8 @@ impl Default for BtOptions {
     }
 }
 
-/// Escapes text for an XML attribute value.
-pub fn esc(s: &str) -> String {
-    let mut out = String::with_capacity(s.len());
-    for c in s.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&apos;"),
-            c if (c as u32) < 0x20 && c != '\t' => out.push(' '),
-            c => out.push(c),
-        }
-    }
-    out
-}
+/// Escapes text for an XML attribute value ([`super::escape_attribute`]).
+pub use super::escape_attribute as esc;
 
 struct W {
     out: String,

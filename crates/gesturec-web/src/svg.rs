@@ -17,21 +17,9 @@ use gesturec::world::geometry;
 use gesturec::world::scene::Scene;
 use std::fmt::Write as _;
 
-/// Escapes text for HTML and XML (element content and attribute values).
-pub fn esc(s: &str) -> String {
-    let mut out = String::with_capacity(s.len());
-    for c in s.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&#39;"),
-            c => out.push(c),
-        }
-    }
-    out
-}
+/// Escapes text for HTML and SVG element content and attribute values (gesturec's one
+/// markup escape, [`gesturec::emit::escape_text`]: line breaks kept for `<pre>` blocks).
+pub use gesturec::emit::escape_text as esc;
 
 /// One colour per pose, in [`PoseLabel::ALL`] order (distinguishable, colour-blind aware first).
 pub const POSE_COLOURS: [&str; PoseLabel::COUNT] = [
