@@ -9,7 +9,7 @@
 use gesturec::hands::pose::{ClassifyError, PoseClassifier, PoseLabel};
 use gesturec_lab::real_eval::{
     evaluate_hands_with, non_blank_lines, parse_session_spec, ASPECT_KEPT, LABEL_ALIASES,
-    MAX_LABELS, SKIPPED_KEPT,
+    MAX_FOLDERS, MAX_FOLDER_CHARS, MAX_LABELS, SKIPPED_KEPT,
 };
 use libfuzzer_sys::fuzz_target;
 
@@ -55,6 +55,10 @@ fuzz_target!(|data: &[u8]| {
             assert!(rep.aliases.values().sum::<u64>() <= hands);
             assert!(rep.aspect_ratios.len() <= ASPECT_KEPT);
             assert!(rep.rows.len() <= MAX_LABELS);
+            // The folder breakdown is bounded and accounts for no hand twice.
+            assert!(rep.folders.len() <= MAX_FOLDERS);
+            assert!(rep.folders.keys().all(|(_, f)| f.chars().count() <= MAX_FOLDER_CHARS));
+            assert!(rep.folders.values().map(|r| r.n).sum::<u64>() + rep.folders_dropped <= hands);
             if let Some(a) = rep.aspect_check() {
                 assert!(a.median_ratio.is_finite() && a.median_ratio > 0.0);
             }

@@ -131,6 +131,21 @@ pub struct RealHand {
     pub landmarks: Landmarks,
     /// Image width and height in pixels (for the aspect correction).
     pub image_size: (f64, f64),
+    /// The folder the line's `image` lies in (its last directory, at most
+    /// [`MAX_FOLDER_CHARS`] characters), when it gives one: a dataset's subclass, such as
+    /// HaGRID's `stop` and `stop_inverted` palms.
+    pub folder: Option<String>,
+}
+
+/// Longest folder name a [`RealHand`] keeps (longer ones are cut).
+pub const MAX_FOLDER_CHARS: usize = 64;
+
+/// The last directory of an image path (`hagrid/stop_inverted/x.jpg` → `stop_inverted`).
+fn image_folder(path: &str) -> Option<String> {
+    let mut parts = path.rsplit(['/', '\\']);
+    parts.next()?;
+    let dir = parts.next().filter(|d| !d.is_empty())?;
+    Some(dir.chars().take(MAX_FOLDER_CHARS).collect())
 }
 
 /// One landmark: exactly three numbers, as `[x, y, z]` or `{"x":..,"y":..,"z":..}` (other
@@ -199,6 +214,10 @@ pub fn parse_hand_sized(line: &str, default_size: Option<(f64, f64)>) -> Result<
         return Err("`image_width` and `image_height` must be positive".into());
     }
     let world = o.get("world_landmarks").and_then(landmark_list);
+    let folder = o
+        .get("image")
+        .and_then(|v| v.as_str())
+        .and_then(image_folder);
     Ok(RealHand {
         label,
         alias,
@@ -206,6 +225,7 @@ pub fn parse_hand_sized(line: &str, default_size: Option<(f64, f64)>) -> Result<
         world,
         landmarks,
         image_size: (w, h),
+        folder,
     })
 }
 
@@ -265,7 +285,15 @@ pub struct RealReport {
     /// For the first [`ASPECT_KEPT`] hands with world landmarks: the image's width /
     /// height as they tell it ([`aspect::landmarks_estimate`]) over the one read with.
     pub aspect_ratios: Vec<f64>,
+    /// The hands of each label by the folder of their `image` ([`RealHand::folder`]): at
+    /// most [`MAX_FOLDERS`] (label, folder) pairs; hands of further pairs are counted in
+    /// `folders_dropped` (they are still scored in `rows`).
+    pub folders: BTreeMap<(Expected, String), LabelRow>,
+    pub folders_dropped: u64,
 }
+
+/// Most (label, folder) pairs one file's [`RealReport::folders`] keeps.
+pub const MAX_FOLDERS: usize = 512;
 
 /// Most distinct labels (`oov:NAME` and `mixed:NAME` included) one file may have; a hand
 /// with another label is skipped and counted, so the report's rows stay bounded whatever
@@ -360,6 +388,21 @@ impl RealReport {
     /// Expected calibration error of the top label over the scored hands (15 bins).
     pub fn ece(&self) -> Option<f64> {
         self.calibration.ece()
+    }
+
+    /// The folder rows of the labels whose hands come from more than one folder (a label
+    /// from one folder only says nothing its own row does not).
+    pub fn split_folders(&self) -> impl Iterator<Item = (&Expected, &str, &LabelRow)> + '_ {
+        self.folders.iter().filter_map(|((l, f), r)| {
+            let several = self
+                .folders
+                .range((l.clone(), String::new())..)
+                .take(2)
+                .filter(|((m, _), _)| m == l)
+                .count()
+                > 1;
+            several.then_some((l, f.as_str(), r))
+        })
     }
 }
 
@@ -485,10 +528,10 @@ pub fn evaluate_hands_with<R: BufRead>(
         ..Default::default()
     };
     let mut feats: Vec<f32> = Vec::with_capacity(batch * FEATURE_LEN);
-    let mut labels: Vec<(u64, Expected)> = Vec::with_capacity(batch);
+    let mut labels: Vec<(u64, Expected, Option<String>)> = Vec::with_capacity(batch);
     let mut row = [0.0f32; FEATURE_LEN];
     let mut flush = |feats: &mut Vec<f32>,
-                     labels: &mut Vec<(u64, Expected)>,
+                     labels: &mut Vec<(u64, Expected, Option<String>)>,
                      rep: &mut RealReport|
      -> Result<(), HandsError> {
         if labels.is_empty() {
@@ -497,7 +540,7 @@ pub fn evaluate_hands_with<R: BufRead>(
         let p = clf
             .classify_batch(feats, labels.len())
             .map_err(|e| HandsError::Failed(e.to_string()))?;
-        for (k, (line, l)) in labels.drain(..).enumerate() {
+        for (k, (line, l, folder)) in labels.drain(..).enumerate() {
             let pr = &p[k * PoseLabel::COUNT..(k + 1) * PoseLabel::COUNT];
             let best = gesturec::hands::classify::argmax(pr);
             observe(&ClassifiedHand {
@@ -507,7 +550,7 @@ pub fn evaluate_hands_with<R: BufRead>(
                 probabilities: pr,
                 features: &feats[k * FEATURE_LEN..(k + 1) * FEATURE_LEN],
             });
-            record(rep, l, best, pr[best.index()]);
+            record(rep, l, folder, best, pr[best.index()]);
         }
         feats.clear();
         Ok(())
@@ -588,11 +631,11 @@ pub fn evaluate_hands_with<R: BufRead>(
         }
         if !hand_features(&h, &mut row) {
             rep.degenerate += 1;
-            record(&mut rep, h.label, PoseLabel::None, 1.0);
+            record(&mut rep, h.label, h.folder, PoseLabel::None, 1.0);
             continue;
         }
         feats.extend_from_slice(&row);
-        labels.push((number, h.label));
+        labels.push((number, h.label, h.folder));
         if labels.len() >= batch {
             flush(&mut feats, &mut labels, &mut rep)?;
         }
@@ -623,7 +666,7 @@ pub fn non_blank_lines(data: &[u8]) -> u64 {
         .count() as u64
 }
 
-fn record(rep: &mut RealReport, l: Expected, best: PoseLabel, p: f32) {
+fn record(rep: &mut RealReport, l: Expected, folder: Option<String>, best: PoseLabel, p: f32) {
     let ok = match &l {
         Expected::Pose(x) => Some(*x == best),
         Expected::Oov(_) => Some(best == PoseLabel::None),
@@ -631,6 +674,16 @@ fn record(rep: &mut RealReport, l: Expected, best: PoseLabel, p: f32) {
     };
     if let Some(ok) = ok {
         rep.calibration.add(p, ok);
+    }
+    if let Some(f) = folder {
+        let key = (l.clone(), f);
+        if rep.folders.len() < MAX_FOLDERS || rep.folders.contains_key(&key) {
+            let r = rep.folders.entry(key).or_default();
+            r.n += 1;
+            r.predicted[best.index()] += 1;
+        } else {
+            rep.folders_dropped += 1;
+        }
     }
     let r = rep.rows.entry(l).or_default();
     r.n += 1;
@@ -681,7 +734,15 @@ pub fn parse_session_spec(text: &str, base: &std::path::Path) -> Result<SessionS
         },
         Some(_) => return Err("`image_size` must be [width, height] in pixels".into()),
     };
-    let fps = o.get("fps").and_then(|f| f.as_f64());
+    // A frame rate that is zero, negative or no number would put every untimed line at the
+    // same or a backward time: the manifest is refused, not read with a guess.
+    let fps = match o.get("fps") {
+        None | Some(Value::Null) => None,
+        Some(f) => match f.as_f64() {
+            Some(f) if f.is_finite() && f > 0.0 => Some(f),
+            _ => return Err("`fps` must be a positive number of frames per second".into()),
+        },
+    };
     let expect = o
         .get("expect")
         .and_then(|e| e.as_array())

@@ -191,8 +191,10 @@ fn eval_real_reports_every_hand_and_names_the_skipped_line() {
         } else {
             s.label.name().to_string()
         };
+        // Two folders of images: the report breaks each label down by them.
+        let image = format!("synth/{}/{i}.png", ["a", "b"][(i % 2) as usize]);
         let v = serde_json::json!({"label": label, "image_width": 1000, "image_height": 1000,
-            "landmarks": s.landmarks, "source": "synthetic"});
+            "landmarks": s.landmarks, "source": "synthetic", "image": image});
         text.push_str(&v.to_string());
         text.push('\n');
         if i == 10 {
@@ -242,6 +244,19 @@ fn eval_real_reports_every_hand_and_names_the_skipped_line() {
         correct * 10 >= n * 8,
         "{correct} of {n} synthetic hands right"
     );
+    // Every hand is in its label's row of one folder.
+    let folders = f["folders"].as_array().unwrap();
+    for (label, row) in f["labels"].as_object().unwrap() {
+        let by_folder: u64 = folders
+            .iter()
+            .filter(|r| r["label"] == label.as_str())
+            .map(|r| r["n"].as_u64().unwrap())
+            .sum();
+        assert_eq!(by_folder, row["n"].as_u64().unwrap(), "{label}");
+    }
+    assert!(folders
+        .iter()
+        .all(|r| r["folder"] == "a" || r["folder"] == "b"));
     // The figures come with their 95 % intervals, which hold them.
     let m = f["macro_accuracy"].as_f64().unwrap();
     let mi = &f["macro_interval_95"];

@@ -14,7 +14,7 @@
 
 use crate::real_eval::{
     check_session, evaluate_hands_with, parse_session_spec, ClassifiedHand, Expected, HandsError,
-    RealReport, SessionCheck, SESSION_MANIFEST,
+    LabelRow, RealReport, SessionCheck, MAX_FOLDERS, SESSION_MANIFEST,
 };
 use clap::{Args, ValueEnum};
 use gesturec::diagnostics::{Diagnostic, Diagnostics, Severity, Source};
@@ -221,8 +221,7 @@ fn round(x: f64) -> f64 {
 fn to_json(o: &Outcome) -> Value {
     match o {
         Outcome::Hands(r) => {
-            let mut labels = serde_json::Map::new();
-            for (l, row) in &r.rows {
+            let row_json = |l: &Expected, row: &LabelRow| {
                 let mut pred = serde_json::Map::new();
                 for p in PoseLabel::ALL {
                     if row.predicted[p.index()] > 0 {
@@ -234,8 +233,22 @@ fn to_json(o: &Outcome) -> Value {
                     e["correct"] = json!(row.correct(l));
                     e["accuracy"] = json!(round(row.correct(l) as f64 / row.n.max(1) as f64));
                 }
-                labels.insert(l.name(), e);
+                e
+            };
+            let mut labels = serde_json::Map::new();
+            for (l, row) in &r.rows {
+                labels.insert(l.name(), row_json(l, row));
             }
+            let folders: Vec<Value> = r
+                .folders
+                .iter()
+                .map(|((l, f), row)| {
+                    let mut e = row_json(l, row);
+                    e["label"] = json!(l.name());
+                    e["folder"] = json!(f);
+                    e
+                })
+                .collect();
             let (oc, on) = r.oov_called_pose();
             json!({
                 "file": r.name,
@@ -247,6 +260,8 @@ fn to_json(o: &Outcome) -> Value {
                          "interval_95": r.oov_interval().map(|(a, b)| [round(a), round(b)]) },
                 "ece": r.ece().map(round),
                 "labels": labels,
+                "folders": folders,
+                "folders_dropped": r.folders_dropped,
                 "degenerate": r.degenerate,
                 "skipped_lines": r.skipped,
                 "skipped_first": r.skipped_first.iter().map(|(l, e)| json!({ "line": l, "reason": e })).collect::<Vec<_>>(),
@@ -316,6 +331,38 @@ fn to_text(o: &Outcome) -> String {
                 s,
                 "  macro accuracy {m}; oov called a pose {oov}; ECE {ece}"
             );
+            let mut split = r.split_folders().peekable();
+            if split.peek().is_some() {
+                let _ = writeln!(
+                    s,
+                    "  by the folder of `image` (labels with hands from more than one):"
+                );
+                for (l, f, row) in split {
+                    let acc = match l {
+                        Expected::Mixed(_) => "-".to_string(),
+                        _ => format!("{:.3}", row.correct(l) as f64 / row.n.max(1) as f64),
+                    };
+                    let _ = write!(
+                        s,
+                        "    {:<32} {:>5} {:>8}  |",
+                        format!("{}/{f}", l.name()),
+                        row.n,
+                        acc
+                    );
+                    for c in &cols {
+                        let _ = write!(s, " {:>6}", row.predicted[c.index()]);
+                    }
+                    s.push('\n');
+                }
+            }
+            if r.folders_dropped > 0 {
+                let _ = writeln!(
+                    s,
+                    "  {} hands beyond the first {} (label, folder) pairs are not broken down by folder",
+                    r.folders_dropped,
+                    MAX_FOLDERS
+                );
+            }
             if !r.aliases.is_empty() {
                 let read: Vec<String> = r
                     .aliases

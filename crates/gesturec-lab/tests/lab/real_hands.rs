@@ -315,6 +315,80 @@ fn world_landmarks_tell_a_wrong_image_size() {
     assert_eq!(check(1280, 720, 7), None);
 }
 
+/// [`row`] with an `image` path.
+fn row_in(label: &str, image: &str, lm: &Landmarks) -> String {
+    let r = row(label, lm);
+    format!(r#"{{"image":"{image}",{}"#, &r[1..])
+}
+
+#[test]
+fn hands_are_broken_down_by_their_image_folder() {
+    let h = hand(0.3);
+    let text = [
+        row_in("palm", "hagrid/stop/a.jpg", &h),
+        row_in("palm", "hagrid/stop_inverted/b.jpg", &h),
+        row_in("palm", r"hagrid\\stop_inverted\\c.jpg", &h),
+        row_in("point", "hagrid/one/d.jpg", &h),
+        row_in("point", "e.jpg", &h),
+        row("point", &h),
+    ]
+    .join("\n");
+    use PoseLabel::{Four as F, Palm as M, Point as P};
+    let mut clf = Scripted(vec![M, F, M, P, P, P], 0);
+    let rep = evaluate_hands(text.as_bytes(), "t", &mut clf, 4).unwrap();
+    let palm = Expected::Pose(PoseLabel::Palm);
+    let inv = &rep.folders[&(palm.clone(), "stop_inverted".to_string())];
+    assert_eq!(
+        (inv.n, inv.correct(&palm)),
+        (2, 1),
+        "back-slashed paths too"
+    );
+    assert_eq!(rep.folders[&(palm.clone(), "stop".to_string())].n, 1);
+    // Hands without a folder are scored but not broken down.
+    assert_eq!(rep.rows[&Expected::Pose(PoseLabel::Point)].n, 3);
+    assert_eq!(rep.folders.len(), 3);
+    // Only the labels whose hands come from more than one folder are shown split.
+    let split: Vec<(String, String)> = rep
+        .split_folders()
+        .map(|(l, f, _)| (l.name(), f.to_string()))
+        .collect();
+    assert_eq!(
+        split,
+        vec![
+            ("palm".to_string(), "stop".to_string()),
+            ("palm".to_string(), "stop_inverted".to_string())
+        ]
+    );
+    assert_eq!(rep.folders_dropped, 0);
+}
+
+#[test]
+fn a_file_of_endless_folders_keeps_its_folder_rows_bounded() {
+    let h = hand(0.3);
+    let n = MAX_FOLDERS + 30;
+    let long = "x".repeat(MAX_FOLDER_CHARS + 100);
+    let mut text: Vec<String> = (0..n)
+        .map(|k| row_in("palm", &format!("set/{long}{k}/i.jpg"), &h))
+        .collect();
+    text.push(row_in("palm", "set/short/i.jpg", &h));
+    let mut clf = Scripted(vec![PoseLabel::Palm; n + 1], 0);
+    let rep = evaluate_hands(text.join("\n").as_bytes(), "t", &mut clf, 64).unwrap();
+    // Folder names are cut, so the long ones fall together into one row.
+    assert_eq!(rep.folders.len(), 2);
+    assert!(rep
+        .folders
+        .keys()
+        .all(|(_, f)| f.chars().count() <= MAX_FOLDER_CHARS));
+    assert_eq!(rep.rows[&Expected::Pose(PoseLabel::Palm)].n, n as u64 + 1);
+    let distinct: Vec<String> = (0..n).map(|k| format!("set/f{k}/i.jpg")).collect();
+    let text: Vec<String> = distinct.iter().map(|i| row_in("palm", i, &h)).collect();
+    let mut clf = Scripted(vec![PoseLabel::Palm; n], 0);
+    let rep = evaluate_hands(text.join("\n").as_bytes(), "t", &mut clf, 64).unwrap();
+    assert_eq!(rep.folders.len(), MAX_FOLDERS);
+    assert_eq!(rep.folders_dropped, 30);
+    assert_eq!(rep.rows[&Expected::Pose(PoseLabel::Palm)].n, n as u64);
+}
+
 #[test]
 fn a_file_of_endless_distinct_labels_keeps_its_rows_bounded() {
     let h = hand(0.3);
@@ -417,6 +491,19 @@ fn session_manifest_parses() {
     assert_eq!(s.image_size, Some((720.0, 1280.0)));
     assert_eq!(s.expect, vec!["palm".to_string(), "yes".to_string()]);
     assert!(parse_session_spec(r#"{"format":"other"}"#, std::path::Path::new(".")).is_err());
+    // A frame rate must be a positive number (the fuzz target `real_hands` found `-0`).
+    let with_fps = |f: &str| {
+        parse_session_spec(
+            &m.replace(r#""expect""#, &format!(r#""fps":{f},"expect""#)),
+            std::path::Path::new("."),
+        )
+    };
+    assert_eq!(with_fps("30").unwrap().fps, Some(30.0));
+    assert_eq!(with_fps("null").unwrap().fps, None);
+    for bad in ["0", "-0", "-5", "\"30\"", "[30]"] {
+        let e = with_fps(bad).unwrap_err();
+        assert!(e.contains("`fps`"), "{bad}: {e}");
+    }
     let c = SessionCheck {
         name: "v".into(),
         expect: s.expect.clone(),
