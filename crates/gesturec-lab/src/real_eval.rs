@@ -250,6 +250,11 @@ pub struct LabelRow {
 }
 
 impl LabelRow {
+    /// Counts one hand the model called `best`.
+    fn add(&mut self, best: PoseLabel) {
+        self.n += 1;
+        self.predicted[best.index()] += 1;
+    }
     pub fn correct(&self, label: &Expected) -> u64 {
         match label {
             Expected::Pose(p) => self.predicted[p.index()],
@@ -678,16 +683,12 @@ fn record(rep: &mut RealReport, l: Expected, folder: Option<String>, best: PoseL
     if let Some(f) = folder {
         let key = (l.clone(), f);
         if rep.folders.len() < MAX_FOLDERS || rep.folders.contains_key(&key) {
-            let r = rep.folders.entry(key).or_default();
-            r.n += 1;
-            r.predicted[best.index()] += 1;
+            rep.folders.entry(key).or_default().add(best);
         } else {
             rep.folders_dropped += 1;
         }
     }
-    let r = rep.rows.entry(l).or_default();
-    r.n += 1;
-    r.predicted[best.index()] += 1;
+    rep.rows.entry(l).or_default().add(best);
 }
 
 // ---------------------------------------------------------------------------

@@ -298,15 +298,7 @@ fn to_text(o: &Outcome) -> String {
             }
             s.push('\n');
             for (l, row) in &r.rows {
-                let acc = match l {
-                    Expected::Mixed(_) => "-".to_string(),
-                    _ => format!("{:.3}", row.correct(l) as f64 / row.n.max(1) as f64),
-                };
-                let _ = write!(s, "  {:<34} {:>5} {:>8}  |", l.name(), row.n, acc);
-                for c in &cols {
-                    let _ = write!(s, " {:>6}", row.predicted[c.index()]);
-                }
-                s.push('\n');
+                confusion_row(&mut s, &format!("  {:<34}", l.name()), l, row, &cols);
             }
             let (oc, on) = r.oov_called_pose();
             let interval = |i: Option<(f64, f64)>| {
@@ -338,21 +330,8 @@ fn to_text(o: &Outcome) -> String {
                     "  by the folder of `image` (labels with hands from more than one):"
                 );
                 for (l, f, row) in split {
-                    let acc = match l {
-                        Expected::Mixed(_) => "-".to_string(),
-                        _ => format!("{:.3}", row.correct(l) as f64 / row.n.max(1) as f64),
-                    };
-                    let _ = write!(
-                        s,
-                        "    {:<32} {:>5} {:>8}  |",
-                        format!("{}/{f}", l.name()),
-                        row.n,
-                        acc
-                    );
-                    for c in &cols {
-                        let _ = write!(s, " {:>6}", row.predicted[c.index()]);
-                    }
-                    s.push('\n');
+                    let name = format!("{}/{f}", l.name());
+                    confusion_row(&mut s, &format!("    {name:<32}"), l, row, &cols);
                 }
             }
             if r.folders_dropped > 0 {
@@ -421,6 +400,21 @@ fn to_text(o: &Outcome) -> String {
         }
     }
     s
+}
+
+/// One line of the confusion table: `head` (the row's name, padded), its hands, its
+/// accuracy (`-` for a mixed label) and its count in each of `cols`.
+fn confusion_row(s: &mut String, head: &str, l: &Expected, row: &LabelRow, cols: &[PoseLabel]) {
+    use std::fmt::Write as _;
+    let acc = match l {
+        Expected::Mixed(_) => "-".to_string(),
+        _ => format!("{:.3}", row.correct(l) as f64 / row.n.max(1) as f64),
+    };
+    let _ = write!(s, "{head} {:>5} {:>8}  |", row.n, acc);
+    for c in cols {
+        let _ = write!(s, " {:>6}", row.predicted[c.index()]);
+    }
+    s.push('\n');
 }
 
 fn short(n: &str) -> &str {
