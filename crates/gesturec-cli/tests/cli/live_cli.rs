@@ -1,7 +1,8 @@
 //! `gesturec live` and `gesturec tokens -` through real pipes written slowly:
 //! events arrive while the writer is still writing, are valid against
 //! `docs/live.schema.json`, and end in the complete program; the MediaPipe
-//! bridge's output reads in `gesturec live`.
+//! bridge's output reads in `gesturec live`, and a drawn palm held before the real
+//! MediaPipe is decided as a `palm` token.
 
 use std::io::{BufRead, BufReader, Write};
 use std::process::{Command, Stdio};
@@ -310,7 +311,7 @@ fn tokens_from_stdin_say_a_broken_line_before_the_input_ends() {
 
 /// The Python with mediapipe: `GESTUREC_PYTHON` or `python3`. `None` (and a loud
 /// skip) when mediapipe is missing, except under CI=true, where it must be there.
-fn mediapipe_python() -> Option<String> {
+pub(crate) fn mediapipe_python() -> Option<String> {
     let py = std::env::var("GESTUREC_PYTHON").unwrap_or_else(|_| "python3".into());
     let ok = Command::new(&py)
         .args(["-c", "import mediapipe, cv2, numpy"])
@@ -398,5 +399,74 @@ fn the_mediapipe_bridge_output_reads_in_live() {
             "{format}: no errors or warnings: {events:?}"
         );
     }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// From pixels to a token with nothing simulated: a video of a drawn open hand
+/// (`tools/drawn_hand.py`) through the real MediaPipe (`tools/mediapipe_bridge.py`, tracking
+/// mode) into `gesturec live`, which sees the palm in every frame and decides `palm` once.
+#[test]
+fn a_drawn_palm_held_before_the_real_mediapipe_is_a_palm_token() {
+    let Some(py) = mediapipe_python() else { return };
+    let dir = std::env::temp_dir().join(format!("gesturec-drawn-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let video = dir.join("palm.avi");
+    // 20 frames at 10 fps: the palm held for two seconds.
+    let out = Command::new(&py)
+        .arg(root().join("tools/drawn_hand.py"))
+        .args([video.to_str().unwrap(), "--frames", "20"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let mut bridge = Command::new(&py)
+        .args([
+            root().join("tools/mediapipe_bridge.py").to_str().unwrap(),
+            "--video",
+            video.to_str().unwrap(),
+            "--format",
+            "session",
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let live = Command::new(bin())
+        .args(["live", "-"])
+        .stdin(bridge.stdout.take().unwrap())
+        .output()
+        .unwrap();
+    assert!(bridge.wait().unwrap().success(), "the bridge failed");
+    assert!(
+        live.status.success(),
+        "{}",
+        String::from_utf8_lossy(&live.stderr)
+    );
+    let events: Vec<serde_json::Value> = String::from_utf8(live.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let poses: Vec<&str> = events
+        .iter()
+        .filter(|e| e["event"] == "pose")
+        .filter_map(|e| e["label"].as_str())
+        .collect();
+    assert!(!poses.is_empty(), "MediaPipe found no hand: {events:?}");
+    assert!(poses.iter().all(|p| *p == "palm"), "{poses:?}");
+    // One palm decided; alone it is no statement, so the live compiler says what it
+    // expected instead (a program opens with POINT, LOOP or BRANCH).
+    let decided: Vec<(&str, &str)> = events
+        .iter()
+        .filter(|e| e["event"] == "token" || e["event"] == "unexpected")
+        .filter_map(|e| Some((e["event"].as_str()?, e["token"]["terminal"].as_str()?)))
+        .collect();
+    assert_eq!(decided, [("unexpected", "palm")], "{events:?}");
+    let last = events.last().unwrap();
+    assert_eq!(last["event"], "finished");
+    assert_eq!(last["frames"], 20);
     let _ = std::fs::remove_dir_all(&dir);
 }

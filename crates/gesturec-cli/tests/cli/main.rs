@@ -7,5 +7,6 @@ mod cli_compile;
 mod e2e_sessions;
 mod hands_classify;
 mod live_cli;
+mod photos;
 mod semantics_cli;
 mod session_cli;
