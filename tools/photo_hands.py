@@ -29,8 +29,9 @@ interrupted run leaves no half file (and a run that finds no hand leaves OUT as 
 OUT may not be one of the images.
 
 Skipped and counted (stderr, the first five named): files that are not readable
-images, images larger than `--max-bytes` (default 64 MiB) or `--max-pixels` (default
-50 million), and images in which MediaPipe finds no hand. Exit codes: 0 when at least
+images, files larger than `--max-bytes` (default 64 MiB), images of more than
+`--max-pixels` (default 50 million; OpenCV refuses them before decoding, so a small file
+holding a huge image cannot exhaust memory), and images in which MediaPipe finds no hand. Exit codes: 0 when at least
 one hand was written; 1 when no image gave a hand (nothing for eval-real to score);
 2 on a usage or I/O error (a missing ROOT, mediapipe not installed, OUT not writable).
 """
@@ -139,6 +140,9 @@ def main(argv):
     if not jobs:
         print(f"photo_hands.py: no images ({', '.join(sorted(EXTENSIONS))}) below {' '.join(a.roots)}", file=sys.stderr)
         return 1
+    # OpenCV refuses to decode images over this many pixels (a small file can hold a huge
+    # image): the --max-pixels bound holds before any pixel is allocated.
+    os.environ["OPENCV_IO_MAX_IMAGE_PIXELS"] = str(a.max_pixels)
     try:
         import cv2
         import mediapipe as mp
@@ -168,14 +172,15 @@ def main(argv):
                 if size > a.max_bytes:
                     skips.add(f"larger than --max-bytes {a.max_bytes}", path)
                     continue
-                img = cv2.imread(path, cv2.IMREAD_COLOR)
+                try:
+                    img = cv2.imread(path, cv2.IMREAD_COLOR)
+                except cv2.error:
+                    skips.add(f"more than --max-pixels {a.max_pixels}", path)
+                    continue
                 if img is None:
                     skips.add("not an image OpenCV can read", path)
                     continue
                 height, width = img.shape[:2]
-                if width * height > a.max_pixels:
-                    skips.add(f"more than --max-pixels {a.max_pixels}", path)
-                    continue
                 result = tracker.process(cv2.cvtColor(img, cv2.COLOR_BGR2RGB))
                 found = hand_lines(result, width, height, a.hand)
                 if not found:

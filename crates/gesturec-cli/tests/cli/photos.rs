@@ -136,5 +136,37 @@ fn photo_folders_become_labelled_hands_that_eval_real_scores() {
     let run = tool(&dir.join("x.jsonl"), &[&dir.join("missing")]);
     assert_eq!(run.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&run.stderr).contains("no such file or folder"));
+    // A small file holding a large image is refused before it is decoded.
+    let big = dir.join("big");
+    std::fs::create_dir_all(big.join("palm")).unwrap();
+    let made = Command::new(&py)
+        .args([
+            "-c",
+            "import sys, cv2, numpy; cv2.imwrite(sys.argv[1], numpy.zeros((4000, 4000, 3), numpy.uint8))",
+            big.join("palm/huge.png").to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        made.status.success(),
+        "{}",
+        String::from_utf8_lossy(&made.stderr)
+    );
+    let run = Command::new(&py)
+        .arg(root().join("tools/photo_hands.py"))
+        .args([
+            big.to_str().unwrap(),
+            "-o",
+            dir.join("big.jsonl").to_str().unwrap(),
+        ])
+        .args(["--max-pixels", "1000000"])
+        .output()
+        .unwrap();
+    assert_eq!(run.status.code(), Some(1));
+    assert!(
+        String::from_utf8_lossy(&run.stderr).contains("1 image: more than --max-pixels 1000000"),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
