@@ -1,7 +1,8 @@
 //! The lab's Python tools: `tools/browser_landmarks.py` (a video through the page's own
 //! MediaPipe Hands in headless Chromium, written as MediaPipe result lines that gesturec
 //! reads), `tools/compare_landmarks.py` (two trackers' landmarks compared) and
-//! `tools/landmark_csv.py` (landmark CSVs to labelled hands for `eval-real`).
+//! `tools/landmark_csv.py` (landmark CSVs to labelled hands for `eval-real`); the page's
+//! MediaPipe on a drawn hand (`tools/drawn_hand.py`).
 
 use crate::support::{gesturec_bin, repo};
 use std::process::Command;
@@ -104,6 +105,74 @@ fn browser_landmarks_writes_a_line_per_frame_that_gesturec_reads() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert_eq!(std::fs::read(&video).unwrap(), before);
+}
+
+/// The teaching page's own MediaPipe Hands (the vendored WebAssembly and lite model, in
+/// headless Chromium) finds a drawn open hand (`tools/drawn_hand.py`) in every frame, and
+/// gesturec calls each of those hands `palm`: the browser's camera path from pixels on.
+#[test]
+fn the_page_s_mediapipe_finds_a_drawn_palm_that_gesturec_calls_palm() {
+    let test = "the_page_s_mediapipe_finds_a_drawn_palm_that_gesturec_calls_palm";
+    let Some(py) = python_and_chromium(test) else {
+        return;
+    };
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("browser-drawn-palm");
+    std::fs::create_dir_all(&dir).unwrap();
+    let video = dir.join("palm.avi");
+    let out = Command::new(&py)
+        .arg(repo().join("tools/drawn_hand.py"))
+        .args([video.to_str().unwrap(), "--frames", "3"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let lines = dir.join("browser.jsonl");
+    let out = Command::new(&py)
+        .arg(repo().join("tools/browser_landmarks.py"))
+        .args([
+            "--video",
+            video.to_str().unwrap(),
+            "--model-complexity",
+            "0",
+        ])
+        .args(["-o", lines.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let text = std::fs::read_to_string(&lines).unwrap();
+    let rows: Vec<serde_json::Value> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(rows.len(), 3, "{text}");
+    for r in &rows {
+        let hands = r["hand_landmarks"].as_array().unwrap();
+        assert_eq!(hands.len(), 1, "one hand in every frame: {r}");
+        assert_eq!(hands[0].as_array().map(Vec::len), Some(21), "{r}");
+    }
+    let out = Command::new(gesturec_bin())
+        .args([
+            "classify",
+            lines.to_str().unwrap(),
+            "--image-size",
+            "480x480",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let labels: Vec<String> = String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap()["label"].to_string())
+        .collect();
+    assert_eq!(labels, ["\"palm\""; 3], "{text}");
 }
 
 /// A MediaPipe result line of one hand: landmark i at (0.3 + 0.01 i, 0.5 + 0.005 i), z as given.
