@@ -14,9 +14,11 @@ read from the data, not the header (headers are often wrong): interleaved
 up to rounding, so the column that is always near 0 tells which. A row of another length,
 a non-number or a layout that cannot be told is skipped and counted on stderr.
 
-`--labels` maps the file's labels (numbers, or names) to gesturec's (`point`, `two`,
-`palm`, `thumb_up`, ..., `oov:NAME`); without it the labels are written as they are and
-`eval-real` reads HaGRID's and MediaPipe's names through its alias table (docs/model.md).
+`--labels` maps the file's labels (numbers, or names; a name in another case matches
+when no entry gives it exactly) to gesturec's (`point`, `two`, `palm`, `thumb_up`, ...,
+`oov:NAME`); labels it does not name are written as they are and listed on stderr; without
+it every label is written as it is and `eval-real` reads HaGRID's and MediaPipe's names
+through its alias table (docs/model.md).
 Where the label column is: the last one (`--label-column first` for the first).
 Standard library only. Never writes into its input.
 """
@@ -62,6 +64,9 @@ def main():
         if not v:
             sys.exit(f"landmark_csv.py: --labels entry `{pair}` is not FROM=TO")
         mapping[k.strip()] = v.strip()
+    # A file's `Up` matches `--labels up=...` when no entry gives `Up` itself.
+    folded = {k.casefold(): v for k, v in mapping.items()}
+    unmapped = {}
     size = None
     if a.image_size:
         w, _, h = a.image_size.lower().partition("x")
@@ -92,8 +97,15 @@ def main():
                     skipped += 1
                     reasons[why] = reasons.get(why, 0) + 1
                 continue
+            name = label.strip()
+            if name in mapping:
+                name = mapping[name]
+            elif name.casefold() in folded:
+                name = folded[name.casefold()]
+            elif mapping:
+                unmapped[name] = unmapped.get(name, 0) + 1
             hand = {
-                "label": mapping.get(label.strip(), label.strip()),
+                "label": name,
                 "landmarks": [[at(i, c) for c in range(3)] for i in range(21)],
                 "source": os.path.basename(a.csv),
                 "row": n,
@@ -106,6 +118,9 @@ def main():
     print(f"{a.output}: {written} hands, {skipped} rows skipped", file=sys.stderr)
     for why, k in sorted(reasons.items()):
         print(f"  {k} rows: {why}", file=sys.stderr)
+    if unmapped:
+        names = ", ".join(f"{k} ({v})" for k, v in sorted(unmapped.items()))
+        print(f"  labels no --labels entry names, written as they are: {names}", file=sys.stderr)
 
 
 if __name__ == "__main__":

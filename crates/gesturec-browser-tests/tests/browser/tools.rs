@@ -265,6 +265,32 @@ fn landmark_csv_reads_either_column_layout_into_hands_eval_real_scores() {
         (hands[0]["label"].as_str(), hands[1]["label"].as_str()),
         (Some("point"), Some("oov:call"))
     );
+    // Names match `--labels` in another case; labels it does not name are listed.
+    let named = dir.join("named.csv");
+    let named_out = dir.join("named.jsonl");
+    std::fs::write(
+        &named,
+        format!("{},Fist\n{},Other\n", inter.join(","), inter.join(",")),
+    )
+    .unwrap();
+    let run = Command::new(&py)
+        .arg(repo().join("tools/landmark_csv.py"))
+        .args([named.to_str().unwrap(), "-o", named_out.to_str().unwrap()])
+        .args(["--labels", "fist=fist"])
+        .output()
+        .unwrap();
+    let named_err = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "{named_err}");
+    assert!(
+        named_err.contains("labels no --labels entry names, written as they are: Other (1)"),
+        "{named_err}"
+    );
+    let labels: Vec<String> = std::fs::read_to_string(&named_out)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap()["label"].to_string())
+        .collect();
+    assert_eq!(labels, ["\"fist\"", "\"Other\""]);
     // eval-real scores them with the size given on its command line.
     let real = Command::new(gesturec_bin())
         .args([
