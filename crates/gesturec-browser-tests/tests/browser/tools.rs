@@ -34,6 +34,27 @@ fn python_and_chromium(test: &str) -> Option<String> {
     None
 }
 
+/// `PY tools/TOOL ARGS`, which must succeed; its stderr.
+fn run_tool(py: &str, tool: &str, args: &[&str]) -> String {
+    let out = Command::new(py)
+        .arg(repo().join("tools").join(tool))
+        .args(args)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "{tool}: {stderr}");
+    stderr
+}
+
+/// The MediaPipe result lines `browser_landmarks.py` wrote to `path`.
+fn result_rows(path: &std::path::Path) -> Vec<serde_json::Value> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
 #[test]
 fn browser_landmarks_writes_a_line_per_frame_that_gesturec_reads() {
     let test = "browser_landmarks_writes_a_line_per_frame_that_gesturec_reads";
@@ -44,36 +65,26 @@ fn browser_landmarks_writes_a_line_per_frame_that_gesturec_reads() {
     std::fs::create_dir_all(&dir).unwrap();
     let video = dir.join("tiny.avi");
     // 5 frames at 10 fps of a moving grey square: no hand.
-    let out = Command::new(&py)
-        .arg(repo().join("tools/tiny_video.py"))
-        .args([video.to_str().unwrap(), "5"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    run_tool(&py, "tiny_video.py", &[video.to_str().unwrap(), "5"]);
     let lines = dir.join("browser.jsonl");
-    let out = Command::new(&py)
-        .arg(repo().join("tools/browser_landmarks.py"))
-        .args([
+    let (v, out) = (video.to_str().unwrap(), lines.to_str().unwrap());
+    let stderr = run_tool(
+        &py,
+        "browser_landmarks.py",
+        &[
             "--video",
-            video.to_str().unwrap(),
+            v,
             "--model-complexity",
             "0",
-        ])
-        .args(["--max-frames", "3", "-o", lines.to_str().unwrap()])
-        .output()
-        .unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{stderr}");
+            "--max-frames",
+            "3",
+            "-o",
+            out,
+        ],
+    );
     assert!(stderr.contains("--image-size 160x120"), "{stderr}");
-    let text = std::fs::read_to_string(&lines).unwrap();
-    let rows: Vec<serde_json::Value> = text
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
+    let rows = result_rows(&lines);
+    let text = format!("{rows:?}");
     assert_eq!(rows.len(), 3, "{text}");
     for (k, r) in rows.iter().enumerate() {
         assert_eq!(r["timestamp_ms"], serde_json::json!(100 * k), "{r}");
@@ -119,35 +130,20 @@ fn the_page_s_mediapipe_finds_a_drawn_palm_that_gesturec_calls_palm() {
     let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("browser-drawn-palm");
     std::fs::create_dir_all(&dir).unwrap();
     let video = dir.join("palm.avi");
-    let out = Command::new(&py)
-        .arg(repo().join("tools/drawn_hand.py"))
-        .args([video.to_str().unwrap(), "--frames", "3"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    run_tool(
+        &py,
+        "drawn_hand.py",
+        &[video.to_str().unwrap(), "--frames", "3"],
     );
     let lines = dir.join("browser.jsonl");
-    let out = Command::new(&py)
-        .arg(repo().join("tools/browser_landmarks.py"))
-        .args([
-            "--video",
-            video.to_str().unwrap(),
-            "--model-complexity",
-            "0",
-        ])
-        .args(["-o", lines.to_str().unwrap()])
-        .output()
-        .unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{stderr}");
-    let text = std::fs::read_to_string(&lines).unwrap();
-    let rows: Vec<serde_json::Value> = text
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
+    let (v, out) = (video.to_str().unwrap(), lines.to_str().unwrap());
+    run_tool(
+        &py,
+        "browser_landmarks.py",
+        &["--video", v, "--model-complexity", "0", "-o", out],
+    );
+    let rows = result_rows(&lines);
+    let text = format!("{rows:?}");
     assert_eq!(rows.len(), 3, "{text}");
     for r in &rows {
         let hands = r["hand_landmarks"].as_array().unwrap();

@@ -8,7 +8,7 @@ use std::io::{BufRead, BufReader, Write};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-fn root() -> std::path::PathBuf {
+pub(crate) fn root() -> std::path::PathBuf {
     std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
 }
 
@@ -330,6 +330,57 @@ pub(crate) fn mediapipe_python() -> Option<String> {
     None
 }
 
+/// `python3 TOOL ARGS` (a script of `tools/`), which must succeed.
+pub(crate) fn run_tool(py: &str, tool: &str, args: &[&str]) -> std::process::Output {
+    let out = Command::new(py)
+        .arg(root().join("tools").join(tool))
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{tool}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+/// A video through `tools/mediapipe_bridge.py --format FORMAT` piped into `gesturec live -`:
+/// its events (both programs must succeed).
+fn bridge_into_live(py: &str, video: &std::path::Path, format: &str) -> Vec<serde_json::Value> {
+    let mut bridge = Command::new(py)
+        .args([
+            root().join("tools/mediapipe_bridge.py").to_str().unwrap(),
+            "--video",
+            video.to_str().unwrap(),
+            "--format",
+            format,
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let live = Command::new(bin())
+        .args(["live", "-"])
+        .stdin(bridge.stdout.take().unwrap())
+        .output()
+        .unwrap();
+    assert!(
+        bridge.wait().unwrap().success(),
+        "{format}: the bridge failed"
+    );
+    assert!(
+        live.status.success(),
+        "{format}: {}",
+        String::from_utf8_lossy(&live.stderr)
+    );
+    String::from_utf8(live.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
 #[test]
 fn the_mediapipe_bridge_output_reads_in_live() {
     let Some(py) = mediapipe_python() else { return };
@@ -337,48 +388,9 @@ fn the_mediapipe_bridge_output_reads_in_live() {
     std::fs::create_dir_all(&dir).unwrap();
     let video = dir.join("tiny.avi");
     // A tiny generated video: 12 frames of a moving grey square, no hand.
-    let out = Command::new(&py)
-        .arg(root().join("tools/tiny_video.py"))
-        .args([video.to_str().unwrap(), "12"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    run_tool(&py, "tiny_video.py", &[video.to_str().unwrap(), "12"]);
     for format in ["mediapipe", "session"] {
-        let mut bridge = Command::new(&py)
-            .args([
-                root().join("tools/mediapipe_bridge.py").to_str().unwrap(),
-                "--video",
-                video.to_str().unwrap(),
-                "--format",
-                format,
-            ])
-            .stdout(Stdio::piped())
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap();
-        let live = Command::new(bin())
-            .args(["live", "-"])
-            .stdin(bridge.stdout.take().unwrap())
-            .output()
-            .unwrap();
-        assert!(
-            bridge.wait().unwrap().success(),
-            "{format}: the bridge failed"
-        );
-        assert!(
-            live.status.success(),
-            "{format}: {}",
-            String::from_utf8_lossy(&live.stderr)
-        );
-        let events: Vec<serde_json::Value> = String::from_utf8(live.stdout)
-            .unwrap()
-            .lines()
-            .map(|l| serde_json::from_str(l).unwrap())
-            .collect();
+        let events = bridge_into_live(&py, &video, format);
         assert_eq!(events[0]["event"], "started", "{format}");
         assert_eq!(events[0]["frame_kind"], "image", "{format}");
         let last = events.last().unwrap();
@@ -412,44 +424,12 @@ fn a_drawn_palm_held_before_the_real_mediapipe_is_a_palm_token() {
     std::fs::create_dir_all(&dir).unwrap();
     let video = dir.join("palm.avi");
     // 20 frames at 10 fps: the palm held for two seconds.
-    let out = Command::new(&py)
-        .arg(root().join("tools/drawn_hand.py"))
-        .args([video.to_str().unwrap(), "--frames", "20"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    run_tool(
+        &py,
+        "drawn_hand.py",
+        &[video.to_str().unwrap(), "--frames", "20"],
     );
-    let mut bridge = Command::new(&py)
-        .args([
-            root().join("tools/mediapipe_bridge.py").to_str().unwrap(),
-            "--video",
-            video.to_str().unwrap(),
-            "--format",
-            "session",
-        ])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let live = Command::new(bin())
-        .args(["live", "-"])
-        .stdin(bridge.stdout.take().unwrap())
-        .output()
-        .unwrap();
-    assert!(bridge.wait().unwrap().success(), "the bridge failed");
-    assert!(
-        live.status.success(),
-        "{}",
-        String::from_utf8_lossy(&live.stderr)
-    );
-    let events: Vec<serde_json::Value> = String::from_utf8(live.stdout)
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
+    let events = bridge_into_live(&py, &video, "session");
     let poses: Vec<&str> = events
         .iter()
         .filter(|e| e["event"] == "pose")

@@ -2,11 +2,24 @@
 //! labelled hands `gesturec eval-real` scores (drawn hands from `tools/drawn_hand.py`,
 //! since the repository holds no photograph of a person).
 
-use crate::live_cli::mediapipe_python;
+use crate::live_cli::{mediapipe_python, run_tool};
+use std::path::Path;
 use std::process::Command;
 
-fn root() -> std::path::PathBuf {
-    std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+/// A one-colour image of `width` x `height` pixels (OpenCV picks the format by extension).
+fn flat_image(py: &str, path: &Path, width: u32, height: u32) {
+    let code = format!(
+        "import sys, cv2, numpy; cv2.imwrite(sys.argv[1], numpy.full(({height}, {width}, 3), 40, numpy.uint8))"
+    );
+    let out = Command::new(py)
+        .args(["-c", &code, path.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
 
 #[test]
@@ -22,43 +35,28 @@ fn photo_folders_become_labelled_hands_that_eval_real_scores() {
         ("palm/a.png", "480x480"),
         ("stop_inverted/b.jpg", "640x480"),
     ] {
-        let out = Command::new(&py)
-            .arg(root().join("tools/drawn_hand.py"))
-            .args([photos.join(path).to_str().unwrap(), "--size", size])
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
+        run_tool(
+            &py,
+            "drawn_hand.py",
+            &[photos.join(path).to_str().unwrap(), "--size", size],
         );
     }
     // An image with no hand, a file that is no image, and a file that is not an image's.
     std::fs::write(photos.join("fist/broken.jpg"), "not a JPEG").unwrap();
     std::fs::write(photos.join("notes.txt"), "ignored").unwrap();
-    let blank = Command::new(&py)
-        .args([
-            "-c",
-            "import sys, cv2, numpy; cv2.imwrite(sys.argv[1], numpy.full((120, 160, 3), 40, numpy.uint8))",
-            photos.join("fist/blank.png").to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        blank.status.success(),
-        "{}",
-        String::from_utf8_lossy(&blank.stderr)
-    );
+    flat_image(&py, &photos.join("fist/blank.png"), 160, 120);
 
     let hands = dir.join("hands.jsonl");
-    let tool = |out: &std::path::Path, roots: &[&std::path::Path]| {
+    let tool_with = |out: &Path, roots: &[&Path], extra: &[&str]| {
         Command::new(&py)
-            .arg(root().join("tools/photo_hands.py"))
+            .arg(crate::live_cli::root().join("tools/photo_hands.py"))
             .args(roots.iter().map(|r| r.to_str().unwrap()))
             .args(["-o", out.to_str().unwrap()])
+            .args(extra)
             .output()
             .unwrap()
     };
+    let tool = |out: &Path, roots: &[&Path]| tool_with(out, roots, &[]);
     let run = tool(&hands, &[&photos]);
     let err = String::from_utf8_lossy(&run.stderr);
     assert!(run.status.success(), "{err}");
@@ -139,29 +137,12 @@ fn photo_folders_become_labelled_hands_that_eval_real_scores() {
     // A small file holding a large image is refused before it is decoded.
     let big = dir.join("big");
     std::fs::create_dir_all(big.join("palm")).unwrap();
-    let made = Command::new(&py)
-        .args([
-            "-c",
-            "import sys, cv2, numpy; cv2.imwrite(sys.argv[1], numpy.zeros((4000, 4000, 3), numpy.uint8))",
-            big.join("palm/huge.png").to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        made.status.success(),
-        "{}",
-        String::from_utf8_lossy(&made.stderr)
+    flat_image(&py, &big.join("palm/huge.png"), 4000, 4000);
+    let run = tool_with(
+        &dir.join("big.jsonl"),
+        &[&big],
+        &["--max-pixels", "1000000"],
     );
-    let run = Command::new(&py)
-        .arg(root().join("tools/photo_hands.py"))
-        .args([
-            big.to_str().unwrap(),
-            "-o",
-            dir.join("big.jsonl").to_str().unwrap(),
-        ])
-        .args(["--max-pixels", "1000000"])
-        .output()
-        .unwrap();
     assert_eq!(run.status.code(), Some(1));
     assert!(
         String::from_utf8_lossy(&run.stderr).contains("1 image: more than --max-pixels 1000000"),
