@@ -4,7 +4,7 @@
 //! `tools/landmark_csv.py` (landmark CSVs to labelled hands for `eval-real`); the page's
 //! MediaPipe on a drawn hand (`tools/drawn_hand.py`).
 
-use crate::support::{gesturec_bin, repo};
+use crate::support::{gesturec, gesturec_bin, repo};
 use std::process::Command;
 
 /// The Python with OpenCV (installed with mediapipe): `GESTUREC_PYTHON` or `python3`, and
@@ -150,21 +150,13 @@ fn the_page_s_mediapipe_finds_a_drawn_palm_that_gesturec_calls_palm() {
         assert_eq!(hands.len(), 1, "one hand in every frame: {r}");
         assert_eq!(hands[0].as_array().map(Vec::len), Some(21), "{r}");
     }
-    let out = Command::new(gesturec_bin())
-        .args([
-            "classify",
-            lines.to_str().unwrap(),
-            "--image-size",
-            "480x480",
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let labels: Vec<String> = String::from_utf8_lossy(&out.stdout)
+    let classified = gesturec(&[
+        "classify",
+        lines.to_str().unwrap(),
+        "--image-size",
+        "480x480",
+    ]);
+    let labels: Vec<String> = classified
         .lines()
         .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap()["label"].to_string())
         .collect();
@@ -288,23 +280,15 @@ fn landmark_csv_reads_either_column_layout_into_hands_eval_real_scores() {
         .collect();
     assert_eq!(labels, ["\"fist\"", "\"Other\""]);
     // eval-real scores them with the size given on its command line.
-    let real = Command::new(gesturec_bin())
-        .args([
-            "eval-real",
-            out.to_str().unwrap(),
-            "--image-size",
-            "640x480",
-            "--format",
-            "json",
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        real.status.success(),
-        "{}",
-        String::from_utf8_lossy(&real.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&real.stdout).unwrap();
+    let real = gesturec(&[
+        "eval-real",
+        out.to_str().unwrap(),
+        "--image-size",
+        "640x480",
+        "--format",
+        "json",
+    ]);
+    let v: serde_json::Value = serde_json::from_str(&real).unwrap();
     let file = &v["files"][0];
     assert_eq!(file["hands"].as_u64(), Some(2), "{v}");
     assert_eq!(file["sized_by_option"].as_u64(), Some(2), "{v}");

@@ -202,18 +202,15 @@ fn eval_real_reports_every_hand_and_names_the_skipped_line() {
         }
     }
     std::fs::write(&hands, &text).unwrap();
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_gesturec"))
-        .args(["eval-real", "--format", "json", "--hands-out"])
-        .arg(&dump)
-        .arg(&hands)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let rep: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let out = crate::gesturec_ok(&[
+        "eval-real".as_ref(),
+        "--format".as_ref(),
+        "json".as_ref(),
+        "--hands-out".as_ref(),
+        dump.as_os_str(),
+        hands.as_os_str(),
+    ]);
+    let rep: serde_json::Value = serde_json::from_slice(&out).unwrap();
     let f = &rep["files"][0];
     assert_eq!(f["hands"], n);
     assert_eq!(f["skipped_lines"], 1);
@@ -274,17 +271,15 @@ fn eval_real_reports_every_hand_and_names_the_skipped_line() {
     );
     // Labelled hands are streamed: a file far over --max-input-bytes (which caps
     // manifests) gives the same report, and in bounded memory.
-    let capped = std::process::Command::new(env!("CARGO_BIN_EXE_gesturec"))
-        .args(["eval-real", "--format", "json", "--max-input-bytes", "1000"])
-        .arg(&hands)
-        .output()
-        .unwrap();
-    assert!(
-        capped.status.success(),
-        "{}",
-        String::from_utf8_lossy(&capped.stderr)
-    );
-    assert_eq!(capped.stdout, out.stdout);
+    let capped = crate::gesturec_ok(&[
+        "eval-real".as_ref(),
+        "--format".as_ref(),
+        "json".as_ref(),
+        "--max-input-bytes".as_ref(),
+        "1000".as_ref(),
+        hands.as_os_str(),
+    ]);
+    assert_eq!(capped, out);
     // --hands-out onto an input is refused before anything is read or written.
     let before = std::fs::read(&hands).unwrap();
     let onto = std::process::Command::new(env!("CARGO_BIN_EXE_gesturec"))

@@ -92,16 +92,8 @@ fn photo_folders_become_labelled_hands_that_eval_real_scores() {
 
     // eval-real scores both as palms (HaGRID's `stop_inverted` through the alias table),
     // each in its folder's row.
-    let real = Command::new(env!("CARGO_BIN_EXE_gesturec"))
-        .args(["eval-real", hands.to_str().unwrap(), "--format", "json"])
-        .output()
-        .unwrap();
-    assert!(
-        real.status.success(),
-        "{}",
-        String::from_utf8_lossy(&real.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&real.stdout).unwrap();
+    let real = crate::gesturec_ok(&["eval-real", hands.to_str().unwrap(), "--format", "json"]);
+    let v: serde_json::Value = serde_json::from_slice(&real).unwrap();
     let file = &v["files"][0];
     assert_eq!(file["hands"].as_u64(), Some(2), "{v}");
     assert_eq!(file["macro_accuracy"].as_f64(), Some(1.0), "{v}");
